@@ -1,0 +1,6 @@
+//! shadecut: a shading-language compiler that derives interval bounds of shaders.
+//!
+//! Data flows one way: source -> [`lang`] (AST) -> [`ir`] (SSA) -> [`lift`] (lifted SSA) ->
+//! interpreter / JIT -> integrators.
+
+pub mod lang;
