@@ -4,3 +4,7 @@
 //! interpreter / JIT -> integrators.
 
 pub mod lang;
+pub mod compile;
+pub mod ir;
+pub mod lift;
+pub mod soundness;

@@ -1,1 +1,7 @@
-fn main() {}
+//! The `shadecut` command: parses arguments and hands over to [`cli`].
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::main()
+}

@@ -1,0 +1,75 @@
+//! `shadecut check FILE [--emit ast|ssa|s2|s3]`: exit 0 when the shader compiles, 1 with
+//! diagnostics on stderr when it does not.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, ValueEnum};
+use shadecut::compile;
+use shadecut::ir::print;
+use shadecut::lift::Variant;
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Emit {
+    Ast,
+    Ssa,
+    S2,
+    S3,
+}
+
+#[derive(Args)]
+pub struct CheckArgs {
+    /// The shader file.
+    file: PathBuf,
+    /// Print a stage's output to stdout.
+    #[arg(long)]
+    emit: Option<Emit>,
+}
+
+pub fn run(args: CheckArgs) -> ExitCode {
+    let color = super::stderr_is_terminal();
+    if let Some(Emit::Ast) = args.emit {
+        let file = args.file.display().to_string();
+        let text = match std::fs::read(&args.file) {
+            Ok(bytes) => bytes,
+            Err(e) => {
+                eprintln!("{file}: error: cannot read shader file: {e}");
+                return ExitCode::from(1);
+            }
+        };
+        let text = match shadecut::lang::source::decode(&text) {
+            Ok(t) => t.to_string(),
+            Err(_) => {
+                // compile_file reports the location of the bad byte.
+                if let Err(e) = compile::compile_file(&args.file) {
+                    eprint!("{}", e.render(color));
+                }
+                return ExitCode::from(1);
+            }
+        };
+        return match compile::parse_source(&file, &text) {
+            Ok(ast) => {
+                println!("{ast:#?}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprint!("{}", e.render(color));
+                ExitCode::from(1)
+            }
+        };
+    }
+    let shader = match compile::compile_file(&args.file) {
+        Ok(s) => s,
+        Err(e) => {
+            eprint!("{}", e.render(color));
+            return ExitCode::from(1);
+        }
+    };
+    match args.emit {
+        Some(Emit::Ssa) => print!("{}", print::print(&shader.program, None)),
+        Some(Emit::S2) => print!("{}", print::print(&shader.program, Some(shader.lifting(Variant::S2)))),
+        Some(Emit::S3) => print!("{}", print::print(&shader.program, Some(shader.lifting(Variant::S3)))),
+        Some(Emit::Ast) | None => {}
+    }
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,47 @@
+//! The command line. The only place that prints.
+
+mod check;
+mod eval;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "shadecut", version, about = "Shading-language compiler with automatic interval bounds")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compile a shader; print its diagnostics, or what `--emit` asks for.
+    Check(check::CheckArgs),
+    /// Evaluate a shader on JSON Lines inputs read from stdin.
+    Eval(eval::EvalArgs),
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Check(args) => check::run(args),
+        Command::Eval(args) => eval::run(args),
+    }
+}
+
+/// Whether stderr is a terminal (colour diagnostics only there).
+pub fn stderr_is_terminal() -> bool {
+    use std::io::IsTerminal;
+    std::io::stderr().is_terminal()
+}
+
+/// Parses `--set NAME=VALUE` values: one number or three comma-separated numbers.
+pub fn parse_set(text: &str) -> Result<(String, Vec<f32>), String> {
+    let (name, value) = text.split_once('=').ok_or_else(|| format!("`--set {text}`: expected NAME=VALUE"))?;
+    let numbers: Result<Vec<f32>, _> = value.split(',').map(|v| v.trim().parse::<f32>()).collect();
+    let numbers = numbers.map_err(|_| format!("`--set {text}`: the value must be a number or three numbers separated by commas"))?;
+    if numbers.len() != 1 && numbers.len() != 3 {
+        return Err(format!("`--set {text}`: give one number or three"));
+    }
+    Ok((name.trim().to_string(), numbers))
+}

@@ -1,0 +1,160 @@
+//! The compiler driver: file -> parse -> lower (inline, unroll, fold) -> dead-code elimination
+//! -> verified SSA, plus the textures it names. Lifting to s2/s3 happens on demand, only for the
+//! variants a caller asks for.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use shadecut_runtime::Texture;
+
+use crate::ir::{self, Program};
+use crate::lang::{ast, diagnostic, diagnostic::Diagnostic, parser, source};
+use crate::lift::{self, Lifting, Variant};
+
+/// Stack for the compiler's recursive stages. Nesting is limited by the parser, so this is a
+/// safety margin, not a requirement: the limits are what keep deep input from overflowing.
+const COMPILER_STACK_BYTES: usize = 256 << 20;
+
+/// Runs `f` on a thread with a large stack (the front end and the interpreter recurse over
+/// nested statements).
+pub fn with_big_stack<T: Send>(f: impl FnOnce() -> T + Send) -> T {
+    std::thread::scope(|scope| {
+        let handle = std::thread::Builder::new().name("shadecut-compiler".into()).stack_size(COMPILER_STACK_BYTES).spawn_scoped(scope, f);
+        match handle {
+            Ok(h) => match h.join() {
+                Ok(v) => v,
+                Err(panic) => std::panic::resume_unwind(panic),
+            },
+            Err(_) => panic!("cannot start the compiler thread"),
+        }
+    })
+}
+
+/// Why a shader did not compile: the file, its text, and every diagnostic.
+#[derive(Debug, Clone)]
+pub struct CompileError {
+    pub file: String,
+    pub source: String,
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl CompileError {
+    fn single(file: &str, source: &str, d: Diagnostic) -> Self {
+        CompileError { file: file.to_string(), source: source.to_string(), diagnostics: vec![d] }
+    }
+
+    /// Every diagnostic with its source picture; colour for terminals.
+    pub fn render(&self, color: bool) -> String {
+        let mut out = String::new();
+        for d in &self.diagnostics {
+            out.push_str(&diagnostic::render(&self.file, &self.source, d, color));
+        }
+        let n = self.diagnostics.len();
+        out.push_str(&format!("{}: {n} error{} in shader\n", self.file, if n == 1 { "" } else { "s" }));
+        out
+    }
+}
+
+impl std::fmt::Display for CompileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.render(false))
+    }
+}
+
+impl std::error::Error for CompileError {}
+
+/// A compiled shader: its verified SSA and loaded textures. Bounding variants are lifted when
+/// first asked for.
+#[derive(Debug)]
+pub struct Shader {
+    pub file: String,
+    pub program: Program,
+    pub textures: Vec<Texture>,
+    s2: OnceLock<Lifting>,
+    s3: OnceLock<Lifting>,
+}
+
+impl Shader {
+    pub fn lifting(&self, variant: Variant) -> &Lifting {
+        let cell = match variant {
+            Variant::S2 => &self.s2,
+            Variant::S3 => &self.s3,
+        };
+        cell.get_or_init(|| lift::lift(&self.program, variant))
+    }
+
+    /// Which bounding variants have been lifted so far (for stats).
+    pub fn lifted_variants(&self) -> Vec<Variant> {
+        [(Variant::S2, &self.s2), (Variant::S3, &self.s3)].into_iter().filter(|(_, c)| c.get().is_some()).map(|(v, _)| v).collect()
+    }
+
+    pub fn param_index(&self, name: &str) -> Option<usize> {
+        self.program.params.iter().position(|p| p.name == name)
+    }
+
+    /// The parameter values of a default material instance.
+    pub fn default_params(&self) -> Vec<[f32; 3]> {
+        self.program.params.iter().map(|p| p.default).collect()
+    }
+}
+
+/// Reads and compiles a shader file. Textures are found relative to the file.
+pub fn compile_file(path: &Path) -> Result<Shader, CompileError> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| CompileError::single(&file, "", Diagnostic::new(0..0, format!("cannot read shader file: {e}"))))?;
+    let text = match source::decode(&bytes) {
+        Ok(text) => text,
+        Err(d) => {
+            // Show the valid prefix, so the caret lands on the bad byte's line and column.
+            let valid = String::from_utf8_lossy(&bytes[..d.span.start]).into_owned();
+            return Err(CompileError::single(&file, &valid, d));
+        }
+    };
+    compile_source(&file, text, path.parent())
+}
+
+/// Parses only (for `--emit ast`).
+pub fn parse_source(file: &str, text: &str) -> Result<ast::File, CompileError> {
+    let text_owned = text.to_string();
+    let (ast, diagnostics) = with_big_stack(move || parser::parse(&text_owned));
+    if diagnostics.is_empty() { Ok(ast) } else { Err(CompileError { file: file.to_string(), source: text.to_string(), diagnostics }) }
+}
+
+/// Compiles shader source; `base_dir` is where texture names are resolved.
+pub fn compile_source(file: &str, text: &str, base_dir: Option<&Path>) -> Result<Shader, CompileError> {
+    let err = |diagnostics| CompileError { file: file.to_string(), source: text.to_string(), diagnostics };
+    let owned = text.to_string();
+    let (program, diagnostics) = with_big_stack(move || {
+        let (ast, mut diagnostics) = parser::parse(&owned);
+        if !diagnostics.is_empty() {
+            return (None, diagnostics);
+        }
+        let (program, lower_diagnostics) = ir::lower::lower(&ast);
+        diagnostics.extend(lower_diagnostics);
+        // Dropping a deep tree recurses too: do it here, on the big stack.
+        drop(ast);
+        (program, diagnostics)
+    });
+    if !diagnostics.is_empty() {
+        return Err(err(diagnostics));
+    }
+    let Some(program) = program else {
+        return Err(err(vec![Diagnostic::new(0..0, "internal error: lowering produced no program and no diagnostic")]));
+    };
+    if let Err(e) = ir::verify::verify(&program) {
+        return Err(err(vec![Diagnostic::new(0..0, format!("internal compiler error: {e}"))]));
+    }
+    let mut textures = Vec::with_capacity(program.textures.len());
+    let mut texture_errors = Vec::new();
+    for r in &program.textures {
+        let path: PathBuf = base_dir.map_or_else(|| PathBuf::from(&r.name), |d| d.join(&r.name));
+        match Texture::load(&path) {
+            Ok(t) => textures.push(t),
+            Err(e) => texture_errors.push(Diagnostic::new(r.span.clone(), format!("cannot load texture: {e}")).with_label("this texture")),
+        }
+    }
+    if !texture_errors.is_empty() {
+        return Err(err(texture_errors));
+    }
+    Ok(Shader { file: file.to_string(), program, textures, s2: OnceLock::new(), s3: OnceLock::new() })
+}

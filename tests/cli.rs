@@ -1,0 +1,141 @@
+//! The `check` and `eval` command-line contract that other tools rely on.
+
+mod common;
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn shadecut(args: &[&str], stdin: &str) -> (i32, String, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shadecut"))
+        .args(args)
+        .current_dir(common::root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the shadecut binary runs");
+    if let Some(mut input) = child.stdin.take() {
+        input.write_all(stdin.as_bytes()).expect("stdin accepts input");
+    }
+    let out = child.wait_with_output().expect("shadecut finishes");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn check_accepts_a_library_shader() {
+    let (code, out, err) = shadecut(&["check", "shaders/diffuse.sl"], "");
+    assert_eq!(code, 0, "{err}");
+    assert!(out.is_empty());
+}
+
+#[test]
+fn check_rejects_a_bad_shader_with_location() {
+    let dir = std::env::temp_dir().join(format!("shadecut-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.sl");
+    std::fs::write(&path, "color f()\n{\n    return color(x);\n}\n").unwrap();
+    let (code, _, err) = shadecut(&["check", path.to_str().unwrap()], "");
+    assert_eq!(code, 1);
+    assert!(err.contains("bad.sl:3:18: error: unknown name `x`"), "{err}");
+    assert!(err.contains("return color(x);"), "the source line is shown: {err}");
+}
+
+#[test]
+fn check_reports_non_utf8_with_location() {
+    let dir = std::env::temp_dir().join(format!("shadecut-utf8-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("latin1.sl");
+    std::fs::write(&path, b"color f()\n{\n    // caf\xe9\n    return color(1);\n}\n").unwrap();
+    let (code, _, err) = shadecut(&["check", path.to_str().unwrap()], "");
+    assert_eq!(code, 1);
+    assert!(err.contains("latin1.sl:3:12: error: invalid UTF-8 byte 0xe9"), "{err}");
+}
+
+#[test]
+fn emit_prints_each_stage() {
+    for (emit, marker) in [("ast", "functions"), ("ssa", "[s1]"), ("s2", "interval"), ("s3", "box")] {
+        let (code, out, err) = shadecut(&["check", "shaders/phong.sl", "--emit", emit], "");
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains(marker), "--emit {emit} lacks {marker}:\n{out}");
+    }
+}
+
+#[test]
+fn eval_point_uses_defaults_and_set() {
+    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", "Kd=0.2,0.5,0.7"], "{\"variant\": \"point\"}\n{}\n");
+    assert_eq!(code, 0, "{err}");
+    // Defaults: N = L = +z, so the value is Kd / PI, computed in binary32.
+    let expected = [0.2f32, 0.5, 0.7].map(|k| k * 1.0 / std::f32::consts::PI);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 2);
+    for line in lines {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let got: Vec<f32> = v["value"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect();
+        assert_eq!(got, expected, "{line}");
+    }
+}
+
+#[test]
+fn eval_bounds_contain_the_point_value() {
+    let input = "{\"variant\": \"s2\", \"L\": [[-0.1, 0.1], [-0.1, 0.1], [0.9, 1.0]]}\n{\"variant\": \"point\", \"L\": [0.05, -0.05, 0.95]}\n";
+    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl"], input);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<serde_json::Value> = out.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let lo: Vec<f64> = lines[0]["lo"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let hi: Vec<f64> = lines[0]["hi"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let v: Vec<f64> = lines[1]["value"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    for c in 0..3 {
+        assert!(lo[c] <= v[c] && v[c] <= hi[c], "{lo:?} {v:?} {hi:?}");
+        assert!(lo[c] < hi[c]);
+    }
+}
+
+#[test]
+fn eval_reads_and_writes_non_finite_numbers_as_strings() {
+    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", "Kd=inf"], "{\"L\": [0, 0, 1]}\n{\"L\": [0, 0, \"-inf\"]}\n");
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], "{\"value\": [\"inf\", \"inf\", \"inf\"]}");
+    // dot(N, L) = -inf, so max(dot, 0) = 0 and inf * 0 is NaN.
+    assert_eq!(lines[1], "{\"value\": [\"nan\", \"nan\", \"nan\"]}");
+}
+
+#[test]
+fn eval_numbers_are_shortest_round_trip_text() {
+    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", "Kd=0.1,3.14159265,1e-30"], "{\"variant\": \"point\", \"N\": [0, 0, 1], \"L\": [0, 0, 1]}\n");
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    for x in v["value"].as_array().unwrap() {
+        let text = x.to_string();
+        let f: f32 = text.parse().unwrap();
+        // Shortest: dropping the last significant digit must change the value.
+        assert_eq!(text, format!("{f:?}").trim_end_matches(".0"), "{text}");
+    }
+}
+
+#[test]
+fn eval_reports_malformed_lines_by_number_and_goes_on() {
+    let input = "{\"L\": [0, 0, 1]}\n{\"L\": [0, 0]}\nnot json\n{\"Q\": 1}\n{\"variant\": \"s2\", \"P\": [[0, 1], [0, 1], [0, 1]]}\n{\"L\": [0, 0, 1]}\n";
+    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl"], input);
+    assert_eq!(code, 1);
+    for line in 2..=5 {
+        assert!(err.contains(&format!("stdin:{line}: error:")), "line {line} not reported: {err}");
+    }
+    assert!(!err.contains("stdin:1:") && !err.contains("stdin:6:"), "{err}");
+    assert_eq!(out.lines().count(), 6, "one output line per input line: {out}");
+    assert!(out.lines().last().unwrap().starts_with("{\"value\""));
+}
+
+#[test]
+fn eval_rejects_unknown_parameters() {
+    let (code, _, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", "Ks=1"], "");
+    assert_ne!(code, 0);
+    assert!(err.contains("no parameter `Ks`") && err.contains("Kd"), "{err}");
+}
+
+#[test]
+fn eval_with_jit_is_a_clear_error_until_the_jit_lands() {
+    let (code, _, err) = shadecut(&["eval", "shaders/diffuse.sl", "--engine", "jit"], "");
+    assert_ne!(code, 0);
+    assert!(err.contains("JIT"), "{err}");
+}

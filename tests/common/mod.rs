@@ -1,0 +1,35 @@
+//! Shared by the test harnesses: golden files with `BLESS=1`.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Every `*.sl` in `dir`, sorted.
+pub fn shader_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "sl"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// Compares `actual` with the committed `expected` file, or rewrites it when `BLESS=1`.
+/// Returns a description of the mismatch, so a harness can report every file at once.
+pub fn golden(expected: &Path, actual: &str) -> Result<(), String> {
+    if std::env::var("BLESS").is_ok_and(|v| v == "1") {
+        std::fs::write(expected, actual).map_err(|e| format!("cannot write {}: {e}", expected.display()))?;
+        return Ok(());
+    }
+    let want = std::fs::read_to_string(expected).map_err(|e| format!("{}: missing expected file ({e}); run with BLESS=1", expected.display()))?;
+    if want == actual { Ok(()) } else { Err(format!("{} differs:\n--- expected\n{want}\n--- actual\n{actual}", expected.display())) }
+}
+
+pub fn check_all(results: Vec<Result<(), String>>) {
+    let failures: Vec<String> = results.into_iter().filter_map(Result::err).collect();
+    assert!(failures.is_empty(), "{} golden mismatch(es):\n{}", failures.len(), failures.join("\n"));
+}

@@ -1,0 +1,5 @@
+color f()
+{
+    N = normalize(N + L);
+    return color(dot(N, L));
+}

@@ -1,0 +1,4 @@
+color f()
+{
+    return f() * 0.5;
+}

@@ -1,0 +1,4 @@
+color f()
+{
+    return texture("no/such/texture.png", S, T);
+}

@@ -1,0 +1,4 @@
+color f(float k = L.x)
+{
+    return color(k);
+}

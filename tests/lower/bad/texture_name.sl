@@ -1,0 +1,4 @@
+color f(float s = 0)
+{
+    return texture(s, S, T);
+}

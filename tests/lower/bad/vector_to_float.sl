@@ -1,0 +1,5 @@
+color f()
+{
+    float x = N;
+    return color(x);
+}

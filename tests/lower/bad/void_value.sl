@@ -1,0 +1,5 @@
+void nothing(float x) { return; }
+color f()
+{
+    return color(nothing(1));
+}

@@ -1,0 +1,4 @@
+color f()
+{
+    return color(pow(dot(N, L)));
+}
