@@ -1,0 +1,1 @@
+pub struct Texture; pub struct TextureError;
