@@ -1,1 +1,484 @@
-pub struct Texture; pub struct TextureError;
+//! Textures: linear-RGB f32 texels with min/max mip pyramids for interval lookups.
+//!
+//! # Point lookup
+//! `sample(s, t)` is bilinear and repeats in both directions. `s = 0` is the left edge and
+//! `t = 0` the **top** row (OSL convention); texel `(i, j)` (column i, row j from the top) is
+//! centred at `((i + 0.5)/w, (j + 0.5)/h)`. With `x = s·w - 0.5`, `y = t·h - 0.5` (f64), the
+//! four texels are columns `floor(x)`, `floor(x) + 1` and rows `floor(y)`, `floor(y) + 1`
+//! (mod w, h), blended with weights from the fractional parts, in f64, then clamped to the
+//! min/max of those four texels (which only removes f64 rounding noise) and rounded once. A
+//! NaN or infinite coordinate is treated as 0.
+//!
+//! # Interval lookup
+//! `bound(S, T)`: `x(s)` is monotone in `s`, so over `S` the columns used lie in
+//! `floor(x(S.lo)) ..= floor(x(S.hi)) + 1` (the same f64 expressions as the point lookup),
+//! and likewise for rows. That integer range is wrapped into at most two pieces per axis
+//! (all columns if it spans the width), and each rectangle is answered from the min/max
+//! pyramid at the finest level where it covers at most 16 nodes (a superset of the texels,
+//! so sound). The point value is inside the min/max of its four texels, hence inside the
+//! bound. Non-finite or possibly-NaN coordinates give the whole-texture min/max.
+//!
+//! Texels are sanitized when a texture is built: NaN becomes 0 and ±inf becomes ±`f32::MAX`,
+//! so lookups never produce NaN.
+
+use crate::interval::Interval;
+use std::fmt;
+use std::io::Cursor;
+use std::path::{Path, PathBuf};
+
+/// Largest accepted texture: 16384 × 16384 texels.
+pub const MAX_TEXELS: u64 = 16384 * 16384;
+
+/// What went wrong when loading a texture.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TextureErrorKind {
+    /// The file does not exist.
+    Missing,
+    /// The file exists but could not be read.
+    Unreadable(String),
+    /// Neither PNG nor OpenEXR.
+    NotAnImage,
+    /// A PNG or EXR file that fails to decode.
+    Corrupt(String),
+    /// Width or height is 0.
+    ZeroSize,
+    /// More than 16384² texels.
+    TooBig { width: u64, height: u64 },
+    /// Texel data inconsistent with the size (for [`Texture::from_rgb`]).
+    BadData(String),
+}
+
+/// A texture loading error, naming the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureError {
+    pub path: PathBuf,
+    pub kind: TextureErrorKind,
+}
+
+impl fmt::Display for TextureError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let p = self.path.display();
+        match &self.kind {
+            TextureErrorKind::Missing => write!(f, "{p}: no such file"),
+            TextureErrorKind::Unreadable(e) => write!(f, "{p}: cannot read the file: {e}"),
+            TextureErrorKind::NotAnImage => write!(f, "{p}: not an image (expected a PNG or OpenEXR file)"),
+            TextureErrorKind::Corrupt(e) => write!(f, "{p}: corrupt image: {e}"),
+            TextureErrorKind::ZeroSize => write!(f, "{p}: the image has zero width or height"),
+            TextureErrorKind::TooBig { width, height } => {
+                write!(f, "{p}: the image is too big ({width} x {height}; at most 16384 x 16384 texels)")
+            }
+            TextureErrorKind::BadData(e) => write!(f, "{p}: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for TextureError {}
+
+struct Level {
+    w: usize,
+    h: usize,
+    min: Vec<[f32; 3]>,
+    max: Vec<[f32; 3]>,
+}
+
+/// A texture: `width × height` linear RGB texels (row 0 at the top) and min/max pyramids.
+pub struct Texture {
+    width: usize,
+    height: usize,
+    texels: Vec<[f32; 3]>,
+    /// Level 1 upwards (level 0 is the texels themselves); the last level is 1 × 1.
+    levels: Vec<Level>,
+}
+
+impl fmt::Debug for Texture {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "Texture({} x {})", self.width, self.height)
+    }
+}
+
+#[inline]
+fn sanitize(v: f32) -> f32 {
+    if v.is_nan() {
+        0.0
+    } else if v.is_infinite() {
+        if v > 0.0 { f32::MAX } else { -f32::MAX }
+    } else {
+        v
+    }
+}
+
+#[inline]
+fn cmin(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0].min(b[0]), a[1].min(b[1]), a[2].min(b[2])]
+}
+
+#[inline]
+fn cmax(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])]
+}
+
+/// Integer `k mod n` for an integer-valued f64 `k` (any magnitude), `n >= 1`.
+#[inline]
+fn wrap(k: f64, n: usize) -> usize {
+    let r = k.rem_euclid(n as f64);
+    if r >= 0.0 && r < n as f64 { r as usize } else { 0 }
+}
+
+/// The f64 continuous texel coordinate used by the lookup (non-finite treated as 0).
+#[inline]
+fn coord(s: f32, n: usize) -> f64 {
+    let s = if s.is_finite() { s as f64 } else { 0.0 };
+    s * n as f64 - 0.5
+}
+
+impl Texture {
+    /// Build from texels (row-major, row 0 at the top). Errors if the size is zero, too
+    /// big, or does not match the data length.
+    pub fn from_rgb(width: usize, height: usize, texels: Vec<[f32; 3]>) -> Result<Texture, TextureError> {
+        Self::build(Path::new("<memory>"), width, height, texels)
+    }
+
+    fn build(path: &Path, width: usize, height: usize, mut texels: Vec<[f32; 3]>) -> Result<Texture, TextureError> {
+        let err = |kind| Err(TextureError { path: path.to_path_buf(), kind });
+        if width == 0 || height == 0 {
+            return err(TextureErrorKind::ZeroSize);
+        }
+        if (width as u64).saturating_mul(height as u64) > MAX_TEXELS {
+            return err(TextureErrorKind::TooBig { width: width as u64, height: height as u64 });
+        }
+        if texels.len() != width * height {
+            return err(TextureErrorKind::BadData(format!(
+                "{} texels given for a {width} x {height} texture",
+                texels.len()
+            )));
+        }
+        for t in &mut texels {
+            *t = [sanitize(t[0]), sanitize(t[1]), sanitize(t[2])];
+        }
+        let mut levels: Vec<Level> = Vec::new();
+        let (mut pw, mut ph) = (width, height);
+        while pw > 1 || ph > 1 {
+            let (w, h) = (pw.div_ceil(2), ph.div_ceil(2));
+            let mut min = Vec::with_capacity(w * h);
+            let mut max = Vec::with_capacity(w * h);
+            for j in 0..h {
+                for i in 0..w {
+                    let mut lo = [f32::INFINITY; 3];
+                    let mut hi = [f32::NEG_INFINITY; 3];
+                    for (ci, cj) in [(2 * i, 2 * j), (2 * i + 1, 2 * j), (2 * i, 2 * j + 1), (2 * i + 1, 2 * j + 1)] {
+                        if ci < pw && cj < ph {
+                            let idx = cj * pw + ci;
+                            let (a, b) = match levels.last() {
+                                None => (texels[idx], texels[idx]),
+                                Some(l) => (l.min[idx], l.max[idx]),
+                            };
+                            lo = cmin(lo, a);
+                            hi = cmax(hi, b);
+                        }
+                    }
+                    min.push(lo);
+                    max.push(hi);
+                }
+            }
+            levels.push(Level { w, h, min, max });
+            pw = w;
+            ph = h;
+        }
+        Ok(Texture { width, height, texels, levels })
+    }
+
+    /// Width in texels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in texels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Texel at column `i`, row `j` (row 0 at the top), wrapped.
+    pub fn texel(&self, i: usize, j: usize) -> [f32; 3] {
+        self.texels[(j % self.height) * self.width + (i % self.width)]
+    }
+
+    /// Componentwise minimum and maximum over all texels.
+    pub fn whole_min_max(&self) -> ([f32; 3], [f32; 3]) {
+        match self.levels.last() {
+            Some(l) => (l.min[0], l.max[0]),
+            None => (self.texels[0], self.texels[0]),
+        }
+    }
+
+    /// Bilinear, repeating lookup (see the module docs).
+    pub fn sample(&self, s: f32, t: f32) -> [f32; 3] {
+        let (w, h) = (self.width, self.height);
+        let x = coord(s, w);
+        let y = coord(t, h);
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (i0, i1) = (wrap(x0, w), wrap(x0 + 1.0, w));
+        let (j0, j1) = (wrap(y0, h), wrap(y0 + 1.0, h));
+        let a = self.texels[j0 * w + i0];
+        let b = self.texels[j0 * w + i1];
+        let c = self.texels[j1 * w + i0];
+        let d = self.texels[j1 * w + i1];
+        let mut out = [0.0f32; 3];
+        for k in 0..3 {
+            let (a, b, c, d) = (a[k] as f64, b[k] as f64, c[k] as f64, d[k] as f64);
+            let top = (1.0 - fx) * a + fx * b;
+            let bot = (1.0 - fx) * c + fx * d;
+            let v = (1.0 - fy) * top + fy * bot;
+            let lo = a.min(b).min(c).min(d);
+            let hi = a.max(b).max(c).max(d);
+            // NaN cannot occur (finite texels, finite weights); max/min would drop it anyway.
+            out[k] = v.max(lo).min(hi) as f32;
+        }
+        out
+    }
+
+    /// Texel index pieces (inclusive ranges) touched over a coordinate interval on an axis
+    /// of `n` texels; `None` means every texel.
+    fn pieces(c: Interval, n: usize) -> Option<[(usize, usize); 2]> {
+        if c.nan || !c.is_finite() {
+            return None;
+        }
+        let a = coord(c.lo, n).floor();
+        let b = coord(c.hi, n).floor() + 1.0;
+        let count = b - a + 1.0;
+        if !(count < n as f64) {
+            return None;
+        }
+        let count = count as usize;
+        let start = wrap(a, n);
+        if start + count <= n {
+            Some([(start, start + count - 1), (start, start + count - 1)])
+        } else {
+            Some([(start, n - 1), (0, start + count - 1 - n)])
+        }
+    }
+
+    /// Min/max over texel columns `x0..=x1`, rows `y0..=y1` (a superset is allowed).
+    fn rect(&self, x0: usize, x1: usize, y0: usize, y1: usize) -> ([f32; 3], [f32; 3]) {
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        // level 0: the texels, if few enough
+        if (x1 - x0 + 1) * (y1 - y0 + 1) <= 16 {
+            for j in y0..=y1 {
+                for i in x0..=x1 {
+                    let t = self.texels[j * self.width + i];
+                    lo = cmin(lo, t);
+                    hi = cmax(hi, t);
+                }
+            }
+            return (lo, hi);
+        }
+        for (li, level) in self.levels.iter().enumerate() {
+            let sh = li + 1;
+            let (a0, a1, b0, b1) = (x0 >> sh, x1 >> sh, y0 >> sh, y1 >> sh);
+            let last = li + 1 == self.levels.len();
+            if (a1 - a0 + 1) * (b1 - b0 + 1) <= 16 || last {
+                for j in b0..=b1.min(level.h - 1) {
+                    for i in a0..=a1.min(level.w - 1) {
+                        lo = cmin(lo, level.min[j * level.w + i]);
+                        hi = cmax(hi, level.max[j * level.w + i]);
+                    }
+                }
+                return (lo, hi);
+            }
+        }
+        self.whole_min_max()
+    }
+
+    /// Bound of `sample(s, t)` over the box `s × t` (see the module docs). Never NaN.
+    pub fn bound(&self, s: Interval, t: Interval) -> [Interval; 3] {
+        let (lo, hi) = match (Self::pieces(s, self.width), Self::pieces(t, self.height)) {
+            (Some(px), Some(py)) => {
+                let mut lo = [f32::INFINITY; 3];
+                let mut hi = [f32::NEG_INFINITY; 3];
+                let xs: &[(usize, usize)] = if px[0] == px[1] { &px[..1] } else { &px[..] };
+                let ys: &[(usize, usize)] = if py[0] == py[1] { &py[..1] } else { &py[..] };
+                for &(x0, x1) in xs {
+                    for &(y0, y1) in ys {
+                        let (l, h) = self.rect(x0, x1, y0, y1);
+                        lo = cmin(lo, l);
+                        hi = cmax(hi, h);
+                    }
+                }
+                (lo, hi)
+            }
+            (px, py) => {
+                // one axis covers everything: whole rows or columns
+                let full_x = [(0, self.width - 1), (0, self.width - 1)];
+                let full_y = [(0, self.height - 1), (0, self.height - 1)];
+                let px = px.unwrap_or(full_x);
+                let py = py.unwrap_or(full_y);
+                let mut lo = [f32::INFINITY; 3];
+                let mut hi = [f32::NEG_INFINITY; 3];
+                for &(x0, x1) in &px {
+                    for &(y0, y1) in &py {
+                        let (l, h) = self.rect(x0, x1, y0, y1);
+                        lo = cmin(lo, l);
+                        hi = cmax(hi, h);
+                    }
+                }
+                (lo, hi)
+            }
+        };
+        let mk = |k: usize| {
+            if lo[k] <= hi[k] { Interval { lo: lo[k], hi: hi[k], nan: false } } else { Interval::ENTIRE }
+        };
+        [mk(0), mk(1), mk(2)]
+    }
+
+    /// Load a PNG (8/16-bit gray, gray+alpha, RGB, RGBA or palette; sRGB-decoded to linear,
+    /// alpha ignored) or OpenEXR file (R, G, B of the first layer, a missing channel is 0;
+    /// an image without R/G/B uses its Y channel, or else its first channel, as grey).
+    pub fn load(path: &Path) -> Result<Texture, TextureError> {
+        let err = |kind| TextureError { path: path.to_path_buf(), kind };
+        let bytes = std::fs::read(path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::NotFound {
+                err(TextureErrorKind::Missing)
+            } else {
+                err(TextureErrorKind::Unreadable(e.to_string()))
+            }
+        })?;
+        let decoded = if bytes.starts_with(&[0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a]) {
+            guarded(|| decode_png(&bytes))
+        } else if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+            guarded(|| decode_exr(&bytes))
+        } else {
+            return Err(err(TextureErrorKind::NotAnImage));
+        };
+        let (w, h, texels) = decoded.map_err(err)?;
+        Self::build(path, w, h, texels)
+    }
+}
+
+/// Run a decoder, turning a panic inside a third-party decoder into an error.
+fn guarded<F>(f: F) -> Result<(usize, usize, Vec<[f32; 3]>), TextureErrorKind>
+where
+    F: FnOnce() -> Result<(usize, usize, Vec<[f32; 3]>), TextureErrorKind>,
+{
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(_) => Err(TextureErrorKind::Corrupt("the decoder failed".into())),
+    }
+}
+
+fn check_size(w: u64, h: u64) -> Result<(), TextureErrorKind> {
+    if w == 0 || h == 0 {
+        Err(TextureErrorKind::ZeroSize)
+    } else if w.saturating_mul(h) > MAX_TEXELS {
+        Err(TextureErrorKind::TooBig { width: w, height: h })
+    } else {
+        Ok(())
+    }
+}
+
+/// The sRGB transfer function, decoded to linear.
+pub fn srgb_to_linear(c: f64) -> f64 {
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+}
+
+fn decode_png(bytes: &[u8]) -> Result<(usize, usize, Vec<[f32; 3]>), TextureErrorKind> {
+    let corrupt = |e: png::DecodingError| TextureErrorKind::Corrupt(e.to_string());
+    let mut dec = png::Decoder::new(Cursor::new(bytes));
+    dec.set_transformations(png::Transformations::EXPAND);
+    dec.set_limits(png::Limits { bytes: usize::MAX });
+    let mut reader = dec.read_info().map_err(corrupt)?;
+    let (w, h) = (reader.info().width as u64, reader.info().height as u64);
+    check_size(w, h)?;
+    let mut buf = vec![0u8; reader.output_buffer_size()];
+    let frame = reader.next_frame(&mut buf).map_err(corrupt)?;
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    check_size(w as u64, h as u64)?;
+    let channels = match frame.color_type {
+        png::ColorType::Grayscale => 1,
+        png::ColorType::GrayscaleAlpha => 2,
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        png::ColorType::Indexed => return Err(TextureErrorKind::Corrupt("palette not expanded".into())),
+    };
+    let sixteen = frame.bit_depth == png::BitDepth::Sixteen;
+    let bps = if sixteen { 2 } else { 1 };
+    let line = frame.line_size;
+    if line < w * channels * bps || buf.len() < line * h {
+        return Err(TextureErrorKind::Corrupt("short image data".into()));
+    }
+    let lut8: Vec<f32> = (0..256).map(|v| srgb_to_linear(v as f64 / 255.0) as f32).collect();
+    let sample = |row: &[u8], idx: usize| -> f32 {
+        if sixteen {
+            let v = u16::from_be_bytes([row[2 * idx], row[2 * idx + 1]]);
+            srgb_to_linear(v as f64 / 65535.0) as f32
+        } else {
+            lut8[row[idx] as usize]
+        }
+    };
+    let mut texels = Vec::with_capacity(w * h);
+    for y in 0..h {
+        let row = &buf[y * line..(y + 1) * line];
+        for x in 0..w {
+            let base = x * channels;
+            let t = if channels <= 2 {
+                let g = sample(row, base);
+                [g, g, g]
+            } else {
+                [sample(row, base), sample(row, base + 1), sample(row, base + 2)]
+            };
+            texels.push(t);
+        }
+    }
+    Ok((w, h, texels))
+}
+
+fn decode_exr(bytes: &[u8]) -> Result<(usize, usize, Vec<[f32; 3]>), TextureErrorKind> {
+    use exr::prelude::*;
+    let corrupt = |e: exr::error::Error| TextureErrorKind::Corrupt(e.to_string());
+    let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false).map_err(corrupt)?;
+    let first = meta.headers.first().ok_or_else(|| TextureErrorKind::Corrupt("no layers".into()))?;
+    check_size(first.layer_size.0 as u64, first.layer_size.1 as u64)?;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(Cursor::new(bytes))
+        .map_err(corrupt)?;
+    let layer = image.layer_data;
+    let (w, h) = (layer.size.0, layer.size.1);
+    check_size(w as u64, h as u64)?;
+    let n = w * h;
+    let list = &layer.channel_data.list;
+    let find = |name: &str| {
+        list.iter().position(|c| {
+            let s = c.name.to_string();
+            s == name || s.ends_with(&format!(".{name}"))
+        })
+    };
+    let get = |idx: Option<usize>| -> std::result::Result<Option<Vec<f32>>, TextureErrorKind> {
+        match idx {
+            None => Ok(None),
+            Some(i) => {
+                let v: Vec<f32> = list[i].sample_data.values_as_f32().collect();
+                if v.len() != n {
+                    Err(TextureErrorKind::Corrupt(format!("channel {} has {} samples, expected {n}", list[i].name, v.len())))
+                } else {
+                    Ok(Some(v))
+                }
+            }
+        }
+    };
+    let (r, g, b) = (find("R"), find("G"), find("B"));
+    let texels: Vec<[f32; 3]> = if r.is_some() || g.is_some() || b.is_some() {
+        let (r, g, b) = (get(r)?, get(g)?, get(b)?);
+        let at = |c: &Option<Vec<f32>>, i: usize| c.as_ref().map_or(0.0, |v| v[i]);
+        (0..n).map(|i| [at(&r, i), at(&g, i), at(&b, i)]).collect()
+    } else {
+        let y = find("Y").or(if list.is_empty() { None } else { Some(0) });
+        let y = get(y)?.ok_or_else(|| TextureErrorKind::Corrupt("no channels".into()))?;
+        y.into_iter().map(|v| [v, v, v]).collect()
+    };
+    Ok((w, h, texels))
+}
