@@ -443,7 +443,9 @@ pub fn modulo(a: Interval, b: Interval) -> Interval {
     if a.is_finite() && b.is_finite() && !b.has_zero() {
         let m = (a.lo as f64).abs().max((a.hi as f64).abs());
         let bm = (b.lo as f64).abs().max((b.hi as f64).abs());
-        if m + bm < 1e30 {
+        let bmin = (b.lo as f64).abs().min((b.hi as f64).abs());
+        // no overflow anywhere in the three f32 operations
+        if m + bm < 1e30 && m < bmin * 1e30 {
             let d = (m + bm) * 2f64.powi(-22) + 2f64.powi(-140);
             let tight = if b.lo > 0.0 {
                 Interval { lo: down_f64(-d), hi: up_f64(b.hi as f64 + d), nan: true }
