@@ -432,7 +432,8 @@ pub fn sqrt(x: Interval) -> Interval {
 /// `mod(a, b) = a - b * floor(a / b)` in f32. The composed interval form is always sound;
 /// for finite `a` and a finite `b` of one sign it is intersected with the rounding-aware
 /// range `[-δ, b.hi + δ]` (or `[b.lo - δ, δ]`), where `δ = 2^-22 (max|a| + max|b|) + 2^-140`
-/// bounds the three roundings (see the derivation in the crate's design notes below).
+/// bounds the three roundings. The intersection is only used when no f32 operation can
+/// overflow (`max|a| + max|b| < 1e30` and `max|a| < 1e30 · min|b|`).
 ///
 /// Derivation (b > 0): `q = fl(a/b)` is within `2^-24|a/b| + 2^-150` of `a/b`, and
 /// `f = floor(q) <= q < f + 1`, so `-2^-24|a| - 2^-150 b <= a - b f < b + 2^-24|a| + 2^-150 b`;
@@ -690,9 +691,7 @@ fn pow_int(x: Interval, n: f64) -> Interval {
     let pl = pow_int_endpoint(x.lo, n);
     let ph = pow_int_endpoint(x.hi, n);
     if n > 0.0 {
-        if odd {
-            ival(pl.0, ph.1, nan)
-        } else if x.lo >= 0.0 {
+        if odd || x.lo >= 0.0 {
             ival(pl.0, ph.1, nan)
         } else if x.hi <= 0.0 {
             ival(ph.0, pl.1, nan)

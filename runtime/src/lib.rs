@@ -50,6 +50,9 @@
 //!
 //! Nothing in this crate panics on any input (texture loading reports errors as values).
 
+// `!(a < b)` and `x.max(0).min(1)` are deliberate: they decide what NaN does.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::manual_clamp)]
+
 pub mod interval;
 pub mod ival;
 pub mod noise;

@@ -67,7 +67,7 @@ const EVAL_ERR: f64 = 1e-12;
 pub const VNOISE_OFFSETS: [[f64; 3]; 3] = [
     [0.0, 0.0, 0.0],
     [31.416_015_625, -47.853_515_625, 12.792_968_75],
-    [-23.718_75, 71.113_28125, -53.390_625],
+    [-23.718_75, 71.113_281_25, -53.390_625],
 ];
 
 #[inline]
@@ -75,7 +75,7 @@ fn lattice(x: f64) -> (usize, f64) {
     let f = x.floor();
     // rem_euclid is exact in f64; the result is an integer in [0, 256).
     let i = f.rem_euclid(256.0);
-    let i = if i >= 0.0 && i < 256.0 { i as usize } else { 0 };
+    let i = if (0.0..256.0).contains(&i) { i as usize } else { 0 };
     (i & 255, x - f)
 }
 

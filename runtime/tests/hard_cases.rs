@@ -1,3 +1,4 @@
+#![allow(clippy::approx_constant)]
 //! One named test per hard case of the bounding semantics.
 
 use shadecut_runtime::{Box3, Interval, Tri, ival, point};
@@ -239,6 +240,10 @@ fn zero_times_inf() {
     assert_eq!((r.lo, r.hi, r.nan), (INF, INF, true));
     let r = ival::mul(iv(-1.0, 0.0), iv(INF, INF));
     assert_eq!((r.lo, r.hi, r.nan), (NINF, NINF, true));
+    // [0,0] * entire: 0 * finite = 0 is possible, 0 * ±inf is NaN
+    let r = ival::mul(iv(0.0, 0.0), Interval::ENTIRE);
+    assert_eq!((r.lo, r.hi, r.nan), (0.0, 0.0, true));
+    holds(r, &[point::mul(0.0, 5.0), point::mul(-0.0, -3.0), point::mul(0.0, INF)]);
     // inf - inf
     let r = ival::sub(iv(INF, INF), iv(INF, INF));
     assert!(r.nan);
