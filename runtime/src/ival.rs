@@ -742,7 +742,8 @@ pub fn pow(x: Interval, y: Interval) -> Interval {
     }
     // Nonnegative part (bases +0 and -0 behave alike except for negative odd exponents).
     if x.hi >= 0.0 {
-        let xl = if x.lo < 0.0 { 0.0 } else { x.lo };
+        // +0 (not -0) at the corner: -0 only differs for negative odd exponents, below
+        let xl = if x.lo <= 0.0 { 0.0 } else { x.lo };
         mag_corners(&mut acc, xl, x.hi, y.lo, y.hi);
         if x.has_zero() && y.lo < 0.0 && has_odd_int(y.lo, y.hi.min(-1.0)) {
             acc.add(NINF, NINF); // pow(-0, negative odd) = -inf

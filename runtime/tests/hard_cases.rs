@@ -110,6 +110,10 @@ fn pow_crossing_zero_base() {
     let r = ival::pow(iv(0.0, 1.0), iv(-1.5, -0.5)); // holds y = -1: pow(-0, -1) = -inf
     assert_eq!(r.lo, NINF);
     assert_eq!(point::pow(-0.0, -1.0), NINF);
+    // a -0 lower end must not turn the +0 corner into -inf only
+    let r = ival::pow(iv(-0.0, 10.0), iv(-7.0, -1.0));
+    holds(r, &[point::pow(0.0, -7.0), point::pow(-0.0, -7.0), point::pow(-0.0, -6.9999995), point::pow(10.0, -1.0)]);
+    assert_eq!((r.lo, r.hi), (NINF, INF));
 }
 
 #[test]

@@ -11,7 +11,7 @@ use proptest::prelude::*;
 use shadecut_runtime::{Box3, Interval, ival, point};
 
 fn cfg() -> ProptestConfig {
-    ProptestConfig { cases: 2000, ..ProptestConfig::default() }
+    ProptestConfig { cases: 10000, ..ProptestConfig::default() }
 }
 
 fn check_libm1(iop: fn(Interval) -> Interval, pop: fn(f32) -> f32, f: fn(f64) -> f64, a: Interval, us: &[f64]) -> Result<Interval, TestCaseError> {
@@ -90,6 +90,20 @@ proptest! {
                 if !e.is_nan() && !(y.is_point() && py == py.trunc()) {
                     prop_assert!(f64_in(r, e), "pow {r:?} vs f64 {e:e} at ({px:e}, {py:e})");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn pow_sound_zero_edged_bases(a in any_f32(), kind in 0u8..4, y in prop_oneof![mixed_interval(), (-9i32..9).prop_map(|n| Interval::point(n as f32))], us in fracs()) {
+        let a = a.abs();
+        let x = match kind { 0 => Interval::new(-0.0, a), 1 => Interval::new(0.0, a), 2 => Interval::new(-a, -0.0), _ => Interval::new(-a, a) };
+        let r = ival::pow(x, y);
+        well_formed(r)?;
+        for px in pts(x, &us) {
+            for py in pts(y, &us) {
+                let v = point::pow(px, py);
+                prop_assert!(covers(r, v), "pow({x:?}, {y:?}) = {r:?} misses pow({px:e}, {py:e}) = {v:e}");
             }
         }
     }
