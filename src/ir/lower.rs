@@ -103,9 +103,7 @@ impl<'a> Lowerer<'a> {
         };
         let mut seen: HashMap<&str, &Function> = HashMap::new();
         for f in &file.functions {
-            if let Some(first) = seen.get(f.name.node.as_str()) {
-                let (line, _) = (first.name.span.start, 0);
-                let _ = line;
+            if seen.contains_key(f.name.node.as_str()) {
                 lowerer.error(f.name.span.clone(), format!("function `{}` is defined twice", f.name.node));
                 continue;
             }
@@ -289,7 +287,7 @@ impl<'a> Lowerer<'a> {
     }
 
     /// A parameter default must fold to a constant.
-    fn constant_default(&mut self, e: &ast::Expr, ty: Ty) -> Option<[f32; 3]> {
+    fn constant_default(&mut self, e: &'a ast::Expr, ty: Ty) -> Option<[f32; 3]> {
         let mut out = None;
         self.dead(|this| {
             let Some(v) = this.value_of_type(e, ty) else { return };
@@ -302,7 +300,7 @@ impl<'a> Lowerer<'a> {
         out
     }
 
-    fn inline(&mut self, f: &'a Function, args: &[ast::Expr], call_span: &Span) -> Result<Option<Typed>, ()> {
+    fn inline(&mut self, f: &'a Function, args: &'a [ast::Expr], call_span: &Span) -> Result<Option<Typed>, ()> {
         if let Some(pos) = self.contexts.iter().position(|c| c.name == f.name.node) {
             let chain: Vec<&str> = self.contexts[pos..].iter().map(|c| c.name).chain([f.name.node.as_str()]).collect();
             self.diagnostics.push(
@@ -390,7 +388,13 @@ impl<'a> Lowerer<'a> {
             match self.b.const_bool(flag) {
                 Some(false) => {}
                 Some(true) => {
-                    self.dead(|this| this.stmts(rest));
+                    // Checked as if reachable, so the dead tail is walked once, not nested.
+                    self.dead(|this| {
+                        let not_yet = this.constant(PointValue::Bool(false));
+                        let slot = this.context().returned;
+                        this.slots[slot] = not_yet;
+                        this.stmts(rest);
+                    });
                     return;
                 }
                 None => {
@@ -550,7 +554,7 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    fn assign(&mut self, target: &ast::LValue, op: AssignOp, value: &ast::Expr) {
+    fn assign(&mut self, target: &'a ast::LValue, op: AssignOp, value: &'a ast::Expr) {
         let name = &target.name.node;
         let Some(slot) = self.lookup(name) else {
             if Input::from_name(name).is_some() || name == "PI" {
@@ -807,7 +811,7 @@ impl<'a> Lowerer<'a> {
 
     // ---- calls -------------------------------------------------------------------------------
 
-    fn call(&mut self, callee: &ast::Spanned<String>, args: &'a [ast::Expr], span: &Span) -> Result<Option<Typed>, ()> {
+    fn call(&mut self, callee: &'a ast::Spanned<String>, args: &'a [ast::Expr], span: &Span) -> Result<Option<Typed>, ()> {
         let name = callee.node.as_str();
         if name == self.shader_name {
             self.error(callee.span.clone(), format!("`{name}` is the shader (the last function of the file) and cannot be called"));
