@@ -20,8 +20,15 @@ fn dump_file(f: &File) -> String {
             out.push('\n');
         }
         let params: Vec<String> = func.params.iter().map(dump_param).collect();
-        write!(out, "{:?} {}({}) {}", func.return_type.node, func.name.node, params.join(", "), dump_block(&func.body.node))
-            .unwrap();
+        write!(
+            out,
+            "{:?} {}({}) {}",
+            func.return_type.node,
+            func.name.node,
+            params.join(", "),
+            dump_block(&func.body.node)
+        )
+        .unwrap();
     }
     out
 }
@@ -75,11 +82,25 @@ fn dump_stmt(s: &Stmt) -> String {
         }
         StmtKind::Expr(e) => format!("(expr {})", dump_expr(e)),
         StmtKind::Block(b) => dump_block(b),
-        StmtKind::If { cond, then_branch, else_branch } => match else_branch {
-            Some(e) => format!("(if {} {} {})", dump_expr(cond), dump_stmt(then_branch), dump_stmt(e)),
+        StmtKind::If {
+            cond,
+            then_branch,
+            else_branch,
+        } => match else_branch {
+            Some(e) => format!(
+                "(if {} {} {})",
+                dump_expr(cond),
+                dump_stmt(then_branch),
+                dump_stmt(e)
+            ),
             None => format!("(if {} {})", dump_expr(cond), dump_stmt(then_branch)),
         },
-        StmtKind::For { init, cond, step, body } => format!(
+        StmtKind::For {
+            init,
+            cond,
+            step,
+            body,
+        } => format!(
             "(for {} {} {} {})",
             opt_stmt(init),
             cond.as_ref().map_or("_".into(), dump_expr),
@@ -100,28 +121,54 @@ fn dump_expr(e: &Expr) -> String {
         ExprKind::Name(n) => n.clone(),
         ExprKind::Call { callee, args } => {
             let args: Vec<String> = args.iter().map(dump_expr).collect();
-            if args.is_empty() { format!("({})", callee.node) } else { format!("({} {})", callee.node, args.join(" ")) }
+            if args.is_empty() {
+                format!("({})", callee.node)
+            } else {
+                format!("({} {})", callee.node, args.join(" "))
+            }
         }
         ExprKind::Component { base, index } => format!("(. {} {})", dump_expr(base), index.node),
         ExprKind::Unary { op, operand } => {
-            format!("({} {})", if *op == UnaryOp::Neg { "-" } else { "!" }, dump_expr(operand))
+            format!(
+                "({} {})",
+                if *op == UnaryOp::Neg { "-" } else { "!" },
+                dump_expr(operand)
+            )
         }
-        ExprKind::Binary { op, lhs, rhs } => format!("({} {} {})", op.symbol(), dump_expr(lhs), dump_expr(rhs)),
-        ExprKind::Ternary { cond, then_value, else_value } => {
-            format!("(? {} {} {})", dump_expr(cond), dump_expr(then_value), dump_expr(else_value))
+        ExprKind::Binary { op, lhs, rhs } => {
+            format!("({} {} {})", op.symbol(), dump_expr(lhs), dump_expr(rhs))
+        }
+        ExprKind::Ternary {
+            cond,
+            then_value,
+            else_value,
+        } => {
+            format!(
+                "(? {} {} {})",
+                dump_expr(cond),
+                dump_expr(then_value),
+                dump_expr(else_value)
+            )
         }
         ExprKind::Error => "<error>".into(),
     }
 }
 
 fn render_all(file: &str, src: &str, ds: &[Diagnostic]) -> String {
-    ds.iter().map(|d| diagnostic::render(file, src, d, false)).collect::<Vec<_>>().join("\n")
+    ds.iter()
+        .map(|d| diagnostic::render(file, src, d, false))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// Parses a whole file that must have no diagnostic and compares its dump.
 fn check_file(src: &str, expected: &str) {
     let (f, ds) = parse(src);
-    assert!(ds.is_empty(), "unexpected diagnostics:\n{}", render_all("t.sl", src, &ds));
+    assert!(
+        ds.is_empty(),
+        "unexpected diagnostics:\n{}",
+        render_all("t.sl", src, &ds)
+    );
     assert_eq!(dump_file(&f), expected, "source: {src}");
 }
 
@@ -129,8 +176,18 @@ fn check_file(src: &str, expected: &str) {
 fn check(stmts: &str, expected: &str) {
     let src = format!("void t() {{ {stmts} }}");
     let (f, ds) = parse(&src);
-    assert!(ds.is_empty(), "unexpected diagnostics:\n{}", render_all("t.sl", &src, &ds));
-    let body: Vec<String> = f.functions[0].body.node.stmts.iter().map(dump_stmt).collect();
+    assert!(
+        ds.is_empty(),
+        "unexpected diagnostics:\n{}",
+        render_all("t.sl", &src, &ds)
+    );
+    let body: Vec<String> = f.functions[0]
+        .body
+        .node
+        .stmts
+        .iter()
+        .map(dump_stmt)
+        .collect();
     assert_eq!(body.join(" "), expected, "source: {stmts}");
 }
 
@@ -142,7 +199,10 @@ fn check_expr(e: &str, expected: &str) {
 /// The diagnostics' headlines, one per line.
 fn errors(src: &str) -> String {
     let (_, ds) = parse(src);
-    ds.iter().map(|d| diagnostic::headline("t.sl", src, d)).collect::<Vec<_>>().join("\n")
+    ds.iter()
+        .map(|d| diagnostic::headline("t.sl", src, d))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -177,12 +237,18 @@ fn parameters_separated_by_commas_or_semicolons() {
         "color f(float Ks = .5, color Kd = color(1); float r = 0.1;) {}",
         "Color f(Float Ks=0.5, Color Kd=(color 1.0), Float r=0.1) {}",
     );
-    check_file("color f(float a; float b, float c) {}", "Color f(Float a, Float b, Float c) {}");
+    check_file(
+        "color f(float a; float b, float c) {}",
+        "Color f(Float a, Float b, Float c) {}",
+    );
 }
 
 #[test]
 fn output_parameter() {
-    check_file("void h(output color c; float k) { c = k; }", "Void h(output Color c, Float k) {(= c k)}");
+    check_file(
+        "void h(output color c; float k) { c = k; }",
+        "Void h(output Color c, Float k) {(= c k)}",
+    );
 }
 
 #[test]
@@ -202,19 +268,31 @@ fn declarations() {
     check("float a = 1;", "(decl Float a=1.0)");
     check("color c;", "(decl Color c)");
     check("float a = 1, b, c = a;", "(decl Float a=1.0 b c=a)");
-    check("vector v = vector(1, 2, 3);", "(decl Vector v=(vector 1.0 2.0 3.0))");
+    check(
+        "vector v = vector(1, 2, 3);",
+        "(decl Vector v=(vector 1.0 2.0 3.0))",
+    );
 }
 
 #[test]
 fn assignments() {
     check("x = 1;", "(= x 1.0)");
-    check("x += 1; x -= 2; x *= 3; x /= 4;", "(+= x 1.0) (-= x 2.0) (*= x 3.0) (/= x 4.0)");
+    check(
+        "x += 1; x -= 2; x *= 3; x /= 4;",
+        "(+= x 1.0) (-= x 2.0) (*= x 3.0) (/= x 4.0)",
+    );
 }
 
 #[test]
 fn component_assignment() {
-    check("v.x = 1; v.y = 2; v.z = 3;", "(= v.0 1.0) (= v.1 2.0) (= v.2 3.0)");
-    check("c.r += 1; c.g -= 2; c.b *= 3;", "(+= c.0 1.0) (-= c.1 2.0) (*= c.2 3.0)");
+    check(
+        "v.x = 1; v.y = 2; v.z = 3;",
+        "(= v.0 1.0) (= v.1 2.0) (= v.2 3.0)",
+    );
+    check(
+        "c.r += 1; c.g -= 2; c.b *= 3;",
+        "(+= c.0 1.0) (-= c.1 2.0) (*= c.2 3.0)",
+    );
 }
 
 #[test]
@@ -232,13 +310,22 @@ fn blocks() {
 #[test]
 fn if_and_else() {
     check("if (a) x = 1;", "(if a (= x 1.0))");
-    check("if (a < b) { x = 1; } else x = 2;", "(if (< a b) {(= x 1.0)} (= x 2.0))");
-    check("if (a) x = 1; else if (b) x = 2; else x = 3;", "(if a (= x 1.0) (if b (= x 2.0) (= x 3.0)))");
+    check(
+        "if (a < b) { x = 1; } else x = 2;",
+        "(if (< a b) {(= x 1.0)} (= x 2.0))",
+    );
+    check(
+        "if (a) x = 1; else if (b) x = 2; else x = 3;",
+        "(if a (= x 1.0) (if b (= x 2.0) (= x 3.0)))",
+    );
 }
 
 #[test]
 fn dangling_else_binds_to_nearest_if() {
-    check("if (a) if (b) x = 1; else x = 2;", "(if a (if b (= x 1.0) (= x 2.0)))");
+    check(
+        "if (a) if (b) x = 1; else x = 2;",
+        "(if a (if b (= x 1.0) (= x 2.0)))",
+    );
 }
 
 #[test]
@@ -247,7 +334,10 @@ fn for_loops() {
         "for (float i = 0; i < 4; i += 1) x += i;",
         "(for (decl Float i=0.0) (< i 4.0) (+= i 1.0) (+= x i))",
     );
-    check("for (i = 3; i >= 0; i -= 1) { }", "(for (= i 3.0) (>= i 0.0) (-= i 1.0) {})");
+    check(
+        "for (i = 3; i >= 0; i -= 1) { }",
+        "(for (= i 3.0) (>= i 0.0) (-= i 1.0) {})",
+    );
     check("for (;;) ;", "(for _ _ _ ;)");
     check("for (; i <= 2;) x = 1;", "(for _ (<= i 2.0) _ (= x 1.0))");
 }
@@ -281,7 +371,10 @@ fn number_literals() {
 
 #[test]
 fn string_literals() {
-    check("x = texture(\"wood.png\", S, T);", "(= x (texture \"wood.png\" S T))");
+    check(
+        "x = texture(\"wood.png\", S, T);",
+        "(= x (texture \"wood.png\" S T))",
+    );
     check_expr(r#""a\"b\\c""#, r#""a\"b\\c""#);
     check_expr(r#""tab\there\n""#, r#""tab\there\n""#);
     check_expr(r#""// not a comment /*""#, r#""// not a comment /*""#);
@@ -299,7 +392,10 @@ fn names_and_calls() {
 fn constructors() {
     check_expr("color(0.5)", "(color 0.5)");
     check_expr("color(1, 2, 3)", "(color 1.0 2.0 3.0)");
-    check_expr("vector(x) + point(1) + normal(N) + float(2)", "(+ (+ (+ (vector x) (point 1.0)) (normal N)) (float 2.0))");
+    check_expr(
+        "vector(x) + point(1) + normal(N) + float(2)",
+        "(+ (+ (+ (vector x) (point 1.0)) (normal N)) (float 2.0))",
+    );
 }
 
 #[test]
@@ -369,7 +465,10 @@ fn parentheses_override_precedence() {
 
 #[test]
 fn keywords_are_not_identifiers_but_prefixes_are() {
-    check("float iffy = 1; float format = 2; float returned = 3;", "(decl Float iffy=1.0) (decl Float format=2.0) (decl Float returned=3.0)");
+    check(
+        "float iffy = 1; float format = 2; float returned = 3;",
+        "(decl Float iffy=1.0) (decl Float format=2.0) (decl Float returned=3.0)",
+    );
     assert!(errors("void t() { float if = 1; }").contains("expected name, found keyword `if`"));
 }
 
@@ -394,7 +493,11 @@ fn span_texts(src: &str) -> Vec<String> {
                 expr(src, lhs, out);
                 expr(src, rhs, out);
             }
-            ExprKind::Ternary { cond, then_value, else_value } => {
+            ExprKind::Ternary {
+                cond,
+                then_value,
+                else_value,
+            } => {
                 expr(src, cond, out);
                 expr(src, then_value, out);
                 expr(src, else_value, out);
@@ -415,17 +518,29 @@ fn span_texts(src: &str) -> Vec<String> {
             StmtKind::Assign { target, value, .. } => {
                 out.push(format!("lvalue: {}", &src[target.span.clone()]));
                 out.push(format!("name: {}", &src[target.name.span.clone()]));
-                target.component.iter().for_each(|c| out.push(format!("index: {}", &src[c.span.clone()])));
+                target
+                    .component
+                    .iter()
+                    .for_each(|c| out.push(format!("index: {}", &src[c.span.clone()])));
                 expr(src, value, out);
             }
             StmtKind::Expr(e) => expr(src, e, out),
             StmtKind::Block(b) => b.stmts.iter().for_each(|s| stmt(src, s, out)),
-            StmtKind::If { cond, then_branch, else_branch } => {
+            StmtKind::If {
+                cond,
+                then_branch,
+                else_branch,
+            } => {
                 expr(src, cond, out);
                 stmt(src, then_branch, out);
                 else_branch.iter().for_each(|s| stmt(src, s, out));
             }
-            StmtKind::For { init, cond, step, body } => {
+            StmtKind::For {
+                init,
+                cond,
+                step,
+                body,
+            } => {
                 init.iter().for_each(|s| stmt(src, s, out));
                 cond.iter().for_each(|e| expr(src, e, out));
                 step.iter().for_each(|s| stmt(src, s, out));
@@ -451,7 +566,11 @@ fn span_texts(src: &str) -> Vec<String> {
             p.default.iter().for_each(|e| expr(src, e, &mut out));
         }
         out.push(format!("body: {}", &src[func.body.span.clone()]));
-        func.body.node.stmts.iter().for_each(|s| stmt(src, s, &mut out));
+        func.body
+            .node
+            .stmts
+            .iter()
+            .for_each(|s| stmt(src, s, &mut out));
     }
     out
 }
@@ -560,8 +679,16 @@ t.sl:5:44: error: expected `;`, found `}`",
     // The statements around an error are kept; the bad ones become Error nodes.
     assert_eq!(dump_block(&f.functions[1].body.node), "{<error> (= y 2.0)}");
     assert_eq!(dump_block(&f.functions[2].body.node), "{(return <error>)}");
-    assert_eq!(dump_block(&f.functions[3].body.node), "{<error> (= z <error>) <error>}");
-    assert_eq!(dump_file(&File { functions: vec![f.functions[4].clone()] }), "Color shader() {(return (color (good1 1.0)))}");
+    assert_eq!(
+        dump_block(&f.functions[3].body.node),
+        "{<error> (= z <error>) <error>}"
+    );
+    assert_eq!(
+        dump_file(&File {
+            functions: vec![f.functions[4].clone()]
+        }),
+        "Color shader() {(return (color (good1 1.0)))}"
+    );
 }
 
 #[test]
@@ -569,7 +696,10 @@ fn bad_condition_keeps_the_if_statement() {
     let src = "void t() { if (a $ b) { x = 1; } else y = 2; }";
     let (f, ds) = parse(src);
     assert_eq!(ds.len(), 1);
-    assert_eq!(dump_block(&f.functions[0].body.node), "{(if <error> {(= x 1.0)} (= y 2.0))}");
+    assert_eq!(
+        dump_block(&f.functions[0].body.node),
+        "{(if <error> {(= x 1.0)} (= y 2.0))}"
+    );
 }
 
 #[test]
@@ -577,7 +707,10 @@ fn bad_for_header_keeps_the_body() {
     let src = "void t() { for (i = 0, i < 3, i += 1) { x = $; } }";
     let (f, ds) = parse(src);
     assert_eq!(ds.len(), 2, "{}", render_all("t.sl", src, &ds));
-    assert_eq!(dump_block(&f.functions[0].body.node), "{(for _ <error> _ {<error>})}");
+    assert_eq!(
+        dump_block(&f.functions[0].body.node),
+        "{(for _ <error> _ {<error>})}"
+    );
 }
 
 #[test]
@@ -602,7 +735,12 @@ fn golden_diagnostics() {
         .filter(|p| p.extension().is_some_and(|e| e == "sl"))
         .collect();
     sources.sort();
-    assert!(sources.len() >= 15, "only {} bad shaders in {}", sources.len(), dir.display());
+    assert!(
+        sources.len() >= 15,
+        "only {} bad shaders in {}",
+        sources.len(),
+        dir.display()
+    );
     let mut failures = Vec::new();
     for path in &sources {
         let name = path.file_name().unwrap().to_str().unwrap();
@@ -630,7 +768,12 @@ fn golden_diagnostics() {
 
 /// Runs `f` on a thread with `stack` bytes of stack (cargo's test threads have 2 MiB).
 fn on_stack<T: Send + 'static>(stack: usize, f: impl FnOnce() -> T + Send + 'static) -> T {
-    std::thread::Builder::new().stack_size(stack).spawn(f).unwrap().join().unwrap()
+    std::thread::Builder::new()
+        .stack_size(stack)
+        .spawn(f)
+        .unwrap()
+        .join()
+        .unwrap()
 }
 
 fn nested_parens(n: usize) -> String {
@@ -639,14 +782,26 @@ fn nested_parens(n: usize) -> String {
 
 fn nested_ifs(n: usize, braces: bool) -> String {
     let (open, close) = if braces { ("{ ", " }") } else { ("", "") };
-    format!("void t() {{ {} x = 1; {} }}", format!("if (a) {open}").repeat(n), close.repeat(n))
+    format!(
+        "void t() {{ {} x = 1; {} }}",
+        format!("if (a) {open}").repeat(n),
+        close.repeat(n)
+    )
 }
 
 fn assert_too_deep(src: &str, at: &str) {
     let (f, ds) = parse(src);
-    assert_eq!(ds.len(), 1, "{}", render_all("t.sl", src, &ds[..ds.len().min(3)]));
+    assert_eq!(
+        ds.len(),
+        1,
+        "{}",
+        render_all("t.sl", src, &ds[..ds.len().min(3)])
+    );
     let head = diagnostic::headline("t.sl", src, &ds[0]);
-    assert_eq!(head, format!("t.sl:1:{at}: error: nesting too deep: more than {MAX_NESTING} levels"));
+    assert_eq!(
+        head,
+        format!("t.sl:1:{at}: error: nesting too deep: more than {MAX_NESTING} levels")
+    );
     assert!(f.functions.is_empty());
 }
 
@@ -681,7 +836,10 @@ fn too_deep_other_chains() {
             format!("void t() {{ x = {}1; }}", "a ? b : ".repeat(20000)),
             format!("void t() {{ x = 1{}; }}", " + 1".repeat(20000)),
             format!("void t() {{ x = v{}; }}", ".x".repeat(20000)),
-            format!("void t() {{ if (a) x = 1; {} }}", "else if (a) x = 1; ".repeat(20000)),
+            format!(
+                "void t() {{ if (a) x = 1; {} }}",
+                "else if (a) x = 1; ".repeat(20000)
+            ),
             format!("void t() {{ {} }}", "for (;;) ".repeat(20000) + ";"),
             format!("void t() {{ x = {}; }}", "f(".repeat(20000)),
             "{".repeat(20000),
@@ -689,7 +847,11 @@ fn too_deep_other_chains() {
         ] {
             let (_, ds) = parse(&src);
             assert_eq!(ds.len(), 1, "{}", &src[..40]);
-            assert!(ds[0].message.starts_with("nesting too deep"), "{}", ds[0].message);
+            assert!(
+                ds[0].message.starts_with("nesting too deep"),
+                "{}",
+                ds[0].message
+            );
         }
     });
 }
@@ -705,11 +867,22 @@ fn depth_limit_is_accepted_on_a_2mib_stack() {
             nested_ifs(n - 2, false),
             nested_ifs((n - 2) / 2, true),
             format!("void t() {{ x = {}1; }}", "-".repeat(n - 1)),
-            format!("void t() {{ x = {}1{}; }}", "(-".repeat((n - 1) / 2), ")".repeat((n - 1) / 2)),
+            format!(
+                "void t() {{ x = {}1{}; }}",
+                "(-".repeat((n - 1) / 2),
+                ")".repeat((n - 1) / 2)
+            ),
             format!("void t() {{ x = 1{}; }}", " ? 1 : 1".repeat(n - 1)),
             format!("void t() {{ x = 1{}; }}", " + 1".repeat(n - 1)),
-            format!("void t() {{ x = {}1{}; }}", "f(".repeat(n - 1), ")".repeat(n - 1)),
-            format!("void t() {{ if (a) x = 1; {} }}", "else if (a) x = 1; ".repeat(n - 3)),
+            format!(
+                "void t() {{ x = {}1{}; }}",
+                "f(".repeat(n - 1),
+                ")".repeat(n - 1)
+            ),
+            format!(
+                "void t() {{ if (a) x = 1; {} }}",
+                "else if (a) x = 1; ".repeat(n - 3)
+            ),
             format!("void t() {{ {}}}", "{".repeat(n - 1) + &"}".repeat(n - 1)),
         ];
         for src in cases {
@@ -723,6 +896,24 @@ fn depth_limit_is_accepted_on_a_2mib_stack() {
     });
 }
 
+/// The grammar is recursive; chumsky's `stacker` feature (on by default) moves deep recursion
+/// onto heap-allocated stack segments. Measured at depth 256 in a debug build (opt-level 0):
+/// at most ~130 KiB of thread stack with stacker, but up to ~11 MiB without it (~1 MiB at the
+/// test profile's opt-level 1). This test fails (the process aborts with a stack overflow) if
+/// stacker were ever turned off.
+#[test]
+fn depth_limit_needs_little_stack() {
+    on_stack(512 << 10, || {
+        let (_, ds) = parse(&nested_ifs(MAX_NESTING - 2, false));
+        assert!(ds.is_empty());
+        let (_, ds) = parse(&format!(
+            "void t() {{ {}}}",
+            "{".repeat(MAX_NESTING - 1) + &"}".repeat(MAX_NESTING - 1)
+        ));
+        assert!(ds.is_empty());
+    });
+}
+
 /// At the limit, errors deep inside (recovery runs at every level) are still fine.
 #[test]
 fn depth_limit_with_errors_on_a_2mib_stack() {
@@ -731,12 +922,20 @@ fn depth_limit_with_errors_on_a_2mib_stack() {
         for src in [
             format!("void t() {{ x = {}1 ${}; }}", "(".repeat(n), ")".repeat(n)),
             format!("void t() {{ x = {}1;", "(".repeat(n)),
-            format!("void t() {{ {} x = ; {} }}", "if (a) { ".repeat(n / 2), "}".repeat(n / 2)),
+            format!(
+                "void t() {{ {} x = ; {} }}",
+                "if (a) { ".repeat(n / 2),
+                "}".repeat(n / 2)
+            ),
             format!("void t() {{ {} x = 1", "if (a) { ".repeat(n / 2)),
         ] {
             let (_, ds) = parse(&src);
             assert!(!ds.is_empty());
-            assert!(ds.iter().all(|d| !d.message.starts_with("nesting")), "{}", ds[0].message);
+            assert!(
+                ds.iter().all(|d| !d.message.starts_with("nesting")),
+                "{}",
+                ds[0].message
+            );
         }
     });
 }
@@ -815,14 +1014,19 @@ fn arbitrary_characters_never_panic() {
     for src in samples {
         let (_, ds) = parse(src);
         for d in &ds {
-            assert!(src.is_char_boundary(d.span.start) && src.is_char_boundary(d.span.end), "{src:?}: {d:?}");
+            assert!(
+                src.is_char_boundary(d.span.start) && src.is_char_boundary(d.span.end),
+                "{src:?}: {d:?}"
+            );
             assert!(d.span.start <= d.span.end && d.span.end <= src.len());
             let _ = diagnostic::render("t.sl", src, d, false);
         }
     }
     // Every prefix and every single-character corruption of a real shader.
     let base = "color f(float a = .5; color c = color(1)) { if (a < 1 && !b) { c.r += -a * f(c, \"t\"); } else for (float i = 0; i < 2; i += 1) c = c ? a : b; return c; /* end */ }";
-    let junk = ['$', '(', ')', '{', '}', ';', '"', '/', '*', 'é', '.', '=', '?', ':', ' '];
+    let junk = [
+        '$', '(', ')', '{', '}', ';', '"', '/', '*', 'é', '.', '=', '?', ':', ' ',
+    ];
     for i in 0..=base.len() {
         if !base.is_char_boundary(i) {
             continue;
@@ -834,7 +1038,10 @@ fn arbitrary_characters_never_panic() {
             s.insert(i, j);
             let (_, ds) = parse(&s);
             for d in &ds {
-                assert!(s.is_char_boundary(d.span.start) && s.is_char_boundary(d.span.end), "{s:?}: {d:?}");
+                assert!(
+                    s.is_char_boundary(d.span.start) && s.is_char_boundary(d.span.end),
+                    "{s:?}: {d:?}"
+                );
                 let _ = diagnostic::render("t.sl", &s, d, false);
             }
         }
@@ -848,7 +1055,11 @@ fn arbitrary_characters_never_panic() {
 fn shader_corpus_parses_cleanly() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
     let mut paths: Vec<_> = std::fs::read_dir(&dir)
-        .map(|rd| rd.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "sl")).collect())
+        .map(|rd| {
+            rd.map(|e| e.unwrap().path())
+                .filter(|p| p.extension().is_some_and(|e| e == "sl"))
+                .collect()
+        })
         .unwrap_or_default();
     paths.sort();
     let mut failures = Vec::new();

@@ -31,9 +31,9 @@ use chumsky::error::{RichPattern, RichReason};
 use chumsky::pratt::{infix, left, postfix, prefix};
 use chumsky::prelude::*;
 
-use super::ast::*;
 use super::ast::Spanned;
-use super::diagnostic::Diagnostic;
+use super::ast::*;
+use super::diagnostic::{self, Diagnostic};
 
 /// Deepest nesting accepted (see the module doc for what counts as a level).
 pub const MAX_NESTING: usize = 256;
@@ -43,21 +43,59 @@ pub const MAX_NESTING: usize = 256;
 pub fn parse(source: &str) -> (File, Vec<Diagnostic>) {
     let scanned = scan(source);
     if let Some(d) = scanned.too_deep {
-        return (File { functions: Vec::new() }, vec![d]);
+        return (
+            File {
+                functions: Vec::new(),
+            },
+            vec![d],
+        );
     }
     let (file, errors) = grammar().parse(source).into_output_errors();
-    let mut file = file.unwrap_or(File { functions: Vec::new() });
-    let trim = Trim { trivia: &scanned.trivia };
+    let mut file = file.unwrap_or(File {
+        functions: Vec::new(),
+    });
+    let trim = Trim {
+        trivia: &scanned.trivia,
+    };
     trim.file(&mut file);
-    let mut diagnostics: Vec<Diagnostic> =
-        errors.into_iter().map(|e| to_diagnostic(source, &scanned, e)).collect();
+    let mut diagnostics: Vec<Diagnostic> = errors
+        .into_iter()
+        .map(|e| to_diagnostic(source, &scanned, e))
+        .collect();
+    // An unterminated comment swallows the rest of the file: what is missing at the end follows.
+    if scanned
+        .lexical
+        .iter()
+        .any(|d| d.message == "unterminated comment")
+    {
+        diagnostics.retain(|d| !d.message.ends_with("found end of file"));
+    }
+    // An unterminated string swallows the closing `)` or `;` of its statement: the error that
+    // follows up to the end of that statement is a consequence.
+    for d in scanned
+        .lexical
+        .iter()
+        .filter(|d| d.message == "unterminated string")
+    {
+        let i = scanned
+            .tokens
+            .partition_point(|(_, r)| r.start < d.span.end);
+        let end = scanned.tokens[i..]
+            .iter()
+            .find(|(k, r)| *k == Tok::Punct && matches!(&source[r.clone()], ";" | "}"))
+            .map_or(source.len(), |(_, r)| r.end);
+        diagnostics.retain(|p| !(d.span.start <= p.span.start && p.span.start < end));
+    }
+    diagnostics.extend(scanned.lexical);
     diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
     diagnostics.dedup_by(|a, b| a.span == b.span && a.message == b.message);
     (file, diagnostics)
 }
 
-pub const KEYWORDS: [&str; 12] =
-    ["if", "else", "for", "return", "float", "vector", "color", "point", "normal", "surface", "void", "output"];
+pub const KEYWORDS: [&str; 12] = [
+    "if", "else", "for", "return", "float", "vector", "color", "point", "normal", "surface",
+    "void", "output",
+];
 
 pub fn is_keyword(word: &str) -> bool {
     KEYWORDS.contains(&word)
@@ -86,16 +124,23 @@ const PUNCT1: &str = "(){};,.?:+-*/<>=!";
 fn next_token(src: &str, pos: usize) -> (Tok, usize) {
     let rest = &src[pos..];
     let bytes = rest.as_bytes();
-    let Some(c) = rest.chars().next() else { return (Tok::Trivia, src.len()) };
+    let Some(c) = rest.chars().next() else {
+        return (Tok::Trivia, src.len());
+    };
     if c.is_whitespace() {
-        let len = rest.find(|c: char| !c.is_whitespace()).unwrap_or(rest.len());
+        let len = rest
+            .find(|c: char| !c.is_whitespace())
+            .unwrap_or(rest.len());
         return (Tok::Trivia, pos + len);
     }
     if rest.starts_with("//") {
         return (Tok::Trivia, pos + rest.find('\n').unwrap_or(rest.len()));
     }
-    if rest.starts_with("/*") {
-        return (Tok::Trivia, pos + rest[2..].find("*/").map_or(rest.len(), |i| i + 4));
+    if let Some(body) = rest.strip_prefix("/*") {
+        return (
+            Tok::Trivia,
+            pos + body.find("*/").map_or(rest.len(), |i| i + 4),
+        );
     }
     if c == '"' {
         let mut chars = rest.char_indices().skip(1);
@@ -115,10 +160,17 @@ fn next_token(src: &str, pos: usize) -> (Tok, usize) {
         return (Tok::Str, src.len());
     }
     if c.is_ascii_alphabetic() || c == '_' {
-        let len = rest.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).unwrap_or(rest.len());
+        let len = rest
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .unwrap_or(rest.len());
         return (Tok::Ident, pos + len);
     }
-    let digits = |from: usize| from + bytes[from..].iter().take_while(|b| b.is_ascii_digit()).count();
+    let digits = |from: usize| {
+        from + bytes[from..]
+            .iter()
+            .take_while(|b| b.is_ascii_digit())
+            .count()
+    };
     if c.is_ascii_digit() || (c == '.' && bytes.get(1).is_some_and(u8::is_ascii_digit)) {
         let mut i = digits(0);
         if bytes.get(i) == Some(&b'.') {
@@ -142,6 +194,8 @@ fn next_token(src: &str, pos: usize) -> (Tok, usize) {
 }
 
 struct Scanned {
+    /// Unterminated comments and strings, unknown escapes.
+    lexical: Vec<Diagnostic>,
     /// Whitespace and comment ranges, sorted, adjacent ones merged.
     trivia: Vec<Range<usize>>,
     /// Every other token's `(start, end)` in order (used to describe what an error found).
@@ -160,9 +214,11 @@ struct Frame {
 fn scan(src: &str) -> Scanned {
     let mut trivia: Vec<Range<usize>> = Vec::new();
     let mut tokens = Vec::new();
+    let mut lexical = Vec::new();
     let mut pos = 0;
     while pos < src.len() {
         let (kind, end) = next_token(src, pos);
+        lexical_errors(src, kind, pos..end, &mut lexical);
         if kind == Tok::Trivia {
             match trivia.last_mut() {
                 Some(last) if last.end == pos => last.end = end,
@@ -174,7 +230,53 @@ fn scan(src: &str) -> Scanned {
         pos = end;
     }
     let too_deep = nesting_error(src, &tokens);
-    Scanned { trivia, tokens, too_deep }
+    Scanned {
+        lexical,
+        trivia,
+        tokens,
+        too_deep,
+    }
+}
+
+fn lexical_errors(src: &str, kind: Tok, range: Range<usize>, out: &mut Vec<Diagnostic>) {
+    let text = &src[range.clone()];
+    match kind {
+        Tok::Trivia if text.starts_with("/*") && (text.len() < 4 || !text.ends_with("*/")) => {
+            out.push(
+                Diagnostic::new(range.start..range.start + 2, "unterminated comment")
+                    .with_label("this `/*` has no matching `*/`"),
+            );
+        }
+        Tok::Str => {
+            let mut chars = text.char_indices().skip(1);
+            let mut closed = false;
+            while let Some((i, c)) = chars.next() {
+                match c {
+                    '"' => closed = true,
+                    '\\' => match chars.next() {
+                        Some((_, 'n' | 't' | '"' | '\\')) => {}
+                        Some((j, e)) => out.push(
+                            Diagnostic::new(
+                                range.start + i..range.start + j + e.len_utf8(),
+                                format!("unknown escape `\\{e}` in string"),
+                            )
+                            .with_label("unknown escape")
+                            .with_note("the escapes are `\\\"`, `\\\\`, `\\n` and `\\t`; write paths with `/`"),
+                        ),
+                        None => {}
+                    },
+                    _ => {}
+                }
+            }
+            if !closed {
+                out.push(
+                    Diagnostic::new(range, "unterminated string")
+                        .with_label("this string has no closing `\"` on its line"),
+                );
+            }
+        }
+        _ => {}
+    }
 }
 
 fn nesting_error(src: &str, tokens: &[(Tok, Range<usize>)]) -> Option<Diagnostic> {
@@ -228,13 +330,18 @@ fn nesting_error(src: &str, tokens: &[(Tok, Range<usize>)]) -> Option<Diagnostic
                 _ => format!("operator `{t}`"),
             };
             return Some(
-                Diagnostic::new(range.clone(), format!("nesting too deep: more than {MAX_NESTING} levels"))
-                    .with_label(format!("this {what} is nested more than {MAX_NESTING} levels deep"))
-                    .with_note(format!(
-                        "shadecut accepts at most {MAX_NESTING} levels of brackets, nested statements \
+                Diagnostic::new(
+                    range.clone(),
+                    format!("nesting too deep: more than {MAX_NESTING} levels"),
+                )
+                .with_label(format!(
+                    "this {what} is nested more than {MAX_NESTING} levels deep"
+                ))
+                .with_note(format!(
+                    "shadecut accepts at most {MAX_NESTING} levels of brackets, nested statements \
                          and operators in one expression; split the code with helper functions or \
                          temporary variables"
-                    )),
+                )),
             );
         }
     }
@@ -245,8 +352,8 @@ fn nesting_error(src: &str, tokens: &[(Tok, Range<usize>)]) -> Option<Diagnostic
 // Pass 2: the grammar.
 
 /// The payload of errors the grammar raises itself (bad component, unterminated string...).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Custom {
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Custom {
     message: String,
     label: String,
     notes: Vec<String>,
@@ -255,8 +362,17 @@ pub struct Custom {
 type PErr<'a> = Rich<'a, char, SimpleSpan, Custom>;
 type Ex<'a> = extra::Err<PErr<'a>>;
 
-fn custom<'a>(span: Range<usize>, message: &str, label: &str, note: Option<&str>) -> PErr<'a> {
-    let c = Custom { message: message.into(), label: label.into(), notes: note.into_iter().map(String::from).collect() };
+fn custom_error<'a>(
+    span: Range<usize>,
+    message: &str,
+    label: &str,
+    note: Option<&str>,
+) -> PErr<'a> {
+    let c = Custom {
+        message: message.into(),
+        label: label.into(),
+        notes: note.into_iter().map(String::from).collect(),
+    };
     Rich::custom(SimpleSpan::from(span), c)
 }
 
@@ -265,105 +381,150 @@ fn comment<'a>() -> impl Parser<'a, &'a str, (), Ex<'a>> + Clone {
     let block = just("/*")
         .then(any().and_is(just("*/").not()).repeated())
         .then(just("*/").or_not())
-        .validate(|(_, close), e, emitter| {
-            if close.is_none() {
-                let span: SimpleSpan = e.span();
-                let start = span.start;
-                emitter.emit(custom(
-                    start..start + 2,
+        .ignored();
+    line.or(block)
+}
+
+/// One token of kind `kind` whose text `accept` maps to an output, as a primitive: it never
+/// fails partway into a token, so an error is always reported at a token's start (where the
+/// labels apply), never inside `==` or `1e`. The token rules are [`next_token`]'s.
+fn token<'a, O: 'a>(
+    kind: Tok,
+    accept: impl Fn(&'a str) -> Option<O> + Clone + 'a,
+) -> impl Parser<'a, &'a str, (O, Span), Ex<'a>> + Clone {
+    custom(move |inp| {
+        let before = inp.cursor();
+        let rest: &'a str = inp.slice_from(&before..);
+        let start: SimpleSpan = inp.span_since(&before);
+        let start = start.start;
+        if !rest.is_empty() {
+            let (k, end) = next_token(rest, 0);
+            if k == kind
+                && let Some(out) = accept(&rest[..end])
+            {
+                for _ in rest[..end].chars() {
+                    inp.skip();
+                }
+                return Ok((out, start..start + end));
+            }
+        }
+        Err(Rich::custom(
+            SimpleSpan::from(start..start),
+            Custom::default(),
+        ))
+    })
+}
+
+/// Whitespace and comments (possibly none). An unterminated `/*` is reported at its start.
+fn ws<'a>() -> impl Parser<'a, &'a str, (), Ex<'a>> + Clone {
+    custom(|inp| {
+        let before = inp.cursor();
+        let rest: &'a str = inp.slice_from(&before..);
+        let start: SimpleSpan = inp.span_since(&before);
+        let start = start.start;
+        let mut pos = 0;
+        while pos < rest.len() {
+            let (kind, end) = next_token(rest, pos);
+            if kind != Tok::Trivia {
+                break;
+            }
+            let text = &rest[pos..end];
+            if text.starts_with("/*") && (text.len() < 4 || !text.ends_with("*/")) {
+                let at = start + pos;
+                inp.emit(custom_error(
+                    at..at + 2,
                     "unterminated comment",
                     "this `/*` has no matching `*/`",
                     None,
                 ));
             }
-        })
-        .ignored();
-    line.or(block)
+            pos = end;
+        }
+        for _ in rest[..pos].chars() {
+            inp.skip();
+        }
+        Ok(())
+    })
 }
 
-/// Whitespace and comments (possibly none).
-fn ws<'a>() -> impl Parser<'a, &'a str, (), Ex<'a>> + Clone {
-    any().filter(|c: &char| c.is_whitespace()).ignored().or(comment()).repeated()
-}
-
-/// Punctuation `s`, not followed by any char of `not_before`, then trailing whitespace.
-fn punct<'a>(s: &'static str, not_before: &'static str, label: &'static str) -> impl Parser<'a, &'a str, (), Ex<'a>> + Clone {
-    just(s).then_ignore(one_of(not_before).not()).ignored().labelled(label).then_ignore(ws())
-}
-
+/// Punctuation `s` (the whole token: `<` does not match the start of `<=`), then whitespace.
 fn sym<'a>(s: &'static str, label: &'static str) -> impl Parser<'a, &'a str, (), Ex<'a>> + Clone {
-    just(s).ignored().labelled(label).then_ignore(ws())
+    token(Tok::Punct, move |t| (t == s).then_some(()))
+        .ignored()
+        .labelled(label)
+        .then_ignore(ws())
 }
 
-fn kw<'a>(word: &'static str, label: &'static str) -> impl Parser<'a, &'a str, Span, Ex<'a>> + Clone {
-    text::ascii::keyword(word).to_span().map(SimpleSpan::into_range).labelled(label).then_ignore(ws())
+fn kw<'a>(
+    word: &'static str,
+    label: &'static str,
+) -> impl Parser<'a, &'a str, Span, Ex<'a>> + Clone {
+    token(Tok::Ident, move |t| (t == word).then_some(()))
+        .map(|(_, span)| span)
+        .labelled(label)
+        .then_ignore(ws())
 }
 
+/// A string literal's value. Its errors (unterminated, unknown escape) are the scanner's.
 fn string_lit<'a>() -> impl Parser<'a, &'a str, String, Ex<'a>> + Clone {
-    let escape = just('\\').ignore_then(
-        choice((just('"'), just('\\'), just('n').to('\n'), just('t').to('\t'))).or(none_of('\n').validate(
-            |c: char, e, emitter| {
-                let s: SimpleSpan = e.span();
-                emitter.emit(custom(
-                    s.start - 1..s.end,
-                    &format!("unknown escape `\\{c}` in string"),
-                    "unknown escape",
-                    Some("the escapes are `\\\"`, `\\\\`, `\\n` and `\\t`; write paths with `/`"),
-                ));
-                c
-            },
-        )),
-    );
+    let escape = just('\\')
+        .ignore_then(none_of('\n').or_not())
+        .map(|c| match c {
+            Some('n') => "\n".to_string(),
+            Some('t') => "\t".to_string(),
+            Some(c @ ('"' | '\\')) => c.to_string(),
+            Some(c) => format!("\\{c}"),
+            None => "\\".to_string(),
+        });
     just('"')
-        .ignore_then(choice((escape, none_of("\"\\\n"))).repeated().collect::<String>())
-        .then(just('"').or_not())
-        .validate(|(s, close), e, emitter| {
-            if close.is_none() {
-                let span: SimpleSpan = e.span();
-                emitter.emit(custom(
-                    span.into_range(),
-                    "unterminated string",
-                    "this string has no closing `\"` on its line",
-                    None,
-                ));
-            }
-            s
-        })
+        .ignore_then(
+            choice((escape, none_of("\"\\\n").map(String::from)))
+                .repeated()
+                .collect::<Vec<String>>()
+                .map(|v| v.concat()),
+        )
+        .then_ignore(just('"').or_not())
 }
 
 fn name_token<'a>() -> impl Parser<'a, &'a str, Spanned<String>, Ex<'a>> + Clone {
-    text::ascii::ident()
-        .filter(|s: &&str| !is_keyword(s))
-        .map_with(|s: &str, e| { let span: SimpleSpan = e.span(); Spanned::new(s.to_string(), span.into_range()) })
+    token(Tok::Ident, |t| (!is_keyword(t)).then(|| t.to_string()))
+        .map(|(name, span)| Spanned::new(name, span))
         .labelled("name")
         .then_ignore(ws())
 }
 
 fn type_name<'a>() -> impl Parser<'a, &'a str, Spanned<TypeName>, Ex<'a>> + Clone {
-    text::ascii::ident()
-        .try_map(|s: &str, span: SimpleSpan| {
-            let t = match s {
-                "float" => TypeName::Float,
-                "vector" => TypeName::Vector,
-                "color" => TypeName::Color,
-                "point" => TypeName::Point,
-                "normal" => TypeName::Normal,
-                "surface" => TypeName::Surface,
-                "void" => TypeName::Void,
-                _ => return Err(Rich::custom(span, Custom { message: String::new(), label: String::new(), notes: vec![] })),
-            };
-            Ok(Spanned::new(t, span.into_range()))
+    token(Tok::Ident, |t| {
+        Some(match t {
+            "float" => TypeName::Float,
+            "vector" => TypeName::Vector,
+            "color" => TypeName::Color,
+            "point" => TypeName::Point,
+            "normal" => TypeName::Normal,
+            "surface" => TypeName::Surface,
+            "void" => TypeName::Void,
+            _ => return None,
         })
-        .labelled("type")
-        .then_ignore(ws())
+    })
+    .map(|(t, span)| Spanned::new(t, span))
+    .labelled("type")
+    .then_ignore(ws())
 }
 
-/// `x y z` / `r g b` after a `.`; anything else is reported and gives `None`.
+fn number<'a>() -> impl Parser<'a, &'a str, ExprKind, Ex<'a>> + Clone {
+    // The scanner's number rule is a subset of Rust's float syntax, so parsing cannot fail.
+    token(Tok::Number, |t| {
+        Some(ExprKind::Number(t.parse::<f64>().unwrap_or(f64::NAN)))
+    })
+    .map(|(n, _)| n)
+    .then_ignore(ws())
+}
+
+/// `.x .y .z` / `.r .g .b`; anything else is reported and gives `None`.
 fn component<'a>() -> impl Parser<'a, &'a str, Option<Spanned<u8>>, Ex<'a>> + Clone {
-    just('.')
-        .ignore_then(text::ascii::ident().labelled("component"))
-        .validate(|s: &str, e, emitter| {
-            let span: SimpleSpan = e.span();
+    sym(".", "`.`")
+        .ignore_then(token(Tok::Ident, Some).labelled("component"))
+        .validate(|(s, span): (&str, Span), _, emitter| {
             let index = match s {
                 "x" | "r" => 0,
                 "y" | "g" => 1,
@@ -374,8 +535,8 @@ fn component<'a>() -> impl Parser<'a, &'a str, Option<Spanned<u8>>, Ex<'a>> + Cl
                     } else {
                         "the components are `.x`, `.y`, `.z` (or `.r`, `.g`, `.b`)"
                     };
-                    emitter.emit(custom(
-                        span.into_range(),
+                    emitter.emit(custom_error(
+                        span.start - 1..span.end,
                         &format!("unknown component `.{s}`"),
                         "expected `.x`, `.y`, `.z`, `.r`, `.g` or `.b`",
                         Some(note),
@@ -383,7 +544,7 @@ fn component<'a>() -> impl Parser<'a, &'a str, Option<Spanned<u8>>, Ex<'a>> + Cl
                     return None;
                 }
             };
-            Some(Spanned::new(index, span.start + 1..span.end))
+            Some(Spanned::new(index, span))
         })
         .then_ignore(ws())
 }
@@ -426,15 +587,7 @@ fn expression<'a>() -> impl Parser<'a, &'a str, Expr, Ex<'a>> + Clone {
         let rparen = sym(")", "`)`");
         let comma = sym(",", "`,`");
 
-        let number = {
-            let digits = any().filter(char::is_ascii_digit).repeated().at_least(1);
-            let exponent = one_of("eE").then(one_of("+-").or_not()).then(digits);
-            choice((digits.then(just('.').then(digits.or_not()).or_not()).ignored(), just('.').then(digits).ignored()))
-                .then(exponent.or_not())
-                .to_slice()
-                .map(|s: &str| ExprKind::Number(s.parse::<f64>().unwrap_or(f64::NAN)))
-                .then_ignore(ws())
-        };
+        let number = number();
         let string = string_lit().map(ExprKind::String).then_ignore(ws());
 
         let call = |(callee, args): (Spanned<String>, Option<Vec<Expr>>)| match args {
@@ -450,10 +603,13 @@ fn expression<'a>() -> impl Parser<'a, &'a str, Expr, Ex<'a>> + Clone {
             .delimited_by(sym("(", "~`(`"), rparen.clone())
             .map(Some)
             .recover_with(via_parser(paren_group("(){};\"").to(None)));
-        let name_or_call = name_token().then(call_args.clone().or_not()).map(move |(name, args)| match args {
-            None => ExprKind::Name(name.node),
-            Some(args) => call((name, args)),
-        });
+        let name_or_call =
+            name_token()
+                .then(call_args.clone().or_not())
+                .map(move |(name, args)| match args {
+                    None => ExprKind::Name(name.node),
+                    Some(args) => call((name, args)),
+                });
         let constructor = choice((
             kw("float", "`float`").to("float"),
             kw("vector", "`vector`").to("vector"),
@@ -461,58 +617,106 @@ fn expression<'a>() -> impl Parser<'a, &'a str, Expr, Ex<'a>> + Clone {
             kw("point", "`point`").to("point"),
             kw("normal", "`normal`").to("normal"),
         ))
-        .map_with(|s: &str, e| { let span: SimpleSpan = e.span(); Spanned::new(s.to_string(), span.into_range()) })
+        .map_with(|s: &str, e| {
+            let span: SimpleSpan = e.span();
+            Spanned::new(s.to_string(), span.into_range())
+        })
         .then(call_args.clone())
         .map(call);
         // `(e)` keeps the span of `e`; a bad one becomes an Error node spanning the parentheses.
-        let paren = expr.clone().delimited_by(lparen, rparen).recover_with(via_parser(
-            paren_group("(){};\"").map_with(|_, e| spanned(ExprKind::Error, e.span())),
-        ));
+        let paren = expr
+            .clone()
+            .delimited_by(lparen, rparen)
+            .recover_with(via_parser(
+                paren_group("(){};\"").map_with(|_, e| spanned(ExprKind::Error, e.span())),
+            ));
 
         let atom = choice((number, string, name_or_call, constructor))
             .map_with(|n, e| spanned(n, e.span()))
             .or(paren)
             .labelled("expression");
 
-        let op = |s: &'static str, not_before: &'static str| punct(s, not_before, "~operator");
-        let binary = |l: Expr, op: BinaryOp, r: Expr, e: &mut chumsky::input::MapExtra<'a, '_, &'a str, Ex<'a>>| {
-            spanned(ExprKind::Binary { op, lhs: Box::new(l), rhs: Box::new(r) }, e.span())
-        };
+        let op = |s: &'static str| sym(s, "~operator");
+        let binary =
+            |l: Expr,
+             op: BinaryOp,
+             r: Expr,
+             e: &mut chumsky::input::MapExtra<'a, '_, &'a str, Ex<'a>>| {
+                spanned(
+                    ExprKind::Binary {
+                        op,
+                        lhs: Box::new(l),
+                        rhs: Box::new(r),
+                    },
+                    e.span(),
+                )
+            };
         let operators = atom.pratt((
-            postfix(8, component().labelled("~operator"), |base: Expr, c: Option<Spanned<u8>>, e: &mut chumsky::input::MapExtra<'a, '_, &'a str, Ex<'a>>| {
-                let kind = match c {
-                    Some(index) => ExprKind::Component { base: Box::new(base), index },
-                    None => ExprKind::Error,
-                };
-                spanned(kind, e.span())
-            }),
-            prefix(
-                7,
-                choice((op("-", "=").to(UnaryOp::Neg), op("!", "=").to(UnaryOp::Not))).labelled("expression"),
-                |op: UnaryOp, operand: Expr, e: &mut chumsky::input::MapExtra<'a, '_, &'a str, Ex<'a>>| {
-                    spanned(ExprKind::Unary { op, operand: Box::new(operand) }, e.span())
+            postfix(
+                8,
+                component().labelled("~operator"),
+                |base: Expr,
+                 c: Option<Spanned<u8>>,
+                 e: &mut chumsky::input::MapExtra<'a, '_, &'a str, Ex<'a>>| {
+                    let kind = match c {
+                        Some(index) => ExprKind::Component {
+                            base: Box::new(base),
+                            index,
+                        },
+                        None => ExprKind::Error,
+                    };
+                    spanned(kind, e.span())
                 },
             ),
-            infix(left(6), choice((op("*", "=").to(BinaryOp::Mul), op("/", "=/*").to(BinaryOp::Div))), binary),
-            infix(left(5), choice((op("+", "=").to(BinaryOp::Add), op("-", "=").to(BinaryOp::Sub))), binary),
+            prefix(
+                7,
+                choice((op("-").to(UnaryOp::Neg), op("!").to(UnaryOp::Not))).labelled("expression"),
+                |op: UnaryOp,
+                 operand: Expr,
+                 e: &mut chumsky::input::MapExtra<'a, '_, &'a str, Ex<'a>>| {
+                    spanned(
+                        ExprKind::Unary {
+                            op,
+                            operand: Box::new(operand),
+                        },
+                        e.span(),
+                    )
+                },
+            ),
+            infix(
+                left(6),
+                choice((op("*").to(BinaryOp::Mul), op("/").to(BinaryOp::Div))),
+                binary,
+            ),
+            infix(
+                left(5),
+                choice((op("+").to(BinaryOp::Add), op("-").to(BinaryOp::Sub))),
+                binary,
+            ),
             infix(
                 left(4),
                 choice((
-                    op("<=", "").to(BinaryOp::Le),
-                    op(">=", "").to(BinaryOp::Ge),
-                    op("==", "").to(BinaryOp::Eq),
-                    op("!=", "").to(BinaryOp::Ne),
-                    op("<", "").to(BinaryOp::Lt),
-                    op(">", "").to(BinaryOp::Gt),
+                    op("<=").to(BinaryOp::Le),
+                    op(">=").to(BinaryOp::Ge),
+                    op("==").to(BinaryOp::Eq),
+                    op("!=").to(BinaryOp::Ne),
+                    op("<").to(BinaryOp::Lt),
+                    op(">").to(BinaryOp::Gt),
                 )),
                 binary,
             ),
-            infix(left(3), op("&&", "").to(BinaryOp::And), binary),
-            infix(left(2), op("||", "").to(BinaryOp::Or), binary),
+            infix(left(3), op("&&").to(BinaryOp::And), binary),
+            infix(left(2), op("||").to(BinaryOp::Or), binary),
         ));
 
         operators
-            .then(op("?", "").ignore_then(expr.clone()).then_ignore(sym(":", "`:`")).then(expr).or_not())
+            .then(
+                op("?")
+                    .ignore_then(expr.clone())
+                    .then_ignore(sym(":", "`:`"))
+                    .then(expr)
+                    .or_not(),
+            )
             .map_with(|(cond, rest), e| match rest {
                 None => cond,
                 Some((then_value, else_value)) => spanned(
@@ -547,16 +751,34 @@ fn grammar<'a>() -> impl Parser<'a, &'a str, File, Ex<'a>> {
         sym("-=", "`=`").to(AssignOp::Sub),
         sym("*=", "`=`").to(AssignOp::Mul),
         sym("/=", "`=`").to(AssignOp::Div),
-        punct("=", "=", "`=`").to(AssignOp::Set),
+        sym("=", "`=`").to(AssignOp::Set),
     ));
     // `v.w = e` was reported by `component`; the statement becomes an Error node.
-    let assign = lvalue.then(assign_op).then(expr.clone()).map(|(((name, component, span), op), value)| match component {
-        Some(None) => StmtKind::Error,
-        component => StmtKind::Assign { target: LValue { name, component: component.flatten(), span }, op, value },
-    });
+    let assign =
+        lvalue
+            .then(assign_op)
+            .then(expr.clone())
+            .map(|(((name, component, span), op), value)| match component {
+                Some(None) => StmtKind::Error,
+                component => StmtKind::Assign {
+                    target: LValue {
+                        name,
+                        component: component.flatten(),
+                        span,
+                    },
+                    op,
+                    value,
+                },
+            });
     let decl = ty
         .clone()
-        .then(name.clone().then(sym("=", "`=`").ignore_then(expr.clone()).or_not()).separated_by(comma.clone()).at_least(1).collect())
+        .then(
+            name.clone()
+                .then(sym("=", "`=`").ignore_then(expr.clone()).or_not())
+                .separated_by(comma.clone())
+                .at_least(1)
+                .collect(),
+        )
         .map(|(ty, vars)| StmtKind::Decl { ty, vars });
 
     let stmt = recursive(|stmt| {
@@ -567,18 +789,27 @@ fn grammar<'a>() -> impl Parser<'a, &'a str, File, Ex<'a>> {
         let cond = expr
             .clone()
             .delimited_by(lparen.clone(), rparen.clone())
-            .recover_with(via_parser(paren_group("(){};\"").map_with(|_, e| spanned(ExprKind::Error, e.span()))));
+            .recover_with(via_parser(
+                paren_group("(){};\"").map_with(|_, e| spanned(ExprKind::Error, e.span())),
+            ));
         let if_stmt = kw("if", "`if`")
             .ignore_then(cond)
             .then(stmt.clone())
-            .then(kw("else", "`else`").ignore_then(stmt.clone()).or_not())
-            .map(|((cond, then_branch), else_branch): ((Expr, Stmt), Option<Stmt>)| StmtKind::If {
-                cond,
-                then_branch: Box::new(then_branch),
-                else_branch: else_branch.map(Box::new),
-            });
-        let init = choice((decl.clone(), assign.clone())).map_with(|n, e| spanned(n, e.span())).map(Box::new);
-        let step = assign.clone().map_with(|n, e| spanned(n, e.span())).map(Box::new);
+            .then(kw("else", "~`else`").ignore_then(stmt.clone()).or_not())
+            .map(
+                |((cond, then_branch), else_branch): ((Expr, Stmt), Option<Stmt>)| StmtKind::If {
+                    cond,
+                    then_branch: Box::new(then_branch),
+                    else_branch: else_branch.map(Box::new),
+                },
+            );
+        let init = choice((decl.clone(), assign.clone()))
+            .map_with(|n, e| spanned(n, e.span()))
+            .map(Box::new);
+        let step = assign
+            .clone()
+            .map_with(|n, e| spanned(n, e.span()))
+            .map(Box::new);
         type Header = (Option<Box<Stmt>>, Option<Expr>, Option<Box<Stmt>>);
         let header = init
             .or_not()
@@ -588,20 +819,34 @@ fn grammar<'a>() -> impl Parser<'a, &'a str, File, Ex<'a>> {
             .then(step.or_not())
             .map(|((init, cond), step)| (init, cond, step))
             .delimited_by(lparen.clone(), rparen.clone())
-            .recover_with(via_parser(
-                paren_group("(){}\"").map_with(|_, e| -> Header { (None, Some(spanned(ExprKind::Error, e.span())), None) }),
-            ));
-        let for_stmt = kw("for", "`for`").ignore_then(header).then(stmt.clone()).map(
-            |((init, cond, step), body): (Header, Stmt)| StmtKind::For { init, cond, step, body: Box::new(body) },
-        );
-        let return_stmt = kw("return", "`return`").ignore_then(expr.clone().or_not()).then_ignore(semi.clone()).map(StmtKind::Return);
+            .recover_with(via_parser(paren_group("(){}\"").map_with(
+                |_, e| -> Header { (None, Some(spanned(ExprKind::Error, e.span())), None) },
+            )));
+        let for_stmt = kw("for", "`for`")
+            .ignore_then(header)
+            .then(stmt.clone())
+            .map(|((init, cond, step), body): (Header, Stmt)| StmtKind::For {
+                init,
+                cond,
+                step,
+                body: Box::new(body),
+            });
+        let return_stmt = kw("return", "`return`")
+            .ignore_then(expr.clone().or_not())
+            .then_ignore(semi.clone())
+            .map(StmtKind::Return);
 
         // Skip a bad statement: to and including its `;`, or through a `{ ... }`, or up to
         // (not including) the `}` that closes the enclosing block. Always at least one char.
         let skip = choice((
             semi.clone().ignored(),
             brace_group(),
-            skip_token(";{}\"").then_ignore(ws()).repeated().at_least(1).then(choice((semi.clone().ignored(), brace_group())).or_not()).ignored(),
+            skip_token(";{}\"")
+                .then_ignore(ws())
+                .repeated()
+                .at_least(1)
+                .then(choice((semi.clone().ignored(), brace_group())).or_not())
+                .ignored(),
         ));
 
         choice((
@@ -616,7 +861,9 @@ fn grammar<'a>() -> impl Parser<'a, &'a str, File, Ex<'a>> {
         ))
         .map_with(|n, e| spanned(n, e.span()))
         .labelled("statement")
-        .recover_with(via_parser(skip.map_with(|_, e| spanned(StmtKind::Error, e.span()))))
+        .recover_with(via_parser(
+            skip.map_with(|_, e| spanned(StmtKind::Error, e.span())),
+        ))
         .boxed()
     });
 
@@ -668,9 +915,16 @@ fn grammar<'a>() -> impl Parser<'a, &'a str, File, Ex<'a>> {
         .filter(|s: &&str| !s.is_empty())
         .to(None);
 
-    ws().ignore_then(function.recover_with(via_parser(skip_function)).repeated().collect::<Vec<Option<Function>>>())
-        .then_ignore(end())
-        .map(|functions| File { functions: functions.into_iter().flatten().collect() })
+    ws().ignore_then(
+        function
+            .recover_with(via_parser(skip_function))
+            .repeated()
+            .collect::<Vec<Option<Function>>>(),
+    )
+    .then_ignore(end())
+    .map(|functions| File {
+        functions: functions.into_iter().flatten().collect(),
+    })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -738,14 +992,23 @@ impl Trim<'_> {
             }
             StmtKind::Expr(e) => self.expr(e),
             StmtKind::Block(b) => self.block(b),
-            StmtKind::If { cond, then_branch, else_branch } => {
+            StmtKind::If {
+                cond,
+                then_branch,
+                else_branch,
+            } => {
                 self.expr(cond);
                 self.stmt(then_branch);
                 if let Some(s) = else_branch {
                     self.stmt(s);
                 }
             }
-            StmtKind::For { init, cond, step, body } => {
+            StmtKind::For {
+                init,
+                cond,
+                step,
+                body,
+            } => {
                 if let Some(s) = init {
                     self.stmt(s);
                 }
@@ -784,7 +1047,11 @@ impl Trim<'_> {
                 self.expr(lhs);
                 self.expr(rhs);
             }
-            ExprKind::Ternary { cond, then_value, else_value } => {
+            ExprKind::Ternary {
+                cond,
+                then_value,
+                else_value,
+            } => {
                 self.expr(cond);
                 self.expr(then_value);
                 self.expr(else_value);
@@ -798,16 +1065,36 @@ impl Trim<'_> {
 /// with `~` is weak: it names a way to continue what came before (an operator after an
 /// expression, `(` after a name); it is listed only when nothing else was expected.
 const EXPECTED_ORDER: [&str; 22] = [
-    "expression", "statement", "function", "type", "name", "component", "`;`", "`,`", "`)`", "`(`",
-    "`{`", "`}`", "`=`", "`:`", "`if`", "`else`", "`for`", "`return`", "`output`", "operator",
-    "end of file", "`float`",
+    "expression",
+    "statement",
+    "function",
+    "type",
+    "name",
+    "component",
+    "`;`",
+    "`,`",
+    "`)`",
+    "`(`",
+    "`{`",
+    "`}`",
+    "`=`",
+    "`:`",
+    "`if`",
+    "`else`",
+    "`for`",
+    "`return`",
+    "`output`",
+    "operator",
+    "end of file",
+    "`float`",
 ];
 
 fn to_diagnostic(src: &str, scanned: &Scanned, err: PErr<'_>) -> Diagnostic {
     let at = err.span().start.min(src.len());
     match err.reason() {
         RichReason::Custom(c) => {
-            let mut d = Diagnostic::new(err.span().into_range(), c.message.clone()).with_label(c.label.clone());
+            let mut d = Diagnostic::new(err.span().into_range(), c.message.clone())
+                .with_label(c.label.clone());
             d.notes = c.notes.clone();
             d
         }
@@ -819,7 +1106,10 @@ fn to_diagnostic(src: &str, scanned: &Scanned, err: PErr<'_>) -> Diagnostic {
                     RichPattern::Label(l) => {
                         let l = l.as_ref();
                         let w = l.strip_prefix('~').unwrap_or(l);
-                        (EXPECTED_ORDER.iter().copied().find(|o| *o == w), l.starts_with('~'))
+                        (
+                            EXPECTED_ORDER.iter().copied().find(|o| *o == w),
+                            l.starts_with('~'),
+                        )
                     }
                     RichPattern::EndOfInput => (Some("end of file"), false),
                     _ => (None, false),
@@ -847,8 +1137,11 @@ fn to_diagnostic(src: &str, scanned: &Scanned, err: PErr<'_>) -> Diagnostic {
                 [rest @ .., last] => format!("{} or {last}", rest.join(", ")),
             };
             let (found, found_span, found_kind) = describe_token(src, scanned, at);
-            let mut d = Diagnostic::new(found_span.clone(), format!("expected {expected}, found {found}"))
-                .with_label(format!("expected {expected}"));
+            let mut d = Diagnostic::new(
+                found_span.clone(),
+                format!("expected {expected}, found {found}"),
+            )
+            .with_label(format!("expected {expected}"));
             // A missing `;` at the end of a line is reported after the previous token, where
             // it belongs, rather than at the start of the next line.
             if words.first() == Some(&"`;`")
@@ -858,14 +1151,60 @@ fn to_diagnostic(src: &str, scanned: &Scanned, err: PErr<'_>) -> Diagnostic {
                 d.span = prev.clone();
                 d.label = format!("expected {expected} after this");
             }
+            const TYPES: &str =
+                "the types are `float`, `vector`, `color`, `point`, `normal`, `surface` and `void`";
+            let found_text = &src[found_span.clone()];
+            let prev_text = previous_token(scanned, at).map_or("", |r| &src[r.clone()]);
             if found_kind == Some(Tok::Ident) {
-                let word = &src[found_span.clone()];
-                if is_keyword(word) && (words.contains(&"name") || words.contains(&"expression")) {
-                    d.notes.push(format!("`{word}` is a keyword and cannot be used as a name"));
+                if is_keyword(found_text)
+                    && (words.contains(&"name") || words.contains(&"expression"))
+                {
+                    d.notes.push(format!(
+                        "`{found_text}` is a keyword and cannot be used as a name"
+                    ));
                 } else if words.first() == Some(&"type") || words.first() == Some(&"function") {
-                    d.notes.push(
-                        "the types are `float`, `vector`, `color`, `point`, `normal`, `surface` and `void`".into(),
-                    );
+                    d.notes.push(TYPES.into());
+                } else if words.contains(&"`=`")
+                    && !is_keyword(prev_text)
+                    && prev_text.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
+                {
+                    d.notes
+                        .push(format!("`{prev_text}` is not a type: {TYPES}"));
+                }
+            }
+            match found_text {
+                "=" if !words.contains(&"`=`") => d
+                    .notes
+                    .push("`=` assigns, and only as a statement; to compare, write `==`".into()),
+                "&" | "|" => d
+                    .notes
+                    .push("the logical operators are `&&`, `||` and `!`".into()),
+                t if found_kind == Some(Tok::Other)
+                    && !t.is_ascii()
+                    && t.chars().all(char::is_alphabetic) =>
+                {
+                    d.notes
+                        .push("names are made of ASCII letters, digits and `_`".into())
+                }
+                _ => {}
+            }
+            if words == ["`(`"] && matches!(found_text, "=" | ";" | ",") {
+                d.notes.push(
+                    "a file holds only functions: declare variables inside a function, and shader \
+                     parameters in the shader's parameter list"
+                        .into(),
+                );
+            }
+            // At the end of the file, point at the last token, and at the block left open.
+            if found_kind.is_none() {
+                if let Some(prev) = previous_token(scanned, at) {
+                    d.span = prev.clone();
+                    d.label = format!("expected {expected} after this");
+                }
+                if let Some(open) = unclosed_brace(src, scanned) {
+                    let (line, _) = diagnostic::line_col(src, open);
+                    d.notes
+                        .push(format!("the `{{` on line {line} is never closed"));
                 }
             }
             d
@@ -873,7 +1212,22 @@ fn to_diagnostic(src: &str, scanned: &Scanned, err: PErr<'_>) -> Diagnostic {
     }
 }
 
-fn previous_token<'s>(scanned: &'s Scanned, at: usize) -> Option<&'s Range<usize>> {
+/// The innermost `{` left open at the end of the file.
+fn unclosed_brace(src: &str, scanned: &Scanned) -> Option<usize> {
+    let mut open = Vec::new();
+    for (kind, r) in &scanned.tokens {
+        match (kind, &src[r.clone()]) {
+            (Tok::Punct, "{") => open.push(r.start),
+            (Tok::Punct, "}") => {
+                open.pop();
+            }
+            _ => {}
+        }
+    }
+    open.pop()
+}
+
+fn previous_token(scanned: &Scanned, at: usize) -> Option<&Range<usize>> {
     let i = scanned.tokens.partition_point(|(_, r)| r.start < at);
     i.checked_sub(1).map(|i| &scanned.tokens[i].1)
 }

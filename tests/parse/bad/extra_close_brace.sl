@@ -1,0 +1,5 @@
+color f()
+{
+    return color(1);
+}
+}

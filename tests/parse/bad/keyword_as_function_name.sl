@@ -1,0 +1,4 @@
+color normal(float a)
+{
+    return color(a);
+}

@@ -1,0 +1,5 @@
+color f()
+{
+    float for = 1;
+    return color(for);
+}

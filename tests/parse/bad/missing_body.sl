@@ -1,0 +1,6 @@
+float helper(float x);
+
+color f()
+{
+    return color(helper(1));
+}

@@ -1,0 +1,5 @@
+color f()
+{
+    float x = (S + T * 2;
+    return color(x);
+}

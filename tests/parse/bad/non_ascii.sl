@@ -1,0 +1,5 @@
+color f()
+{
+    float café = 1;
+    return color(café);
+}

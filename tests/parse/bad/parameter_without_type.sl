@@ -1,0 +1,4 @@
+color f(Kd = 0.5)
+{
+    return color(Kd);
+}

@@ -1,0 +1,6 @@
+float scale = 2;
+
+color f()
+{
+    return color(1);
+}

@@ -1,0 +1,6 @@
+color f()
+{
+    vector v = N;
+    v.xy = 1;
+    return color(v.x);
+}

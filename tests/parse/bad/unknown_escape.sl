@@ -1,0 +1,4 @@
+color f()
+{
+    return texture("C:\textures\wood.png", S, T);
+}

@@ -1,0 +1,5 @@
+color f()
+{
+    int i = 0;
+    return color(i);
+}

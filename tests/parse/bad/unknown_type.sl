@@ -1,0 +1,4 @@
+colour f()
+{
+    return color(1);
+}

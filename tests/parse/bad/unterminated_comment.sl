@@ -1,0 +1,4 @@
+color f()
+{
+    return color(1); /* the end
+}

@@ -1,0 +1,4 @@
+color f()
+{
+    return texture("wood.png, S, T);
+}
