@@ -88,6 +88,11 @@ impl Shader {
         [(Variant::S2, &self.s2), (Variant::S3, &self.s3)].into_iter().filter(|(_, c)| c.get().is_some()).map(|(v, _)| v).collect()
     }
 
+    /// A shader from an already verified program (tests and tools that build SSA directly).
+    pub fn from_program(file: &str, program: Program, textures: Vec<Texture>) -> Shader {
+        Shader { file: file.to_string(), program, textures, s2: OnceLock::new(), s3: OnceLock::new() }
+    }
+
     pub fn param_index(&self, name: &str) -> Option<usize> {
         self.program.params.iter().position(|p| p.name == name)
     }

@@ -8,3 +8,4 @@ pub mod compile;
 pub mod ir;
 pub mod lift;
 pub mod soundness;
+pub mod jit;

@@ -53,6 +53,7 @@
 // `!(a < b)` and `x.max(0).min(1)` are deliberate: they decide what NaN does.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::manual_clamp)]
 
+pub mod abi;
 pub mod interval;
 pub mod ival;
 pub mod noise;

@@ -1,0 +1,315 @@
+//! The Cranelift JIT: compiles a shader's SSA ([`crate::ir`]) to machine code for the point
+//! variant s1 and, on first use, the bounding variants s2 and s3, each in its own
+//! `JITModule`. The compiled code computes exactly what [`crate::ir::interp`] computes, bit for
+//! bit (the differential tests in `tests/jit*.rs` hold it to that).
+//!
+//! ## Function ABI
+//! Every variant is `unsafe extern "C" fn(inputs: *const f32, params: *const f32,
+//! textures: *const TextureTable, out: *mut f32)`:
+//! - `inputs`, s1: the point inputs `P N Ng I L dPdu S T`, 20 f32 ([`POINT_INPUTS`]).
+//! - `inputs`, s2: the same 20 f32 (L's three are not read), then L's box as three
+//!   `lo, hi, nan` triples (nan is 0.0 or 1.0): 29 f32.
+//! - `inputs`, s3: every component of the 20 as a `lo, hi, nan` triple: 60 f32.
+//! - `params`: three f32 per parameter in declaration order (a float uses the first).
+//! - `textures`: the shader's [`TextureTable`]; compiled code passes it with an index to
+//!   `rt_texture_*`.
+//! - `out`: s1 writes 3 f32 (the colour); s2/s3 write 6: `lo[3]` then `hi[3]`.
+//!
+//! ## Lifetime
+//! A [`JitShader`] owns its machine code and frees it (`JITModule::free_memory`) on drop;
+//! callers only borrow it, so no call can be running then. Share it with `Arc`.
+
+mod codegen;
+pub mod diff;
+pub mod registry;
+
+use std::sync::{Arc, OnceLock};
+use std::time::{Duration, Instant};
+
+use cranelift_codegen::ir::AbiParam;
+use cranelift_codegen::settings::{self, Configurable};
+use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
+use cranelift_jit::{JITBuilder, JITModule};
+use cranelift_module::{Linkage, Module};
+use shadecut_runtime::Box3;
+use shadecut_runtime::abi::{self, TextureTable};
+
+use crate::compile::Shader;
+use crate::ir::interp::{BoxInputs, PointInputs};
+use crate::ir::{Program, Stmt};
+use crate::lift::{Lifting, Variant};
+
+pub use codegen::POINT_INPUTS;
+
+/// The signature of every compiled variant (see the module docs for the layout).
+pub type ShaderFn = unsafe extern "C" fn(inputs: *const f32, params: *const f32, textures: *const TextureTable, out: *mut f32);
+
+/// Why the JIT could not compile a variant (an internal error: the SSA was verified).
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("JIT compilation of {variant} failed: {message}")]
+pub struct JitError {
+    pub variant: &'static str,
+    pub message: String,
+}
+
+/// What compiling one variant cost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VariantStats {
+    /// Building Cranelift IR, compiling and finalizing (wall time).
+    pub compile_time: Duration,
+    /// Bytes of machine code.
+    pub code_size: usize,
+    /// Cranelift IR instructions before optimization.
+    pub clif_insts: usize,
+}
+
+/// One compiled variant: the module that owns the code and the entry point.
+struct Compiled {
+    module: Option<JITModule>,
+    func: ShaderFn,
+    stats: VariantStats,
+}
+
+// The module is touched only at creation and in `Drop`; the code is immutable after
+// `finalize_definitions`, and a function pointer may be called from any thread.
+unsafe impl Send for Compiled {}
+unsafe impl Sync for Compiled {}
+
+impl Drop for Compiled {
+    fn drop(&mut self) {
+        if let Some(m) = self.module.take() {
+            // SAFETY: `Compiled` is owned by a `JitShader`, whose methods are the only callers of
+            // `func` and borrow it; when it drops no call can be running.
+            unsafe { m.free_memory() };
+        }
+    }
+}
+
+fn variant_name(variant: Option<Variant>) -> &'static str {
+    variant.map_or("s1", Variant::name)
+}
+
+fn max_depth(body: &[Stmt]) -> usize {
+    body.iter().map(|s| if let Stmt::If(i) = s { 1 + max_depth(&i.then_body).max(max_depth(&i.else_body)) } else { 0 }).max().unwrap_or(0)
+}
+
+fn compile_variant(program: &Program, lifting: Option<&Lifting>) -> Result<Compiled, JitError> {
+    // The generator recurses once per nested if: give deeply nested shaders a big stack.
+    if max_depth(&program.body) > 64 { crate::compile::with_big_stack(|| compile_inner(program, lifting)) } else { compile_inner(program, lifting) }
+}
+
+fn compile_inner(program: &Program, lifting: Option<&Lifting>) -> Result<Compiled, JitError> {
+    let variant = lifting.map(|l| l.variant);
+    let err = |message: String| JitError { variant: variant_name(variant), message };
+    let start = Instant::now();
+    let mut flags = settings::builder();
+    flags.set("opt_level", "speed").map_err(|e| err(e.to_string()))?;
+    flags.set("enable_verifier", if cfg!(debug_assertions) { "true" } else { "false" }).map_err(|e| err(e.to_string()))?;
+    let isa_builder = cranelift_native::builder().map_err(|e| err(e.to_string()))?;
+    let isa = isa_builder.finish(settings::Flags::new(flags)).map_err(|e| err(e.to_string()))?;
+    let mut jb = JITBuilder::with_isa(isa, cranelift_module::default_libcall_names());
+    for s in abi::SYMBOLS {
+        jb.symbol(s.name, s.addr);
+    }
+    let mut module = JITModule::new(jb);
+    let result = (|| {
+        let imports = codegen::Imports::declare(&mut module)?;
+        let ptr = module.target_config().pointer_type();
+        let mut sig = module.make_signature();
+        for _ in 0..4 {
+            sig.params.push(AbiParam::new(ptr));
+        }
+        let id = module.declare_function(variant_name(variant), Linkage::Export, &sig).map_err(|e| e.to_string())?;
+        let mut ctx = module.make_context();
+        ctx.func.signature = sig;
+        let mut fbc = FunctionBuilderContext::new();
+        let builder = FunctionBuilder::new(&mut ctx.func, &mut fbc);
+        codegen::Gen::emit(builder, &mut module, &imports, program, lifting)?;
+        let clif_insts = ctx.func.dfg.num_insts();
+        module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
+        let code_size = ctx.compiled_code().map_or(0, |c| c.code_buffer().len());
+        module.clear_context(&mut ctx);
+        module.finalize_definitions().map_err(|e| e.to_string())?;
+        let raw = module.get_finalized_function(id);
+        // SAFETY: the function was declared with exactly this signature.
+        let func: ShaderFn = unsafe { std::mem::transmute::<*const u8, ShaderFn>(raw) };
+        Ok((func, code_size, clif_insts))
+    })();
+    match result {
+        Ok((func, code_size, clif_insts)) => {
+            Ok(Compiled { module: Some(module), func, stats: VariantStats { compile_time: start.elapsed(), code_size, clif_insts } })
+        }
+        Err(message) => {
+            // SAFETY: nothing from this module was handed out.
+            unsafe { module.free_memory() };
+            Err(err(message))
+        }
+    }
+}
+
+/// A shader compiled to machine code: s1 at creation, s2 and s3 on first use.
+/// `Send + Sync`; every evaluation is one call through a function pointer, no allocation
+/// (unless fewer parameter values than parameters are passed: see [`JitShader::eval`]).
+pub struct JitShader {
+    shader: Arc<Shader>,
+    s1: Compiled,
+    s2: OnceLock<Result<Compiled, JitError>>,
+    s3: OnceLock<Result<Compiled, JitError>>,
+}
+
+impl std::fmt::Debug for JitShader {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("JitShader").field("file", &self.shader.file).field("s1", &self.s1.stats).finish_non_exhaustive()
+    }
+}
+
+fn point_array(x: &PointInputs) -> [f32; POINT_INPUTS] {
+    let mut a = [0.0f32; POINT_INPUTS];
+    a[0..3].copy_from_slice(&x.p);
+    a[3..6].copy_from_slice(&x.n);
+    a[6..9].copy_from_slice(&x.ng);
+    a[9..12].copy_from_slice(&x.i);
+    a[12..15].copy_from_slice(&x.l);
+    a[15..18].copy_from_slice(&x.dpdu);
+    a[18] = x.s;
+    a[19] = x.t;
+    a
+}
+
+fn put_iv(dst: &mut [f32], i: shadecut_runtime::Interval) {
+    dst[0] = i.lo;
+    dst[1] = i.hi;
+    dst[2] = if i.nan { 1.0 } else { 0.0 };
+}
+
+impl JitShader {
+    /// Compiles s1 now; s2 and s3 wait until first asked for.
+    pub fn new(shader: Shader) -> Result<JitShader, JitError> {
+        Self::from_arc(Arc::new(shader))
+    }
+
+    pub fn from_arc(shader: Arc<Shader>) -> Result<JitShader, JitError> {
+        let s1 = compile_variant(&shader.program, None)?;
+        Ok(JitShader { shader, s1, s2: OnceLock::new(), s3: OnceLock::new() })
+    }
+
+    pub fn shader(&self) -> &Shader {
+        &self.shader
+    }
+
+    fn cell(&self, variant: Variant) -> &OnceLock<Result<Compiled, JitError>> {
+        match variant {
+            Variant::S2 => &self.s2,
+            Variant::S3 => &self.s3,
+        }
+    }
+
+    fn variant(&self, variant: Variant) -> Result<&Compiled, JitError> {
+        self.cell(variant).get_or_init(|| compile_variant(&self.shader.program, Some(self.shader.lifting(variant)))).as_ref().map_err(Clone::clone)
+    }
+
+    /// Compiles a bounding variant now (otherwise the first call does).
+    pub fn prepare(&self, variant: Variant) -> Result<(), JitError> {
+        self.variant(variant).map(|_| ())
+    }
+
+    /// Compile statistics of s1 (`None`) or a bounding variant, if it has been compiled.
+    pub fn stats(&self, variant: Option<Variant>) -> Option<VariantStats> {
+        match variant {
+            None => Some(self.s1.stats),
+            Some(v) => self.cell(v).get().and_then(|r| r.as_ref().ok()).map(|c| c.stats),
+        }
+    }
+
+    /// Calls `f` with a pointer to parameter values covering every parameter.
+    #[inline]
+    fn with_params<T>(&self, params: &[[f32; 3]], f: impl FnOnce(*const f32) -> T) -> T {
+        let n = self.shader.program.params.len();
+        if params.len() >= n {
+            f(params.as_ptr().cast())
+        } else {
+            // Like the interpreter: missing values take the defaults (this path allocates).
+            let mut full = self.shader.default_params();
+            full[..params.len()].copy_from_slice(params);
+            f(full.as_ptr().cast())
+        }
+    }
+
+    #[inline]
+    fn call(&self, func: ShaderFn, inputs: &[f32], params: &[[f32; 3]], out: &mut [f32]) {
+        let table = TextureTable::new(&self.shader.textures);
+        self.with_params(params, |p| {
+            // SAFETY: `inputs`, `params` and `out` have the sizes the variant reads and writes
+            // (checked by the callers' array types), the table borrows live textures, and the
+            // code lives as long as `self`.
+            unsafe { func(inputs.as_ptr(), p, &table, out.as_mut_ptr()) }
+        })
+    }
+
+    /// The point shader s1. `params` holds three values per parameter (see
+    /// [`Shader::default_params`]); missing trailing parameters take their defaults.
+    #[inline]
+    pub fn eval(&self, x: &PointInputs, params: &[[f32; 3]]) -> [f32; 3] {
+        let inputs = point_array(x);
+        let mut out = [0.0f32; 3];
+        self.call(self.s1.func, &inputs, params, &mut out);
+        out
+    }
+
+    /// s2: the bound over the light-direction box `l` at the shading point `x` (its `l` is
+    /// ignored). Returns `(lo, hi)` per colour channel.
+    #[inline]
+    pub fn bound_s2(&self, x: &PointInputs, l: &Box3, params: &[[f32; 3]]) -> Result<([f32; 3], [f32; 3]), JitError> {
+        let c = self.variant(Variant::S2)?;
+        let mut inputs = [0.0f32; POINT_INPUTS + 9];
+        inputs[..POINT_INPUTS].copy_from_slice(&point_array(x));
+        for k in 0..3 {
+            put_iv(&mut inputs[POINT_INPUTS + 3 * k..], l[k]);
+        }
+        let mut out = [0.0f32; 6];
+        self.call(c.func, &inputs, params, &mut out);
+        Ok(split(out))
+    }
+
+    /// s3: the bound over boxes of every input.
+    #[inline]
+    pub fn bound_s3(&self, b: &BoxInputs, params: &[[f32; 3]]) -> Result<([f32; 3], [f32; 3]), JitError> {
+        let c = self.variant(Variant::S3)?;
+        let mut inputs = [0.0f32; 3 * POINT_INPUTS];
+        let vecs = [b.p, b.n, b.ng, b.i, b.l, b.dpdu];
+        for (v, bx) in vecs.iter().enumerate() {
+            for k in 0..3 {
+                put_iv(&mut inputs[3 * (3 * v + k)..], bx[k]);
+            }
+        }
+        put_iv(&mut inputs[3 * 18..], b.s);
+        put_iv(&mut inputs[3 * 19..], b.t);
+        let mut out = [0.0f32; 6];
+        self.call(c.func, &inputs, params, &mut out);
+        Ok(split(out))
+    }
+
+    /// Either bounding variant on boxes, with the interpreter's convention for s2: inputs
+    /// other than `L` are taken at the boxes' lower corner.
+    pub fn bounds(&self, variant: Variant, b: &BoxInputs, params: &[[f32; 3]]) -> Result<([f32; 3], [f32; 3]), JitError> {
+        match variant {
+            Variant::S2 => self.bound_s2(&b.lower_corner(), &b.l, params),
+            Variant::S3 => self.bound_s3(b, params),
+        }
+    }
+}
+
+fn split(out: [f32; 6]) -> ([f32; 3], [f32; 3]) {
+    ([out[0], out[1], out[2]], [out[3], out[4], out[5]])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn handle_is_send_and_sync() {
+        fn assert_send_sync<T: Send + Sync>() {}
+        assert_send_sync::<JitShader>();
+    }
+}

@@ -1,0 +1,1 @@
+//! Hot-swappable shaders by path (filled in below).

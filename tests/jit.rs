@@ -1,0 +1,116 @@
+//! JIT vs interpreter on every library shader: s1 at many random (and special) points, s2 and
+//! s3 on many random boxes, with default and random parameters. Bitwise equality (any NaN
+//! equals any NaN). Also: parameters are run-time inputs (no recompilation), lazy variants.
+
+mod common;
+
+use shadecut::compile::{Shader, compile_file};
+use shadecut::ir::Ty;
+use shadecut::ir::interp::PointInputs;
+use shadecut::jit::{JitShader, diff};
+use shadecut::lift::Variant;
+use shadecut::soundness::{Rng, random_boxes, random_point, sample_inside};
+
+fn library() -> Vec<Shader> {
+    let files = common::shader_files(&common::root().join("shaders"));
+    assert!(files.len() >= 12, "the shader library is missing files");
+    files.iter().map(|p| compile_file(p).unwrap_or_else(|e| panic!("{e}"))).collect()
+}
+
+fn params(shader: &Shader, rng: &mut Rng, k: usize) -> Vec<[f32; 3]> {
+    let mut params = shader.default_params();
+    if k % 2 == 1 {
+        for (p, info) in params.iter_mut().zip(&shader.program.params) {
+            *p = match info.ty {
+                Ty::Float => [p[0] * rng.range(0.0, 2.0); 3],
+                _ => p.map(|c| c * rng.range(0.0, 2.0)),
+            };
+        }
+    }
+    params
+}
+
+fn special_points() -> Vec<PointInputs> {
+    let mut out = vec![PointInputs::default()];
+    let mut x = PointInputs::default();
+    x.l = [0.0, -0.0, -1.0];
+    out.push(x);
+    x.l = [1.0, 0.0, 0.0];
+    x.n = [0.0, 0.0, -0.0];
+    out.push(x);
+    x.i = [0.0, 0.0, 0.0];
+    x.l = [f32::NAN, 0.0, 1.0];
+    out.push(x);
+    x.l = [f32::INFINITY, 0.0, f32::NEG_INFINITY];
+    out.push(x);
+    out
+}
+
+#[test]
+fn library_s1_agrees_bitwise() {
+    let mut failures = Vec::new();
+    for shader in library() {
+        let jit = JitShader::new(shader).unwrap_or_else(|e| panic!("{e}"));
+        let mut rng = Rng::new(11);
+        let mut points = special_points();
+        points.extend((0..2000).map(|_| random_point(&mut rng)));
+        for (k, x) in points.iter().enumerate() {
+            let params = params(jit.shader(), &mut rng, k);
+            if let Err(e) = diff::check_point(&jit, x, &params) {
+                failures.push(e);
+                break;
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+fn bounds_agree(variant: Variant) {
+    let mut failures = Vec::new();
+    for shader in library() {
+        let jit = JitShader::new(shader).unwrap_or_else(|e| panic!("{e}"));
+        assert!(jit.stats(Some(variant)).is_none(), "bounding variants are compiled lazily");
+        let mut rng = Rng::new(23);
+        for k in 0..600 {
+            let boxes = random_boxes(&mut rng, variant);
+            let params = params(jit.shader(), &mut rng, k);
+            if let Err(e) = diff::check_bounds(&jit, variant, &boxes, &params) {
+                failures.push(e);
+                break;
+            }
+            // And the points inside the box, evaluated by the JIT, lie inside the JIT's bound.
+            let (lo, hi) = jit.bounds(variant, &boxes, &params).unwrap();
+            for j in 0..4 {
+                let x = sample_inside(&mut rng, &boxes, j);
+                let v = jit.eval(&x, &params);
+                if (0..3).any(|c| !v[c].is_nan() && !(lo[c] <= v[c] && v[c] <= hi[c])) {
+                    failures.push(format!("{}: {} unsound at {x:?}: {v:?} not in {lo:?}..{hi:?}", jit.shader().file, variant.name()));
+                }
+            }
+        }
+        assert!(jit.stats(Some(variant)).is_some());
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn library_s2_agrees_bitwise() {
+    bounds_agree(Variant::S2);
+}
+
+#[test]
+fn library_s3_agrees_bitwise() {
+    bounds_agree(Variant::S3);
+}
+
+#[test]
+fn parameters_are_run_time_inputs() {
+    let shader = compile_file(&common::root().join("shaders/diffuse.sl")).unwrap();
+    let jit = JitShader::new(shader).unwrap();
+    let x = PointInputs::default();
+    let a = jit.eval(&x, &[[0.2, 0.5, 0.7]]);
+    let b = jit.eval(&x, &[[0.4, 1.0, 1.4]]);
+    assert_eq!(b, a.map(|c| c * 2.0));
+    // Missing parameters take their defaults, as in the interpreter.
+    assert_eq!(jit.eval(&x, &[]), jit.eval(&x, &jit.shader().default_params()));
+}

@@ -1,0 +1,286 @@
+//! JIT vs interpreter on random SSA programs built directly with `ir::builder` (no parser):
+//! every instruction, every operand kind, nested ifs on point and tri conditions, special
+//! values (±0, ±inf, NaN). Bitwise equality in s1, s2 and s3.
+
+use shadecut::compile::Shader;
+use shadecut::ir::builder::Builder;
+use shadecut::ir::interp::{BoxInputs, PointInputs};
+use shadecut::ir::{BinOp, BoolOp, CmpOp, Inst, Input, ParamInfo, Program, TextureRef, Ty, UnOp, Value};
+use shadecut::jit::{JitShader, diff};
+use shadecut::lift::Variant;
+use shadecut::soundness::{Rng, random_boxes, random_point};
+use shadecut_runtime::{Interval, Texture};
+
+const UNOPS: [UnOp; 15] = [
+    UnOp::Neg, UnOp::Abs, UnOp::Floor, UnOp::Ceil, UnOp::Sign, UnOp::Sqrt, UnOp::Exp, UnOp::Log, UnOp::Sin, UnOp::Cos, UnOp::Tan, UnOp::Asin, UnOp::Acos, UnOp::Atan,
+    UnOp::Sq,
+];
+const BINOPS: [BinOp; 10] = [BinOp::Add, BinOp::Sub, BinOp::Mul, BinOp::Div, BinOp::Min, BinOp::Max, BinOp::Mod, BinOp::Pow, BinOp::Atan2, BinOp::Step];
+const CMPS: [CmpOp; 6] = [CmpOp::Lt, CmpOp::Le, CmpOp::Gt, CmpOp::Ge, CmpOp::Eq, CmpOp::Ne];
+const SPECIAL: [f32; 12] = [0.0, -0.0, 1.0, -1.0, 0.5, 2.0, 3.0, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, 1e-30, -7.25];
+
+#[derive(Clone, Default)]
+struct Pools {
+    f: Vec<Value>,
+    v: Vec<Value>,
+    b: Vec<Value>,
+}
+
+struct Gen<'r> {
+    rng: &'r mut Rng,
+    b: Builder,
+}
+
+impl Gen<'_> {
+    fn pick(&mut self, pool: &[Value]) -> Value {
+        pool[(self.rng.next_u64() % pool.len() as u64) as usize]
+    }
+
+    fn below(&mut self, n: u64) -> u64 {
+        self.rng.next_u64() % n
+    }
+
+    fn push(&mut self, pools: &mut Pools, inst: Inst, ty: Ty) {
+        let v = self.b.push(inst, ty);
+        match self.b.ty(v) {
+            Ty::Float => pools.f.push(v),
+            Ty::Vec3 => pools.v.push(v),
+            Ty::Bool => pools.b.push(v),
+        }
+    }
+
+    fn inst(&mut self, pools: &mut Pools) {
+        let vec = self.below(3) == 0;
+        match self.below(16) {
+            0 | 1 => {
+                let op = UNOPS[self.below(UNOPS.len() as u64) as usize];
+                if vec {
+                    let a = self.pick(&pools.v);
+                    self.push(pools, Inst::Unary(op, a), Ty::Vec3);
+                } else {
+                    let a = self.pick(&pools.f);
+                    self.push(pools, Inst::Unary(op, a), Ty::Float);
+                }
+            }
+            2..=4 => {
+                let op = BINOPS[self.below(BINOPS.len() as u64) as usize];
+                if vec {
+                    let (a, c) = (self.pick(&pools.v), self.pick(&pools.v));
+                    self.push(pools, Inst::Binary(op, a, c), Ty::Vec3);
+                } else {
+                    let (a, c) = (self.pick(&pools.f), self.pick(&pools.f));
+                    self.push(pools, Inst::Binary(op, a, c), Ty::Float);
+                }
+            }
+            5 => {
+                if vec {
+                    let (a, c, x) = (self.pick(&pools.v), self.pick(&pools.v), self.pick(&pools.v));
+                    self.push(pools, Inst::Smoothstep(a, c, x), Ty::Vec3);
+                } else {
+                    let (a, c, x) = (self.pick(&pools.f), self.pick(&pools.f), self.pick(&pools.f));
+                    self.push(pools, Inst::Smoothstep(a, c, x), Ty::Float);
+                }
+            }
+            6 => {
+                let a = self.pick(&pools.v);
+                match self.below(5) {
+                    0 => self.push(pools, Inst::Length(a), Ty::Float),
+                    1 => self.push(pools, Inst::Normalize(a), Ty::Vec3),
+                    2 => self.push(pools, Inst::Noise(a), Ty::Float),
+                    3 => self.push(pools, Inst::VNoise(a), Ty::Vec3),
+                    _ => {
+                        let f = self.pick(&pools.f);
+                        self.push(pools, Inst::Noise(f), Ty::Float)
+                    }
+                }
+            }
+            7 => {
+                let (s, t) = (self.pick(&pools.f), self.pick(&pools.f));
+                self.push(pools, Inst::Texture(0, s, t), Ty::Vec3);
+            }
+            8 => {
+                let (x, y, z) = (self.pick(&pools.f), self.pick(&pools.f), self.pick(&pools.f));
+                self.push(pools, Inst::MakeVec(x, y, z), Ty::Vec3);
+            }
+            9 => {
+                let v = self.pick(&pools.v);
+                let k = self.below(3) as u8;
+                self.push(pools, Inst::Extract(v, k), Ty::Float);
+            }
+            10 => {
+                let f = self.pick(&pools.f);
+                self.push(pools, Inst::Splat(f), Ty::Vec3);
+            }
+            11 | 12 => {
+                let op = CMPS[self.below(6) as usize];
+                let (a, c) = (self.pick(&pools.f), self.pick(&pools.f));
+                self.push(pools, Inst::Cmp(op, a, c), Ty::Bool);
+            }
+            13 => {
+                let (a, c) = (self.pick(&pools.b), self.pick(&pools.b));
+                let op = if self.below(2) == 0 { BoolOp::And } else { BoolOp::Or };
+                self.push(pools, Inst::BoolOp(op, a, c), Ty::Bool);
+            }
+            14 => {
+                let a = self.pick(&pools.b);
+                self.push(pools, Inst::Not(a), Ty::Bool);
+            }
+            _ => {
+                let x = SPECIAL[self.below(SPECIAL.len() as u64) as usize];
+                self.push(pools, Inst::Const(x), Ty::Float);
+            }
+        }
+    }
+
+    fn body(&mut self, pools: &mut Pools, n: usize, depth: usize) {
+        for _ in 0..n {
+            if depth < 4 && self.below(8) == 0 {
+                self.branch(pools, depth);
+            } else {
+                self.inst(pools);
+            }
+        }
+    }
+
+    fn branch(&mut self, pools: &mut Pools, depth: usize) {
+        let cond = self.pick(&pools.b);
+        let n = 1 + self.below(6) as usize;
+        self.b.begin_body();
+        let mut then_pools = pools.clone();
+        self.body(&mut then_pools, n, depth + 1);
+        let then_body = self.b.end_body();
+        self.b.begin_body();
+        let mut else_pools = pools.clone();
+        self.body(&mut else_pools, n, depth + 1);
+        let else_body = self.b.end_body();
+        let mut merges = Vec::new();
+        for _ in 0..1 + self.below(4) {
+            let (ty, t, e) = match self.below(3) {
+                0 => (Ty::Float, self.pick(&then_pools.f), self.pick(&else_pools.f)),
+                1 => (Ty::Vec3, self.pick(&then_pools.v), self.pick(&else_pools.v)),
+                _ => (Ty::Bool, self.pick(&then_pools.b), self.pick(&else_pools.b)),
+            };
+            merges.push((ty, t, e));
+        }
+        let results = self.b.push_if(cond, then_body, else_body, &merges);
+        for (r, (ty, ..)) in results.into_iter().zip(merges) {
+            match ty {
+                Ty::Float => pools.f.push(r),
+                Ty::Vec3 => pools.v.push(r),
+                Ty::Bool => pools.b.push(r),
+            }
+        }
+    }
+}
+
+fn texture() -> Texture {
+    let texels: Vec<[f32; 3]> = (0..16).map(|i| [i as f32 / 16.0, 1.0 - i as f32 / 16.0, (i % 3) as f32 * 0.4]).collect();
+    Texture::from_rgb(4, 4, texels).expect("a 4x4 texture")
+}
+
+fn random_program(seed: u64) -> Shader {
+    let mut rng = Rng::new(seed);
+    let mut g = Gen { rng: &mut rng, b: Builder::new() };
+    let mut pools = Pools::default();
+    for input in Input::ALL {
+        let v = g.b.push(Inst::Input(input), input.ty());
+        if input.ty() == Ty::Float { pools.f.push(v) } else { pools.v.push(v) }
+    }
+    let params = vec![
+        ParamInfo { name: "k".into(), ty: Ty::Float, default: [0.25; 3] },
+        ParamInfo { name: "c".into(), ty: Ty::Vec3, default: [0.1, 0.6, 0.9] },
+    ];
+    let pk = g.b.push(Inst::Param(0), Ty::Float);
+    pools.f.push(pk);
+    let pc = g.b.push(Inst::Param(1), Ty::Vec3);
+    pools.v.push(pc);
+    let one = g.b.push(Inst::Const(1.0), Ty::Float);
+    pools.f.push(one);
+    let n_l = g.b.push(Inst::Cmp(CmpOp::Lt, pools.f[0], pk), Ty::Bool);
+    pools.b.push(n_l);
+    let n = 10 + g.below(40) as usize;
+    g.body(&mut pools, n, 0);
+    // The result mixes several late values so that most of the program is live.
+    let mut acc = *pools.v.last().expect("vectors exist");
+    for _ in 0..3 {
+        let x = g.pick(&pools.v);
+        acc = g.b.push(Inst::Binary(BinOp::Add, acc, x), Ty::Vec3);
+    }
+    let (values, body) = g.b.finish();
+    let program = Program { name: format!("random{seed}"), values, body, result: acc, params, textures: vec![TextureRef { name: "t.png".into(), span: 0..0 }] };
+    shadecut::ir::verify::verify(&program).expect("generated programs verify");
+    Shader::from_program(&format!("random-ir-{seed}"), program, vec![texture()])
+}
+
+fn special_points(rng: &mut Rng) -> Vec<PointInputs> {
+    let mut points = vec![PointInputs::default()];
+    let mut x = PointInputs::default();
+    x.l = [-0.0, 0.0, -1.0];
+    x.p = [0.0, -0.0, f32::INFINITY];
+    points.push(x);
+    for _ in 0..4 {
+        let mut x = random_point(rng);
+        let k = (rng.next_u64() % 3) as usize;
+        x.n[k] = -0.0;
+        x.l[(k + 1) % 3] = 0.0;
+        x.s = -0.0;
+        points.push(x);
+    }
+    points
+}
+
+#[test]
+fn random_ir_programs_agree_bitwise() {
+    let mut failures = Vec::new();
+    let (mut tri_ifs, mut finite) = (0, 0);
+    for seed in 0..150u64 {
+        let shader = random_program(seed);
+        tri_ifs += lifted_ifs(&shader, &shader.program.body);
+        let jit = match JitShader::new(shader) {
+            Ok(j) => j,
+            Err(e) => {
+                failures.push(format!("seed {seed}: {e}"));
+                continue;
+            }
+        };
+        let mut rng = Rng::new(seed ^ 0xabc);
+        let params = jit.shader().default_params();
+        let mut points = special_points(&mut rng);
+        points.extend((0..30).map(|_| random_point(&mut rng)));
+        for x in &points {
+            finite += jit.eval(x, &params).iter().filter(|c| c.is_finite()).count();
+            if let Err(e) = diff::check_point(&jit, x, &params) {
+                failures.push(format!("seed {seed}: {e}"));
+                break;
+            }
+        }
+        for variant in [Variant::S2, Variant::S3] {
+            for k in 0..30 {
+                let mut b = random_boxes(&mut rng, variant);
+                if k == 0 {
+                    b = BoxInputs::from_point(&points[1]);
+                    b.l = [Interval::new(-0.5, 0.0), Interval::new(-0.0, 0.0), Interval { lo: -1.0, hi: 1.0, nan: true }];
+                }
+                if let Err(e) = diff::check_bounds(&jit, variant, &b, &params) {
+                    failures.push(format!("seed {seed}: {e}"));
+                    break;
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+    // The generator must exercise what matters: undecided branches and finite results.
+    assert!(tri_ifs > 50, "only {tri_ifs} ifs on lifted conditions");
+    assert!(finite > 1000, "only {finite} finite s1 channels");
+}
+
+fn lifted_ifs(shader: &Shader, body: &[shadecut::ir::Stmt]) -> usize {
+    body.iter()
+        .map(|s| match s {
+            shadecut::ir::Stmt::If(i) => {
+                usize::from(shader.lifting(Variant::S3).is_lifted(i.cond)) + lifted_ifs(shader, &i.then_body) + lifted_ifs(shader, &i.else_body)
+            }
+            _ => 0,
+        })
+        .sum()
+}
