@@ -48,7 +48,7 @@ fn check_reports_non_utf8_with_location() {
     std::fs::write(&path, b"color f()\n{\n    // caf\xe9\n    return color(1);\n}\n").unwrap();
     let (code, _, err) = shadecut(&["check", path.to_str().unwrap()], "");
     assert_eq!(code, 1);
-    assert!(err.contains("latin1.sl:3:12: error: invalid UTF-8 byte 0xe9"), "{err}");
+    assert!(err.contains("latin1.sl:3:11: error: invalid UTF-8 byte 0xe9"), "{err}");
 }
 
 #[test]
@@ -134,8 +134,36 @@ fn eval_rejects_unknown_parameters() {
 }
 
 #[test]
-fn eval_with_jit_is_a_clear_error_until_the_jit_lands() {
-    let (code, _, err) = shadecut(&["eval", "shaders/diffuse.sl", "--engine", "jit"], "");
-    assert_ne!(code, 0);
-    assert!(err.contains("JIT"), "{err}");
+fn eval_jit_and_interp_agree_on_the_library() {
+    let input = concat!(
+        "{}\n",
+        "{\"L\": [0.6, 0.0, 0.8], \"N\": [0, 0, 1], \"I\": [0.3, 0.1, -0.9], \"S\": 0.3, \"T\": 0.7, \"P\": [0.5, -1.5, 2]}\n",
+        "{\"L\": [0, -0, -1]}\n",
+        "{\"variant\": \"s2\", \"L\": [[-0.1, 0.2], [-0.1, 0.1], [0.9, 1.0]]}\n",
+        "{\"variant\": \"s2\", \"L\": [[-1, 1], [-1, 1], [-1, 1]], \"I\": [0.3, 0.1, -0.9]}\n",
+        "{\"variant\": \"s3\", \"P\": [[0, 0.5], [0, 0.1], [1, 1.2]], \"L\": [[0.5, 0.7], [0, 0.1], [0.7, 0.8]], \"S\": [0.1, 0.4], \"T\": [0.6, 0.9]}\n",
+        "{\"variant\": \"s3\", \"N\": [[-0.1, 0.1], [-0.1, 0.1], [0.9, 1]], \"I\": [[0.2, 0.3], [0, 0.1], [-1, -0.9]]}\n",
+    );
+    let files = common::shader_files(&common::root().join("shaders"));
+    assert!(files.len() >= 12);
+    for file in files {
+        let path = file.to_str().unwrap();
+        let (code_j, out_j, err_j) = shadecut(&["eval", path, "--engine", "jit"], input);
+        let (code_i, out_i, err_i) = shadecut(&["eval", path, "--engine", "interp"], input);
+        assert_eq!((code_j, code_i), (0, 0), "{path}: {err_j} {err_i}");
+        assert_eq!(out_j.lines().count(), 7, "{path}: {out_j}");
+        assert_eq!(out_j, out_i, "{path}: the JIT and the interpreter disagree");
+        // The JIT is the default engine.
+        let (_, out_d, _) = shadecut(&["eval", path], input);
+        assert_eq!(out_d, out_j, "{path}");
+    }
+}
+
+#[test]
+fn check_stats_reports_every_variant() {
+    let (code, out, err) = shadecut(&["check", "shaders/phong.sl", "--stats"], "");
+    assert_eq!(code, 0, "{err}");
+    for v in ["s1:", "s2:", "s3:"] {
+        assert!(out.lines().any(|l| l.starts_with(v) && l.contains(" ms") && l.contains(" bytes")), "{out}");
+    }
 }

@@ -1,5 +1,6 @@
-//! `shadecut check FILE [--emit ast|ssa|s2|s3]`: exit 0 when the shader compiles, 1 with
-//! diagnostics on stderr when it does not.
+//! `shadecut check FILE [--emit ast|ssa|s2|s3] [--stats]`: exit 0 when the shader compiles, 1
+//! with diagnostics on stderr when it does not. `--stats` JIT-compiles all three variants and
+//! prints each one's compile time and code size.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -24,6 +25,9 @@ pub struct CheckArgs {
     /// Print a stage's output to stdout.
     #[arg(long)]
     emit: Option<Emit>,
+    /// JIT-compile s1, s2 and s3 and print compile time and code size per variant.
+    #[arg(long)]
+    stats: bool,
 }
 
 pub fn run(args: CheckArgs) -> ExitCode {
@@ -70,6 +74,32 @@ pub fn run(args: CheckArgs) -> ExitCode {
         Some(Emit::S2) => print!("{}", print::print(&shader.program, Some(shader.lifting(Variant::S2)))),
         Some(Emit::S3) => print!("{}", print::print(&shader.program, Some(shader.lifting(Variant::S3)))),
         Some(Emit::Ast) | None => {}
+    }
+    if args.stats {
+        return print_stats(shader);
+    }
+    ExitCode::SUCCESS
+}
+
+fn print_stats(shader: compile::Shader) -> ExitCode {
+    let jit = match shadecut::jit::JitShader::new(shader) {
+        Ok(j) => j,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    for variant in [None, Some(Variant::S2), Some(Variant::S3)] {
+        if let Some(v) = variant
+            && let Err(e) = jit.prepare(v)
+        {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+        if let Some(s) = jit.stats(variant) {
+            let name = variant.map_or("s1", Variant::name);
+            println!("{name}: compile {:.3} ms, code {} bytes, {} IR instructions", s.compile_time.as_secs_f64() * 1e3, s.code_size, s.clif_insts);
+        }
     }
     ExitCode::SUCCESS
 }

@@ -9,12 +9,14 @@
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use clap::{Args, ValueEnum};
 use serde_json::Value as Json;
 use shadecut::compile::{self, Shader};
 use shadecut::ir::interp::{self, BoxInputs, PointInputs};
 use shadecut::ir::{Input, Ty};
+use shadecut::jit::JitShader;
 use shadecut::lift::Variant;
 use shadecut_runtime::Interval;
 
@@ -29,7 +31,7 @@ pub struct EvalArgs {
     /// The shader file.
     file: PathBuf,
     /// Which engine evaluates the shader.
-    #[arg(long, value_enum, default_value = "interp")]
+    #[arg(long, value_enum, default_value = "jit")]
     engine: Engine,
     /// Override a parameter: `--set Kd=0.2,0.5,0.7` or `--set e=40`.
     #[arg(long = "set", value_name = "NAME=VALUE")]
@@ -37,16 +39,22 @@ pub struct EvalArgs {
 }
 
 pub fn run(args: EvalArgs) -> ExitCode {
-    if args.engine == Engine::Jit {
-        eprintln!("error: the JIT engine is not available yet in this build; use `--engine interp` (the default)");
-        return ExitCode::from(2);
-    }
     let shader = match compile::compile_file(&args.file) {
-        Ok(s) => s,
+        Ok(s) => Arc::new(s),
         Err(e) => {
             eprint!("{}", e.render(super::stderr_is_terminal()));
             return ExitCode::from(1);
         }
+    };
+    let jit = match args.engine {
+        Engine::Interp => None,
+        Engine::Jit => match JitShader::from_arc(shader.clone()) {
+            Ok(j) => Some(j),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        },
     };
     let params = match bind_params(&shader, &args.set) {
         Ok(p) => p,
@@ -56,7 +64,7 @@ pub fn run(args: EvalArgs) -> ExitCode {
         }
     };
     // The interpreter recurses over nested ifs: run it on the compiler's big stack.
-    let ok = compile::with_big_stack(|| eval_lines(&shader, &params));
+    let ok = compile::with_big_stack(|| eval_lines(&shader, jit.as_ref(), &params));
     if ok { ExitCode::SUCCESS } else { ExitCode::from(1) }
 }
 
@@ -78,7 +86,7 @@ fn bind_params(shader: &Shader, sets: &[String]) -> Result<Vec<[f32; 3]>, String
 }
 
 /// Reads stdin to the end. Returns false if any line was bad (each got an error line).
-fn eval_lines(shader: &Shader, params: &[[f32; 3]]) -> bool {
+fn eval_lines(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]]) -> bool {
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
@@ -87,7 +95,7 @@ fn eval_lines(shader: &Shader, params: &[[f32; 3]]) -> bool {
         let number = index + 1;
         let result = match line {
             Ok(line) if line.trim().is_empty() => continue,
-            Ok(line) => eval_line(shader, params, &line),
+            Ok(line) => eval_line(shader, jit, params, &line),
             Err(e) => Err(format!("cannot read input: {e}")),
         };
         let text = match result {
@@ -105,7 +113,7 @@ fn eval_lines(shader: &Shader, params: &[[f32; 3]]) -> bool {
     out.flush().is_ok() && ok
 }
 
-fn eval_line(shader: &Shader, params: &[[f32; 3]], line: &str) -> Result<String, String> {
+fn eval_line(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]], line: &str) -> Result<String, String> {
     let json: Json = serde_json::from_str(line).map_err(|e| format!("not valid JSON: {e}"))?;
     let Json::Object(map) = json else { return Err("expected a JSON object".into()) };
     let variant = match map.get("variant") {
@@ -139,12 +147,17 @@ fn eval_line(shader: &Shader, params: &[[f32; 3]], line: &str) -> Result<String,
     }
     match variant {
         None => {
-            let value = interp::eval_point(&shader.program, &point, params, &shader.textures);
+            let value = match jit {
+                Some(jit) => jit.eval(&point, params),
+                None => interp::eval_point(&shader.program, &point, params, &shader.textures),
+            };
             Ok(format!("{{\"value\": {}}}", numbers(value)))
         }
         Some(v) => {
-            let lifting = shader.lifting(v);
-            let (lo, hi) = interp::eval_bounds(&shader.program, lifting, &boxes, params, &shader.textures).ok_or("internal error: the bounding variant produced no value")?;
+            let (lo, hi) = match jit {
+                Some(jit) => jit.bounds(v, &boxes, params).map_err(|e| format!("internal error: {e}"))?,
+                None => interp::eval_bounds(&shader.program, shader.lifting(v), &boxes, params, &shader.textures).ok_or("internal error: the bounding variant produced no value")?,
+            };
             Ok(format!("{{\"lo\": {}, \"hi\": {}}}", numbers(lo), numbers(hi)))
         }
     }
