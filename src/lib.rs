@@ -9,3 +9,4 @@ pub mod ir;
 pub mod lift;
 pub mod soundness;
 pub mod jit;
+pub mod testgen;
