@@ -22,8 +22,13 @@
 //! each open `(` or `{`, each `if`/`for` whose body is not yet closed (a braceless chain
 //! `if (a) if (b) ...` and an `else if` ladder both grow it), and each operator (`?`, unary,
 //! binary, `.x`) since the start of the current expression list (`;` or `,`) count one level.
-//! 256 levels is far beyond hand-written shaders, and the grammar at that depth needs well under
-//! 2 MiB of stack in a debug build (see `tests/parser.rs`, `depth_limit_*`).
+//! 256 levels is far beyond hand-written shaders. The grammar is recursive and relies on
+//! chumsky's default `stacker` feature, which moves deep recursion to heap-allocated stack
+//! segments: measured at depth 256 in a debug build (opt-level 0) the parse needs at most
+//! ~130 KiB of thread stack (without stacker it would need ~11 MiB at opt-level 0, ~1 MiB at
+//! opt-level 1). The limit is what keeps the *other* recursive code safe: the span trimming
+//! here, `Drop` of the tree, and every later pass over it. Tests: `tests/parser.rs`,
+//! `depth_limit_*` and `too_deep_*`.
 
 use std::ops::Range;
 
