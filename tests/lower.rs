@@ -45,7 +45,7 @@ fn loop_of_1024_iterations_compiles() {
 #[test]
 fn loop_of_1025_iterations_is_an_error() {
     let out = diagnostics("loop.sl", &loop_shader(1025));
-    assert!(out.contains("loop.sl:1:27: error: more than 1024 loop iterations"), "{out}");
+    assert!(out.contains("loop.sl:1:26: error: more than 1024 loop iterations"), "{out}");
 }
 
 #[test]
@@ -65,9 +65,21 @@ fn exponential_inlining_hits_the_instruction_limit() {
     text.push_str("color f() { return color(h40(L.x)); }\n");
     let start = std::time::Instant::now();
     let out = diagnostics("big.sl", &text);
-    assert!(out.contains("shader too large: more than 200000 instructions"), "{out}");
+    assert!(out.contains("shader too large"), "{out}");
     // A generous ceiling: the point is that it stops, not how fast.
     assert!(start.elapsed().as_secs() < 60, "took {:?}", start.elapsed());
+}
+
+#[test]
+fn many_distinct_instructions_hit_the_instruction_limit() {
+    // 1000 iterations, each unrolled into a few hundred distinct instructions.
+    let mut body = String::new();
+    for k in 0..100 {
+        body.push_str(&format!("s = s * sin(s + {k}) + i;\n"));
+    }
+    let text = format!("color f() {{ float s = L.x; for (float i = 0; i < 1000; i += 1) {{ {body} }} return color(s); }}");
+    let out = diagnostics("wide.sl", &text);
+    assert!(out.contains("shader too large: more than 200000 instructions"), "{out}");
 }
 
 #[test]

@@ -20,6 +20,10 @@ use crate::lang::diagnostic::Diagnostic;
 /// Loops are unrolled; a shader may run at most this many iterations in all.
 pub const MAX_LOOP_ITERATIONS: usize = 1024;
 
+/// Statements and expressions lowered, counting every inlined copy: bounds the work of
+/// lowering even when sharing keeps the instruction count small (e.g. helpers calling helpers).
+pub const MAX_LOWERING_STEPS: usize = 2_000_000;
+
 /// Lowers the last function of `file` (the shader), inlining the others where called.
 pub fn lower(file: &ast::File) -> (Option<Program>, Vec<Diagnostic>) {
     let Some(shader) = file.functions.last() else {
@@ -58,6 +62,7 @@ struct Lowerer<'a> {
     slot_ty: Vec<Ty>,
     contexts: Vec<FnContext<'a>>,
     iterations: usize,
+    steps: usize,
     params: Vec<ParamInfo>,
     textures: Vec<TextureRef>,
     /// Set once a limit is hit: lowering stops at once, the limit's diagnostic says why.
@@ -96,6 +101,7 @@ impl<'a> Lowerer<'a> {
             slot_ty: Vec::new(),
             contexts: Vec::new(),
             iterations: 0,
+            steps: 0,
             params: Vec::new(),
             textures: Vec::new(),
             aborted: false,
@@ -226,12 +232,36 @@ impl<'a> Lowerer<'a> {
         }
     }
 
+    /// Lowers `rest` where the current function may already have returned (`flag` undecided):
+    /// as `if (flag) {} else { rest }`, knowing inside that it has not returned yet.
+    fn guarded(&mut self, flag: Value, rest: impl FnOnce(&mut Self)) {
+        let slot = self.context().returned;
+        self.branch(
+            flag,
+            |this| {
+                let yes = this.constant(PointValue::Bool(true));
+                this.slots[slot] = yes;
+            },
+            |this| {
+                let no = this.constant(PointValue::Bool(false));
+                this.slots[slot] = no;
+                rest(this);
+            },
+        );
+    }
+
     fn returned_flag(&self) -> Value {
         self.slots[self.context().returned]
     }
 
     fn check_limits(&mut self, span: &Span) -> bool {
         if self.aborted {
+            return false;
+        }
+        self.steps += 1;
+        if self.steps > MAX_LOWERING_STEPS {
+            self.error(span.clone(), format!("shader too large: inlining and unrolling expand it past {MAX_LOWERING_STEPS} steps"));
+            self.aborted = true;
             return false;
         }
         if self.b.over_limit() {
@@ -398,7 +428,7 @@ impl<'a> Lowerer<'a> {
                     return;
                 }
                 None => {
-                    self.branch(flag, |_| {}, |this| this.stmts(rest));
+                    self.guarded(flag, |this| this.stmts(rest));
                     return;
                 }
             }
@@ -538,16 +568,12 @@ impl<'a> Lowerer<'a> {
                 }
                 Some(true) => return,
                 None => {
-                    self.branch(
-                        flag,
-                        |_| {},
-                        |this| {
-                            if let Some(step) = parts.step {
-                                this.stmt(step);
-                            }
-                            this.unroll(parts);
-                        },
-                    );
+                    self.guarded(flag, |this| {
+                        if let Some(step) = parts.step {
+                            this.stmt(step);
+                        }
+                        this.unroll(parts);
+                    });
                     return;
                 }
             }
