@@ -105,7 +105,7 @@ fn pick(rng: &mut Rng, i: Interval, corner: Option<bool>) -> f32 {
 /// A point inside the boxes: the `k`-th of a sequence that starts at corners, then goes random.
 pub fn sample_inside(rng: &mut Rng, b: &BoxInputs, k: usize) -> PointInputs {
     let corner = |rng: &mut Rng, bit: usize| if k < 16 { Some((k >> (bit % 4)) & 1 == 1) } else { rng.next_u64().is_multiple_of(8).then(|| rng.next_u64() & 1 == 1) };
-    let mut vec = |rng: &mut Rng, v: [Interval; 3], base: usize| [0, 1, 2].map(|j| {
+    let vec = |rng: &mut Rng, v: [Interval; 3], base: usize| [0, 1, 2].map(|j| {
         let c = corner(rng, base + j);
         pick(rng, v[j], c)
     });

@@ -9,8 +9,8 @@ use shadecut::ir::Ty;
 use shadecut::lift::Variant;
 use shadecut::soundness::{Rng, check_box, random_boxes};
 
-const BOXES: usize = 150;
-const SAMPLES: usize = 48;
+const BOXES: usize = 600;
+const SAMPLES: usize = 64;
 
 fn library() -> Vec<Shader> {
     let files = common::shader_files(&common::root().join("shaders"));
