@@ -21,6 +21,7 @@
 
 mod codegen;
 pub mod diff;
+pub mod fuzzing;
 pub mod registry;
 
 use std::sync::{Arc, OnceLock};

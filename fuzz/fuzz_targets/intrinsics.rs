@@ -1,0 +1,9 @@
+//! Each runtime intrinsic (through its C ABI wrapper) vs an independent oracle.
+#![no_main]
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    if let Err(e) = shadecut::jit::fuzzing::intrinsics(data) {
+        panic!("{e}");
+    }
+});
