@@ -152,14 +152,14 @@ pub fn check_box(shader: &Shader, variant: Variant, boxes: &BoxInputs, params: &
     for k in 0..samples {
         let point = sample_inside(rng, boxes, k);
         let value = interp::eval_point(&shader.program, &point, params, &shader.textures);
-        let bad = (0..3).any(|c| lo[c].is_nan() || hi[c].is_nan() || (!value[c].is_nan() && !(lo[c] <= value[c] && value[c] <= hi[c])));
+        let bad = (0..3).any(|c| lo[c].is_nan() || hi[c].is_nan() || (!value[c].is_nan() && (value[c] < lo[c] || value[c] > hi[c])));
         if bad {
             return Err(Box::new(Violation { variant, boxes: *boxes, point, value, lo, hi }));
         }
-        for c in 0..3 {
-            if !value[c].is_nan() {
-                report.sampled_min[c] = report.sampled_min[c].min(value[c]);
-                report.sampled_max[c] = report.sampled_max[c].max(value[c]);
+        for (c, &v) in value.iter().enumerate() {
+            if !v.is_nan() {
+                report.sampled_min[c] = report.sampled_min[c].min(v);
+                report.sampled_max[c] = report.sampled_max[c].max(v);
             }
         }
     }

@@ -26,12 +26,12 @@ fn mark(program: &Program, body: &[Stmt], live: &mut [bool]) {
             }
             Stmt::If(branch) => {
                 for phi in &branch.phis {
-                    if live[phi.index()] {
-                        if let Inst::Phi { cond, then_value, else_value } = program.inst(*phi) {
-                            live[cond.index()] = true;
-                            live[then_value.index()] = true;
-                            live[else_value.index()] = true;
-                        }
+                    if live[phi.index()]
+                        && let Inst::Phi { cond, then_value, else_value } = program.inst(*phi)
+                    {
+                        live[cond.index()] = true;
+                        live[then_value.index()] = true;
+                        live[else_value.index()] = true;
                     }
                 }
                 mark(program, &branch.then_body, live);

@@ -803,11 +803,15 @@ impl<'a> Lowerer<'a> {
         let c = self.cond(cond)?;
         match self.b.const_bool(c) {
             Some(true) => {
-                self.dead(|this| drop(this.value(else_value)));
+                self.dead(|this| {
+                    this.value(else_value);
+                });
                 return self.value(then_value);
             }
             Some(false) => {
-                self.dead(|this| drop(this.value(then_value)));
+                self.dead(|this| {
+                    this.value(then_value);
+                });
                 return self.value(else_value);
             }
             None => {}
