@@ -27,6 +27,7 @@ use cranelift_frontend::FunctionBuilder;
 use cranelift_module::{FuncId, Module};
 use shadecut_runtime::abi::{self, AbiTy};
 
+use crate::ir::interp::PointInputs;
 use crate::ir::{BinOp, BoolOp, CmpOp, IfStmt, Inst, Input, Program, Stmt, Ty, UnOp, Value};
 use crate::lift::{Lifting, Variant};
 
@@ -62,6 +63,23 @@ pub fn input_base(input: Input) -> usize {
         Input::S => 18,
         Input::T => 19,
     }
+}
+
+/// Byte offset of point-input component `k` (of the 20) inside a [`PointInputs`]: s1 reads the
+/// caller's struct in place, wherever Rust put its fields.
+pub fn point_inputs_offset(k: usize) -> usize {
+    use std::mem::offset_of;
+    let (field, c) = match k {
+        0..=2 => (offset_of!(PointInputs, p), k),
+        3..=5 => (offset_of!(PointInputs, n), k - 3),
+        6..=8 => (offset_of!(PointInputs, ng), k - 6),
+        9..=11 => (offset_of!(PointInputs, i), k - 9),
+        12..=14 => (offset_of!(PointInputs, l), k - 12),
+        15..=17 => (offset_of!(PointInputs, dpdu), k - 15),
+        18 => (offset_of!(PointInputs, s), 0),
+        _ => (offset_of!(PointInputs, t), 0),
+    };
+    field + 4 * c
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -181,16 +199,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let result = g.get(program.result)?;
         let out = p[3];
         match (mode, result) {
-            (Mode::S1, CV::F(x)) => {
-                for c in 0..3 {
-                    g.b.ins().store(mem(), x, out, 4 * c);
-                }
-            }
-            (Mode::S1, CV::V(v)) => {
-                for c in 0..3 {
-                    g.b.ins().store(mem(), v[c], out, 4 * c as i32);
-                }
-            }
+            (Mode::S1, CV::F(x)) => g.store_color(out, [x; 3]),
+            (Mode::S1, CV::V(v)) => g.store_color(out, v),
             (Mode::S1, _) => return Err("the result is not a colour".into()),
             (_, r) => {
                 let bx = match r {
@@ -213,6 +223,17 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let config = g.module.target_config();
         g.b.finalize(config);
         Ok(())
+    }
+
+    /// s1's colour as one 16-byte store (lanes r, g, b, 0): a caller reading the colour back
+    /// with wide loads then gets it by store forwarding instead of stalling on three stores.
+    fn store_color(&mut self, out: ir::Value, v: [ir::Value; 3]) {
+        let zero = self.f32c(0.0);
+        let mut x = self.b.ins().scalar_to_vector(types::F32X4, v[0]);
+        for (lane, c) in [(1u8, v[1]), (2, v[2]), (3, zero)] {
+            x = self.b.ins().insertlane(x, c, lane);
+        }
+        self.b.ins().store(mem(), x, out, 0);
     }
 
     fn lifted(&self, v: Value) -> bool {
@@ -536,7 +557,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             .map(|c| {
                 let k = base + c;
                 match (self.mode, lifted) {
-                    (Mode::S1, _) | (Mode::S2, false) => CV::F(self.load_f(inputs, 4 * k as i32)),
+                    (Mode::S1, _) => CV::F(self.load_f(inputs, point_inputs_offset(k) as i32)),
+                    (Mode::S2, false) => CV::F(self.load_f(inputs, 4 * k as i32)),
                     (Mode::S2, true) => {
                         // Only L is lifted in s2: its box follows the point inputs.
                         let off = (POINT_INPUTS + 3 * c) as i32 * 4;

@@ -6,14 +6,17 @@
 //! ## Function ABI
 //! Every variant is `unsafe extern "C" fn(inputs: *const f32, params: *const f32,
 //! textures: *const TextureTable, out: *mut f32)`:
-//! - `inputs`, s1: the point inputs `P N Ng I L dPdu S T`, 20 f32 ([`POINT_INPUTS`]).
-//! - `inputs`, s2: the same 20 f32 (L's three are not read), then L's box as three
-//!   `lo, hi, nan` triples (nan is 0.0 or 1.0): 29 f32.
+//! - `inputs`, s1: a `*const PointInputs`, read in place (the field offsets are taken with
+//!   `offset_of!` when compiling, so no copy is needed per call).
+//! - `inputs`, s2: the point inputs `P N Ng I L dPdu S T` as 20 consecutive f32
+//!   ([`POINT_INPUTS`]; L's three are not read), then L's box as three `lo, hi, nan` triples
+//!   (nan is 0.0 or 1.0): 29 f32.
 //! - `inputs`, s3: every component of the 20 as a `lo, hi, nan` triple: 60 f32.
 //! - `params`: three f32 per parameter in declaration order (a float uses the first).
 //! - `textures`: the shader's [`TextureTable`]; compiled code passes it with an index to
 //!   `rt_texture_*`.
-//! - `out`: s1 writes 3 f32 (the colour); s2/s3 write 6: `lo[3]` then `hi[3]`.
+//! - `out`: s1 writes 4 f32, the colour and a 0, in one 16-byte store (reading it back then
+//!   forwards from the store instead of stalling); s2/s3 write 6: `lo[3]` then `hi[3]`.
 //!
 //! ## Lifetime
 //! A [`JitShader`] owns its machine code and frees it (`JITModule::free_memory`) on drop;
@@ -148,6 +151,12 @@ fn compile_inner(program: &Program, lifting: Option<&Lifting>) -> Result<Compile
     }
 }
 
+/// Compiles one variant of `shader` and frees it again: what it costs (for benchmarks).
+pub fn compile_only(shader: &Shader, variant: Option<Variant>) -> Result<VariantStats, JitError> {
+    let compiled = compile_variant(&shader.program, variant.map(|v| shader.lifting(v)))?;
+    Ok(compiled.stats)
+}
+
 /// A shader compiled to machine code: s1 at creation, s2 and s3 on first use.
 /// `Send + Sync`; every evaluation is one call through a function pointer, no allocation
 /// (unless fewer parameter values than parameters are passed: see [`JitShader::eval`]).
@@ -251,10 +260,15 @@ impl JitShader {
     /// [`Shader::default_params`]); missing trailing parameters take their defaults.
     #[inline]
     pub fn eval(&self, x: &PointInputs, params: &[[f32; 3]]) -> [f32; 3] {
-        let inputs = point_array(x);
-        let mut out = [0.0f32; 3];
-        self.call(self.s1.func, &inputs, params, &mut out);
-        out
+        let mut out = [0.0f32; 4];
+        let table = TextureTable::new(&self.shader.textures);
+        let func = self.s1.func;
+        self.with_params(params, |p| {
+            // SAFETY: s1 reads a `PointInputs` in place and writes 4 f32; the table borrows live
+            // textures; the code lives as long as `self`.
+            unsafe { func((x as *const PointInputs).cast(), p, &table, out.as_mut_ptr()) }
+        });
+        [out[0], out[1], out[2]]
     }
 
     /// s2: the bound over the light-direction box `l` at the shading point `x` (its `l` is
