@@ -284,3 +284,46 @@ fn lifted_ifs(shader: &Shader, body: &[shadecut::ir::Stmt]) -> usize {
         })
         .sum()
 }
+
+/// The inlined interval add/sub against the runtime on extreme bounds: overflow, subnormals,
+/// infinities (the slow path), signed zeros, NaN flags.
+#[test]
+fn inline_interval_add_and_sub_match_the_runtime() {
+    let mut b = Builder::new();
+    let l = b.push(Inst::Input(Input::L), Ty::Vec3);
+    let x = b.push(Inst::Extract(l, 0), Ty::Float);
+    let y = b.push(Inst::Extract(l, 1), Ty::Float);
+    let z = b.push(Inst::Extract(l, 2), Ty::Float);
+    let s = b.push(Inst::Binary(BinOp::Add, x, y), Ty::Float);
+    let d = b.push(Inst::Binary(BinOp::Sub, x, z), Ty::Float);
+    let c = b.push(Inst::Const(f32::MAX), Ty::Float);
+    let e = b.push(Inst::Binary(BinOp::Add, y, c), Ty::Float);
+    let r = b.push(Inst::MakeVec(s, d, e), Ty::Vec3);
+    let (values, body) = b.finish();
+    let program = Program { name: "adds".into(), values, body, result: r, params: vec![], textures: vec![] };
+    let jit = JitShader::new(Shader::from_program("adds", program, vec![])).unwrap();
+    let ends = [0.0, -0.0, 1.0, -1.0, 1e-45, -1e-45, 1.1754942e-38, f32::MAX, -f32::MAX, 3.4e38, -3.4e38, f32::INFINITY, f32::NEG_INFINITY, 0.1, 1e8, -1e-8, 16777217.0, 0.3];
+    let mut rng = Rng::new(99);
+    let mut failures = Vec::new();
+    for k in 0..20000 {
+        let mut iv = || {
+            let (a, b) = if k % 3 == 0 {
+                (ends[(rng.next_u64() % ends.len() as u64) as usize], ends[(rng.next_u64() % ends.len() as u64) as usize])
+            } else {
+                let f = |r: &mut Rng| f32::from_bits(r.next_u64() as u32);
+                let (a, b) = (f(&mut rng), f(&mut rng));
+                (if a.is_nan() { 0.0 } else { a }, if b.is_nan() { 1.0 } else { b })
+            };
+            Interval { lo: a.min(b), hi: a.max(b), nan: rng.next_u64() % 5 == 0 }
+        };
+        let mut boxes = BoxInputs::from_point(&PointInputs::default());
+        boxes.l = [iv(), iv(), iv()];
+        if let Err(e) = diff::check_bounds(&jit, Variant::S2, &boxes, &[]) {
+            failures.push(e);
+            if failures.len() > 5 {
+                break;
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

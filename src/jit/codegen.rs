@@ -17,7 +17,9 @@
 //! instructions (never fused), `min`/`max` are emulated as IEEE minNum/maxNum the way Rust's
 //! `f32::min`/`max` compile on x86-64 (`a` is returned when `b` is not strictly smaller, `b`
 //! when `a` is NaN), `length`/`normalize` are inlined in f64 in the order `point::` uses,
-//! and everything else calls `shadecut_runtime::abi`.
+//! interval `+`/`-` are inlined when every bound is finite (TwoSum, as `ival::add`; the
+//! infinite cases call the runtime; `SHADECUT_JIT_NO_INLINE=1` turns this off for
+//! comparison), and everything else calls `shadecut_runtime::abi`.
 
 use std::collections::HashMap;
 
@@ -176,6 +178,8 @@ pub struct Gen<'a, 'b, M: Module> {
     textures: ir::Value,
     slot: ir::StackSlot,
     ptr: ir::Type,
+    /// Inline the hot interval operations (add, sub) instead of calling the runtime.
+    inline: bool,
 }
 
 fn mem() -> MemFlagsData {
@@ -194,7 +198,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         b.seal_block(entry);
         let p = b.block_params(entry).to_vec();
         let slot = b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 48, 4));
-        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], slot, ptr };
+        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], slot, ptr, inline: std::env::var_os("SHADECUT_JIT_NO_INLINE").is_none() };
         g.body(&program.body)?;
         let result = g.get(program.result)?;
         let out = p[3];
@@ -771,7 +775,96 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.call_iv(name, vec![x.lo, x.hi, x.nan])
     }
 
+    /// `f32::next_up` in 11 instructions (checked exhaustively against Rust in the toolchain
+    /// notes): step the bits towards +inf; ±0 -> the smallest subnormal; +inf and NaN stay.
+    fn next_up(&mut self, x: ir::Value) -> ir::Value {
+        let bits = self.b.ins().bitcast(types::I32, MemFlagsData::new(), x);
+        let sign = self.b.ins().sshr_imm_u(bits, 31);
+        let step = self.b.ins().bor_imm_u(sign, 1);
+        let r = self.b.ins().iadd(bits, step);
+        let zero = self.f32c(0.0);
+        let is0 = self.b.ins().fcmp(FloatCC::Equal, x, zero);
+        let tiny = self.b.ins().iconst(types::I32, 1);
+        let r = self.b.ins().select(is0, tiny, r);
+        let inf = self.f32c(f32::INFINITY);
+        let keep = self.b.ins().fcmp(FloatCC::UnorderedOrEqual, x, inf);
+        let r = self.b.ins().select(keep, bits, r);
+        self.b.ins().bitcast(types::F32, MemFlagsData::new(), r)
+    }
+
+    fn next_down(&mut self, x: ir::Value) -> ir::Value {
+        let n = self.b.ins().fneg(x);
+        let u = self.next_up(n);
+        self.b.ins().fneg(u)
+    }
+
+    /// The TwoSum error of `a + b` (as `shadecut_runtime::two_sum`, operation for operation).
+    fn two_sum_err(&mut self, a: ir::Value, b: ir::Value, s: ir::Value) -> ir::Value {
+        let bb = self.b.ins().fsub(s, a);
+        let t = self.b.ins().fsub(s, bb);
+        let t = self.b.ins().fsub(a, t);
+        let u = self.b.ins().fsub(b, bb);
+        self.b.ins().fadd(t, u)
+    }
+
+    /// Interval `a + b` or `a - b`, inline when every bound is finite (then `ival::add` is
+    /// exactly: round-to-nearest sums, stepped one ulp outward when TwoSum says inexact, NaN
+    /// flag the union), through the runtime otherwise (the infinite cases).
+    fn inline_add(&mut self, a: Iv, b: Iv, sub: bool) -> Result<Iv, String> {
+        let (blo, bhi) = if sub { (self.b.ins().fneg(b.hi), self.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) };
+        let inf = self.f32c(f32::INFINITY);
+        let mut all = None;
+        for x in [a.lo, a.hi, blo, bhi] {
+            let m = self.b.ins().fabs(x);
+            let f = self.b.ins().fcmp(FloatCC::LessThan, m, inf);
+            all = Some(match all {
+                None => f,
+                Some(acc) => self.b.ins().band(acc, f),
+            });
+        }
+        let all = all.ok_or("no bounds")?;
+        let fast = self.b.create_block();
+        let slow = self.b.create_block();
+        let join = self.b.create_block();
+        let lo_p = self.b.append_block_param(join, types::F32);
+        let hi_p = self.b.append_block_param(join, types::F32);
+        let nan_p = self.b.append_block_param(join, types::I8);
+        self.b.ins().brif(all, fast, &[], slow, &[]);
+        self.b.set_cold_block(slow);
+
+        self.b.switch_to_block(fast);
+        self.b.seal_block(fast);
+        let zero = self.f32c(0.0);
+        let s_lo = self.b.ins().fadd(a.lo, blo);
+        let e_lo = self.two_sum_err(a.lo, blo, s_lo);
+        let keep_lo = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, e_lo, zero);
+        let down = self.next_down(s_lo);
+        let lo = self.b.ins().select(keep_lo, s_lo, down);
+        let s_hi = self.b.ins().fadd(a.hi, bhi);
+        let e_hi = self.two_sum_err(a.hi, bhi, s_hi);
+        let keep_hi = self.b.ins().fcmp(FloatCC::LessThanOrEqual, e_hi, zero);
+        let up = self.next_up(s_hi);
+        let hi = self.b.ins().select(keep_hi, s_hi, up);
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        self.b.ins().jump(join, &block_args(&[lo, hi, nan]));
+
+        self.b.switch_to_block(slow);
+        self.b.seal_block(slow);
+        let mut args = Vec::with_capacity(7);
+        Self::iv_args(a, &mut args);
+        Self::iv_args(b, &mut args);
+        let r = self.call_iv(if sub { "rt_sub_ii" } else { "rt_add_ii" }, args)?;
+        self.b.ins().jump(join, &block_args(&[r.lo, r.hi, r.nan]));
+
+        self.b.switch_to_block(join);
+        self.b.seal_block(join);
+        Ok(Iv { lo: lo_p, hi: hi_p, nan: nan_p })
+    }
+
     fn ival_binary(&mut self, op: BinOp, a: Iv, b: Iv) -> Result<Iv, String> {
+        if self.inline && matches!(op, BinOp::Add | BinOp::Sub) {
+            return self.inline_add(a, b, op == BinOp::Sub);
+        }
         let name = match op {
             BinOp::Add => "rt_add_ii",
             BinOp::Sub => "rt_sub_ii",
