@@ -174,7 +174,7 @@ impl Gen<'_, '_> {
     fn ty_name(&mut self, ty: T) -> &'static str {
         match ty {
             T::F => "float",
-            T::V => *["vector", "color", "point", "normal"].get(self.e.below(4) as usize).unwrap_or(&"vector"),
+            T::V => ["vector", "color", "point", "normal"][self.e.below(4) as usize % 4],
         }
     }
 

@@ -2,6 +2,8 @@
 //! s3 on many random boxes, with default and random parameters. Bitwise equality (any NaN
 //! equals any NaN). Also: parameters are run-time inputs (no recompilation), lazy variants.
 
+#![allow(clippy::nonminimal_bool, clippy::field_reassign_with_default)]
+
 mod common;
 
 use shadecut::compile::{Shader, compile_file};

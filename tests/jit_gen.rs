@@ -2,6 +2,8 @@
 //! compiler): the JIT equals the interpreter bitwise in s1, s2 and s3, and point values at
 //! points inside random boxes lie inside the JIT's s2/s3 bounds, which are never NaN.
 
+#![allow(clippy::nonminimal_bool, clippy::field_reassign_with_default)]
+
 mod common;
 
 use shadecut::compile::compile_source;

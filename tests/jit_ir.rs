@@ -2,6 +2,8 @@
 //! every instruction, every operand kind, nested ifs on point and tri conditions, special
 //! values (±0, ±inf, NaN). Bitwise equality in s1, s2 and s3.
 
+#![allow(clippy::nonminimal_bool, clippy::field_reassign_with_default)]
+
 use shadecut::compile::Shader;
 use shadecut::ir::builder::Builder;
 use shadecut::ir::interp::{BoxInputs, PointInputs};

@@ -79,6 +79,7 @@ fn iv(lo: f32, hi: f32, nan: u8) -> Interval {
 }
 
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn bx(xl: f32, xh: f32, xn: u8, yl: f32, yh: f32, yn: u8, zl: f32, zh: f32, zn: u8) -> Box3 {
     [iv(xl, xh, xn), iv(yl, yh, yn), iv(zl, zh, zn)]
 }

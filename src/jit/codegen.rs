@@ -21,6 +21,8 @@
 //! infinite cases call the runtime; `SHADECUT_JIT_NO_INLINE=1` turns this off for
 //! comparison), and everything else calls `shadecut_runtime::abi`.
 
+#![allow(clippy::wrong_self_convention, clippy::needless_range_loop)]
+
 use std::collections::HashMap;
 
 use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};

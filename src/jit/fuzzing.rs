@@ -11,6 +11,8 @@
 //!   independent oracle (point values at endpoints and sampled points; exact f64 arithmetic
 //!   for `+ - *`).
 
+#![allow(clippy::type_complexity, clippy::nonminimal_bool)]
+
 use std::path::Path;
 
 use shadecut_runtime::abi;
