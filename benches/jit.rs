@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, Throughput, criterion_group};
 use shadecut::compile::{Shader, compile_file};
 use shadecut::ir::interp::{self, BoxInputs, PointInputs};
-use shadecut::jit::{self, JitShader};
+use shadecut::jit::{self, JitOptions, JitShader};
 use shadecut::lift::Variant;
 use shadecut::soundness::{Rng, random_boxes, random_point};
 use shadecut_runtime::point;
@@ -174,7 +174,7 @@ fn summary() {
         let mut size = [0usize; 3];
         for _ in 0..5 {
             for (k, v) in [None, Some(Variant::S2), Some(Variant::S3)].into_iter().enumerate() {
-                let s = jit::compile_only(&shader, v).expect("compiles");
+                let s = jit::compile_only(&shader, v, JitOptions::default()).expect("compiles");
                 best[k] = best[k].min(s.compile_time.as_secs_f64() * 1e3);
                 size[k] = s.code_size;
             }
@@ -242,6 +242,33 @@ fn summary() {
             ns(i2) / ns(t2)
         );
     }
+    println!("\n-- inline interval add/sub (JitOptions::inline_interval_add) vs runtime calls --");
+    for name in ["phong", "ggx", "uber"] {
+        let mut row = Vec::new();
+        for inline in [false, true] {
+            let options = JitOptions { inline_interval_add: inline };
+            let sh = std::sync::Arc::new(load(name));
+            let compile: f64 = (0..5)
+                .map(|_| [Some(Variant::S2), Some(Variant::S3)].iter().map(|&v| jit::compile_only(&sh, v, options).expect("compiles").compile_time.as_secs_f64() * 1e3).sum::<f64>())
+                .fold(f64::INFINITY, f64::min);
+            let j = JitShader::with_options(sh, options).expect("jit");
+            let params = j.shader().default_params();
+            j.prepare(Variant::S2).expect("s2");
+            let t2 = per_call(&b2, 21, |b| {
+                black_box(j.bounds(Variant::S2, black_box(b), &params).ok());
+            });
+            row.push((compile, t2));
+        }
+        println!(
+            "{name:<8} calls: s2+s3 compile {:>6.2} ms, s2 {:>7.1} ns | inline: {:>6.2} ms ({:.1}x), s2 {:>7.1} ns ({:.2}x)",
+            row[0].0,
+            row[0].1,
+            row[1].0,
+            row[1].0 / row[0].0,
+            row[1].1,
+            row[1].1 / row[0].1
+        );
+    }
     println!();
 }
 
@@ -254,14 +281,14 @@ fn bench_compile(c: &mut Criterion) {
     for (name, shader) in library() {
         for v in [None, Some(Variant::S2), Some(Variant::S3)] {
             let vname = v.map_or("s1", Variant::name);
-            g.bench_function(format!("{name}/{vname}"), |b| b.iter(|| jit::compile_only(&shader, v).expect("compiles")));
+            g.bench_function(format!("{name}/{vname}"), |b| b.iter(|| jit::compile_only(&shader, v, JitOptions::default()).expect("compiles")));
         }
     }
     let uber = load("uber");
     g.bench_function("uber/all_three", |b| {
         b.iter(|| {
             for v in [None, Some(Variant::S2), Some(Variant::S3)] {
-                jit::compile_only(&uber, v).expect("compiles");
+                jit::compile_only(&uber, v, JitOptions::default()).expect("compiles");
             }
         })
     });

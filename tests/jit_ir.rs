@@ -8,7 +8,7 @@ use shadecut::compile::Shader;
 use shadecut::ir::builder::Builder;
 use shadecut::ir::interp::{BoxInputs, PointInputs};
 use shadecut::ir::{BinOp, BoolOp, CmpOp, Inst, Input, ParamInfo, Program, TextureRef, Ty, UnOp, Value};
-use shadecut::jit::{JitShader, diff};
+use shadecut::jit::{JitOptions, JitShader, diff};
 use shadecut::lift::Variant;
 use shadecut::soundness::{Rng, random_boxes, random_point};
 use shadecut_runtime::{Interval, Texture};
@@ -238,7 +238,9 @@ fn random_ir_programs_agree_bitwise() {
     for seed in 0..150u64 {
         let shader = random_program(seed);
         tri_ifs += lifted_ifs(&shader, &shader.program.body);
-        let jit = match JitShader::new(shader) {
+        // Odd seeds with the inlined interval add/sub.
+        let options = JitOptions { inline_interval_add: seed % 2 == 1 };
+        let jit = match JitShader::with_options(std::sync::Arc::new(shader), options) {
             Ok(j) => j,
             Err(e) => {
                 failures.push(format!("seed {seed}: {e}"));
@@ -303,7 +305,8 @@ fn inline_interval_add_and_sub_match_the_runtime() {
     let r = b.push(Inst::MakeVec(s, d, e), Ty::Vec3);
     let (values, body) = b.finish();
     let program = Program { name: "adds".into(), values, body, result: r, params: vec![], textures: vec![] };
-    let jit = JitShader::new(Shader::from_program("adds", program, vec![])).unwrap();
+    let options = JitOptions { inline_interval_add: true };
+    let jit = JitShader::with_options(std::sync::Arc::new(Shader::from_program("adds", program, vec![])), options).unwrap();
     let ends = [0.0, -0.0, 1.0, -1.0, 1e-45, -1e-45, 1.1754942e-38, f32::MAX, -f32::MAX, 3.4e38, -3.4e38, f32::INFINITY, f32::NEG_INFINITY, 0.1, 1e8, -1e-8, 16777217.0, 0.3];
     let mut rng = Rng::new(99);
     let mut failures = Vec::new();

@@ -17,9 +17,9 @@
 //! instructions (never fused), `min`/`max` are emulated as IEEE minNum/maxNum the way Rust's
 //! `f32::min`/`max` compile on x86-64 (`a` is returned when `b` is not strictly smaller, `b`
 //! when `a` is NaN), `length`/`normalize` are inlined in f64 in the order `point::` uses,
-//! interval `+`/`-` are inlined when every bound is finite (TwoSum, as `ival::add`; the
-//! infinite cases call the runtime; `SHADECUT_JIT_NO_INLINE=1` turns this off for
-//! comparison), and everything else calls `shadecut_runtime::abi`.
+//! with [`super::JitOptions::inline_interval_add`] interval `+`/`-` are inlined when every bound
+//! is finite (TwoSum, as `ival::add`; the infinite cases call the runtime), and everything else
+//! calls `shadecut_runtime::abi`.
 
 #![allow(clippy::wrong_self_convention, clippy::needless_range_loop)]
 
@@ -190,7 +190,7 @@ fn mem() -> MemFlagsData {
 
 impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// Emits the whole function: signature `(inputs, params, textures, out)`.
-    pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: Option<&'a Lifting>) -> Result<(), String> {
+    pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: Option<&'a Lifting>, options: super::JitOptions) -> Result<(), String> {
         let mode = Mode::of(lifting.map(|l| l.variant));
         let ptr = module.target_config().pointer_type();
         let mut b = b;
@@ -200,7 +200,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         b.seal_block(entry);
         let p = b.block_params(entry).to_vec();
         let slot = b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 48, 4));
-        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], slot, ptr, inline: std::env::var_os("SHADECUT_JIT_NO_INLINE").is_none() };
+        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], slot, ptr, inline: options.inline_interval_add };
         g.body(&program.body)?;
         let result = g.get(program.result)?;
         let out = p[3];

@@ -97,12 +97,26 @@ fn max_depth(body: &[Stmt]) -> usize {
     body.iter().map(|s| if let Stmt::If(i) = s { 1 + max_depth(&i.then_body).max(max_depth(&i.else_body)) } else { 0 }).max().unwrap_or(0)
 }
 
-fn compile_variant(program: &Program, lifting: Option<&Lifting>) -> Result<Compiled, JitError> {
-    // The generator recurses once per nested if: give deeply nested shaders a big stack.
-    if max_depth(&program.body) > 64 { crate::compile::with_big_stack(|| compile_inner(program, lifting)) } else { compile_inner(program, lifting) }
+/// How to generate code. The default is what the benchmarks found best.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct JitOptions {
+    /// Inline interval `+` and `-` (TwoSum in IR, a runtime call only for infinite bounds)
+    /// instead of calling the runtime. Bit-identical either way; measured (benches/jit.rs):
+    /// about 2x the compile time and code size of s2/s3 for no clear evaluation speedup,
+    /// since `*` and `/` calls dominate. Off by default.
+    pub inline_interval_add: bool,
 }
 
-fn compile_inner(program: &Program, lifting: Option<&Lifting>) -> Result<Compiled, JitError> {
+fn compile_variant(program: &Program, lifting: Option<&Lifting>, options: JitOptions) -> Result<Compiled, JitError> {
+    // The generator recurses once per nested if: give deeply nested shaders a big stack.
+    if max_depth(&program.body) > 64 {
+        crate::compile::with_big_stack(|| compile_inner(program, lifting, options))
+    } else {
+        compile_inner(program, lifting, options)
+    }
+}
+
+fn compile_inner(program: &Program, lifting: Option<&Lifting>, options: JitOptions) -> Result<Compiled, JitError> {
     let variant = lifting.map(|l| l.variant);
     let err = |message: String| JitError { variant: variant_name(variant), message };
     let start = Instant::now();
@@ -128,7 +142,7 @@ fn compile_inner(program: &Program, lifting: Option<&Lifting>) -> Result<Compile
         ctx.func.signature = sig;
         let mut fbc = FunctionBuilderContext::new();
         let builder = FunctionBuilder::new(&mut ctx.func, &mut fbc);
-        codegen::Gen::emit(builder, &mut module, &imports, program, lifting)?;
+        codegen::Gen::emit(builder, &mut module, &imports, program, lifting, options)?;
         let clif_insts = ctx.func.dfg.num_insts();
         module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
         let code_size = ctx.compiled_code().map_or(0, |c| c.code_buffer().len());
@@ -152,8 +166,8 @@ fn compile_inner(program: &Program, lifting: Option<&Lifting>) -> Result<Compile
 }
 
 /// Compiles one variant of `shader` and frees it again: what it costs (for benchmarks).
-pub fn compile_only(shader: &Shader, variant: Option<Variant>) -> Result<VariantStats, JitError> {
-    let compiled = compile_variant(&shader.program, variant.map(|v| shader.lifting(v)))?;
+pub fn compile_only(shader: &Shader, variant: Option<Variant>, options: JitOptions) -> Result<VariantStats, JitError> {
+    let compiled = compile_variant(&shader.program, variant.map(|v| shader.lifting(v)), options)?;
     Ok(compiled.stats)
 }
 
@@ -162,6 +176,7 @@ pub fn compile_only(shader: &Shader, variant: Option<Variant>) -> Result<Variant
 /// (unless fewer parameter values than parameters are passed: see [`JitShader::eval`]).
 pub struct JitShader {
     shader: Arc<Shader>,
+    options: JitOptions,
     s1: Compiled,
     s2: OnceLock<Result<Compiled, JitError>>,
     s3: OnceLock<Result<Compiled, JitError>>,
@@ -199,8 +214,12 @@ impl JitShader {
     }
 
     pub fn from_arc(shader: Arc<Shader>) -> Result<JitShader, JitError> {
-        let s1 = compile_variant(&shader.program, None)?;
-        Ok(JitShader { shader, s1, s2: OnceLock::new(), s3: OnceLock::new() })
+        Self::with_options(shader, JitOptions::default())
+    }
+
+    pub fn with_options(shader: Arc<Shader>, options: JitOptions) -> Result<JitShader, JitError> {
+        let s1 = compile_variant(&shader.program, None, options)?;
+        Ok(JitShader { shader, options, s1, s2: OnceLock::new(), s3: OnceLock::new() })
     }
 
     pub fn shader(&self) -> &Shader {
@@ -215,7 +234,7 @@ impl JitShader {
     }
 
     fn variant(&self, variant: Variant) -> Result<&Compiled, JitError> {
-        self.cell(variant).get_or_init(|| compile_variant(&self.shader.program, Some(self.shader.lifting(variant)))).as_ref().map_err(Clone::clone)
+        self.cell(variant).get_or_init(|| compile_variant(&self.shader.program, Some(self.shader.lifting(variant)), self.options)).as_ref().map_err(Clone::clone)
     }
 
     /// Compiles a bounding variant now (otherwise the first call does).
