@@ -78,3 +78,30 @@ fn generator_is_deterministic_and_varied() {
     // Fuzzer bytes: any input gives a program, empty input the simplest one.
     assert!(testgen::shader_from_bytes(&[]).contains("color generated"));
 }
+
+/// Deep nesting (the JIT's generator then runs on the big compiler stack): nested ifs on
+/// lifted conditions, 100 levels, still bitwise equal to the interpreter.
+#[test]
+fn deeply_nested_shader_agrees() {
+    let depth = 100;
+    let mut src = String::from("color deep(float k = 0.5)\n{\n    float a = 0;\n");
+    for d in 0..depth {
+        src.push_str(&format!("if (L.x * {d}.5 < k + S) {{ a += dot(N, L) * {d}; \n"));
+    }
+    for _ in 0..depth {
+        src.push_str("} else { a -= 1; }\n");
+    }
+    src.push_str("    return color(a, a * a, sin(a));\n}\n");
+    let shader = compile_source("deep.sl", &src, None).unwrap_or_else(|e| panic!("{e}"));
+    let jit = JitShader::new(shader).unwrap();
+    let params = jit.shader().default_params();
+    let mut rng = Rng::new(3);
+    for _ in 0..50 {
+        let x = random_point(&mut rng);
+        shadecut::compile::with_big_stack(|| diff::check_point(&jit, &x, &params)).unwrap();
+        for variant in [Variant::S2, Variant::S3] {
+            let boxes = random_boxes(&mut rng, variant);
+            shadecut::compile::with_big_stack(|| diff::check_bounds(&jit, variant, &boxes, &params)).unwrap();
+        }
+    }
+}
