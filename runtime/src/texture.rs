@@ -46,6 +46,10 @@ pub enum TextureErrorKind {
     TooBig { width: u64, height: u64 },
     /// Texel data inconsistent with the size (for [`Texture::from_rgb`]).
     BadData(String),
+    /// A directory, device or pipe rather than a regular file.
+    NotAFile,
+    /// A file larger than [`MAX_TEXTURE_FILE_BYTES`].
+    FileTooBig,
 }
 
 /// A texture loading error, naming the file.
@@ -68,6 +72,8 @@ impl fmt::Display for TextureError {
                 write!(f, "{p}: the image is too big ({width} x {height}; at most 16384 x 16384 texels)")
             }
             TextureErrorKind::BadData(e) => write!(f, "{p}: {e}"),
+            TextureErrorKind::NotAFile => write!(f, "{p}: not a regular file"),
+            TextureErrorKind::FileTooBig => write!(f, "{p}: the file is larger than {} bytes", MAX_TEXTURE_FILE_BYTES),
         }
     }
 }
@@ -336,13 +342,7 @@ impl Texture {
     /// an image without R/G/B uses its Y channel, or else its first channel, as grey).
     pub fn load(path: &Path) -> Result<Texture, TextureError> {
         let err = |kind| TextureError { path: path.to_path_buf(), kind };
-        let bytes = std::fs::read(path).map_err(|e| {
-            if e.kind() == std::io::ErrorKind::NotFound {
-                err(TextureErrorKind::Missing)
-            } else {
-                err(TextureErrorKind::Unreadable(e.to_string()))
-            }
-        })?;
+        let bytes = read_bounded(path).map_err(err)?;
         let decoded = if bytes.starts_with(&[0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a]) {
             guarded(|| decode_png(&bytes))
         } else if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
@@ -353,6 +353,32 @@ impl Texture {
         let (w, h, texels) = decoded.map_err(err)?;
         Self::build(path, w, h, texels)
     }
+}
+
+/// Largest texture file read: a device or a pipe named as a texture must not read forever.
+pub const MAX_TEXTURE_FILE_BYTES: u64 = 1 << 30;
+
+/// Reads a regular file of at most [`MAX_TEXTURE_FILE_BYTES`]; the read itself is capped too,
+/// since a size from metadata can lie (files under /proc report 0).
+fn read_bounded(path: &Path) -> Result<Vec<u8>, TextureErrorKind> {
+    use std::io::Read;
+    let io = |e: std::io::Error| {
+        if e.kind() == std::io::ErrorKind::NotFound { TextureErrorKind::Missing } else { TextureErrorKind::Unreadable(e.to_string()) }
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(TextureErrorKind::NotAFile);
+    }
+    if meta.len() > MAX_TEXTURE_FILE_BYTES {
+        return Err(TextureErrorKind::FileTooBig);
+    }
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_TEXTURE_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 > MAX_TEXTURE_FILE_BYTES {
+        return Err(TextureErrorKind::FileTooBig);
+    }
+    Ok(bytes)
 }
 
 /// Run a decoder, turning a panic inside a third-party decoder into an error.

@@ -308,6 +308,10 @@ fn texture_errors_not_panics() {
     let missing = d.join("nope.png");
     let e = Texture::load(&missing).unwrap_err();
     assert_eq!(e.kind, TextureErrorKind::Missing);
+    // A directory or a device named as a texture is refused before any read (`/dev/zero`
+    // would otherwise read forever).
+    assert_eq!(Texture::load(&d).unwrap_err().kind, TextureErrorKind::NotAFile);
+    assert_eq!(Texture::load(std::path::Path::new("/dev/zero")).unwrap_err().kind, TextureErrorKind::NotAFile);
     assert!(e.to_string().contains("nope.png"), "{e}");
     let text = d.join("notes.png");
     std::fs::write(&text, b"hello, not an image").unwrap();

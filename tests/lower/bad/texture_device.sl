@@ -1,0 +1,4 @@
+color f()
+{
+    return texture("/dev/zero", S, T);
+}
