@@ -81,3 +81,31 @@ fn s2_of_a_degenerate_box_is_the_point_value() {
         }
     }
 }
+
+#[test]
+fn dot_of_normalized_vectors_stays_within_the_assumed_range() {
+    // The compiler's `assume` for dot(normalize a, normalize b) claims |s1| <= 1 + 2^-20; check
+    // the binary32 point computation on vectors of every magnitude, subnormal to huge.
+    let shader = shadecut::compile::compile_source("unit.sl", "color f() { return color(dot(normalize(P), normalize(-Ng)), dot(normalize(P), normalize(P)), 0); }", None).unwrap_or_else(|e| panic!("{e}"));
+    let bound = 1.0 + f32::powi(2.0, -20);
+    let mut rng = Rng::new(99);
+    let mut worst = 0f32;
+    for _ in 0..200_000 {
+        let mut x = shadecut::soundness::random_point(&mut rng);
+        let scale = |rng: &mut Rng| 10f32.powf(rng.range(-44.0, 38.0));
+        let (s, t) = (scale(&mut rng), scale(&mut rng));
+        x.p = [rng.range(-1.0, 1.0) * s, rng.range(-1.0, 1.0) * s, rng.range(-1.0, 1.0) * s];
+        x.ng = [rng.range(-1.0, 1.0) * t, rng.range(-1.0, 1.0) * t, rng.range(-1.0, 1.0) * t];
+        if rng.next_u64() % 4 == 0 {
+            x.ng = x.p.map(|c| -c);
+        }
+        let v = shadecut::ir::interp::eval_point(&shader.program, &x, &[], &[]);
+        for c in &v[..2] {
+            assert!(c.is_nan() || c.abs() <= bound, "dot of normalized {:?}, {:?} = {c}", x.p, x.ng);
+            if c.is_finite() {
+                worst = worst.max(c.abs());
+            }
+        }
+    }
+    assert!(worst > 0.999, "the test should reach parallel vectors: {worst}");
+}

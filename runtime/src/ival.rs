@@ -965,3 +965,12 @@ pub fn hull3(a: Box3, b: Box3) -> Box3 {
 pub fn contains3(b: Box3, v: [f32; 3]) -> bool {
     b[0].contains(v[0]) && b[1].contains(v[1]) && b[2].contains(v[2])
 }
+
+/// Narrows `x` to `[lo, hi]`, a range the point value is known (proven by the caller) to lie
+/// in unless it is NaN. Sound whenever that fact holds: every non-NaN value is in both. An
+/// empty intersection cannot happen for a true fact; `x` is returned unchanged then.
+pub fn assume(x: Interval, lo: f32, hi: f32) -> Interval {
+    let l = if lo > x.lo { lo } else { x.lo };
+    let h = if hi < x.hi { hi } else { x.hi };
+    if l <= h { Interval { lo: l, hi: h, nan: x.nan } } else { x }
+}

@@ -1050,7 +1050,34 @@ impl<'a> Lowerer<'a> {
         let m = self.push(Inst::Binary(BinOp::Mul, a, b), Ty::Vec3);
         let [x, y, z] = [0u8, 1, 2].map(|k| self.push(Inst::Extract(m, k), Ty::Float));
         let xy = self.push(Inst::Binary(BinOp::Add, x, y), Ty::Float);
-        self.push(Inst::Binary(BinOp::Add, xy, z), Ty::Float)
+        let d = self.push(Inst::Binary(BinOp::Add, xy, z), Ty::Float);
+        if self.is_unit_bounded(a) && self.is_unit_bounded(b) {
+            // Interval arithmetic loses that both are unit vectors (their box dot product can
+            // reach 3), which a glossy exponent then amplifies. The binary32 fact: each
+            // normalized component is a correct rounding of an f64 value with relative error
+            // below 2^-50, so |a|, |b| <= 1 + 2^-24 (plus 2^-50); the f32 dot of three products
+            // errs by at most gamma_3 * sum|a_i b_i| <= 3.0000002 * 2^-24 * |a||b|
+            // (Cauchy-Schwarz), so |dot| < 1 + 5.1 * 2^-24 < 1 + 2^-20, subnormal products
+            // adding at most 3 * 2^-150 more. NaN (from infinite components) stays NaN.
+            let bound = 1.0 + f32::powi(2.0, -20);
+            return self.push(Inst::Assume(d, -bound, bound), Ty::Float);
+        }
+        d
+    }
+
+    /// Whether `v`'s binary32 value is known to have length at most 1 + 2^-24: a normalize
+    /// result, its negation, or a phi of such (as `faceforward` makes). Looks a few levels deep.
+    fn is_unit_bounded(&self, v: Value) -> bool {
+        fn check(b: &Builder, v: Value, depth: u32) -> bool {
+            depth < 8
+                && match *b.inst(v) {
+                    Inst::Normalize(_) => true,
+                    Inst::Unary(UnOp::Neg, a) => check(b, a, depth + 1),
+                    Inst::Phi { then_value, else_value, .. } => check(b, then_value, depth + 1) && check(b, else_value, depth + 1),
+                    _ => false,
+                }
+        }
+        check(&self.b, v, 0)
     }
 
     fn cross(&mut self, a: Value, b: Value) -> Value {

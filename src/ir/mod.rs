@@ -172,6 +172,10 @@ pub enum Inst {
     Extract(Value, u8),
     /// Float -> vector with three equal components.
     Splat(Value),
+    /// A range the operand's point value is proven to lie in (or be NaN), e.g. a dot product
+    /// of two normalized vectors: s1 passes the value through, the bounding variants intersect
+    /// their interval with the range. Only the compiler emits it, with a proof in a comment.
+    Assume(Value, f32, f32),
     /// Floats -> bool.
     Cmp(CmpOp, Value, Value),
     BoolOp(BoolOp, Value, Value),
@@ -192,6 +196,7 @@ impl Inst {
             | Inst::VNoise(a)
             | Inst::Extract(a, _)
             | Inst::Splat(a)
+            | Inst::Assume(a, ..)
             | Inst::Not(a) => vec![a],
             Inst::Binary(_, a, b) | Inst::Cmp(_, a, b) | Inst::BoolOp(_, a, b) | Inst::Texture(_, a, b) => vec![a, b],
             Inst::Smoothstep(a, b, c) | Inst::MakeVec(a, b, c) => vec![a, b, c],

@@ -88,6 +88,7 @@ fn inst_text(program: &Program, inst: &Inst) -> String {
         Inst::MakeVec(a, b, c) => format!("vec {a}, {b}, {c}"),
         Inst::Extract(a, k) => format!("extract {a}.{}", ["x", "y", "z"][*k as usize % 3]),
         Inst::Splat(a) => format!("splat {a}"),
+        Inst::Assume(a, lo, hi) => format!("assume {a} in [{}, {}]", number(*lo), number(*hi)),
         Inst::Cmp(op, a, b) => format!("{} {a}, {b}", cmpop(*op)),
         Inst::BoolOp(BoolOp::And, a, b) => format!("and {a}, {b}"),
         Inst::BoolOp(BoolOp::Or, a, b) => format!("or {a}, {b}"),

@@ -123,6 +123,7 @@ impl State<'_> {
             (Inst::MakeVec(..), [Ty::Float, Ty::Float, Ty::Float]) => ty == Ty::Vec3,
             (Inst::Extract(_, k), [Ty::Vec3]) => ty == Ty::Float && *k < 3,
             (Inst::Splat(_), [Ty::Float]) => ty == Ty::Vec3,
+            (Inst::Assume(_, lo, hi), [Ty::Float]) => ty == Ty::Float && lo <= hi,
             (Inst::Cmp(..), [Ty::Float, Ty::Float]) => ty == Ty::Bool,
             (Inst::BoolOp(..), [Ty::Bool, Ty::Bool]) => ty == Ty::Bool,
             (Inst::Not(_), [Ty::Bool]) => ty == Ty::Bool,

@@ -723,6 +723,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             (Inst::MakeVec(..), [F(x), F(y), F(z)]) => V([*x, *y, *z]),
             (Inst::Extract(_, k), [V(v)]) => F(v[(*k as usize).min(2)]),
             (Inst::Splat(_), [F(x)]) => V([*x; 3]),
+            (Inst::Assume(..), [F(x)]) => F(*x),
             (Inst::Cmp(op, ..), [F(a), F(b)]) => {
                 let cc = match op {
                     CmpOp::Lt => FloatCC::LessThan,
@@ -970,6 +971,14 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             Inst::MakeVec(..) => CV::X([self.to_iv(ops[0])?, self.to_iv(ops[1])?, self.to_iv(ops[2])?]),
             Inst::Extract(_, k) => CV::I(self.to_box(ops[0])?[(*k as usize).min(2)]),
             Inst::Splat(_) => CV::X([self.to_iv(ops[0])?; 3]),
+            Inst::Assume(_, lo, hi) => {
+                let x = self.to_iv(ops[0])?;
+                let range = Iv { lo: self.f32c(*lo), hi: self.f32c(*hi), nan: self.i8c(0) };
+                let mut args = Vec::with_capacity(7);
+                Self::iv_args(x, &mut args);
+                Self::iv_args(range, &mut args);
+                CV::I(self.call_iv("rt_assume_ii", args)?)
+            }
             Inst::Cmp(op, ..) => {
                 let name = match op {
                     CmpOp::Lt => "rt_lt_ii",
