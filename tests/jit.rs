@@ -6,31 +6,11 @@
 
 mod common;
 
-use shadecut::compile::{Shader, compile_file};
-use shadecut::ir::Ty;
+use shadecut::compile::compile_file;
 use shadecut::ir::interp::PointInputs;
 use shadecut::jit::{JitShader, diff};
 use shadecut::lift::Variant;
 use shadecut::soundness::{Rng, random_boxes, random_point, sample_inside};
-
-fn library() -> Vec<Shader> {
-    let files = common::shader_files(&common::root().join("shaders"));
-    assert!(files.len() >= 12, "the shader library is missing files");
-    files.iter().map(|p| compile_file(p).unwrap_or_else(|e| panic!("{e}"))).collect()
-}
-
-fn params(shader: &Shader, rng: &mut Rng, k: usize) -> Vec<[f32; 3]> {
-    let mut params = shader.default_params();
-    if k % 2 == 1 {
-        for (p, info) in params.iter_mut().zip(&shader.program.params) {
-            *p = match info.ty {
-                Ty::Float => [p[0] * rng.range(0.0, 2.0); 3],
-                _ => p.map(|c| c * rng.range(0.0, 2.0)),
-            };
-        }
-    }
-    params
-}
 
 fn special_points() -> Vec<PointInputs> {
     let mut out = vec![PointInputs::default()];
@@ -51,13 +31,13 @@ fn special_points() -> Vec<PointInputs> {
 #[test]
 fn library_s1_agrees_bitwise() {
     let mut failures = Vec::new();
-    for shader in library() {
+    for shader in common::library() {
         let jit = JitShader::new(shader).unwrap_or_else(|e| panic!("{e}"));
         let mut rng = Rng::new(11);
         let mut points = special_points();
         points.extend((0..2000).map(|_| random_point(&mut rng)));
         for (k, x) in points.iter().enumerate() {
-            let params = params(jit.shader(), &mut rng, k);
+            let params = common::random_params(jit.shader(), &mut rng, k);
             if let Err(e) = diff::check_point(&jit, x, &params) {
                 failures.push(e);
                 break;
@@ -69,13 +49,13 @@ fn library_s1_agrees_bitwise() {
 
 fn bounds_agree(variant: Variant) {
     let mut failures = Vec::new();
-    for shader in library() {
+    for shader in common::library() {
         let jit = JitShader::new(shader).unwrap_or_else(|e| panic!("{e}"));
         assert!(jit.stats(Some(variant)).is_none(), "bounding variants are compiled lazily");
         let mut rng = Rng::new(23);
         for k in 0..600 {
             let boxes = random_boxes(&mut rng, variant);
-            let params = params(jit.shader(), &mut rng, k);
+            let params = common::random_params(jit.shader(), &mut rng, k);
             if let Err(e) = diff::check_bounds(&jit, variant, &boxes, &params) {
                 failures.push(e);
                 break;

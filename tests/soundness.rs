@@ -4,42 +4,19 @@
 
 mod common;
 
-use shadecut::compile::{Shader, compile_file};
-use shadecut::ir::Ty;
 use shadecut::lift::Variant;
 use shadecut::soundness::{Rng, check_box, random_boxes};
 
 const BOXES: usize = 600;
 const SAMPLES: usize = 64;
 
-fn library() -> Vec<Shader> {
-    let files = common::shader_files(&common::root().join("shaders"));
-    assert!(files.len() >= 12, "the shader library is missing files");
-    files.iter().map(|p| compile_file(p).unwrap_or_else(|e| panic!("{e}"))).collect()
-}
-
-/// Default parameters for half of the boxes, random ones (around the defaults) for the rest.
-fn params(shader: &Shader, rng: &mut Rng, k: usize) -> Vec<[f32; 3]> {
-    let mut params = shader.default_params();
-    if k % 2 == 1 {
-        for (p, info) in params.iter_mut().zip(&shader.program.params) {
-            let scale = rng.range(0.0, 2.0);
-            *p = match info.ty {
-                Ty::Float => [p[0] * scale; 3],
-                _ => p.map(|c| c * rng.range(0.0, 2.0)),
-            };
-        }
-    }
-    params
-}
-
 fn check_variant(variant: Variant, seed: u64) {
     let mut failures = Vec::new();
-    for shader in library() {
+    for shader in common::library() {
         let mut rng = Rng::new(seed);
         for k in 0..BOXES {
             let boxes = random_boxes(&mut rng, variant);
-            let params = params(&shader, &mut rng, k);
+            let params = common::random_params(&shader, &mut rng, k);
             if let Err(v) = check_box(&shader, variant, &boxes, &params, SAMPLES, &mut rng) {
                 failures.push(format!("{}: {v:?} with params {params:?}", shader.file));
                 break;
@@ -63,7 +40,7 @@ fn s3_bounds_contain_point_values_for_every_library_shader() {
 fn s2_of_a_degenerate_box_is_the_point_value() {
     // A box that is a single point must bound exactly that point's value (up to rounding).
     let mut rng = Rng::new(7);
-    for shader in library() {
+    for shader in common::library() {
         let params = shader.default_params();
         for _ in 0..20 {
             let x = shadecut::soundness::random_point(&mut rng);

@@ -1,22 +1,13 @@
 //! Soundness of noise and texture bounds on many random boxes, texture seams and
 //! orientation, and PNG/EXR loading (round trips and errors).
 
+mod common;
+
+use common::Rng;
 use shadecut_runtime::texture::TextureErrorKind;
 use shadecut_runtime::{Box3, Interval, Texture, ival, noise, point};
 use std::path::PathBuf;
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-}
 
 fn rand_interval(rng: &mut Rng, centre: f64, max_half: f64) -> Interval {
     let c = rng.range(-centre, centre);

@@ -1,17 +1,11 @@
 //! Tight vs naive normalize: the tight form must be contained in the naive one, and is
 //! much narrower on typical boxes.
 
+mod common;
+
+use common::Rng;
 use shadecut_runtime::{Box3, Interval, ival, point};
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 fn subset(a: Interval, b: Interval) -> bool {
     b.lo <= a.lo && a.hi <= b.hi && (!a.nan || b.nan)

@@ -3,6 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
+use shadecut::compile::{Shader, compile_file};
+use shadecut::ir::Ty;
+use shadecut::soundness::Rng;
+
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -32,4 +36,26 @@ pub fn golden(expected: &Path, actual: &str) -> Result<(), String> {
 pub fn check_all(results: Vec<Result<(), String>>) {
     let failures: Vec<String> = results.into_iter().filter_map(Result::err).collect();
     assert!(failures.is_empty(), "{} golden mismatch(es):\n{}", failures.len(), failures.join("\n"));
+}
+
+/// Every shader of the library, compiled.
+pub fn library() -> Vec<Shader> {
+    let files = shader_files(&root().join("shaders"));
+    assert!(files.len() >= 12, "the shader library is missing files");
+    files.iter().map(|p| compile_file(p).unwrap_or_else(|e| panic!("{e}"))).collect()
+}
+
+/// Default parameters for even `k`, random ones (each component scaled by [0, 2)) for odd `k`:
+/// a material instance can bind any values.
+pub fn random_params(shader: &Shader, rng: &mut Rng, k: usize) -> Vec<[f32; 3]> {
+    let mut params = shader.default_params();
+    if k % 2 == 1 {
+        for (p, info) in params.iter_mut().zip(&shader.program.params) {
+            *p = match info.ty {
+                Ty::Float => [p[0] * rng.range(0.0, 2.0); 3],
+                _ => p.map(|c| c * rng.range(0.0, 2.0)),
+            };
+        }
+    }
+    params
 }

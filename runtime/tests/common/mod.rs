@@ -148,3 +148,20 @@ pub fn box_pts(b: Box3, us: &[f64]) -> Vec<[f32; 3]> {
     }
     v
 }
+
+/// A small xorshift generator for the sampling tests (not proptest-driven).
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// Uniform in [0, 1).
+    pub fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    pub fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.next()
+    }
+}
