@@ -332,3 +332,88 @@ fn inline_interval_add_and_sub_match_the_runtime() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Extreme intervals for the inlined-op tests: ±0, ±inf, subnormals, huge and degenerate
+/// bounds (a third of the time both ends from a list, so equal ends are common), NaN flags.
+fn extreme_interval(rng: &mut Rng, k: usize) -> Interval {
+    let ends = [0.0, -0.0, 1.0, -1.0, 1e-45, -1e-45, 1.1754942e-38, f32::MAX, -f32::MAX, f32::INFINITY, f32::NEG_INFINITY, 0.1, 2.0, -2.0, 0.3];
+    let (a, b) = match k % 3 {
+        0 => (ends[(rng.next_u64() % ends.len() as u64) as usize], ends[(rng.next_u64() % ends.len() as u64) as usize]),
+        1 => {
+            let a = ends[(rng.next_u64() % ends.len() as u64) as usize];
+            (a, a)
+        }
+        _ => {
+            let f = |r: &mut Rng| f32::from_bits(r.next_u64() as u32);
+            let (a, b) = (f(rng), f(rng));
+            (if a.is_nan() { 0.0 } else { a }, if b.is_nan() { 1.0 } else { b })
+        }
+    };
+    Interval { lo: a.min(b), hi: a.max(b), nan: rng.next_u64() % 4 == 0 }
+}
+
+/// Runs `program` in s2 and s3 on extreme boxes for `l` against the interpreter.
+fn check_extreme(name: &str, program: Program, seed: u64) {
+    let jit = JitShader::new(Shader::from_program(name, program, vec![])).unwrap();
+    let mut rng = Rng::new(seed);
+    let mut failures = Vec::new();
+    for k in 0..6000 {
+        let mut boxes = BoxInputs::from_point(&PointInputs::default());
+        boxes.l = [extreme_interval(&mut rng, k), extreme_interval(&mut rng, k / 3), extreme_interval(&mut rng, k / 9)];
+        for variant in [Variant::S2, Variant::S3] {
+            if let Err(e) = diff::check_bounds(&jit, variant, &boxes, &[]) {
+                failures.push(e);
+            }
+        }
+        if failures.len() > 5 {
+            break;
+        }
+    }
+    assert!(failures.is_empty(), "{name}: {}", failures.join("\n"));
+}
+
+/// The inlined interval comparisons (tri results, observed through a lifted if whose phi is
+/// `z` when true, `-z - 1` when false and their hull when both) against the runtime.
+#[test]
+fn inline_interval_comparisons_match_the_runtime() {
+    for (i, op) in CMPS.into_iter().enumerate() {
+        let mut b = Builder::new();
+        let l = b.push(Inst::Input(Input::L), Ty::Vec3);
+        let x = b.push(Inst::Extract(l, 0), Ty::Float);
+        let y = b.push(Inst::Extract(l, 1), Ty::Float);
+        let z = b.push(Inst::Extract(l, 2), Ty::Float);
+        let c = b.push(Inst::Cmp(op, x, y), Ty::Bool);
+        let c2 = b.push(Inst::Cmp(op, y, z), Ty::Bool);
+        let one = b.push(Inst::Const(1.0), Ty::Float);
+        let nz = b.push(Inst::Unary(UnOp::Neg, z), Ty::Float);
+        let w = b.push(Inst::Binary(BinOp::Sub, nz, one), Ty::Float);
+        let p = b.push_if(c, vec![], vec![], &[(Ty::Float, z, w)])[0];
+        let two = b.push(Inst::Const(2.0), Ty::Float);
+        let q = b.push_if(c2, vec![], vec![], &[(Ty::Float, two, one)])[0];
+        let r = b.push(Inst::MakeVec(p, q, x), Ty::Vec3);
+        let (values, body) = b.finish();
+        let program = Program { name: "cmps".into(), values, body, result: r, params: vec![], textures: vec![] };
+        check_extreme("cmps", program, 7 + i as u64);
+    }
+}
+
+/// The inlined interval min/max (minNum/maxNum bounds, hull with the other side under a NaN
+/// flag; the flag itself observed through a second min/max) against the runtime.
+#[test]
+fn inline_interval_min_max_match_the_runtime() {
+    for (i, op) in [BinOp::Min, BinOp::Max].into_iter().enumerate() {
+        let mut b = Builder::new();
+        let l = b.push(Inst::Input(Input::L), Ty::Vec3);
+        let x = b.push(Inst::Extract(l, 0), Ty::Float);
+        let y = b.push(Inst::Extract(l, 1), Ty::Float);
+        let z = b.push(Inst::Extract(l, 2), Ty::Float);
+        let m = b.push(Inst::Binary(op, x, y), Ty::Float);
+        let n = b.push(Inst::Binary(op, z, m), Ty::Float);
+        let other = if op == BinOp::Min { BinOp::Max } else { BinOp::Min };
+        let o = b.push(Inst::Binary(other, m, z), Ty::Float);
+        let r = b.push(Inst::MakeVec(m, n, o), Ty::Vec3);
+        let (values, body) = b.finish();
+        let program = Program { name: "minmax".into(), values, body, result: r, params: vec![], textures: vec![] };
+        check_extreme("minmax", program, 17 + i as u64);
+    }
+}

@@ -18,7 +18,9 @@
 //! `f32::min`/`max` compile on x86-64 (`a` is returned when `b` is not strictly smaller, `b`
 //! when `a` is NaN), `length`/`normalize` are inlined in f64 in the order `point::` uses,
 //! with [`super::JitOptions::inline_interval_add`] interval `+`/`-` are inlined when every bound
-//! is finite (TwoSum, as `ival::add`; the infinite cases call the runtime), and everything else
+//! is finite (TwoSum, as `ival::add`; the infinite cases call the runtime), interval
+//! `min`/`max` and the comparisons are always inlined (a few compares and selects, as
+//! `ival::min`/`max`/`lt`/`le`/`gt`/`ge`/`eq`/`ne`, NaN flags included), and everything else
 //! calls `shadecut_runtime::abi`.
 
 #![allow(clippy::wrong_self_convention, clippy::needless_range_loop)]
@@ -864,17 +866,68 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         Ok(Iv { lo: lo_p, hi: hi_p, nan: nan_p })
     }
 
+    /// `ival::min` / `ival::max` inline: componentwise minNum/maxNum of the bounds (as
+    /// `point_binary`, Rust's `f32::min`/`max`), then the hull with the other side when one
+    /// side may be NaN, NaN flag only when both may be.
+    fn inline_min_max(&mut self, op: BinOp, a: Iv, b: Iv) -> Result<Iv, String> {
+        let lo = self.point_binary(op, a.lo, b.lo)?;
+        let hi = self.point_binary(op, a.hi, b.hi)?;
+        let zero = self.i8c(0);
+        let r = Iv { lo, hi, nan: zero };
+        let h = self.hull_iv(r, b);
+        let r = Iv { lo: self.b.ins().select(a.nan, h.lo, r.lo), hi: self.b.ins().select(a.nan, h.hi, r.hi), nan: zero };
+        let h = self.hull_iv(r, a);
+        let lo = self.b.ins().select(b.nan, h.lo, r.lo);
+        let hi = self.b.ins().select(b.nan, h.hi, r.hi);
+        let nan = self.b.ins().band(a.nan, b.nan);
+        Ok(Iv { lo, hi, nan })
+    }
+
+    /// `ival::lt` (`strict`) or `ival::le` inline: true when `a.hi < b.lo` (`<=`), false when
+    /// `a.lo >= b.hi` (`>`), else both; a possible NaN turns true into both.
+    fn inline_lt_le(&mut self, a: Iv, b: Iv, strict: bool) -> ir::Value {
+        let (tc, fc) = if strict { (FloatCC::LessThan, FloatCC::GreaterThanOrEqual) } else { (FloatCC::LessThanOrEqual, FloatCC::GreaterThan) };
+        let t = self.b.ins().fcmp(tc, a.hi, b.lo);
+        let f = self.b.ins().fcmp(fc, a.lo, b.hi);
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        let (c0, c1, c2) = (self.i8c(0), self.i8c(1), self.i8c(2));
+        let tv = self.b.ins().select(nan, c2, c1);
+        let r = self.b.ins().select(f, c0, c2);
+        self.b.ins().select(t, tv, r)
+    }
+
+    /// `ival::eq` inline (`ne` is its tri negation): false when disjoint, true when both are
+    /// the same point (both if NaN is possible), else both.
+    fn inline_eq(&mut self, a: Iv, b: Iv, ne: bool) -> ir::Value {
+        let d1 = self.b.ins().fcmp(FloatCC::LessThan, a.hi, b.lo);
+        let d2 = self.b.ins().fcmp(FloatCC::LessThan, b.hi, a.lo);
+        let disjoint = self.b.ins().bor(d1, d2);
+        let pa = self.b.ins().fcmp(FloatCC::Equal, a.lo, a.hi);
+        let pb = self.b.ins().fcmp(FloatCC::Equal, b.lo, b.hi);
+        let pab = self.b.ins().fcmp(FloatCC::Equal, a.lo, b.lo);
+        let same = self.b.ins().band(pa, pb);
+        let same = self.b.ins().band(same, pab);
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        let (yes, no) = if ne { (0, 1) } else { (1, 0) };
+        let (cy, cn, c2) = (self.i8c(yes), self.i8c(no), self.i8c(2));
+        let tv = self.b.ins().select(nan, c2, cy);
+        let r = self.b.ins().select(same, tv, c2);
+        self.b.ins().select(disjoint, cn, r)
+    }
+
     fn ival_binary(&mut self, op: BinOp, a: Iv, b: Iv) -> Result<Iv, String> {
         if self.inline && matches!(op, BinOp::Add | BinOp::Sub) {
             return self.inline_add(a, b, op == BinOp::Sub);
+        }
+        if matches!(op, BinOp::Min | BinOp::Max) {
+            return self.inline_min_max(op, a, b);
         }
         let name = match op {
             BinOp::Add => "rt_add_ii",
             BinOp::Sub => "rt_sub_ii",
             BinOp::Mul => "rt_mul_ii",
             BinOp::Div => "rt_div_ii",
-            BinOp::Min => "rt_min_ii",
-            BinOp::Max => "rt_max_ii",
+            BinOp::Min | BinOp::Max => unreachable!("inlined above"),
             BinOp::Mod => "rt_mod_ii",
             BinOp::Pow => "rt_pow_ii",
             BinOp::Atan2 => "rt_atan2_ii",
@@ -980,19 +1033,15 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
                 CV::I(self.call_iv("rt_assume_ii", args)?)
             }
             Inst::Cmp(op, ..) => {
-                let name = match op {
-                    CmpOp::Lt => "rt_lt_ii",
-                    CmpOp::Le => "rt_le_ii",
-                    CmpOp::Gt => "rt_gt_ii",
-                    CmpOp::Ge => "rt_ge_ii",
-                    CmpOp::Eq => "rt_eq_ii",
-                    CmpOp::Ne => "rt_ne_ii",
-                };
                 let (a, b) = (self.to_iv(ops[0])?, self.to_iv(ops[1])?);
-                let mut args = Vec::new();
-                Self::iv_args(a, &mut args);
-                Self::iv_args(b, &mut args);
-                CV::T(self.call1(name, &args)?)
+                CV::T(match op {
+                    CmpOp::Lt => self.inline_lt_le(a, b, true),
+                    CmpOp::Le => self.inline_lt_le(a, b, false),
+                    CmpOp::Gt => self.inline_lt_le(b, a, true),
+                    CmpOp::Ge => self.inline_lt_le(b, a, false),
+                    CmpOp::Eq => self.inline_eq(a, b, false),
+                    CmpOp::Ne => self.inline_eq(a, b, true),
+                })
             }
             Inst::BoolOp(op, ..) => {
                 let (a, b) = (self.to_tri(ops[0])?, self.to_tri(ops[1])?);
