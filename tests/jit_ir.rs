@@ -417,3 +417,38 @@ fn inline_interval_min_max_match_the_runtime() {
         check_extreme("minmax", program, 17 + i as u64);
     }
 }
+
+/// The inlined interval mul (`JitOptions::inline_interval_add`) against the runtime on
+/// extreme bounds: signed zeros, subnormal and overflowing products, infinities (the slow
+/// path), NaN flags (observed through a following max).
+#[test]
+fn inline_interval_mul_matches_the_runtime() {
+    let mut b = Builder::new();
+    let l = b.push(Inst::Input(Input::L), Ty::Vec3);
+    let x = b.push(Inst::Extract(l, 0), Ty::Float);
+    let y = b.push(Inst::Extract(l, 1), Ty::Float);
+    let z = b.push(Inst::Extract(l, 2), Ty::Float);
+    let p = b.push(Inst::Binary(BinOp::Mul, x, y), Ty::Float);
+    let q = b.push(Inst::Binary(BinOp::Mul, z, x), Ty::Float);
+    let m = b.push(Inst::Binary(BinOp::Max, p, z), Ty::Float);
+    let r = b.push(Inst::MakeVec(p, q, m), Ty::Vec3);
+    let (values, body) = b.finish();
+    let program = Program { name: "muls".into(), values, body, result: r, params: vec![], textures: vec![] };
+    let options = JitOptions { inline_interval_add: true };
+    let jit = JitShader::with_options(std::sync::Arc::new(Shader::from_program("muls", program, vec![])), options).unwrap();
+    let mut rng = Rng::new(123);
+    let mut failures = Vec::new();
+    for k in 0..20000 {
+        let mut boxes = BoxInputs::from_point(&PointInputs::default());
+        boxes.l = [extreme_interval(&mut rng, k), extreme_interval(&mut rng, k / 3), extreme_interval(&mut rng, k / 9)];
+        for variant in [Variant::S2, Variant::S3] {
+            if let Err(e) = diff::check_bounds(&jit, variant, &boxes, &[]) {
+                failures.push(e);
+            }
+        }
+        if failures.len() > 5 {
+            break;
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

@@ -17,8 +17,9 @@
 //! instructions (never fused), `min`/`max` are emulated as IEEE minNum/maxNum the way Rust's
 //! `f32::min`/`max` compile on x86-64 (`a` is returned when `b` is not strictly smaller, `b`
 //! when `a` is NaN), `length`/`normalize` are inlined in f64 in the order `point::` uses,
-//! with [`super::JitOptions::inline_interval_add`] interval `+`/`-` are inlined when every bound
-//! is finite (TwoSum, as `ival::add`; the infinite cases call the runtime), interval
+//! with [`super::JitOptions::inline_interval_add`] interval `+`/`-` and `*` are inlined when
+//! every bound is finite (TwoSum, as `ival::add`; exact f64 products converted outward, as
+//! `ival::mul`; the infinite cases call the runtime), interval
 //! `min`/`max` and the comparisons are always inlined (a few compares and selects, as
 //! `ival::min`/`max`/`lt`/`le`/`gt`/`ge`/`eq`/`ne`, NaN flags included), and everything else
 //! calls `shadecut_runtime::abi`.
@@ -182,7 +183,7 @@ pub struct Gen<'a, 'b, M: Module> {
     textures: ir::Value,
     slot: ir::StackSlot,
     ptr: ir::Type,
-    /// Inline the hot interval operations (add, sub) instead of calling the runtime.
+    /// Inline the hot interval operations (add, sub, mul) instead of calling the runtime.
     inline: bool,
 }
 
@@ -915,9 +916,88 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.b.ins().select(disjoint, cn, r)
     }
 
+    /// Interval `a * b` inline when every bound is finite (then `ival::mul` is exactly: the
+    /// four exact f64 products, their min and max folded in the same order, converted outward
+    /// to f32, NaN flag the union), through the runtime otherwise (`0 * inf` and overflow
+    /// cases).
+    fn inline_mul(&mut self, a: Iv, b: Iv) -> Result<Iv, String> {
+        let inf = self.f32c(f32::INFINITY);
+        let mut all = None;
+        for x in [a.lo, a.hi, b.lo, b.hi] {
+            let m = self.b.ins().fabs(x);
+            let f = self.b.ins().fcmp(FloatCC::LessThan, m, inf);
+            all = Some(match all {
+                None => f,
+                Some(acc) => self.b.ins().band(acc, f),
+            });
+        }
+        let all = all.ok_or("no bounds")?;
+        let fast = self.b.create_block();
+        let slow = self.b.create_block();
+        let join = self.b.create_block();
+        let lo_p = self.b.append_block_param(join, types::F32);
+        let hi_p = self.b.append_block_param(join, types::F32);
+        let nan_p = self.b.append_block_param(join, types::I8);
+        self.b.ins().brif(all, fast, &[], slow, &[]);
+        self.b.set_cold_block(slow);
+
+        self.b.switch_to_block(fast);
+        self.b.seal_block(fast);
+        let ext = |g: &mut Self, x: ir::Value| g.b.ins().fpromote(types::F64, x);
+        let (al, ah, bl, bh) = (ext(self, a.lo), ext(self, a.hi), ext(self, b.lo), ext(self, b.hi));
+        let mut lo = None;
+        let mut hi = None;
+        for (x, y) in [(al, bl), (al, bh), (ah, bl), (ah, bh)] {
+            let p = self.b.ins().fmul(x, y);
+            lo = Some(match lo {
+                None => p,
+                Some(l) => {
+                    let lt = self.b.ins().fcmp(FloatCC::LessThan, p, l);
+                    self.b.ins().select(lt, p, l)
+                }
+            });
+            hi = Some(match hi {
+                None => p,
+                Some(h) => {
+                    let gt = self.b.ins().fcmp(FloatCC::GreaterThan, p, h);
+                    self.b.ins().select(gt, p, h)
+                }
+            });
+        }
+        let (lo, hi) = (lo.ok_or("no products")?, hi.ok_or("no products")?);
+        // down_f64 / up_f64: round to nearest, then one step outward if that went inward.
+        let rl = self.b.ins().fdemote(types::F32, lo);
+        let rl64 = self.b.ins().fpromote(types::F64, rl);
+        let inward = self.b.ins().fcmp(FloatCC::GreaterThan, rl64, lo);
+        let dn = self.next_down(rl);
+        let lo = self.b.ins().select(inward, dn, rl);
+        let rh = self.b.ins().fdemote(types::F32, hi);
+        let rh64 = self.b.ins().fpromote(types::F64, rh);
+        let inward = self.b.ins().fcmp(FloatCC::LessThan, rh64, hi);
+        let up = self.next_up(rh);
+        let hi = self.b.ins().select(inward, up, rh);
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        self.b.ins().jump(join, &block_args(&[lo, hi, nan]));
+
+        self.b.switch_to_block(slow);
+        self.b.seal_block(slow);
+        let mut args = Vec::with_capacity(7);
+        Self::iv_args(a, &mut args);
+        Self::iv_args(b, &mut args);
+        let r = self.call_iv("rt_mul_ii", args)?;
+        self.b.ins().jump(join, &block_args(&[r.lo, r.hi, r.nan]));
+
+        self.b.switch_to_block(join);
+        self.b.seal_block(join);
+        Ok(Iv { lo: lo_p, hi: hi_p, nan: nan_p })
+    }
+
     fn ival_binary(&mut self, op: BinOp, a: Iv, b: Iv) -> Result<Iv, String> {
         if self.inline && matches!(op, BinOp::Add | BinOp::Sub) {
             return self.inline_add(a, b, op == BinOp::Sub);
+        }
+        if self.inline && op == BinOp::Mul {
+            return self.inline_mul(a, b);
         }
         if matches!(op, BinOp::Min | BinOp::Max) {
             return self.inline_min_max(op, a, b);

@@ -100,10 +100,12 @@ fn max_depth(body: &[Stmt]) -> usize {
 /// How to generate code. The default is what the benchmarks found best.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct JitOptions {
-    /// Inline interval `+` and `-` (TwoSum in IR, a runtime call only for infinite bounds)
-    /// instead of calling the runtime. Bit-identical either way; measured (benches/jit.rs):
-    /// about 2x the compile time and code size of s2/s3 for no clear evaluation speedup,
-    /// since `*` and `/` calls dominate. Off by default.
+    /// Inline interval `+`, `-` (TwoSum in IR) and `*` (exact f64 products, outward
+    /// conversion), a runtime call only for infinite bounds, instead of calling the runtime.
+    /// Bit-identical either way. Measured (benches/jit.rs, noisy 2-vCPU machine): add/sub
+    /// alone about 2x the s2/s3 compile time for no clear evaluation speedup; with `*` too
+    /// about 3-5x the compile time for s2 0.8-1.1x the time. Off by default.
+    /// (`min`/`max` and the comparisons are always inlined: they are a few selects.)
     pub inline_interval_add: bool,
 }
 
