@@ -817,54 +817,22 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// exactly: round-to-nearest sums, stepped one ulp outward when TwoSum says inexact, NaN
     /// flag the union), through the runtime otherwise (the infinite cases).
     fn inline_add(&mut self, a: Iv, b: Iv, sub: bool) -> Result<Iv, String> {
-        let (blo, bhi) = if sub { (self.b.ins().fneg(b.hi), self.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) };
-        let inf = self.f32c(f32::INFINITY);
-        let mut all = None;
-        for x in [a.lo, a.hi, blo, bhi] {
-            let m = self.b.ins().fabs(x);
-            let f = self.b.ins().fcmp(FloatCC::LessThan, m, inf);
-            all = Some(match all {
-                None => f,
-                Some(acc) => self.b.ins().band(acc, f),
-            });
-        }
-        let all = all.ok_or("no bounds")?;
-        let fast = self.b.create_block();
-        let slow = self.b.create_block();
-        let join = self.b.create_block();
-        let lo_p = self.b.append_block_param(join, types::F32);
-        let hi_p = self.b.append_block_param(join, types::F32);
-        let nan_p = self.b.append_block_param(join, types::I8);
-        self.b.ins().brif(all, fast, &[], slow, &[]);
-        self.b.set_cold_block(slow);
-
-        self.b.switch_to_block(fast);
-        self.b.seal_block(fast);
-        let zero = self.f32c(0.0);
-        let s_lo = self.b.ins().fadd(a.lo, blo);
-        let e_lo = self.two_sum_err(a.lo, blo, s_lo);
-        let keep_lo = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, e_lo, zero);
-        let down = self.next_down(s_lo);
-        let lo = self.b.ins().select(keep_lo, s_lo, down);
-        let s_hi = self.b.ins().fadd(a.hi, bhi);
-        let e_hi = self.two_sum_err(a.hi, bhi, s_hi);
-        let keep_hi = self.b.ins().fcmp(FloatCC::LessThanOrEqual, e_hi, zero);
-        let up = self.next_up(s_hi);
-        let hi = self.b.ins().select(keep_hi, s_hi, up);
-        let nan = self.b.ins().bor(a.nan, b.nan);
-        self.b.ins().jump(join, &block_args(&[lo, hi, nan]));
-
-        self.b.switch_to_block(slow);
-        self.b.seal_block(slow);
-        let mut args = Vec::with_capacity(7);
-        Self::iv_args(a, &mut args);
-        Self::iv_args(b, &mut args);
-        let r = self.call_iv(if sub { "rt_sub_ii" } else { "rt_add_ii" }, args)?;
-        self.b.ins().jump(join, &block_args(&[r.lo, r.hi, r.nan]));
-
-        self.b.switch_to_block(join);
-        self.b.seal_block(join);
-        Ok(Iv { lo: lo_p, hi: hi_p, nan: nan_p })
+        self.finite_fast_path(a, b, if sub { "rt_sub_ii" } else { "rt_add_ii" }, |g| {
+            let (blo, bhi) = if sub { (g.b.ins().fneg(b.hi), g.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) };
+            let zero = g.f32c(0.0);
+            let s_lo = g.b.ins().fadd(a.lo, blo);
+            let e_lo = g.two_sum_err(a.lo, blo, s_lo);
+            let keep_lo = g.b.ins().fcmp(FloatCC::GreaterThanOrEqual, e_lo, zero);
+            let down = g.next_down(s_lo);
+            let lo = g.b.ins().select(keep_lo, s_lo, down);
+            let s_hi = g.b.ins().fadd(a.hi, bhi);
+            let e_hi = g.two_sum_err(a.hi, bhi, s_hi);
+            let keep_hi = g.b.ins().fcmp(FloatCC::LessThanOrEqual, e_hi, zero);
+            let up = g.next_up(s_hi);
+            let hi = g.b.ins().select(keep_hi, s_hi, up);
+            let nan = g.b.ins().bor(a.nan, b.nan);
+            Ok(Iv { lo, hi, nan })
+        })
     }
 
     /// `ival::min` / `ival::max` inline: componentwise minNum/maxNum of the bounds (as
@@ -921,6 +889,48 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// to f32, NaN flag the union), through the runtime otherwise (`0 * inf` and overflow
     /// cases).
     fn inline_mul(&mut self, a: Iv, b: Iv) -> Result<Iv, String> {
+        self.finite_fast_path(a, b, "rt_mul_ii", |g| {
+            let ext = |g: &mut Self, x: ir::Value| g.b.ins().fpromote(types::F64, x);
+            let (al, ah, bl, bh) = (ext(g, a.lo), ext(g, a.hi), ext(g, b.lo), ext(g, b.hi));
+            let mut lo = None;
+            let mut hi = None;
+            for (x, y) in [(al, bl), (al, bh), (ah, bl), (ah, bh)] {
+                let p = g.b.ins().fmul(x, y);
+                lo = Some(match lo {
+                    None => p,
+                    Some(l) => {
+                        let lt = g.b.ins().fcmp(FloatCC::LessThan, p, l);
+                        g.b.ins().select(lt, p, l)
+                    }
+                });
+                hi = Some(match hi {
+                    None => p,
+                    Some(h) => {
+                        let gt = g.b.ins().fcmp(FloatCC::GreaterThan, p, h);
+                        g.b.ins().select(gt, p, h)
+                    }
+                });
+            }
+            let (lo, hi) = (lo.ok_or("no products")?, hi.ok_or("no products")?);
+            // down_f64 / up_f64: round to nearest, then one step outward if that went inward.
+            let rl = g.b.ins().fdemote(types::F32, lo);
+            let rl64 = g.b.ins().fpromote(types::F64, rl);
+            let inward = g.b.ins().fcmp(FloatCC::GreaterThan, rl64, lo);
+            let dn = g.next_down(rl);
+            let lo = g.b.ins().select(inward, dn, rl);
+            let rh = g.b.ins().fdemote(types::F32, hi);
+            let rh64 = g.b.ins().fpromote(types::F64, rh);
+            let inward = g.b.ins().fcmp(FloatCC::LessThan, rh64, hi);
+            let up = g.next_up(rh);
+            let hi = g.b.ins().select(inward, up, rh);
+            let nan = g.b.ins().bor(a.nan, b.nan);
+            Ok(Iv { lo, hi, nan })
+        })
+    }
+
+    /// Emits `fast` (which may assume every bound of `a` and `b` is finite) behind a check of
+    /// exactly that, and the runtime call `name` otherwise; returns the merged result.
+    fn finite_fast_path(&mut self, a: Iv, b: Iv, name: &'static str, fast: impl FnOnce(&mut Self) -> Result<Iv, String>) -> Result<Iv, String> {
         let inf = self.f32c(f32::INFINITY);
         let mut all = None;
         for x in [a.lo, a.hi, b.lo, b.hi] {
@@ -932,59 +942,26 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             });
         }
         let all = all.ok_or("no bounds")?;
-        let fast = self.b.create_block();
+        let fast_block = self.b.create_block();
         let slow = self.b.create_block();
         let join = self.b.create_block();
         let lo_p = self.b.append_block_param(join, types::F32);
         let hi_p = self.b.append_block_param(join, types::F32);
         let nan_p = self.b.append_block_param(join, types::I8);
-        self.b.ins().brif(all, fast, &[], slow, &[]);
+        self.b.ins().brif(all, fast_block, &[], slow, &[]);
         self.b.set_cold_block(slow);
 
-        self.b.switch_to_block(fast);
-        self.b.seal_block(fast);
-        let ext = |g: &mut Self, x: ir::Value| g.b.ins().fpromote(types::F64, x);
-        let (al, ah, bl, bh) = (ext(self, a.lo), ext(self, a.hi), ext(self, b.lo), ext(self, b.hi));
-        let mut lo = None;
-        let mut hi = None;
-        for (x, y) in [(al, bl), (al, bh), (ah, bl), (ah, bh)] {
-            let p = self.b.ins().fmul(x, y);
-            lo = Some(match lo {
-                None => p,
-                Some(l) => {
-                    let lt = self.b.ins().fcmp(FloatCC::LessThan, p, l);
-                    self.b.ins().select(lt, p, l)
-                }
-            });
-            hi = Some(match hi {
-                None => p,
-                Some(h) => {
-                    let gt = self.b.ins().fcmp(FloatCC::GreaterThan, p, h);
-                    self.b.ins().select(gt, p, h)
-                }
-            });
-        }
-        let (lo, hi) = (lo.ok_or("no products")?, hi.ok_or("no products")?);
-        // down_f64 / up_f64: round to nearest, then one step outward if that went inward.
-        let rl = self.b.ins().fdemote(types::F32, lo);
-        let rl64 = self.b.ins().fpromote(types::F64, rl);
-        let inward = self.b.ins().fcmp(FloatCC::GreaterThan, rl64, lo);
-        let dn = self.next_down(rl);
-        let lo = self.b.ins().select(inward, dn, rl);
-        let rh = self.b.ins().fdemote(types::F32, hi);
-        let rh64 = self.b.ins().fpromote(types::F64, rh);
-        let inward = self.b.ins().fcmp(FloatCC::LessThan, rh64, hi);
-        let up = self.next_up(rh);
-        let hi = self.b.ins().select(inward, up, rh);
-        let nan = self.b.ins().bor(a.nan, b.nan);
-        self.b.ins().jump(join, &block_args(&[lo, hi, nan]));
+        self.b.switch_to_block(fast_block);
+        self.b.seal_block(fast_block);
+        let r = fast(self)?;
+        self.b.ins().jump(join, &block_args(&[r.lo, r.hi, r.nan]));
 
         self.b.switch_to_block(slow);
         self.b.seal_block(slow);
         let mut args = Vec::with_capacity(7);
         Self::iv_args(a, &mut args);
         Self::iv_args(b, &mut args);
-        let r = self.call_iv("rt_mul_ii", args)?;
+        let r = self.call_iv(name, args)?;
         self.b.ins().jump(join, &block_args(&[r.lo, r.hi, r.nan]));
 
         self.b.switch_to_block(join);
