@@ -354,10 +354,15 @@ fn extreme_interval(rng: &mut Rng, k: usize) -> Interval {
 
 /// Runs `program` in s2 and s3 on extreme boxes for `l` against the interpreter.
 fn check_extreme(name: &str, program: Program, seed: u64) {
-    let jit = JitShader::new(Shader::from_program(name, program, vec![])).unwrap();
+    check_extreme_with(name, program, seed, JitOptions::default(), 6000);
+}
+
+/// [`check_extreme`] with JIT options and a number of boxes.
+fn check_extreme_with(name: &str, program: Program, seed: u64, options: JitOptions, boxes_count: usize) {
+    let jit = JitShader::with_options(std::sync::Arc::new(Shader::from_program(name, program, vec![])), options).unwrap();
     let mut rng = Rng::new(seed);
     let mut failures = Vec::new();
-    for k in 0..6000 {
+    for k in 0..boxes_count {
         let mut boxes = BoxInputs::from_point(&PointInputs::default());
         boxes.l = [extreme_interval(&mut rng, k), extreme_interval(&mut rng, k / 3), extreme_interval(&mut rng, k / 9)];
         for variant in [Variant::S2, Variant::S3] {
@@ -434,21 +439,5 @@ fn inline_interval_mul_matches_the_runtime() {
     let r = b.push(Inst::MakeVec(p, q, m), Ty::Vec3);
     let (values, body) = b.finish();
     let program = Program { name: "muls".into(), values, body, result: r, params: vec![], textures: vec![] };
-    let options = JitOptions { inline_interval_add: true };
-    let jit = JitShader::with_options(std::sync::Arc::new(Shader::from_program("muls", program, vec![])), options).unwrap();
-    let mut rng = Rng::new(123);
-    let mut failures = Vec::new();
-    for k in 0..20000 {
-        let mut boxes = BoxInputs::from_point(&PointInputs::default());
-        boxes.l = [extreme_interval(&mut rng, k), extreme_interval(&mut rng, k / 3), extreme_interval(&mut rng, k / 9)];
-        for variant in [Variant::S2, Variant::S3] {
-            if let Err(e) = diff::check_bounds(&jit, variant, &boxes, &[]) {
-                failures.push(e);
-            }
-        }
-        if failures.len() > 5 {
-            break;
-        }
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    check_extreme_with("muls", program, 123, JitOptions { inline_interval_add: true }, 20000);
 }
