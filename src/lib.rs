@@ -10,3 +10,4 @@ pub mod lift;
 pub mod soundness;
 pub mod jit;
 pub mod testgen;
+pub mod render;

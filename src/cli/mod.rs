@@ -2,6 +2,8 @@
 
 mod check;
 mod eval;
+mod merge;
+mod render;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -19,6 +21,10 @@ enum Command {
     Check(check::CheckArgs),
     /// Evaluate a shader on JSON Lines inputs read from stdin.
     Eval(eval::EvalArgs),
+    /// Render a scene file to OpenEXR (and a PNG preview).
+    Render(render::RenderArgs),
+    /// Join crops rendered with `render --crop` into one image.
+    Merge(merge::MergeArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -26,6 +32,8 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Check(args) => check::run(args),
         Command::Eval(args) => eval::run(args),
+        Command::Render(args) => render::run(args),
+        Command::Merge(args) => merge::run(args),
     }
 }
 

@@ -1,0 +1,114 @@
+//! The reference path tracer: unbiased, next-event estimation towards area lights, sun and
+//! environment combined with BSDF-side (cosine) sampling by multiple importance sampling
+//! (power heuristic), Russian roulette; s1 is the BRDF times the cosine.
+
+use std::f32::consts::PI;
+
+use glam::Vec3;
+
+use super::{Integrator, record_first};
+use crate::render::film::FirstHit;
+use crate::render::material::ShadingPoint;
+use crate::render::sampling::{Rng, cosine_hemisphere, power_heuristic};
+use crate::render::scene::Scene;
+use crate::render::stats::RenderCounters;
+
+pub struct PathTracer {
+    /// Bounces of light: 1 = direct light only.
+    pub max_bounces: u32,
+}
+
+impl PathTracer {
+    pub fn for_scene(scene: &Scene) -> PathTracer {
+        PathTracer { max_bounces: if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 } }
+    }
+}
+
+/// Rounds below this start Russian roulette.
+const RR_START: u32 = 3;
+
+impl Integrator for PathTracer {
+    fn radiance(&self, scene: &Scene, mut o: Vec3, mut d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
+        let lights = &scene.lights;
+        let mut l = Vec3::ZERO;
+        let mut beta = Vec3::ONE;
+        // The previous vertex and the density its BSDF sample had (None: camera ray).
+        let mut prev: Option<(Vec3, f32)> = None;
+        for depth in 0..=self.max_bounces {
+            c.closest_rays += 1;
+            let Some(hit) = scene.accel.closest(o, d, f32::INFINITY) else {
+                if let Some(env) = lights.env() {
+                    let w = prev.map_or(1.0, |(_, pdf_b)| power_heuristic(pdf_b, lights.pdf_env(d)));
+                    l += beta * env.radiance(d) * w;
+                }
+                break;
+            };
+            let s = scene.accel.surface(o, d, hit);
+            let shape = &scene.accel.shapes[s.shape as usize];
+            if let (Some(le), true) = (shape.emission, s.front) {
+                let w = match (prev, lights.light_of_shape(s.shape)) {
+                    (None, _) | (_, None) => 1.0,
+                    (Some((pp, pdf_b)), Some(light)) => power_heuristic(pdf_b, lights.pdf_area(light, pp, s.p, s.ng)),
+                };
+                l += beta * le * w;
+            }
+            let mat = &scene.materials[shape.material as usize];
+            let sp = ShadingPoint::new(&s, d, mat.two_sided);
+            if depth == 0 {
+                record_first(first, scene, &s, sp.as_ref());
+            }
+            let Some(sp) = sp else { break };
+            if depth == self.max_bounces {
+                break;
+            }
+            // Next-event estimation.
+            if let Some(ls) = lights.sample(sp.p, rng.uniform(), rng.uniform2()) {
+                if ls.wi.dot(sp.ng) > 0.0 {
+                    c.shader_evals += 1;
+                    let f = mat.eval(&sp, ls.wi);
+                    if !f.is_finite() {
+                        c.nan_samples += 1;
+                    } else if f.max_element() > 0.0 {
+                        c.shadow_rays += 1;
+                        let from = sp.spawn(ls.wi);
+                        let visible = match ls.point {
+                            Some(q) => scene.accel.visible(from, q),
+                            None => !scene.accel.occluded(from, ls.wi, f32::INFINITY),
+                        };
+                        if visible {
+                            let w = if ls.pdf > 0.0 { power_heuristic(ls.pdf, (ls.wi.dot(sp.n)).max(0.0) / PI) } else { 1.0 };
+                            l += beta * f * ls.weight * w;
+                        }
+                    }
+                }
+            }
+            // BSDF-side sample (cosine-weighted about the shading normal).
+            let wi = cosine_hemisphere(sp.n, rng.uniform2());
+            let pdf = wi.dot(sp.n).max(0.0) / PI;
+            if !(pdf > 0.0) || wi.dot(sp.ng) <= 0.0 {
+                break;
+            }
+            c.shader_evals += 1;
+            let f = mat.eval(&sp, wi);
+            if !f.is_finite() {
+                c.nan_samples += 1;
+                break;
+            }
+            beta *= f / pdf;
+            if beta.max_element() <= 0.0 {
+                break;
+            }
+            if depth + 1 >= RR_START {
+                let p = beta.max_element().min(0.95);
+                if rng.uniform() >= p {
+                    break;
+                }
+                beta /= p;
+            }
+            o = sp.spawn(wi);
+            d = wi;
+            prev = Some((sp.p, pdf));
+        }
+        l
+    }
+}

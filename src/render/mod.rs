@@ -1,0 +1,12 @@
+//! The renderer: scenes, geometry, lights, integrators and film. It calls shaders only
+//! through their compiled variants ([`crate::jit::JitShader`]).
+
+pub mod camera;
+pub mod film;
+pub mod geometry;
+pub mod integrator;
+pub mod light;
+pub mod material;
+pub mod sampling;
+pub mod scene;
+pub mod stats;

@@ -1,0 +1,225 @@
+//! The scene file: TOML, read with serde into these sections. Every key is checked (an
+//! unknown key is an error, as in pbrt), and every error names the file, line and column.
+//! The format is documented in docs/SCENES.md.
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    #[serde(default)]
+    pub render: RenderSection,
+    pub camera: Spanned<CameraSection>,
+    #[serde(default)]
+    pub vpl: VplSection,
+    #[serde(default)]
+    pub materials: BTreeMap<String, Spanned<MaterialSection>>,
+    #[serde(default, rename = "shape")]
+    pub shapes: Vec<Spanned<ShapeSection>>,
+    #[serde(default, rename = "light")]
+    pub lights: Vec<Spanned<LightSection>>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum IntegratorKind {
+    /// Unbiased path tracing with next-event estimation and MIS.
+    Path,
+    /// Every gather point against every virtual point light.
+    Brute,
+}
+
+impl IntegratorKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorKind::Path => "path",
+            IntegratorKind::Brute => "brute",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<IntegratorKind> {
+        match s {
+            "path" => Some(IntegratorKind::Path),
+            "brute" => Some(IntegratorKind::Brute),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSection {
+    pub width: u32,
+    pub height: u32,
+    /// Eye rays per pixel (box filter over the pixel square).
+    pub spp: u32,
+    pub seed: u64,
+    pub integrator: IntegratorKind,
+    /// Whether light bounces more than once (global illumination); off = direct light only.
+    pub indirect: bool,
+    /// Longest path (path tracer) or light path (indirect VPLs), in bounces.
+    pub max_depth: u32,
+    /// Pixel filter: only `box` (radius 0.5 pixel) for now.
+    pub filter: String,
+}
+
+impl Default for RenderSection {
+    fn default() -> Self {
+        RenderSection { width: 256, height: 256, spp: 1, seed: 0, integrator: IntegratorKind::Path, indirect: false, max_depth: 16, filter: "box".into() }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSection {
+    pub position: [f32; 3],
+    pub look_at: [f32; 3],
+    #[serde(default = "default_up")]
+    pub up: [f32; 3],
+    /// Full field of view in degrees, on the smaller image axis.
+    pub fov: f32,
+    #[serde(default)]
+    pub aperture: f32,
+    pub focus_distance: Option<f32>,
+}
+
+fn default_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VplSection {
+    /// VPLs sampled on the area lights (and directional VPLs for sun and environment).
+    pub direct: u32,
+    /// Light paths traced for indirect VPLs (only when `render.indirect`).
+    pub indirect: u32,
+    /// Distances below `min_distance * scene diagonal` count as that distance (the clamp).
+    pub min_distance: f32,
+}
+
+impl Default for VplSection {
+    fn default() -> Self {
+        VplSection { direct: 5000, indirect: 50000, min_distance: 0.025 }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSection {
+    pub shader: String,
+    #[serde(default)]
+    pub params: BTreeMap<String, Spanned<toml::Value>>,
+    #[serde(default)]
+    pub two_sided: bool,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum Scale {
+    Uniform(f32),
+    Axes([f32; 3]),
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rotation {
+    pub axis: [f32; 3],
+    /// Degrees, counter-clockwise looking down the axis (right-handed).
+    pub angle: f32,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShapeSection {
+    /// `obj`, `quad`, `rectangle`, `box` or `sphere`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    pub name: Option<String>,
+    pub material: Option<String>,
+    pub emission: Option<[f32; 3]>,
+    /// obj: the mesh file.
+    pub file: Option<String>,
+    /// quad: four corners, counter-clockwise around the front normal.
+    pub corners: Option<[[f32; 3]; 4]>,
+    /// sphere.
+    pub center: Option<[f32; 3]>,
+    pub radius: Option<f32>,
+    pub translate: Option<[f32; 3]>,
+    pub rotate: Option<Rotation>,
+    pub scale: Option<Scale>,
+    pub matrix: Option<[[f32; 4]; 4]>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightSection {
+    /// `point`, `sun` or `environment`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// point
+    pub position: Option<[f32; 3]>,
+    pub intensity: Option<[f32; 3]>,
+    /// sun: the direction towards the sun, and the irradiance it gives a surface facing it.
+    pub direction: Option<[f32; 3]>,
+    pub irradiance: Option<[f32; 3]>,
+    /// environment: a lat-long EXR (or PNG) and a factor on its radiance.
+    pub file: Option<String>,
+    pub scale: Option<f32>,
+}
+
+/// Line and column (1-based) of a byte offset.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rfind('\n').map_or(offset, |nl| offset - nl - 1) + 1;
+    (line, col)
+}
+
+/// `file:line:col: error: message`, then the source line and a caret.
+pub fn located(file: &str, text: &str, span: Option<Range<usize>>, message: &str) -> String {
+    match span {
+        Some(span) if !text.is_empty() => {
+            let (line, col) = line_col(text, span.start);
+            let src = text.lines().nth(line - 1).unwrap_or("");
+            let width = text[span.start.min(text.len())..span.end.min(text.len())].lines().next().map_or(1, |s| s.chars().count().max(1));
+            format!("{file}:{line}:{col}: error: {message}\n{line:>5} | {src}\n      | {}{}", " ".repeat(col - 1), "^".repeat(width.min(src.len().saturating_sub(col - 1)).max(1)))
+        }
+        _ => format!("{file}: error: {message}"),
+    }
+}
+
+/// Parses the text; on failure returns the located message.
+pub fn parse(file: &str, text: &str) -> Result<SceneFile, String> {
+    toml::from_str::<SceneFile>(text).map_err(|e| located(file, text, e.span(), e.message().trim()))
+}
+
+/// Parses the text after applying `--set key.path=value` overrides (each a TOML value; a
+/// bare word is taken as a string).
+pub fn parse_with_overrides(file: &str, text: &str, overrides: &[(String, String)]) -> Result<SceneFile, String> {
+    let first = parse(file, text)?;
+    if overrides.is_empty() {
+        return Ok(first);
+    }
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| located(file, text, e.span(), e.message().trim()))?;
+    for (key, value) in overrides {
+        let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
+            Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(value.clone())),
+            Err(_) => toml::Value::String(value.clone()),
+        };
+        let parts: Vec<&str> = key.split('.').collect();
+        let mut cur = &mut table;
+        for part in &parts[..parts.len() - 1] {
+            let entry = cur.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            cur = entry.as_table_mut().ok_or_else(|| format!("--set {key}={value}: `{part}` is not a table in {file}"))?;
+        }
+        cur.insert(parts[parts.len() - 1].to_string(), parsed);
+    }
+    let text2 = toml::to_string(&table).map_err(|e| format!("--set: {e}"))?;
+    toml::from_str::<SceneFile>(&text2).map_err(|e| format!("{file}: error in the scene after `--set`: {}", e.message().trim()))
+}

@@ -1,0 +1,361 @@
+//! A scene: read from its TOML file ([`file`]), with shaders compiled, meshes loaded, the
+//! BVH built and lights gathered; everything an integrator needs, and nothing it does not
+//! (no shader variant beyond s1 is compiled here).
+
+pub mod file;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::{Mat4, Quat, Vec3};
+use toml::Spanned;
+
+use super::camera::Camera;
+use super::geometry::accel::Accel;
+use super::geometry::{Geometry, Mesh, Shape, Sphere, mesh};
+use super::light::{EnvMap, Light, Lights};
+use super::material::Material;
+use super::stats::Stats;
+use crate::compile::compile_file;
+use crate::jit::JitShader;
+pub use file::{IntegratorKind, RenderSection, VplSection};
+
+#[derive(Debug)]
+pub struct Scene {
+    pub path: PathBuf,
+    pub render: RenderSection,
+    pub vpl: VplSection,
+    pub camera: Camera,
+    pub materials: Vec<Material>,
+    pub accel: Accel,
+    pub lights: Lights,
+}
+
+/// Options given on the command line that change the scene as read.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    /// `--set key.path=value`.
+    pub set: Vec<(String, String)>,
+    pub spp: Option<u32>,
+    pub seed: Option<u64>,
+    pub integrator: Option<IntegratorKind>,
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+    text: &'a str,
+    dir: &'a Path,
+}
+
+impl Ctx<'_> {
+    fn err<T>(&self, span: std::ops::Range<usize>, message: impl AsRef<str>) -> Result<T, String> {
+        Err(file::located(self.file, self.text, Some(span), message.as_ref()))
+    }
+
+    fn resolve(&self, p: &str) -> PathBuf {
+        let path = Path::new(p);
+        if path.is_absolute() { path.to_path_buf() } else { self.dir.join(path) }
+    }
+}
+
+fn finite3(v: [f32; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl Scene {
+    /// Reads and builds the scene. Errors are complete messages naming the file and place
+    /// (a shader's own diagnostics for a shader that does not compile).
+    pub fn load(path: &Path, overrides: &Overrides, stats: &mut Stats) -> Result<Scene, String> {
+        let t0 = Instant::now();
+        let name = path.display().to_string();
+        let meta = std::fs::metadata(path).map_err(|e| format!("{name}: cannot read the scene: {e}"))?;
+        if !meta.is_file() {
+            return Err(format!("{name}: not a regular file"));
+        }
+        if meta.len() > 64 << 20 {
+            return Err(format!("{name}: the scene file is larger than 64 MiB"));
+        }
+        let bytes = std::fs::read(path).map_err(|e| format!("{name}: cannot read the scene: {e}"))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let (line, col) = file::line_col(&String::from_utf8_lossy(&e.as_bytes()[..e.utf8_error().valid_up_to()]), usize::MAX);
+            format!("{name}:{line}:{col}: error: the scene file is not valid UTF-8")
+        })?;
+        let parsed = file::parse_with_overrides(&name, &text, &overrides.set)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let ctx = Ctx { file: &name, text: &text, dir };
+        stats.phase("parse scene", t0.elapsed());
+
+        let mut render = parsed.render.clone();
+        if let Some(spp) = overrides.spp {
+            render.spp = spp;
+        }
+        if let Some(seed) = overrides.seed {
+            render.seed = seed;
+        }
+        if let Some(i) = overrides.integrator {
+            render.integrator = i;
+        }
+        if render.width == 0 || render.height == 0 || render.width > 1 << 15 || render.height > 1 << 15 {
+            return Err(format!("{name}: error: render.width and render.height must be between 1 and 32768"));
+        }
+        if render.spp == 0 {
+            return Err(format!("{name}: error: render.spp must be at least 1"));
+        }
+        if render.filter != "box" {
+            return Err(format!("{name}: error: render.filter `{}`: only `box` is supported", render.filter));
+        }
+        let vpl = parsed.vpl.clone();
+        if !(vpl.min_distance >= 0.0 && vpl.min_distance.is_finite()) {
+            return Err(format!("{name}: error: vpl.min_distance must be a non-negative number"));
+        }
+
+        let cam = parsed.camera.get_ref();
+        let cam_span = parsed.camera.span();
+        for (key, v) in [("position", cam.position), ("look_at", cam.look_at), ("up", cam.up)] {
+            if !finite3(v) {
+                return ctx.err(cam_span.clone(), format!("camera.{key} must be finite"));
+            }
+        }
+        let (position, look_at) = (Vec3::from_array(cam.position), Vec3::from_array(cam.look_at));
+        let focus = cam.focus_distance.unwrap_or((look_at - position).length());
+        if !(cam.aperture >= 0.0 && cam.aperture.is_finite()) || !(focus > 0.0 && focus.is_finite()) {
+            return ctx.err(cam_span, "camera.aperture must be >= 0 and camera.focus_distance > 0");
+        }
+        let camera = Camera::new(position, look_at, Vec3::from_array(cam.up), cam.fov, render.width, render.height, cam.aperture, focus).or_else(|e| ctx.err(cam_span.clone(), e))?;
+
+        // Shaders: each file compiled once, shared by the materials that use it.
+        let t1 = Instant::now();
+        let mut shaders: HashMap<PathBuf, Arc<JitShader>> = HashMap::new();
+        let mut materials = Vec::new();
+        let mut material_index = HashMap::new();
+        for (mat_name, section) in &parsed.materials {
+            let span = section.span();
+            let m = section.get_ref();
+            let shader_path = ctx.resolve(&m.shader);
+            let key = shader_path.canonicalize().unwrap_or(shader_path.clone());
+            let shader = match shaders.get(&key) {
+                Some(s) => s.clone(),
+                None => {
+                    if !shader_path.is_file() {
+                        return ctx.err(span, format!("material `{mat_name}`: shader file {} does not exist", shader_path.display()));
+                    }
+                    let compiled = compile_file(&shader_path).map_err(|e| format!("{}\n{name}: material `{mat_name}`: the shader does not compile", e.render(false)))?;
+                    let jit = JitShader::from_arc(Arc::new(compiled)).map_err(|e| format!("{name}: material `{mat_name}`: JIT error in {}: {}", e.variant, e.message))?;
+                    stats.variant_compiled(&shader_path.display().to_string(), "s1");
+                    let jit = Arc::new(jit);
+                    shaders.insert(key, jit.clone());
+                    jit
+                }
+            };
+            let params = material_params(&ctx, mat_name, &shader, &m.params)?;
+            material_index.insert(mat_name.clone(), materials.len() as u32);
+            materials.push(Material { name: mat_name.clone(), shader, params, two_sided: m.two_sided });
+        }
+        stats.phase("compile shaders", t1.elapsed());
+
+        // Shapes.
+        let t2 = Instant::now();
+        let mut shapes = Vec::new();
+        for (k, section) in parsed.shapes.iter().enumerate() {
+            shapes.push(build_shape(&ctx, k, section, &material_index)?);
+        }
+        if shapes.is_empty() {
+            return Err(format!("{name}: error: the scene has no [[shape]]"));
+        }
+        stats.phase("load geometry", t2.elapsed());
+
+        let mut others = Vec::new();
+        for section in &parsed.lights {
+            others.push(build_light(&ctx, section)?);
+        }
+        let t3 = Instant::now();
+        let accel = Accel::build(shapes);
+        stats.phase("build bvh", t3.elapsed());
+        stats.count("primitives", accel.primitive_count() as u64);
+        let lights = Lights::new(&accel, others);
+        Ok(Scene { path: path.to_path_buf(), render, vpl, camera, materials, accel, lights })
+    }
+
+    pub fn material_of_shape(&self, shape: u32) -> &Material {
+        &self.materials[self.accel.shapes[shape as usize].material as usize]
+    }
+}
+
+fn material_params(ctx: &Ctx, mat_name: &str, shader: &JitShader, given: &std::collections::BTreeMap<String, Spanned<toml::Value>>) -> Result<Vec<[f32; 3]>, String> {
+    let program = &shader.shader().program;
+    let mut params = shader.shader().default_params();
+    for (pname, value) in given {
+        let span = value.span();
+        let Some(i) = shader.shader().param_index(pname) else {
+            let names: Vec<&str> = program.params.iter().map(|p| p.name.as_str()).collect();
+            return ctx.err(span, format!("material `{mat_name}`: the shader has no parameter `{pname}` (it has: {})", if names.is_empty() { "none".to_string() } else { names.join(", ") }));
+        };
+        let is_float = program.params[i].ty == crate::ir::Ty::Float;
+        let num = |v: &toml::Value| -> Option<f32> {
+            match v {
+                toml::Value::Float(f) => Some(*f as f32),
+                toml::Value::Integer(n) => Some(*n as f32),
+                _ => None,
+            }
+        };
+        let v = match value.get_ref() {
+            toml::Value::Array(a) if a.len() == 3 && !is_float => {
+                let xs: Option<Vec<f32>> = a.iter().map(num).collect();
+                xs.map(|x| [x[0], x[1], x[2]])
+            }
+            other => num(other).map(|x| [x; 3]),
+        };
+        match v {
+            Some(v) if v.iter().all(|x| x.is_finite()) => params[i] = v,
+            _ => {
+                let want = if is_float { "a number" } else { "a number or three numbers [r, g, b]" };
+                return ctx.err(span, format!("material `{mat_name}`: parameter `{pname}` must be {want}"));
+            }
+        }
+    }
+    Ok(params)
+}
+
+fn transform_of(ctx: &Ctx, span: std::ops::Range<usize>, s: &file::ShapeSection) -> Result<Mat4, String> {
+    if let Some(m) = s.matrix {
+        if s.translate.is_some() || s.rotate.is_some() || s.scale.is_some() {
+            return ctx.err(span, "give either `matrix` or `translate`/`rotate`/`scale`, not both");
+        }
+        let m = Mat4::from_cols_array_2d(&m).transpose();
+        if !m.is_finite() || m.determinant().abs() < 1e-20 {
+            return ctx.err(span, "`matrix` must be finite and invertible");
+        }
+        return Ok(m);
+    }
+    let t = Vec3::from_array(s.translate.unwrap_or([0.0; 3]));
+    let r = match &s.rotate {
+        Some(r) => {
+            let axis = Vec3::from_array(r.axis);
+            if !(axis.length() > 0.0) || !axis.is_finite() || !r.angle.is_finite() {
+                return ctx.err(span, "`rotate.axis` must be a non-zero vector and `rotate.angle` finite");
+            }
+            Quat::from_axis_angle(axis.normalize(), r.angle.to_radians())
+        }
+        None => Quat::IDENTITY,
+    };
+    let sc = match s.scale {
+        Some(file::Scale::Uniform(k)) => Vec3::splat(k),
+        Some(file::Scale::Axes(a)) => Vec3::from_array(a),
+        None => Vec3::ONE,
+    };
+    if !t.is_finite() || !sc.is_finite() || sc.x * sc.y * sc.z == 0.0 {
+        return ctx.err(span, "`translate` and `scale` must be finite and the scale non-zero");
+    }
+    Ok(Mat4::from_scale_rotation_translation(sc, r, t))
+}
+
+fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, material_index: &HashMap<String, u32>) -> Result<Shape, String> {
+    let span = section.span();
+    let s = section.get_ref();
+    let name = s.name.clone().unwrap_or_else(|| format!("shape {} ({})", k + 1, s.kind));
+    let material = match &s.material {
+        Some(m) => match material_index.get(m) {
+            Some(&i) => i,
+            None => return ctx.err(span, format!("{name}: no material named `{m}` (define it as [materials.{m}])")),
+        },
+        None => return ctx.err(span, format!("{name}: a shape needs a `material`")),
+    };
+    if let Some(e) = s.emission {
+        if !finite3(e) || e.iter().any(|&x| x < 0.0) {
+            return ctx.err(span, format!("{name}: `emission` must be finite and non-negative"));
+        }
+    }
+    let not_for = |keys: &[(&str, bool)]| -> Result<(), String> {
+        for (key, present) in keys {
+            if *present {
+                return ctx.err(span.clone(), format!("{name}: key `{key}` does not apply to a shape of type `{}`", s.kind));
+            }
+        }
+        Ok(())
+    };
+    let has_transform = s.translate.is_some() || s.rotate.is_some() || s.scale.is_some() || s.matrix.is_some();
+    let geometry = match s.kind.as_str() {
+        "obj" => {
+            not_for(&[("corners", s.corners.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
+            let Some(f) = &s.file else { return ctx.err(span, format!("{name}: an `obj` shape needs a `file`")) };
+            let mut m = mesh::load_obj(&ctx.resolve(f)).or_else(|e| ctx.err(span.clone(), e))?;
+            m.transform(&transform_of(ctx, span.clone(), s)?);
+            Geometry::Mesh(m)
+        }
+        "quad" => {
+            not_for(&[("file", s.file.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
+            let Some(c) = s.corners else { return ctx.err(span, format!("{name}: a `quad` needs `corners` (or use type `rectangle` with a transform)")) };
+            if !c.iter().all(|v| finite3(*v)) {
+                return ctx.err(span, format!("{name}: `corners` must be finite"));
+            }
+            let mut m = Mesh::quad(c.map(Vec3::from_array));
+            if has_transform {
+                m.transform(&transform_of(ctx, span.clone(), s)?);
+            }
+            Geometry::Mesh(m)
+        }
+        "rectangle" | "box" => {
+            not_for(&[("file", s.file.is_some()), ("corners", s.corners.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
+            let mut m = if s.kind == "box" { Mesh::cube() } else { Mesh::rectangle() };
+            m.transform(&transform_of(ctx, span.clone(), s)?);
+            Geometry::Mesh(m)
+        }
+        "sphere" => {
+            not_for(&[("file", s.file.is_some()), ("corners", s.corners.is_some()), ("rotate", s.rotate.is_some()), ("scale", s.scale.is_some()), ("matrix", s.matrix.is_some())])?;
+            let c = Vec3::from_array(s.center.unwrap_or([0.0; 3])) + Vec3::from_array(s.translate.unwrap_or([0.0; 3]));
+            let r = s.radius.unwrap_or(1.0);
+            if !(r > 0.0 && r.is_finite()) || !c.is_finite() {
+                return ctx.err(span, format!("{name}: a sphere needs a finite `center` and a positive `radius`"));
+            }
+            Geometry::Sphere(Sphere { center: c, radius: r })
+        }
+        other => return ctx.err(span, format!("{name}: unknown shape type `{other}` (expected obj, quad, rectangle, box or sphere)")),
+    };
+    Ok(Shape { name, geometry, material, emission: s.emission.map(Vec3::from_array) })
+}
+
+fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light, String> {
+    let span = section.span();
+    let l = section.get_ref();
+    let need3 = |key: &str, v: Option<[f32; 3]>| -> Result<Vec3, String> {
+        match v {
+            Some(v) if finite3(v) => Ok(Vec3::from_array(v)),
+            Some(_) => ctx.err(span.clone(), format!("light `{}`: `{key}` must be finite", l.kind)),
+            None => ctx.err(span.clone(), format!("light `{}` needs `{key}`", l.kind)),
+        }
+    };
+    let unused = |keys: &[(&str, bool)]| -> Result<(), String> {
+        for (key, present) in keys {
+            if *present {
+                return ctx.err(span.clone(), format!("key `{key}` does not apply to a light of type `{}`", l.kind));
+            }
+        }
+        Ok(())
+    };
+    match l.kind.as_str() {
+        "point" => {
+            unused(&[("direction", l.direction.is_some()), ("irradiance", l.irradiance.is_some()), ("file", l.file.is_some()), ("scale", l.scale.is_some())])?;
+            Ok(Light::Point { position: need3("position", l.position)?, intensity: need3("intensity", l.intensity)? })
+        }
+        "sun" => {
+            unused(&[("position", l.position.is_some()), ("intensity", l.intensity.is_some()), ("file", l.file.is_some()), ("scale", l.scale.is_some())])?;
+            let d = need3("direction", l.direction)?;
+            if !(d.length() > 0.0) {
+                return ctx.err(span, "light `sun`: `direction` must be non-zero");
+            }
+            Ok(Light::Sun { direction: d.normalize(), irradiance: need3("irradiance", l.irradiance)? })
+        }
+        "environment" => {
+            unused(&[("position", l.position.is_some()), ("intensity", l.intensity.is_some()), ("direction", l.direction.is_some()), ("irradiance", l.irradiance.is_some())])?;
+            let Some(f) = &l.file else { return ctx.err(span, "light `environment` needs a `file` (a lat-long EXR)") };
+            let scale = l.scale.unwrap_or(1.0);
+            if !(scale >= 0.0 && scale.is_finite()) {
+                return ctx.err(span, "light `environment`: `scale` must be a non-negative number");
+            }
+            Ok(Light::Environment(EnvMap::load(&ctx.resolve(f), scale).or_else(|e| ctx.err(span.clone(), e))?))
+        }
+        other => ctx.err(span, format!("unknown light type `{other}` (expected point, sun or environment; area lights are shapes with `emission`)")),
+    }
+}

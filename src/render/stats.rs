@@ -1,0 +1,76 @@
+//! What a render did: the phases that ran with their times, the shader variants compiled,
+//! and counters. `shadecut render --stats FILE.json` writes it, so a test can assert that a
+//! scene ran nothing it did not ask for.
+
+use std::collections::BTreeMap;
+use std::time::Duration;
+
+#[derive(Clone, Debug, Default)]
+pub struct Stats {
+    /// Phases in the order they ran, with wall time.
+    pub phases: Vec<(String, Duration)>,
+    /// (shader file, variant) pairs compiled, in order.
+    pub variants: Vec<(String, String)>,
+    pub counts: BTreeMap<String, u64>,
+    pub values: BTreeMap<String, f64>,
+}
+
+impl Stats {
+    pub fn phase(&mut self, name: &str, time: Duration) {
+        self.phases.push((name.to_string(), time));
+    }
+
+    pub fn variant_compiled(&mut self, shader: &str, variant: &str) {
+        self.variants.push((shader.to_string(), variant.to_string()));
+    }
+
+    pub fn count(&mut self, name: &str, n: u64) {
+        *self.counts.entry(name.to_string()).or_insert(0) += n;
+    }
+
+    pub fn value(&mut self, name: &str, v: f64) {
+        self.values.insert(name.to_string(), v);
+    }
+
+    pub fn ran(&self, phase: &str) -> bool {
+        self.phases.iter().any(|(p, _)| p == phase)
+    }
+
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::{Map, Value, json};
+        let phases: Vec<Value> = self.phases.iter().map(|(n, t)| json!({"name": n, "seconds": t.as_secs_f64()})).collect();
+        let variants: Vec<Value> = self.variants.iter().map(|(s, v)| json!({"shader": s, "variant": v})).collect();
+        let counts: Map<String, Value> = self.counts.iter().map(|(k, v)| (k.clone(), json!(v))).collect();
+        let values: Map<String, Value> = self.values.iter().map(|(k, v)| (k.clone(), json!(v))).collect();
+        json!({"phases": phases, "variants_compiled": variants, "counts": counts, "values": values})
+    }
+}
+
+/// Per-thread counters an integrator accumulates while rendering, merged at the end.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RenderCounters {
+    pub camera_rays: u64,
+    pub closest_rays: u64,
+    pub shadow_rays: u64,
+    pub shader_evals: u64,
+    /// Non-finite shader results (and radiance samples) replaced by zero.
+    pub nan_samples: u64,
+}
+
+impl RenderCounters {
+    pub fn add(&mut self, o: &RenderCounters) {
+        self.camera_rays += o.camera_rays;
+        self.closest_rays += o.closest_rays;
+        self.shadow_rays += o.shadow_rays;
+        self.shader_evals += o.shader_evals;
+        self.nan_samples += o.nan_samples;
+    }
+
+    pub fn record(&self, stats: &mut Stats) {
+        stats.count("camera_rays", self.camera_rays);
+        stats.count("closest_hit_rays", self.closest_rays);
+        stats.count("shadow_rays", self.shadow_rays);
+        stats.count("shader_evals_s1", self.shader_evals);
+        stats.count("nan_samples", self.nan_samples);
+    }
+}
