@@ -6,7 +6,7 @@ use glam::Vec3;
 use super::{Integrator, record_first};
 use crate::render::film::FirstHit;
 use crate::render::light::vpl::{Vpl, VplSet};
-use crate::render::material::ShadingPoint;
+use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::Rng;
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
@@ -15,10 +15,11 @@ pub struct Brute<'a> {
     pub vpls: &'a VplSet,
 }
 
-/// The contribution of one VPL at a shading point, visibility included.
+/// The contribution of one VPL at a shading point per unit of its intensity (s1 times the
+/// geometric factor times visibility), or `None` when it is zero without a shadow ray.
 #[inline]
-pub fn vpl_contribution(scene: &Scene, sp: &ShadingPoint, mat: &crate::render::material::Material, vpl: &Vpl, min_distance: f32, c: &mut RenderCounters) -> Vec3 {
-    let Some((wi, dist, e)) = vpl.towards(sp.p, min_distance) else { return Vec3::ZERO };
+pub fn unit_contribution(scene: &Scene, sp: &ShadingPoint, mat: &Material, vpl: &Vpl, min_distance: f32, c: &mut RenderCounters) -> Vec3 {
+    let Some((wi, dist, g)) = vpl.geometry(sp.p, min_distance) else { return Vec3::ZERO };
     if wi.dot(sp.ng) <= 0.0 {
         return Vec3::ZERO;
     }
@@ -28,14 +29,14 @@ pub fn vpl_contribution(scene: &Scene, sp: &ShadingPoint, mat: &crate::render::m
         c.nan_samples += 1;
         return Vec3::ZERO;
     }
-    let contrib = f * e;
-    if contrib.max_element() <= 0.0 {
+    let unit = f * g;
+    if unit.max_element() <= 0.0 {
         return Vec3::ZERO;
     }
     c.shadow_rays += 1;
     let from = sp.spawn(wi);
     let visible = if dist.is_finite() { scene.accel.visible(from, vpl.position) } else { !scene.accel.occluded(from, wi, f32::INFINITY) };
-    if visible { contrib } else { Vec3::ZERO }
+    if visible { unit } else { Vec3::ZERO }
 }
 
 /// What the eye sees at the first hit that is not VPL light: emission, or the environment
@@ -63,7 +64,7 @@ impl Integrator for Brute<'_> {
         if let Some((sp, m)) = gather {
             let mat = &scene.materials[m as usize];
             for vpl in &self.vpls.vpls {
-                l += vpl_contribution(scene, &sp, mat, vpl, self.vpls.min_distance, c);
+                l += unit_contribution(scene, &sp, mat, vpl, self.vpls.min_distance, c) * vpl.intensity;
             }
         }
         l

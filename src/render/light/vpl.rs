@@ -59,12 +59,14 @@ impl VplSet {
 }
 
 impl Vpl {
-    /// Unit direction from `p` towards the light, distance (infinite for directional), and
-    /// the light's geometric factor at `p` with the clamp: intensity x G arrives along wi.
+    /// Unit direction from `p` towards the light, its distance (infinite for directional
+    /// lights) and the geometric factor `G` with the clamp: the light's cosine over the
+    /// floored squared distance (1 for directional lights). The light arriving along the
+    /// direction is `intensity * G`.
     #[inline]
-    pub fn towards(&self, p: Vec3, min_distance: f32) -> Option<(Vec3, f32, Vec3)> {
+    pub fn geometry(&self, p: Vec3, min_distance: f32) -> Option<(Vec3, f32, f32)> {
         match self.kind {
-            VplKind::Directional { direction } => Some((direction, f32::INFINITY, self.intensity)),
+            VplKind::Directional { direction } => Some((direction, f32::INFINITY, 1.0)),
             VplKind::Omni | VplKind::Oriented { .. } => {
                 let d = self.position - p;
                 let dist2 = d.length_squared();
@@ -80,7 +82,7 @@ impl Vpl {
                 if cos <= 0.0 {
                     return None;
                 }
-                Some((wi, dist, self.intensity * (cos / dist2.max(min_distance * min_distance))))
+                Some((wi, dist, cos / dist2.max(min_distance * min_distance)))
             }
         }
     }
