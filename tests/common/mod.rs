@@ -59,3 +59,30 @@ pub fn random_params(shader: &Shader, rng: &mut Rng, k: usize) -> Vec<[f32; 3]> 
     }
     params
 }
+
+/// A fresh, empty directory under the system temp dir for one renderer test.
+pub fn render_temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("shadecut-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
+    dir
+}
+
+/// Runs the shadecut binary in `dir`: exit code (-1 when killed), stdout, stderr.
+pub fn run_shadecut_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shadecut")).args(args).current_dir(dir).output().expect("the shadecut binary runs");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// Writes a `width x height` lat-long environment EXR of constant radiance `value`.
+pub fn write_constant_env(path: &Path, width: u32, height: u32, value: f32) {
+    use shadecut::render::film::{Film, Window, exr};
+    let mut film = Film::new(width, height, Window::full(width, height), &[]);
+    film.rgb = vec![glam::Vec3::splat(value); (width * height) as usize];
+    exr::write(path, &film).unwrap_or_else(|e| panic!("{e}"));
+}
+
+/// The library's diffuse shader, as an absolute path for scenes written to a temp dir.
+pub fn diffuse_shader() -> String {
+    root().join("shaders/diffuse.sl").display().to_string()
+}
