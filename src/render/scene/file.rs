@@ -196,7 +196,36 @@ pub fn located(file: &str, text: &str, span: Option<Range<usize>>, message: &str
 
 /// Parses the text; on failure returns the located message.
 pub fn parse(file: &str, text: &str) -> Result<SceneFile, String> {
-    toml::from_str::<SceneFile>(text).map_err(|e| located(file, text, e.span(), e.message().trim()))
+    toml::from_str::<SceneFile>(text).map_err(|e| located(file, text, e.span(), &with_key(text, e.span(), e.message().trim())))
+}
+
+/// The dotted key whose value lies at `span` (`render.width` for the `"abc"` of `width =
+/// "abc"` under `[render]`), when the span is the value of a `key = value` line.
+pub fn key_at(text: &str, span: Option<Range<usize>>) -> Option<String> {
+    let start = span?.start.min(text.len());
+    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+    let line = &text[line_start..];
+    let eq = line.find('=')?;
+    if line_start + eq >= start {
+        return None;
+    }
+    let key = line[..eq].trim().trim_matches('"');
+    if key.is_empty() || key.starts_with('[') || key.starts_with('#') {
+        return None;
+    }
+    let table = text[..line_start].lines().rev().map(str::trim).find(|l| l.starts_with('[')).map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_string(),
+    })
+}
+
+/// `message` prefixed by the key it is about, when that is known.
+fn with_key(text: &str, span: Option<Range<usize>>, message: &str) -> String {
+    match key_at(text, span) {
+        Some(key) if !message.contains(&format!("`{key}`")) => format!("key `{key}`: {message}"),
+        _ => message.to_string(),
+    }
 }
 
 /// Parses the text after applying `--set key.path=value` overrides (each a TOML value; a
@@ -221,5 +250,5 @@ pub fn parse_with_overrides(file: &str, text: &str, overrides: &[(String, String
         cur.insert(parts[parts.len() - 1].to_string(), parsed);
     }
     let text2 = toml::to_string(&table).map_err(|e| format!("--set: {e}"))?;
-    toml::from_str::<SceneFile>(&text2).map_err(|e| format!("{file}: error in the scene after `--set`: {}", e.message().trim()))
+    toml::from_str::<SceneFile>(&text2).map_err(|e| format!("{file}: error in the scene after `--set`: {}", with_key(&text2, e.span(), e.message().trim())))
 }

@@ -1,0 +1,139 @@
+//! Bad input to `shadecut render`: each a clear error on stderr naming the file (and the line
+//! and key where there is one), a non-zero exit code, no panic and no image written. The bad
+//! scenes live in tests/scenes/bad/ beside a good one they are variations of.
+
+mod common;
+
+use std::path::PathBuf;
+
+fn bad_dir() -> PathBuf {
+    common::root().join("tests/scenes/bad")
+}
+
+/// Runs `shadecut render ARGS` in tests/scenes/bad with the output in a temp dir; returns
+/// stderr after checking the failure is clean.
+fn fails(name: &str, args: &[&str], expected_code: i32) -> String {
+    let out_dir = common::render_temp_dir(&format!("err-{name}"));
+    let out = out_dir.join("out.exr").display().to_string();
+    let mut all = vec!["render"];
+    all.extend_from_slice(args);
+    all.extend(["-o", &out, "-q"]);
+    let (code, stdout, stderr) = common::run_shadecut_in(&bad_dir(), &all);
+    assert_eq!(code, expected_code, "{name}: exit code {code}\nstdout: {stdout}\nstderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "{name}: a panic:\n{stderr}");
+    assert!(!stderr.trim().is_empty(), "{name}: no message");
+    assert!(!out_dir.join("out.exr").exists(), "{name}: an image was written anyway");
+    eprintln!("--- {name}:\n{stderr}");
+    stderr
+}
+
+fn has(err: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(err.contains(p), "the message lacks `{p}`:\n{err}");
+    }
+}
+
+#[test]
+fn the_good_scene_renders() {
+    // The bad scenes are variations of this one: it must work, or they prove nothing.
+    let dir = common::render_temp_dir("err-good");
+    let out = dir.join("good.exr").display().to_string();
+    let (code, _, err) = common::run_shadecut_in(&bad_dir(), &["render", "good.toml", "-o", &out, "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(dir.join("good.exr").is_file());
+}
+
+#[test]
+fn missing_scene_file() {
+    let err = fails("missing-scene", &["no-such-scene.toml"], 1);
+    has(&err, &["no-such-scene.toml", "cannot read the scene"]);
+}
+
+#[test]
+fn missing_mesh_file() {
+    let err = fails("missing-mesh", &["missing-mesh.toml"], 1);
+    // The scene file and line of the [[shape]], and the mesh file.
+    has(&err, &["missing-mesh.toml:14:", "no-such-mesh.obj", "cannot read the mesh"]);
+}
+
+#[test]
+fn wrong_type_names_line_and_key() {
+    let err = fails("wrong-type", &["wrong-type.toml"], 1);
+    has(&err, &["wrong-type.toml:2:9: error:", "render.width", "invalid type", "width = \"abc\""]);
+    // The same through --set: the key, though there is no line in the file to point at.
+    let err = fails("wrong-type-set", &["good.toml", "--set", "render.height=abc"], 1);
+    has(&err, &["good.toml", "render.height", "invalid type"]);
+}
+
+#[test]
+fn unknown_key_names_line_and_key() {
+    let err = fails("unknown-key", &["unknown-key.toml"], 1);
+    has(&err, &["unknown-key.toml:8:1: error:", "unknown field `fvo`", "`fov`"]);
+}
+
+#[test]
+fn malformed_obj() {
+    let err = fails("garbage-obj", &["garbage-obj.toml"], 1);
+    has(&err, &["garbage-obj.toml:14:", "garbage.obj", "no faces"]);
+    let err = fails("face-out-of-range", &["face-out-of-range.toml"], 1);
+    has(&err, &["face-out-of-range.toml:14:", "face-out-of-range.obj", "out of bounds"]);
+}
+
+#[test]
+fn missing_texture() {
+    let err = fails("missing-texture", &["missing-texture.toml"], 1);
+    // The shader's own diagnostic (file:line:col at the texture name), then the scene and
+    // the material that uses the shader.
+    has(&err, &["missing_texture.sl:4:20: error: cannot load texture", "textures/no-such-texture.png", "missing-texture.toml", "material `white`"]);
+}
+
+#[test]
+fn unknown_shader_parameter() {
+    let err = fails("unknown-param", &["unknown-param.toml"], 1);
+    has(&err, &["unknown-param.toml:12:", "no parameter `Ks`", "it has: Kd"]);
+}
+
+#[test]
+fn shader_with_a_syntax_error() {
+    let err = fails("shader-syntax", &["shader-syntax.toml"], 1);
+    has(&err, &["syntax_error.sl:4:25: error:", "return color(0.5) * * max", "shader-syntax.toml", "material `white`"]);
+}
+
+#[test]
+fn unknown_material() {
+    let err = fails("unknown-material", &["unknown-material.toml"], 1);
+    has(&err, &["unknown-material.toml:14:", "no material named `whit`"]);
+}
+
+#[test]
+fn unknown_integrator_on_the_command_line() {
+    // A usage error: clap's exit code 2.
+    let err = fails("unknown-integrator", &["good.toml", "--integrator", "photon"], 2);
+    has(&err, &["unknown integrator `photon`", "path", "brute"]);
+}
+
+#[test]
+fn crop_outside_the_image() {
+    let err = fails("crop-outside", &["good.toml", "--crop", "0,0,9,4"], 1);
+    has(&err, &["--crop 0,0,9,4", "outside the 8x8 image"]);
+    let err = fails("crop-empty", &["good.toml", "--crop", "4,4,4,8"], 2);
+    has(&err, &["4,4,4,8", "X1 > X0"]);
+}
+
+#[test]
+fn toml_syntax_error_and_non_utf8() {
+    let dir = common::render_temp_dir("err-syntax");
+    let good = std::fs::read_to_string(bad_dir().join("good.toml")).unwrap();
+    let broken = good.replace("[camera]", "[camera");
+    std::fs::write(dir.join("broken.toml"), &broken).unwrap();
+    let mut latin1 = good.into_bytes();
+    latin1.extend_from_slice(b"# caf\xe9\n");
+    std::fs::write(dir.join("latin1.toml"), latin1).unwrap();
+    let out = dir.join("o.exr").display().to_string();
+    let (code, _, err) = common::run_shadecut_in(&dir, &["render", "broken.toml", "-o", &out, "-q"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("broken.toml:5:") && !err.contains("panicked"), "{err}");
+    let (code, _, err) = common::run_shadecut_in(&dir, &["render", "latin1.toml", "-o", &out, "-q"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("latin1.toml:") && err.contains("not valid UTF-8") && !err.contains("panicked"), "{err}");
+}
