@@ -10,9 +10,8 @@ use std::time::Instant;
 use clap::Args;
 
 use shadecut::render::film::{Aov, Window};
-use shadecut::render::integrator::{self, Integrator, brute::Brute, path::PathTracer};
-use shadecut::render::light::vpl;
-use shadecut::render::scene::{IntegratorKind, Overrides, Scene};
+use shadecut::render::job::{self, JobOptions};
+use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
 
 #[derive(Args)]
@@ -38,7 +37,8 @@ pub struct RenderArgs {
     /// window is the crop inside the full display window. `shadecut merge` joins crops.
     #[arg(long, value_parser = parse_crop)]
     pub crop: Option<Window>,
-    /// Extra channels: a comma-separated list of albedo, normal, position, depth, nan.
+    /// Extra channels: a comma-separated list of albedo, normal, position, depth, nan,
+    /// cutsize (lightcuts; also writes a false-colour OUT.cutsize.png).
     #[arg(long, value_delimiter = ',', value_parser = parse_aov)]
     pub aov: Vec<Aov>,
     /// Writes phases, variants compiled, counts and times as JSON.
@@ -50,10 +50,31 @@ pub struct RenderArgs {
     /// No progress output.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Lightcuts: relative error threshold (default from the scene, else 0.02).
+    #[arg(long)]
+    pub error: Option<f32>,
+    /// Lightcuts: maximum cut size (default 1000).
+    #[arg(long)]
+    pub max_cut: Option<u32>,
+    /// Lightcuts: material bounds from the shaders' s2 (`interval`) or hand-written ones
+    /// for materials that declare an analytic model (`analytic`).
+    #[arg(long, value_parser = parse_bounds)]
+    pub bounds: Option<BoundsKind>,
+    /// Lightcuts: check every cluster bound against its lights and count violations.
+    #[arg(long)]
+    pub check_bounds: bool,
+}
+
+fn parse_bounds(s: &str) -> Result<BoundsKind, String> {
+    match s {
+        "interval" => Ok(BoundsKind::Interval),
+        "analytic" => Ok(BoundsKind::Analytic),
+        _ => Err(format!("unknown bounds `{s}` (expected interval or analytic)")),
+    }
 }
 
 fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
-    IntegratorKind::parse(s).ok_or_else(|| format!("unknown integrator `{s}` (expected path or brute)"))
+    IntegratorKind::parse(s).ok_or_else(|| format!("unknown integrator `{s}` (expected path, brute or lightcuts)"))
 }
 
 fn parse_aov(s: &str) -> Result<Aov, String> {
@@ -139,7 +160,19 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     let started = Instant::now();
     let mut stats = Stats::default();
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator };
-    let scene = Scene::load(&args.scene, &overrides, &mut stats)?;
+    let mut scene = Scene::load(&args.scene, &overrides, &mut stats)?;
+    if let Some(e) = args.error {
+        if !(e >= 0.0 && e.is_finite()) {
+            return Err("--error must be a non-negative number".into());
+        }
+        scene.lightcuts.error = e;
+    }
+    if let Some(m) = args.max_cut {
+        scene.lightcuts.max_cut = m.max(1);
+    }
+    if let Some(b) = args.bounds {
+        scene.lightcuts.bounds = b;
+    }
     let (w, h) = (scene.render.width, scene.render.height);
     let window = match args.crop {
         Some(c) if c.x1 > w || c.y1 > h => return Err(format!("--crop {},{},{},{} lies outside the {w}x{h} image", c.x0, c.y0, c.x1, c.y1)),
@@ -148,42 +181,37 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     };
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from(args.scene.file_stem().map_or("render".into(), |s| s.to_os_string())).with_extension("exr"));
     let mut aovs = args.aov.clone();
+    if scene.render.integrator == IntegratorKind::Lightcuts && !aovs.contains(&Aov::CutSize) {
+        aovs.push(Aov::CutSize);
+    }
     aovs.dedup();
 
     let progress = Progress::new(args.quiet);
     let update = |d: usize, t: usize| progress.update(d, t);
-    let kind = scene.render.integrator;
-    let vpls;
-    let integrator: Box<dyn Integrator> = match kind {
-        IntegratorKind::Path => Box::new(PathTracer::for_scene(&scene)),
-        IntegratorKind::Brute => {
-            let t = Instant::now();
-            vpls = vpl::generate(&scene);
-            stats.phase("vpls", t.elapsed());
-            stats.count("vpls", vpls.vpls.len() as u64);
-            stats.count("vpls_direct", vpls.direct_count() as u64);
-            stats.count("vpls_indirect", (vpls.vpls.len() - vpls.direct_count()) as u64);
-            Box::new(Brute { vpls: &vpls })
-        }
-    };
-    let t = Instant::now();
-    let (film, counters) = integrator::render(&scene, integrator.as_ref(), window, &aovs, &update);
+    let options = JobOptions { check_bounds: args.check_bounds };
+    let film = job::render(&scene, window, &aovs, &options, &update, &mut stats)?;
     progress.finish();
-    stats.phase(&format!("render {}", kind.name()), t.elapsed());
-    counters.record(&mut stats);
-    stats.count("pixels", window.pixels() as u64);
-    stats.count("spp", scene.render.spp as u64);
-    if scene.camera.has_lens() {
-        stats.count("lens_samples", counters.camera_rays);
-    }
+    let kind = scene.render.integrator;
+    let nan_samples = stats.counts.get("nan_samples").copied().unwrap_or(0);
     let t = Instant::now();
     shadecut::render::film::exr::write(&output, &film)?;
     let png = output.with_extension("png");
     shadecut::render::film::png::write_rgb(&png, window.width(), window.height(), &film.rgb)?;
     stats.phase("write output", t.elapsed());
     stats.value("total_seconds", started.elapsed().as_secs_f64());
-    if counters.nan_samples > 0 {
-        eprintln!("warning: {} shader results or samples were not finite and were replaced by 0 (see the `nan` AOV)", counters.nan_samples);
+    if nan_samples > 0 {
+        eprintln!("warning: {nan_samples} shader results or samples were not finite and were replaced by 0 (see the `nan` AOV)");
+    }
+    if let Some(v) = stats.counts.get("bound_violations") {
+        println!("check-bounds: {v} violations in {} light-cluster checks", stats.counts.get("bound_checks").copied().unwrap_or(0));
+    }
+    if kind == IntegratorKind::Lightcuts {
+        if let Some(path) = film.aovs.iter().find(|(a, _)| *a == Aov::CutSize).map(|_| output.with_extension("cutsize.png")) {
+            let (lo, hi) = shadecut::render::film::png::write_false_colour(&path, &film, Aov::CutSize)?;
+            println!("wrote {} (cut size {lo:.0} blue .. {hi:.0} red)", path.display());
+        }
+        let mean = stats.values.get("cut_size_mean").copied().unwrap_or(0.0);
+        println!("lightcuts: mean cut {mean:.1}, max {}, {:.2}% of gather points at max_cut {}", stats.counts.get("cut_size_max").copied().unwrap_or(0), 100.0 * stats.values.get("max_cut_fraction").copied().unwrap_or(0.0), scene.lightcuts.max_cut);
     }
     if let Some(path) = &args.stats {
         let text = serde_json::to_string_pretty(&stats.to_json()).map_err(|e| e.to_string())?;

@@ -17,6 +17,40 @@ pub struct Material {
     pub params: Vec<[f32; 3]>,
     /// Whether the back side reflects too (with the normals flipped towards the viewer).
     pub two_sided: bool,
+    /// The analytic model the material declares (`analytic = "..."` in the scene), for
+    /// lightcuts with hand-written bounds.
+    pub analytic: Option<AnalyticModel>,
+}
+
+/// A BRDF model with hand-derived bounds, and its parameter values (read from the
+/// shader's parameters of the same names).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AnalyticModel {
+    /// shaders/diffuse.sl: `Kd`.
+    Diffuse { kd: Vec3 },
+    /// shaders/phong.sl: `Kd`, `Ks`, `exponent`.
+    Phong { kd: Vec3, ks: Vec3, exponent: f32 },
+    /// shaders/ward.sl: `Kd`, `Ks`, `alpha_x`, `alpha_y`.
+    Ward { kd: Vec3, ks: Vec3, alpha_x: f32, alpha_y: f32 },
+}
+
+impl AnalyticModel {
+    pub const NAMES: [&'static str; 3] = ["diffuse", "phong", "ward"];
+
+    /// The model `name` with parameters taken from the shader's parameter values.
+    pub fn new(name: &str, shader: &crate::compile::Shader, params: &[[f32; 3]]) -> Result<AnalyticModel, String> {
+        let get = |p: &str| -> Result<[f32; 3], String> {
+            shader.param_index(p).map(|i| params[i]).ok_or_else(|| format!("analytic model `{name}` needs a shader parameter `{p}`, which {} does not have", shader.file))
+        };
+        let v = |p: &str| get(p).map(Vec3::from_array);
+        let f = |p: &str| get(p).map(|x| x[0]);
+        match name {
+            "diffuse" => Ok(AnalyticModel::Diffuse { kd: v("Kd")? }),
+            "phong" => Ok(AnalyticModel::Phong { kd: v("Kd")?, ks: v("Ks")?, exponent: f("exponent")? }),
+            "ward" => Ok(AnalyticModel::Ward { kd: v("Kd")?, ks: v("Ks")?, alpha_x: f("alpha_x")?, alpha_y: f("alpha_y")? }),
+            other => Err(format!("unknown analytic model `{other}` (expected diffuse, phong or ward)")),
+        }
+    }
 }
 
 impl std::fmt::Debug for Material {

@@ -55,6 +55,16 @@ pub struct RenderCounters {
     pub shader_evals: u64,
     /// Non-finite shader results (and radiance samples) replaced by zero.
     pub nan_samples: u64,
+    /// Bounding-shader (s2) evaluations.
+    pub bound_evals: u64,
+    /// Lightcuts: gather points cut, the sum and maximum of their cut sizes, how many
+    /// stopped at the maximum cut size, and bound violations found by `--check-bounds`.
+    pub gather_points: u64,
+    pub cut_size_sum: u64,
+    pub cut_size_max: u64,
+    pub max_cut_hits: u64,
+    pub bound_checks: u64,
+    pub bound_violations: u64,
 }
 
 impl RenderCounters {
@@ -64,6 +74,13 @@ impl RenderCounters {
         self.shadow_rays += o.shadow_rays;
         self.shader_evals += o.shader_evals;
         self.nan_samples += o.nan_samples;
+        self.bound_evals += o.bound_evals;
+        self.gather_points += o.gather_points;
+        self.cut_size_sum += o.cut_size_sum;
+        self.cut_size_max = self.cut_size_max.max(o.cut_size_max);
+        self.max_cut_hits += o.max_cut_hits;
+        self.bound_checks += o.bound_checks;
+        self.bound_violations += o.bound_violations;
     }
 
     pub fn record(&self, stats: &mut Stats) {
@@ -72,5 +89,18 @@ impl RenderCounters {
         stats.count("shadow_rays", self.shadow_rays);
         stats.count("shader_evals_s1", self.shader_evals);
         stats.count("nan_samples", self.nan_samples);
+        if self.gather_points > 0 {
+            stats.count("shader_evals_s2", self.bound_evals);
+            stats.count("gather_points", self.gather_points);
+            stats.count("cut_size_sum", self.cut_size_sum);
+            stats.count("cut_size_max", self.cut_size_max);
+            stats.count("max_cut_hits", self.max_cut_hits);
+            stats.value("cut_size_mean", self.cut_size_sum as f64 / self.gather_points as f64);
+            stats.value("max_cut_fraction", self.max_cut_hits as f64 / self.gather_points as f64);
+        }
+        if self.bound_checks > 0 {
+            stats.count("bound_checks", self.bound_checks);
+            stats.count("bound_violations", self.bound_violations);
+        }
     }
 }

@@ -21,10 +21,12 @@ pub enum Aov {
     Depth,
     /// Number of samples in the pixel whose shader result was not finite.
     Nan,
+    /// Lightcuts: mean cut size (lights or clusters evaluated) of the pixel's gather points.
+    CutSize,
 }
 
 impl Aov {
-    pub const ALL: [Aov; 5] = [Aov::Albedo, Aov::Normal, Aov::Position, Aov::Depth, Aov::Nan];
+    pub const ALL: [Aov; 6] = [Aov::Albedo, Aov::Normal, Aov::Position, Aov::Depth, Aov::Nan, Aov::CutSize];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -33,6 +35,7 @@ impl Aov {
             Aov::Position => "position",
             Aov::Depth => "depth",
             Aov::Nan => "nan",
+            Aov::CutSize => "cutsize",
         }
     }
 
@@ -48,6 +51,7 @@ impl Aov {
             Aov::Position => &["position.X", "position.Y", "position.Z"],
             Aov::Depth => &["Z"],
             Aov::Nan => &["nan"],
+            Aov::CutSize => &["cutsize"],
         }
     }
 }
@@ -86,6 +90,8 @@ pub struct FirstHit {
     pub normal: Vec3,
     pub position: Vec3,
     pub depth: f32,
+    /// Lightcuts cut size at this gather point.
+    pub cut_size: f32,
 }
 
 /// Rendered data of a window: the beauty pass and the requested AOVs, row-major in the
@@ -119,6 +125,7 @@ impl Film {
                 Aov::Position => first.position.to_array(),
                 Aov::Depth => [first.depth, 0.0, 0.0],
                 Aov::Nan => [nan as f32, 0.0, 0.0],
+                Aov::CutSize => [first.cut_size, 0.0, 0.0],
             };
             for (c, ch) in chans.iter_mut().enumerate() {
                 ch[i] = vals[c];

@@ -28,3 +28,31 @@ pub fn write_bytes(path: &Path, width: u32, height: u32, bytes: &[u8]) -> Result
     w.write_image_data(bytes).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
     w.finish().map_err(|e| format!("{}: cannot write: {e}", path.display()))
 }
+
+/// A false-colour picture of one single-channel AOV (blue = smallest, red = largest, a
+/// "turbo"-like ramp), as in the lightcuts papers' cut-size figures. Returns the range.
+pub fn write_false_colour(path: &Path, film: &super::Film, aov: super::Aov) -> Result<(f32, f32), String> {
+    let data = film.aovs.iter().find(|(a, _)| *a == aov).map(|(_, c)| &c[0]).ok_or_else(|| format!("the {} AOV was not rendered", aov.name()))?;
+    let lo = data.iter().copied().filter(|x| x.is_finite()).fold(f32::INFINITY, f32::min);
+    let hi = data.iter().copied().filter(|x| x.is_finite()).fold(f32::NEG_INFINITY, f32::max);
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 0.0) };
+    let bytes: Vec<u8> = data
+        .iter()
+        .flat_map(|&x| {
+            let t = if hi > lo && x.is_finite() { ((x - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 };
+            ramp(t)
+        })
+        .collect();
+    write_bytes(path, film.window.width(), film.window.height(), &bytes)?;
+    Ok((lo, hi))
+}
+
+/// Blue - cyan - green - yellow - red.
+fn ramp(t: f32) -> [u8; 3] {
+    let stops = [[0.19, 0.07, 0.23], [0.10, 0.55, 0.95], [0.15, 0.90, 0.55], [0.95, 0.85, 0.15], [0.80, 0.10, 0.05]];
+    let x = t * (stops.len() - 1) as f32;
+    let i = (x as usize).min(stops.len() - 2);
+    let f = x - i as f32;
+    let c: [f32; 3] = std::array::from_fn(|k| stops[i][k] * (1.0 - f) + stops[i + 1][k] * f);
+    c.map(|v| (v * 255.0 + 0.5) as u8)
+}

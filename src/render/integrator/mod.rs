@@ -3,6 +3,7 @@
 //! pixel, sample index), so the image is the same bits for any thread count or crop.
 
 pub mod brute;
+pub mod lightcuts;
 pub mod path;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -103,10 +104,11 @@ fn render_pixel(scene: &Scene, integrator: &dyn Integrator, x: u32, y: u32, w: u
             first_sum.position += first.position;
             first_sum.depth += first.depth;
         }
+        first_sum.cut_size += first.cut_size;
     }
     let first = if first_hits > 0 {
         let k = first_hits as f32;
-        FirstHit { albedo: first_sum.albedo / k, normal: first_sum.normal.normalize_or_zero(), position: first_sum.position / k, depth: first_sum.depth / k }
+        FirstHit { albedo: first_sum.albedo / k, normal: first_sum.normal.normalize_or_zero(), position: first_sum.position / k, depth: first_sum.depth / k, cut_size: first_sum.cut_size / spp as f32 }
     } else {
         FirstHit { depth: f32::INFINITY, ..FirstHit::default() }
     };

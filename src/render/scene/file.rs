@@ -17,6 +17,8 @@ pub struct SceneFile {
     #[serde(default)]
     pub vpl: VplSection,
     #[serde(default)]
+    pub lightcuts: LightcutsSection,
+    #[serde(default)]
     pub materials: BTreeMap<String, Spanned<MaterialSection>>,
     #[serde(default, rename = "shape")]
     pub shapes: Vec<Spanned<ShapeSection>>,
@@ -31,6 +33,8 @@ pub enum IntegratorKind {
     Path,
     /// Every gather point against every virtual point light.
     Brute,
+    /// Lightcuts over the VPLs, with bounds from s2 or hand-written ones.
+    Lightcuts,
 }
 
 impl IntegratorKind {
@@ -38,6 +42,7 @@ impl IntegratorKind {
         match self {
             IntegratorKind::Path => "path",
             IntegratorKind::Brute => "brute",
+            IntegratorKind::Lightcuts => "lightcuts",
         }
     }
 
@@ -45,6 +50,7 @@ impl IntegratorKind {
         match s {
             "path" => Some(IntegratorKind::Path),
             "brute" => Some(IntegratorKind::Brute),
+            "lightcuts" => Some(IntegratorKind::Lightcuts),
             _ => None,
         }
     }
@@ -108,6 +114,28 @@ impl Default for VplSection {
     }
 }
 
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum BoundsKind {
+    Interval,
+    Analytic,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LightcutsSection {
+    /// Relative error threshold per cluster (of the total estimate).
+    pub error: f32,
+    pub max_cut: u32,
+    pub bounds: BoundsKind,
+}
+
+impl Default for LightcutsSection {
+    fn default() -> Self {
+        LightcutsSection { error: 0.02, max_cut: 1000, bounds: BoundsKind::Interval }
+    }
+}
+
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSection {
@@ -116,6 +144,8 @@ pub struct MaterialSection {
     pub params: BTreeMap<String, Spanned<toml::Value>>,
     #[serde(default)]
     pub two_sided: bool,
+    /// The hand-written bound model for `lightcuts --bounds analytic`: diffuse, phong, ward.
+    pub analytic: Option<String>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

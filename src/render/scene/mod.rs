@@ -16,17 +16,18 @@ use super::camera::Camera;
 use super::geometry::accel::Accel;
 use super::geometry::{Geometry, Mesh, Shape, Sphere, mesh};
 use super::light::{EnvMap, Light, Lights};
-use super::material::Material;
+use super::material::{AnalyticModel, Material};
 use super::stats::Stats;
 use crate::compile::compile_file;
 use crate::jit::JitShader;
-pub use file::{IntegratorKind, RenderSection, VplSection};
+pub use file::{BoundsKind, IntegratorKind, LightcutsSection, RenderSection, VplSection};
 
 #[derive(Debug)]
 pub struct Scene {
     pub path: PathBuf,
     pub render: RenderSection,
     pub vpl: VplSection,
+    pub lightcuts: LightcutsSection,
     pub camera: Camera,
     pub materials: Vec<Material>,
     pub accel: Accel,
@@ -107,6 +108,10 @@ impl Scene {
             return Err(format!("{name}: error: render.filter `{}`: only `box` is supported", render.filter));
         }
         let vpl = parsed.vpl.clone();
+        let lightcuts = parsed.lightcuts.clone();
+        if !(lightcuts.error >= 0.0 && lightcuts.error.is_finite()) || lightcuts.max_cut == 0 {
+            return Err(format!("{name}: error: lightcuts.error must be a non-negative number and lightcuts.max_cut at least 1"));
+        }
         if !(vpl.min_distance >= 0.0 && vpl.min_distance.is_finite()) {
             return Err(format!("{name}: error: vpl.min_distance must be a non-negative number"));
         }
@@ -150,8 +155,12 @@ impl Scene {
                 }
             };
             let params = material_params(&ctx, mat_name, &shader, &m.params)?;
+            let analytic = match &m.analytic {
+                Some(model) => Some(AnalyticModel::new(model, shader.shader(), &params).or_else(|e| ctx.err(span.clone(), format!("material `{mat_name}`: {e}")))?),
+                None => None,
+            };
             material_index.insert(mat_name.clone(), materials.len() as u32);
-            materials.push(Material { name: mat_name.clone(), shader, params, two_sided: m.two_sided });
+            materials.push(Material { name: mat_name.clone(), shader, params, two_sided: m.two_sided, analytic });
         }
         stats.phase("compile shaders", t1.elapsed());
 
@@ -175,7 +184,7 @@ impl Scene {
         stats.phase("build bvh", t3.elapsed());
         stats.count("primitives", accel.primitive_count() as u64);
         let lights = Lights::new(&accel, others);
-        Ok(Scene { path: path.to_path_buf(), render, vpl, camera, materials, accel, lights })
+        Ok(Scene { path: path.to_path_buf(), render, vpl, lightcuts, camera, materials, accel, lights })
     }
 
     pub fn material_of_shape(&self, shape: u32) -> &Material {

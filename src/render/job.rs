@@ -1,0 +1,82 @@
+//! One render of a scene: makes what the chosen integrator needs (VPLs, light tree,
+//! bounding variants) and nothing else, runs it, and records every phase in the stats.
+
+use std::time::Instant;
+
+use super::film::{Aov, Film, Window};
+use super::integrator::{self, Integrator, brute::Brute, lightcuts::Lightcuts, path::PathTracer};
+use super::light::vpl;
+use super::lightcuts::cut::{BoundMode, CutSettings};
+use super::lightcuts::tree::LightTree;
+use super::scene::{BoundsKind, IntegratorKind, Scene};
+use super::stats::Stats;
+use crate::lift::Variant;
+
+/// Options of one render beyond the scene file.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct JobOptions {
+    pub check_bounds: bool,
+}
+
+pub fn cut_settings(scene: &Scene, options: &JobOptions) -> CutSettings {
+    CutSettings {
+        error: scene.lightcuts.error,
+        max_cut: scene.lightcuts.max_cut,
+        bounds: match scene.lightcuts.bounds {
+            BoundsKind::Interval => BoundMode::Interval,
+            BoundsKind::Analytic => BoundMode::Analytic,
+        },
+        check_bounds: options.check_bounds,
+    }
+}
+
+/// Renders `window`; `progress(done, total)` is called as tiles finish.
+pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions, progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> Result<Film, String> {
+    let kind = scene.render.integrator;
+    let vpls = if matches!(kind, IntegratorKind::Brute | IntegratorKind::Lightcuts) {
+        let t = Instant::now();
+        let v = vpl::generate(scene);
+        stats.phase("vpls", t.elapsed());
+        stats.count("vpls", v.vpls.len() as u64);
+        stats.count("vpls_direct", v.direct_count() as u64);
+        stats.count("vpls_indirect", (v.vpls.len() - v.direct_count()) as u64);
+        Some(v)
+    } else {
+        None
+    };
+    let tree;
+    let integrator: Box<dyn Integrator + '_> = match kind {
+        IntegratorKind::Path => Box::new(PathTracer::for_scene(scene)),
+        IntegratorKind::Brute => Box::new(Brute { vpls: vpls.as_ref().expect("made above") }),
+        IntegratorKind::Lightcuts => {
+            let settings = cut_settings(scene, options);
+            let v = vpls.expect("made above");
+            let t = Instant::now();
+            tree = LightTree::build(v.vpls, v.min_distance, scene.accel.diagonal(), scene.render.seed);
+            stats.phase("light tree", t.elapsed());
+            stats.count("light_tree_nodes", tree.nodes.len() as u64);
+            // s2 is needed by every material whose bound is not hand-written.
+            let t = Instant::now();
+            let mut seen = std::collections::HashSet::new();
+            for m in &scene.materials {
+                let needs_s2 = settings.bounds == BoundMode::Interval || m.analytic.is_none();
+                if needs_s2 && seen.insert(std::sync::Arc::as_ptr(&m.shader)) {
+                    m.shader.prepare(Variant::S2).map_err(|e| format!("{}: JIT error in {}: {}", m.shader.shader().file, e.variant, e.message))?;
+                    stats.variant_compiled(&m.shader.shader().file, "s2");
+                }
+            }
+            stats.phase("compile bounds", t.elapsed());
+            Box::new(Lightcuts { tree: &tree, settings })
+        }
+    };
+    let t = Instant::now();
+    let (film, counters) = integrator::render(scene, integrator.as_ref(), window, aovs, progress);
+    stats.phase(&format!("render {}", kind.name()), t.elapsed());
+    counters.record(stats);
+    stats.count("pixels", window.pixels() as u64);
+    stats.count("spp", scene.render.spp as u64);
+    if scene.camera.has_lens() {
+        stats.count("lens_samples", counters.camera_rays);
+    }
+    Ok(film)
+}

@@ -1,0 +1,67 @@
+//! Hand-written material bounds (the baseline the automatic s2 bounds are compared with):
+//! the lightcuts papers' diffuse, Phong and Ward bounds, built on the cosine-over-a-box
+//! primitive. Each bounds s1 (the BRDF times the receiver cosine) over a box of directions.
+
+use std::f64::consts::PI;
+
+use glam::{DVec3, Vec3};
+use shadecut_runtime::Box3;
+
+use super::bounds::{INFLATE, cos_ub};
+use crate::render::material::{AnalyticModel, ShadingPoint};
+
+/// The directions a bound covers: the box of (unnormalized) vectors towards the lights and
+/// its tight normalized box.
+pub struct Directions {
+    pub lo: DVec3,
+    pub hi: DVec3,
+    pub unit: Box3,
+}
+
+fn unit_lo_hi(b: &Box3) -> (DVec3, DVec3) {
+    (DVec3::new(b[0].lo as f64, b[1].lo as f64, b[2].lo as f64), DVec3::new(b[0].hi as f64, b[1].hi as f64, b[2].hi as f64))
+}
+
+/// Upper bound of s1 per channel over the directions, for the model's shader.
+pub fn bound(model: &AnalyticModel, sp: &ShadingPoint, dirs: &Directions) -> Vec3 {
+    let n = Vec3::from_array(sp.inputs.n).as_dvec3();
+    let i = Vec3::from_array(sp.inputs.i).as_dvec3();
+    let cos_i = cos_ub(n, dirs.lo, dirs.hi).max(0.0);
+    if cos_i <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let inflate = |x: f64| (x * (1.0 + 4.0 * INFLATE)) as f32;
+    match *model {
+        AnalyticModel::Diffuse { kd } => (kd.as_dvec3() / PI * cos_i).to_array().map(inflate).into(),
+        AnalyticModel::Phong { kd, ks, exponent } => {
+            // R = reflect(I, N); the lobe max(R.L, 0)^e, times the receiver cosine.
+            let r = i - 2.0 * n.dot(i) * n;
+            let r = r.normalize_or_zero();
+            let cos_r = if r == DVec3::ZERO { 1.0 } else { cos_ub(r, dirs.lo, dirs.hi).max(0.0) };
+            // pow of a bound at most 1 with exponent <= 0 would be >= 1: treat as 1.
+            let lobe = if exponent > 0.0 { cos_r.powf(exponent as f64) } else { 1.0 };
+            let e = exponent as f64;
+            let m = kd.as_dvec3() / PI * cos_i + ks.as_dvec3() * ((e + 2.0).max(0.0) / (2.0 * PI) * lobe * cos_i);
+            m.to_array().map(inflate).into()
+        }
+        AnalyticModel::Ward { kd, ks, alpha_x, alpha_y } => {
+            // Shader: Kd/pi cos_i + Ks exp(-(hx^2/ax^2 + hy^2/ay^2)/hn^2) sqrt(cos_i/cos_o)
+            // / (4 pi ax ay), h = L - I unnormalized, hn = max(h.N, 1e-4), cos_o =
+            // max(-N.I, 1e-4). With a = max(ax, ay) the exponent is at least
+            // |h|^2 (1 - c^2) / (a^2 max(|h| c, 1e-4)^2), c = cos(h, N), which is at least
+            // min(tan^2, |h|^2 (1 - c^2) / 1e-8) / a^2 for c at its upper bound.
+            let (ulo, uhi) = unit_lo_hi(&dirs.unit);
+            let c = cos_ub(n, ulo - i, uhi - i).clamp(0.0, 1.0);
+            let l_dot_i = cos_ub(i, dirs.lo, dirs.hi).min(1.0);
+            let h2_min = (2.0 - 2.0 * l_dot_i).max(0.0);
+            let a = (alpha_x.max(alpha_y) as f64).max(1e-12);
+            let one_minus_c2 = (1.0 - c * c).max(0.0);
+            let tan2 = if c > 0.0 { one_minus_c2 / (c * c) } else { f64::INFINITY };
+            let expo = tan2.min(h2_min * one_minus_c2 / 1e-8) / (a * a);
+            let cos_o = (-n.dot(i)).max(1e-4);
+            let spec = (-expo).exp() * (cos_i / cos_o).sqrt() / (4.0 * PI * (alpha_x as f64) * (alpha_y as f64));
+            let m = kd.as_dvec3() / PI * cos_i + ks.as_dvec3() * spec;
+            m.to_array().map(inflate).into()
+        }
+    }
+}

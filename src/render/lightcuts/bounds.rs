@@ -1,0 +1,291 @@
+//! Bounds over clusters of lights: the distance and light-cosine parts of `G_ub`, and the box
+//! of unit directions a material bound (s2, or a hand-written one) is taken over.
+//!
+//! Everything here is an upper bound of what the exact per-light code computes in f32, so a
+//! small relative inflation ([`INFLATE`]) covers the rounding of that f32 code.
+
+use glam::{DVec3, Vec3};
+use shadecut_runtime::{Box3, Interval, down_f64, up_f64};
+
+/// Relative slack added to bounds computed in f64, covering the f32 rounding of the exact
+/// per-light evaluation (a few ulps of 2^-24).
+pub const INFLATE: f64 = 1e-5;
+
+/// An axis-aligned box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    pub lo: Vec3,
+    pub hi: Vec3,
+}
+
+impl Aabb {
+    pub const EMPTY: Aabb = Aabb { lo: Vec3::splat(f32::INFINITY), hi: Vec3::splat(f32::NEG_INFINITY) };
+
+    pub fn point(p: Vec3) -> Aabb {
+        Aabb { lo: p, hi: p }
+    }
+
+    pub fn union(&self, o: &Aabb) -> Aabb {
+        Aabb { lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
+    }
+
+    pub fn diagonal(&self) -> f32 {
+        (self.hi - self.lo).max(Vec3::ZERO).length()
+    }
+
+    /// Squared distance from `p` to the box (0 inside), in f64.
+    pub fn dist2_to(&self, p: Vec3) -> f64 {
+        let (lo, hi, p) = (self.lo.as_dvec3(), self.hi.as_dvec3(), p.as_dvec3());
+        let d = (lo - p).max(p - hi).max(DVec3::ZERO);
+        d.length_squared()
+    }
+}
+
+fn minsq(a: f64, b: f64) -> f64 {
+    if a <= 0.0 && 0.0 <= b { 0.0 } else { (a * a).min(b * b) }
+}
+
+fn maxsq(a: f64, b: f64) -> f64 {
+    (a * a).max(b * b)
+}
+
+/// The largest `v_z / |v|` over the box `[lo, hi]` of vectors (the lightcuts cosine
+/// primitive; exact for an axis-aligned box). 1 when the box touches the origin.
+pub fn cos_ub_z(lo: DVec3, hi: DVec3) -> f64 {
+    if lo.cmple(DVec3::ZERO).all() && hi.cmpge(DVec3::ZERO).all() {
+        return 1.0;
+    }
+    let z = hi.z;
+    let lateral = if z > 0.0 { minsq(lo.x, hi.x) + minsq(lo.y, hi.y) } else { maxsq(lo.x, hi.x) + maxsq(lo.y, hi.y) };
+    let r2 = lateral + z * z;
+    if r2 > 0.0 { (z / r2.sqrt()).clamp(-1.0, 1.0) } else { 1.0 }
+}
+
+/// The tight box of `{v / |v| : v in [lo, hi]}`, per component (max of `v_k/|v|` by the
+/// cosine primitive with axis k; min by the negated box), inflated by [`INFLATE`] to cover
+/// f32 normalization, within [-1, 1]. The whole cube when the box contains the origin.
+pub fn normalized_box(lo: DVec3, hi: DVec3) -> Box3 {
+    let mut out = [Interval::point(0.0); 3];
+    for k in 0..3 {
+        // Permute so that component k is z.
+        let perm = |v: DVec3| match k {
+            0 => DVec3::new(v.y, v.z, v.x),
+            1 => DVec3::new(v.z, v.x, v.y),
+            _ => v,
+        };
+        let max = cos_ub_z(perm(lo), perm(hi));
+        let min = -cos_ub_z(perm(-hi), perm(-lo));
+        let slack = INFLATE * 0.1 + 1e-7;
+        out[k] = Interval::new(down_f64((min - slack).max(-1.0)).max(-1.0), up_f64((max + slack).min(1.0)).min(1.0));
+    }
+    out
+}
+
+/// Express the box `[lo, hi]` in an orthonormal frame whose z axis is `axis`, as the AABB of
+/// its transformed corners.
+pub fn box_in_frame(lo: DVec3, hi: DVec3, axis: DVec3) -> (DVec3, DVec3) {
+    let (t, b) = basis64(axis);
+    let mut l = DVec3::splat(f64::INFINITY);
+    let mut h = DVec3::splat(f64::NEG_INFINITY);
+    for c in 0..8 {
+        let v = DVec3::new(if c & 1 == 0 { lo.x } else { hi.x }, if c & 2 == 0 { lo.y } else { hi.y }, if c & 4 == 0 { lo.z } else { hi.z });
+        let w = DVec3::new(v.dot(t), v.dot(b), v.dot(axis));
+        l = l.min(w);
+        h = h.max(w);
+    }
+    // The rotation's own rounding: widen by a relative ulp-scale margin.
+    let m = (l.abs().max(h.abs())).max_element() * 1e-12;
+    (l - DVec3::splat(m), h + DVec3::splat(m))
+}
+
+/// An orthonormal basis around a unit vector (Duff et al.), in f64.
+pub fn basis64(n: DVec3) -> (DVec3, DVec3) {
+    let sign = 1.0f64.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (DVec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), DVec3::new(b, sign + n.y * n.y * a, -n.y))
+}
+
+/// Upper bound of `cos(axis, v)` over the box of vectors: the smaller of the box-in-frame
+/// bound and the bounding-sphere cone bound (§1.5 of the algorithm notes: min of both is
+/// tighter than either).
+pub fn cos_ub(axis: DVec3, lo: DVec3, hi: DVec3) -> f64 {
+    let (l, h) = box_in_frame(lo, hi, axis);
+    let by_box = cos_ub_z(l, h);
+    // Bounding sphere of the box: centre c, radius r; if |c| > r the directions lie in a cone
+    // of half-angle asin(r / |c|) about c.
+    let c = 0.5 * (lo + hi);
+    let r = 0.5 * (hi - lo).length();
+    let dc = c.length();
+    let by_sphere = if dc > r * (1.0 + 1e-9) && dc > 0.0 {
+        let cos_c = (axis.dot(c) / dc).clamp(-1.0, 1.0);
+        let sin_c = (1.0 - cos_c * cos_c).max(0.0).sqrt();
+        let sin_b = (r / dc).min(1.0);
+        let cos_b = (1.0 - sin_b * sin_b).max(0.0).sqrt();
+        // cos(max(0, theta_c - theta_b)).
+        if cos_c >= cos_b { 1.0 } else { cos_c * cos_b + sin_c * sin_b }
+    } else {
+        1.0
+    };
+    by_box.min(by_sphere)
+}
+
+/// A cone of directions: unit axis and cos of the half-angle (-1: the whole sphere).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cone {
+    pub axis: Vec3,
+    pub cos_half: f32,
+}
+
+impl Cone {
+    pub const SPHERE: Cone = Cone { axis: Vec3::Z, cos_half: -1.0 };
+
+    pub fn of(axis: Vec3) -> Cone {
+        Cone { axis, cos_half: 1.0 }
+    }
+
+    /// The smallest cone holding both (pbrt-v4's DirectionCone union).
+    pub fn union(&self, o: &Cone) -> Cone {
+        if self.cos_half <= -1.0 || o.cos_half <= -1.0 {
+            return Cone::SPHERE;
+        }
+        let (a, b) = (self.axis.as_dvec3(), o.axis.as_dvec3());
+        let theta_a = (self.cos_half as f64).clamp(-1.0, 1.0).acos();
+        let theta_b = (o.cos_half as f64).clamp(-1.0, 1.0).acos();
+        let theta_d = a.dot(b).clamp(-1.0, 1.0).acos();
+        if (theta_d + theta_b).min(std::f64::consts::PI) <= theta_a {
+            return *self;
+        }
+        if (theta_d + theta_a).min(std::f64::consts::PI) <= theta_b {
+            return *o;
+        }
+        let theta_o = (theta_a + theta_d + theta_b) / 2.0;
+        if theta_o >= std::f64::consts::PI {
+            return Cone::SPHERE;
+        }
+        let w = a.cross(b);
+        if w.length_squared() < 1e-24 {
+            return Cone::SPHERE;
+        }
+        let rot = theta_o - theta_a;
+        let axis = glam::DQuat::from_axis_angle(w.normalize(), rot) * a;
+        // Widen a little for the rounding of the rotation.
+        let cos_half = ((theta_o + 1e-6).min(std::f64::consts::PI)).cos();
+        Cone { axis: axis.normalize().as_vec3(), cos_half: cos_half as f32 }
+    }
+
+    /// Upper bound of `cos(n, w)` for a normal `n` in the cone and a direction `w` in the box
+    /// of vectors `[lo, hi]`: `cos(max(0, theta_min - half))`.
+    pub fn cos_ub_over_box(&self, lo: DVec3, hi: DVec3) -> f64 {
+        if self.cos_half <= 0.0 {
+            return 1.0;
+        }
+        let c = cos_ub(self.axis.as_dvec3().normalize(), lo, hi);
+        let cb = self.cos_half as f64;
+        let sb = (1.0 - cb * cb).max(0.0).sqrt();
+        if c >= cb {
+            return 1.0;
+        }
+        let sc = (1.0 - c * c).max(0.0).sqrt();
+        (c * cb + sc * sb).min(1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::sampling::Rng;
+
+    fn rand_box(r: &mut Rng) -> (DVec3, DVec3) {
+        let c = DVec3::new(r.uniform() as f64, r.uniform() as f64, r.uniform() as f64) * 4.0 - 2.0;
+        let e = DVec3::new(r.uniform() as f64, r.uniform() as f64, r.uniform() as f64) * 0.8;
+        (c - e, c + e)
+    }
+
+    fn sample(r: &mut Rng, lo: DVec3, hi: DVec3) -> DVec3 {
+        // Corners and faces matter: pick each coordinate at an end a third of the time.
+        let pick = |r: &mut Rng, a: f64, b: f64| {
+            let u = r.uniform();
+            if u < 0.17 { a } else if u < 0.34 { b } else { a + (b - a) * r.uniform() as f64 }
+        };
+        DVec3::new(pick(r, lo.x, hi.x), pick(r, lo.y, hi.y), pick(r, lo.z, hi.z))
+    }
+
+    #[test]
+    fn normalized_box_contains_every_f32_normalized_sample_and_is_tight() {
+        let mut r = Rng::new(11, 0, 0);
+        let mut slack_sum = 0.0;
+        let mut n_boxes = 0;
+        for _ in 0..500 {
+            let (lo, hi) = rand_box(&mut r);
+            let b = normalized_box(lo, hi);
+            let mut seen_max = [-2.0f32; 3];
+            for _ in 0..400 {
+                let v = sample(&mut r, lo, hi).as_vec3();
+                if v.length() == 0.0 {
+                    continue;
+                }
+                let u = v.normalize();
+                for k in 0..3 {
+                    assert!(b[k].lo <= u[k] && u[k] <= b[k].hi, "component {k} of {u:?} outside {:?} for box {lo:?} {hi:?}", b[k]);
+                    seen_max[k] = seen_max[k].max(u[k]);
+                }
+            }
+            if !(lo.cmple(DVec3::ZERO).all() && hi.cmpge(DVec3::ZERO).all()) {
+                for k in 0..3 {
+                    slack_sum += (b[k].hi - seen_max[k]) as f64;
+                }
+                n_boxes += 3;
+            }
+        }
+        // Sampling with corners and faces gets within a small distance of the exact maximum.
+        assert!(slack_sum / (n_boxes as f64) < 0.01, "mean gap {}", slack_sum / n_boxes as f64);
+    }
+
+    #[test]
+    fn cosine_bounds_hold_for_cones_and_boxes() {
+        let mut r = Rng::new(12, 0, 0);
+        for _ in 0..400 {
+            let (lo, hi) = rand_box(&mut r);
+            let axis = (DVec3::new(r.uniform() as f64, r.uniform() as f64, r.uniform() as f64) * 2.0 - 1.0).normalize();
+            let ub = cos_ub(axis, lo, hi);
+            for _ in 0..200 {
+                let v = sample(&mut r, lo, hi);
+                if v.length() > 0.0 {
+                    assert!(axis.dot(v.normalize()) <= ub + 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn cone_union_contains_both_and_bound_covers_members() {
+        let mut r = Rng::new(13, 0, 0);
+        for _ in 0..300 {
+            let mut dirs = Vec::new();
+            let base = (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0).normalize();
+            let mut cone = Cone::of(base);
+            dirs.push(base);
+            for _ in 0..5 {
+                let d = (base + (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0) * 0.7).normalize();
+                cone = cone.union(&Cone::of(d));
+                dirs.push(d);
+            }
+            for d in &dirs {
+                if cone.cos_half > -1.0 {
+                    assert!(d.dot(cone.axis) >= cone.cos_half - 1e-5, "{d:?} outside {cone:?}");
+                }
+            }
+            let (lo, hi) = rand_box(&mut r);
+            let ub = cone.cos_ub_over_box(lo, hi);
+            for d in &dirs {
+                for _ in 0..30 {
+                    let v = sample(&mut r, lo, hi);
+                    if v.length() > 0.0 {
+                        assert!(d.as_dvec3().dot(v.normalize()) <= ub + 1e-6);
+                    }
+                }
+            }
+        }
+    }
+}

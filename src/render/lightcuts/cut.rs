@@ -1,0 +1,215 @@
+//! The cut at one gather point: start from the tree roots, repeatedly replace the cluster
+//! with the largest error bound `M_ub * G_ub * I` by its children, until every bound is
+//! below `error * total estimate` (luminance on both sides) or the cut reaches `max_cut`.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use glam::{DVec3, Vec3};
+use shadecut_runtime::Box3;
+
+use super::analytic::{self, Directions};
+use super::bounds::{INFLATE, cos_ub, normalized_box};
+use super::tree::{ClusterKind, LightTree, Node};
+use crate::render::integrator::brute::unit_contribution;
+use crate::render::light::luminance;
+use crate::render::material::{Material, ShadingPoint};
+use crate::render::scene::Scene;
+use crate::render::stats::RenderCounters;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BoundMode {
+    /// The shader's s2 variant over the box of light directions.
+    Interval,
+    /// Hand-written bounds for materials that declare an analytic model (s2 otherwise).
+    Analytic,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct CutSettings {
+    /// Relative error threshold (0.02: 2% of the total, Weber's law).
+    pub error: f32,
+    pub max_cut: u32,
+    pub bounds: BoundMode,
+    /// Debug: check every cluster bound against the exact sum over its lights.
+    pub check_bounds: bool,
+}
+
+impl Default for CutSettings {
+    fn default() -> Self {
+        CutSettings { error: 0.02, max_cut: 1000, bounds: BoundMode::Interval, check_bounds: false }
+    }
+}
+
+/// A cluster in the cut.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    key: f32,
+    node: u32,
+    /// The representative's contribution per unit intensity (s1 x G x V).
+    unit: Vec3,
+    estimate: Vec3,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Entry {
+    /// Largest bound first; ties by node index, so refinement order is deterministic.
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.key.total_cmp(&o.key).then(o.node.cmp(&self.node))
+    }
+}
+
+/// The bound per unit intensity of a cluster at the shading point: `M_ub * G_ub` per
+/// channel (infinite when the point lies in the cluster's box and nothing clamps).
+pub fn cluster_bound(node: &Node, tree: &LightTree, sp: &ShadingPoint, mat: &Material, mode: BoundMode, c: &mut RenderCounters) -> Vec3 {
+    let x = sp.p.as_dvec3();
+    let (lo, hi) = (node.bounds.lo.as_dvec3(), node.bounds.hi.as_dvec3());
+    let (dlo, dhi, g) = match node.kind {
+        ClusterKind::Directional => (lo, hi, 1.0),
+        ClusterKind::Omni | ClusterKind::Oriented => {
+            let d2 = node.bounds.dist2_to(sp.p);
+            let floor = (tree.min_distance as f64).powi(2);
+            let d2 = d2.max(floor);
+            let mut g = if d2 > 0.0 { (1.0 + INFLATE) / d2 } else { f64::INFINITY };
+            if node.kind == ClusterKind::Oriented {
+                // The lights' cosine towards x: vectors from the box to x.
+                let cos_l = node.cone.cos_ub_over_box(x - hi, x - lo);
+                if cos_l <= -1e-6 {
+                    return Vec3::ZERO;
+                }
+                g *= (cos_l.max(0.0) + 1e-6).min(1.0);
+            }
+            (lo - x, hi - x, g)
+        }
+    };
+    // One-sided receiver: directions below the geometric surface contribute nothing.
+    if cos_ub(Vec3::from_array(sp.inputs.ng).as_dvec3(), dlo, dhi) <= -1e-6 {
+        return Vec3::ZERO;
+    }
+    let unit: Box3 = match node.kind {
+        ClusterKind::Directional => normalized_box(dlo, dhi),
+        _ => normalized_box(dlo, dhi),
+    };
+    let m = material_bound(sp, mat, mode, &Directions { lo: dlo, hi: dhi, unit }, c);
+    let gf = if g.is_finite() { (g * (1.0 + INFLATE)) as f32 } else { f32::INFINITY };
+    // 0 x inf (a zero material bound at a point inside the box) is 0: no light leaves.
+    Vec3::new(mul0(m.x, gf), mul0(m.y, gf), mul0(m.z, gf))
+}
+
+fn mul0(a: f32, b: f32) -> f32 {
+    if a == 0.0 { 0.0 } else { a * b }
+}
+
+/// `M_ub`: the s2 bound (or the hand-written one), at least 0 (a negative s1 is clamped by
+/// nobody, so an all-negative bound still bounds it above: keep it at 0 only when below).
+fn material_bound(sp: &ShadingPoint, mat: &Material, mode: BoundMode, dirs: &Directions, c: &mut RenderCounters) -> Vec3 {
+    if let (BoundMode::Analytic, Some(model)) = (mode, &mat.analytic) {
+        return analytic::bound(model, sp, dirs);
+    }
+    c.bound_evals += 1;
+    match mat.shader.bound_s2(&sp.inputs, &dirs.unit, &mat.params) {
+        Ok((_, hi)) => Vec3::from_array(hi).max(Vec3::ZERO),
+        Err(_) => Vec3::INFINITY,
+    }
+}
+
+/// The exact contribution of a cluster without visibility, light by light, compared with
+/// its bound: counts a violation if any light's s1 x G exceeds the bound per unit intensity.
+fn check_cluster(scene: &Scene, tree: &LightTree, node_id: u32, bound: Vec3, sp: &ShadingPoint, mat: &Material, c: &mut RenderCounters) {
+    let mut stack = vec![node_id];
+    while let Some(n) = stack.pop() {
+        let node = &tree.nodes[n as usize];
+        if !node.is_leaf() {
+            stack.extend(node.children);
+            continue;
+        }
+        let vpl = &tree.vpls[node.rep as usize];
+        c.bound_checks += 1;
+        let Some((wi, _, g)) = vpl.geometry(sp.p, tree.min_distance) else { continue };
+        if wi.dot(sp.ng) <= 0.0 {
+            continue;
+        }
+        let f = mat.eval(sp, wi);
+        if !f.is_finite() {
+            continue;
+        }
+        let v = f * g;
+        if v.x > bound.x || v.y > bound.y || v.z > bound.z {
+            c.bound_violations += 1;
+        }
+    }
+    let _ = scene;
+}
+
+/// The outcome at one gather point.
+#[derive(Clone, Copy, Debug)]
+pub struct Cut {
+    pub radiance: Vec3,
+    pub size: u32,
+}
+
+fn evaluate(scene: &Scene, tree: &LightTree, node_id: u32, unit: Option<Vec3>, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Entry {
+    let node = &tree.nodes[node_id as usize];
+    let unit = unit.unwrap_or_else(|| unit_contribution(scene, sp, mat, &tree.vpls[node.rep as usize], tree.min_distance, c));
+    let estimate = unit * node.intensity;
+    let key = if node.is_leaf() {
+        0.0
+    } else {
+        let b = cluster_bound(node, tree, sp, mat, s.bounds, c);
+        if s.check_bounds {
+            check_cluster(scene, tree, node_id, b, sp, mat, c);
+        }
+        let ub = b * node.intensity;
+        let k = luminance(ub);
+        if k.is_nan() { f32::INFINITY } else { k }
+    };
+    Entry { key, node: node_id, unit, estimate }
+}
+
+/// Lightcuts at one shading point.
+pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Cut {
+    let mut heap = BinaryHeap::with_capacity(2 * s.max_cut as usize + 4);
+    let mut total = DVec3::ZERO;
+    for &r in &tree.roots {
+        let e = evaluate(scene, tree, r, None, sp, mat, s, c);
+        total += e.estimate.as_dvec3();
+        heap.push(e);
+    }
+    let mut size = heap.len() as u32;
+    while let Some(top) = heap.peek() {
+        let threshold = s.error as f64 * luminance(total.as_vec3()).max(0.0) as f64;
+        if top.key as f64 <= threshold || top.key == 0.0 {
+            break;
+        }
+        if size >= s.max_cut {
+            c.max_cut_hits += 1;
+            break;
+        }
+        let Some(top) = heap.pop() else { break };
+        let node = tree.nodes[top.node as usize];
+        let shared = node.children[node.rep_child as usize];
+        let other = node.children[1 - node.rep_child as usize];
+        let a = evaluate(scene, tree, shared, Some(top.unit), sp, mat, s, c);
+        let b = evaluate(scene, tree, other, None, sp, mat, s, c);
+        total += a.estimate.as_dvec3() + b.estimate.as_dvec3() - top.estimate.as_dvec3();
+        heap.push(a);
+        heap.push(b);
+        size += 1;
+    }
+    // Sum the cut afresh: the running total drifts by rounding.
+    let radiance: DVec3 = heap.iter().map(|e| e.estimate.as_dvec3()).sum();
+    c.gather_points += 1;
+    c.cut_size_sum += size as u64;
+    c.cut_size_max = c.cut_size_max.max(size as u64);
+    Cut { radiance: radiance.as_vec3(), size }
+}

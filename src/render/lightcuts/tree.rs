@@ -1,0 +1,251 @@
+//! The light tree: omni, oriented and directional VPLs clustered separately (one root per
+//! kind). Built top-down: each node splits its lights at the median of the widest of six
+//! dimensions, position and `c * normal` (c = the scene diagonal for oriented lights, so
+//! orientation spread counts like spatial extent; directional lights cluster on their
+//! directions). Every node holds its box, its orientation cone, its summed intensity and a
+//! representative drawn in proportion to intensity, deterministic for the seed.
+
+use glam::Vec3;
+
+use super::bounds::{Aabb, Cone};
+use crate::render::light::luminance;
+use crate::render::light::vpl::{Vpl, VplKind};
+use crate::render::sampling::{Rng, stream};
+
+pub const NO_CHILD: u32 = u32::MAX;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClusterKind {
+    Omni,
+    Oriented,
+    Directional,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Node {
+    /// Positions (omni, oriented) or directions (directional) of the lights below.
+    pub bounds: Aabb,
+    /// Orientation cone of oriented lights (the whole sphere otherwise).
+    pub cone: Cone,
+    pub intensity: Vec3,
+    /// Index of the representative light in [`LightTree::vpls`].
+    pub rep: u32,
+    pub children: [u32; 2],
+    /// Which child shares this node's representative.
+    pub rep_child: u8,
+    pub kind: ClusterKind,
+    /// Number of lights below.
+    pub count: u32,
+}
+
+impl Node {
+    pub fn is_leaf(&self) -> bool {
+        self.children[0] == NO_CHILD
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct LightTree {
+    pub nodes: Vec<Node>,
+    pub roots: Vec<u32>,
+    pub vpls: Vec<Vpl>,
+    pub min_distance: f32,
+}
+
+fn kind_of(v: &Vpl) -> ClusterKind {
+    match v.kind {
+        VplKind::Omni => ClusterKind::Omni,
+        VplKind::Oriented { .. } => ClusterKind::Oriented,
+        VplKind::Directional { .. } => ClusterKind::Directional,
+    }
+}
+
+/// The point a light is clustered by.
+fn point_of(v: &Vpl) -> Vec3 {
+    match v.kind {
+        VplKind::Directional { direction } => direction,
+        _ => v.position,
+    }
+}
+
+impl LightTree {
+    /// `scene_diagonal` weighs orientation against position for oriented lights.
+    pub fn build(vpls: Vec<Vpl>, min_distance: f32, scene_diagonal: f32, seed: u64) -> LightTree {
+        let mut tree = LightTree { nodes: Vec::with_capacity(2 * vpls.len()), roots: Vec::new(), vpls, min_distance };
+        for kind in [ClusterKind::Oriented, ClusterKind::Omni, ClusterKind::Directional] {
+            let mut idx: Vec<u32> = (0..tree.vpls.len() as u32).filter(|&i| kind_of(&tree.vpls[i as usize]) == kind && luminance(tree.vpls[i as usize].intensity) > 0.0).collect();
+            if idx.is_empty() {
+                continue;
+            }
+            let c = if kind == ClusterKind::Oriented { scene_diagonal } else { 0.0 };
+            let root = tree.build_node(&mut idx, kind, c, seed);
+            tree.roots.push(root);
+        }
+        tree
+    }
+
+    fn leaf(&self, i: u32, kind: ClusterKind) -> Node {
+        let v = &self.vpls[i as usize];
+        let cone = match v.kind {
+            VplKind::Oriented { normal } => Cone::of(normal),
+            _ => Cone::SPHERE,
+        };
+        Node { bounds: Aabb::point(point_of(v)), cone, intensity: v.intensity, rep: i, children: [NO_CHILD; 2], rep_child: 0, kind, count: 1 }
+    }
+
+    /// Builds the subtree over `idx` and returns its node index. Iterative over an explicit
+    /// stack (a million lights must not recurse a million deep if a split degenerates).
+    fn build_node(&mut self, idx: &mut [u32], kind: ClusterKind, c: f32, seed: u64) -> u32 {
+        // Work items: (start, end, parent node, which child slot).
+        enum Task {
+            Split { start: usize, end: usize, slot: Option<(u32, usize)> },
+            Finish { node: u32 },
+        }
+        let mut stack = vec![Task::Split { start: 0, end: idx.len(), slot: None }];
+        let mut root = NO_CHILD;
+        while let Some(task) = stack.pop() {
+            match task {
+                Task::Split { start, end, slot } => {
+                    let id = self.nodes.len() as u32;
+                    if end - start == 1 {
+                        let n = self.leaf(idx[start], kind);
+                        self.nodes.push(n);
+                    } else {
+                        let mid = self.split(&mut idx[start..end], kind, c) + start;
+                        let placeholder = Node { bounds: Aabb::EMPTY, cone: Cone::SPHERE, intensity: Vec3::ZERO, rep: 0, children: [NO_CHILD; 2], rep_child: 0, kind, count: (end - start) as u32 };
+                        self.nodes.push(placeholder);
+                        stack.push(Task::Finish { node: id });
+                        stack.push(Task::Split { start: mid, end, slot: Some((id, 1)) });
+                        stack.push(Task::Split { start, end: mid, slot: Some((id, 0)) });
+                    }
+                    match slot {
+                        Some((parent, k)) => self.nodes[parent as usize].children[k] = id,
+                        None => root = id,
+                    }
+                }
+                Task::Finish { node } => self.finish(node, seed),
+            }
+        }
+        root
+    }
+
+    /// Reorders `idx` and returns the split point: the median along the widest dimension.
+    fn split(&self, idx: &mut [u32], kind: ClusterKind, c: f32) -> usize {
+        let coords = |i: u32| -> [f32; 6] {
+            let v = &self.vpls[i as usize];
+            let p = point_of(v);
+            let n = match (kind, v.kind) {
+                (ClusterKind::Oriented, VplKind::Oriented { normal }) => normal * c,
+                _ => Vec3::ZERO,
+            };
+            [p.x, p.y, p.z, n.x, n.y, n.z]
+        };
+        let mut lo = [f32::INFINITY; 6];
+        let mut hi = [f32::NEG_INFINITY; 6];
+        for &i in idx.iter() {
+            let x = coords(i);
+            for k in 0..6 {
+                lo[k] = lo[k].min(x[k]);
+                hi[k] = hi[k].max(x[k]);
+            }
+        }
+        let axis = (0..6).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0);
+        let mid = idx.len() / 2;
+        // Ties broken by index, so the order is deterministic.
+        idx.select_nth_unstable_by(mid, |&a, &b| coords(a)[axis].total_cmp(&coords(b)[axis]).then(a.cmp(&b)));
+        mid
+    }
+
+    /// Fills in an inner node from its two finished children.
+    fn finish(&mut self, id: u32, seed: u64) {
+        let [a, b] = self.nodes[id as usize].children;
+        let (na, nb) = (self.nodes[a as usize], self.nodes[b as usize]);
+        let (la, lb) = (luminance(na.intensity) as f64, luminance(nb.intensity) as f64);
+        let mut rng = Rng::new(seed, stream::LIGHT_TREE, id as u64);
+        let take_a = lb <= 0.0 || (la > 0.0 && (rng.uniform() as f64) < la / (la + lb));
+        let node = &mut self.nodes[id as usize];
+        node.bounds = na.bounds.union(&nb.bounds);
+        node.cone = na.cone.union(&nb.cone);
+        node.intensity = na.intensity + nb.intensity;
+        node.rep = if take_a { na.rep } else { nb.rep };
+        node.rep_child = if take_a { 0 } else { 1 };
+    }
+
+    pub fn len(&self) -> usize {
+        self.vpls.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.vpls.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn random_vpls(n: usize) -> Vec<Vpl> {
+        (0..n as u64)
+            .map(|k| {
+                let mut r = Rng::new(5, 9, k);
+                let p = Vec3::new(r.uniform(), r.uniform(), r.uniform());
+                let nrm = (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0).normalize();
+                let kind = match k % 3 {
+                    0 => VplKind::Oriented { normal: nrm },
+                    1 => VplKind::Omni,
+                    _ => VplKind::Directional { direction: nrm },
+                };
+                Vpl { position: p, kind, intensity: Vec3::new(r.uniform(), r.uniform(), r.uniform()) + 0.01, bounce: 0 }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn nodes_cover_their_lights_and_sum_their_intensity() {
+        let tree = LightTree::build(random_vpls(3001), 0.0, 1.7, 1);
+        assert_eq!(tree.roots.len(), 3);
+        // Walk every node and collect its lights.
+        fn lights(t: &LightTree, n: u32, out: &mut Vec<u32>) {
+            let node = &t.nodes[n as usize];
+            if node.is_leaf() {
+                out.push(node.rep);
+            } else {
+                lights(t, node.children[0], out);
+                lights(t, node.children[1], out);
+            }
+        }
+        let mut total = 0;
+        for id in 0..tree.nodes.len() as u32 {
+            let node = &tree.nodes[id as usize];
+            let mut ls = Vec::new();
+            lights(&tree, id, &mut ls);
+            assert_eq!(ls.len() as u32, node.count);
+            assert!(ls.contains(&node.rep), "the representative is one of the node's lights");
+            let sum: Vec3 = ls.iter().map(|&i| tree.vpls[i as usize].intensity).sum();
+            assert!((sum - node.intensity).abs().max_element() <= 1e-3 * sum.max_element());
+            for &i in &ls {
+                let v = &tree.vpls[i as usize];
+                let p = point_of(v);
+                assert!(p.cmpge(node.bounds.lo).all() && p.cmple(node.bounds.hi).all());
+                if let VplKind::Oriented { normal } = v.kind {
+                    assert!(node.cone.cos_half <= -1.0 || normal.dot(node.cone.axis) >= node.cone.cos_half - 1e-5);
+                }
+            }
+            if !node.is_leaf() {
+                let shared = node.children[node.rep_child as usize];
+                assert_eq!(tree.nodes[shared as usize].rep, node.rep);
+            }
+            if tree.roots.contains(&id) {
+                total += node.count;
+            }
+        }
+        assert_eq!(total, 3001);
+    }
+
+    #[test]
+    fn the_same_seed_builds_the_same_tree() {
+        let a = LightTree::build(random_vpls(500), 0.0, 1.0, 7);
+        let b = LightTree::build(random_vpls(500), 0.0, 1.0, 7);
+        assert_eq!(a.nodes.iter().map(|n| n.rep).collect::<Vec<_>>(), b.nodes.iter().map(|n| n.rep).collect::<Vec<_>>());
+    }
+}
