@@ -29,7 +29,7 @@ fn no_progress(_: usize, _: usize) {}
 
 fn cornell_direct(spp: u32, seed: u64) -> Scene {
     let set = vec![("render.width".into(), SIZE.to_string()), ("render.height".into(), SIZE.to_string())];
-    let over = Overrides { set, spp: Some(spp), seed: Some(seed), integrator: None };
+    let over = Overrides { set, spp: Some(spp), seed: Some(seed), ..Overrides::default() };
     Scene::load(&common::root().join("scenes/cornell-direct.toml"), &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
