@@ -123,3 +123,26 @@ fn depth_of_field_is_deterministic_across_threads() {
     let two = render(&dir, "scenes/cornell-direct.toml", "b.exr", &with("2"));
     assert_same_bits(&one, &two, "thin lens: --threads 1 vs 2");
 }
+
+#[test]
+fn merge_refuses_crops_of_different_images() {
+    let dir = common::render_temp_dir("det-merge-bad");
+    let base = small(&["--spp", "1"]);
+    let with = |extra: &[&str]| -> Vec<String> { base.iter().cloned().chain(extra.iter().map(|s| s.to_string())).collect() };
+    render(&dir, "scenes/cornell-direct.toml", "left.exr", &with(&["--crop", "0,0,16,32"]));
+    render(&dir, "scenes/cornell-direct.toml", "right.exr", &with(&["--crop", "16,0,32,32"]));
+    render(&dir, "scenes/cornell-direct.toml", "right-aov.exr", &with(&["--crop", "16,0,32,32", "--aov", "depth"]));
+    render(&dir, "scenes/cornell-direct.toml", "small.exr", &with(&["--set", "render.width=24", "--crop", "16,0,24,32"]));
+    let (code, _, err) = common::run_shadecut_in(&dir, &["merge", "left.exr", "right.exr", "-o", "ok.exr"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = common::run_shadecut_in(&dir, &["merge", "left.exr", "right-aov.exr", "-o", "bad.exr"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("right-aov.exr") && err.contains("channels differ") && !err.contains("panicked"), "{err}");
+    let (code, _, err) = common::run_shadecut_in(&dir, &["merge", "left.exr", "small.exr", "-o", "bad.exr"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("small.exr") && err.contains("24x32") && !err.contains("panicked"), "{err}");
+    let (code, _, err) = common::run_shadecut_in(&dir, &["merge", "left.exr", "missing.exr", "-o", "bad.exr"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("missing.exr") && !err.contains("panicked"), "{err}");
+    assert!(!dir.join("bad.exr").exists(), "a failed merge wrote its output");
+}
