@@ -166,6 +166,10 @@ fn brute_and_path_agree_on_the_direct_cornell_box() {
     // (median relative standard error 1.6%), 21 exactly the light's radiance, 807 black for
     // every path (the ceiling, the outside; brute there at most 0.33% of the image mean);
     // mean z -0.10, mean z^2 1.009, max |z| 3.65, 4.3% beyond 2 sigma, 0.27% beyond 3 sigma.
+    // The VPL set's own error: with 1024 paths per ray (standard errors 4x smaller) and three
+    // VPL sets on the same rays, mean z^2 rose to 1.35-2.08 and mean z swung -0.12..+0.12
+    // with the VPL set (no sign of a bias; image means within 0.03%), so at 64 paths per ray
+    // it adds about 0.02-0.07 to mean z^2. Other seeds at 64 paths: mean z^2 1.02-1.05.
     for c in 0..3 {
         assert!(rel[c].abs() < 0.02, "channel {c}: brute mean {} vs path {} along the same rays", mb[c], mp[c]);
         assert!(rel_r[c].abs() < 0.02, "channel {c}: brute mean {} vs path render {} away from the light", mb_m[c], mr[c]);
