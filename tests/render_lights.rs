@@ -196,6 +196,22 @@ fn rectangular_area_light_form_factor() {
     assert!((f0 - 4.0 * corner(0.25, 0.25, 1.0)).abs() < 1e-12 && f0 > 0.9 * 0.25 / PI && f0 < 0.25 / PI);
     check_path("area light", &scene, &irradiance_area, 4000);
     check_brute("area light", &scene, &irradiance_area);
+
+    // One-sided: seen from below the light is exactly Le (nothing lights its reflecting
+    // side); from above, its back is black, for both integrators.
+    let vpls = vpl::generate(&scene);
+    let brute = Brute { vpls: &vpls };
+    let pt = PathTracer::for_scene(&scene);
+    for (o, d, want) in [(Vec3::new(0.1, 0.3, 0.05), Vec3::Y, Vec3::from_array(AREA_LE.map(|x| x as f32))), (Vec3::new(0.05, 3.0, -0.1), -Vec3::Y, Vec3::ZERO)] {
+        for (name, integrator) in [("path", &pt as &dyn Integrator), ("brute", &brute)] {
+            for s in 0..16 {
+                let mut first = FirstHit { depth: f32::INFINITY, ..FirstHit::default() };
+                let l = integrator.radiance(&scene, o, d, &mut Rng::new(3, 9, s), &mut RenderCounters::default(), &mut first);
+                assert!((first.position.y - 1.0).abs() < 1e-4, "{name}: the ray from {o} did not hit the light: {first:?} {l}");
+                assert_eq!(l, want, "{name}: the light seen along {d}");
+            }
+        }
+    }
 }
 
 /// A lat-long map that varies over both angles (texel (i, j) = [1 + i mod 3, 1 + j,
@@ -222,4 +238,32 @@ fn environment_map_irradiance() {
     }
     check_path("environment", &scene, &|_| e, 4000);
     check_brute("environment", &scene, &|_| e);
+}
+
+/// Rays along an axis in the negative direction (components -0.0, as `-Vec3::Y` has) must
+/// hit like any other: a sun straight overhead sends its light paths along (-0, -1, -0).
+/// (obvhs took such a ray's octant as positive but its inverse direction as negative, and
+/// the traversal missed everything; src/render/geometry/accel.rs now passes +0.0.)
+#[test]
+fn rays_along_negative_axes_hit() {
+    let dir = common::render_temp_dir("lights-axis");
+    let scene = load(&dir, "[[light]]\ntype = \"sun\"\ndirection = [0, 1, 0]\nirradiance = [1, 1, 1]\n");
+    for d in [-Vec3::Y, Vec3::new(-0.0, -1.0, 0.0), Vec3::new(0.0, -1.0, -0.0)] {
+        for o in [Vec3::new(0.05, 3.0, -0.1), Vec3::new(0.0, 1.0, 0.0), Vec3::new(-2.0, 0.5, 1.5)] {
+            let hit = scene.accel.closest(o, d, f32::INFINITY).unwrap_or_else(|| panic!("the ray from {o} along {d:?} misses the floor"));
+            assert!((hit.t - o.y).abs() < 1e-5, "the ray from {o} along {d:?} hits at {}", hit.t);
+            assert!(scene.accel.occluded(o, d, f32::INFINITY));
+        }
+    }
+    // Diagonal rays with one -0.0 component.
+    for d in [Vec3::new(-1.0, -1.0, -0.0), Vec3::new(-0.0, -1.0, -1.0)] {
+        let hit = scene.accel.closest(Vec3::new(0.5, 1.0, 0.5), d.normalize(), f32::INFINITY).unwrap_or_else(|| panic!("the ray along {d:?} misses the floor"));
+        assert!((hit.t - 2.0f32.sqrt()).abs() < 1e-5, "{}", hit.t);
+    }
+    // The noon sun's light paths land on the floor and leave indirect VPLs.
+    let over = Overrides { set: vec![("render.indirect".into(), "true".into()), ("vpl.indirect".into(), "200".into())], ..Overrides::default() };
+    let scene = Scene::load(&dir.join("lights.toml"), &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+    let vpls = vpl::generate(&scene);
+    let indirect = vpls.vpls.len() - vpls.direct_count();
+    assert!(indirect > 20, "{indirect} indirect VPLs from 200 light paths of a sun overhead");
 }

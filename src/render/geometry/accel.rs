@@ -57,6 +57,16 @@ impl std::fmt::Debug for Accel {
     }
 }
 
+/// The obvhs ray for `o + t d`, t in (0, tmax). A direction component of -0.0 is made +0.0:
+/// obvhs takes the ray's octant from `d < 0` (false for -0.0) but its inverse direction from
+/// the sign bit (negative), and with the two disagreeing the traversal misses everything
+/// (e.g. every ray along `-Vec3::Y`, such as the light paths of a sun straight overhead).
+#[inline]
+fn make_ray(o: Vec3, d: Vec3, tmax: f32) -> Ray {
+    let d = Vec3A::from(d) + Vec3A::ZERO;
+    Ray::new(o.into(), d, 0.0, tmax)
+}
+
 impl Accel {
     pub fn build(shapes: Vec<Shape>) -> Accel {
         let mut prims = Vec::new();
@@ -119,7 +129,7 @@ impl Accel {
         if self.prims.is_empty() {
             return None;
         }
-        let ray = Ray::new(o.into(), d.into(), 0.0, tmax);
+        let ray = make_ray(o, d, tmax);
         let mut hit = RayHit::none();
         if self.bvh.ray_traverse(ray, &mut hit, |r, id| self.intersect_prim(r, id)) { Some(Hit { t: hit.t, prim: hit.primitive_id }) } else { None }
     }
@@ -129,7 +139,7 @@ impl Accel {
         if self.prims.is_empty() {
             return false;
         }
-        let ray = Ray::new(o.into(), d.into(), 0.0, tmax);
+        let ray = make_ray(o, d, tmax);
         !self.bvh.ray_traverse_miss(ray, |r, id| self.intersect_prim(r, id))
     }
 
