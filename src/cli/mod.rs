@@ -1,6 +1,7 @@
 //! The command line. The only place that prints.
 
 mod check;
+mod compare;
 mod eval;
 mod merge;
 mod render;
@@ -25,6 +26,8 @@ enum Command {
     Render(render::RenderArgs),
     /// Join crops rendered with `render --crop` into one image.
     Merge(merge::MergeArgs),
+    /// Error metrics of a render against a reference render.
+    Compare(compare::CompareArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -34,6 +37,7 @@ pub fn main() -> ExitCode {
         Command::Eval(args) => eval::run(args),
         Command::Render(args) => render::run(args),
         Command::Merge(args) => merge::run(args),
+        Command::Compare(args) => compare::run(args),
     }
 }
 

@@ -4,6 +4,7 @@
 
 pub mod exr;
 pub mod merge;
+pub mod metrics;
 pub mod png;
 
 use glam::Vec3;

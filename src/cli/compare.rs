@@ -1,0 +1,53 @@
+//! `shadecut compare IMAGE.exr REFERENCE.exr`: error metrics of one render against another.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use shadecut::render::film::exr::read;
+use shadecut::render::film::metrics::compare;
+
+#[derive(Args)]
+pub struct CompareArgs {
+    pub image: PathBuf,
+    pub reference: PathBuf,
+    /// Relative error above which a pixel counts as off.
+    #[arg(long, default_value_t = 0.02)]
+    pub threshold: f64,
+    /// Reference luminance below which a pixel's relative error is not taken.
+    #[arg(long, default_value_t = 1e-3)]
+    pub floor: f32,
+}
+
+pub fn run(args: CompareArgs) -> ExitCode {
+    let result = (|| -> Result<String, String> {
+        let a = read(&args.image)?;
+        let b = read(&args.reference)?;
+        if (a.window.width(), a.window.height()) != (b.window.width(), b.window.height()) {
+            return Err(format!("{} is {}x{} but {} is {}x{}", args.image.display(), a.window.width(), a.window.height(), args.reference.display(), b.window.width(), b.window.height()));
+        }
+        let (ra, rb) = (a.rgb().ok_or("the image has no R, G, B channels")?, b.rgb().ok_or("the reference has no R, G, B channels")?);
+        let e = compare(&ra, &rb, args.threshold, args.floor);
+        Ok(format!(
+            "rmse {:.6}\nmean relative error {:.6}\npixels above {} relative error {:.4}%\nmean difference R {:+.4}% G {:+.4}% B {:+.4}%\npixels counted {}",
+            e.rmse,
+            e.mean_relative,
+            args.threshold,
+            100.0 * e.fraction_above,
+            100.0 * e.mean_difference[0],
+            100.0 * e.mean_difference[1],
+            100.0 * e.mean_difference[2],
+            e.pixels_counted
+        ))
+    })();
+    match result {
+        Ok(s) => {
+            println!("{s}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::FAILURE
+        }
+    }
+}
