@@ -81,8 +81,9 @@ impl EnvMap {
     pub fn pdf(&self, d: Vec3) -> f32 {
         let (i, j) = self.texel_of(d);
         let p_uv = self.rows.pmf(j) * self.cols[j].pmf(i) * (self.width * self.height) as f32;
-        // Uniform in (u, v) inside the texel, and dω = 2π² sinθ du dv.
-        let sin_theta = (1.0 - d.y * d.y).max(0.0).sqrt();
+        // Uniform in (u, v) inside the texel, and dω = 2π² sinθ du dv. sinθ from x and z:
+        // 1 - y² rounds to 0 within 3e-4 rad of the poles (a zero or wrong density there).
+        let sin_theta = (d.x * d.x + d.z * d.z).sqrt();
         if sin_theta > 0.0 { p_uv / (2.0 * PI * PI * sin_theta) } else { 0.0 }
     }
 
