@@ -1,0 +1,179 @@
+//! Lightcuts against the brute-force VPL sum it approximates, the soundness of its cluster
+//! bounds on every library shader (`--check-bounds`), and automatic (s2) against
+//! hand-written bounds.
+
+mod common;
+
+use std::path::Path;
+
+use shadecut::render::film::metrics::{ImageError, compare};
+use shadecut::render::film::{Film, Window};
+use shadecut::render::job::{JobOptions, render};
+use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
+use shadecut::render::stats::Stats;
+
+fn no_progress(_: usize, _: usize) {}
+
+/// A small full-GI Cornell box: 24x24, 1 spp, 2000 direct VPLs and 6000 light paths.
+fn small_cornell(set_extra: &[(&str, &str)]) -> Scene {
+    let mut set: Vec<(String, String)> = [("render.width", "24"), ("render.height", "24"), ("vpl.direct", "2000"), ("vpl.indirect", "6000")].iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    set.extend(set_extra.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+    load(&common::root().join("scenes/cornell.toml"), set)
+}
+
+fn load(path: &Path, set: Vec<(String, String)>) -> Scene {
+    Scene::load(path, &Overrides { set, spp: Some(1), ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(scene: &mut Scene, kind: IntegratorKind, error: f32, max_cut: u32, bounds: BoundsKind, check_bounds: bool) -> (Film, Stats) {
+    scene.render.integrator = kind;
+    scene.lightcuts.error = error;
+    scene.lightcuts.max_cut = max_cut;
+    scene.lightcuts.bounds = bounds;
+    let mut stats = Stats::default();
+    let w = Window::full(scene.render.width, scene.render.height);
+    let film = render(scene, w, &[], &JobOptions { check_bounds }, &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
+    (film, stats)
+}
+
+fn error_against(a: &Film, reference: &Film, threshold: f64) -> ImageError {
+    compare(&a.rgb, &reference.rgb, threshold, 1e-3)
+}
+
+#[test]
+fn lightcuts_converges_to_brute_force() {
+    let mut scene = small_cornell(&[]);
+    let (reference, _) = run(&mut scene, IntegratorKind::Brute, 0.0, 1, BoundsKind::Interval, false);
+    // A 0.1% threshold with no practical cap on the cut size.
+    let (fine, stats) = run(&mut scene, IntegratorKind::Lightcuts, 0.001, 1_000_000, BoundsKind::Interval, false);
+    let e = error_against(&fine, &reference, 0.01);
+    eprintln!("error 0.1%: {e:?}, mean cut {:?}", stats.values.get("cut_size_mean"));
+    // Measured: mean relative error 0.26% and no pixel above 2% (16x16, 115k VPLs).
+    assert!(e.mean_relative < 0.005, "{e:?}");
+    assert!(e.fraction_above < 0.01, "{e:?}");
+    assert!(e.mean_difference.iter().all(|d| d.abs() < 0.003), "{e:?}");
+    // And a tighter threshold gets closer still.
+    let (finer, _) = run(&mut scene, IntegratorKind::Lightcuts, 0.0001, 1_000_000, BoundsKind::Interval, false);
+    let e2 = error_against(&finer, &reference, 0.01);
+    assert!(e2.mean_relative < e.mean_relative, "{e2:?} vs {e:?}");
+}
+
+#[test]
+fn at_two_percent_the_error_stays_near_the_threshold() {
+    let mut scene = small_cornell(&[]);
+    let (reference, _) = run(&mut scene, IntegratorKind::Brute, 0.0, 1, BoundsKind::Interval, false);
+    let (lc, stats) = run(&mut scene, IntegratorKind::Lightcuts, 0.02, 1000, BoundsKind::Interval, false);
+    let within = |t: f64| 1.0 - error_against(&lc, &reference, t).fraction_above;
+    let e = error_against(&lc, &reference, 0.02);
+    eprintln!("error 2%: {e:?}; within 2x: {:.4}, 3x: {:.4}, 5x: {:.4}; mean cut {:?}", within(0.04), within(0.06), within(0.10), stats.values.get("cut_size_mean"));
+    // The threshold bounds each cluster's error (2% of the total), not the pixel's: the
+    // errors of a few hundred clusters add up. Measured on 32x32 with 115k VPLs: mean 1.8%,
+    // 89% of pixels within 4%, 97% within 6%, all within 10%.
+    assert!(e.mean_relative < 0.02, "{e:?}");
+    assert!(within(0.06) >= 0.95, "only {} of pixels within 3x the threshold", within(0.06));
+    assert!(within(0.10) >= 0.995, "only {} of pixels within 5x the threshold", within(0.10));
+    // The cut is far smaller than the light count.
+    let vpls = stats.counts["vpls"] as f64;
+    let mean_cut = stats.values["cut_size_mean"];
+    assert!(mean_cut < vpls / 10.0, "mean cut {mean_cut} of {vpls} lights");
+}
+
+/// One scene per library shader: a sphere and a floor of that material under an area light,
+/// with indirect VPLs, rendered with `--check-bounds`.
+fn shader_scene(dir: &Path, shader: &Path) -> std::path::PathBuf {
+    let scene = format!(
+        r#"
+[render]
+width = 12
+height = 12
+integrator = "lightcuts"
+indirect = true
+max_depth = 3
+
+[vpl]
+direct = 300
+indirect = 600
+
+[camera]
+position = [0, 1.2, 3.5]
+look_at = [0, 0.2, 0]
+fov = 40
+
+[materials.m]
+shader = "{shader}"
+
+[[shape]]
+type = "sphere"
+center = [0, 0.5, 0]
+radius = 0.5
+material = "m"
+
+[[shape]]
+type = "quad"
+corners = [[-2, 0, 2], [2, 0, 2], [2, 0, -2], [-2, 0, -2]]
+material = "m"
+
+[[shape]]
+type = "quad"
+corners = [[-0.4, 2, -0.4], [0.4, 2, -0.4], [0.4, 2, 0.4], [-0.4, 2, 0.4]]
+material = "m"
+emission = [8, 8, 8]
+
+[[light]]
+type = "sun"
+direction = [0.3, 0.8, 0.5]
+irradiance = [1, 1, 1]
+"#,
+        shader = shader.display()
+    );
+    let name = shader.file_stem().unwrap().to_string_lossy();
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, scene).unwrap();
+    path
+}
+
+#[test]
+fn check_bounds_finds_no_violation_on_any_library_shader() {
+    let dir = common::render_temp_dir("lightcuts-check");
+    let shaders = common::shader_files(&common::root().join("shaders"));
+    assert!(shaders.len() >= 12);
+    let mut report = Vec::new();
+    for shader in &shaders {
+        let path = shader_scene(&dir, shader);
+        let mut scene = load(&path, vec![]);
+        let (_, stats) = run(&mut scene, IntegratorKind::Lightcuts, 0.02, 1000, BoundsKind::Interval, true);
+        let checks = stats.counts.get("bound_checks").copied().unwrap_or(0);
+        let violations = stats.counts.get("bound_violations").copied().unwrap_or(0);
+        report.push(format!("{}: {violations} violations in {checks} checks", shader.display()));
+        assert!(checks > 1000, "{}: only {checks} light-cluster checks", shader.display());
+        assert_eq!(violations, 0, "{}", report.last().unwrap());
+        assert!(stats.variants.iter().any(|(_, v)| v == "s2"), "lightcuts compiles s2");
+    }
+    eprintln!("{}", report.join("\n"));
+}
+
+#[test]
+fn interval_cut_sizes_are_close_to_hand_written_ones_on_diffuse() {
+    let mut scene = small_cornell(&[]);
+    let (_, interval) = run(&mut scene, IntegratorKind::Lightcuts, 0.02, 1000, BoundsKind::Interval, false);
+    let (_, analytic) = run(&mut scene, IntegratorKind::Lightcuts, 0.02, 1000, BoundsKind::Analytic, false);
+    let (ci, ca) = (interval.values["cut_size_mean"], analytic.values["cut_size_mean"]);
+    eprintln!("diffuse Cornell: interval cut {ci:.1}, analytic cut {ca:.1}, ratio {:.3}", ci / ca);
+    // The design measured 2.8x on its scene; on a diffuse box the compiler's tight
+    // normalize and unit-dot range make s2 as tight as the hand-written cosine bound.
+    assert!(ci / ca < 1.1, "interval {ci} vs analytic {ca}");
+    // With analytic bounds for every material, no s2 is compiled at all.
+    assert!(!analytic.variants.iter().any(|(_, v)| v == "s2"), "{:?}", analytic.variants);
+    assert!(interval.variants.iter().any(|(_, v)| v == "s2"));
+}
+
+#[test]
+fn lightcuts_is_deterministic_and_its_bounds_never_fail_on_the_cornell_box() {
+    let mut a = small_cornell(&[]);
+    let (fa, sa) = run(&mut a, IntegratorKind::Lightcuts, 0.02, 1000, BoundsKind::Interval, true);
+    let mut b = small_cornell(&[]);
+    let (fb, _) = run(&mut b, IntegratorKind::Lightcuts, 0.02, 1000, BoundsKind::Interval, false);
+    assert!(fa.rgb.iter().zip(&fb.rgb).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
+    assert_eq!(sa.counts["bound_violations"], 0);
+    assert!(sa.counts["bound_checks"] > 100_000);
+}
