@@ -176,8 +176,16 @@ impl Scene {
         stats.phase("load geometry", t2.elapsed());
 
         let mut others = Vec::new();
+        let mut environment_seen = false;
         for section in &parsed.lights {
-            others.push(build_light(&ctx, section)?);
+            let light = build_light(&ctx, section)?;
+            if matches!(light, Light::Environment(_)) {
+                if environment_seen {
+                    return ctx.err(section.span(), "a scene has at most one `environment` light");
+                }
+                environment_seen = true;
+            }
+            others.push(light);
         }
         let t3 = Instant::now();
         let accel = Accel::build(shapes);
