@@ -27,11 +27,13 @@ float ggx_d(float nh, float a2)
     return a2 / (PI * d * d);
 }
 
-// Height-correlated Smith visibility V = G2 / (4 cos_i cos_o).
-float smith_vis(float cos_i, float cos_o, float a2)
+// Height-correlated Smith visibility times the cosine, V cos_i = G2 / (4 cos_o).
+float smith_vis_cos(float cos_i, float cos_o, float a2)
 {
-    float gl = cos_o * sqrt(cos_i * cos_i * (1 - a2) + a2);
-    float gv = cos_i * sqrt(cos_o * cos_o * (1 - a2) + a2);
+    // V * cos_i with cos_i divided out of the first root: the same value, written so that
+    // interval bounds stay tight when cos_i spans [0, 1] (cos_i appears once).
+    float gl = cos_o * sqrt((1 - a2) + a2 / (cos_i * cos_i));
+    float gv = sqrt(cos_o * cos_o * (1 - a2) + a2);
     return 0.5 / (gl + gv);
 }
 
@@ -56,6 +58,6 @@ color ggx(float roughness = 0.3, color F0 = color(0.04), color Kd = color(0.8))
     float a = max(roughness * roughness, 1e-3);
     float a2 = a * a;
     color F = schlick(F0, VdotH);
-    color spec = F * (ggx_d(NdotH, a2) * smith_vis(NdotL, NdotV, a2));
-    return (Kd * (1 - F) / PI + spec) * NdotL;
+    color spec = F * (ggx_d(NdotH, a2) * smith_vis_cos(NdotL, NdotV, a2));
+    return Kd * (1 - F) / PI * NdotL + spec;
 }
