@@ -27,10 +27,12 @@ const PATHS_PER_RAY: u32 = 64;
 
 fn no_progress(_: usize, _: usize) {}
 
-fn cornell_direct(spp: u32, seed: u64) -> Scene {
-    let set = vec![("render.width".into(), SIZE.to_string()), ("render.height".into(), SIZE.to_string())];
+fn cornell_direct(file: &str, spp: u32, seed: u64) -> Scene {
+    // render.indirect = false is already so in cornell-direct.toml; it makes the sphere
+    // variant direct-only too.
+    let set = vec![("render.width".into(), SIZE.to_string()), ("render.height".into(), SIZE.to_string()), ("render.indirect".into(), "false".into())];
     let over = Overrides { set, spp: Some(spp), seed: Some(seed), ..Overrides::default() };
-    Scene::load(&common::root().join("scenes/cornell-direct.toml"), &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"))
+    Scene::load(&common::root().join(file), &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Eye ray `s` of pixel (x, y), as the render loop draws it (no lens in this scene).
@@ -45,7 +47,17 @@ fn eye_ray(scene: &Scene, x: u32, y: u32, s: u32) -> (Vec3, Vec3, Rng) {
 
 #[test]
 fn brute_and_path_agree_on_the_direct_cornell_box() {
-    let scene = cornell_direct(SPP, 0);
+    agree("scenes/cornell-direct.toml");
+}
+
+/// The same with the analytic sphere (shadow rays and gather points on it).
+#[test]
+fn brute_and_path_agree_on_the_direct_cornell_sphere() {
+    agree("scenes/cornell-sphere.toml");
+}
+
+fn agree(file: &str) {
+    let scene = cornell_direct(file, SPP, 0);
     assert!(!scene.render.indirect && !scene.camera.has_lens());
     let vpls = vpl::generate(&scene);
     assert_eq!(vpls.vpls.len(), 5000);
@@ -98,7 +110,7 @@ fn brute_and_path_agree_on_the_direct_cornell_box() {
     let mp = mean.iter().sum::<DVec3>() / n as f64;
     let rel = (mb - mp) / mp;
     // And against an ordinary path-traced render (its own eye rays, 256 spp).
-    let scene_p = cornell_direct(256, 1);
+    let scene_p = cornell_direct(file, 256, 1);
     let (film_p, _) = render(&scene_p, &PathTracer::for_scene(&scene_p), Window::full(SIZE, SIZE), &[], &no_progress);
     // Its eye rays differ from brute's: where a pixel straddles the light (radiance 18.4
     // against at most about 0.5 elsewhere), which of brute's 4 rays hit the light dominates
@@ -155,7 +167,7 @@ fn brute_and_path_agree_on_the_direct_cornell_box() {
         r.sort_by(f64::total_cmp);
         r[r.len() / 2]
     };
-    eprintln!("cornell-direct {SIZE}x{SIZE}, brute {SPP} spp x 5000 VPLs vs path {PATHS_PER_RAY} paths along each of the same eye rays:");
+    eprintln!("{file} (direct light) {SIZE}x{SIZE}, brute {SPP} spp x 5000 VPLs vs path {PATHS_PER_RAY} paths along each of the same eye rays:");
     eprintln!("  image mean brute {:.5} {:.5} {:.5}, path {:.5} {:.5} {:.5}: brute - path = {:+.3}% {:+.3}% {:+.3}%", mb.x, mb.y, mb.z, mp.x, mp.y, mp.z, 100.0 * rel.x, 100.0 * rel.y, 100.0 * rel.z);
     eprintln!("  vs a 256-spp path render (its own eye rays), {kept} pixels away from the light: brute {:.5} {:.5} {:.5}, path {:.5} {:.5} {:.5}, brute - path = {:+.3}% {:+.3}% {:+.3}%", mb_m.x, mb_m.y, mb_m.z, mr.x, mr.y, mr.z, 100.0 * rel_r.x, 100.0 * rel_r.y, 100.0 * rel_r.z);
     eprintln!("  per pixel and channel: {count} noisy values (median relative standard error {:.2}%), {exact} exactly the light's radiance, {dark} zero for every path (brute there at most {:.3}% of the image mean); z = (brute - path) / se: mean {zmean:+.3}, mean z^2 {z2:.3}, max |z| {zmax:.2}, |z| > 2: {} ({:.2}%), |z| > 3: {} ({:.2}%)", 100.0 * rel_se, 100.0 * dark_max, beyond(2.0), 100.0 * beyond(2.0) as f64 / count as f64, beyond(3.0), 100.0 * beyond(3.0) as f64 / count as f64);
@@ -166,6 +178,12 @@ fn brute_and_path_agree_on_the_direct_cornell_box() {
     // (median relative standard error 1.6%), 21 exactly the light's radiance, 807 black for
     // every path (the ceiling, the outside; brute there at most 0.33% of the image mean);
     // mean z -0.10, mean z^2 1.009, max |z| 3.65, 4.3% beyond 2 sigma, 0.27% beyond 3 sigma.
+    // The 256-spp render's eye rays are its own, so that comparison carries the pixel-
+    // coverage noise of brute's 4 rays per pixel (silhouettes, shadow edges): with the eye
+    // rays of seeds 0, 2, 3 it was +0.24..+0.66%, -0.73..-0.96%, -0.64..-0.95%, hence only
+    // the 2% bound there; the comparison along the same rays is the precise one. The sphere
+    // scene (direct light only): same rays -0.001% +0.008% +0.008%, own rays +0.22..+0.55%,
+    // per pixel mean z -0.03, mean z^2 1.005, max |z| 3.00, 4.5% beyond 2 sigma, none beyond 3.
     // The VPL set's own error: with 1024 paths per ray (standard errors 4x smaller) and three
     // VPL sets on the same rays, mean z^2 rose to 1.35-2.08 and mean z swung -0.12..+0.12
     // with the VPL set (no sign of a bias; image means within 0.03%), so at 64 paths per ray
