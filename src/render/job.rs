@@ -74,6 +74,10 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
     stats.phase(&format!("render {}", kind.name()), t.elapsed());
     counters.record(stats);
     stats.count("pixels", window.pixels() as u64);
+    let per_pixel = |n: u64| n as f64 / window.pixels().max(1) as f64;
+    stats.value("shadow_rays_per_pixel", per_pixel(counters.shadow_rays));
+    stats.value("s1_evals_per_pixel", per_pixel(counters.shader_evals));
+    stats.value("s2_evals_per_pixel", per_pixel(counters.bound_evals));
     stats.count("spp", scene.render.spp as u64);
     if scene.camera.has_lens() {
         stats.count("lens_samples", counters.camera_rays);
