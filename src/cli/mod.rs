@@ -5,6 +5,7 @@ mod compare;
 mod eval;
 mod merge;
 mod render;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -28,6 +29,8 @@ enum Command {
     Merge(merge::MergeArgs),
     /// Error metrics of a render against a reference render.
     Compare(compare::CompareArgs),
+    /// Lightcuts at several error thresholds and brute: render time against image error.
+    Sweep(sweep::SweepArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -38,6 +41,7 @@ pub fn main() -> ExitCode {
         Command::Render(args) => render::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::Sweep(args) => sweep::run(args),
     }
 }
 

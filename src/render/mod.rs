@@ -12,3 +12,4 @@ pub mod material;
 pub mod sampling;
 pub mod scene;
 pub mod stats;
+pub mod sweep;

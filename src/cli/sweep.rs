@@ -1,0 +1,156 @@
+//! `shadecut sweep SCENE --errors 0.005,0.01,...`: what accuracy costs in time. Renders the
+//! scene with lightcuts at each error threshold and with brute, compares each image with a
+//! reference (brute's unless `--reference` is given), and writes sweep.csv, sweep.md,
+//! sweep.png and every render's EXR into the output directory. Prints the table.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+
+use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
+use shadecut::render::stats::Stats;
+use shadecut::render::sweep::{self, SweepOptions};
+
+#[derive(Args)]
+pub struct SweepArgs {
+    /// The scene file (TOML; see docs/SCENES.md).
+    pub scene: PathBuf,
+    /// The integrator whose error thresholds are swept (only `lightcuts` has one); `brute`
+    /// always runs beside it.
+    #[arg(long, default_value = "lightcuts", value_parser = parse_integrator)]
+    pub integrator: IntegratorKind,
+    /// Comma-separated lightcuts error thresholds.
+    #[arg(long, value_delimiter = ',', default_value = "0.005,0.01,0.02,0.05,0.1")]
+    pub errors: Vec<f32>,
+    /// The reference image (EXR of the scene's full size); default: the brute render.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// Output directory (default: sweep-<scene name>).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Eye rays per pixel.
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Sets a scene key, e.g. `--set render.width=128`.
+    #[arg(long = "set", value_parser = parse_key_value)]
+    pub set: Vec<(String, String)>,
+    /// Lightcuts: material bounds from s2 (`interval`) or hand-written ones (`analytic`).
+    #[arg(long, value_parser = parse_bounds)]
+    pub bounds: Option<BoundsKind>,
+    /// Lightcuts: maximum cut size.
+    #[arg(long)]
+    pub max_cut: Option<u32>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Renders each setting N times and reports the fastest.
+    #[arg(long, default_value_t = 1)]
+    pub repeat: u32,
+    /// Skips the warm-up render (then the first lightcuts row's total includes compiling s2).
+    #[arg(long)]
+    pub no_warm_up: bool,
+    /// Relative error above which a pixel counts as off.
+    #[arg(long, default_value_t = 0.02)]
+    pub threshold: f64,
+    /// Reference luminance below which a pixel's relative error is not taken.
+    #[arg(long, default_value_t = 1e-3)]
+    pub floor: f32,
+    /// No per-render progress lines on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
+    match IntegratorKind::parse(s) {
+        Some(IntegratorKind::Lightcuts) => Ok(IntegratorKind::Lightcuts),
+        Some(_) => Err(format!("`{s}` has no error threshold to sweep (expected lightcuts)")),
+        None => Err(format!("unknown integrator `{s}` (expected lightcuts)")),
+    }
+}
+
+fn parse_bounds(s: &str) -> Result<BoundsKind, String> {
+    match s {
+        "interval" => Ok(BoundsKind::Interval),
+        "analytic" => Ok(BoundsKind::Analytic),
+        _ => Err(format!("unknown bounds `{s}` (expected interval or analytic)")),
+    }
+}
+
+fn parse_key_value(s: &str) -> Result<(String, String), String> {
+    let (k, v) = s.split_once('=').ok_or_else(|| format!("`{s}`: expected KEY=VALUE"))?;
+    if k.trim().is_empty() || k.split('.').any(|p| p.trim().is_empty()) {
+        return Err(format!("`{s}`: the key must be a dotted path like render.spp"));
+    }
+    Ok((k.trim().to_string(), v.trim().to_string()))
+}
+
+pub fn run(args: SweepArgs) -> ExitCode {
+    match run_sweep(&args) {
+        Ok(table) => {
+            print!("{table}");
+            ExitCode::SUCCESS
+        }
+        Err(message) => {
+            eprintln!("{message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_sweep(args: &SweepArgs) -> Result<String, String> {
+    if let Some(t) = args.threads {
+        if t == 0 {
+            return Err("--threads must be at least 1".into());
+        }
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().map_err(|e| format!("cannot start {t} threads: {e}"))?;
+    }
+    if args.repeat == 0 {
+        return Err("--repeat must be at least 1".into());
+    }
+    let mut stats = Stats::default();
+    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: Some(args.integrator) };
+    let mut scene = Scene::load(&args.scene, &overrides, &mut stats)?;
+    if let Some(m) = args.max_cut {
+        scene.lightcuts.max_cut = m.max(1);
+    }
+    if let Some(b) = args.bounds {
+        scene.lightcuts.bounds = b;
+    }
+    let reference = match &args.reference {
+        Some(path) => {
+            let image = shadecut::render::film::exr::read(path)?;
+            let (w, h) = (image.window.width(), image.window.height());
+            if (w, h) != (scene.render.width, scene.render.height) {
+                return Err(format!("{} is {w}x{h} but the scene renders {}x{}", path.display(), scene.render.width, scene.render.height));
+            }
+            Some(image.rgb().ok_or_else(|| format!("{}: no R, G, B channels", path.display()))?)
+        }
+        None => None,
+    };
+    let dir = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("sweep-{}", args.scene.file_stem().map_or("scene".into(), |s| s.to_string_lossy()))));
+    let command = std::iter::once("shadecut".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+    let options = SweepOptions {
+        errors: args.errors.clone(),
+        reference,
+        reference_name: args.reference.as_ref().map(|p| p.display().to_string()),
+        repeat: args.repeat,
+        warm_up: !args.no_warm_up,
+        threshold: args.threshold,
+        floor: args.floor,
+        exr_dir: Some(dir.clone()),
+        command: Some(command),
+    };
+    let quiet = args.quiet;
+    let log = |line: &str| {
+        if !quiet {
+            eprintln!("{line}");
+        }
+    };
+    let result = sweep::run_sweep(&mut scene, &options, &log, &|_, _| {})?;
+    sweep::write_outputs(&result, &dir)?;
+    log(&format!("wrote {}/sweep.csv, sweep.md, sweep.png and {} EXRs", dir.display(), result.rows.len()));
+    Ok(sweep::markdown_table(&result))
+}
