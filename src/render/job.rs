@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use super::film::{Aov, Film, Window};
-use super::integrator::{self, Integrator, brute::Brute, lightcuts::Lightcuts, path::PathTracer};
+use super::integrator::{self, PixelIntegrator, brute::Brute, lightcuts::Lightcuts, path::PathTracer};
 use super::light::vpl;
 use super::lightcuts::cut::{BoundMode, CutSettings};
 use super::lightcuts::tree::LightTree;
@@ -45,7 +45,7 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
         None
     };
     let tree;
-    let integrator: Box<dyn Integrator + '_> = match kind {
+    let integrator: Box<dyn PixelIntegrator + '_> = match kind {
         IntegratorKind::Path => Box::new(PathTracer::for_scene(scene)),
         IntegratorKind::Brute => Box::new(Brute { vpls: vpls.as_ref().expect("made above") }),
         IntegratorKind::Lightcuts => {

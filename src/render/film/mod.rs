@@ -93,6 +93,8 @@ pub struct FirstHit {
     pub depth: f32,
     /// Lightcuts cut size at this gather point.
     pub cut_size: f32,
+    /// Set by the render loop: whether to evaluate the albedo (a shader call).
+    pub want_albedo: bool,
 }
 
 /// Rendered data of a window: the beauty pass and the requested AOVs, row-major in the
