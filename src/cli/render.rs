@@ -74,7 +74,7 @@ fn parse_bounds(s: &str) -> Result<BoundsKind, String> {
 }
 
 fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
-    IntegratorKind::parse(s).ok_or_else(|| format!("unknown integrator `{s}` (expected path, brute or lightcuts)"))
+    IntegratorKind::parse(s).ok_or_else(|| format!("unknown integrator `{s}` (expected path, brute, lightcuts or mdlc)"))
 }
 
 fn parse_aov(s: &str) -> Result<Aov, String> {
@@ -181,7 +181,7 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     };
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from(args.scene.file_stem().map_or("render".into(), |s| s.to_os_string())).with_extension("exr"));
     let mut aovs = args.aov.clone();
-    if scene.render.integrator == IntegratorKind::Lightcuts && !aovs.contains(&Aov::CutSize) {
+    if matches!(scene.render.integrator, IntegratorKind::Lightcuts | IntegratorKind::Mdlc) && !aovs.contains(&Aov::CutSize) {
         aovs.push(Aov::CutSize);
     }
     aovs.dedup();
@@ -205,7 +205,7 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     if let Some(v) = stats.counts.get("bound_violations") {
         println!("check-bounds: {v} violations in {} light-cluster checks", stats.counts.get("bound_checks").copied().unwrap_or(0));
     }
-    if kind == IntegratorKind::Lightcuts {
+    if matches!(kind, IntegratorKind::Lightcuts | IntegratorKind::Mdlc) {
         if let Some(path) = film.aovs.iter().find(|(a, _)| *a == Aov::CutSize).map(|_| output.with_extension("cutsize.png")) {
             let (lo, hi) = shadecut::render::film::png::write_false_colour(&path, &film, Aov::CutSize)?;
             println!("wrote {} (cut size {lo:.0} blue .. {hi:.0} red)", path.display());

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use super::film::{Aov, Film, Window};
-use super::integrator::{self, PixelIntegrator, brute::Brute, lightcuts::Lightcuts, path::PathTracer};
+use super::integrator::{self, PixelIntegrator, brute::Brute, lightcuts::Lightcuts, mdlc::Mdlc, path::PathTracer};
 use super::light::vpl;
 use super::lightcuts::cut::{BoundMode, CutSettings};
 use super::lightcuts::tree::LightTree;
@@ -33,7 +33,7 @@ pub fn cut_settings(scene: &Scene, options: &JobOptions) -> CutSettings {
 /// Renders `window`; `progress(done, total)` is called as tiles finish.
 pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions, progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> Result<Film, String> {
     let kind = scene.render.integrator;
-    let vpls = if matches!(kind, IntegratorKind::Brute | IntegratorKind::Lightcuts) {
+    let vpls = if matches!(kind, IntegratorKind::Brute | IntegratorKind::Lightcuts | IntegratorKind::Mdlc) {
         let t = Instant::now();
         let v = vpl::generate(scene);
         stats.phase("vpls", t.elapsed());
@@ -48,7 +48,7 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
     let integrator: Box<dyn PixelIntegrator + '_> = match kind {
         IntegratorKind::Path => Box::new(PathTracer::for_scene(scene)),
         IntegratorKind::Brute => Box::new(Brute { vpls: vpls.as_ref().expect("made above") }),
-        IntegratorKind::Lightcuts => {
+        IntegratorKind::Lightcuts | IntegratorKind::Mdlc => {
             let settings = cut_settings(scene, options);
             let v = vpls.expect("made above");
             let t = Instant::now();
@@ -66,12 +66,19 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
                 }
             }
             stats.phase("compile bounds", t.elapsed());
-            Box::new(Lightcuts { tree: &tree, settings })
+            if kind == IntegratorKind::Mdlc { Box::new(Mdlc { tree: &tree, settings }) } else { Box::new(Lightcuts { tree: &tree, settings }) }
         }
     };
     let t = Instant::now();
     let (film, counters) = integrator::render(scene, integrator.as_ref(), window, aovs, progress);
     stats.phase(&format!("render {}", kind.name()), t.elapsed());
+    // s3 compiles on first use: only when some pixel had several gather points.
+    let mut seen = std::collections::HashSet::new();
+    for m in &scene.materials {
+        if seen.insert(std::sync::Arc::as_ptr(&m.shader)) && m.shader.stats(Some(Variant::S3)).is_some() {
+            stats.variant_compiled(&m.shader.shader().file, "s3");
+        }
+    }
     counters.record(stats);
     stats.count("pixels", window.pixels() as u64);
     let per_pixel = |n: u64| n as f64 / window.pixels().max(1) as f64;

@@ -9,6 +9,7 @@ pub mod job;
 pub mod light;
 pub mod lightcuts;
 pub mod material;
+pub mod mdlc;
 pub mod sampling;
 pub mod scene;
 pub mod stats;

@@ -20,6 +20,7 @@ pub mod stream {
     pub const VPL_DIRECT: u64 = 2;
     pub const VPL_INDIRECT: u64 = 3;
     pub const LIGHT_TREE: u64 = 4;
+    pub const GATHER_TREE: u64 = 5;
 }
 
 /// A small, fast generator (xoshiro128+ style state advanced by SplitMix64 steps).

@@ -65,6 +65,8 @@ pub struct RenderCounters {
     pub max_cut_hits: u64,
     pub bound_checks: u64,
     pub bound_violations: u64,
+    /// Multidimensional lightcuts: pixels cut over several gather points (s3).
+    pub mdlc_pixels: u64,
 }
 
 impl RenderCounters {
@@ -81,6 +83,7 @@ impl RenderCounters {
         self.max_cut_hits += o.max_cut_hits;
         self.bound_checks += o.bound_checks;
         self.bound_violations += o.bound_violations;
+        self.mdlc_pixels += o.mdlc_pixels;
     }
 
     pub fn record(&self, stats: &mut Stats) {
@@ -97,6 +100,9 @@ impl RenderCounters {
             stats.count("max_cut_hits", self.max_cut_hits);
             stats.value("cut_size_mean", self.cut_size_sum as f64 / self.gather_points as f64);
             stats.value("max_cut_fraction", self.max_cut_hits as f64 / self.gather_points as f64);
+        }
+        if self.mdlc_pixels > 0 {
+            stats.count("mdlc_pixels", self.mdlc_pixels);
         }
         if self.bound_checks > 0 {
             stats.count("bound_checks", self.bound_checks);

@@ -4,6 +4,7 @@
 
 pub mod brute;
 pub mod lightcuts;
+pub mod mdlc;
 pub mod path;
 
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -35,6 +35,8 @@ pub enum IntegratorKind {
     Brute,
     /// Lightcuts over the VPLs, with bounds from s2 or hand-written ones.
     Lightcuts,
+    /// Multidimensional lightcuts over all of a pixel's eye rays (s3 bounds).
+    Mdlc,
 }
 
 impl IntegratorKind {
@@ -43,6 +45,7 @@ impl IntegratorKind {
             IntegratorKind::Path => "path",
             IntegratorKind::Brute => "brute",
             IntegratorKind::Lightcuts => "lightcuts",
+            IntegratorKind::Mdlc => "mdlc",
         }
     }
 
@@ -51,6 +54,7 @@ impl IntegratorKind {
             "path" => Some(IntegratorKind::Path),
             "brute" => Some(IntegratorKind::Brute),
             "lightcuts" => Some(IntegratorKind::Lightcuts),
+            "mdlc" => Some(IntegratorKind::Mdlc),
             _ => None,
         }
     }

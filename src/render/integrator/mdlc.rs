@@ -1,0 +1,80 @@
+//! `mdlc`: multidimensional lightcuts over all of a pixel's eye rays. A pixel whose eye rays
+//! found one gather point is plain lightcuts (s2); otherwise the product-graph cut (s3).
+
+use glam::{DVec3, Vec3};
+
+use super::brute::first_hit;
+use super::{Integrator, accumulate_first, average_first, eye_ray, finite_or_count};
+use crate::render::film::FirstHit;
+use crate::render::lightcuts::cut::{CutSettings, lightcut};
+use crate::render::lightcuts::tree::LightTree;
+use crate::render::mdlc::cut::product_cut;
+use crate::render::mdlc::gather::{GatherPoint, GatherTree};
+use crate::render::sampling::{Rng, stream};
+use crate::render::scene::Scene;
+use crate::render::stats::RenderCounters;
+
+pub struct Mdlc<'a> {
+    pub tree: &'a LightTree,
+    pub settings: CutSettings,
+}
+
+impl Integrator for Mdlc<'_> {
+    /// One eye ray alone is a lightcut (used only if called per ray).
+    fn radiance(&self, scene: &Scene, o: Vec3, d: Vec3, _rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
+        let (mut l, gather) = first_hit(scene, o, d, c, first);
+        if let Some((sp, m)) = gather {
+            let cut = lightcut(scene, self.tree, &sp, &scene.materials[m as usize], &self.settings, c);
+            l += cut.radiance;
+            first.cut_size = cut.size as f32;
+        }
+        l
+    }
+
+    fn pixel(&self, scene: &Scene, x: u32, y: u32, albedo: bool, c: &mut RenderCounters) -> (Vec3, FirstHit, u32) {
+        let spp = scene.render.spp;
+        let strength = 1.0 / spp as f32;
+        let nan_before = c.nan_samples;
+        let mut direct = DVec3::ZERO;
+        let mut points = Vec::with_capacity(spp as usize);
+        let mut first_sum = FirstHit::default();
+        let mut hits = 0u32;
+        for s in 0..spp {
+            let (o, d, _) = eye_ray(scene, x, y, s);
+            c.camera_rays += 1;
+            let mut first = FirstHit { depth: f32::INFINITY, want_albedo: albedo, ..FirstHit::default() };
+            let (emitted, gather) = first_hit(scene, o, d, c, &mut first);
+            direct += finite_or_count(emitted, c).as_dvec3();
+            accumulate_first(&mut first_sum, &mut hits, &first);
+            if let Some((sp, material)) = gather {
+                points.push(GatherPoint { sp, material, strength });
+            }
+        }
+        let mut radiance = direct / spp as f64;
+        let pairs = match points.len() {
+            0 => 0,
+            1 => {
+                let g = &points[0];
+                let cut = lightcut(scene, self.tree, &g.sp, &scene.materials[g.material as usize], &self.settings, c);
+                radiance += (cut.radiance * g.strength).as_dvec3();
+                cut.size
+            }
+            _ => {
+                let pixel = y as u64 * scene.render.width as u64 + x as u64;
+                let mut rng = Rng::new(scene.render.seed, stream::GATHER_TREE, pixel);
+                let gt = GatherTree::build(points, scene.accel.diagonal(), &mut rng);
+                let (l, pairs) = product_cut(scene, &gt, self.tree, &self.settings, c);
+                c.gather_points += 1;
+                c.cut_size_sum += pairs as u64;
+                c.cut_size_max = c.cut_size_max.max(pairs as u64);
+                c.mdlc_pixels += 1;
+                radiance += l.as_dvec3();
+                pairs
+            }
+        };
+        let mut first = average_first(&first_sum, hits, spp);
+        first.cut_size = pairs as f32;
+        let radiance = finite_or_count(radiance.as_vec3(), c);
+        (radiance, first, (c.nan_samples - nan_before) as u32)
+    }
+}

@@ -1,0 +1,199 @@
+//! The product-graph cut of one pixel: pairs (gather node, light node), refined on the
+//! largest error bound `M_ub * G_ub * S_g * I_l`; a pair is refined on the side with the
+//! larger cluster (never a leaf side), until every bound is below `error * pixel estimate`
+//! (luminance) or the cut has `max_cut` pairs.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use glam::{DVec3, Vec3};
+
+use super::gather::GatherTree;
+use crate::render::integrator::brute::unit_contribution;
+use crate::render::light::luminance;
+use crate::render::lightcuts::bounds::{INFLATE, normalized_box};
+use crate::render::lightcuts::cut::{CutSettings, cluster_bound};
+use crate::render::lightcuts::tree::{ClusterKind, LightTree, Node};
+use crate::render::scene::Scene;
+use crate::render::stats::RenderCounters;
+
+#[derive(Clone, Copy, Debug)]
+struct Pair {
+    key: f32,
+    g: u32,
+    l: u32,
+    /// s1 x G x V of the representative pair, per unit strength and intensity.
+    unit: Vec3,
+    estimate: Vec3,
+}
+
+impl PartialEq for Pair {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == Ordering::Equal
+    }
+}
+impl Eq for Pair {}
+impl PartialOrd for Pair {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Pair {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.key.total_cmp(&o.key).then(o.g.cmp(&self.g)).then(o.l.cmp(&self.l))
+    }
+}
+
+/// Squared distance between two boxes, in f64.
+fn box_dist2(alo: DVec3, ahi: DVec3, blo: DVec3, bhi: DVec3) -> f64 {
+    (alo - bhi).max(blo - ahi).max(DVec3::ZERO).length_squared()
+}
+
+/// The bound per unit strength and intensity of a pair whose gather side has several
+/// points: s3 over the gather node's input boxes and the box of directions between the
+/// gather box and the light box, times the box-to-box geometric bound.
+fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &LightTree, c: &mut RenderCounters) -> Vec3 {
+    let gn = &gt.nodes[g as usize];
+    let (glo, ghi) = (gn.p.lo.as_dvec3(), gn.p.hi.as_dvec3());
+    let (llo, lhi) = (lnode.bounds.lo.as_dvec3(), lnode.bounds.hi.as_dvec3());
+    let (dlo, dhi, geo) = match lnode.kind {
+        ClusterKind::Directional => (llo, lhi, 1.0),
+        ClusterKind::Omni | ClusterKind::Oriented => {
+            let d2 = box_dist2(glo, ghi, llo, lhi).max((tree.min_distance as f64).powi(2));
+            let mut geo = if d2 > 0.0 { (1.0 + INFLATE) / d2 } else { f64::INFINITY };
+            if lnode.kind == ClusterKind::Oriented {
+                let cos_l = lnode.cone.cos_ub_over_box(glo - lhi, ghi - llo);
+                if cos_l <= -1e-6 {
+                    return Vec3::ZERO;
+                }
+                geo *= (cos_l.max(0.0) + 1e-6).min(1.0);
+            }
+            (llo - ghi, lhi - glo, geo)
+        }
+    };
+    let mut inputs = gn.inputs;
+    inputs.l = normalized_box(dlo, dhi);
+    let mat = &scene.materials[gn.material as usize];
+    c.bound_evals += 1;
+    let m = match mat.shader.bound_s3(&inputs, &mat.params) {
+        Ok((_, hi)) => Vec3::from_array(hi).max(Vec3::ZERO),
+        Err(_) => Vec3::INFINITY,
+    };
+    let gf = if geo.is_finite() { (geo * (1.0 + INFLATE)) as f32 } else { f32::INFINITY };
+    m.to_array().map(|x| if x == 0.0 { 0.0 } else { x * gf }).into()
+}
+
+/// Debug: every (gather point, light) below the pair against the bound per unit.
+fn check_pair(gt: &GatherTree, g: u32, tree: &LightTree, l: u32, bound: Vec3, scene: &Scene, c: &mut RenderCounters) {
+    let mut gps = Vec::new();
+    gt.points_below(g, &mut gps);
+    let mut stack = vec![l];
+    while let Some(n) = stack.pop() {
+        let node = &tree.nodes[n as usize];
+        if !node.is_leaf() {
+            stack.extend(node.children);
+            continue;
+        }
+        let vpl = &tree.vpls[node.rep as usize];
+        for &gi in &gps {
+            let gp = &gt.points[gi as usize];
+            c.bound_checks += 1;
+            let Some((wi, _, geo)) = vpl.geometry(gp.sp.p, tree.min_distance) else { continue };
+            if wi.dot(gp.sp.ng) <= 0.0 {
+                continue;
+            }
+            let f = scene.materials[gp.material as usize].eval(&gp.sp, wi);
+            if !f.is_finite() {
+                continue;
+            }
+            let v = f * geo;
+            if v.x > bound.x || v.y > bound.y || v.z > bound.z {
+                c.bound_violations += 1;
+            }
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn evaluate(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, unit: Option<Vec3>, s: &CutSettings, c: &mut RenderCounters) -> Pair {
+    let gn = &gt.nodes[g as usize];
+    let ln = &tree.nodes[l as usize];
+    let gp = &gt.points[gn.rep as usize];
+    let mat = &scene.materials[gp.material as usize];
+    let unit = unit.unwrap_or_else(|| unit_contribution(scene, &gp.sp, mat, &tree.vpls[ln.rep as usize], tree.min_distance, c));
+    let weight = ln.intensity * gn.strength;
+    let estimate = unit * weight;
+    let key = if gn.is_leaf() && ln.is_leaf() {
+        0.0
+    } else {
+        let b = if gn.is_leaf() { cluster_bound(ln, tree, &gp.sp, mat, s.bounds, c) } else { pair_bound(scene, gt, g, ln, tree, c) };
+        if s.check_bounds {
+            check_pair(gt, g, tree, l, b, scene, c);
+        }
+        let k = luminance(b * weight);
+        if k.is_nan() { f32::INFINITY } else { k }
+    };
+    Pair { key, g, l, unit, estimate }
+}
+
+/// Which side of a pair to refine: the one with the larger cluster, never a leaf.
+fn refine_light(gt: &GatherTree, g: u32, tree: &LightTree, l: u32, scene_diagonal: f32) -> bool {
+    let gn = &gt.nodes[g as usize];
+    let ln = &tree.nodes[l as usize];
+    if gn.is_leaf() {
+        return true;
+    }
+    if ln.is_leaf() {
+        return false;
+    }
+    let light_size = match ln.kind {
+        // Angular spread counts like the gather tree's normal spread.
+        ClusterKind::Directional => ln.bounds.diagonal() * scene_diagonal / 8.0,
+        _ => ln.bounds.diagonal(),
+    };
+    light_size >= gn.p.diagonal()
+}
+
+/// The pixel's sum over all (gather point, light) pairs, approximated by the cut. Returns
+/// the radiance and the number of pairs in the cut.
+pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSettings, c: &mut RenderCounters) -> (Vec3, u32) {
+    let diag = scene.accel.diagonal();
+    let mut heap = BinaryHeap::new();
+    let mut total = DVec3::ZERO;
+    for &g in &gt.roots {
+        for &l in &tree.roots {
+            let p = evaluate(scene, gt, g, tree, l, None, s, c);
+            total += p.estimate.as_dvec3();
+            heap.push(p);
+        }
+    }
+    let mut size = heap.len() as u32;
+    while let Some(top) = heap.peek() {
+        let threshold = s.error as f64 * luminance(total.as_vec3()).max(0.0) as f64;
+        if top.key as f64 <= threshold || top.key == 0.0 {
+            break;
+        }
+        if size >= s.max_cut {
+            c.max_cut_hits += 1;
+            break;
+        }
+        let Some(top) = heap.pop() else { break };
+        let (a, b) = if refine_light(gt, top.g, tree, top.l, diag) {
+            let ln = &tree.nodes[top.l as usize];
+            let shared = ln.children[ln.rep_child as usize];
+            let other = ln.children[1 - ln.rep_child as usize];
+            (evaluate(scene, gt, top.g, tree, shared, Some(top.unit), s, c), evaluate(scene, gt, top.g, tree, other, None, s, c))
+        } else {
+            let gn = &gt.nodes[top.g as usize];
+            let shared = gn.children[gn.rep_child as usize];
+            let other = gn.children[1 - gn.rep_child as usize];
+            (evaluate(scene, gt, shared, tree, top.l, Some(top.unit), s, c), evaluate(scene, gt, other, tree, top.l, None, s, c))
+        };
+        total += a.estimate.as_dvec3() + b.estimate.as_dvec3() - top.estimate.as_dvec3();
+        heap.push(a);
+        heap.push(b);
+        size += 1;
+    }
+    let radiance: DVec3 = heap.iter().map(|p| p.estimate.as_dvec3()).sum();
+    (radiance.as_vec3(), size)
+}
