@@ -8,9 +8,11 @@
 //! - Indirect VPLs (only when the scene asks for indirect light): light paths start on the
 //!   lights with their power, bounce with cosine sampling and s1 as the reflectance
 //!   (throughput `s1 * pi / cos`, Russian roulette), and leave at every hit an oriented VPL
-//!   that emits as a diffuse surface: intensity `flux * s1(L = N)`, i.e. `flux * Kd / pi` for
-//!   a diffuse material. Glossy reflection at a VPL is lost, the standard many-light
-//!   approximation.
+//!   that re-emits the reflected energy as a diffuse surface: intensity `flux * albedo / pi`,
+//!   with the directional albedo (the hemispherical integral of s1 for the arriving light)
+//!   estimated from 16 stratified cosine samples; `flux * Kd / pi` exactly for a diffuse
+//!   material. The direction of glossy reflection at a VPL is lost (its energy is kept), the
+//!   standard many-light approximation.
 //! - Clamping: the distance in `1 / d^2` is floored at `min_distance * scene diagonal`, so
 //!   the contribution of a VPL next to a gather point stays bounded (biased darker in
 //!   corners; the same clamp goes into any bound on it).
@@ -141,6 +143,33 @@ pub fn generate(scene: &Scene) -> VplSet {
     VplSet { vpls, min_distance: scene.vpl.min_distance * scene.accel.diagonal() }
 }
 
+/// Cosine-sampled directions per indirect VPL for its albedo estimate.
+const ALBEDO_SAMPLES: u32 = 16;
+
+/// The directional albedo for light arriving along the shading point's `I`: the integral of
+/// s1 over the hemisphere, estimated with stratified cosine-weighted samples (exactly Kd for
+/// a diffuse material, whatever the samples). The VPL re-emits this energy as a diffuse
+/// surface would; taking s1 at one direction instead would put a glossy lobe's peak into
+/// every direction.
+fn directional_albedo(mat: &crate::render::material::Material, sp: &ShadingPoint, rng: &mut Rng) -> Vec3 {
+    let n = ALBEDO_SAMPLES;
+    let side = (n as f32).sqrt() as u32;
+    let mut sum = Vec3::ZERO;
+    for k in 0..n {
+        let (i, j) = (k % side, k / side);
+        let u = glam::Vec2::new((i as f32 + rng.uniform()) / side as f32, (j as f32 + rng.uniform()) / side as f32);
+        let wi = cosine_hemisphere(sp.n, u);
+        let cos = wi.dot(sp.n);
+        if cos > 0.0 {
+            let f = mat.eval(sp, wi);
+            if f.is_finite() {
+                sum += f * (PI / cos);
+            }
+        }
+    }
+    sum / n as f32
+}
+
 /// Starts a light path: origin, direction, flux.
 fn emit(light: &Light, rng: &mut Rng, radius: f32, center: Vec3) -> Option<(Vec3, Vec3, Vec3)> {
     match light {
@@ -202,8 +231,7 @@ fn indirect(scene: &Scene, lights: &Lights, radius: f32, center: Vec3) -> Vec<Vp
                 let Some(hit) = scene.accel.trace(o, d) else { break };
                 let mat = scene.material_of_shape(hit.shape);
                 let Some(sp) = ShadingPoint::new(&hit, d, mat.two_sided) else { break };
-                let kd_over_pi = mat.eval(&sp, sp.n);
-                let intensity = flux * kd_over_pi;
+                let intensity = flux * directional_albedo(mat, &sp, &mut rng) / PI;
                 if intensity.is_finite() && intensity.max_element() > 0.0 {
                     out.push(Vpl { position: sp.spawn(-d), kind: VplKind::Oriented { normal: sp.n }, intensity, bounce });
                 }

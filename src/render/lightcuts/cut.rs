@@ -178,7 +178,7 @@ fn evaluate(scene: &Scene, tree: &LightTree, node_id: u32, unit: Option<Vec3>, s
 
 /// Lightcuts at one shading point.
 pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Cut {
-    let mut heap = BinaryHeap::with_capacity(2 * s.max_cut as usize + 4);
+    let mut heap = BinaryHeap::with_capacity((s.max_cut as usize).min(tree.vpls.len()).min(1 << 16) + 4);
     let mut total = DVec3::ZERO;
     for &r in &tree.roots {
         let e = evaluate(scene, tree, r, None, sp, mat, s, c);

@@ -1,0 +1,151 @@
+//! Multidimensional lightcuts: plain lightcuts when each pixel has one eye ray, the exact
+//! pair sum in the limit of a zero threshold, sound s3 pair bounds on every library shader,
+//! and cut sizes that grow far slower than the number of eye rays.
+
+mod common;
+
+use std::path::Path;
+
+use shadecut::render::film::metrics::compare;
+use shadecut::render::film::{Aov, Film, Window};
+use shadecut::render::job::{JobOptions, render};
+use shadecut::render::scene::{IntegratorKind, Overrides, Scene};
+use shadecut::render::stats::Stats;
+
+fn no_progress(_: usize, _: usize) {}
+
+fn small_cornell(spp: u32, size: u32) -> Scene {
+    let set: Vec<(String, String)> = [("render.width", size.to_string()), ("render.height", size.to_string()), ("vpl.direct", "1000".into()), ("vpl.indirect", "3000".into())].into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+    load(&common::root().join("scenes/cornell.toml"), set, spp)
+}
+
+fn load(path: &Path, set: Vec<(String, String)>, spp: u32) -> Scene {
+    Scene::load(path, &Overrides { set, spp: Some(spp), ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(scene: &mut Scene, kind: IntegratorKind, error: f32, max_cut: u32, check_bounds: bool) -> (Film, Stats) {
+    scene.render.integrator = kind;
+    scene.lightcuts.error = error;
+    scene.lightcuts.max_cut = max_cut;
+    let mut stats = Stats::default();
+    let w = Window::full(scene.render.width, scene.render.height);
+    let film = render(scene, w, &[Aov::CutSize], &JobOptions { check_bounds }, &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
+    (film, stats)
+}
+
+fn bits(f: &Film) -> Vec<[u32; 3]> {
+    f.rgb.iter().map(|c| c.to_array().map(f32::to_bits)).collect()
+}
+
+#[test]
+fn with_one_eye_ray_per_pixel_mdlc_is_lightcuts() {
+    let mut scene = small_cornell(1, 20);
+    let (lc, ls) = run(&mut scene, IntegratorKind::Lightcuts, 0.02, 1000, false);
+    let (md, ms) = run(&mut scene, IntegratorKind::Mdlc, 0.02, 1000, false);
+    assert_eq!(bits(&lc), bits(&md), "same image, bit for bit");
+    assert_eq!(lc.aovs[0].1, md.aovs[0].1, "same cut sizes");
+    assert_eq!(ls.counts["cut_size_sum"], ms.counts["cut_size_sum"]);
+    assert!(!ms.variants.iter().any(|(_, v)| v == "s3"), "no pixel had several gather points: s3 must not be compiled");
+    assert!(ms.counts.get("mdlc_pixels").is_none());
+}
+
+#[test]
+fn mdlc_converges_to_the_pair_sum() {
+    let mut scene = small_cornell(4, 12);
+    let (brute, _) = run(&mut scene, IntegratorKind::Brute, 0.0, 1, false);
+    let (exact, es) = run(&mut scene, IntegratorKind::Mdlc, 0.0, u32::MAX, false);
+    assert!(es.counts["mdlc_pixels"] > 100, "most pixels are cut over several gather points");
+    assert!(es.variants.iter().any(|(_, v)| v == "s3"));
+    // A zero threshold refines every pair down to single (gather point, light) pairs.
+    let e0 = compare(&exact.rgb, &brute.rgb, 1e-4, 1e-3);
+    assert!(e0.mean_relative < 1e-5 && e0.fraction_above == 0.0, "{e0:?}");
+    // The error falls with the threshold (measured: 1.5% mean at 0.05%, 7% at 2% on 24x24).
+    let mut last = f64::INFINITY;
+    for t in [0.02f32, 0.002, 0.0002] {
+        let (img, _) = run(&mut scene, IntegratorKind::Mdlc, t, u32::MAX, false);
+        let e = compare(&img.rgb, &brute.rgb, 0.02, 1e-3);
+        eprintln!("threshold {t}: {e:?}");
+        assert!(e.mean_relative < last, "error did not fall at threshold {t}: {e:?}");
+        last = e.mean_relative;
+    }
+    assert!(last < 0.01, "mean relative error {last} at threshold 0.0002");
+}
+
+#[test]
+fn pairs_per_pixel_grow_far_slower_than_eye_rays() {
+    let mut pairs = Vec::new();
+    for spp in [1u32, 4, 16] {
+        let mut scene = small_cornell(spp, 12);
+        let (_, s) = run(&mut scene, IntegratorKind::Mdlc, 0.02, 1000, false);
+        pairs.push(s.counts["cut_size_sum"] as f64 / s.counts["pixels"] as f64);
+    }
+    eprintln!("pairs per pixel at 1, 4, 16 eye rays: {pairs:?}");
+    // 16x the eye rays for well under 2x the pairs (measured 583 -> 647 -> 679 on 32x32).
+    assert!(pairs[2] < 2.0 * pairs[0], "{pairs:?}");
+}
+
+#[test]
+fn s3_pair_bounds_hold_on_every_library_shader() {
+    let dir = common::render_temp_dir("mdlc-check");
+    let mut report = Vec::new();
+    for shader in common::shader_files(&common::root().join("shaders")) {
+        let scene_text = format!(
+            r#"
+[render]
+width = 6
+height = 6
+spp = 4
+integrator = "mdlc"
+indirect = true
+max_depth = 3
+
+[vpl]
+direct = 200
+indirect = 300
+
+[camera]
+position = [0, 1.2, 3.5]
+look_at = [0, 0.3, 0]
+fov = 30
+aperture = 0.05
+focus_distance = 3.5
+
+[materials.m]
+shader = "{}"
+
+[[shape]]
+type = "sphere"
+center = [0, 0.5, 0]
+radius = 0.5
+material = "m"
+
+[[shape]]
+type = "quad"
+corners = [[-2, 0, 2], [2, 0, 2], [2, 0, -2], [-2, 0, -2]]
+material = "m"
+
+[[shape]]
+type = "quad"
+corners = [[-0.4, 2, -0.4], [0.4, 2, -0.4], [0.4, 2, 0.4], [-0.4, 2, 0.4]]
+material = "m"
+emission = [8, 8, 8]
+
+[[light]]
+type = "sun"
+direction = [0.3, 0.8, 0.5]
+irradiance = [1, 1, 1]
+"#,
+            shader.display()
+        );
+        let path = dir.join(format!("{}.toml", shader.file_stem().unwrap().to_string_lossy()));
+        std::fs::write(&path, scene_text).unwrap();
+        let mut scene = load(&path, vec![], 4);
+        let (_, s) = run(&mut scene, IntegratorKind::Mdlc, 0.02, 1000, true);
+        let (checks, violations) = (s.counts.get("bound_checks").copied().unwrap_or(0), s.counts.get("bound_violations").copied().unwrap_or(0));
+        report.push(format!("{}: {violations} violations in {checks} checks, {} mdlc pixels", shader.display(), s.counts.get("mdlc_pixels").copied().unwrap_or(0)));
+        assert!(s.counts.get("mdlc_pixels").copied().unwrap_or(0) > 0, "{}", report.last().unwrap());
+        assert!(checks > 10_000, "{}", report.last().unwrap());
+        assert_eq!(violations, 0, "{}", report.last().unwrap());
+    }
+    eprintln!("{}", report.join("\n"));
+}
