@@ -152,10 +152,10 @@ pub fn run_sweep(scene: &mut Scene, options: &SweepOptions, log: &dyn Fn(&str), 
         return Err(format!("error threshold {e}: must be a non-negative number"));
     }
     let (w, h) = (scene.render.width, scene.render.height);
-    if let Some(r) = &options.reference {
-        if r.len() != (w as usize) * (h as usize) {
-            return Err(format!("the reference has {} pixels but the scene renders {w}x{h}", r.len()));
-        }
+    if let Some(r) = &options.reference
+        && r.len() != (w as usize) * (h as usize)
+    {
+        return Err(format!("the reference has {} pixels but the scene renders {w}x{h}", r.len()));
     }
     if let Some(dir) = &options.exr_dir {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create the directory: {e}", dir.display()))?;
