@@ -49,6 +49,11 @@ struct Entry {
     /// The representative's contribution per unit intensity (s1 x G x V).
     unit: Vec3,
     estimate: Vec3,
+    /// The bound per unit intensity the key was made from: the cluster's own (`tight`), or
+    /// its parent's, which holds too (the cluster's box lies in the parent's) and costs
+    /// nothing; it is made tight when the entry reaches the top of the heap.
+    bound: Vec3,
+    tight: bool,
 }
 
 impl PartialEq for Entry {
@@ -158,22 +163,34 @@ pub struct Cut {
     pub size: u32,
 }
 
-fn evaluate(scene: &Scene, tree: &LightTree, node_id: u32, unit: Option<Vec3>, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Entry {
+fn key_of(bound: Vec3, intensity: Vec3) -> f32 {
+    let k = luminance(bound * intensity);
+    if k.is_nan() { f32::INFINITY } else { k }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn evaluate(scene: &Scene, tree: &LightTree, node_id: u32, unit: Option<Vec3>, parent_bound: Option<Vec3>, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Entry {
     let node = &tree.nodes[node_id as usize];
     let unit = unit.unwrap_or_else(|| unit_contribution(scene, sp, mat, &tree.vpls[node.rep as usize], tree.min_distance, c));
     let estimate = unit * node.intensity;
-    let key = if node.is_leaf() {
-        0.0
-    } else {
-        let b = cluster_bound(node, tree, sp, mat, s.bounds, c);
-        if s.check_bounds {
-            check_cluster(scene, tree, node_id, b, sp, mat, c);
+    if node.is_leaf() {
+        return Entry { key: 0.0, node: node_id, unit, estimate, bound: Vec3::ZERO, tight: true };
+    }
+    match parent_bound {
+        Some(b) => Entry { key: key_of(b, node.intensity), node: node_id, unit, estimate, bound: b, tight: false },
+        None => {
+            let b = tight_bound(scene, tree, node_id, sp, mat, s, c);
+            Entry { key: key_of(b, node.intensity), node: node_id, unit, estimate, bound: b, tight: true }
         }
-        let ub = b * node.intensity;
-        let k = luminance(ub);
-        if k.is_nan() { f32::INFINITY } else { k }
-    };
-    Entry { key, node: node_id, unit, estimate }
+    }
+}
+
+fn tight_bound(scene: &Scene, tree: &LightTree, node_id: u32, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Vec3 {
+    let b = cluster_bound(&tree.nodes[node_id as usize], tree, sp, mat, s.bounds, c);
+    if s.check_bounds {
+        check_cluster(scene, tree, node_id, b, sp, mat, c);
+    }
+    b
 }
 
 /// Lightcuts at one shading point.
@@ -181,7 +198,7 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
     let mut heap = BinaryHeap::with_capacity((s.max_cut as usize).min(tree.vpls.len()).min(1 << 16) + 4);
     let mut total = DVec3::ZERO;
     for &r in &tree.roots {
-        let e = evaluate(scene, tree, r, None, sp, mat, s, c);
+        let e = evaluate(scene, tree, r, None, None, sp, mat, s, c);
         total += e.estimate.as_dvec3();
         heap.push(e);
     }
@@ -195,12 +212,23 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
             c.max_cut_hits += 1;
             break;
         }
-        let Some(top) = heap.pop() else { break };
+        let Some(mut top) = heap.pop() else { break };
         let node = tree.nodes[top.node as usize];
+        if !top.tight {
+            // Tighten the inherited bound; refine only if the cluster's own bound still asks.
+            let b = tight_bound(scene, tree, top.node, sp, mat, s, c).min(top.bound);
+            top.bound = b;
+            top.key = key_of(b, node.intensity);
+            top.tight = true;
+            if top.key as f64 <= threshold {
+                heap.push(top);
+                continue;
+            }
+        }
         let shared = node.children[node.rep_child as usize];
         let other = node.children[1 - node.rep_child as usize];
-        let a = evaluate(scene, tree, shared, Some(top.unit), sp, mat, s, c);
-        let b = evaluate(scene, tree, other, None, sp, mat, s, c);
+        let a = evaluate(scene, tree, shared, Some(top.unit), Some(top.bound), sp, mat, s, c);
+        let b = evaluate(scene, tree, other, None, Some(top.bound), sp, mat, s, c);
         total += a.estimate.as_dvec3() + b.estimate.as_dvec3() - top.estimate.as_dvec3();
         heap.push(a);
         heap.push(b);
