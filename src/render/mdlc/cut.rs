@@ -25,6 +25,10 @@ struct Pair {
     /// s1 x G x V of the representative pair, per unit strength and intensity.
     unit: Vec3,
     estimate: Vec3,
+    /// The bound per unit strength and intensity behind the key: the pair's own (`tight`)
+    /// or its parent pair's (which holds for both halves), tightened at the top of the heap.
+    bound: Vec3,
+    tight: bool,
 }
 
 impl PartialEq for Pair {
@@ -114,8 +118,26 @@ fn check_pair(gt: &GatherTree, g: u32, tree: &LightTree, l: u32, bound: Vec3, sc
     }
 }
 
+fn key_of(bound: Vec3, weight: Vec3) -> f32 {
+    let k = luminance(bound * weight);
+    if k.is_nan() { f32::INFINITY } else { k }
+}
+
+/// The pair's own bound per unit strength and intensity.
+fn tight_bound(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, s: &CutSettings, c: &mut RenderCounters) -> Vec3 {
+    let gn = &gt.nodes[g as usize];
+    let ln = &tree.nodes[l as usize];
+    let gp = &gt.points[gn.rep as usize];
+    let mat = &scene.materials[gp.material as usize];
+    let b = if gn.is_leaf() { cluster_bound(ln, tree, &gp.sp, mat, s.bounds, c) } else { pair_bound(scene, gt, g, ln, tree, c) };
+    if s.check_bounds {
+        check_pair(gt, g, tree, l, b, scene, c);
+    }
+    b
+}
+
 #[allow(clippy::too_many_arguments)]
-fn evaluate(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, unit: Option<Vec3>, s: &CutSettings, c: &mut RenderCounters) -> Pair {
+fn evaluate(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, unit: Option<Vec3>, parent_bound: Option<Vec3>, s: &CutSettings, c: &mut RenderCounters) -> Pair {
     let gn = &gt.nodes[g as usize];
     let ln = &tree.nodes[l as usize];
     let gp = &gt.points[gn.rep as usize];
@@ -123,17 +145,14 @@ fn evaluate(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, un
     let unit = unit.unwrap_or_else(|| unit_contribution(scene, &gp.sp, mat, &tree.vpls[ln.rep as usize], tree.min_distance, c));
     let weight = ln.intensity * gn.strength;
     let estimate = unit * weight;
-    let key = if gn.is_leaf() && ln.is_leaf() {
-        0.0
-    } else {
-        let b = if gn.is_leaf() { cluster_bound(ln, tree, &gp.sp, mat, s.bounds, c) } else { pair_bound(scene, gt, g, ln, tree, c) };
-        if s.check_bounds {
-            check_pair(gt, g, tree, l, b, scene, c);
-        }
-        let k = luminance(b * weight);
-        if k.is_nan() { f32::INFINITY } else { k }
+    if gn.is_leaf() && ln.is_leaf() {
+        return Pair { key: 0.0, g, l, unit, estimate, bound: Vec3::ZERO, tight: true };
+    }
+    let (bound, tight) = match parent_bound {
+        Some(b) => (b, false),
+        None => (tight_bound(scene, gt, g, tree, l, s, c), true),
     };
-    Pair { key, g, l, unit, estimate }
+    Pair { key: key_of(bound, weight), g, l, unit, estimate, bound, tight }
 }
 
 /// Which side of a pair to refine: the one with the larger cluster, never a leaf.
@@ -162,7 +181,7 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSett
     let mut total = DVec3::ZERO;
     for &g in &gt.roots {
         for &l in &tree.roots {
-            let p = evaluate(scene, gt, g, tree, l, None, s, c);
+            let p = evaluate(scene, gt, g, tree, l, None, None, s, c);
             total += p.estimate.as_dvec3();
             heap.push(p);
         }
@@ -177,17 +196,29 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSett
             c.max_cut_hits += 1;
             break;
         }
-        let Some(top) = heap.pop() else { break };
+        let Some(mut top) = heap.pop() else { break };
+        if !top.tight {
+            let b = tight_bound(scene, gt, top.g, tree, top.l, s, c).min(top.bound);
+            let weight = tree.nodes[top.l as usize].intensity * gt.nodes[top.g as usize].strength;
+            top.bound = b;
+            top.key = key_of(b, weight);
+            top.tight = true;
+            if top.key as f64 <= threshold {
+                heap.push(top);
+                continue;
+            }
+        }
+        let pb = Some(top.bound);
         let (a, b) = if refine_light(gt, top.g, tree, top.l, diag) {
             let ln = &tree.nodes[top.l as usize];
             let shared = ln.children[ln.rep_child as usize];
             let other = ln.children[1 - ln.rep_child as usize];
-            (evaluate(scene, gt, top.g, tree, shared, Some(top.unit), s, c), evaluate(scene, gt, top.g, tree, other, None, s, c))
+            (evaluate(scene, gt, top.g, tree, shared, Some(top.unit), pb, s, c), evaluate(scene, gt, top.g, tree, other, None, pb, s, c))
         } else {
             let gn = &gt.nodes[top.g as usize];
             let shared = gn.children[gn.rep_child as usize];
             let other = gn.children[1 - gn.rep_child as usize];
-            (evaluate(scene, gt, shared, tree, top.l, Some(top.unit), s, c), evaluate(scene, gt, other, tree, top.l, None, s, c))
+            (evaluate(scene, gt, shared, tree, top.l, Some(top.unit), pb, s, c), evaluate(scene, gt, other, tree, top.l, None, pb, s, c))
         };
         total += a.estimate.as_dvec3() + b.estimate.as_dvec3() - top.estimate.as_dvec3();
         heap.push(a);
