@@ -99,33 +99,8 @@ position = [0, 1.2, 3.5]
 look_at = [0, 0.2, 0]
 fov = 40
 
-[materials.m]
-shader = "{shader}"
-
-[[shape]]
-type = "sphere"
-center = [0, 0.5, 0]
-radius = 0.5
-material = "m"
-
-[[shape]]
-type = "quad"
-corners = [[-2, 0, 2], [2, 0, 2], [2, 0, -2], [-2, 0, -2]]
-material = "m"
-
-[[shape]]
-type = "quad"
-corners = [[-0.4, 2, -0.4], [0.4, 2, -0.4], [0.4, 2, 0.4], [-0.4, 2, 0.4]]
-material = "m"
-emission = [8, 8, 8]
-
-[[light]]
-type = "sun"
-direction = [0.3, 0.8, 0.5]
-irradiance = [1, 1, 1]
-"#,
-        shader = shader.display()
-    );
+"#
+    ) + &common::sphere_floor_and_light(shader);
     let name = shader.file_stem().unwrap().to_string_lossy();
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, scene).unwrap();

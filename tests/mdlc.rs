@@ -110,33 +110,8 @@ fov = 30
 aperture = 0.05
 focus_distance = 3.5
 
-[materials.m]
-shader = "{}"
-
-[[shape]]
-type = "sphere"
-center = [0, 0.5, 0]
-radius = 0.5
-material = "m"
-
-[[shape]]
-type = "quad"
-corners = [[-2, 0, 2], [2, 0, 2], [2, 0, -2], [-2, 0, -2]]
-material = "m"
-
-[[shape]]
-type = "quad"
-corners = [[-0.4, 2, -0.4], [0.4, 2, -0.4], [0.4, 2, 0.4], [-0.4, 2, 0.4]]
-material = "m"
-emission = [8, 8, 8]
-
-[[light]]
-type = "sun"
-direction = [0.3, 0.8, 0.5]
-irradiance = [1, 1, 1]
-"#,
-            shader.display()
-        );
+"#
+        ) + &common::sphere_floor_and_light(&shader);
         let path = dir.join(format!("{}.toml", shader.file_stem().unwrap().to_string_lossy()));
         std::fs::write(&path, scene_text).unwrap();
         let mut scene = load(&path, vec![], 4);

@@ -86,3 +86,38 @@ pub fn write_constant_env(path: &Path, width: u32, height: u32, value: f32) {
 pub fn diffuse_shader() -> String {
     root().join("shaders/diffuse.sl").display().to_string()
 }
+
+/// The scene body the per-shader renderer tests share: a sphere and a floor of material `m`
+/// (the given shader, default parameters) under an emissive quad of the same material, and
+/// a sun. The caller puts its [render], [vpl] and [camera] sections before it.
+pub fn sphere_floor_and_light(shader: &Path) -> String {
+    format!(
+        r#"
+[materials.m]
+shader = "{}"
+
+[[shape]]
+type = "sphere"
+center = [0, 0.5, 0]
+radius = 0.5
+material = "m"
+
+[[shape]]
+type = "quad"
+corners = [[-2, 0, 2], [2, 0, 2], [2, 0, -2], [-2, 0, -2]]
+material = "m"
+
+[[shape]]
+type = "quad"
+corners = [[-0.4, 2, -0.4], [0.4, 2, -0.4], [0.4, 2, 0.4], [-0.4, 2, 0.4]]
+material = "m"
+emission = [8, 8, 8]
+
+[[light]]
+type = "sun"
+direction = [0.3, 0.8, 0.5]
+irradiance = [1, 1, 1]
+"#,
+        shader.display()
+    )
+}

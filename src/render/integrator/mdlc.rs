@@ -5,6 +5,7 @@ use glam::{DVec3, Vec3};
 
 use super::brute::first_hit;
 use super::{Integrator, accumulate_first, average_first, eye_ray, finite_or_count};
+use super::lightcuts::Lightcuts;
 use crate::render::film::FirstHit;
 use crate::render::lightcuts::cut::{CutSettings, lightcut};
 use crate::render::lightcuts::tree::LightTree;
@@ -20,15 +21,9 @@ pub struct Mdlc<'a> {
 }
 
 impl Integrator for Mdlc<'_> {
-    /// One eye ray alone is a lightcut (used only if called per ray).
-    fn radiance(&self, scene: &Scene, o: Vec3, d: Vec3, _rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
-        let (mut l, gather) = first_hit(scene, o, d, c, first);
-        if let Some((sp, m)) = gather {
-            let cut = lightcut(scene, self.tree, &sp, &scene.materials[m as usize], &self.settings, c);
-            l += cut.radiance;
-            first.cut_size = cut.size as f32;
-        }
-        l
+    /// One eye ray alone is a lightcut.
+    fn radiance(&self, scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
+        Lightcuts { tree: self.tree, settings: self.settings }.radiance(scene, o, d, rng, c, first)
     }
 
     fn pixel(&self, scene: &Scene, x: u32, y: u32, albedo: bool, c: &mut RenderCounters) -> (Vec3, FirstHit, u32) {
