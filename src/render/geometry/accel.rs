@@ -106,6 +106,21 @@ impl Accel {
         self.prims.len()
     }
 
+    /// Bytes held for tracing and shading: BVH nodes and indices, the primitives in BVH
+    /// order with their references, and the shapes' vertex and index arrays.
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of_val;
+        let meshes: usize = self
+            .shapes
+            .iter()
+            .map(|s| match &s.geometry {
+                Geometry::Mesh(m) => size_of_val(m.positions.as_slice()) + size_of_val(m.normals.as_slice()) + size_of_val(m.uvs.as_slice()) + size_of_val(m.indices.as_slice()),
+                Geometry::Sphere(_) => 0,
+            })
+            .sum();
+        size_of_val(self.bvh.nodes.as_slice()) + size_of_val(self.bvh.primitive_indices.as_slice()) + size_of_val(self.prims.as_slice()) + size_of_val(self.refs.as_slice()) + meshes
+    }
+
     /// The bounding box of the whole scene.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         (self.bounds_min, self.bounds_max)

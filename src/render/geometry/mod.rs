@@ -2,6 +2,7 @@
 //! BVH ([`accel`]) that traces rays against them.
 
 pub mod accel;
+pub mod fur;
 pub mod mesh;
 
 use glam::{Mat4, Vec2, Vec3};

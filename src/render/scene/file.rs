@@ -170,7 +170,7 @@ pub struct Rotation {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShapeSection {
-    /// `obj`, `quad`, `rectangle`, `box` or `sphere`.
+    /// `obj`, `quad`, `rectangle`, `box`, `sphere` or `fur`.
     #[serde(rename = "type")]
     pub kind: String,
     pub name: Option<String>,
@@ -187,6 +187,13 @@ pub struct ShapeSection {
     pub rotate: Option<Rotation>,
     pub scale: Option<Scale>,
     pub matrix: Option<[[f32; 4]; 4]>,
+    /// fur: strands grown on the OBJ `file` (after its transform), their length, ribbon
+    /// width, segments per strand and droop (fraction of the length the tip bends down).
+    pub strands: Option<u32>,
+    pub length: Option<f32>,
+    pub width: Option<f32>,
+    pub segments: Option<u32>,
+    pub droop: Option<f32>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -14,7 +14,7 @@ use toml::Spanned;
 
 use super::camera::Camera;
 use super::geometry::accel::Accel;
-use super::geometry::{Geometry, Mesh, Shape, Sphere, mesh};
+use super::geometry::{Geometry, Mesh, Shape, Sphere, fur, mesh};
 use super::light::{EnvMap, Light, Lights};
 use super::material::{AnalyticModel, Material};
 use super::stats::Stats;
@@ -191,6 +191,7 @@ impl Scene {
         let accel = Accel::build(shapes);
         stats.phase("build bvh", t3.elapsed());
         stats.count("primitives", accel.primitive_count() as u64);
+        stats.count("geometry_bytes", accel.memory_bytes() as u64);
         let lights = Lights::new(&accel, others);
         Ok(Scene { path: path.to_path_buf(), render, vpl, lightcuts, camera, materials, accel, lights })
     }
@@ -292,6 +293,13 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
         }
         Ok(())
     };
+    if s.kind != "fur" {
+        for (key, present) in [("strands", s.strands.is_some()), ("length", s.length.is_some()), ("width", s.width.is_some()), ("segments", s.segments.is_some()), ("droop", s.droop.is_some())] {
+            if present {
+                return ctx.err(span.clone(), format!("{name}: key `{key}` applies only to a shape of type `fur`"));
+            }
+        }
+    }
     let has_transform = s.translate.is_some() || s.rotate.is_some() || s.scale.is_some() || s.matrix.is_some();
     let geometry = match s.kind.as_str() {
         "obj" => {
@@ -300,6 +308,25 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
             let mut m = mesh::load_obj(&ctx.resolve(f)).or_else(|e| ctx.err(span.clone(), e))?;
             m.transform(&transform_of(ctx, span.clone(), s)?);
             Geometry::Mesh(m)
+        }
+        "fur" => {
+            not_for(&[("corners", s.corners.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
+            let Some(f) = &s.file else { return ctx.err(span, format!("{name}: a `fur` shape needs the base mesh `file`")) };
+            let mut base = mesh::load_obj(&ctx.resolve(f)).or_else(|e| ctx.err(span.clone(), e))?;
+            base.transform(&transform_of(ctx, span.clone(), s)?);
+            let params = fur::FurParams {
+                strands: s.strands.unwrap_or(10_000),
+                length: s.length.unwrap_or(0.05),
+                width: s.width.unwrap_or(0.002),
+                segments: s.segments.unwrap_or(4),
+                droop: s.droop.unwrap_or(0.3),
+                seed: k as u64,
+            };
+            let ok = params.strands > 0 && params.strands <= 20_000_000 && params.length > 0.0 && params.length.is_finite() && params.width > 0.0 && params.width.is_finite() && (1..=64).contains(&params.segments) && params.droop.is_finite();
+            if !ok {
+                return ctx.err(span, format!("{name}: fur needs 1..=20,000,000 `strands`, positive `length` and `width`, 1..=64 `segments` and a finite `droop`"));
+            }
+            Geometry::Mesh(fur::grow(&base, &params))
         }
         "quad" => {
             not_for(&[("file", s.file.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
@@ -328,7 +355,7 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
             }
             Geometry::Sphere(Sphere { center: c, radius: r })
         }
-        other => return ctx.err(span, format!("{name}: unknown shape type `{other}` (expected obj, quad, rectangle, box or sphere)")),
+        other => return ctx.err(span, format!("{name}: unknown shape type `{other}` (expected obj, quad, rectangle, box, sphere or fur)")),
     };
     Ok(Shape { name, geometry, material, emission: s.emission.map(Vec3::from_array) })
 }
