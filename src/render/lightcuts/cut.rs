@@ -101,10 +101,9 @@ pub fn cluster_bound(node: &Node, tree: &LightTree, sp: &ShadingPoint, mat: &Mat
     if cos_ub(Vec3::from_array(sp.inputs.ng).as_dvec3(), dlo, dhi) <= -1e-6 {
         return Vec3::ZERO;
     }
-    let unit: Box3 = match node.kind {
-        ClusterKind::Directional => normalized_box(dlo, dhi),
-        _ => normalized_box(dlo, dhi),
-    };
+    // Directional clusters hold unit vectors, which normalizing leaves as they are, so the
+    // normalized box of their box contains every one of them too.
+    let unit: Box3 = normalized_box(dlo, dhi);
     let m = material_bound(sp, mat, mode, &Directions { lo: dlo, hi: dhi, unit }, c);
     let gf = if g.is_finite() { (g * (1.0 + INFLATE)) as f32 } else { f32::INFINITY };
     // 0 x inf (a zero material bound at a point inside the box) is 0: no light leaves.
