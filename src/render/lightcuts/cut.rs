@@ -41,37 +41,47 @@ impl Default for CutSettings {
     }
 }
 
-/// A cluster in the cut.
+/// An entry of a cut's max-heap: a cluster (lightcuts: a light-tree node; multidimensional
+/// lightcuts: a (gather node, light node) pair, `Id`) with its estimate and error bound.
 #[derive(Clone, Copy, Debug)]
-struct Entry {
-    key: f32,
-    node: u32,
-    /// The representative's contribution per unit intensity (s1 x G x V).
-    unit: Vec3,
-    estimate: Vec3,
-    /// The bound per unit intensity the key was made from: the cluster's own (`tight`), or
-    /// its parent's, which holds too (the cluster's box lies in the parent's) and costs
+pub(crate) struct CutEntry<Id> {
+    pub key: f32,
+    pub id: Id,
+    /// The representative's contribution per unit weight (s1 x G x V).
+    pub unit: Vec3,
+    pub estimate: Vec3,
+    /// The bound per unit weight the key was made from: the cluster's own (`tight`), or its
+    /// parent's, which holds too (the cluster's boxes lie in the parent's) and costs
     /// nothing; it is made tight when the entry reaches the top of the heap.
-    bound: Vec3,
-    tight: bool,
+    pub bound: Vec3,
+    pub tight: bool,
 }
 
-impl PartialEq for Entry {
+type Entry = CutEntry<u32>;
+
+impl<Id: Ord> PartialEq for CutEntry<Id> {
     fn eq(&self, o: &Self) -> bool {
         self.cmp(o) == Ordering::Equal
     }
 }
-impl Eq for Entry {}
-impl PartialOrd for Entry {
+impl<Id: Ord> Eq for CutEntry<Id> {}
+impl<Id: Ord> PartialOrd for CutEntry<Id> {
     fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
         Some(self.cmp(o))
     }
 }
-impl Ord for Entry {
-    /// Largest bound first; ties by node index, so refinement order is deterministic.
+impl<Id: Ord> Ord for CutEntry<Id> {
+    /// Largest bound first; ties by the smaller id, so refinement order is deterministic.
     fn cmp(&self, o: &Self) -> Ordering {
-        self.key.total_cmp(&o.key).then(o.node.cmp(&self.node))
+        self.key.total_cmp(&o.key).then(o.id.cmp(&self.id))
     }
+}
+
+/// The heap key: the luminance of the bound times the cluster's weight (NaN counts as
+/// infinite, so such a cluster is refined).
+pub(crate) fn key_of(bound: Vec3, weight: Vec3) -> f32 {
+    let k = luminance(bound * weight);
+    if k.is_nan() { f32::INFINITY } else { k }
 }
 
 /// The bound per unit intensity of a cluster at the shading point: `M_ub * G_ub` per
@@ -162,24 +172,19 @@ pub struct Cut {
     pub size: u32,
 }
 
-fn key_of(bound: Vec3, intensity: Vec3) -> f32 {
-    let k = luminance(bound * intensity);
-    if k.is_nan() { f32::INFINITY } else { k }
-}
-
 #[allow(clippy::too_many_arguments)]
 fn evaluate(scene: &Scene, tree: &LightTree, node_id: u32, unit: Option<Vec3>, parent_bound: Option<Vec3>, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Entry {
     let node = &tree.nodes[node_id as usize];
     let unit = unit.unwrap_or_else(|| unit_contribution(scene, sp, mat, &tree.vpls[node.rep as usize], tree.min_distance, c));
     let estimate = unit * node.intensity;
     if node.is_leaf() {
-        return Entry { key: 0.0, node: node_id, unit, estimate, bound: Vec3::ZERO, tight: true };
+        return Entry { key: 0.0, id: node_id, unit, estimate, bound: Vec3::ZERO, tight: true };
     }
     match parent_bound {
-        Some(b) => Entry { key: key_of(b, node.intensity), node: node_id, unit, estimate, bound: b, tight: false },
+        Some(b) => Entry { key: key_of(b, node.intensity), id: node_id, unit, estimate, bound: b, tight: false },
         None => {
             let b = tight_bound(scene, tree, node_id, sp, mat, s, c);
-            Entry { key: key_of(b, node.intensity), node: node_id, unit, estimate, bound: b, tight: true }
+            Entry { key: key_of(b, node.intensity), id: node_id, unit, estimate, bound: b, tight: true }
         }
     }
 }
@@ -212,10 +217,10 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
             break;
         }
         let Some(mut top) = heap.pop() else { break };
-        let node = tree.nodes[top.node as usize];
+        let node = tree.nodes[top.id as usize];
         if !top.tight {
             // Tighten the inherited bound; refine only if the cluster's own bound still asks.
-            let b = tight_bound(scene, tree, top.node, sp, mat, s, c).min(top.bound);
+            let b = tight_bound(scene, tree, top.id, sp, mat, s, c).min(top.bound);
             top.bound = b;
             top.key = key_of(b, node.intensity);
             top.tight = true;

@@ -3,7 +3,6 @@
 //! larger cluster (never a leaf side), until every bound is below `error * pixel estimate`
 //! (luminance) or the cut has `max_cut` pairs.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use glam::{DVec3, Vec3};
@@ -12,41 +11,13 @@ use super::gather::GatherTree;
 use crate::render::integrator::brute::unit_contribution;
 use crate::render::light::luminance;
 use crate::render::lightcuts::bounds::{INFLATE, normalized_box};
-use crate::render::lightcuts::cut::{CutSettings, cluster_bound};
+use crate::render::lightcuts::cut::{CutEntry, CutSettings, cluster_bound, key_of};
 use crate::render::lightcuts::tree::{ClusterKind, LightTree, Node};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
 
-#[derive(Clone, Copy, Debug)]
-struct Pair {
-    key: f32,
-    g: u32,
-    l: u32,
-    /// s1 x G x V of the representative pair, per unit strength and intensity.
-    unit: Vec3,
-    estimate: Vec3,
-    /// The bound per unit strength and intensity behind the key: the pair's own (`tight`)
-    /// or its parent pair's (which holds for both halves), tightened at the top of the heap.
-    bound: Vec3,
-    tight: bool,
-}
-
-impl PartialEq for Pair {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == Ordering::Equal
-    }
-}
-impl Eq for Pair {}
-impl PartialOrd for Pair {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Pair {
-    fn cmp(&self, o: &Self) -> Ordering {
-        self.key.total_cmp(&o.key).then(o.g.cmp(&self.g)).then(o.l.cmp(&self.l))
-    }
-}
+/// A (gather node, light node) pair in the cut.
+type Pair = CutEntry<(u32, u32)>;
 
 /// Squared distance between two boxes, in f64.
 fn box_dist2(alo: DVec3, ahi: DVec3, blo: DVec3, bhi: DVec3) -> f64 {
@@ -118,11 +89,6 @@ fn check_pair(gt: &GatherTree, g: u32, tree: &LightTree, l: u32, bound: Vec3, sc
     }
 }
 
-fn key_of(bound: Vec3, weight: Vec3) -> f32 {
-    let k = luminance(bound * weight);
-    if k.is_nan() { f32::INFINITY } else { k }
-}
-
 /// The pair's own bound per unit strength and intensity.
 fn tight_bound(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, s: &CutSettings, c: &mut RenderCounters) -> Vec3 {
     let gn = &gt.nodes[g as usize];
@@ -146,13 +112,13 @@ fn evaluate(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, un
     let weight = ln.intensity * gn.strength;
     let estimate = unit * weight;
     if gn.is_leaf() && ln.is_leaf() {
-        return Pair { key: 0.0, g, l, unit, estimate, bound: Vec3::ZERO, tight: true };
+        return Pair { key: 0.0, id: (g, l), unit, estimate, bound: Vec3::ZERO, tight: true };
     }
     let (bound, tight) = match parent_bound {
         Some(b) => (b, false),
         None => (tight_bound(scene, gt, g, tree, l, s, c), true),
     };
-    Pair { key: key_of(bound, weight), g, l, unit, estimate, bound, tight }
+    Pair { key: key_of(bound, weight), id: (g, l), unit, estimate, bound, tight }
 }
 
 /// Which side of a pair to refine: the one with the larger cluster, never a leaf.
@@ -198,8 +164,8 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSett
         }
         let Some(mut top) = heap.pop() else { break };
         if !top.tight {
-            let b = tight_bound(scene, gt, top.g, tree, top.l, s, c).min(top.bound);
-            let weight = tree.nodes[top.l as usize].intensity * gt.nodes[top.g as usize].strength;
+            let b = tight_bound(scene, gt, top.id.0, tree, top.id.1, s, c).min(top.bound);
+            let weight = tree.nodes[top.id.1 as usize].intensity * gt.nodes[top.id.0 as usize].strength;
             top.bound = b;
             top.key = key_of(b, weight);
             top.tight = true;
@@ -209,16 +175,16 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSett
             }
         }
         let pb = Some(top.bound);
-        let (a, b) = if refine_light(gt, top.g, tree, top.l, diag) {
-            let ln = &tree.nodes[top.l as usize];
+        let (a, b) = if refine_light(gt, top.id.0, tree, top.id.1, diag) {
+            let ln = &tree.nodes[top.id.1 as usize];
             let shared = ln.children[ln.rep_child as usize];
             let other = ln.children[1 - ln.rep_child as usize];
-            (evaluate(scene, gt, top.g, tree, shared, Some(top.unit), pb, s, c), evaluate(scene, gt, top.g, tree, other, None, pb, s, c))
+            (evaluate(scene, gt, top.id.0, tree, shared, Some(top.unit), pb, s, c), evaluate(scene, gt, top.id.0, tree, other, None, pb, s, c))
         } else {
-            let gn = &gt.nodes[top.g as usize];
+            let gn = &gt.nodes[top.id.0 as usize];
             let shared = gn.children[gn.rep_child as usize];
             let other = gn.children[1 - gn.rep_child as usize];
-            (evaluate(scene, gt, shared, tree, top.l, Some(top.unit), pb, s, c), evaluate(scene, gt, other, tree, top.l, None, pb, s, c))
+            (evaluate(scene, gt, shared, tree, top.id.1, Some(top.unit), pb, s, c), evaluate(scene, gt, other, tree, top.id.1, None, pb, s, c))
         };
         total += a.estimate.as_dvec3() + b.estimate.as_dvec3() - top.estimate.as_dvec3();
         heap.push(a);
