@@ -9,7 +9,7 @@ use std::path::Path;
 use shadecut::render::film::metrics::compare;
 use shadecut::render::film::{Aov, Film, Window};
 use shadecut::render::job::{JobOptions, render};
-use shadecut::render::scene::{IntegratorKind, Overrides, Scene};
+use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
 
 fn no_progress(_: usize, _: usize) {}
@@ -24,7 +24,12 @@ fn load(path: &Path, set: Vec<(String, String)>, spp: u32) -> Scene {
 }
 
 fn run(scene: &mut Scene, kind: IntegratorKind, error: f32, max_cut: u32, check_bounds: bool) -> (Film, Stats) {
+    run_with(scene, kind, error, max_cut, BoundsKind::Interval, check_bounds)
+}
+
+fn run_with(scene: &mut Scene, kind: IntegratorKind, error: f32, max_cut: u32, bounds: BoundsKind, check_bounds: bool) -> (Film, Stats) {
     scene.render.integrator = kind;
+    scene.lightcuts.bounds = bounds;
     scene.lightcuts.error = error;
     scene.lightcuts.max_cut = max_cut;
     let mut stats = Stats::default();
@@ -84,13 +89,11 @@ fn pairs_per_pixel_grow_far_slower_than_eye_rays() {
     assert!(pairs[2] < 2.0 * pairs[0], "{pairs:?}");
 }
 
-#[test]
-fn s3_pair_bounds_hold_on_every_library_shader() {
-    let dir = common::render_temp_dir("mdlc-check");
-    let mut report = Vec::new();
-    for shader in common::shader_files(&common::root().join("shaders")) {
-        let scene_text = format!(
-            r#"
+/// A sphere on a floor under an area light and a sun with indirect VPLs, seen through a
+/// thin lens with 4 eye rays per pixel, so most pixels are cut over gather clusters.
+fn depth_of_field_header() -> String {
+    format!(
+        r#"
 [render]
 width = 6
 height = 6
@@ -111,7 +114,15 @@ aperture = 0.05
 focus_distance = 3.5
 
 "#
-        ) + &common::sphere_floor_and_light(&shader);
+    )
+}
+
+#[test]
+fn s3_pair_bounds_hold_on_every_library_shader() {
+    let dir = common::render_temp_dir("mdlc-check");
+    let mut report = Vec::new();
+    for shader in common::shader_files(&common::root().join("shaders")) {
+        let scene_text = depth_of_field_header() + &common::sphere_floor_and_light(&shader);
         let path = dir.join(format!("{}.toml", shader.file_stem().unwrap().to_string_lossy()));
         std::fs::write(&path, scene_text).unwrap();
         let mut scene = load(&path, vec![], 4);
@@ -121,6 +132,45 @@ focus_distance = 3.5
         assert!(s.counts.get("mdlc_pixels").copied().unwrap_or(0) > 0, "{}", report.last().unwrap());
         assert!(checks > 10_000, "{}", report.last().unwrap());
         assert_eq!(violations, 0, "{}", report.last().unwrap());
+    }
+    eprintln!("{}", report.join("\n"));
+}
+
+/// The hand-written bounds over gather clusters (cones of normals, view and mirror
+/// directions) hold pair by pair, for diffuse, Phong from broad to sharp lobes and Ward
+/// from rough to polished (and over single points, as lightcuts uses them), and no s2 or s3
+/// is compiled for them.
+#[test]
+fn hand_written_pair_bounds_hold_over_gather_clusters() {
+    let dir = common::render_temp_dir("mdlc-check-analytic");
+    let shaders = common::root().join("shaders");
+    let cases = [
+        ("diffuse", "Kd = [0.7, 0.5, 0.3]"),
+        ("phong", "Kd = 0.3, Ks = 0.6, exponent = 1"),
+        ("phong", "Kd = 0.2, Ks = 0.7, exponent = 40"),
+        ("phong", "Kd = 0.05, Ks = 0.9, exponent = 500"),
+        ("ward", "Kd = 0.2, Ks = 0.6, alpha_x = 0.3, alpha_y = 0.15"),
+        ("ward", "Kd = 0.05, Ks = 0.8, alpha_x = 0.05, alpha_y = 0.05"),
+    ];
+    let mut report = Vec::new();
+    for (i, (model, params)) in cases.iter().enumerate() {
+        let material = common::sphere_floor_and_light(&shaders.join(format!("{model}.sl")));
+        let material = material.replacen("[materials.m]\n", &format!("[materials.m]\nanalytic = \"{model}\"\nparams = {{ {params} }}\n"), 1);
+        let path = dir.join(format!("{i}-{model}.toml"));
+        std::fs::write(&path, depth_of_field_header() + &material).unwrap();
+        let mut scene = load(&path, vec![], 4);
+        // mdlc bounds gather clusters; lightcuts (one cut per eye ray) single points.
+        for kind in [IntegratorKind::Mdlc, IntegratorKind::Lightcuts] {
+            let (_, s) = run_with(&mut scene, kind, 0.02, 1000, BoundsKind::Analytic, true);
+            let (checks, violations) = (s.counts.get("bound_checks").copied().unwrap_or(0), s.counts.get("bound_violations").copied().unwrap_or(0));
+            report.push(format!("{} {model} {{ {params} }}: {violations} violations in {checks} checks", kind.name()));
+            if kind == IntegratorKind::Mdlc {
+                assert!(s.counts.get("mdlc_pixels").copied().unwrap_or(0) > 0, "{}", report.last().unwrap());
+            }
+            assert!(checks > 10_000, "{}", report.last().unwrap());
+            assert_eq!(violations, 0, "{}", report.last().unwrap());
+            assert!(!s.variants.iter().any(|(_, v)| v == "s2" || v == "s3"), "{:?}", s.variants);
+        }
     }
     eprintln!("{}", report.join("\n"));
 }

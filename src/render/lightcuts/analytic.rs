@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use glam::{DVec3, Vec3};
 use shadecut_runtime::Box3;
 
-use super::bounds::{INFLATE, cos_ub};
+use super::bounds::{Cone, INFLATE};
 use crate::render::material::{AnalyticModel, ShadingPoint};
 
 /// The directions a bound covers: the box of (unnormalized) vectors towards the lights and
@@ -22,11 +22,48 @@ fn unit_lo_hi(b: &Box3) -> (DVec3, DVec3) {
     (DVec3::new(b[0].lo as f64, b[1].lo as f64, b[2].lo as f64), DVec3::new(b[0].hi as f64, b[1].hi as f64, b[2].hi as f64))
 }
 
-/// Upper bound of s1 per channel over the directions, for the model's shader.
-pub fn bound(model: &AnalyticModel, sp: &ShadingPoint, dirs: &Directions) -> Vec3 {
-    let n = Vec3::from_array(sp.inputs.n).as_dvec3();
-    let i = Vec3::from_array(sp.inputs.i).as_dvec3();
-    let cos_i = cos_ub(n, dirs.lo, dirs.hi).max(0.0);
+/// The receivers a bound covers: one shading point, or a cluster of gather points held as
+/// cones of their shading normals, view vectors and mirror directions. Cones of the actual
+/// points suffice: a bound has to hold for the points, not for every box member.
+#[derive(Clone, Copy, Debug)]
+pub struct Receivers {
+    pub normal: Cone,
+    pub view: Cone,
+    /// reflect(I, N) of every point (the whole sphere when one is degenerate).
+    pub mirror: Cone,
+    /// The box of view vectors I.
+    pub view_lo: DVec3,
+    pub view_hi: DVec3,
+    /// The smallest of Ward's cos_o = max(-N.I, 1e-4).
+    pub cos_o_min: f64,
+}
+
+impl Receivers {
+    pub fn at(sp: &ShadingPoint) -> Receivers {
+        let n = Vec3::from_array(sp.inputs.n);
+        let i = Vec3::from_array(sp.inputs.i);
+        let (nd, id) = (n.as_dvec3(), i.as_dvec3());
+        let r = (id - 2.0 * nd.dot(id) * nd).normalize_or_zero();
+        let mirror = if r == DVec3::ZERO { Cone::SPHERE } else { Cone::of(r.as_vec3()) };
+        Receivers { normal: Cone::of(n), view: Cone::of(i), mirror, view_lo: id, view_hi: id, cos_o_min: (-nd.dot(id)).max(1e-4) }
+    }
+
+    pub fn union(&self, o: &Receivers) -> Receivers {
+        Receivers {
+            normal: self.normal.union(&o.normal),
+            view: self.view.union(&o.view),
+            mirror: self.mirror.union(&o.mirror),
+            view_lo: self.view_lo.min(o.view_lo),
+            view_hi: self.view_hi.max(o.view_hi),
+            cos_o_min: self.cos_o_min.min(o.cos_o_min),
+        }
+    }
+}
+
+/// Upper bound of s1 per channel over the receivers and the directions, for the model's
+/// shader.
+pub fn bound(model: &AnalyticModel, rx: &Receivers, dirs: &Directions) -> Vec3 {
+    let cos_i = rx.normal.cos_ub_over_box(dirs.lo, dirs.hi).max(0.0);
     if cos_i <= 0.0 {
         return Vec3::ZERO;
     }
@@ -34,10 +71,8 @@ pub fn bound(model: &AnalyticModel, sp: &ShadingPoint, dirs: &Directions) -> Vec
     match *model {
         AnalyticModel::Diffuse { kd } => (kd.as_dvec3() / PI * cos_i).to_array().map(inflate).into(),
         AnalyticModel::Phong { kd, ks, exponent } => {
-            // R = reflect(I, N); the lobe max(R.L, 0)^e, times the receiver cosine.
-            let r = i - 2.0 * n.dot(i) * n;
-            let r = r.normalize_or_zero();
-            let cos_r = if r == DVec3::ZERO { 1.0 } else { cos_ub(r, dirs.lo, dirs.hi).max(0.0) };
+            // The lobe max(R.L, 0)^e with R = reflect(I, N), times the receiver cosine.
+            let cos_r = rx.mirror.cos_ub_over_box(dirs.lo, dirs.hi).max(0.0);
             // pow of a bound at most 1 with exponent <= 0 would be >= 1: treat as 1.
             let lobe = if exponent > 0.0 { cos_r.powf(exponent as f64) } else { 1.0 };
             let e = exponent as f64;
@@ -49,17 +84,17 @@ pub fn bound(model: &AnalyticModel, sp: &ShadingPoint, dirs: &Directions) -> Vec
             // / (4 pi ax ay), h = L - I unnormalized, hn = max(h.N, 1e-4), cos_o =
             // max(-N.I, 1e-4). With a = max(ax, ay) the exponent is at least
             // |h|^2 (1 - c^2) / (a^2 max(|h| c, 1e-4)^2), c = cos(h, N), which is at least
-            // min(tan^2, |h|^2 (1 - c^2) / 1e-8) / a^2 for c at its upper bound.
+            // min(tan^2, |h|^2 (1 - c^2) / 1e-8) / a^2 for c at its upper bound; it falls
+            // with c and grows with |h|^2, so bounds of each over the cluster suffice.
             let (ulo, uhi) = unit_lo_hi(&dirs.unit);
-            let c = cos_ub(n, ulo - i, uhi - i).clamp(0.0, 1.0);
-            let l_dot_i = cos_ub(i, dirs.lo, dirs.hi).min(1.0);
+            let c = rx.normal.cos_ub_over_box(ulo - rx.view_hi, uhi - rx.view_lo).clamp(0.0, 1.0);
+            let l_dot_i = rx.view.cos_ub_over_box(dirs.lo, dirs.hi).min(1.0);
             let h2_min = (2.0 - 2.0 * l_dot_i).max(0.0);
             let a = (alpha_x.max(alpha_y) as f64).max(1e-12);
             let one_minus_c2 = (1.0 - c * c).max(0.0);
             let tan2 = if c > 0.0 { one_minus_c2 / (c * c) } else { f64::INFINITY };
             let expo = tan2.min(h2_min * one_minus_c2 / 1e-8) / (a * a);
-            let cos_o = (-n.dot(i)).max(1e-4);
-            let spec = (-expo).exp() * (cos_i / cos_o).sqrt() / (4.0 * PI * (alpha_x as f64) * (alpha_y as f64));
+            let spec = (-expo).exp() * (cos_i / rx.cos_o_min).sqrt() / (4.0 * PI * (alpha_x as f64) * (alpha_y as f64));
             let m = kd.as_dvec3() / PI * cos_i + ks.as_dvec3() * spec;
             m.to_array().map(inflate).into()
         }

@@ -130,6 +130,13 @@ pub fn cos_ub(axis: DVec3, lo: DVec3, hi: DVec3) -> f64 {
     by_box.min(by_sphere)
 }
 
+/// The largest f32 at most `x` (a cone's cos rounded up would shrink it: near 1 one f32
+/// step is an angle of 3e-4 rad).
+fn f32_down(x: f64) -> f32 {
+    let f = x as f32;
+    if f as f64 > x { f.next_down() } else { f }
+}
+
 /// A cone of directions: unit axis and cos of the half-angle (-1: the whole sphere).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cone {
@@ -149,10 +156,12 @@ impl Cone {
         if self.cos_half <= -1.0 || o.cos_half <= -1.0 {
             return Cone::SPHERE;
         }
-        let (a, b) = (self.axis.as_dvec3(), o.axis.as_dvec3());
+        let (a, b) = (self.axis.as_dvec3().normalize(), o.axis.as_dvec3().normalize());
         let theta_a = (self.cos_half as f64).clamp(-1.0, 1.0).acos();
         let theta_b = (o.cos_half as f64).clamp(-1.0, 1.0).acos();
-        let theta_d = a.dot(b).clamp(-1.0, 1.0).acos();
+        // atan2 of (|a x b|, a.b): acos of a dot near 1 loses half the digits, and nearly
+        // parallel axes (a flat wall's normals) are the common case.
+        let theta_d = a.cross(b).length().atan2(a.dot(b));
         if (theta_d + theta_b).min(std::f64::consts::PI) <= theta_a {
             return *self;
         }
@@ -171,7 +180,7 @@ impl Cone {
         let axis = glam::DQuat::from_axis_angle(w.normalize(), rot) * a;
         // Widen a little for the rounding of the rotation.
         let cos_half = ((theta_o + 1e-6).min(std::f64::consts::PI)).cos();
-        Cone { axis: axis.normalize().as_vec3(), cos_half: cos_half as f32 }
+        Cone { axis: axis.normalize().as_vec3(), cos_half: f32_down(cos_half) }
     }
 
     /// Upper bound of `cos(n, w)` for a normal `n` in the cone and a direction `w` in the box
@@ -285,6 +294,30 @@ mod tests {
                         assert!(d.as_dvec3().dot(v.normalize()) <= ub + 1e-6);
                     }
                 }
+            }
+        }
+    }
+
+    /// Nearly parallel members (a flat wall's normals, a sharp view cone): every member lies
+    /// inside the union with no tolerance, measured by the robust angle in f64.
+    #[test]
+    fn cone_union_holds_nearly_parallel_directions_exactly() {
+        let angle = |a: DVec3, b: DVec3| a.cross(b).length().atan2(a.dot(b));
+        let mut r = Rng::new(14, 0, 0);
+        for trial in 0..2000 {
+            let spread = [1e-7f32, 1e-6, 1e-5, 1e-4, 1e-3][trial % 5];
+            let base = (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0).normalize();
+            let mut cone = Cone::of(base);
+            let mut dirs = vec![base];
+            for _ in 0..6 {
+                let d = (base + (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0) * spread).normalize();
+                cone = cone.union(&Cone::of(d));
+                dirs.push(d);
+            }
+            let half = (cone.cos_half as f64).acos();
+            for d in &dirs {
+                let a = angle(d.as_dvec3().normalize(), cone.axis.as_dvec3().normalize());
+                assert!(a <= half, "spread {spread}: member at {a} outside half-angle {half}");
             }
         }
     }

@@ -8,7 +8,7 @@ use std::collections::BinaryHeap;
 use glam::{DVec3, Vec3};
 use shadecut_runtime::Box3;
 
-use super::analytic::{self, Directions};
+use super::analytic::{self, Directions, Receivers};
 use super::bounds::{INFLATE, cos_ub, normalized_box};
 use super::tree::{ClusterKind, LightTree, Node};
 use crate::render::integrator::brute::unit_contribution;
@@ -128,7 +128,7 @@ fn mul0(a: f32, b: f32) -> f32 {
 /// nobody, so an all-negative bound still bounds it above: keep it at 0 only when below).
 fn material_bound(sp: &ShadingPoint, mat: &Material, mode: BoundMode, dirs: &Directions, c: &mut RenderCounters) -> Vec3 {
     if let (BoundMode::Analytic, Some(model)) = (mode, &mat.analytic) {
-        return analytic::bound(model, sp, dirs);
+        return analytic::bound(model, &Receivers::at(sp), dirs);
     }
     c.bound_evals += 1;
     match mat.shader.bound_s2(&sp.inputs, &dirs.unit, &mat.params) {

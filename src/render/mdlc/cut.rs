@@ -11,7 +11,8 @@ use super::gather::GatherTree;
 use crate::render::integrator::brute::unit_contribution;
 use crate::render::light::luminance;
 use crate::render::lightcuts::bounds::{INFLATE, normalized_box};
-use crate::render::lightcuts::cut::{CutEntry, CutSettings, cluster_bound, key_of};
+use crate::render::lightcuts::analytic::{self, Directions};
+use crate::render::lightcuts::cut::{BoundMode, CutEntry, CutSettings, cluster_bound, key_of};
 use crate::render::lightcuts::tree::{ClusterKind, LightTree, Node};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
@@ -26,8 +27,9 @@ fn box_dist2(alo: DVec3, ahi: DVec3, blo: DVec3, bhi: DVec3) -> f64 {
 
 /// The bound per unit strength and intensity of a pair whose gather side has several
 /// points: s3 over the gather node's input boxes and the box of directions between the
-/// gather box and the light box, times the box-to-box geometric bound.
-fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &LightTree, c: &mut RenderCounters) -> Vec3 {
+/// gather box and the light box (or the hand-written bound over the node's cones), times
+/// the box-to-box geometric bound.
+fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &LightTree, mode: BoundMode, c: &mut RenderCounters) -> Vec3 {
     let gn = &gt.nodes[g as usize];
     let (glo, ghi) = (gn.p.lo.as_dvec3(), gn.p.hi.as_dvec3());
     let (llo, lhi) = (lnode.bounds.lo.as_dvec3(), lnode.bounds.hi.as_dvec3());
@@ -46,13 +48,23 @@ fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &Light
             (llo - ghi, lhi - glo, geo)
         }
     };
-    let mut inputs = gn.inputs;
-    inputs.l = normalized_box(dlo, dhi);
+    // One-sided receivers: directions below every point's geometric surface give nothing.
+    if gn.ng.cos_ub_over_box(dlo, dhi) <= -1e-6 {
+        return Vec3::ZERO;
+    }
+    let unit = normalized_box(dlo, dhi);
     let mat = &scene.materials[gn.material as usize];
-    c.bound_evals += 1;
-    let m = match mat.shader.bound_s3(&inputs, &mat.params) {
-        Ok((_, hi)) => Vec3::from_array(hi).max(Vec3::ZERO),
-        Err(_) => Vec3::INFINITY,
+    let m = match (mode, &mat.analytic) {
+        (BoundMode::Analytic, Some(model)) => analytic::bound(model, &gn.receivers, &Directions { lo: dlo, hi: dhi, unit }),
+        _ => {
+            let mut inputs = gn.inputs;
+            inputs.l = unit;
+            c.bound_evals += 1;
+            match mat.shader.bound_s3(&inputs, &mat.params) {
+                Ok((_, hi)) => Vec3::from_array(hi).max(Vec3::ZERO),
+                Err(_) => Vec3::INFINITY,
+            }
+        }
     };
     let gf = if geo.is_finite() { (geo * (1.0 + INFLATE)) as f32 } else { f32::INFINITY };
     m.to_array().map(|x| if x == 0.0 { 0.0 } else { x * gf }).into()
@@ -95,7 +107,7 @@ fn tight_bound(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32,
     let ln = &tree.nodes[l as usize];
     let gp = &gt.points[gn.rep as usize];
     let mat = &scene.materials[gp.material as usize];
-    let b = if gn.is_leaf() { cluster_bound(ln, tree, &gp.sp, mat, s.bounds, c) } else { pair_bound(scene, gt, g, ln, tree, c) };
+    let b = if gn.is_leaf() { cluster_bound(ln, tree, &gp.sp, mat, s.bounds, c) } else { pair_bound(scene, gt, g, ln, tree, s.bounds, c) };
     if s.check_bounds {
         check_pair(gt, g, tree, l, b, scene, c);
     }

@@ -1,12 +1,14 @@
 //! A pixel's gather points and their tree: one root per material (s3 bounds one shader and
 //! one parameter set); below it, top-down median splits on (position, c * normal) with c =
 //! scene diagonal / 8. Each node holds the boxes of every shader input over its points, the
-//! summed strength and a representative drawn in proportion to strength.
+//! summed strength, cones of normals, view and mirror directions, and a representative
+//! drawn in proportion to strength.
 
 use shadecut_runtime::{Box3, Interval};
 
 use crate::ir::interp::BoxInputs;
-use crate::render::lightcuts::bounds::Aabb;
+use crate::render::lightcuts::analytic::Receivers;
+use crate::render::lightcuts::bounds::{Aabb, Cone};
 use crate::render::material::ShadingPoint;
 use crate::render::sampling::Rng;
 
@@ -25,6 +27,10 @@ pub struct GatherNode {
     pub p: Aabb,
     /// Every shader input over the node's points (L is filled in per pair).
     pub inputs: BoxInputs,
+    /// Cones of the points' geometric normals (the one-sided cull of a pair).
+    pub ng: Cone,
+    /// Normal, view and mirror cones for the hand-written bounds.
+    pub receivers: Receivers,
     pub strength: f32,
     /// Index of the representative gather point.
     pub rep: u32,
@@ -80,7 +86,7 @@ impl GatherTree {
             let g = &self.points[idx[0] as usize];
             let x = &g.sp.inputs;
             let inputs = BoxInputs { p: point_box(x.p), n: point_box(x.n), ng: point_box(x.ng), i: point_box(x.i), l: point_box(x.l), dpdu: point_box(x.dpdu), s: Interval::point(x.s), t: Interval::point(x.t) };
-            self.nodes.push(GatherNode { p: Aabb::point(g.sp.p), inputs, strength: g.strength, rep: idx[0], children: [NO_CHILD; 2], rep_child: 0, material: g.material, count: 1 });
+            self.nodes.push(GatherNode { p: Aabb::point(g.sp.p), inputs, ng: Cone::of(g.sp.ng), receivers: Receivers::at(&g.sp), strength: g.strength, rep: idx[0], children: [NO_CHILD; 2], rep_child: 0, material: g.material, count: 1 });
             return self.nodes.len() as u32 - 1;
         }
         // A pixel holds at most a few thousand points: recursion depth is log2 of that.
@@ -111,6 +117,8 @@ impl GatherTree {
         self.nodes.push(GatherNode {
             p: na.p.union(&nb.p),
             inputs: hull_inputs(&na.inputs, &nb.inputs),
+            ng: na.ng.union(&nb.ng),
+            receivers: na.receivers.union(&nb.receivers),
             strength: na.strength + nb.strength,
             rep: if take_a { na.rep } else { nb.rep },
             children: [a, b],
