@@ -64,7 +64,8 @@ fn mdlc_converges_to_the_pair_sum() {
     // A zero threshold refines every pair down to single (gather point, light) pairs.
     let e0 = compare(&exact.rgb, &brute.rgb, 1e-4, 1e-3);
     assert!(e0.mean_relative < 1e-5 && e0.fraction_above == 0.0, "{e0:?}");
-    // The error falls with the threshold (measured: 1.5% mean at 0.05%, 7% at 2% on 24x24).
+    // The error falls with the threshold (measured on this 12x12 x 4: 1.9% mean relative at
+    // 2%, 0.47% at 0.2%, 0.08% at 0.02%).
     let mut last = f64::INFINITY;
     for t in [0.02f32, 0.002, 0.0002] {
         let (img, _) = run(&mut scene, IntegratorKind::Mdlc, t, u32::MAX, false);
@@ -74,6 +75,35 @@ fn mdlc_converges_to_the_pair_sum() {
         last = e.mean_relative;
     }
     assert!(last < 0.01, "mean relative error {last} at threshold 0.0002");
+}
+
+/// Depth of field spreads a pixel's 16 gather points over surfaces in and out of shadow.
+/// mdlc sums the same (gather point, light) pairs as 16 per-eye-ray lightcuts with one cut,
+/// and at the same threshold it is as accurate: each pair draws its gather point per light
+/// representative. With one representative per gather node every unrefined pair sampled
+/// the same point and the errors added up (6.7% against lightcuts' 0.74% on the bench crop).
+#[test]
+fn defocused_mdlc_is_as_accurate_as_lightcuts_per_eye_ray() {
+    let set = [("vpl.direct", "1500"), ("vpl.indirect", "4000")].map(|(k, v)| (k.to_string(), v.to_string())).to_vec();
+    let mut scene = load(&common::root().join("scenes/tableau-dof.toml"), set, 16);
+    // Around the green sphere's blurred silhouette and the table edge (benches/mdlc.rs).
+    let (cx, cy) = ((scene.render.width as f32 * 0.42) as u32, (scene.render.height as f32 * 0.6) as u32);
+    let window = Window { x0: cx - 6, y0: cy - 6, x1: cx + 6, y1: cy + 6 };
+    let mut render_with = |kind: IntegratorKind| {
+        scene.render.integrator = kind;
+        let mut stats = Stats::default();
+        let film = render(&scene, window, &[], &JobOptions::default(), &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
+        (film, stats)
+    };
+    let (brute, _) = render_with(IntegratorKind::Brute);
+    let (md, ms) = render_with(IntegratorKind::Mdlc);
+    let (lc, ls) = render_with(IntegratorKind::Lightcuts);
+    let (em, el) = (compare(&md.rgb, &brute.rgb, 0.02, 1e-3), compare(&lc.rgb, &brute.rgb, 0.02, 1e-3));
+    let per_pixel = |s: &Stats| s.counts["cut_size_sum"] as f64 / 144.0;
+    eprintln!("tableau-dof 12x12 x 16 spp at 2%: mdlc {em:?}, {:.0} pairs/px; lightcuts {el:?}, {:.0} clusters/px", per_pixel(&ms), per_pixel(&ls));
+    assert_eq!(ms.counts["mdlc_pixels"], 144, "every pixel has 16 gather points");
+    assert!(em.mean_relative < 1.25 * el.mean_relative, "mdlc {em:?}\nlightcuts {el:?}");
+    assert!(per_pixel(&ms) * 4.0 < per_pixel(&ls), "mdlc should need far fewer pairs than 16 cuts");
 }
 
 #[test]

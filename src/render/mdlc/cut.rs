@@ -105,9 +105,12 @@ fn check_pair(gt: &GatherTree, g: u32, tree: &LightTree, l: u32, bound: Vec3, sc
 fn tight_bound(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, s: &CutSettings, c: &mut RenderCounters) -> Vec3 {
     let gn = &gt.nodes[g as usize];
     let ln = &tree.nodes[l as usize];
-    let gp = &gt.points[gn.rep as usize];
-    let mat = &scene.materials[gp.material as usize];
-    let b = if gn.is_leaf() { cluster_bound(ln, tree, &gp.sp, mat, s.bounds, c) } else { pair_bound(scene, gt, g, ln, tree, s.bounds, c) };
+    let b = if gn.is_leaf() {
+        let gp = &gt.points[gn.point as usize];
+        cluster_bound(ln, tree, &gp.sp, &scene.materials[gp.material as usize], s.bounds, c)
+    } else {
+        pair_bound(scene, gt, g, ln, tree, s.bounds, c)
+    };
     if s.check_bounds {
         check_pair(gt, g, tree, l, b, scene, c);
     }
@@ -118,7 +121,7 @@ fn tight_bound(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32,
 fn evaluate(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, unit: Option<Vec3>, parent_bound: Option<Vec3>, s: &CutSettings, c: &mut RenderCounters) -> Pair {
     let gn = &gt.nodes[g as usize];
     let ln = &tree.nodes[l as usize];
-    let gp = &gt.points[gn.rep as usize];
+    let gp = &gt.points[gt.rep_for(g, ln.rep) as usize];
     let mat = &scene.materials[gp.material as usize];
     let unit = unit.unwrap_or_else(|| unit_contribution(scene, &gp.sp, mat, &tree.vpls[ln.rep as usize], tree.min_distance, c));
     let weight = ln.intensity * gn.strength;
@@ -194,8 +197,8 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSett
             (evaluate(scene, gt, top.id.0, tree, shared, Some(top.unit), pb, s, c), evaluate(scene, gt, top.id.0, tree, other, None, pb, s, c))
         } else {
             let gn = &gt.nodes[top.id.0 as usize];
-            let shared = gn.children[gn.rep_child as usize];
-            let other = gn.children[1 - gn.rep_child as usize];
+            let k = gt.rep_child_for(top.id.0, tree.nodes[top.id.1 as usize].rep);
+            let (shared, other) = (gn.children[k], gn.children[1 - k]);
             (evaluate(scene, gt, shared, tree, top.id.1, Some(top.unit), pb, s, c), evaluate(scene, gt, other, tree, top.id.1, None, pb, s, c))
         };
         total += a.estimate.as_dvec3() + b.estimate.as_dvec3() - top.estimate.as_dvec3();

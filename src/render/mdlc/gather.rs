@@ -1,8 +1,13 @@
 //! A pixel's gather points and their tree: one root per material (s3 bounds one shader and
 //! one parameter set); below it, top-down median splits on (position, c * normal) with c =
 //! scene diagonal / 8. Each node holds the boxes of every shader input over its points, the
-//! summed strength, cones of normals, view and mirror directions, and a representative
-//! drawn in proportion to strength.
+//! summed strength, and cones of normals, view and mirror directions.
+//!
+//! Representatives: a node's gather point is drawn in proportion to strength for each light
+//! representative separately (a hash of the pixel's salt, the node and the light), not once
+//! per node. With one representative per node every pair on that node samples the same
+//! point, and their errors add up instead of averaging out (a defocused pixel whose one
+//! point sits in shadow darkens every unrefined pair at once).
 
 use shadecut_runtime::{Box3, Interval};
 
@@ -32,10 +37,9 @@ pub struct GatherNode {
     /// Normal, view and mirror cones for the hand-written bounds.
     pub receivers: Receivers,
     pub strength: f32,
-    /// Index of the representative gather point.
-    pub rep: u32,
+    /// A leaf's gather point (interior nodes draw theirs per light: `GatherTree::rep_for`).
+    pub point: u32,
     pub children: [u32; 2],
-    pub rep_child: u8,
     pub material: u32,
     pub count: u32,
 }
@@ -51,6 +55,8 @@ pub struct GatherTree {
     pub points: Vec<GatherPoint>,
     pub nodes: Vec<GatherNode>,
     pub roots: Vec<u32>,
+    /// Seeds the per-light representative draws (from the pixel's random stream).
+    pub salt: u64,
 }
 
 fn point_box(v: [f32; 3]) -> Box3 {
@@ -68,25 +74,26 @@ fn hull_inputs(a: &BoxInputs, b: &BoxInputs) -> BoxInputs {
 impl GatherTree {
     /// `rng` draws the representatives (deterministic per pixel).
     pub fn build(points: Vec<GatherPoint>, scene_diagonal: f32, rng: &mut Rng) -> GatherTree {
-        let mut tree = GatherTree { points, nodes: Vec::new(), roots: Vec::new() };
+        let salt = ((rng.uniform().to_bits() as u64) << 32) | rng.uniform().to_bits() as u64;
+        let mut tree = GatherTree { points, nodes: Vec::new(), roots: Vec::new(), salt };
         let mut materials: Vec<u32> = tree.points.iter().map(|g| g.material).collect();
         materials.sort_unstable();
         materials.dedup();
         let c = scene_diagonal / 8.0;
         for m in materials {
             let mut idx: Vec<u32> = (0..tree.points.len() as u32).filter(|&i| tree.points[i as usize].material == m).collect();
-            let root = tree.build_node(&mut idx, c, rng);
+            let root = tree.build_node(&mut idx, c);
             tree.roots.push(root);
         }
         tree
     }
 
-    fn build_node(&mut self, idx: &mut [u32], c: f32, rng: &mut Rng) -> u32 {
+    fn build_node(&mut self, idx: &mut [u32], c: f32) -> u32 {
         if idx.len() == 1 {
             let g = &self.points[idx[0] as usize];
             let x = &g.sp.inputs;
             let inputs = BoxInputs { p: point_box(x.p), n: point_box(x.n), ng: point_box(x.ng), i: point_box(x.i), l: point_box(x.l), dpdu: point_box(x.dpdu), s: Interval::point(x.s), t: Interval::point(x.t) };
-            self.nodes.push(GatherNode { p: Aabb::point(g.sp.p), inputs, ng: Cone::of(g.sp.ng), receivers: Receivers::at(&g.sp), strength: g.strength, rep: idx[0], children: [NO_CHILD; 2], rep_child: 0, material: g.material, count: 1 });
+            self.nodes.push(GatherNode { p: Aabb::point(g.sp.p), inputs, ng: Cone::of(g.sp.ng), receivers: Receivers::at(&g.sp), strength: g.strength, point: idx[0], children: [NO_CHILD; 2], material: g.material, count: 1 });
             return self.nodes.len() as u32 - 1;
         }
         // A pixel holds at most a few thousand points: recursion depth is log2 of that.
@@ -108,37 +115,69 @@ impl GatherTree {
         let pts = &self.points;
         idx.select_nth_unstable_by(mid, |&a, &b| coords(&pts[a as usize])[axis].total_cmp(&coords(&pts[b as usize])[axis]).then(a.cmp(&b)));
         let (left, right) = idx.split_at_mut(mid);
-        let a = self.build_node(left, c, rng);
-        let b = self.build_node(right, c, rng);
+        let a = self.build_node(left, c);
+        let b = self.build_node(right, c);
         let (na, nb) = (self.nodes[a as usize], self.nodes[b as usize]);
-        let sa = na.strength as f64;
-        let sb = nb.strength as f64;
-        let take_a = sb <= 0.0 || (sa > 0.0 && (rng.uniform() as f64) < sa / (sa + sb));
         self.nodes.push(GatherNode {
             p: na.p.union(&nb.p),
             inputs: hull_inputs(&na.inputs, &nb.inputs),
             ng: na.ng.union(&nb.ng),
             receivers: na.receivers.union(&nb.receivers),
             strength: na.strength + nb.strength,
-            rep: if take_a { na.rep } else { nb.rep },
+            point: NO_CHILD,
             children: [a, b],
-            rep_child: if take_a { 0 } else { 1 },
             material: na.material,
             count: na.count + nb.count,
         });
         self.nodes.len() as u32 - 1
     }
 
+    /// Which child holds the node's representative for the light representative `light`:
+    /// the first with probability strength_a / (strength_a + strength_b).
+    pub fn rep_child_for(&self, node: u32, light: u32) -> usize {
+        let n = &self.nodes[node as usize];
+        let (sa, sb) = (self.nodes[n.children[0] as usize].strength as f64, self.nodes[n.children[1] as usize].strength as f64);
+        if sb <= 0.0 {
+            return 0;
+        }
+        if sa <= 0.0 {
+            return 1;
+        }
+        let h = mix64(self.salt ^ ((node as u64) << 32 | light as u64));
+        let u = (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        if u < sa / (sa + sb) { 0 } else { 1 }
+    }
+
+    /// The node's representative gather point for the light representative `light`: a
+    /// descent by `rep_child_for`, so the chosen child of a refined pair keeps the point.
+    pub fn rep_for(&self, mut node: u32, light: u32) -> u32 {
+        loop {
+            let n = &self.nodes[node as usize];
+            if n.is_leaf() {
+                return n.point;
+            }
+            node = n.children[self.rep_child_for(node, light)];
+        }
+    }
+
     /// Indices of the gather points below a node.
     pub fn points_below(&self, node: u32, out: &mut Vec<u32>) {
         let n = &self.nodes[node as usize];
         if n.is_leaf() {
-            out.push(n.rep);
+            out.push(n.point);
         } else {
             self.points_below(n.children[0], out);
             self.points_below(n.children[1], out);
         }
     }
+}
+
+/// SplitMix64's finalizer: a well-mixed 64-bit hash.
+fn mix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
 }
 
 /// Total strength of a set of points (for tests).
