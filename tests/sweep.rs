@@ -78,3 +78,93 @@ fn sweep_rejects_an_integrator_without_a_threshold() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("expected lightcuts"));
 }
+
+/// The CSV's header and rows.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines().map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>());
+    let header = lines.next().expect("a header");
+    (header, lines.collect())
+}
+
+#[test]
+fn sweep_compares_lightcuts_and_mdlc() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sweep-mdlc-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_shadecut"))
+        .current_dir(common::root())
+        .args(["sweep", "scenes/cornell-direct.toml", "--integrator", "lightcuts,mdlc", "--errors", "0.001,0.2", "--spp", "4"])
+        .args(["--set", "render.width=24", "--set", "render.height=24", "--set", "vpl.direct=500", "-q", "-o"])
+        .arg(&dir)
+        .output()
+        .expect("the shadecut binary runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "sweep failed: {}\n{stdout}", String::from_utf8_lossy(&out.stderr));
+    let table: Vec<(&str, &str)> = stdout.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| integrator")).map(|l| {
+        let mut cells = l.split('|').skip(1).map(str::trim);
+        (cells.next().unwrap_or(""), cells.next().unwrap_or(""))
+    }).collect();
+    assert_eq!(table, [("brute", "—"), ("lightcuts", "0.001"), ("lightcuts", "0.2"), ("mdlc", "0.001"), ("mdlc", "0.2")], "brute, then each integrator at each threshold:\n{stdout}");
+
+    let (header, rows) = read_csv(&dir.join("sweep.csv"));
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    let rows: Vec<Vec<&str>> = rows.iter().map(|r| r.iter().map(String::as_str).collect()).collect();
+    let order: Vec<(&str, &str)> = rows.iter().map(|r| (field(&header, r, "integrator"), field(&header, r, "error_threshold"))).collect();
+    assert_eq!(order, [("brute", ""), ("lightcuts", "0.001"), ("lightcuts", "0.2"), ("mdlc", "0.001"), ("mdlc", "0.2")]);
+    let number = |r: &[&str], name: &str| -> f64 { field(&header, r, name).parse().unwrap_or_else(|_| panic!("{name} in {r:?}")) };
+    for kind in ["lightcuts", "mdlc"] {
+        let [fine, coarse] = [1, 2].map(|i| if kind == "lightcuts" { &rows[i] } else { &rows[i + 2] });
+        for r in [fine, coarse] {
+            assert!(number(r, "cut_size_mean") >= 1.0, "{kind} has cut sizes: {r:?}");
+            assert!(number(r, "render_seconds") > 0.0, "{r:?}");
+        }
+        for name in ["rmse", "mean_relative_error"] {
+            let (f, c) = (number(fine, name), number(coarse, name));
+            assert!(f < c, "{kind}: {name} at threshold 0.001 ({f}) is not below the one at 0.2 ({c})");
+            assert!(c > 0.0 && c < 1.0, "{kind}: {name} at 0.2 is {c}");
+        }
+    }
+
+    let md = std::fs::read_to_string(dir.join("sweep.md")).expect("sweep.md");
+    assert!(md.starts_with("# Lightcuts and multidimensional lightcuts (mdlc) accuracy/time sweep"), "{md}");
+    assert!(md.contains("`render mdlc`") && md.contains("pairs per pixel"), "{md}");
+    for exr in ["brute.exr", "lightcuts-0.001.exr", "lightcuts-0.2.exr", "mdlc-0.001.exr", "mdlc-0.2.exr"] {
+        assert!(dir.join(exr).is_file(), "{exr} was not written");
+    }
+
+    let file = std::fs::File::open(dir.join("sweep.png")).expect("sweep.png");
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().expect("a PNG header");
+    let mut buf = vec![0u8; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("the PNG decodes");
+    let pixels = &buf[..info.buffer_size()];
+    let count = |rgb: [u8; 3]| pixels.chunks(3).filter(|p| **p == rgb).count();
+    // Each integrator's RMSE line and markers in its own colour (lightcuts blue, mdlc green).
+    assert!(count([31, 119, 180]) > 100 && count([44, 160, 44]) > 100, "lightcuts {} and mdlc {} RMSE pixels", count([31, 119, 180]), count([44, 160, 44]));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sweep_rejects_a_list_with_an_integrator_without_a_threshold() {
+    let out = Command::new(env!("CARGO_BIN_EXE_shadecut")).current_dir(common::root()).args(["sweep", "scenes/cornell-direct.toml", "--integrator", "lightcuts,path"]).output().expect("runs");
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("`path` has no error threshold") && stderr.contains("expected lightcuts or mdlc"), "{stderr}");
+}
+
+#[test]
+fn run_sweep_refuses_integrators_it_cannot_sweep() {
+    use shadecut::render::scene::{IntegratorKind, Overrides, Scene};
+    use shadecut::render::stats::Stats;
+    use shadecut::render::sweep::{SweepOptions, run_sweep};
+    let set = vec![("render.width".to_string(), "4".to_string()), ("render.height".to_string(), "4".to_string())];
+    let mut scene = Scene::load(&common::root().join("scenes/cornell-direct.toml"), &Overrides { set, ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+    let before = scene.render.integrator;
+    for (integrators, expected) in [(vec![], "no integrator to sweep"), (vec![IntegratorKind::Mdlc, IntegratorKind::Brute], "`brute` has no error threshold"), (vec![IntegratorKind::Mdlc, IntegratorKind::Mdlc], "listed twice")] {
+        let options = SweepOptions { integrators: integrators.clone(), warm_up: false, ..SweepOptions::default() };
+        match run_sweep(&mut scene, &options, &|_| {}, &|_, _| {}) {
+            Ok(_) => panic!("{integrators:?} was swept"),
+            Err(e) => assert!(e.contains(expected), "{integrators:?}: {e}"),
+        }
+        assert_eq!(scene.render.integrator, before);
+    }
+}

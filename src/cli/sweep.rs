@@ -1,7 +1,8 @@
-//! `shadecut sweep SCENE --errors 0.005,0.01,...`: what accuracy costs in time. Renders the
-//! scene with lightcuts at each error threshold and with brute, compares each image with a
-//! reference (brute's unless `--reference` is given), and writes sweep.csv, sweep.md,
-//! sweep.png and every render's EXR into the output directory. Prints the table.
+//! `shadecut sweep SCENE [--integrator lightcuts,mdlc] --errors 0.005,0.01,...`: what accuracy
+//! costs in time. Renders the scene with each swept integrator (lightcuts and/or mdlc) at each
+//! error threshold and with brute, compares each image with a reference (brute's unless
+//! `--reference` is given), and writes sweep.csv, sweep.md, sweep.png and every render's EXR
+//! into the output directory. Prints the table.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -16,11 +17,11 @@ use shadecut::render::sweep::{self, SweepOptions};
 pub struct SweepArgs {
     /// The scene file (TOML; see docs/SCENES.md).
     pub scene: PathBuf,
-    /// The integrator whose error thresholds are swept (only `lightcuts` has one); `brute`
-    /// always runs beside it.
-    #[arg(long, default_value = "lightcuts", value_parser = parse_integrator)]
-    pub integrator: IntegratorKind,
-    /// Comma-separated lightcuts error thresholds.
+    /// Comma-separated integrators whose error thresholds are swept: `lightcuts` and/or
+    /// `mdlc` (the others have none), each at every threshold; `brute` always runs first.
+    #[arg(long, value_delimiter = ',', default_value = "lightcuts", value_parser = parse_integrator)]
+    pub integrator: Vec<IntegratorKind>,
+    /// Comma-separated error thresholds (`lightcuts.error`), for every swept integrator.
     #[arg(long, value_delimiter = ',', default_value = "0.005,0.01,0.02,0.05,0.1")]
     pub errors: Vec<f32>,
     /// The reference image (EXR of the scene's full size); default: the brute render.
@@ -35,10 +36,10 @@ pub struct SweepArgs {
     /// Sets a scene key, e.g. `--set render.width=128`.
     #[arg(long = "set", value_parser = parse_key_value)]
     pub set: Vec<(String, String)>,
-    /// Lightcuts: material bounds from s2 (`interval`) or hand-written ones (`analytic`).
+    /// Lightcuts and mdlc: material bounds from s2 (`interval`) or hand-written ones (`analytic`).
     #[arg(long, value_parser = parse_bounds)]
     pub bounds: Option<BoundsKind>,
-    /// Lightcuts: maximum cut size.
+    /// Lightcuts and mdlc: maximum cut size.
     #[arg(long)]
     pub max_cut: Option<u32>,
     /// Worker threads (default: all cores).
@@ -49,7 +50,8 @@ pub struct SweepArgs {
     /// Renders each setting N times and reports the fastest.
     #[arg(long, default_value_t = 1)]
     pub repeat: u32,
-    /// Skips the warm-up render (then the first lightcuts row's total includes compiling s2).
+    /// Skips the warm-up renders (then the first swept row's total includes compiling s2, and
+    /// the first mdlc row's render time compiling s3).
     #[arg(long)]
     pub no_warm_up: bool,
     /// Relative error above which a pixel counts as off.
@@ -64,10 +66,10 @@ pub struct SweepArgs {
 }
 
 fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
-    match IntegratorKind::parse(s) {
-        Some(IntegratorKind::Lightcuts) => Ok(IntegratorKind::Lightcuts),
-        Some(_) => Err(format!("`{s}` has no error threshold to sweep (expected lightcuts)")),
-        None => Err(format!("unknown integrator `{s}` (expected lightcuts)")),
+    match IntegratorKind::parse(s.trim()) {
+        Some(k @ (IntegratorKind::Lightcuts | IntegratorKind::Mdlc)) => Ok(k),
+        Some(_) => Err(format!("`{s}` has no error threshold to sweep (expected lightcuts or mdlc, comma-separated)")),
+        None => Err(format!("unknown integrator `{s}` (expected lightcuts or mdlc, comma-separated)")),
     }
 }
 
@@ -111,7 +113,7 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
         return Err("--repeat must be at least 1".into());
     }
     let mut stats = Stats::default();
-    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: Some(args.integrator) };
+    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator.first().copied() };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats)?;
     if let Some(m) = args.max_cut {
         scene.lightcuts.max_cut = m.max(1);
@@ -133,6 +135,7 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
     let dir = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("sweep-{}", args.scene.file_stem().map_or("scene".into(), |s| s.to_string_lossy()))));
     let command = std::iter::once("shadecut".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     let options = SweepOptions {
+        integrators: args.integrator.clone(),
         errors: args.errors.clone(),
         reference,
         reference_name: args.reference.as_ref().map(|p| p.display().to_string()),

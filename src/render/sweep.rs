@@ -1,13 +1,17 @@
-//! What accuracy costs in time: renders one scene with lightcuts at several error thresholds
-//! and with `brute` (every VPL), and compares each image with a reference (the brute render
-//! unless one is given). [`run_sweep`] does the renders; [`markdown`], [`csv`] and [`plot`]
-//! turn the result into a table and a picture; [`write_outputs`] writes them all.
+//! What accuracy costs in time: renders one scene with lightcuts and/or multidimensional
+//! lightcuts (`mdlc`) at several error thresholds and with `brute` (every VPL), and compares
+//! each image with a reference (the brute render unless one is given). Both cut integrators
+//! read the same `lightcuts` settings (error, max cut, bounds), so their rows compare at equal
+//! thresholds and, through the plot, at equal image error. [`run_sweep`] does the renders;
+//! [`markdown`], [`csv`] and [`plot`] turn the result into a table and a picture;
+//! [`write_outputs`] writes them all.
 //!
 //! Fairness: the scene is loaded once, so every run shares the shaders JIT-compiled at load.
-//! A warm-up lightcuts render of a small crop runs first (it compiles the bounding variant s2
+//! A warm-up render of a small crop with each swept integrator runs first (it compiles the
+//! bounding variant s2, and s3 for mdlc when the crop has pixels with several gather points,
 //! and touches the code and data every run uses) and is not reported. The times reported
-//! are the "render lightcuts" / "render brute" phases of [`crate::render::job::render`];
-//! the total adds that job's VPL generation, light tree and bound compilation.
+//! are the "render <integrator>" phases of [`crate::render::job::render`]; the total adds
+//! that job's VPL generation, light tree and bound compilation.
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -26,7 +30,9 @@ static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 #[derive(Clone, Debug)]
 pub struct SweepOptions {
-    /// Lightcuts error thresholds, rendered in this order (after brute).
+    /// The integrators whose thresholds are swept, in this order: `Lightcuts` and/or `Mdlc`.
+    pub integrators: Vec<IntegratorKind>,
+    /// Error thresholds, rendered in this order (after brute) for each swept integrator.
     pub errors: Vec<f32>,
     /// The reference image (linear RGB, the scene's full size); `None`: the brute render.
     pub reference: Option<Vec<Vec3>>,
@@ -34,7 +40,7 @@ pub struct SweepOptions {
     pub reference_name: Option<String>,
     /// Renders of each setting; the fastest render phase is reported.
     pub repeat: u32,
-    /// A discarded lightcuts render of a small crop before the measured ones.
+    /// A discarded render of a small crop with each swept integrator before the measured ones.
     pub warm_up: bool,
     /// Relative error above which a pixel counts as off (the "% pixels above" column).
     pub threshold: f64,
@@ -48,7 +54,7 @@ pub struct SweepOptions {
 
 impl Default for SweepOptions {
     fn default() -> Self {
-        SweepOptions { errors: vec![0.005, 0.01, 0.02, 0.05, 0.1], reference: None, reference_name: None, repeat: 1, warm_up: true, threshold: 0.02, floor: 1e-3, exr_dir: None, command: None }
+        SweepOptions { integrators: vec![IntegratorKind::Lightcuts], errors: vec![0.005, 0.01, 0.02, 0.05, 0.1], reference: None, reference_name: None, repeat: 1, warm_up: true, threshold: 0.02, floor: 1e-3, exr_dir: None, command: None }
     }
 }
 
@@ -56,7 +62,7 @@ impl Default for SweepOptions {
 #[derive(Clone, Debug)]
 pub struct SweepRow {
     pub integrator: IntegratorKind,
-    /// The lightcuts error threshold (`None` for brute).
+    /// The error threshold (`None` for brute).
     pub error: Option<f32>,
     /// The "render <integrator>" phase (fastest of the repeats), seconds.
     pub render_seconds: f64,
@@ -64,10 +70,13 @@ pub struct SweepRow {
     pub total_seconds: f64,
     /// Brute's render time over this one's.
     pub speedup: f64,
+    /// Lightcuts: lights per gather point; mdlc: (gather node, light node) pairs per pixel
+    /// cut over several gather points, lights per pixel with a single one.
     pub cut_size_mean: Option<f64>,
     pub max_cut_fraction: Option<f64>,
     pub shadow_rays_per_pixel: f64,
     pub s1_per_pixel: f64,
+    /// Bound evaluations: s2, and for mdlc s3 too (one counter for both).
     pub s2_per_pixel: f64,
     /// Against the reference.
     pub image_error: ImageError,
@@ -75,6 +84,8 @@ pub struct SweepRow {
 }
 
 impl SweepRow {
+    /// The threshold (the integrator's name for brute): what the plot writes beside a point of
+    /// its integrator's line.
     pub fn label(&self) -> String {
         match self.error {
             Some(e) => format!("{e}"),
@@ -97,17 +108,35 @@ pub struct SweepResult {
     /// `None`: the brute row is the reference.
     pub reference_name: Option<String>,
     pub warm_up_seconds: Option<f64>,
+    /// The warm-up left s3 compiled (mdlc, with pixels of several gather points in the crop).
+    pub warm_up_s3: bool,
     pub repeat: u32,
     pub threshold: f64,
     pub floor: f32,
     pub command: Option<String>,
-    /// Brute first, then lightcuts in the order of the thresholds given.
+    /// The swept integrators, in the order given.
+    pub integrators: Vec<IntegratorKind>,
+    /// Brute first, then each swept integrator in turn, at the thresholds in the order given.
     pub rows: Vec<SweepRow>,
 }
 
 impl SweepResult {
     pub fn brute(&self) -> Option<&SweepRow> {
         self.rows.iter().find(|r| r.integrator == IntegratorKind::Brute)
+    }
+
+    fn has_mdlc(&self) -> bool {
+        self.integrators.contains(&IntegratorKind::Mdlc)
+    }
+
+    /// `lightcuts`, `lightcuts and mdlc`, ...
+    fn swept_names(&self) -> String {
+        let names: Vec<&str> = self.integrators.iter().map(|k| k.name()).collect();
+        match names.split_last() {
+            Some((last, [])) => last.to_string(),
+            Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+            None => String::new(),
+        }
     }
 }
 
@@ -126,7 +155,7 @@ struct Run {
 /// renders are deterministic).
 fn run_one(scene: &Scene, repeat: u32, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Run, String> {
     let window = Window::full(scene.render.width, scene.render.height);
-    let aovs: &[Aov] = if scene.render.integrator == IntegratorKind::Lightcuts { &[Aov::CutSize] } else { &[] };
+    let aovs: &[Aov] = if is_swept(scene.render.integrator) { &[Aov::CutSize] } else { &[] };
     let phase = format!("render {}", scene.render.integrator.name());
     let mut best: Option<Run> = None;
     for _ in 0..repeat.max(1) {
@@ -141,10 +170,24 @@ fn run_one(scene: &Scene, repeat: u32, progress: &(dyn Fn(usize, usize) + Sync))
     Ok(best.expect("at least one run"))
 }
 
-/// Renders brute, then lightcuts at each of `options.errors`, on `scene` (whose
-/// `render.integrator` and `lightcuts.error` it changes and puts back). `log` gets one line
-/// per render; `progress(done, total)` the tiles of the current one.
+/// The integrators that have an error threshold to sweep.
+fn is_swept(kind: IntegratorKind) -> bool {
+    matches!(kind, IntegratorKind::Lightcuts | IntegratorKind::Mdlc)
+}
+
+/// Renders brute, then each of `options.integrators` at each of `options.errors`, on `scene`
+/// (whose `render.integrator` and `lightcuts.error` it changes and puts back). `log` gets one
+/// line per render; `progress(done, total)` the tiles of the current one.
 pub fn run_sweep(scene: &mut Scene, options: &SweepOptions, log: &dyn Fn(&str), progress: &(dyn Fn(usize, usize) + Sync)) -> Result<SweepResult, String> {
+    if options.integrators.is_empty() {
+        return Err("no integrator to sweep (expected lightcuts and/or mdlc)".into());
+    }
+    if let Some(k) = options.integrators.iter().find(|k| !is_swept(**k)) {
+        return Err(format!("`{}` has no error threshold to sweep (expected lightcuts and/or mdlc)", k.name()));
+    }
+    if let Some((_, k)) = options.integrators.iter().enumerate().find(|(i, k)| options.integrators[..*i].contains(k)) {
+        return Err(format!("`{}` is listed twice among the swept integrators", k.name()));
+    }
     if options.errors.is_empty() {
         return Err("no error thresholds to sweep".into());
     }
@@ -172,21 +215,29 @@ fn sweep(scene: &mut Scene, options: &SweepOptions, log: &dyn Fn(&str), progress
     let quiet = |_: usize, _: usize| {};
 
     let mut warm_up_seconds = None;
+    let mut warm_up_s3 = false;
     if options.warm_up {
         let (cw, ch) = (w.min(16), h.min(16));
         let (x0, y0) = ((w - cw) / 2, (h - ch) / 2);
         let window = Window { x0, y0, x1: x0 + cw, y1: y0 + ch };
-        scene.render.integrator = IntegratorKind::Lightcuts;
         scene.lightcuts.error = options.errors.iter().copied().fold(0.0, f32::max);
-        let mut stats = Stats::default();
         let t = std::time::Instant::now();
-        job::render(scene, window, &[], &JobOptions::default(), &quiet, &mut stats)?;
+        // mdlc compiles s3 inside its render, at the first pixel with several gather points.
+        for &kind in &options.integrators {
+            scene.render.integrator = kind;
+            let mut stats = Stats::default();
+            job::render(scene, window, &[], &JobOptions::default(), &quiet, &mut stats)?;
+            warm_up_s3 |= stats.variants.iter().any(|(_, v)| v == "s3");
+        }
         warm_up_seconds = Some(seconds(t.elapsed()));
-        log(&format!("warm-up: lightcuts on a {cw}x{ch} crop, {:.2} s", warm_up_seconds.unwrap_or(0.0)));
+        let names: Vec<&str> = options.integrators.iter().map(|k| k.name()).collect();
+        log(&format!("warm-up: {} on a {cw}x{ch} crop, {:.2} s", names.join(", "), warm_up_seconds.unwrap_or(0.0)));
     }
 
     let mut settings: Vec<(IntegratorKind, Option<f32>)> = vec![(IntegratorKind::Brute, None)];
-    settings.extend(options.errors.iter().map(|&e| (IntegratorKind::Lightcuts, Some(e))));
+    for &kind in &options.integrators {
+        settings.extend(options.errors.iter().map(|&e| (kind, Some(e))));
+    }
     let mut runs = Vec::new();
     for (kind, error) in settings {
         scene.render.integrator = kind;
@@ -194,7 +245,7 @@ fn sweep(scene: &mut Scene, options: &SweepOptions, log: &dyn Fn(&str), progress
             scene.lightcuts.error = e;
         }
         let what = match error {
-            Some(e) => format!("lightcuts error {e}"),
+            Some(e) => format!("{} error {e}", kind.name()),
             None => kind.name().to_string(),
         };
         log(&format!("rendering {what} ({w}x{h}, {} spp)...", scene.render.spp));
@@ -213,7 +264,7 @@ fn sweep(scene: &mut Scene, options: &SweepOptions, log: &dyn Fn(&str), progress
         let exr = match &options.exr_dir {
             Some(dir) => {
                 let name = match error {
-                    Some(e) => format!("lightcuts-{e}.exr"),
+                    Some(e) => format!("{}-{e}.exr", kind.name()),
                     None => format!("{}.exr", kind.name()),
                 };
                 let path = dir.join(name);
@@ -251,10 +302,12 @@ fn sweep(scene: &mut Scene, options: &SweepOptions, log: &dyn Fn(&str), progress
         threads: rayon::current_num_threads(),
         reference_name: options.reference.as_ref().map(|_| options.reference_name.clone().unwrap_or_else(|| "the given reference".into())),
         warm_up_seconds,
+        warm_up_s3,
         repeat: options.repeat.max(1),
         threshold: options.threshold,
         floor: options.floor,
         command: options.command.clone(),
+        integrators: options.integrators.clone(),
         rows,
     })
 }
@@ -277,8 +330,10 @@ fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
 /// The table alone (GitHub Markdown).
 pub fn markdown_table(r: &SweepResult) -> String {
     let pct = 100.0 * r.threshold;
+    // mdlc's bound evaluations are s2 and s3 in one counter.
+    let bounds = if r.has_mdlc() { "s2 + s3 evals / px" } else { "s2 evals / px" };
     let mut s = format!(
-        "| integrator | error threshold | render (s) | total (s) | speed-up vs brute | mean cut size | max-cut fraction | shadow rays / px | s1 evals / px | s2 evals / px | RMSE | mean relative error | % pixels > {pct}% rel. error |\n|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n"
+        "| integrator | error threshold | render (s) | total (s) | speed-up vs brute | mean cut size | max-cut fraction | shadow rays / px | s1 evals / px | {bounds} | RMSE | mean relative error | % pixels > {pct}% rel. error |\n|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n"
     );
     for row in &r.rows {
         let e = &row.image_error;
@@ -304,35 +359,68 @@ pub fn markdown_table(r: &SweepResult) -> String {
 
 /// The report: what was rendered and how it was measured, then the table.
 pub fn markdown(r: &SweepResult) -> String {
-    let mut s = format!("# Lightcuts accuracy/time sweep: {}\n\n", r.scene);
+    let long: Vec<&str> = r.integrators.iter().map(|k| if *k == IntegratorKind::Mdlc { "multidimensional lightcuts (mdlc)" } else { k.name() }).collect();
+    let what = long.join(" and ");
+    let what = what.get(..1).map_or(String::new(), str::to_uppercase) + what.get(1..).unwrap_or("");
+    let mut s = format!("# {what} accuracy/time sweep: {}\n\n", r.scene);
     if let Some(c) = &r.command {
         s += &format!("```\n{c}\n```\n\n");
     }
     s += &format!(
-        "- {}x{} pixels, {} spp, {} VPLs ({} direct, {} indirect), the same VPLs for every row; lightcuts bounds `{}`, max cut {}; {} render thread{}.\n",
+        "- {}x{} pixels, {} spp, {} VPLs ({} direct, {} indirect), the same VPLs for every row; {} bounds `{}`, max cut {}; {} render thread{}.\n",
         r.width,
         r.height,
         r.spp,
         r.vpls,
         r.vpls_direct,
         r.vpls - r.vpls_direct,
+        if r.has_mdlc() { "lightcuts and mdlc share the lightcuts settings:" } else { "lightcuts" },
         bounds_name(r.bounds),
         r.max_cut,
         r.threads,
         if r.threads == 1 { "" } else { "s" }
     );
+    let possessive: Vec<String> = r.integrators.iter().map(|k| if k.name().ends_with('s') { format!("{}'", k.name()) } else { format!("{}'s", k.name()) }).collect();
+    let possessive = match possessive.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    };
     s += &match &r.reference_name {
         Some(n) => format!("- Reference: {n}. The brute row's error is what the VPL approximation itself costs.\n"),
-        None => "- Reference: the brute render (every VPL at every gather point), so its own error is 0 by construction and lightcuts' error is the cut approximation alone.\n".to_string(),
+        None => format!(
+            "- Reference: the brute render (every VPL at every gather point), so its own error is 0 by construction and {possessive} error {} the cut approximation alone.\n",
+            if r.integrators.len() > 1 { "is in each case" } else { "is" }
+        ),
     };
+    let phases: Vec<String> = r.integrators.iter().chain(std::iter::once(&IntegratorKind::Brute)).map(|k| format!("`render {}`", k.name())).collect();
     s += &format!(
-        "- Times: wall clock of the `render lightcuts` / `render brute` phase{}; total adds the job's VPL generation, light tree and s2 compilation. Speed-up is brute's render time over the row's.\n",
+        "- Times: wall clock of the {} phase{}; total adds the job's VPL generation, light tree and s2 compilation. Speed-up is brute's render time over the row's.\n",
+        phases.join(" / "),
         if r.repeat > 1 { format!(", the fastest of {} runs", r.repeat) } else { String::new() }
     );
-    s += &match r.warm_up_seconds {
-        Some(t) => format!("- The scene was loaded once, so every row shares the shaders JIT-compiled at load; a discarded warm-up lightcuts render of a small crop ({t:.2} s) ran first and compiled s2, so no row pays for compilation.\n"),
-        None => "- The scene was loaded once, so every row shares the shaders JIT-compiled at load; no warm-up ran, so the first lightcuts row's total includes compiling s2.\n".to_string(),
+    // One eye ray per pixel: mdlc is lightcuts, and never needs s3.
+    let s3 = r.has_mdlc() && r.spp > 1;
+    s += &match (r.warm_up_seconds, r.integrators.as_slice()) {
+        (Some(t), [IntegratorKind::Lightcuts]) => format!("- The scene was loaded once, so every row shares the shaders JIT-compiled at load; a discarded warm-up lightcuts render of a small crop ({t:.2} s) ran first and compiled s2, so no row pays for compilation.\n"),
+        (Some(t), _) => format!(
+            "- The scene was loaded once, so every row shares the shaders JIT-compiled at load; discarded warm-up renders of a small crop with {} ({t:.2} s in all) ran first and compiled s2{}.\n",
+            r.swept_names(),
+            match (s3, r.warm_up_s3) {
+                (true, true) => " and s3 (mdlc compiles it at the first pixel with several gather points), so no row pays for compilation",
+                (true, false) => " but not s3 (no crop pixel had several gather points), so the first mdlc row's render time includes compiling s3",
+                (false, _) => ", so no row pays for compilation",
+            }
+        ),
+        (None, _) => format!(
+            "- The scene was loaded once, so every row shares the shaders JIT-compiled at load; no warm-up ran, so the first {} row's total includes compiling s2{}.\n",
+            r.integrators.first().map_or("", |k| k.name()),
+            if s3 { ", and the first mdlc row's render time includes compiling s3 (mdlc compiles it lazily, while rendering)" } else { "" }
+        ),
     };
+    if r.has_mdlc() {
+        s += "- mdlc cuts all of a pixel's gather points at once: its cut size counts (gather node, light node) pairs per pixel (a pixel with a single gather point is a plain lightcut and counts lights), lightcuts' counts lights per gather point, so equal cut sizes are not equal work. mdlc's bound evaluations (s2 + s3 column) are s2 and s3 together, one counter.\n";
+    }
     s += &format!(
         "- Errors against the reference: RMSE over pixels and channels; relative error |ΔY| / Y of luminance per pixel, over pixels whose reference luminance exceeds {}; the last column counts pixels above {} relative error.\n\n",
         r.floor, r.threshold
@@ -342,6 +430,7 @@ pub fn markdown(r: &SweepResult) -> String {
 }
 
 /// One line per row; empty fields where a value does not apply (brute's threshold and cuts).
+/// `s2_evals_per_pixel` counts s3 evaluations too on mdlc's lines.
 pub fn csv(r: &SweepResult) -> String {
     let mut s = String::from("integrator,error_threshold,render_seconds,total_seconds,speedup,cut_size_mean,max_cut_fraction,shadow_rays_per_pixel,s1_evals_per_pixel,s2_evals_per_pixel,rmse,mean_relative_error,fraction_above_threshold,threshold\n");
     let o = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
@@ -377,8 +466,9 @@ fn register_font() -> Result<(), String> {
 /// Plot size in pixels.
 pub const PLOT_SIZE: (u32, u32) = (960, 640);
 
-/// Render time (x, log) against image error (y, log): RMSE and mean relative error, points
-/// labelled with their thresholds, brute marked. Returns 8-bit RGB, `PLOT_SIZE`.
+/// Render time (x, log) against image error (y, log): RMSE and mean relative error of each
+/// swept integrator (lightcuts solid blue/orange, mdlc dashed green/purple), points labelled
+/// with their thresholds, brute marked. Returns 8-bit RGB, `PLOT_SIZE`.
 pub fn plot(r: &SweepResult) -> Result<Vec<u8>, String> {
     use plotters::prelude::*;
     register_font()?;
@@ -389,8 +479,6 @@ pub fn plot(r: &SweepResult) -> Result<Vec<u8>, String> {
         let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
 
-        let mut lc: Vec<&SweepRow> = r.rows.iter().filter(|row| row.error.is_some()).collect();
-        lc.sort_by(|a, b| a.error.partial_cmp(&b.error).unwrap_or(std::cmp::Ordering::Equal));
         let brute = r.brute();
         let times: Vec<f64> = r.rows.iter().map(|row| row.render_seconds).filter(|t| *t > 0.0 && t.is_finite()).collect();
         let errors: Vec<f64> = r.rows.iter().flat_map(|row| [row.image_error.rmse, row.image_error.mean_relative]).filter(|e| *e > 0.0 && e.is_finite()).collect();
@@ -423,28 +511,42 @@ pub fn plot(r: &SweepResult) -> Result<Vec<u8>, String> {
             .draw()
             .map_err(|e| err(&e))?;
 
-        let blue = RGBColor(31, 119, 180);
-        let orange = RGBColor(230, 120, 20);
         let red = RGBColor(200, 30, 30);
         let label_style = ("sans-serif", 14).into_font().color(&BLACK);
         type Metric = fn(&ImageError) -> f64;
-        let series: [(&str, RGBColor, Metric); 2] = [("RMSE", blue, |e| e.rmse), ("mean relative error", orange, |e| e.mean_relative)];
-        for (k, (name, colour, metric)) in series.into_iter().enumerate() {
-            let pts: Vec<(f64, f64, String)> = lc.iter().map(|row| (row.render_seconds, metric(&row.image_error), row.label())).filter(|(t, e, _)| *t > 0.0 && *e > 0.0 && e.is_finite()).collect();
-            chart
-                .draw_series(LineSeries::new(pts.iter().map(|(t, e, _)| (*t, *e)), colour.stroke_width(2)))
-                .map_err(|e| err(&e))?
-                .label(format!("lightcuts: {name}"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2)));
-            if k == 0 {
-                chart.draw_series(pts.iter().map(|(t, e, _)| Circle::new((*t, *e), 5, colour.filled()))).map_err(|e| err(&e))?;
-            } else {
-                chart.draw_series(pts.iter().map(|(t, e, _)| TriangleMarker::new((*t, *e), 6, colour.filled()))).map_err(|e| err(&e))?;
-            }
-            let dy = if k == 0 { -20 } else { 6 };
-            chart
-                .draw_series(pts.iter().map(|(t, e, l)| EmptyElement::at((*t, *e)) + Text::new(format!("ε={l}"), (7, dy), label_style.clone())))
+        for &kind in &r.integrators {
+            let mut rows: Vec<&SweepRow> = r.rows.iter().filter(|row| row.integrator == kind && row.error.is_some()).collect();
+            rows.sort_by(|a, b| a.error.partial_cmp(&b.error).unwrap_or(std::cmp::Ordering::Equal));
+            // mdlc: other colours, dashed lines, threshold labels on the left of its points.
+            let mdlc = kind == IntegratorKind::Mdlc;
+            let (rmse_colour, relative_colour) = if mdlc { (RGBColor(44, 160, 44), RGBColor(148, 103, 189)) } else { (RGBColor(31, 119, 180), RGBColor(230, 120, 20)) };
+            let series: [(&str, RGBColor, Metric); 2] = [("RMSE", rmse_colour, |e| e.rmse), ("mean relative error", relative_colour, |e| e.mean_relative)];
+            for (k, (name, colour, metric)) in series.into_iter().enumerate() {
+                let pts: Vec<(f64, f64, String)> = rows.iter().map(|row| (row.render_seconds, metric(&row.image_error), row.label())).filter(|(t, e, _)| *t > 0.0 && *e > 0.0 && e.is_finite()).collect();
+                let line = pts.iter().map(|(t, e, _)| (*t, *e));
+                let drawn = if mdlc { chart.draw_series(DashedLineSeries::new(line, 10, 5, colour.stroke_width(2))) } else { chart.draw_series(LineSeries::new(line, colour.stroke_width(2))) };
+                drawn.map_err(|e| err(&e))?.label(format!("{}: {name}", kind.name())).legend(move |(x, y)| {
+                    // Dashed for mdlc; the same solid line twice otherwise.
+                    let [(a0, b0), (a1, b1)] = if mdlc { [(0, 9), (15, 24)] } else { [(0, 24), (0, 24)] };
+                    EmptyElement::at((x, y)) + PathElement::new(vec![(a0, 0), (b0, 0)], colour.stroke_width(2)) + PathElement::new(vec![(a1, 0), (b1, 0)], colour.stroke_width(2))
+                });
+                match (mdlc, k) {
+                    (false, 0) => chart.draw_series(pts.iter().map(|(t, e, _)| Circle::new((*t, *e), 5, colour.filled()))),
+                    (false, _) => chart.draw_series(pts.iter().map(|(t, e, _)| TriangleMarker::new((*t, *e), 6, colour.filled()))),
+                    (true, 0) => chart.draw_series(pts.iter().map(|(t, e, _)| EmptyElement::at((*t, *e)) + Rectangle::new([(-5, -5), (5, 5)], colour.filled()))),
+                    (true, _) => chart.draw_series(pts.iter().map(|(t, e, _)| TriangleMarker::new((*t, *e), 6, colour.stroke_width(2)))),
+                }
                 .map_err(|e| err(&e))?;
+                let dy = if k == 0 { -20 } else { 6 };
+                chart
+                    .draw_series(pts.iter().map(|(t, e, l)| {
+                        let text = format!("ε={l}");
+                        // About 8 pixels a character at 14 px.
+                        let dx = if mdlc { -9 - 8 * text.chars().count() as i32 } else { 7 };
+                        EmptyElement::at((*t, *e)) + Text::new(text, (dx, dy), label_style.clone())
+                    }))
+                    .map_err(|e| err(&e))?;
+            }
         }
         if let Some(b) = brute {
             let t = b.render_seconds;
