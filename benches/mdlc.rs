@@ -8,7 +8,9 @@
 //!   wall clock and by the thread's CPU time, and the ratio lightcuts / mdlc;
 //! - `brute` (every gather point x every VPL) against `mdlc` at spp 16: time and evaluation
 //!   ratios (brute's shadow rays against mdlc's shadow rays + s1 + s3/s2 bound evaluations),
-//!   and the error of mdlc against brute.
+//!   and the error of mdlc against brute;
+//! - mdlc at spp 16 with interval (s3) against hand-written bounds over gather clusters:
+//!   pairs per pixel, time and error.
 //!
 //! The summary prints first; then one small criterion group (mdlc at 16 spp on an 8x8 crop)
 //! for regression tracking.
@@ -20,7 +22,7 @@ use criterion::{Criterion, criterion_group};
 use shadecut::render::film::metrics::compare;
 use shadecut::render::film::{Film, Window};
 use shadecut::render::job::{JobOptions, render};
-use shadecut::render::scene::{IntegratorKind, Overrides, Scene};
+use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
 
 const SCENE: &str = "scenes/tableau-dof.toml";
@@ -186,6 +188,21 @@ fn summary() {
         100.0 * el.mean_relative,
         100.0 * el.fraction_above
     );
+    // Interval (s3) against hand-written bounds, both over gather clusters.
+    println!("\n-- bounds over gather clusters, mdlc 16 spp, same crop: interval (s2/s3) vs analytic (cones; every material here declares a model) --");
+    println!("{:<10} {:>12} {:>10} {:>14} {:>14} {:>16}", "bounds", "pairs/px", "CPU s", "s3/s2 evals", "mean rel err", "px > 2% rel err");
+    let mut cut = Vec::new();
+    for (name, bounds) in [("interval", BoundsKind::Interval), ("analytic", BoundsKind::Analytic)] {
+        scene.render.integrator = IntegratorKind::Mdlc;
+        scene.lightcuts.bounds = bounds;
+        let r = run(&pool, &scene, w);
+        let e = compare(&r.film.rgb, &b.film.rgb, 0.02, 1e-3);
+        let pairs = r.count("cut_size_sum") as f64 / px;
+        println!("{name:<10} {pairs:>12.1} {:>10.3} {:>14} {:>13.2}% {:>15.1}%", r.cpu, r.count("shader_evals_s2"), 100.0 * e.mean_relative, 100.0 * e.fraction_above);
+        cut.push((pairs, r.cpu));
+    }
+    scene.lightcuts.bounds = BoundsKind::Interval;
+    println!("cut size interval / analytic {:.2}x, CPU time {:.2}x (the bounding-shaders paper, lightcuts: 2.8x cut, 2.6x time)", cut[0].0 / cut[1].0, cut[0].1 / cut[1].1);
     println!("(summary took {:.0} s; load average at end {})\n", start.elapsed().as_secs_f64(), loadavg());
 }
 

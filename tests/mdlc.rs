@@ -89,21 +89,28 @@ fn defocused_mdlc_is_as_accurate_as_lightcuts_per_eye_ray() {
     // Around the green sphere's blurred silhouette and the table edge (benches/mdlc.rs).
     let (cx, cy) = ((scene.render.width as f32 * 0.42) as u32, (scene.render.height as f32 * 0.6) as u32);
     let window = Window { x0: cx - 6, y0: cy - 6, x1: cx + 6, y1: cy + 6 };
-    let mut render_with = |kind: IntegratorKind| {
+    let mut render_with = |kind: IntegratorKind, max_cut: u32| {
         scene.render.integrator = kind;
+        scene.lightcuts.max_cut = max_cut;
         let mut stats = Stats::default();
         let film = render(&scene, window, &[], &JobOptions::default(), &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
         (film, stats)
     };
-    let (brute, _) = render_with(IntegratorKind::Brute);
-    let (md, ms) = render_with(IntegratorKind::Mdlc);
-    let (lc, ls) = render_with(IntegratorKind::Lightcuts);
+    let (brute, _) = render_with(IntegratorKind::Brute, 1000);
+    let (md, ms) = render_with(IntegratorKind::Mdlc, 1000);
+    let (lc, ls) = render_with(IntegratorKind::Lightcuts, 1000);
     let (em, el) = (compare(&md.rgb, &brute.rgb, 0.02, 1e-3), compare(&lc.rgb, &brute.rgb, 0.02, 1e-3));
     let per_pixel = |s: &Stats| s.counts["cut_size_sum"] as f64 / 144.0;
     eprintln!("tableau-dof 12x12 x 16 spp at 2%: mdlc {em:?}, {:.0} pairs/px; lightcuts {el:?}, {:.0} clusters/px", per_pixel(&ms), per_pixel(&ls));
     assert_eq!(ms.counts["mdlc_pixels"], 144, "every pixel has 16 gather points");
     assert!(em.mean_relative < 1.25 * el.mean_relative, "mdlc {em:?}\nlightcuts {el:?}");
     assert!(per_pixel(&ms) * 4.0 < per_pixel(&ls), "mdlc should need far fewer pairs than 16 cuts");
+    // The pair budget is max_cut per gather point, the budget the 16 cuts had (a fixed
+    // max_cut pairs per pixel stopped 8.8% of a 64x48 frame short, dark on glossy surfaces).
+    let (_, small) = render_with(IntegratorKind::Mdlc, 100);
+    let largest = small.counts["cut_size_max"];
+    eprintln!("max_cut 100: largest mdlc cut {largest} pairs, {} pixels at the budget", small.counts.get("max_cut_hits").copied().unwrap_or(0));
+    assert!(largest > 100 && largest <= 16 * 100 + 1, "largest cut {largest}");
 }
 
 #[test]

@@ -53,7 +53,7 @@ pub struct RenderArgs {
     /// Lightcuts: relative error threshold (default from the scene, else 0.02).
     #[arg(long)]
     pub error: Option<f32>,
-    /// Lightcuts: maximum cut size (default 1000).
+    /// Lightcuts: maximum cut size (default 1000); mdlc: pairs per gather point of a pixel.
     #[arg(long)]
     pub max_cut: Option<u32>,
     /// Lightcuts: material bounds from the shaders' s2 (`interval`) or hand-written ones
@@ -211,7 +211,11 @@ fn render(args: &RenderArgs) -> Result<(), String> {
             println!("wrote {} (cut size {lo:.0} blue .. {hi:.0} red)", path.display());
         }
         let mean = stats.values.get("cut_size_mean").copied().unwrap_or(0.0);
-        println!("lightcuts: mean cut {mean:.1}, max {}, {:.2}% of gather points at max_cut {}", stats.counts.get("cut_size_max").copied().unwrap_or(0), 100.0 * stats.values.get("max_cut_fraction").copied().unwrap_or(0.0), scene.lightcuts.max_cut);
+        let (max, at_max) = (stats.counts.get("cut_size_max").copied().unwrap_or(0), 100.0 * stats.values.get("max_cut_fraction").copied().unwrap_or(0.0));
+        match kind {
+            IntegratorKind::Mdlc => println!("mdlc: mean cut {mean:.1} pairs per pixel, max {max}, {at_max:.2}% of pixels at their budget (max_cut {} per gather point)", scene.lightcuts.max_cut),
+            _ => println!("lightcuts: mean cut {mean:.1}, max {max}, {at_max:.2}% of gather points at max_cut {}", scene.lightcuts.max_cut),
+        }
     }
     if let Some(path) = &args.stats {
         let text = serde_json::to_string_pretty(&stats.to_json()).map_err(|e| e.to_string())?;

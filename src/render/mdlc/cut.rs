@@ -1,7 +1,7 @@
 //! The product-graph cut of one pixel: pairs (gather node, light node), refined on the
 //! largest error bound `M_ub * G_ub * S_g * I_l`; a pair is refined on the side with the
 //! larger cluster (never a leaf side), until every bound is below `error * pixel estimate`
-//! (luminance) or the cut has `max_cut` pairs.
+//! (luminance) or the cut has `max_cut` pairs per gather point.
 
 use std::collections::BinaryHeap;
 
@@ -10,7 +10,7 @@ use glam::{DVec3, Vec3};
 use super::gather::GatherTree;
 use crate::render::integrator::brute::unit_contribution;
 use crate::render::light::luminance;
-use crate::render::lightcuts::bounds::{INFLATE, normalized_box};
+use crate::render::lightcuts::bounds::{Cone, INFLATE, normalized_box};
 use crate::render::lightcuts::analytic::{self, Directions};
 use crate::render::lightcuts::cut::{BoundMode, CutEntry, CutSettings, cluster_bound, key_of};
 use crate::render::lightcuts::tree::{ClusterKind, LightTree, Node};
@@ -151,7 +151,12 @@ fn refine_light(gt: &GatherTree, g: u32, tree: &LightTree, l: u32, scene_diagona
         ClusterKind::Directional => ln.bounds.diagonal() * scene_diagonal / 8.0,
         _ => ln.bounds.diagonal(),
     };
-    light_size >= gn.p.diagonal()
+    // The gather side's angular spread counts too: the mirror directions spread by up to
+    // twice the normals' half-angle plus the view directions', and glossy bounds follow them.
+    let half_angle = |c: &Cone| (c.cos_half.clamp(-1.0, 1.0)).acos();
+    let rx = &gn.receivers;
+    let gather_size = gn.p.diagonal() + scene_diagonal / 8.0 * (2.0 * half_angle(&rx.normal) + half_angle(&rx.view));
+    light_size >= gather_size
 }
 
 /// The pixel's sum over all (gather point, light) pairs, approximated by the cut. Returns
@@ -167,13 +172,17 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSett
             heap.push(p);
         }
     }
+    // The budget of the per-eye-ray lightcuts this replaces: max_cut per gather point. A
+    // fixed max_cut per pixel starved glossy defocused pixels (their gather clusters bound
+    // loosely) and left them dark: 8.8% of a tableau-dof frame at max cut, RMSE 5x lightcuts'.
+    let budget = s.max_cut as u64 * gt.points.len().max(1) as u64;
     let mut size = heap.len() as u32;
     while let Some(top) = heap.peek() {
         let threshold = s.error as f64 * luminance(total.as_vec3()).max(0.0) as f64;
         if top.key as f64 <= threshold || top.key == 0.0 {
             break;
         }
-        if size >= s.max_cut {
+        if size as u64 >= budget {
             c.max_cut_hits += 1;
             break;
         }
