@@ -10,7 +10,7 @@ use glam::{DVec3, Vec3};
 use super::gather::GatherTree;
 use crate::render::integrator::brute::unit_contribution;
 use crate::render::light::luminance;
-use crate::render::lightcuts::bounds::{Cone, INFLATE, normalized_box};
+use crate::render::lightcuts::bounds::{INFLATE, normalized_box};
 use crate::render::lightcuts::analytic::{self, Directions};
 use crate::render::lightcuts::cut::{BoundMode, CutEntry, CutSettings, cluster_bound, key_of};
 use crate::render::lightcuts::tree::{ClusterKind, LightTree, Node};
@@ -151,12 +151,10 @@ fn refine_light(gt: &GatherTree, g: u32, tree: &LightTree, l: u32, scene_diagona
         ClusterKind::Directional => ln.bounds.diagonal() * scene_diagonal / 8.0,
         _ => ln.bounds.diagonal(),
     };
-    // The gather side's angular spread counts too: the mirror directions spread by up to
-    // twice the normals' half-angle plus the view directions', and glossy bounds follow them.
-    let half_angle = |c: &Cone| (c.cos_half.clamp(-1.0, 1.0)).acos();
-    let rx = &gn.receivers;
-    let gather_size = gn.p.diagonal() + scene_diagonal / 8.0 * (2.0 * half_angle(&rx.normal) + half_angle(&rx.view));
-    light_size >= gather_size
+    // Positions only (the MDLC paper's rule). Adding the gather side's normal and view
+    // spread was tried: on tableau-dof it cut the pairs of a 64x48 frame by a third at a
+    // little more error, but on the bench crop it took 46% more pairs for 50% more error.
+    light_size >= gn.p.diagonal()
 }
 
 /// The pixel's sum over all (gather point, light) pairs, approximated by the cut. Returns
