@@ -113,6 +113,31 @@ fn defocused_mdlc_is_as_accurate_as_lightcuts_per_eye_ray() {
     assert!(largest > 100 && largest <= 16 * 100 + 1, "largest cut {largest}");
 }
 
+/// Fur under a sky and a sun (directional VPLs only): a pair's refinement side compares
+/// directions with directions. Scaling the sky clusters' angles by the scene diagonal (a
+/// 40 m ground plane) refined every sky cluster down to single lights before any gather
+/// split: 1,055 pairs per pixel here against lightcuts' 629 clusters for the 4 eye rays.
+#[test]
+fn fur_under_the_sky_needs_fewer_pairs_than_per_eye_ray_cuts() {
+    let mut scene = load(&common::root().join("scenes/furry-bunny.toml"), vec![], 4);
+    // The bunny's back: fur against the sky and over the body.
+    let window = Window { x0: 150, y0: 60, x1: 174, y1: 84 };
+    let mut render_with = |kind: IntegratorKind| {
+        scene.render.integrator = kind;
+        let mut stats = Stats::default();
+        let film = render(&scene, window, &[], &JobOptions::default(), &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
+        (film, stats)
+    };
+    let (brute, _) = render_with(IntegratorKind::Brute);
+    let (md, ms) = render_with(IntegratorKind::Mdlc);
+    let (_, ls) = render_with(IntegratorKind::Lightcuts);
+    let per_pixel = |s: &Stats| s.counts["cut_size_sum"] as f64 / window.pixels() as f64;
+    let e = compare(&md.rgb, &brute.rgb, 0.02, 1e-3);
+    eprintln!("furry bunny 24x24 x 4 spp: mdlc {:.1} pairs/px, {e:?}; lightcuts {:.1} clusters/px", per_pixel(&ms), per_pixel(&ls));
+    assert!(per_pixel(&ms) < per_pixel(&ls), "mdlc {:.1} pairs vs lightcuts {:.1} clusters per pixel", per_pixel(&ms), per_pixel(&ls));
+    assert!(e.mean_relative < 0.02, "{e:?}");
+}
+
 #[test]
 fn pairs_per_pixel_grow_far_slower_than_eye_rays() {
     let mut pairs = Vec::new();

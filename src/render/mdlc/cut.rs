@@ -137,7 +137,7 @@ fn evaluate(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, un
 }
 
 /// Which side of a pair to refine: the one with the larger cluster, never a leaf.
-fn refine_light(gt: &GatherTree, g: u32, tree: &LightTree, l: u32, scene_diagonal: f32) -> bool {
+fn refine_light(gt: &GatherTree, g: u32, tree: &LightTree, l: u32) -> bool {
     let gn = &gt.nodes[g as usize];
     let ln = &tree.nodes[l as usize];
     if gn.is_leaf() {
@@ -146,21 +146,28 @@ fn refine_light(gt: &GatherTree, g: u32, tree: &LightTree, l: u32, scene_diagona
     if ln.is_leaf() {
         return false;
     }
-    let light_size = match ln.kind {
-        // Angular spread counts like the gather tree's normal spread.
-        ClusterKind::Directional => ln.bounds.diagonal() * scene_diagonal / 8.0,
-        _ => ln.bounds.diagonal(),
-    };
-    // Positions only (the MDLC paper's rule). Adding the gather side's normal and view
-    // spread was tried: on tableau-dof it cut the pairs of a 64x48 frame by a third at a
-    // little more error, but on the bench crop it took 46% more pairs for 50% more error.
-    light_size >= gn.p.diagonal()
+    match ln.kind {
+        // Directions against directions: a directional cluster's bound does not depend on
+        // where the gather points are (G is 1, L the same for all), only on the spread of
+        // its directions and of the inputs the shader sees (normals, views, tangents). It
+        // used to be scaled by scene diagonal / 8 against the gather box, which on a scene
+        // with a large ground plane refined every sky cluster down to single lights first.
+        ClusterKind::Directional => {
+            let x = &gn.inputs;
+            let spread = [x.n, x.i, x.dpdu].iter().map(|b| Vec3::new(b[0].width(), b[1].width(), b[2].width()).length()).fold(0.0f32, f32::max);
+            ln.bounds.diagonal() >= spread
+        }
+        // Positions against positions (the MDLC paper's rule). Adding the gather side's
+        // normal and view spread was tried: on tableau-dof it cut the pairs of a 64x48 frame
+        // by a third at a little more error, but on the bench crop it took 46% more pairs
+        // for 50% more error.
+        _ => ln.bounds.diagonal() >= gn.p.diagonal(),
+    }
 }
 
 /// The pixel's sum over all (gather point, light) pairs, approximated by the cut. Returns
 /// the radiance and the number of pairs in the cut.
 pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSettings, c: &mut RenderCounters) -> (Vec3, u32) {
-    let diag = scene.accel.diagonal();
     let mut heap = BinaryHeap::new();
     let mut total = DVec3::ZERO;
     for &g in &gt.roots {
@@ -197,7 +204,7 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSett
             }
         }
         let pb = Some(top.bound);
-        let (a, b) = if refine_light(gt, top.id.0, tree, top.id.1, diag) {
+        let (a, b) = if refine_light(gt, top.id.0, tree, top.id.1) {
             let ln = &tree.nodes[top.id.1 as usize];
             let shared = ln.children[ln.rep_child as usize];
             let other = ln.children[1 - ln.rep_child as usize];
