@@ -1,7 +1,8 @@
 //! The image is a function of the scene and the seed alone: the same bits with 1 thread and
 //! with 2, and crops rendered separately (as on a farm) merge into exactly the full render,
-//! for both integrators (brute with indirect VPLs on the full-GI Cornell box, so the parallel
-//! generation of the light paths is covered too). Runs the binary, as a farm would.
+//! for every integrator (brute with indirect VPLs on the full-GI Cornell box, so the parallel
+//! generation of the light paths is covered too; lightcuts and mdlc with their cut-size
+//! AOV). Runs the binary, as a farm would.
 
 mod common;
 
@@ -112,6 +113,16 @@ fn brute_with_indirect_vpls_is_deterministic_across_threads_and_crops() {
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("s.json")).unwrap()).unwrap();
     let indirect = stats["counts"]["vpls_indirect"].as_u64().unwrap();
     assert!(indirect > 500, "{indirect} indirect VPLs from 2000 light paths");
+}
+
+#[test]
+fn lightcuts_and_mdlc_are_deterministic_across_threads_and_crops() {
+    let vpls = ["--set", "vpl.direct=500", "--set", "vpl.indirect=1500", "--aov", "cutsize"];
+    let lightcuts: Vec<&str> = ["--integrator", "lightcuts", "--spp", "1"].into_iter().chain(vpls).collect();
+    threads_and_crops("det-lightcuts", "scenes/cornell.toml", &small(&lightcuts));
+    // Depth of field and 4 eye rays: gather trees, per-light gather representatives, s3.
+    let mdlc: Vec<&str> = ["--integrator", "mdlc", "--spp", "4"].into_iter().chain(vpls).collect();
+    threads_and_crops("det-mdlc", "scenes/tableau-dof.toml", &small(&mdlc));
 }
 
 #[test]
