@@ -313,7 +313,20 @@ pub fn sub(a: Interval, b: Interval) -> Interval {
 /// `a * b`: corner products are exact in f64, then converted outward. A `0 * inf` corner
 /// is NaN for the point op; it contributes 0 when the infinite side also has finite values
 /// (those multiply the 0 to 0) and nothing otherwise.
+#[inline]
 pub fn mul(a: Interval, b: Interval) -> Interval {
+    if !(a.nan || b.nan) && a.lo.is_finite() && a.hi.is_finite() && b.lo.is_finite() && b.hi.is_finite() {
+        // The common case, without the infinity cases: the same products in the same order
+        // as below (so the same bits, signed zeros included), each exact in f64.
+        let (al, ah, bl, bh) = (a.lo as f64, a.hi as f64, b.lo as f64, b.hi as f64);
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        for p in [al * bl, al * bh, ah * bl, ah * bh] {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        return Interval { lo: down_f64(lo), hi: up_f64(hi), nan: false };
+    }
     let nan = a.nan
         || b.nan
         || (a.has_zero() && (b.lo == NINF || b.hi == INF))
