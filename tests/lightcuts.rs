@@ -152,3 +152,21 @@ fn lightcuts_is_deterministic_and_its_bounds_never_fail_on_the_cornell_box() {
     assert_eq!(sa.counts["bound_violations"], 0);
     assert!(sa.counts["bound_checks"] > 100_000);
 }
+
+/// The light tree is good enough that the canonical scene's cuts finish within the budget:
+/// the Cornell box with its own 115,000 VPLs (most of them indirect, on the walls and boxes),
+/// a 32x32 crop of the boxes and walls at 2%, and no gather point stops at max_cut. Median
+/// splits cut through the dense VPL groups near corners and left 40% of this crop at the
+/// maximum cut (mean cut 814; midpoint splits: 183).
+#[test]
+fn cornell_cuts_finish_within_the_budget() {
+    let mut scene = load(&common::root().join("scenes/cornell.toml"), vec![]);
+    scene.render.integrator = IntegratorKind::Lightcuts;
+    let mut stats = Stats::default();
+    let window = Window { x0: 112, y0: 112, x1: 144, y1: 144 };
+    render(&scene, window, &[], &JobOptions::default(), &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
+    let (mean, hits) = (stats.values["cut_size_mean"], stats.counts.get("max_cut_hits").copied().unwrap_or(0));
+    eprintln!("cornell crop: {} VPLs, mean cut {mean:.1}, {hits} gather points at max cut", stats.counts["vpls"]);
+    assert!(stats.counts["vpls"] > 100_000);
+    assert_eq!(hits, 0, "mean cut {mean:.1}");
+}

@@ -1,8 +1,10 @@
 //! The light tree: omni, oriented and directional VPLs clustered separately (one root per
-//! kind). Built top-down: each node splits its lights at the median of the widest of six
-//! dimensions, position and `c * normal` (c = the scene diagonal for oriented lights, so
-//! orientation spread counts like spatial extent; directional lights cluster on their
-//! directions). Every node holds its box, its orientation cone, its summed intensity and a
+//! kind). Built top-down: each node splits its lights at the spatial midpoint of the widest
+//! of six dimensions, position and `c * normal` (c = the scene diagonal for oriented lights,
+//! so orientation spread counts like spatial extent; directional lights cluster on their
+//! directions). Midpoints, not medians: a median cuts through dense groups (a wall's VPLs
+//! near a corner) and leaves clusters whose boxes span both sides; on the Cornell box the
+//! median tree put 40% of a crop's gather points at the maximum cut. Every node holds its box, its orientation cone, its summed intensity and a
 //! representative drawn in proportion to intensity, deterministic for the seed.
 
 use glam::Vec3;
@@ -129,7 +131,8 @@ impl LightTree {
         root
     }
 
-    /// Reorders `idx` and returns the split point: the median along the widest dimension.
+    /// Reorders `idx` and returns the split point: the midpoint of the widest dimension (the
+    /// median when all lights fall on one side of it).
     fn split(&self, idx: &mut [u32], kind: ClusterKind, c: f32) -> usize {
         let coords = |i: u32| -> [f32; 6] {
             let v = &self.vpls[i as usize];
@@ -150,6 +153,18 @@ impl LightTree {
             }
         }
         let axis = (0..6).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0);
+        // Spatial midpoint of the widest axis; the median when one side would be empty.
+        let m = 0.5 * (lo[axis] + hi[axis]);
+        let mut k = 0;
+        for j in 0..idx.len() {
+            if coords(idx[j])[axis] < m {
+                idx.swap(j, k);
+                k += 1;
+            }
+        }
+        if k > 0 && k < idx.len() {
+            return k;
+        }
         let mid = idx.len() / 2;
         // Ties broken by index, so the order is deterministic.
         idx.select_nth_unstable_by(mid, |&a, &b| coords(a)[axis].total_cmp(&coords(b)[axis]).then(a.cmp(&b)));
