@@ -64,8 +64,8 @@ fn mdlc_converges_to_the_pair_sum() {
     // A zero threshold refines every pair down to single (gather point, light) pairs.
     let e0 = compare(&exact.rgb, &brute.rgb, 1e-4, 1e-3);
     assert!(e0.mean_relative < 1e-5 && e0.fraction_above == 0.0, "{e0:?}");
-    // The error falls with the threshold (measured on this 12x12 x 4: 1.9% mean relative at
-    // 2%, 0.47% at 0.2%, 0.08% at 0.02%).
+    // The error falls with the threshold (measured on this 12x12 x 4: 1.7% mean relative at
+    // 2%, 0.40% at 0.2%, 0.06% at 0.02%).
     let mut last = f64::INFINITY;
     for t in [0.02f32, 0.002, 0.0002] {
         let (img, _) = run(&mut scene, IntegratorKind::Mdlc, t, u32::MAX, false);
@@ -117,7 +117,8 @@ fn defocused_mdlc_error_stays_below_the_threshold() {
 /// Fur under a sky and a sun (directional VPLs only): a pair's refinement side compares
 /// directions with directions. Scaling the sky clusters' angles by the scene diagonal (a
 /// 40 m ground plane) refined every sky cluster down to single lights before any gather
-/// split: 1,055 pairs per pixel here against lightcuts' 629 clusters for the 4 eye rays.
+/// split: 1,055 pairs per covered pixel here against lightcuts' 629 clusters for the 4 eye
+/// rays (now 254 against 579).
 #[test]
 fn fur_under_the_sky_needs_fewer_pairs_than_per_eye_ray_cuts() {
     let mut scene = load(&common::root().join("scenes/furry-bunny.toml"), vec![], 4);
