@@ -33,12 +33,6 @@ impl Aabb {
         (self.hi - self.lo).max(Vec3::ZERO).length()
     }
 
-    /// Squared distance from `p` to the box (0 inside), in f64.
-    pub fn dist2_to(&self, p: Vec3) -> f64 {
-        let (lo, hi, p) = (self.lo.as_dvec3(), self.hi.as_dvec3(), p.as_dvec3());
-        let d = (lo - p).max(p - hi).max(DVec3::ZERO);
-        d.length_squared()
-    }
 }
 
 fn minsq(a: f64, b: f64) -> f64 {

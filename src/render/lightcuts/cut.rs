@@ -84,29 +84,41 @@ pub(crate) fn key_of(bound: Vec3, weight: Vec3) -> f32 {
     if k.is_nan() { f32::INFINITY } else { k }
 }
 
+/// The geometric half of a cluster bound, for receivers in the box `[rlo, rhi]` (one shading
+/// point: `rlo == rhi`): the box of vectors from the receivers to the cluster's lights and
+/// `G_ub`, the clamped inverse square distance times the lights' cosine bound (infinite when
+/// a receiver lies in the cluster's box and nothing clamps); `None` when every light faces
+/// away from every receiver.
+pub(crate) fn light_geometry(node: &Node, tree: &LightTree, rlo: DVec3, rhi: DVec3) -> Option<(DVec3, DVec3, f64)> {
+    let (lo, hi) = (node.bounds.lo.as_dvec3(), node.bounds.hi.as_dvec3());
+    if node.kind == ClusterKind::Directional {
+        return Some((lo, hi, 1.0));
+    }
+    let d2 = (rlo - hi).max(lo - rhi).max(DVec3::ZERO).length_squared().max((tree.min_distance as f64).powi(2));
+    let mut g = if d2 > 0.0 { (1.0 + INFLATE) / d2 } else { f64::INFINITY };
+    if node.kind == ClusterKind::Oriented {
+        // The lights' cosine towards the receivers: vectors from the box to them.
+        let cos_l = node.cone.cos_ub_over_box(rlo - hi, rhi - lo);
+        if cos_l <= -1e-6 {
+            return None;
+        }
+        g *= (cos_l.max(0.0) + 1e-6).min(1.0);
+    }
+    Some((lo - rhi, hi - rlo, g))
+}
+
+/// `M_ub * G_ub` per channel, with `G_ub` inflated for its f32 conversion; 0 x inf (a zero
+/// material bound for a receiver inside the box) is 0: no light leaves.
+pub(crate) fn times_geometry(m: Vec3, g: f64) -> Vec3 {
+    let gf = if g.is_finite() { (g * (1.0 + INFLATE)) as f32 } else { f32::INFINITY };
+    m.to_array().map(|x| if x == 0.0 { 0.0 } else { x * gf }).into()
+}
+
 /// The bound per unit intensity of a cluster at the shading point: `M_ub * G_ub` per
-/// channel (infinite when the point lies in the cluster's box and nothing clamps).
+/// channel.
 pub fn cluster_bound(node: &Node, tree: &LightTree, sp: &ShadingPoint, mat: &Material, mode: BoundMode, c: &mut RenderCounters) -> Vec3 {
     let x = sp.p.as_dvec3();
-    let (lo, hi) = (node.bounds.lo.as_dvec3(), node.bounds.hi.as_dvec3());
-    let (dlo, dhi, g) = match node.kind {
-        ClusterKind::Directional => (lo, hi, 1.0),
-        ClusterKind::Omni | ClusterKind::Oriented => {
-            let d2 = node.bounds.dist2_to(sp.p);
-            let floor = (tree.min_distance as f64).powi(2);
-            let d2 = d2.max(floor);
-            let mut g = if d2 > 0.0 { (1.0 + INFLATE) / d2 } else { f64::INFINITY };
-            if node.kind == ClusterKind::Oriented {
-                // The lights' cosine towards x: vectors from the box to x.
-                let cos_l = node.cone.cos_ub_over_box(x - hi, x - lo);
-                if cos_l <= -1e-6 {
-                    return Vec3::ZERO;
-                }
-                g *= (cos_l.max(0.0) + 1e-6).min(1.0);
-            }
-            (lo - x, hi - x, g)
-        }
-    };
+    let Some((dlo, dhi, g)) = light_geometry(node, tree, x, x) else { return Vec3::ZERO };
     // One-sided receiver: directions below the geometric surface contribute nothing.
     if cos_ub(Vec3::from_array(sp.inputs.ng).as_dvec3(), dlo, dhi) <= -1e-6 {
         return Vec3::ZERO;
@@ -115,13 +127,7 @@ pub fn cluster_bound(node: &Node, tree: &LightTree, sp: &ShadingPoint, mat: &Mat
     // normalized box of their box contains every one of them too.
     let unit: Box3 = normalized_box(dlo, dhi);
     let m = material_bound(sp, mat, mode, &Directions { lo: dlo, hi: dhi, unit }, c);
-    let gf = if g.is_finite() { (g * (1.0 + INFLATE)) as f32 } else { f32::INFINITY };
-    // 0 x inf (a zero material bound at a point inside the box) is 0: no light leaves.
-    Vec3::new(mul0(m.x, gf), mul0(m.y, gf), mul0(m.z, gf))
-}
-
-fn mul0(a: f32, b: f32) -> f32 {
-    if a == 0.0 { 0.0 } else { a * b }
+    times_geometry(m, g)
 }
 
 /// `M_ub`: the s2 bound (or the hand-written one), at least 0 (a negative s1 is clamped by

@@ -10,9 +10,9 @@ use glam::{DVec3, Vec3};
 use super::gather::GatherTree;
 use crate::render::integrator::brute::unit_contribution;
 use crate::render::light::luminance;
-use crate::render::lightcuts::bounds::{INFLATE, normalized_box};
+use crate::render::lightcuts::bounds::normalized_box;
 use crate::render::lightcuts::analytic::{self, Directions};
-use crate::render::lightcuts::cut::{BoundMode, CutEntry, CutSettings, cluster_bound, key_of};
+use crate::render::lightcuts::cut::{BoundMode, CutEntry, CutSettings, cluster_bound, key_of, light_geometry, times_geometry};
 use crate::render::lightcuts::tree::{ClusterKind, LightTree, Node};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
@@ -20,34 +20,13 @@ use crate::render::stats::RenderCounters;
 /// A (gather node, light node) pair in the cut.
 type Pair = CutEntry<(u32, u32)>;
 
-/// Squared distance between two boxes, in f64.
-fn box_dist2(alo: DVec3, ahi: DVec3, blo: DVec3, bhi: DVec3) -> f64 {
-    (alo - bhi).max(blo - ahi).max(DVec3::ZERO).length_squared()
-}
-
 /// The bound per unit strength and intensity of a pair whose gather side has several
 /// points: s3 over the gather node's input boxes and the box of directions between the
 /// gather box and the light box (or the hand-written bound over the node's cones), times
 /// the box-to-box geometric bound.
 fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &LightTree, mode: BoundMode, c: &mut RenderCounters) -> Vec3 {
     let gn = &gt.nodes[g as usize];
-    let (glo, ghi) = (gn.p.lo.as_dvec3(), gn.p.hi.as_dvec3());
-    let (llo, lhi) = (lnode.bounds.lo.as_dvec3(), lnode.bounds.hi.as_dvec3());
-    let (dlo, dhi, geo) = match lnode.kind {
-        ClusterKind::Directional => (llo, lhi, 1.0),
-        ClusterKind::Omni | ClusterKind::Oriented => {
-            let d2 = box_dist2(glo, ghi, llo, lhi).max((tree.min_distance as f64).powi(2));
-            let mut geo = if d2 > 0.0 { (1.0 + INFLATE) / d2 } else { f64::INFINITY };
-            if lnode.kind == ClusterKind::Oriented {
-                let cos_l = lnode.cone.cos_ub_over_box(glo - lhi, ghi - llo);
-                if cos_l <= -1e-6 {
-                    return Vec3::ZERO;
-                }
-                geo *= (cos_l.max(0.0) + 1e-6).min(1.0);
-            }
-            (llo - ghi, lhi - glo, geo)
-        }
-    };
+    let Some((dlo, dhi, geo)) = light_geometry(lnode, tree, gn.p.lo.as_dvec3(), gn.p.hi.as_dvec3()) else { return Vec3::ZERO };
     // One-sided receivers: directions below every point's geometric surface give nothing.
     if gn.ng.cos_ub_over_box(dlo, dhi) <= -1e-6 {
         return Vec3::ZERO;
@@ -66,8 +45,7 @@ fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &Light
             }
         }
     };
-    let gf = if geo.is_finite() { (geo * (1.0 + INFLATE)) as f32 } else { f32::INFINITY };
-    m.to_array().map(|x| if x == 0.0 { 0.0 } else { x * gf }).into()
+    times_geometry(m, geo)
 }
 
 /// Debug: every (gather point, light) below the pair against the bound per unit.
