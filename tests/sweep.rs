@@ -2,7 +2,7 @@
 
 mod common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn field<'a>(header: &[&str], row: &[&'a str], name: &str) -> &'a str {
@@ -10,19 +10,26 @@ fn field<'a>(header: &[&str], row: &[&'a str], name: &str) -> &'a str {
     row[i]
 }
 
-#[test]
-fn sweep_writes_table_csv_and_plot() {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sweep-{}", std::process::id()));
+/// `shadecut sweep` of a 24x24 direct-light Cornell box into a fresh directory named after
+/// `name`; asserts success and returns the directory and the table it printed.
+fn sweep_small_cornell(name: &str, integrators: &str, errors: &str, spp: &str) -> (PathBuf, String) {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = Command::new(env!("CARGO_BIN_EXE_shadecut"))
         .current_dir(common::root())
-        .args(["sweep", "scenes/cornell-direct.toml", "--integrator", "lightcuts", "--errors", "0.01,0.1", "--spp", "1"])
+        .args(["sweep", "scenes/cornell-direct.toml", "--integrator", integrators, "--errors", errors, "--spp", spp])
         .args(["--set", "render.width=24", "--set", "render.height=24", "--set", "vpl.direct=500", "-q", "-o"])
         .arg(&dir)
         .output()
         .expect("the shadecut binary runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(out.status.success(), "sweep failed: {}\n{stdout}", String::from_utf8_lossy(&out.stderr));
+    (dir, stdout)
+}
+
+#[test]
+fn sweep_writes_table_csv_and_plot() {
+    let (dir, stdout) = sweep_small_cornell("sweep", "lightcuts", "0.01,0.1", "1");
     assert!(stdout.contains("| integrator | error threshold |"), "the table goes to stdout:\n{stdout}");
     assert_eq!(stdout.lines().filter(|l| l.starts_with("| lightcuts |")).count(), 2, "{stdout}");
 
@@ -89,17 +96,7 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
 
 #[test]
 fn sweep_compares_lightcuts_and_mdlc() {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sweep-mdlc-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_shadecut"))
-        .current_dir(common::root())
-        .args(["sweep", "scenes/cornell-direct.toml", "--integrator", "lightcuts,mdlc", "--errors", "0.001,0.2", "--spp", "4"])
-        .args(["--set", "render.width=24", "--set", "render.height=24", "--set", "vpl.direct=500", "-q", "-o"])
-        .arg(&dir)
-        .output()
-        .expect("the shadecut binary runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "sweep failed: {}\n{stdout}", String::from_utf8_lossy(&out.stderr));
+    let (dir, stdout) = sweep_small_cornell("sweep-mdlc", "lightcuts,mdlc", "0.001,0.2", "4");
     let table: Vec<(&str, &str)> = stdout.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| integrator")).map(|l| {
         let mut cells = l.split('|').skip(1).map(str::trim);
         (cells.next().unwrap_or(""), cells.next().unwrap_or(""))
