@@ -18,8 +18,10 @@ use shadecut::lift::Variant;
 use shadecut::soundness::{Rng, random_boxes, random_point};
 use shadecut_runtime::point;
 
+mod common;
+
 fn shader_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shaders").join(format!("{name}.sl"))
+    common::root().join("shaders").join(format!("{name}.sl"))
 }
 
 fn load(name: &str) -> Shader {
@@ -27,7 +29,7 @@ fn load(name: &str) -> Shader {
 }
 
 fn library() -> Vec<(String, Shader)> {
-    let mut names: Vec<String> = std::fs::read_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shaders"))
+    let mut names: Vec<String> = std::fs::read_dir(common::root().join("shaders"))
         .expect("shaders/")
         .filter_map(|e| e.ok())
         .filter_map(|e| e.path().file_stem().filter(|_| e.path().extension().is_some_and(|x| x == "sl")).map(|s| s.to_string_lossy().into_owned()))
@@ -323,10 +325,5 @@ fn bench_eval(c: &mut Criterion) {
 criterion_group!(benches, bench_compile, bench_eval);
 
 fn main() {
-    summary();
-    if std::env::var("SHADECUT_BENCH_SUMMARY_ONLY").is_ok_and(|v| v == "1") {
-        return;
-    }
-    benches();
-    Criterion::default().configure_from_args().final_summary();
+    common::summary_then_criterion(summary, benches);
 }

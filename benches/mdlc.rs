@@ -15,9 +15,9 @@
 //! The summary prints first; then one small criterion group (mdlc at 16 spp on an 8x8 crop)
 //! for regression tracking.
 
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use common::{loadavg, no_progress, one_thread, root, thread_cpu};
 use criterion::{Criterion, criterion_group};
 use shadecut::render::film::metrics::compare;
 use shadecut::render::film::{Film, Window};
@@ -25,33 +25,14 @@ use shadecut::render::job::{JobOptions, render};
 use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
 
+mod common;
+
 const SCENE: &str = "scenes/tableau-dof.toml";
 const CROP: u32 = 16;
 const SPPS: [u32; 5] = [1, 4, 16, 64, 256];
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn load() -> Scene {
     Scene::load(&root().join(SCENE), &Overrides::default(), &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn one_thread() -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a one-thread pool")
-}
-
-fn loadavg() -> String {
-    std::fs::read_to_string("/proc/loadavg").map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" ")).unwrap_or_else(|_| "?".into())
-}
-
-fn no_progress(_: usize, _: usize) {}
-
-/// CPU time of the calling thread in seconds (`/proc/thread-self/schedstat`); NaN where it
-/// cannot be read.
-fn thread_cpu() -> f64 {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
-    s.split_whitespace().next().and_then(|x| x.parse::<f64>().ok()).map_or(f64::NAN, |v| v * 1e-9)
 }
 
 /// The crop: `CROP` x `CROP` pixels centred on the (blurred) front of the green sphere and
@@ -81,9 +62,9 @@ impl Run {
 fn run(pool: &rayon::ThreadPool, scene: &Scene, window: Window) -> Run {
     let mut stats = Stats::default();
     let (film, cpu) = pool.install(|| {
-        let c0 = thread_cpu();
+        let c0 = thread_cpu().0;
         let film = render(scene, window, &[], &JobOptions::default(), &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
-        (film, thread_cpu() - c0)
+        (film, thread_cpu().0 - c0)
     });
     let name = format!("render {}", scene.render.integrator.name());
     let render = stats.phases.iter().filter(|(n, _)| *n == name).map(|(_, t)| t.as_secs_f64()).sum();
@@ -222,10 +203,5 @@ fn bench_mdlc(c: &mut Criterion) {
 criterion_group!(benches, bench_mdlc);
 
 fn main() {
-    summary();
-    if std::env::var("SHADECUT_BENCH_SUMMARY_ONLY").is_ok_and(|v| v == "1") {
-        return;
-    }
-    benches();
-    Criterion::default().configure_from_args().final_summary();
+    common::summary_then_criterion(summary, benches);
 }

@@ -14,9 +14,10 @@
 //! (skipped with SHADECUT_BENCH_SUMMARY_ONLY=1, as in benches/jit.rs).
 
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
+use common::{loadavg, no_progress, one_thread, root, thread_cpu};
 use criterion::{Criterion, Throughput, criterion_group};
 use glam::Vec3;
 use shadecut::render::film::metrics::compare;
@@ -27,36 +28,15 @@ use shadecut::render::sampling::{Rng, cosine_hemisphere};
 use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
 
+mod common;
+
 const SEED: u64 = 7;
 /// Rays per batch (one timed round traces the whole batch).
 const BATCH: usize = 1 << 18;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn load(path: &Path, set: &[(&str, &str)], spp: u32) -> Scene {
     let set = set.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
     Scene::load(path, &Overrides { set, spp: Some(spp), ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn one_thread() -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a one-thread pool")
-}
-
-fn loadavg() -> String {
-    std::fs::read_to_string("/proc/loadavg").map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" ")).unwrap_or_else(|_| "?".into())
-}
-
-fn no_progress(_: usize, _: usize) {}
-
-/// CPU time of the calling thread in seconds (`/proc/thread-self/schedstat`, ns), and the
-/// time it spent runnable but waiting for a core: wall time is inflated by the other
-/// processes on this machine, CPU time much less so. NaN where it cannot be read.
-fn thread_cpu() -> (f64, f64) {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
-    let mut f = s.split_whitespace().map(|x| x.parse::<f64>().map_or(f64::NAN, |v| v * 1e-9));
-    (f.next().unwrap_or(f64::NAN), f.next().unwrap_or(f64::NAN))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -460,12 +440,9 @@ fn bench_render(c: &mut Criterion) {
 criterion_group!(benches, bench_rays, bench_render);
 
 fn main() {
-    summary();
-    if std::env::var("SHADECUT_BENCH_SUMMARY_ONLY").is_ok_and(|v| v == "1") {
+    if !common::summary_then_criterion(summary, benches) {
         return;
     }
-    benches();
-    Criterion::default().configure_from_args().final_summary();
     // The compact table again, after criterion's output.
     let rows: Vec<Row> = TABLE.lock().expect("table").iter().map(|(w, v)| Row { what: w.clone(), value: v.clone() }).collect();
     print_table(&rows);
