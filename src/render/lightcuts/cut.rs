@@ -143,9 +143,10 @@ fn material_bound(sp: &ShadingPoint, mat: &Material, mode: BoundMode, dirs: &Dir
     }
 }
 
-/// The exact contribution of a cluster without visibility, light by light, compared with
-/// its bound: counts a violation if any light's s1 x G exceeds the bound per unit intensity.
-fn check_cluster(scene: &Scene, tree: &LightTree, node_id: u32, bound: Vec3, sp: &ShadingPoint, mat: &Material, c: &mut RenderCounters) {
+/// Debug (`--check-bounds`): the exact contribution without visibility of every light below
+/// `node_id` at every receiver, compared with the bound per unit intensity; counts a
+/// violation for each (receiver, light) whose s1 x G exceeds it.
+pub(crate) fn check_bound(tree: &LightTree, node_id: u32, bound: Vec3, receivers: &[(&ShadingPoint, &Material)], c: &mut RenderCounters) {
     let mut stack = vec![node_id];
     while let Some(n) = stack.pop() {
         let node = &tree.nodes[n as usize];
@@ -154,21 +155,22 @@ fn check_cluster(scene: &Scene, tree: &LightTree, node_id: u32, bound: Vec3, sp:
             continue;
         }
         let vpl = &tree.vpls[node.rep as usize];
-        c.bound_checks += 1;
-        let Some((wi, _, g)) = vpl.geometry(sp.p, tree.min_distance) else { continue };
-        if wi.dot(sp.ng) <= 0.0 {
-            continue;
-        }
-        let f = mat.eval(sp, wi);
-        if !f.is_finite() {
-            continue;
-        }
-        let v = f * g;
-        if v.x > bound.x || v.y > bound.y || v.z > bound.z {
-            c.bound_violations += 1;
+        for &(sp, mat) in receivers {
+            c.bound_checks += 1;
+            let Some((wi, _, g)) = vpl.geometry(sp.p, tree.min_distance) else { continue };
+            if wi.dot(sp.ng) <= 0.0 {
+                continue;
+            }
+            let f = mat.eval(sp, wi);
+            if !f.is_finite() {
+                continue;
+            }
+            let v = f * g;
+            if v.x > bound.x || v.y > bound.y || v.z > bound.z {
+                c.bound_violations += 1;
+            }
         }
     }
-    let _ = scene;
 }
 
 /// The outcome at one gather point.
@@ -189,16 +191,16 @@ fn evaluate(scene: &Scene, tree: &LightTree, node_id: u32, unit: Option<Vec3>, p
     match parent_bound {
         Some(b) => Entry { key: key_of(b, node.intensity), id: node_id, unit, estimate, bound: b, tight: false },
         None => {
-            let b = tight_bound(scene, tree, node_id, sp, mat, s, c);
+            let b = tight_bound(tree, node_id, sp, mat, s, c);
             Entry { key: key_of(b, node.intensity), id: node_id, unit, estimate, bound: b, tight: true }
         }
     }
 }
 
-fn tight_bound(scene: &Scene, tree: &LightTree, node_id: u32, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Vec3 {
+fn tight_bound(tree: &LightTree, node_id: u32, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Vec3 {
     let b = cluster_bound(&tree.nodes[node_id as usize], tree, sp, mat, s.bounds, c);
     if s.check_bounds {
-        check_cluster(scene, tree, node_id, b, sp, mat, c);
+        check_bound(tree, node_id, b, &[(sp, mat)], c);
     }
     b
 }
@@ -226,7 +228,7 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
         let node = tree.nodes[top.id as usize];
         if !top.tight {
             // Tighten the inherited bound; refine only if the cluster's own bound still asks.
-            let b = tight_bound(scene, tree, top.id, sp, mat, s, c).min(top.bound);
+            let b = tight_bound(tree, top.id, sp, mat, s, c).min(top.bound);
             top.bound = b;
             top.key = key_of(b, node.intensity);
             top.tight = true;

@@ -12,7 +12,7 @@ use crate::render::integrator::brute::unit_contribution;
 use crate::render::light::luminance;
 use crate::render::lightcuts::bounds::normalized_box;
 use crate::render::lightcuts::analytic::{self, Directions};
-use crate::render::lightcuts::cut::{BoundMode, CutEntry, CutSettings, cluster_bound, key_of, light_geometry, times_geometry};
+use crate::render::lightcuts::cut::{BoundMode, CutEntry, CutSettings, check_bound, cluster_bound, key_of, light_geometry, times_geometry};
 use crate::render::lightcuts::tree::{ClusterKind, LightTree, Node};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
@@ -52,31 +52,8 @@ fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &Light
 fn check_pair(gt: &GatherTree, g: u32, tree: &LightTree, l: u32, bound: Vec3, scene: &Scene, c: &mut RenderCounters) {
     let mut gps = Vec::new();
     gt.points_below(g, &mut gps);
-    let mut stack = vec![l];
-    while let Some(n) = stack.pop() {
-        let node = &tree.nodes[n as usize];
-        if !node.is_leaf() {
-            stack.extend(node.children);
-            continue;
-        }
-        let vpl = &tree.vpls[node.rep as usize];
-        for &gi in &gps {
-            let gp = &gt.points[gi as usize];
-            c.bound_checks += 1;
-            let Some((wi, _, geo)) = vpl.geometry(gp.sp.p, tree.min_distance) else { continue };
-            if wi.dot(gp.sp.ng) <= 0.0 {
-                continue;
-            }
-            let f = scene.materials[gp.material as usize].eval(&gp.sp, wi);
-            if !f.is_finite() {
-                continue;
-            }
-            let v = f * geo;
-            if v.x > bound.x || v.y > bound.y || v.z > bound.z {
-                c.bound_violations += 1;
-            }
-        }
-    }
+    let receivers: Vec<_> = gps.iter().map(|&i| &gt.points[i as usize]).map(|gp| (&gp.sp, &scene.materials[gp.material as usize])).collect();
+    check_bound(tree, l, bound, &receivers, c);
 }
 
 /// The pair's own bound per unit strength and intensity.
