@@ -161,10 +161,7 @@ fn lightcuts_is_deterministic_and_its_bounds_never_fail_on_the_cornell_box() {
 #[test]
 fn cornell_cuts_finish_within_the_budget() {
     let mut scene = load(&common::root().join("scenes/cornell.toml"), vec![]);
-    scene.render.integrator = IntegratorKind::Lightcuts;
-    let mut stats = Stats::default();
-    let window = Window { x0: 112, y0: 112, x1: 144, y1: 144 };
-    render(&scene, window, &[], &JobOptions::default(), &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
+    let (_, stats) = common::render_crop(&mut scene, IntegratorKind::Lightcuts, Window { x0: 112, y0: 112, x1: 144, y1: 144 });
     let (mean, hits) = (stats.values["cut_size_mean"], stats.counts.get("max_cut_hits").copied().unwrap_or(0));
     eprintln!("cornell crop: {} VPLs, mean cut {mean:.1}, {hits} gather points at max cut", stats.counts["vpls"]);
     assert!(stats.counts["vpls"] > 100_000);

@@ -91,11 +91,8 @@ fn defocused_mdlc_error_stays_below_the_threshold() {
     let (cx, cy) = ((scene.render.width as f32 * 0.42) as u32, (scene.render.height as f32 * 0.6) as u32);
     let window = Window { x0: cx - 6, y0: cy - 6, x1: cx + 6, y1: cy + 6 };
     let mut render_with = |kind: IntegratorKind, max_cut: u32| {
-        scene.render.integrator = kind;
         scene.lightcuts.max_cut = max_cut;
-        let mut stats = Stats::default();
-        let film = render(&scene, window, &[], &JobOptions::default(), &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
-        (film, stats)
+        common::render_crop(&mut scene, kind, window)
     };
     let (brute, _) = render_with(IntegratorKind::Brute, 1000);
     let (md, ms) = render_with(IntegratorKind::Mdlc, 1000);
@@ -124,12 +121,7 @@ fn fur_under_the_sky_needs_fewer_pairs_than_per_eye_ray_cuts() {
     let mut scene = load(&common::root().join("scenes/furry-bunny.toml"), vec![], 4);
     // The bunny's back: fur against the sky and over the body.
     let window = Window { x0: 150, y0: 60, x1: 174, y1: 84 };
-    let mut render_with = |kind: IntegratorKind| {
-        scene.render.integrator = kind;
-        let mut stats = Stats::default();
-        let film = render(&scene, window, &[], &JobOptions::default(), &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
-        (film, stats)
-    };
+    let mut render_with = |kind: IntegratorKind| common::render_crop(&mut scene, kind, window);
     let (brute, _) = render_with(IntegratorKind::Brute);
     let (md, ms) = render_with(IntegratorKind::Mdlc);
     let (_, ls) = render_with(IntegratorKind::Lightcuts);

@@ -121,3 +121,11 @@ irradiance = [1, 1, 1]
         shader.display()
     )
 }
+
+/// Renders `window` of `scene` with `kind` (default job options, no AOVs), in-process.
+pub fn render_crop(scene: &mut shadecut::render::scene::Scene, kind: shadecut::render::scene::IntegratorKind, window: shadecut::render::film::Window) -> (shadecut::render::film::Film, shadecut::render::stats::Stats) {
+    scene.render.integrator = kind;
+    let mut stats = shadecut::render::stats::Stats::default();
+    let film = shadecut::render::job::render(scene, window, &[], &shadecut::render::job::JobOptions::default(), &|_, _| {}, &mut stats).unwrap_or_else(|e| panic!("{e}"));
+    (film, stats)
+}
