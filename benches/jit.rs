@@ -12,9 +12,10 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, Throughput, criterion_group};
 use shadecut::compile::{Shader, compile_file};
-use shadecut::ir::interp::{self, BoxInputs, PointInputs};
+use shadecut::abi::{BoxInputs, PointInputs};
+use shadecut::interp;
 use shadecut::jit::{self, JitOptions, JitShader};
-use shadecut::lift::Variant;
+use shadecut::abi::Variant;
 use shadecut::soundness::{Rng, random_boxes, random_point};
 use shadecut_runtime::point;
 
@@ -175,7 +176,7 @@ fn summary() {
         let mut best = [f64::INFINITY; 3];
         let mut size = [0usize; 3];
         for _ in 0..5 {
-            for (k, v) in [None, Some(Variant::S2), Some(Variant::S3)].into_iter().enumerate() {
+            for (k, v) in Variant::ALL.into_iter().enumerate() {
                 let s = jit::compile_only(&shader, v, JitOptions::default()).expect("compiles");
                 best[k] = best[k].min(s.compile_time.as_secs_f64() * 1e3);
                 size[k] = s.code_size;
@@ -251,7 +252,7 @@ fn summary() {
             let options = JitOptions { inline_interval_add: inline };
             let sh = std::sync::Arc::new(load(name));
             let compile: f64 = (0..5)
-                .map(|_| [Some(Variant::S2), Some(Variant::S3)].iter().map(|&v| jit::compile_only(&sh, v, options).expect("compiles").compile_time.as_secs_f64() * 1e3).sum::<f64>())
+                .map(|_| Variant::BOUNDING.iter().map(|&v| jit::compile_only(&sh, v, options).expect("compiles").compile_time.as_secs_f64() * 1e3).sum::<f64>())
                 .fold(f64::INFINITY, f64::min);
             let j = JitShader::with_options(sh, options).expect("jit");
             let params = j.shader().default_params();
@@ -281,15 +282,15 @@ fn bench_compile(c: &mut Criterion) {
     let mut g = c.benchmark_group("compile");
     g.sample_size(10).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_millis(800));
     for (name, shader) in library() {
-        for v in [None, Some(Variant::S2), Some(Variant::S3)] {
-            let vname = v.map_or("s1", Variant::name);
+        for v in Variant::ALL {
+            let vname = v.name();
             g.bench_function(format!("{name}/{vname}"), |b| b.iter(|| jit::compile_only(&shader, v, JitOptions::default()).expect("compiles")));
         }
     }
     let uber = load("uber");
     g.bench_function("uber/all_three", |b| {
         b.iter(|| {
-            for v in [None, Some(Variant::S2), Some(Variant::S3)] {
+            for v in Variant::ALL {
                 jit::compile_only(&uber, v, JitOptions::default()).expect("compiles");
             }
         })

@@ -6,7 +6,7 @@
 //! Run: `cargo run --release --example tightness`
 
 use shadecut::compile::compile_file;
-use shadecut::lift::Variant;
+use shadecut::abi::Variant;
 use shadecut::soundness::{Rng, check_box, median, random_boxes, tightness_ratios};
 
 fn main() {

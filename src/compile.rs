@@ -7,28 +7,11 @@ use std::sync::OnceLock;
 
 use shadecut_runtime::Texture;
 
-use crate::ir::{self, Program};
+use crate::abi::Variant;
+use crate::ir::{self, verify::VerifiedProgram};
 use crate::lang::{ast, diagnostic, diagnostic::Diagnostic, parser, source};
-use crate::lift::{self, Lifting, Variant};
-
-/// Stack for the compiler's recursive stages. Nesting is limited by the parser, so this is a
-/// safety margin, not a requirement: the limits are what keep deep input from overflowing.
-const COMPILER_STACK_BYTES: usize = 256 << 20;
-
-/// Runs `f` on a thread with a large stack (the front end and the interpreter recurse over
-/// nested statements).
-pub fn with_big_stack<T: Send>(f: impl FnOnce() -> T + Send) -> T {
-    std::thread::scope(|scope| {
-        let handle = std::thread::Builder::new().name("shadecut-compiler".into()).stack_size(COMPILER_STACK_BYTES).spawn_scoped(scope, f);
-        match handle {
-            Ok(h) => match h.join() {
-                Ok(v) => v,
-                Err(panic) => std::panic::resume_unwind(panic),
-            },
-            Err(_) => panic!("cannot start the compiler thread"),
-        }
-    })
-}
+use crate::lift::{self, Lifting};
+use crate::stack::with_big_stack;
 
 /// Why a shader did not compile: the file, its text, and every diagnostic.
 #[derive(Debug, Clone)]
@@ -68,29 +51,25 @@ impl std::error::Error for CompileError {}
 #[derive(Debug)]
 pub struct Shader {
     pub file: String,
-    pub program: Program,
+    pub program: VerifiedProgram,
     pub textures: Vec<Texture>,
-    s2: OnceLock<Lifting>,
-    s3: OnceLock<Lifting>,
+    /// The lifting of each variant (s1's lifts nothing), made when first asked for.
+    liftings: [OnceLock<Lifting>; 3],
 }
 
 impl Shader {
     pub fn lifting(&self, variant: Variant) -> &Lifting {
-        let cell = match variant {
-            Variant::S2 => &self.s2,
-            Variant::S3 => &self.s3,
-        };
-        cell.get_or_init(|| lift::lift(&self.program, variant))
+        self.liftings[variant as usize].get_or_init(|| lift::lift(&self.program, variant))
     }
 
     /// Which bounding variants have been lifted so far (for stats).
     pub fn lifted_variants(&self) -> Vec<Variant> {
-        [(Variant::S2, &self.s2), (Variant::S3, &self.s3)].into_iter().filter(|(_, c)| c.get().is_some()).map(|(v, _)| v).collect()
+        Variant::BOUNDING.into_iter().filter(|v| self.liftings[*v as usize].get().is_some()).collect()
     }
 
-    /// A shader from an already verified program (tests and tools that build SSA directly).
-    pub fn from_program(file: &str, program: Program, textures: Vec<Texture>) -> Shader {
-        Shader { file: file.to_string(), program, textures, s2: OnceLock::new(), s3: OnceLock::new() }
+    /// A shader from a verified program (tests and tools that build SSA directly).
+    pub fn from_program(file: &str, program: VerifiedProgram, textures: Vec<Texture>) -> Shader {
+        Shader { file: file.to_string(), program, textures, liftings: Default::default() }
     }
 
     pub fn param_index(&self, name: &str) -> Option<usize> {
@@ -146,9 +125,10 @@ pub fn compile_source(file: &str, text: &str, base_dir: Option<&Path>) -> Result
     let Some(program) = program else {
         return Err(err(vec![Diagnostic::new(0..0, "internal error: lowering produced no program and no diagnostic")]));
     };
-    if let Err(e) = ir::verify::verify(&program) {
-        return Err(err(vec![Diagnostic::new(0..0, format!("internal compiler error: {e}"))]));
-    }
+    let program = match ir::verify::verify(program) {
+        Ok(p) => p,
+        Err(e) => return Err(err(vec![Diagnostic::new(0..0, format!("internal compiler error: {e}"))])),
+    };
     let mut textures = Vec::with_capacity(program.textures.len());
     let mut texture_errors = Vec::new();
     for r in &program.textures {
@@ -161,5 +141,5 @@ pub fn compile_source(file: &str, text: &str, base_dir: Option<&Path>) -> Result
     if !texture_errors.is_empty() {
         return Err(err(texture_errors));
     }
-    Ok(Shader { file: file.to_string(), program, textures, s2: OnceLock::new(), s3: OnceLock::new() })
+    Ok(Shader::from_program(file, program, textures))
 }

@@ -3,10 +3,13 @@
 //! Data flows one way: source -> [`lang`] (AST) -> [`ir`] (SSA) -> [`lift`] (lifted SSA) ->
 //! interpreter / JIT -> integrators.
 
+pub mod abi;
+pub mod stack;
 pub mod lang;
-pub mod compile;
 pub mod ir;
 pub mod lift;
+pub mod interp;
+pub mod compile;
 pub mod soundness;
 pub mod jit;
 pub mod testgen;

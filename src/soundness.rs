@@ -8,8 +8,8 @@
 use shadecut_runtime::Interval;
 
 use crate::compile::Shader;
-use crate::ir::interp::{self, BoxInputs, PointInputs};
-use crate::lift::Variant;
+use crate::abi::{BoxInputs, PointInputs, Variant};
+use crate::interp;
 
 /// A small deterministic generator (SplitMix64): tests must not depend on a crate's stream.
 #[derive(Clone, Debug)]

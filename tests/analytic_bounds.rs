@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use glam::{DVec3, Vec3};
 use shadecut::compile::compile_file;
-use shadecut::ir::interp::PointInputs;
+use shadecut::abi::PointInputs;
 use shadecut::jit::JitShader;
 use shadecut::render::lightcuts::analytic::{Directions, Receivers, bound};
 use shadecut::render::lightcuts::bounds::normalized_box;

@@ -5,8 +5,8 @@
 mod common;
 
 use shadecut::compile::compile_file;
-use shadecut::ir::interp::{eval_bounds, eval_point};
-use shadecut::lift::Variant;
+use shadecut::interp::{eval_bounds, eval_point};
+use shadecut::abi::Variant;
 use shadecut::soundness::{Rng, random_boxes, random_point};
 
 fn text(v: [f32; 3]) -> String {

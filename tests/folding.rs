@@ -3,7 +3,8 @@
 //! at run time by the interpreter), for every built-in and awkward arguments.
 
 use shadecut::compile::compile_source;
-use shadecut::ir::interp::{PointInputs, eval_point};
+use shadecut::abi::PointInputs;
+use shadecut::interp::eval_point;
 use shadecut::ir::{Inst, Stmt};
 
 /// `{k}` stands for the k-th argument.
@@ -71,7 +72,7 @@ fn folding_matches_run_time_evaluation() {
         let runtime = compile_source("runtime.sl", &runtime_src, None).unwrap_or_else(|e| panic!("{e}"));
         // The folded program is a single constant: nothing is left to evaluate at run time.
         let only_constants = folded.program.body.iter().all(|s| matches!(s, Stmt::Def(v) if matches!(folded.program.inst(*v), Inst::Const(_) | Inst::ConstVec(_))));
-        assert!(only_constants, "`{template}` did not fold:\n{}", shadecut::ir::print::print(&folded.program, None));
+        assert!(only_constants, "`{template}` did not fold:\n{}", shadecut::ir::print::print(&folded.program));
         let x = PointInputs::default();
         let a = eval_point(&folded.program, &x, &[], &[]);
         let b = eval_point(&runtime.program, &x, &runtime.default_params(), &[]);

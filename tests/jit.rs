@@ -7,9 +7,9 @@
 mod common;
 
 use shadecut::compile::compile_file;
-use shadecut::ir::interp::PointInputs;
+use shadecut::abi::PointInputs;
 use shadecut::jit::{JitShader, diff};
-use shadecut::lift::Variant;
+use shadecut::abi::Variant;
 use shadecut::soundness::{Rng, random_boxes, random_point, sample_inside};
 
 fn special_points() -> Vec<PointInputs> {
@@ -51,7 +51,7 @@ fn bounds_agree(variant: Variant) {
     let mut failures = Vec::new();
     for shader in common::library() {
         let jit = JitShader::new(shader).unwrap_or_else(|e| panic!("{e}"));
-        assert!(jit.stats(Some(variant)).is_none(), "bounding variants are compiled lazily");
+        assert!(jit.stats(variant).is_none(), "bounding variants are compiled lazily");
         let mut rng = Rng::new(23);
         for k in 0..600 {
             let boxes = random_boxes(&mut rng, variant);
@@ -70,7 +70,7 @@ fn bounds_agree(variant: Variant) {
                 }
             }
         }
-        assert!(jit.stats(Some(variant)).is_some());
+        assert!(jit.stats(variant).is_some());
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -8,7 +8,7 @@ mod common;
 
 use shadecut::compile::compile_source;
 use shadecut::jit::{JitShader, diff};
-use shadecut::lift::Variant;
+use shadecut::abi::Variant;
 use shadecut::soundness::{Rng, random_boxes, random_point, sample_inside};
 use shadecut::testgen;
 
@@ -98,10 +98,10 @@ fn deeply_nested_shader_agrees() {
     let mut rng = Rng::new(3);
     for _ in 0..50 {
         let x = random_point(&mut rng);
-        shadecut::compile::with_big_stack(|| diff::check_point(&jit, &x, &params)).unwrap();
+        shadecut::stack::with_big_stack(|| diff::check_point(&jit, &x, &params)).unwrap();
         for variant in [Variant::S2, Variant::S3] {
             let boxes = random_boxes(&mut rng, variant);
-            shadecut::compile::with_big_stack(|| diff::check_bounds(&jit, variant, &boxes, &params)).unwrap();
+            shadecut::stack::with_big_stack(|| diff::check_bounds(&jit, variant, &boxes, &params)).unwrap();
         }
     }
 }

@@ -6,10 +6,10 @@
 
 use shadecut::compile::Shader;
 use shadecut::ir::builder::Builder;
-use shadecut::ir::interp::{BoxInputs, PointInputs};
+use shadecut::abi::{BoxInputs, PointInputs};
 use shadecut::ir::{BinOp, BoolOp, CmpOp, Inst, Input, ParamInfo, Program, TextureRef, Ty, UnOp, Value};
 use shadecut::jit::{JitOptions, JitShader, diff};
-use shadecut::lift::Variant;
+use shadecut::abi::Variant;
 use shadecut::soundness::{Rng, random_boxes, random_point};
 use shadecut_runtime::{Interval, Texture};
 
@@ -210,7 +210,7 @@ fn random_program(seed: u64) -> Shader {
     }
     let (values, body) = g.b.finish();
     let program = Program { name: format!("random{seed}"), values, body, result: acc, params, textures: vec![TextureRef { name: "t.png".into(), span: 0..0 }] };
-    shadecut::ir::verify::verify(&program).expect("generated programs verify");
+    let program = shadecut::ir::verify::verify(program).expect("generated programs verify");
     Shader::from_program(&format!("random-ir-{seed}"), program, vec![texture()])
 }
 
@@ -306,7 +306,7 @@ fn inline_interval_add_and_sub_match_the_runtime() {
     let (values, body) = b.finish();
     let program = Program { name: "adds".into(), values, body, result: r, params: vec![], textures: vec![] };
     let options = JitOptions { inline_interval_add: true };
-    let jit = JitShader::with_options(std::sync::Arc::new(Shader::from_program("adds", program, vec![])), options).unwrap();
+    let jit = JitShader::with_options(std::sync::Arc::new(Shader::from_program("adds", shadecut::ir::verify::verify(program).expect("verifies"), vec![])), options).unwrap();
     let ends = [0.0, -0.0, 1.0, -1.0, 1e-45, -1e-45, 1.1754942e-38, f32::MAX, -f32::MAX, 3.4e38, -3.4e38, f32::INFINITY, f32::NEG_INFINITY, 0.1, 1e8, -1e-8, 16777217.0, 0.3];
     let mut rng = Rng::new(99);
     let mut failures = Vec::new();
@@ -359,7 +359,7 @@ fn check_extreme(name: &str, program: Program, seed: u64) {
 
 /// [`check_extreme`] with JIT options and a number of boxes.
 fn check_extreme_with(name: &str, program: Program, seed: u64, options: JitOptions, boxes_count: usize) {
-    let jit = JitShader::with_options(std::sync::Arc::new(Shader::from_program(name, program, vec![])), options).unwrap();
+    let jit = JitShader::with_options(std::sync::Arc::new(Shader::from_program(name, shadecut::ir::verify::verify(program).expect("verifies"), vec![])), options).unwrap();
     let mut rng = Rng::new(seed);
     let mut failures = Vec::new();
     for k in 0..boxes_count {

@@ -4,7 +4,7 @@
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Weak};
 
-use shadecut::ir::interp::PointInputs;
+use shadecut::abi::PointInputs;
 use shadecut::jit::registry::{RegistryError, ShaderRegistry};
 
 fn source(value: f32) -> String {

@@ -4,7 +4,7 @@
 
 mod common;
 
-use shadecut::lift::Variant;
+use shadecut::abi::Variant;
 use shadecut::soundness::{Rng, check_box, random_boxes};
 
 const BOXES: usize = 600;
@@ -44,7 +44,7 @@ fn s2_of_a_degenerate_box_is_the_point_value() {
         let params = shader.default_params();
         for _ in 0..20 {
             let x = shadecut::soundness::random_point(&mut rng);
-            let boxes = shadecut::ir::interp::BoxInputs::from_point(&x);
+            let boxes = shadecut::abi::BoxInputs::from_point(&x);
             let report = check_box(&shader, Variant::S2, &boxes, &params, 1, &mut rng).unwrap_or_else(|v| panic!("{}: {v:?}", shader.file));
             for c in 0..3 {
                 let (lo, hi) = (report.lo[c], report.hi[c]);
@@ -76,7 +76,7 @@ fn dot_of_normalized_vectors_stays_within_the_assumed_range() {
         if rng.next_u64() % 4 == 0 {
             x.ng = x.p.map(|c| -c);
         }
-        let v = shadecut::ir::interp::eval_point(&shader.program, &x, &[], &[]);
+        let v = shadecut::interp::eval_point(&shader.program, &x, &[], &[]);
         for c in &v[..2] {
             assert!(c.is_nan() || c.abs() <= bound, "dot of normalized {:?}, {:?} = {c}", x.p, x.ng);
             if c.is_finite() {

@@ -6,7 +6,7 @@ mod common;
 
 use shadecut::compile::compile_file;
 use shadecut::ir::{print, verify};
-use shadecut::lift::Variant;
+use shadecut::abi::Variant;
 
 #[test]
 fn ssa_snapshots() {
@@ -17,12 +17,12 @@ fn ssa_snapshots() {
         .iter()
         .map(|path| {
             let shader = compile_file(path).map_err(|e| format!("{} does not compile:\n{e}", path.display()))?;
-            verify::verify(&shader.program).map_err(|e| format!("{}: {e}", path.display()))?;
+            verify::check(&shader.program).map_err(|e| format!("{}: {e}", path.display()))?;
             let text = format!(
                 "{}\n{}\n{}",
-                print::print(&shader.program, None),
-                print::print(&shader.program, Some(shader.lifting(Variant::S2))),
-                print::print(&shader.program, Some(shader.lifting(Variant::S3)))
+                print::print(&shader.program),
+                shadecut::lift::print_lifted(&shader.program, shader.lifting(Variant::S2)),
+                shadecut::lift::print_lifted(&shader.program, shader.lifting(Variant::S3))
             );
             common::golden(&path.with_extension("expected"), &text)
         })

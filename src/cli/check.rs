@@ -8,7 +8,8 @@ use std::process::ExitCode;
 use clap::{Args, ValueEnum};
 use shadecut::compile;
 use shadecut::ir::print;
-use shadecut::lift::Variant;
+use shadecut::abi::Variant;
+use shadecut::lift;
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum Emit {
@@ -70,9 +71,9 @@ pub fn run(args: CheckArgs) -> ExitCode {
         }
     };
     match args.emit {
-        Some(Emit::Ssa) => print!("{}", print::print(&shader.program, None)),
-        Some(Emit::S2) => print!("{}", print::print(&shader.program, Some(shader.lifting(Variant::S2)))),
-        Some(Emit::S3) => print!("{}", print::print(&shader.program, Some(shader.lifting(Variant::S3)))),
+        Some(Emit::Ssa) => print!("{}", print::print(&shader.program)),
+        Some(Emit::S2) => print!("{}", lift::print_lifted(&shader.program, shader.lifting(Variant::S2))),
+        Some(Emit::S3) => print!("{}", lift::print_lifted(&shader.program, shader.lifting(Variant::S3))),
         Some(Emit::Ast) | None => {}
     }
     if args.stats {
@@ -89,15 +90,13 @@ fn print_stats(shader: compile::Shader) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    for variant in [None, Some(Variant::S2), Some(Variant::S3)] {
-        if let Some(v) = variant
-            && let Err(e) = jit.prepare(v)
-        {
+    for variant in Variant::ALL {
+        if let Err(e) = jit.prepare(variant) {
             eprintln!("error: {e}");
             return ExitCode::from(1);
         }
         if let Some(s) = jit.stats(variant) {
-            let name = variant.map_or("s1", Variant::name);
+            let name = variant.name();
             println!("{name}: compile {:.3} ms, code {} bytes, {} IR instructions", s.compile_time.as_secs_f64() * 1e3, s.code_size, s.clif_insts);
         }
     }

@@ -14,10 +14,10 @@ use std::sync::Arc;
 use clap::{Args, ValueEnum};
 use serde_json::Value as Json;
 use shadecut::compile::{self, Shader};
-use shadecut::ir::interp::{self, BoxInputs, PointInputs};
+use shadecut::abi::{BoxInputs, PointInputs, Variant};
+use shadecut::interp;
 use shadecut::ir::{Input, Ty};
 use shadecut::jit::JitShader;
-use shadecut::lift::Variant;
 use shadecut_runtime::Interval;
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -64,7 +64,7 @@ pub fn run(args: EvalArgs) -> ExitCode {
         }
     };
     // The interpreter recurses over nested ifs: run it on the compiler's big stack.
-    let ok = compile::with_big_stack(|| eval_lines(&shader, jit.as_ref(), &params));
+    let ok = shadecut::stack::with_big_stack(|| eval_lines(&shader, jit.as_ref(), &params));
     if ok { ExitCode::SUCCESS } else { ExitCode::from(1) }
 }
 
@@ -117,10 +117,10 @@ fn eval_line(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]], line
     let json: Json = serde_json::from_str(line).map_err(|e| format!("not valid JSON: {e}"))?;
     let Json::Object(map) = json else { return Err("expected a JSON object".into()) };
     let variant = match map.get("variant") {
-        None => None,
-        Some(Json::String(s)) if s == "point" => None,
-        Some(Json::String(s)) if s == "s2" => Some(Variant::S2),
-        Some(Json::String(s)) if s == "s3" => Some(Variant::S3),
+        None => Variant::S1,
+        Some(Json::String(s)) if s == "point" => Variant::S1,
+        Some(Json::String(s)) if s == "s2" => Variant::S2,
+        Some(Json::String(s)) if s == "s3" => Variant::S3,
         Some(other) => return Err(format!("`variant` must be \"point\", \"s2\" or \"s3\", found {other}")),
     };
     let mut point = PointInputs::default();
@@ -132,7 +132,7 @@ fn eval_line(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]], line
         let Some(input) = Input::from_name(key) else {
             return Err(format!("unknown key `{key}` (expected variant, P, N, Ng, I, L, dPdu, S, T)"));
         };
-        let lifted = variant.is_some_and(|v| v.lifts(input));
+        let lifted = variant.lifts(input);
         let context = |e: String| format!("`{key}`: {e}");
         match input.ty() {
             Ty::Float => {
@@ -146,14 +146,14 @@ fn eval_line(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]], line
         }
     }
     match variant {
-        None => {
+        Variant::S1 => {
             let value = match jit {
                 Some(jit) => jit.eval(&point, params),
                 None => interp::eval_point(&shader.program, &point, params, &shader.textures),
             };
             Ok(format!("{{\"value\": {}}}", numbers(value)))
         }
-        Some(v) => {
+        v => {
             let (lo, hi) = match jit {
                 Some(jit) => jit.bounds(v, &boxes, params).map_err(|e| format!("internal error: {e}"))?,
                 None => interp::eval_bounds(&shader.program, shader.lifting(v), &boxes, params, &shader.textures).ok_or("internal error: the bounding variant produced no value")?,

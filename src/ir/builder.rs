@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use super::interp::{PointValue, eval_point_inst};
+use super::fold::{PointValue, eval_point_inst};
 use super::{IfStmt, Inst, Stmt, Ty, Value, ValueData};
 
 /// Largest number of instructions a shader may have after inlining and unrolling.

@@ -13,7 +13,7 @@ use std::collections::HashMap;
 
 use super::builder::Builder;
 use super::{BinOp, BoolOp, CmpOp, Inst, Input, ParamInfo, Program, TextureRef, Ty, UnOp, Value};
-use crate::ir::interp::PointValue;
+use crate::ir::fold::PointValue;
 use crate::lang::ast::{self, AssignOp, BinaryOp, ExprKind, Function, Span, StmtKind, TypeName, UnaryOp};
 use crate::lang::diagnostic::Diagnostic;
 

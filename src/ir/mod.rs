@@ -16,8 +16,9 @@
 //! - Parameters are run-time inputs ([`Inst::Param`]): never folded, never lifted.
 
 pub mod builder;
+pub mod builtin;
 pub mod dce;
-pub mod interp;
+pub mod fold;
 pub mod lower;
 pub mod print;
 pub mod verify;
@@ -47,44 +48,11 @@ pub enum Ty {
     Bool,
 }
 
-/// The shader's predefined, read-only inputs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Input {
-    P,
-    N,
-    Ng,
-    I,
-    L,
-    DPdu,
-    S,
-    T,
-}
+pub use crate::abi::Input;
 
 impl Input {
-    pub const ALL: [Input; 8] = [Input::P, Input::N, Input::Ng, Input::I, Input::L, Input::DPdu, Input::S, Input::T];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Input::P => "P",
-            Input::N => "N",
-            Input::Ng => "Ng",
-            Input::I => "I",
-            Input::L => "L",
-            Input::DPdu => "dPdu",
-            Input::S => "S",
-            Input::T => "T",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<Input> {
-        Input::ALL.into_iter().find(|i| i.name() == name)
-    }
-
     pub fn ty(self) -> Ty {
-        match self {
-            Input::S | Input::T => Ty::Float,
-            _ => Ty::Vec3,
-        }
+        if self.is_vector() { Ty::Vec3 } else { Ty::Float }
     }
 }
 

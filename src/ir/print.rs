@@ -3,8 +3,7 @@
 
 use std::fmt::Write;
 
-use super::{BinOp, BoolOp, CmpOp, Inst, Program, Stmt, Ty, UnOp};
-use crate::lift::Lifting;
+use super::{BoolOp, Inst, Program, Stmt, Ty, Value};
 
 fn number(x: f32) -> String {
     if x.is_nan() {
@@ -24,52 +23,6 @@ fn ty_name(ty: Ty) -> &'static str {
     }
 }
 
-fn unop(op: UnOp) -> &'static str {
-    match op {
-        UnOp::Neg => "neg",
-        UnOp::Abs => "abs",
-        UnOp::Floor => "floor",
-        UnOp::Ceil => "ceil",
-        UnOp::Sign => "sign",
-        UnOp::Sqrt => "sqrt",
-        UnOp::Exp => "exp",
-        UnOp::Log => "log",
-        UnOp::Sin => "sin",
-        UnOp::Cos => "cos",
-        UnOp::Tan => "tan",
-        UnOp::Asin => "asin",
-        UnOp::Acos => "acos",
-        UnOp::Atan => "atan",
-        UnOp::Sq => "sq",
-    }
-}
-
-fn binop(op: BinOp) -> &'static str {
-    match op {
-        BinOp::Add => "add",
-        BinOp::Sub => "sub",
-        BinOp::Mul => "mul",
-        BinOp::Div => "div",
-        BinOp::Min => "min",
-        BinOp::Max => "max",
-        BinOp::Mod => "mod",
-        BinOp::Pow => "pow",
-        BinOp::Atan2 => "atan2",
-        BinOp::Step => "step",
-    }
-}
-
-fn cmpop(op: CmpOp) -> &'static str {
-    match op {
-        CmpOp::Lt => "lt",
-        CmpOp::Le => "le",
-        CmpOp::Gt => "gt",
-        CmpOp::Ge => "ge",
-        CmpOp::Eq => "eq",
-        CmpOp::Ne => "ne",
-    }
-}
-
 fn inst_text(program: &Program, inst: &Inst) -> String {
     match inst {
         Inst::Const(x) => format!("const {}", number(*x)),
@@ -77,8 +30,8 @@ fn inst_text(program: &Program, inst: &Inst) -> String {
         Inst::ConstBool(b) => format!("const {b}"),
         Inst::Input(i) => format!("input {}", i.name()),
         Inst::Param(i) => format!("param {}", program.params.get(*i as usize).map_or("?", |p| p.name.as_str())),
-        Inst::Unary(op, a) => format!("{} {a}", unop(*op)),
-        Inst::Binary(op, a, b) => format!("{} {a}, {b}", binop(*op)),
+        Inst::Unary(op, a) => format!("{} {a}", op.row().name),
+        Inst::Binary(op, a, b) => format!("{} {a}, {b}", op.row().name),
         Inst::Smoothstep(a, b, c) => format!("smoothstep {a}, {b}, {c}"),
         Inst::Length(a) => format!("length {a}"),
         Inst::Normalize(a) => format!("normalize {a}"),
@@ -89,7 +42,7 @@ fn inst_text(program: &Program, inst: &Inst) -> String {
         Inst::Extract(a, k) => format!("extract {a}.{}", ["x", "y", "z"][*k as usize % 3]),
         Inst::Splat(a) => format!("splat {a}"),
         Inst::Assume(a, lo, hi) => format!("assume {a} in [{}, {}]", number(*lo), number(*hi)),
-        Inst::Cmp(op, a, b) => format!("{} {a}, {b}", cmpop(*op)),
+        Inst::Cmp(op, a, b) => format!("{} {a}, {b}", op.row().name),
         Inst::BoolOp(BoolOp::And, a, b) => format!("and {a}, {b}"),
         Inst::BoolOp(BoolOp::Or, a, b) => format!("or {a}, {b}"),
         Inst::Not(a) => format!("not {a}"),
@@ -97,10 +50,15 @@ fn inst_text(program: &Program, inst: &Inst) -> String {
     }
 }
 
-/// Prints the program; with a lifting, every value shows its variant type.
-pub fn print(program: &Program, lifting: Option<&Lifting>) -> String {
+/// Prints the point program (s1): every value with its type.
+pub fn print(program: &Program) -> String {
+    print_typed(program, "s1", &|v| ty_name(program.ty(v)))
+}
+
+/// Prints the program for `variant`, each value with the type `type_of` gives it (the lifting
+/// pass prints s2/s3 this way).
+pub fn print_typed(program: &Program, variant: &str, type_of: &dyn Fn(Value) -> &'static str) -> String {
     let mut out = String::new();
-    let variant = lifting.map_or("s1", |l| l.variant.name());
     let params: Vec<String> = program
         .params
         .iter()
@@ -110,14 +68,13 @@ pub fn print(program: &Program, lifting: Option<&Lifting>) -> String {
         })
         .collect();
     let _ = writeln!(out, "shader {} [{variant}] ({})", program.name, params.join(", "));
-    body(program, lifting, &program.body, 1, &mut out);
+    body(program, type_of, &program.body, 1, &mut out);
     let _ = writeln!(out, "  return {}", program.result);
     out
 }
 
-fn body(program: &Program, lifting: Option<&Lifting>, stmts: &[Stmt], depth: usize, out: &mut String) {
+fn body(program: &Program, ty: &dyn Fn(Value) -> &'static str, stmts: &[Stmt], depth: usize, out: &mut String) {
     let pad = "  ".repeat(depth);
-    let ty = |v| lifting.map_or(ty_name(program.ty(v)), |l| l.type_name(program, v));
     for stmt in stmts {
         match stmt {
             Stmt::Def(v) => {
@@ -125,9 +82,9 @@ fn body(program: &Program, lifting: Option<&Lifting>, stmts: &[Stmt], depth: usi
             }
             Stmt::If(branch) => {
                 let _ = writeln!(out, "{pad}if {} {{", branch.cond);
-                body(program, lifting, &branch.then_body, depth + 1, out);
+                body(program, ty, &branch.then_body, depth + 1, out);
                 let _ = writeln!(out, "{pad}}} else {{");
-                body(program, lifting, &branch.else_body, depth + 1, out);
+                body(program, ty, &branch.else_body, depth + 1, out);
                 let _ = writeln!(out, "{pad}}}");
                 for phi in &branch.phis {
                     let _ = writeln!(out, "{pad}{phi}: {} = {}", ty(*phi), inst_text(program, program.inst(*phi)));

@@ -1,18 +1,62 @@
 //! The IR verifier: checks the rules written in [`crate::ir`]'s module docs. Tests run it after
 //! every pass; a failure is a compiler bug, never a user error.
+//!
+//! Its output is the proof the later stages require: a [`VerifiedProgram`] can only be made
+//! here, and the lifting pass, the interpreter and the JIT take nothing else.
+
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::{Inst, Program, Stmt, Ty, Value};
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("IR verifier: {0}")]
 pub struct VerifyError(pub String);
 
-impl std::fmt::Display for VerifyError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "IR verifier: {}", self.0)
+/// Which verified program a lifting was computed for (unique per [`verify`] call).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ProgramId(u64);
+
+/// A program that passed [`verify`]. Read-only: a pass that changes it must verify again.
+#[derive(Debug, Clone)]
+pub struct VerifiedProgram {
+    program: Program,
+    id: ProgramId,
+}
+
+impl VerifiedProgram {
+    pub fn id(&self) -> ProgramId {
+        self.id
+    }
+
+    pub fn program(&self) -> &Program {
+        &self.program
     }
 }
 
-pub fn verify(program: &Program) -> Result<(), VerifyError> {
+impl std::ops::Deref for VerifiedProgram {
+    type Target = Program;
+
+    fn deref(&self) -> &Program {
+        &self.program
+    }
+}
+
+impl PartialEq for VerifiedProgram {
+    /// Equal programs, whichever verification made them.
+    fn eq(&self, other: &Self) -> bool {
+        self.program == other.program
+    }
+}
+
+/// Checks `program` and hands it back as the proof the later stages take.
+pub fn verify(program: Program) -> Result<VerifiedProgram, VerifyError> {
+    static NEXT_ID: AtomicU64 = AtomicU64::new(0);
+    check(&program)?;
+    Ok(VerifiedProgram { program, id: ProgramId(NEXT_ID.fetch_add(1, Ordering::Relaxed)) })
+}
+
+/// Checks the IR's rules without taking the program (tests run it after every pass).
+pub fn check(program: &Program) -> Result<(), VerifyError> {
     let mut state = State { program, visible: vec![false; program.values.len()], defined: vec![false; program.values.len()] };
     state.body(&program.body)?;
     if !state.visible.get(program.result.index()).copied().unwrap_or(false) {

@@ -34,7 +34,7 @@ use cranelift_frontend::FunctionBuilder;
 use cranelift_module::{FuncId, Module};
 use shadecut_runtime::abi::{self, AbiTy};
 
-use crate::ir::interp::PointInputs;
+use crate::abi::PointInputs;
 use crate::ir::{BinOp, BoolOp, CmpOp, IfStmt, Inst, Input, Program, Stmt, Ty, UnOp, Value};
 use crate::lift::{Lifting, Variant};
 
@@ -49,7 +49,7 @@ pub enum Mode {
 impl Mode {
     pub fn of(variant: Option<Variant>) -> Mode {
         match variant {
-            None => Mode::S1,
+            None | Some(Variant::S1) => Mode::S1,
             Some(Variant::S2) => Mode::S2,
             Some(Variant::S3) => Mode::S3,
         }

@@ -1,8 +1,8 @@
 //! Differential checks: the JIT against the reference interpreter, bit for bit (any NaN equals
 //! any NaN; `-0` and `+0` differ). Shared by the tests and the fuzz targets.
 
-use crate::ir::interp::{self, BoxInputs, PointInputs};
-use crate::lift::Variant;
+use crate::abi::{BoxInputs, PointInputs, Variant};
+use crate::interp;
 
 use super::JitShader;
 

@@ -20,8 +20,7 @@ use shadecut_runtime::{Box3, Interval, Tri, point};
 
 use super::{JitShader, diff};
 use crate::compile;
-use crate::ir::interp::PointInputs;
-use crate::lift::Variant;
+use crate::abi::{PointInputs, Variant};
 use crate::soundness::{Rng, random_boxes, random_point, sample_inside};
 use crate::testgen;
 

@@ -38,10 +38,11 @@ use cranelift_module::{Linkage, Module};
 use shadecut_runtime::Box3;
 use shadecut_runtime::abi::{self, TextureTable};
 
+use crate::abi::{BoxInputs, PointInputs, Variant};
 use crate::compile::Shader;
-use crate::ir::interp::{BoxInputs, PointInputs};
-use crate::ir::{Program, Stmt};
-use crate::lift::{Lifting, Variant};
+use crate::ir::Stmt;
+use crate::ir::verify::VerifiedProgram;
+use crate::lift::Lifting;
 
 pub use codegen::POINT_INPUTS;
 
@@ -52,7 +53,7 @@ pub type ShaderFn = unsafe extern "C" fn(inputs: *const f32, params: *const f32,
 #[derive(Debug, Clone, thiserror::Error)]
 #[error("JIT compilation of {variant} failed: {message}")]
 pub struct JitError {
-    pub variant: &'static str,
+    pub variant: Variant,
     pub message: String,
 }
 
@@ -89,10 +90,6 @@ impl Drop for Compiled {
     }
 }
 
-fn variant_name(variant: Option<Variant>) -> &'static str {
-    variant.map_or("s1", Variant::name)
-}
-
 fn max_depth(body: &[Stmt]) -> usize {
     body.iter().map(|s| if let Stmt::If(i) = s { 1 + max_depth(&i.then_body).max(max_depth(&i.else_body)) } else { 0 }).max().unwrap_or(0)
 }
@@ -109,18 +106,23 @@ pub struct JitOptions {
     pub inline_interval_add: bool,
 }
 
-fn compile_variant(program: &Program, lifting: Option<&Lifting>, options: JitOptions) -> Result<Compiled, JitError> {
+fn compile_variant(program: &VerifiedProgram, lifting: &Lifting, options: JitOptions) -> Result<Compiled, JitError> {
+    if !lifting.is_for(program) {
+        return Err(JitError { variant: lifting.variant, message: "the lifting belongs to another program".into() });
+    }
     // The generator recurses once per nested if: give deeply nested shaders a big stack.
     if max_depth(&program.body) > 64 {
-        crate::compile::with_big_stack(|| compile_inner(program, lifting, options))
+        crate::stack::with_big_stack(|| compile_inner(program, lifting, options))
     } else {
         compile_inner(program, lifting, options)
     }
 }
 
-fn compile_inner(program: &Program, lifting: Option<&Lifting>, options: JitOptions) -> Result<Compiled, JitError> {
-    let variant = lifting.map(|l| l.variant);
-    let err = |message: String| JitError { variant: variant_name(variant), message };
+fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptions) -> Result<Compiled, JitError> {
+    let variant = lifting.variant;
+    let err = |message: String| JitError { variant, message };
+    // The point variant's code generator sees no lifting at all.
+    let lifting = Some(lifting).filter(|l| l.variant.is_bounding());
     let start = Instant::now();
     let mut flags = settings::builder();
     flags.set("opt_level", "speed").map_err(|e| err(e.to_string()))?;
@@ -139,7 +141,7 @@ fn compile_inner(program: &Program, lifting: Option<&Lifting>, options: JitOptio
         for _ in 0..4 {
             sig.params.push(AbiParam::new(ptr));
         }
-        let id = module.declare_function(variant_name(variant), Linkage::Export, &sig).map_err(|e| e.to_string())?;
+        let id = module.declare_function(variant.name(), Linkage::Export, &sig).map_err(|e| e.to_string())?;
         let mut ctx = module.make_context();
         ctx.func.signature = sig;
         let mut fbc = FunctionBuilderContext::new();
@@ -168,8 +170,8 @@ fn compile_inner(program: &Program, lifting: Option<&Lifting>, options: JitOptio
 }
 
 /// Compiles one variant of `shader` and frees it again: what it costs (for benchmarks).
-pub fn compile_only(shader: &Shader, variant: Option<Variant>, options: JitOptions) -> Result<VariantStats, JitError> {
-    let compiled = compile_variant(&shader.program, variant.map(|v| shader.lifting(v)), options)?;
+pub fn compile_only(shader: &Shader, variant: Variant, options: JitOptions) -> Result<VariantStats, JitError> {
+    let compiled = compile_variant(&shader.program, shader.lifting(variant), options)?;
     Ok(compiled.stats)
 }
 
@@ -220,7 +222,7 @@ impl JitShader {
     }
 
     pub fn with_options(shader: Arc<Shader>, options: JitOptions) -> Result<JitShader, JitError> {
-        let s1 = compile_variant(&shader.program, None, options)?;
+        let s1 = compile_variant(&shader.program, shader.lifting(Variant::S1), options)?;
         Ok(JitShader { shader, options, s1, s2: OnceLock::new(), s3: OnceLock::new() })
     }
 
@@ -228,27 +230,32 @@ impl JitShader {
         &self.shader
     }
 
-    fn cell(&self, variant: Variant) -> &OnceLock<Result<Compiled, JitError>> {
+    /// The cell of a bounding variant (s1 is compiled at creation).
+    fn cell(&self, variant: Variant) -> Option<&OnceLock<Result<Compiled, JitError>>> {
         match variant {
-            Variant::S2 => &self.s2,
-            Variant::S3 => &self.s3,
+            Variant::S1 => None,
+            Variant::S2 => Some(&self.s2),
+            Variant::S3 => Some(&self.s3),
         }
     }
 
     fn variant(&self, variant: Variant) -> Result<&Compiled, JitError> {
-        self.cell(variant).get_or_init(|| compile_variant(&self.shader.program, Some(self.shader.lifting(variant)), self.options)).as_ref().map_err(Clone::clone)
+        match self.cell(variant) {
+            None => Ok(&self.s1),
+            Some(cell) => cell.get_or_init(|| compile_variant(&self.shader.program, self.shader.lifting(variant), self.options)).as_ref().map_err(Clone::clone),
+        }
     }
 
-    /// Compiles a bounding variant now (otherwise the first call does).
+    /// Compiles a bounding variant now (otherwise the first call does); s1 is always ready.
     pub fn prepare(&self, variant: Variant) -> Result<(), JitError> {
         self.variant(variant).map(|_| ())
     }
 
-    /// Compile statistics of s1 (`None`) or a bounding variant, if it has been compiled.
-    pub fn stats(&self, variant: Option<Variant>) -> Option<VariantStats> {
-        match variant {
+    /// Compile statistics of a variant, if it has been compiled (s1 always has).
+    pub fn stats(&self, variant: Variant) -> Option<VariantStats> {
+        match self.cell(variant) {
             None => Some(self.s1.stats),
-            Some(v) => self.cell(v).get().and_then(|r| r.as_ref().ok()).map(|c| c.stats),
+            Some(cell) => cell.get().and_then(|r| r.as_ref().ok()).map(|c| c.stats),
         }
     }
 
@@ -325,10 +332,14 @@ impl JitShader {
         Ok(split(out))
     }
 
-    /// Either bounding variant on boxes, with the interpreter's convention for s2: inputs
-    /// other than `L` are taken at the boxes' lower corner.
+    /// Any variant on boxes, with the interpreter's convention: inputs a variant does not lift
+    /// are taken at the boxes' lower corner (s1 gives its value as both bounds).
     pub fn bounds(&self, variant: Variant, b: &BoxInputs, params: &[[f32; 3]]) -> Result<([f32; 3], [f32; 3]), JitError> {
         match variant {
+            Variant::S1 => {
+                let v = self.eval(&b.lower_corner(), params);
+                Ok((v, v))
+            }
             Variant::S2 => self.bound_s2(&b.lower_corner(), &b.l, params),
             Variant::S3 => self.bound_s3(b, params),
         }

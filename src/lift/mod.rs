@@ -12,41 +12,25 @@
 //! bound could miss values: so when in doubt, lift. Over-lifting only costs speed and never
 //! soundness, since a point is the degenerate interval.
 
-use crate::ir::{Inst, Input, Program, Stmt, Ty, Value};
-
-/// The bounding variants of the design.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Variant {
-    /// s2(x, Lbox): only the light direction is a box.
-    S2,
-    /// s3(Xbox, Lbox): every predefined input is a box.
-    S3,
-}
-
-impl Variant {
-    pub fn name(self) -> &'static str {
-        match self {
-            Variant::S2 => "s2",
-            Variant::S3 => "s3",
-        }
-    }
-
-    pub fn lifts(self, input: Input) -> bool {
-        match self {
-            Variant::S2 => input == Input::L,
-            Variant::S3 => true,
-        }
-    }
-}
+pub use crate::abi::Variant;
+use crate::ir::verify::{ProgramId, VerifiedProgram};
+use crate::ir::{Inst, Program, Stmt, Ty, Value, print};
 
 /// The result of the lifting analysis: one mark per value.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Lifting {
     pub variant: Variant,
+    /// The program the marks belong to: value ids mean nothing in another.
+    program: ProgramId,
     lifted: Vec<bool>,
 }
 
 impl Lifting {
+    /// Whether these marks were computed for `program`.
+    pub fn is_for(&self, program: &VerifiedProgram) -> bool {
+        self.program == program.id()
+    }
+
     pub fn is_lifted(&self, v: Value) -> bool {
         self.lifted.get(v.index()).copied().unwrap_or(true)
     }
@@ -70,10 +54,17 @@ impl Lifting {
 
 /// Marks the values of `program` that depend on the inputs `variant` lifts.
 /// Bodies are in definition order, so one forward walk sees every operand before its use.
-pub fn lift(program: &Program, variant: Variant) -> Lifting {
+/// For s1 nothing is lifted.
+pub fn lift(program: &VerifiedProgram, variant: Variant) -> Lifting {
     let mut lifted = vec![false; program.values.len()];
     mark(program, &program.body, variant, &mut lifted);
-    Lifting { variant, lifted }
+    Lifting { variant, program: program.id(), lifted }
+}
+
+/// `--emit s2|s3`: the program with each value's type in the lifting's variant.
+pub fn print_lifted(program: &VerifiedProgram, lifting: &Lifting) -> String {
+    assert!(lifting.is_for(program), "a lifting printed with another program");
+    print::print_typed(program, lifting.variant.name(), &|v| lifting.type_name(program, v))
 }
 
 fn mark(program: &Program, body: &[Stmt], variant: Variant, lifted: &mut [bool]) {

@@ -10,7 +10,7 @@ use super::lightcuts::cut::{BoundMode, CutSettings};
 use super::lightcuts::tree::LightTree;
 use super::scene::{BoundsKind, IntegratorKind, Scene};
 use super::stats::Stats;
-use crate::lift::Variant;
+use crate::abi::Variant;
 
 /// Options of one render beyond the scene file.
 #[derive(Clone, Copy, Debug, Default)]
@@ -75,7 +75,7 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
     // s3 compiles on first use: only when some pixel had several gather points.
     let mut seen = std::collections::HashSet::new();
     for m in &scene.materials {
-        if seen.insert(std::sync::Arc::as_ptr(&m.shader)) && m.shader.stats(Some(Variant::S3)).is_some() {
+        if seen.insert(std::sync::Arc::as_ptr(&m.shader)) && m.shader.stats(Variant::S3).is_some() {
             stats.variant_compiled(&m.shader.shader().file, "s3");
         }
     }

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::geometry::SurfaceHit;
-use crate::ir::interp::PointInputs;
+use crate::abi::PointInputs;
 use crate::jit::JitShader;
 
 #[derive(Clone)]

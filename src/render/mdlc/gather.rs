@@ -11,7 +11,7 @@
 
 use shadecut_runtime::{Box3, Interval};
 
-use crate::ir::interp::BoxInputs;
+use crate::abi::BoxInputs;
 use crate::render::lightcuts::analytic::Receivers;
 use crate::render::lightcuts::bounds::{Aabb, Cone};
 use crate::render::material::ShadingPoint;

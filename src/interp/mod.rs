@@ -3,218 +3,33 @@
 //! tri-state booleans). It is the oracle the JIT is tested against, so it stays simple: one
 //! `match` per instruction, calling the same runtime functions the compiled code calls.
 
-use shadecut_runtime::{Box3, Interval, Texture, Tri, ival, point};
+use shadecut_runtime::{Box3, Interval, Texture, Tri, ival};
 
-use super::{BinOp, BoolOp, CmpOp, Inst, Input, Program, Stmt, UnOp, Value};
+use crate::abi::{BoxInputs, Input, PointInputs};
+use crate::ir::fold::eval_point_inst;
+pub use crate::ir::fold::PointValue;
+use crate::ir::verify::VerifiedProgram;
+use crate::ir::{BoolOp, Inst, Program, Stmt, Ty, Value};
 use crate::lift::Lifting;
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum PointValue {
-    Float(f32),
-    Vec3([f32; 3]),
-    Bool(bool),
-}
-
-/// The predefined inputs at one shading point.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PointInputs {
-    pub p: [f32; 3],
-    pub n: [f32; 3],
-    pub ng: [f32; 3],
-    pub i: [f32; 3],
-    pub l: [f32; 3],
-    pub dpdu: [f32; 3],
-    pub s: f32,
-    pub t: f32,
-}
-
-impl Default for PointInputs {
-    /// The defaults of `shadecut eval`: P at the origin, N = Ng = +z, I = -z, L = +z, dPdu = +x.
-    fn default() -> Self {
-        PointInputs { p: [0.0; 3], n: [0.0, 0.0, 1.0], ng: [0.0, 0.0, 1.0], i: [0.0, 0.0, -1.0], l: [0.0, 0.0, 1.0], dpdu: [1.0, 0.0, 0.0], s: 0.0, t: 0.0 }
+/// A point input's value.
+fn point_input(x: &PointInputs, input: Input) -> PointValue {
+    match (x.vector(input), x.float(input)) {
+        (Some(v), _) => PointValue::Vec3(v),
+        (None, f) => PointValue::Float(f.unwrap_or(f32::NAN)),
     }
 }
 
-impl PointInputs {
-    pub fn get(&self, input: Input) -> PointValue {
-        match input {
-            Input::P => PointValue::Vec3(self.p),
-            Input::N => PointValue::Vec3(self.n),
-            Input::Ng => PointValue::Vec3(self.ng),
-            Input::I => PointValue::Vec3(self.i),
-            Input::L => PointValue::Vec3(self.l),
-            Input::DPdu => PointValue::Vec3(self.dpdu),
-            Input::S => PointValue::Float(self.s),
-            Input::T => PointValue::Float(self.t),
-        }
-    }
-}
-
-/// The predefined inputs as boxes (a point input is a degenerate box).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BoxInputs {
-    pub p: Box3,
-    pub n: Box3,
-    pub ng: Box3,
-    pub i: Box3,
-    pub l: Box3,
-    pub dpdu: Box3,
-    pub s: Interval,
-    pub t: Interval,
-}
-
-impl BoxInputs {
-    pub fn from_point(x: &PointInputs) -> Self {
-        let b = |v: [f32; 3]| v.map(Interval::point);
-        BoxInputs { p: b(x.p), n: b(x.n), ng: b(x.ng), i: b(x.i), l: b(x.l), dpdu: b(x.dpdu), s: Interval::point(x.s), t: Interval::point(x.t) }
-    }
-
-    pub fn get(&self, input: Input) -> LiftedValue {
-        match input {
-            Input::P => LiftedValue::Box(self.p),
-            Input::N => LiftedValue::Box(self.n),
-            Input::Ng => LiftedValue::Box(self.ng),
-            Input::I => LiftedValue::Box(self.i),
-            Input::L => LiftedValue::Box(self.l),
-            Input::DPdu => LiftedValue::Box(self.dpdu),
-            Input::S => LiftedValue::Interval(self.s),
-            Input::T => LiftedValue::Interval(self.t),
-        }
-    }
-
-    /// The lower corner of every box: a point inside the boxes.
-    pub fn lower_corner(&self) -> PointInputs {
-        let lo = |b: Box3| b.map(|i| i.lo);
-        PointInputs { p: lo(self.p), n: lo(self.n), ng: lo(self.ng), i: lo(self.i), l: lo(self.l), dpdu: lo(self.dpdu), s: self.s.lo, t: self.t.lo }
-    }
-}
-
-fn unary(op: UnOp, x: f32) -> f32 {
-    match op {
-        UnOp::Neg => point::neg(x),
-        UnOp::Abs => point::abs(x),
-        UnOp::Floor => point::floor(x),
-        UnOp::Ceil => point::ceil(x),
-        UnOp::Sign => point::sign(x),
-        UnOp::Sqrt => point::sqrt(x),
-        UnOp::Exp => point::exp(x),
-        UnOp::Log => point::log(x),
-        UnOp::Sin => point::sin(x),
-        UnOp::Cos => point::cos(x),
-        UnOp::Tan => point::tan(x),
-        UnOp::Asin => point::asin(x),
-        UnOp::Acos => point::acos(x),
-        UnOp::Atan => point::atan(x),
-        UnOp::Sq => point::sq(x),
-    }
-}
-
-fn binary(op: BinOp, a: f32, b: f32) -> f32 {
-    match op {
-        BinOp::Add => point::add(a, b),
-        BinOp::Sub => point::sub(a, b),
-        BinOp::Mul => point::mul(a, b),
-        BinOp::Div => point::div(a, b),
-        BinOp::Min => point::min(a, b),
-        BinOp::Max => point::max(a, b),
-        BinOp::Mod => point::modulo(a, b),
-        BinOp::Pow => point::pow(a, b),
-        BinOp::Atan2 => point::atan2(a, b),
-        BinOp::Step => point::step(a, b),
-    }
-}
-
-fn compare(op: CmpOp, a: f32, b: f32) -> bool {
-    match op {
-        CmpOp::Lt => point::lt(a, b),
-        CmpOp::Le => point::le(a, b),
-        CmpOp::Gt => point::gt(a, b),
-        CmpOp::Ge => point::ge(a, b),
-        CmpOp::Eq => point::eq(a, b),
-        CmpOp::Ne => point::ne(a, b),
-    }
-}
-
-fn iunary(op: UnOp, x: Interval) -> Interval {
-    match op {
-        UnOp::Neg => ival::neg(x),
-        UnOp::Abs => ival::abs(x),
-        UnOp::Floor => ival::floor(x),
-        UnOp::Ceil => ival::ceil(x),
-        UnOp::Sign => ival::sign(x),
-        UnOp::Sqrt => ival::sqrt(x),
-        UnOp::Exp => ival::exp(x),
-        UnOp::Log => ival::log(x),
-        UnOp::Sin => ival::sin(x),
-        UnOp::Cos => ival::cos(x),
-        UnOp::Tan => ival::tan(x),
-        UnOp::Asin => ival::asin(x),
-        UnOp::Acos => ival::acos(x),
-        UnOp::Atan => ival::atan(x),
-        UnOp::Sq => ival::sq(x),
-    }
-}
-
-fn ibinary(op: BinOp, a: Interval, b: Interval) -> Interval {
-    match op {
-        BinOp::Add => ival::add(a, b),
-        BinOp::Sub => ival::sub(a, b),
-        BinOp::Mul => ival::mul(a, b),
-        BinOp::Div => ival::div(a, b),
-        BinOp::Min => ival::min(a, b),
-        BinOp::Max => ival::max(a, b),
-        BinOp::Mod => ival::modulo(a, b),
-        BinOp::Pow => ival::pow(a, b),
-        BinOp::Atan2 => ival::atan2(a, b),
-        BinOp::Step => ival::step(a, b),
-    }
-}
-
-fn icompare(op: CmpOp, a: Interval, b: Interval) -> Tri {
-    match op {
-        CmpOp::Lt => ival::lt(a, b),
-        CmpOp::Le => ival::le(a, b),
-        CmpOp::Gt => ival::gt(a, b),
-        CmpOp::Ge => ival::ge(a, b),
-        CmpOp::Eq => ival::eq(a, b),
-        CmpOp::Ne => ival::ne(a, b),
+/// A boxed input's value.
+fn box_input(x: &BoxInputs, input: Input) -> LiftedValue {
+    match (x.vector(input), x.float(input)) {
+        (Some(v), _) => LiftedValue::Box(v),
+        (None, i) => LiftedValue::Interval(i.unwrap_or(Interval::point(f32::NAN))),
     }
 }
 
 fn zip3<T: Copy, U>(a: [T; 3], b: [T; 3], f: impl Fn(T, T) -> U) -> [U; 3] {
     [f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2])]
-}
-
-/// Point semantics of one instruction on constant operands (also used for folding).
-/// `None` for instructions that are not functions of their operands alone (inputs, params, phis).
-pub fn eval_point_inst(inst: &Inst, ops: &[PointValue], textures: &[Texture]) -> Option<PointValue> {
-    use PointValue::{Bool, Float, Vec3};
-    Some(match (inst, ops) {
-        (Inst::Const(x), _) => Float(*x),
-        (Inst::ConstVec(x), _) => Vec3(*x),
-        (Inst::ConstBool(b), _) => Bool(*b),
-        (Inst::Unary(op, _), [Float(x)]) => Float(unary(*op, *x)),
-        (Inst::Unary(op, _), [Vec3(x)]) => Vec3(x.map(|c| unary(*op, c))),
-        (Inst::Binary(op, ..), [Float(a), Float(b)]) => Float(binary(*op, *a, *b)),
-        (Inst::Binary(op, ..), [Vec3(a), Vec3(b)]) => Vec3(zip3(*a, *b, |x, y| binary(*op, x, y))),
-        (Inst::Smoothstep(..), [Float(a), Float(b), Float(x)]) => Float(point::smoothstep(*a, *b, *x)),
-        (Inst::Smoothstep(..), [Vec3(a), Vec3(b), Vec3(x)]) => Vec3([0, 1, 2].map(|k| point::smoothstep(a[k], b[k], x[k]))),
-        (Inst::Length(_), [Vec3(v)]) => Float(point::length(*v)),
-        (Inst::Normalize(_), [Vec3(v)]) => Vec3(point::normalize(*v)),
-        (Inst::Noise(_), [Float(x)]) => Float(point::noise1(*x)),
-        (Inst::Noise(_), [Vec3(v)]) => Float(point::noise3(*v)),
-        (Inst::VNoise(_), [Vec3(v)]) => Vec3(point::vnoise(*v)),
-        (Inst::Texture(index, ..), [Float(s), Float(t)]) => Vec3(textures.get(*index as usize)?.sample(*s, *t)),
-        (Inst::MakeVec(..), [Float(x), Float(y), Float(z)]) => Vec3([*x, *y, *z]),
-        (Inst::Extract(_, k), [Vec3(v)]) => Float(v[*k as usize]),
-        (Inst::Splat(_), [Float(x)]) => Vec3([*x; 3]),
-        (Inst::Assume(..), [Float(x)]) => Float(*x),
-        (Inst::Cmp(op, ..), [Float(a), Float(b)]) => Bool(compare(*op, *a, *b)),
-        (Inst::BoolOp(BoolOp::And, ..), [Bool(a), Bool(b)]) => Bool(*a && *b),
-        (Inst::BoolOp(BoolOp::Or, ..), [Bool(a), Bool(b)]) => Bool(*a || *b),
-        (Inst::Not(_), [Bool(a)]) => Bool(!*a),
-        _ => return None,
-    })
 }
 
 /// Parameter values bound for one material instance: three components each (a float uses [0]).
@@ -224,13 +39,13 @@ fn param_point(program: &Program, params: &ParamValues, index: u32) -> PointValu
     let info = &program.params[index as usize];
     let value = params.get(index as usize).copied().unwrap_or(info.default);
     match info.ty {
-        super::Ty::Float => PointValue::Float(value[0]),
+        Ty::Float => PointValue::Float(value[0]),
         _ => PointValue::Vec3(value),
     }
 }
 
 /// Runs the point variant s1. Values of untaken branches are never computed.
-pub fn eval_point(program: &Program, inputs: &PointInputs, params: &ParamValues, textures: &[Texture]) -> [f32; 3] {
+pub fn eval_point(program: &VerifiedProgram, inputs: &PointInputs, params: &ParamValues, textures: &[Texture]) -> [f32; 3] {
     let mut values: Vec<Option<PointValue>> = vec![None; program.values.len()];
     run_point(program, &program.body, inputs, params, textures, &mut values);
     match values[program.result.index()] {
@@ -246,7 +61,7 @@ fn run_point(program: &Program, body: &[Stmt], inputs: &PointInputs, params: &Pa
             Stmt::Def(v) => {
                 let inst = program.inst(*v);
                 let result = match inst {
-                    Inst::Input(input) => Some(inputs.get(*input)),
+                    Inst::Input(input) => Some(point_input(inputs, *input)),
                     Inst::Param(index) => Some(param_point(program, params, *index)),
                     _ => {
                         let ops: Option<Vec<PointValue>> = inst.operands().iter().map(|o| values[o.index()]).collect();
@@ -356,16 +171,16 @@ fn eval_lifted_inst(inst: &Inst, ops: &[LiftedValue], textures: &[Texture]) -> O
     Some(match inst {
         Inst::Unary(op, _) => {
             if is_vec(&ops[0]) {
-                L::Box(ops[0].boxed()?.map(|c| iunary(*op, c)))
+                L::Box(ops[0].boxed()?.map(|c| (op.row().interval)(c)))
             } else {
-                L::Interval(iunary(*op, ops[0].interval()?))
+                L::Interval((op.row().interval)(ops[0].interval()?))
             }
         }
         Inst::Binary(op, ..) => {
             if is_vec(&ops[0]) {
-                L::Box(zip3(ops[0].boxed()?, ops[1].boxed()?, |a, b| ibinary(*op, a, b)))
+                L::Box(zip3(ops[0].boxed()?, ops[1].boxed()?, op.row().interval))
             } else {
-                L::Interval(ibinary(*op, ops[0].interval()?, ops[1].interval()?))
+                L::Interval((op.row().interval)(ops[0].interval()?, ops[1].interval()?))
             }
         }
         Inst::Smoothstep(..) => {
@@ -391,7 +206,7 @@ fn eval_lifted_inst(inst: &Inst, ops: &[LiftedValue], textures: &[Texture]) -> O
         Inst::Extract(_, k) => L::Interval(ops[0].boxed()?[*k as usize]),
         Inst::Splat(_) => L::Box([ops[0].interval()?; 3]),
         Inst::Assume(_, lo, hi) => L::Interval(ival::assume(ops[0].interval()?, *lo, *hi)),
-        Inst::Cmp(op, ..) => L::Tri(icompare(*op, ops[0].interval()?, ops[1].interval()?)),
+        Inst::Cmp(op, ..) => L::Tri((op.row().interval)(ops[0].interval()?, ops[1].interval()?)),
         Inst::BoolOp(BoolOp::And, ..) => L::Tri(ops[0].tri()?.and(ops[1].tri()?)),
         Inst::BoolOp(BoolOp::Or, ..) => L::Tri(ops[0].tri()?.or(ops[1].tri()?)),
         Inst::Not(_) => L::Tri(ops[0].tri()?.not()),
@@ -401,7 +216,9 @@ fn eval_lifted_inst(inst: &Inst, ops: &[LiftedValue], textures: &[Texture]) -> O
 
 /// Runs a bounding variant: returns `(lo, hi)` per colour channel, or `None` if the program is
 /// malformed (the verifier rules that out for compiled programs).
-pub fn eval_bounds(program: &Program, lifting: &Lifting, inputs: &BoxInputs, params: &ParamValues, textures: &[Texture]) -> Option<([f32; 3], [f32; 3])> {
+pub fn eval_bounds(program: &VerifiedProgram, lifting: &Lifting, inputs: &BoxInputs, params: &ParamValues, textures: &[Texture]) -> Option<([f32; 3], [f32; 3])> {
+    assert!(lifting.is_for(program), "a lifting used with another program");
+    let program: &Program = program;
     let corner = inputs.lower_corner();
     let mut values: Vec<Option<LiftedValue>> = vec![None; program.values.len()];
     let mut run = LiftedRun { program, lifting, inputs, corner: &corner, params, textures, values: &mut values };
@@ -461,7 +278,7 @@ impl LiftedRun<'_> {
         let inst = self.program.inst(v);
         let lifted = self.lifting.is_lifted(v);
         match inst {
-            Inst::Input(input) => Some(if lifted { self.inputs.get(*input) } else { LiftedValue::from_point(self.corner.get(*input)) }),
+            Inst::Input(input) => Some(if lifted { box_input(self.inputs, *input) } else { LiftedValue::from_point(point_input(self.corner, *input)) }),
             Inst::Param(index) => Some(LiftedValue::from_point(param_point(self.program, self.params, *index))),
             _ => {
                 let ops: Option<Vec<LiftedValue>> = inst.operands().iter().map(|o| self.values[o.index()]).collect();
