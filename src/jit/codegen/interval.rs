@@ -1,0 +1,413 @@
+//! Interval (lifted) operations: `-`, `min`/`max` and the comparisons always inline, `+`/`-`/`*`
+//! inline behind a finite-bounds check when [`crate::jit::JitOptions::inline_interval_add`]
+//! is set, the tri-state logic inline, everything else calls into the runtime.
+
+use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
+use cranelift_codegen::ir::{self, InstBuilder, MemFlagsData, types};
+use cranelift_module::Module;
+
+use crate::ir::{BinOp, BoolOp, CmpOp, Inst, UnOp};
+
+use super::Gen;
+use super::repr::{CV, Iv, block_args};
+
+impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
+    fn iv_args(i: Iv, args: &mut Vec<ir::Value>) {
+        args.extend([i.lo, i.hi, i.nan]);
+    }
+
+    fn ival_unary(&mut self, op: UnOp, x: Iv) -> Result<Iv, String> {
+        if op == UnOp::Neg {
+            // Exact and tiny: -hi, -lo.
+            return Ok(Iv { lo: self.b.ins().fneg(x.hi), hi: self.b.ins().fneg(x.lo), nan: x.nan });
+        }
+        let name = match op {
+            UnOp::Neg => "rt_neg_i",
+            UnOp::Abs => "rt_abs_i",
+            UnOp::Floor => "rt_floor_i",
+            UnOp::Ceil => "rt_ceil_i",
+            UnOp::Sign => "rt_sign_i",
+            UnOp::Sqrt => "rt_sqrt_i",
+            UnOp::Exp => "rt_exp_i",
+            UnOp::Log => "rt_log_i",
+            UnOp::Sin => "rt_sin_i",
+            UnOp::Cos => "rt_cos_i",
+            UnOp::Tan => "rt_tan_i",
+            UnOp::Asin => "rt_asin_i",
+            UnOp::Acos => "rt_acos_i",
+            UnOp::Atan => "rt_atan_i",
+            UnOp::Sq => "rt_sq_i",
+        };
+        self.call_iv(name, vec![x.lo, x.hi, x.nan])
+    }
+
+    /// `f32::next_up` in 11 instructions (checked exhaustively against Rust in the toolchain
+    /// notes): step the bits towards +inf; ±0 -> the smallest subnormal; +inf and NaN stay.
+    fn next_up(&mut self, x: ir::Value) -> ir::Value {
+        let bits = self.b.ins().bitcast(types::I32, MemFlagsData::new(), x);
+        let sign = self.b.ins().sshr_imm_u(bits, 31);
+        let step = self.b.ins().bor_imm_u(sign, 1);
+        let r = self.b.ins().iadd(bits, step);
+        let zero = self.f32c(0.0);
+        let is0 = self.b.ins().fcmp(FloatCC::Equal, x, zero);
+        let tiny = self.b.ins().iconst(types::I32, 1);
+        let r = self.b.ins().select(is0, tiny, r);
+        let inf = self.f32c(f32::INFINITY);
+        let keep = self.b.ins().fcmp(FloatCC::UnorderedOrEqual, x, inf);
+        let r = self.b.ins().select(keep, bits, r);
+        self.b.ins().bitcast(types::F32, MemFlagsData::new(), r)
+    }
+
+    fn next_down(&mut self, x: ir::Value) -> ir::Value {
+        let n = self.b.ins().fneg(x);
+        let u = self.next_up(n);
+        self.b.ins().fneg(u)
+    }
+
+    /// The TwoSum error of `a + b` (as `shadecut_runtime::two_sum`, operation for operation).
+    fn two_sum_err(&mut self, a: ir::Value, b: ir::Value, s: ir::Value) -> ir::Value {
+        let bb = self.b.ins().fsub(s, a);
+        let t = self.b.ins().fsub(s, bb);
+        let t = self.b.ins().fsub(a, t);
+        let u = self.b.ins().fsub(b, bb);
+        self.b.ins().fadd(t, u)
+    }
+
+    /// Interval `a + b` or `a - b`, inline when every bound is finite (then `ival::add` is
+    /// exactly: round-to-nearest sums, stepped one ulp outward when TwoSum says inexact, NaN
+    /// flag the union), through the runtime otherwise (the infinite cases).
+    fn inline_add(&mut self, a: Iv, b: Iv, sub: bool) -> Result<Iv, String> {
+        self.finite_fast_path(a, b, if sub { "rt_sub_ii" } else { "rt_add_ii" }, |g| {
+            let (blo, bhi) = if sub { (g.b.ins().fneg(b.hi), g.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) };
+            let zero = g.f32c(0.0);
+            let s_lo = g.b.ins().fadd(a.lo, blo);
+            let e_lo = g.two_sum_err(a.lo, blo, s_lo);
+            let keep_lo = g.b.ins().fcmp(FloatCC::GreaterThanOrEqual, e_lo, zero);
+            let down = g.next_down(s_lo);
+            let lo = g.b.ins().select(keep_lo, s_lo, down);
+            let s_hi = g.b.ins().fadd(a.hi, bhi);
+            let e_hi = g.two_sum_err(a.hi, bhi, s_hi);
+            let keep_hi = g.b.ins().fcmp(FloatCC::LessThanOrEqual, e_hi, zero);
+            let up = g.next_up(s_hi);
+            let hi = g.b.ins().select(keep_hi, s_hi, up);
+            let nan = g.b.ins().bor(a.nan, b.nan);
+            Ok(Iv { lo, hi, nan })
+        })
+    }
+
+    /// `ival::min` / `ival::max` inline: componentwise minNum/maxNum of the bounds (as
+    /// `point_binary`, Rust's `f32::min`/`max`), then the hull with the other side when one
+    /// side may be NaN, NaN flag only when both may be.
+    fn inline_min_max(&mut self, op: BinOp, a: Iv, b: Iv) -> Result<Iv, String> {
+        let lo = self.point_binary(op, a.lo, b.lo)?;
+        let hi = self.point_binary(op, a.hi, b.hi)?;
+        let zero = self.i8c(0);
+        let r = Iv { lo, hi, nan: zero };
+        let h = self.hull_iv(r, b);
+        let r = Iv { lo: self.b.ins().select(a.nan, h.lo, r.lo), hi: self.b.ins().select(a.nan, h.hi, r.hi), nan: zero };
+        let h = self.hull_iv(r, a);
+        let lo = self.b.ins().select(b.nan, h.lo, r.lo);
+        let hi = self.b.ins().select(b.nan, h.hi, r.hi);
+        let nan = self.b.ins().band(a.nan, b.nan);
+        Ok(Iv { lo, hi, nan })
+    }
+
+    /// `ival::lt` (`strict`) or `ival::le` inline: true when `a.hi < b.lo` (`<=`), false when
+    /// `a.lo >= b.hi` (`>`), else both; a possible NaN turns true into both.
+    fn inline_lt_le(&mut self, a: Iv, b: Iv, strict: bool) -> ir::Value {
+        let (tc, fc) = if strict { (FloatCC::LessThan, FloatCC::GreaterThanOrEqual) } else { (FloatCC::LessThanOrEqual, FloatCC::GreaterThan) };
+        let t = self.b.ins().fcmp(tc, a.hi, b.lo);
+        let f = self.b.ins().fcmp(fc, a.lo, b.hi);
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        let (c0, c1, c2) = (self.i8c(0), self.i8c(1), self.i8c(2));
+        let tv = self.b.ins().select(nan, c2, c1);
+        let r = self.b.ins().select(f, c0, c2);
+        self.b.ins().select(t, tv, r)
+    }
+
+    /// `ival::eq` inline (`ne` is its tri negation): false when disjoint, true when both are
+    /// the same point (both if NaN is possible), else both.
+    fn inline_eq(&mut self, a: Iv, b: Iv, ne: bool) -> ir::Value {
+        let d1 = self.b.ins().fcmp(FloatCC::LessThan, a.hi, b.lo);
+        let d2 = self.b.ins().fcmp(FloatCC::LessThan, b.hi, a.lo);
+        let disjoint = self.b.ins().bor(d1, d2);
+        let pa = self.b.ins().fcmp(FloatCC::Equal, a.lo, a.hi);
+        let pb = self.b.ins().fcmp(FloatCC::Equal, b.lo, b.hi);
+        let pab = self.b.ins().fcmp(FloatCC::Equal, a.lo, b.lo);
+        let same = self.b.ins().band(pa, pb);
+        let same = self.b.ins().band(same, pab);
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        let (yes, no) = if ne { (0, 1) } else { (1, 0) };
+        let (cy, cn, c2) = (self.i8c(yes), self.i8c(no), self.i8c(2));
+        let tv = self.b.ins().select(nan, c2, cy);
+        let r = self.b.ins().select(same, tv, c2);
+        self.b.ins().select(disjoint, cn, r)
+    }
+
+    /// Interval `a * b` inline when every bound is finite (then `ival::mul` is exactly: the
+    /// four exact f64 products, their min and max folded in the same order, converted outward
+    /// to f32, NaN flag the union), through the runtime otherwise (`0 * inf` and overflow
+    /// cases).
+    fn inline_mul(&mut self, a: Iv, b: Iv) -> Result<Iv, String> {
+        self.finite_fast_path(a, b, "rt_mul_ii", |g| {
+            let ext = |g: &mut Self, x: ir::Value| g.b.ins().fpromote(types::F64, x);
+            let (al, ah, bl, bh) = (ext(g, a.lo), ext(g, a.hi), ext(g, b.lo), ext(g, b.hi));
+            let mut lo = None;
+            let mut hi = None;
+            for (x, y) in [(al, bl), (al, bh), (ah, bl), (ah, bh)] {
+                let p = g.b.ins().fmul(x, y);
+                lo = Some(match lo {
+                    None => p,
+                    Some(l) => {
+                        let lt = g.b.ins().fcmp(FloatCC::LessThan, p, l);
+                        g.b.ins().select(lt, p, l)
+                    }
+                });
+                hi = Some(match hi {
+                    None => p,
+                    Some(h) => {
+                        let gt = g.b.ins().fcmp(FloatCC::GreaterThan, p, h);
+                        g.b.ins().select(gt, p, h)
+                    }
+                });
+            }
+            let (lo, hi) = (lo.ok_or("no products")?, hi.ok_or("no products")?);
+            // down_f64 / up_f64: round to nearest, then one step outward if that went inward.
+            let rl = g.b.ins().fdemote(types::F32, lo);
+            let rl64 = g.b.ins().fpromote(types::F64, rl);
+            let inward = g.b.ins().fcmp(FloatCC::GreaterThan, rl64, lo);
+            let dn = g.next_down(rl);
+            let lo = g.b.ins().select(inward, dn, rl);
+            let rh = g.b.ins().fdemote(types::F32, hi);
+            let rh64 = g.b.ins().fpromote(types::F64, rh);
+            let inward = g.b.ins().fcmp(FloatCC::LessThan, rh64, hi);
+            let up = g.next_up(rh);
+            let hi = g.b.ins().select(inward, up, rh);
+            let nan = g.b.ins().bor(a.nan, b.nan);
+            Ok(Iv { lo, hi, nan })
+        })
+    }
+
+    /// Emits `fast` (which may assume every bound of `a` and `b` is finite) behind a check of
+    /// exactly that, and the runtime call `name` otherwise; returns the merged result.
+    fn finite_fast_path(&mut self, a: Iv, b: Iv, name: &'static str, fast: impl FnOnce(&mut Self) -> Result<Iv, String>) -> Result<Iv, String> {
+        let inf = self.f32c(f32::INFINITY);
+        let mut all = None;
+        for x in [a.lo, a.hi, b.lo, b.hi] {
+            let m = self.b.ins().fabs(x);
+            let f = self.b.ins().fcmp(FloatCC::LessThan, m, inf);
+            all = Some(match all {
+                None => f,
+                Some(acc) => self.b.ins().band(acc, f),
+            });
+        }
+        let all = all.ok_or("no bounds")?;
+        let fast_block = self.b.create_block();
+        let slow = self.b.create_block();
+        let join = self.b.create_block();
+        let lo_p = self.b.append_block_param(join, types::F32);
+        let hi_p = self.b.append_block_param(join, types::F32);
+        let nan_p = self.b.append_block_param(join, types::I8);
+        self.b.ins().brif(all, fast_block, &[], slow, &[]);
+        self.b.set_cold_block(slow);
+
+        self.b.switch_to_block(fast_block);
+        self.b.seal_block(fast_block);
+        let r = fast(self)?;
+        self.b.ins().jump(join, &block_args(&[r.lo, r.hi, r.nan]));
+
+        self.b.switch_to_block(slow);
+        self.b.seal_block(slow);
+        let mut args = Vec::with_capacity(7);
+        Self::iv_args(a, &mut args);
+        Self::iv_args(b, &mut args);
+        let r = self.call_iv(name, args)?;
+        self.b.ins().jump(join, &block_args(&[r.lo, r.hi, r.nan]));
+
+        self.b.switch_to_block(join);
+        self.b.seal_block(join);
+        Ok(Iv { lo: lo_p, hi: hi_p, nan: nan_p })
+    }
+
+    fn ival_binary(&mut self, op: BinOp, a: Iv, b: Iv) -> Result<Iv, String> {
+        if self.inline && matches!(op, BinOp::Add | BinOp::Sub) {
+            return self.inline_add(a, b, op == BinOp::Sub);
+        }
+        if self.inline && op == BinOp::Mul {
+            return self.inline_mul(a, b);
+        }
+        if matches!(op, BinOp::Min | BinOp::Max) {
+            return self.inline_min_max(op, a, b);
+        }
+        let name = match op {
+            BinOp::Add => "rt_add_ii",
+            BinOp::Sub => "rt_sub_ii",
+            BinOp::Mul => "rt_mul_ii",
+            BinOp::Div => "rt_div_ii",
+            BinOp::Min | BinOp::Max => unreachable!("inlined above"),
+            BinOp::Mod => "rt_mod_ii",
+            BinOp::Pow => "rt_pow_ii",
+            BinOp::Atan2 => "rt_atan2_ii",
+            BinOp::Step => "rt_step_ii",
+        };
+        let mut args = Vec::with_capacity(7);
+        Self::iv_args(a, &mut args);
+        Self::iv_args(b, &mut args);
+        self.call_iv(name, args)
+    }
+
+    fn box_args(x: [Iv; 3]) -> Vec<ir::Value> {
+        let mut args = Vec::with_capacity(10);
+        for c in x {
+            Self::iv_args(c, &mut args);
+        }
+        args
+    }
+
+    fn is_vec(v: &CV) -> bool {
+        matches!(v, CV::V(_) | CV::X(_))
+    }
+
+    pub(super) fn lifted_inst(&mut self, inst: &Inst, ops: &[CV]) -> Result<CV, String> {
+        Ok(match inst {
+            Inst::Unary(op, _) => self.lifted_unary(*op, ops)?,
+            Inst::Binary(op, ..) => self.lifted_binary(*op, ops)?,
+            Inst::Smoothstep(..) => self.lifted_smoothstep(ops)?,
+            Inst::Length(_) => {
+                let x = self.to_box(ops[0])?;
+                CV::I(self.call_iv("rt_length_b", Self::box_args(x))?)
+            }
+            Inst::Normalize(_) => {
+                let x = self.to_box(ops[0])?;
+                CV::X(self.call_box("rt_normalize_b", Self::box_args(x))?)
+            }
+            Inst::Noise(_) => self.lifted_noise(ops)?,
+            Inst::VNoise(_) => {
+                let x = self.to_box(ops[0])?;
+                CV::X(self.call_box("rt_vnoise_b", Self::box_args(x))?)
+            }
+            Inst::Texture(index, ..) => self.lifted_texture(*index, ops)?,
+            Inst::MakeVec(..) => CV::X([self.to_iv(ops[0])?, self.to_iv(ops[1])?, self.to_iv(ops[2])?]),
+            Inst::Extract(_, k) => CV::I(self.to_box(ops[0])?[(*k as usize).min(2)]),
+            Inst::Splat(_) => CV::X([self.to_iv(ops[0])?; 3]),
+            Inst::Assume(_, lo, hi) => self.lifted_assume(*lo, *hi, ops)?,
+            Inst::Cmp(op, ..) => self.lifted_cmp(*op, ops)?,
+            Inst::BoolOp(op, ..) => self.tri_bool_op(*op, ops)?,
+            Inst::Not(_) => self.tri_not(ops)?,
+            Inst::Const(_) | Inst::ConstVec(_) | Inst::ConstBool(_) | Inst::Input(_) | Inst::Param(_) | Inst::Phi { .. } => {
+                return Err(format!("{inst:?} cannot be lifted"));
+            }
+        })
+    }
+
+    fn lifted_unary(&mut self, op: UnOp, ops: &[CV]) -> Result<CV, String> {
+        Ok(if Self::is_vec(&ops[0]) {
+            let x = self.to_box(ops[0])?;
+            CV::X([self.ival_unary(op, x[0])?, self.ival_unary(op, x[1])?, self.ival_unary(op, x[2])?])
+        } else {
+            let x = self.to_iv(ops[0])?;
+            CV::I(self.ival_unary(op, x)?)
+        })
+    }
+
+    fn lifted_binary(&mut self, op: BinOp, ops: &[CV]) -> Result<CV, String> {
+        Ok(if Self::is_vec(&ops[0]) {
+            let (a, b) = (self.to_box(ops[0])?, self.to_box(ops[1])?);
+            CV::X([self.ival_binary(op, a[0], b[0])?, self.ival_binary(op, a[1], b[1])?, self.ival_binary(op, a[2], b[2])?])
+        } else {
+            let (a, b) = (self.to_iv(ops[0])?, self.to_iv(ops[1])?);
+            CV::I(self.ival_binary(op, a, b)?)
+        })
+    }
+
+    fn lifted_smoothstep(&mut self, ops: &[CV]) -> Result<CV, String> {
+        Ok(if Self::is_vec(&ops[0]) {
+            let (a, b, x) = (self.to_box(ops[0])?, self.to_box(ops[1])?, self.to_box(ops[2])?);
+            let mut r = Vec::new();
+            for k in 0..3 {
+                let mut args = Vec::new();
+                for i in [a[k], b[k], x[k]] {
+                    Self::iv_args(i, &mut args);
+                }
+                r.push(self.call_iv("rt_smoothstep_iii", args)?);
+            }
+            CV::X([r[0], r[1], r[2]])
+        } else {
+            let mut args = Vec::new();
+            for o in &ops[..3] {
+                let i = self.to_iv(*o)?;
+                Self::iv_args(i, &mut args);
+            }
+            CV::I(self.call_iv("rt_smoothstep_iii", args)?)
+        })
+    }
+
+    fn lifted_noise(&mut self, ops: &[CV]) -> Result<CV, String> {
+        Ok(if Self::is_vec(&ops[0]) {
+            let x = self.to_box(ops[0])?;
+            CV::I(self.call_iv("rt_noise_b", Self::box_args(x))?)
+        } else {
+            let x = self.to_iv(ops[0])?;
+            CV::I(self.call_iv("rt_noise_i", vec![x.lo, x.hi, x.nan])?)
+        })
+    }
+
+    fn lifted_texture(&mut self, index: u32, ops: &[CV]) -> Result<CV, String> {
+        let (s, t) = (self.to_iv(ops[0])?, self.to_iv(ops[1])?);
+        let idx = self.b.ins().iconst(types::I32, index as i64);
+        let mut args = vec![self.textures, idx];
+        Self::iv_args(s, &mut args);
+        Self::iv_args(t, &mut args);
+        Ok(CV::X(self.call_box("rt_texture_ii", args)?))
+    }
+
+    fn lifted_assume(&mut self, lo: f32, hi: f32, ops: &[CV]) -> Result<CV, String> {
+        let x = self.to_iv(ops[0])?;
+        let range = Iv { lo: self.f32c(lo), hi: self.f32c(hi), nan: self.i8c(0) };
+        let mut args = Vec::with_capacity(7);
+        Self::iv_args(x, &mut args);
+        Self::iv_args(range, &mut args);
+        Ok(CV::I(self.call_iv("rt_assume_ii", args)?))
+    }
+
+    fn lifted_cmp(&mut self, op: CmpOp, ops: &[CV]) -> Result<CV, String> {
+        let (a, b) = (self.to_iv(ops[0])?, self.to_iv(ops[1])?);
+        Ok(CV::T(match op {
+            CmpOp::Lt => self.inline_lt_le(a, b, true),
+            CmpOp::Le => self.inline_lt_le(a, b, false),
+            CmpOp::Gt => self.inline_lt_le(b, a, true),
+            CmpOp::Ge => self.inline_lt_le(b, a, false),
+            CmpOp::Eq => self.inline_eq(a, b, false),
+            CmpOp::Ne => self.inline_eq(a, b, true),
+        }))
+    }
+
+    /// Tri-state `and`/`or`.
+    fn tri_bool_op(&mut self, op: BoolOp, ops: &[CV]) -> Result<CV, String> {
+        let (a, b) = (self.to_tri(ops[0])?, self.to_tri(ops[1])?);
+        // and: a true -> b; b true -> a; else false if either is, else both.
+        // or:  mirror with false and true swapped.
+        let (unit, absorb) = match op {
+            BoolOp::And => (1, 0),
+            BoolOp::Or => (0, 1),
+        };
+        let a_unit = self.b.ins().icmp_imm_u(IntCC::Equal, a, unit);
+        let b_unit = self.b.ins().icmp_imm_u(IntCC::Equal, b, unit);
+        let a_abs = self.b.ins().icmp_imm_u(IntCC::Equal, a, absorb);
+        let b_abs = self.b.ins().icmp_imm_u(IntCC::Equal, b, absorb);
+        let any_abs = self.b.ins().bor(a_abs, b_abs);
+        let absorbing = self.i8c(absorb);
+        let both = self.i8c(2);
+        let r = self.b.ins().select(any_abs, absorbing, both);
+        let r = self.b.ins().select(b_unit, a, r);
+        Ok(CV::T(self.b.ins().select(a_unit, b, r)))
+    }
+
+    /// Tri-state `not`: both stays both.
+    fn tri_not(&mut self, ops: &[CV]) -> Result<CV, String> {
+        let a = self.to_tri(ops[0])?;
+        let is_both = self.b.ins().icmp_imm_u(IntCC::Equal, a, 2);
+        let flipped = self.b.ins().bxor_imm_u(a, 1);
+        Ok(CV::T(self.b.ins().select(is_both, a, flipped)))
+    }
+}
