@@ -1,0 +1,355 @@
+//! Calls: helpers are inlined, built-ins dispatched by name to the instructions they expand to.
+//!
+//! Each built-in pushes its instructions in a fixed order: value numbers follow push order, so
+//! the order is part of the SSA output.
+
+use super::names::ty_word;
+use super::{Lowerer, Typed};
+use crate::ir::builder::Builder;
+use crate::ir::interp::PointValue;
+use crate::ir::{BinOp, CmpOp, Inst, TextureRef, Ty, UnOp, Value};
+use crate::lang::ast::{self, ExprKind, Span};
+
+/// A built-in call whose arguments all lowered: its name, the argument expressions (for their
+/// spans and count) and their typed values.
+struct BuiltinCall<'c, 'a> {
+    name: &'c str,
+    args: &'a [ast::Expr],
+    typed: &'c [Typed],
+    span: &'c Span,
+}
+
+impl<'a> Lowerer<'a> {
+    pub(super) fn call(&mut self, callee: &'a ast::Spanned<String>, args: &'a [ast::Expr], span: &Span) -> Result<Option<Typed>, ()> {
+        let name = callee.node.as_str();
+        if name == self.shader_name {
+            self.error(callee.span.clone(), format!("`{name}` is the shader (the last function of the file) and cannot be called"));
+            return Err(());
+        }
+        if let Some(&f) = self.helpers.get(name) {
+            return self.inline(f, args, span);
+        }
+        if name == "texture" {
+            return self.texture(args, span).map(Some).ok_or(());
+        }
+        // Arguments are lowered first; errors in several of them are all reported.
+        let lowered: Vec<Option<Typed>> = args.iter().map(|a| self.value(a)).collect();
+        let builtin = BUILTINS.contains(&name) || matches!(name, "color" | "vector" | "point" | "normal" | "surface" | "float");
+        if !builtin {
+            self.error(callee.span.clone(), format!("unknown function `{name}`"));
+            return Err(());
+        }
+        let mut typed = Vec::with_capacity(lowered.len());
+        for t in lowered {
+            typed.push(t.ok_or(())?);
+        }
+        let call = BuiltinCall { name, args, typed: &typed, span };
+        let result = match name {
+            "color" | "vector" | "point" | "normal" | "surface" | "float" => self.constructor(&call)?,
+            "abs" | "floor" | "ceil" | "sign" | "sqrt" | "exp" | "log" | "sin" | "cos" | "tan" | "asin" | "acos" | "atan" | "radians" | "degrees" => {
+                self.unary_math(&call)?
+            }
+            "min" | "max" | "mod" | "pow" | "step" | "clamp" | "mix" | "smoothstep" => self.binary_math(&call)?,
+            "dot" | "cross" | "length" | "normalize" | "distance" | "reflect" | "faceforward" => self.geometric(&call)?,
+            "noise" | "vnoise" => self.noise(&call)?,
+            _ => {
+                self.error(callee.span.clone(), format!("unknown function `{name}`"));
+                return Err(());
+            }
+        };
+        Ok(Some(result))
+    }
+
+    /// Checks that a built-in got `n` arguments.
+    fn arity(&mut self, call: &BuiltinCall<'_, 'a>, n: usize) -> Result<(), ()> {
+        if call.args.len() == n {
+            Ok(())
+        } else {
+            self.error(call.span.clone(), format!("`{}` takes {n} argument(s), found {}", call.name, call.args.len()));
+            Err(())
+        }
+    }
+
+    /// `color`, `vector`, `point`, `normal`, `surface` and `float`.
+    fn constructor(&mut self, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+        let (name, t, span) = (call.name, call.typed, call.span);
+        let result = match name {
+            "float" => match t {
+                [(v, Ty::Float)] => (*v, Ty::Float),
+                _ => {
+                    self.error(span.clone(), "`float(...)` takes one float");
+                    return Err(());
+                }
+            },
+            // color, vector, point, normal, surface
+            _ => match t {
+                [(v, Ty::Float)] => (self.push(Inst::Splat(*v), Ty::Vec3), Ty::Vec3),
+                [(v, Ty::Vec3)] => (*v, Ty::Vec3),
+                [(x, Ty::Float), (y, Ty::Float), (z, Ty::Float)] => (self.push(Inst::MakeVec(*x, *y, *z), Ty::Vec3), Ty::Vec3),
+                _ => {
+                    self.error(span.clone(), format!("`{name}(...)` takes one float, one vector, or three floats"));
+                    return Err(());
+                }
+            },
+        };
+        Ok(result)
+    }
+
+    /// Functions of one float or vector, componentwise; `atan` also of two.
+    fn unary_math(&mut self, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+        let (name, t) = (call.name, call.typed);
+        let result = match name {
+            "atan" => match t {
+                [(v, ty)] => (self.push(Inst::Unary(UnOp::Atan, *v), *ty), *ty),
+                [y, x] => {
+                    let (ty, [y, x]) = self.unify([*y, *x]);
+                    (self.push(Inst::Binary(BinOp::Atan2, y, x), ty), ty)
+                }
+                _ => {
+                    self.error(call.span.clone(), format!("`atan` takes 1 or 2 arguments, found {}", call.args.len()));
+                    return Err(());
+                }
+            },
+            "radians" | "degrees" => {
+                self.arity(call, 1)?;
+                let factor = if name == "radians" { std::f32::consts::PI / 180.0 } else { 180.0 / std::f32::consts::PI };
+                let (v, ty) = t[0];
+                let k = self.constant(PointValue::Float(factor));
+                let (ty, [v, k]) = self.unify([(v, ty), (k, Ty::Float)]);
+                (self.push(Inst::Binary(BinOp::Mul, v, k), ty), ty)
+            }
+            _ => {
+                self.arity(call, 1)?;
+                let op = match name {
+                    "abs" => UnOp::Abs,
+                    "floor" => UnOp::Floor,
+                    "ceil" => UnOp::Ceil,
+                    "sign" => UnOp::Sign,
+                    "sqrt" => UnOp::Sqrt,
+                    "exp" => UnOp::Exp,
+                    "log" => UnOp::Log,
+                    "sin" => UnOp::Sin,
+                    "cos" => UnOp::Cos,
+                    "tan" => UnOp::Tan,
+                    "asin" => UnOp::Asin,
+                    _ => UnOp::Acos,
+                };
+                let (v, ty) = t[0];
+                (self.push(Inst::Unary(op, v), ty), ty)
+            }
+        };
+        Ok(result)
+    }
+
+    /// Functions of two or three floats or vectors, broadcast to one type.
+    fn binary_math(&mut self, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+        let (name, t) = (call.name, call.typed);
+        let result = match name {
+            "clamp" => {
+                self.arity(call, 3)?;
+                let (ty, [x, lo, hi]) = self.unify([t[0], t[1], t[2]]);
+                let low = self.push(Inst::Binary(BinOp::Max, x, lo), ty);
+                (self.push(Inst::Binary(BinOp::Min, low, hi), ty), ty)
+            }
+            "mix" => {
+                self.arity(call, 3)?;
+                let (ty, [a, b, w]) = self.unify([t[0], t[1], t[2]]);
+                let one = match ty {
+                    Ty::Vec3 => self.constant(PointValue::Vec3([1.0; 3])),
+                    _ => self.constant(PointValue::Float(1.0)),
+                };
+                let rest = self.push(Inst::Binary(BinOp::Sub, one, w), ty);
+                let left = self.push(Inst::Binary(BinOp::Mul, a, rest), ty);
+                let right = self.push(Inst::Binary(BinOp::Mul, b, w), ty);
+                (self.push(Inst::Binary(BinOp::Add, left, right), ty), ty)
+            }
+            "smoothstep" => {
+                self.arity(call, 3)?;
+                let (ty, [e0, e1, x]) = self.unify([t[0], t[1], t[2]]);
+                (self.push(Inst::Smoothstep(e0, e1, x), ty), ty)
+            }
+            _ => {
+                self.arity(call, 2)?;
+                let op = match name {
+                    "min" => BinOp::Min,
+                    "max" => BinOp::Max,
+                    "mod" => BinOp::Mod,
+                    "pow" => BinOp::Pow,
+                    _ => BinOp::Step,
+                };
+                let (ty, [a, b]) = self.unify([t[0], t[1]]);
+                (self.push(Inst::Binary(op, a, b), ty), ty)
+            }
+        };
+        Ok(result)
+    }
+
+    /// Functions of vectors only: products, lengths, reflection and facing.
+    fn geometric(&mut self, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+        let (name, args, t) = (call.name, call.args, call.typed);
+        let result = match name {
+            "dot" => {
+                self.arity(call, 2)?;
+                let a = self.expect_vector(t[0], &args[0].span)?;
+                let b = self.expect_vector(t[1], &args[1].span)?;
+                (self.dot(a, b), Ty::Float)
+            }
+            "cross" => {
+                self.arity(call, 2)?;
+                let a = self.expect_vector(t[0], &args[0].span)?;
+                let b = self.expect_vector(t[1], &args[1].span)?;
+                (self.cross(a, b), Ty::Vec3)
+            }
+            "length" | "normalize" => {
+                self.arity(call, 1)?;
+                let v = self.expect_vector(t[0], &args[0].span)?;
+                if name == "length" { (self.push(Inst::Length(v), Ty::Float), Ty::Float) } else { (self.push(Inst::Normalize(v), Ty::Vec3), Ty::Vec3) }
+            }
+            "distance" => {
+                self.arity(call, 2)?;
+                let a = self.expect_vector(t[0], &args[0].span)?;
+                let b = self.expect_vector(t[1], &args[1].span)?;
+                let d = self.push(Inst::Binary(BinOp::Sub, a, b), Ty::Vec3);
+                (self.push(Inst::Length(d), Ty::Float), Ty::Float)
+            }
+            "reflect" => {
+                // reflect(I, N) = I - 2 * dot(N, I) * N
+                self.arity(call, 2)?;
+                let i = self.expect_vector(t[0], &args[0].span)?;
+                let n = self.expect_vector(t[1], &args[1].span)?;
+                let d = self.dot(n, i);
+                let two = self.constant(PointValue::Float(2.0));
+                let s = self.push(Inst::Binary(BinOp::Mul, two, d), Ty::Float);
+                let s = self.push(Inst::Splat(s), Ty::Vec3);
+                let sn = self.push(Inst::Binary(BinOp::Mul, s, n), Ty::Vec3);
+                (self.push(Inst::Binary(BinOp::Sub, i, sn), Ty::Vec3), Ty::Vec3)
+            }
+            "faceforward" => {
+                self.arity(call, 2)?;
+                let n = self.expect_vector(t[0], &args[0].span)?;
+                let i = self.expect_vector(t[1], &args[1].span)?;
+                (self.faceforward(n, i), Ty::Vec3)
+            }
+            _ => unreachable!("`{name}` is not a geometric built-in"),
+        };
+        Ok(result)
+    }
+
+    /// faceforward(N, I) = dot(I, N) < 0 ? N : -N
+    fn faceforward(&mut self, n: Value, i: Value) -> Value {
+        let d = self.dot(i, n);
+        let zero = self.zero(Ty::Float);
+        let c = self.push(Inst::Cmp(CmpOp::Lt, d, zero), Ty::Bool);
+        match self.b.const_bool(c) {
+            Some(true) => n,
+            Some(false) => self.push(Inst::Unary(UnOp::Neg, n), Ty::Vec3),
+            None => {
+                self.b.begin_body();
+                let then_body = self.b.end_body();
+                self.b.begin_body();
+                let neg = self.push(Inst::Unary(UnOp::Neg, n), Ty::Vec3);
+                let else_body = self.b.end_body();
+                self.b.push_if(c, then_body, else_body, &[(Ty::Vec3, n, neg)])[0]
+            }
+        }
+    }
+
+    /// `noise` (of a float or a vector) and `vnoise` (of a vector, a float broadcast).
+    fn noise(&mut self, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+        let t = call.typed;
+        self.arity(call, 1)?;
+        let result = match call.name {
+            "noise" => (self.push(Inst::Noise(t[0].0), Ty::Float), Ty::Float),
+            "vnoise" => {
+                let v = self.convert(t[0].0, t[0].1, Ty::Vec3, &call.args[0].span).ok_or(())?;
+                (self.push(Inst::VNoise(v), Ty::Vec3), Ty::Vec3)
+            }
+            name => unreachable!("`{name}` is not a noise built-in"),
+        };
+        Ok(result)
+    }
+
+    pub(super) fn expect_vector(&mut self, (v, t): Typed, span: &Span) -> Result<Value, ()> {
+        if t == Ty::Vec3 {
+            Ok(v)
+        } else {
+            self.error(span.clone(), format!("expected a vector, found {}", ty_word(t)));
+            Err(())
+        }
+    }
+
+    pub(super) fn dot(&mut self, a: Value, b: Value) -> Value {
+        let m = self.push(Inst::Binary(BinOp::Mul, a, b), Ty::Vec3);
+        let [x, y, z] = [0u8, 1, 2].map(|k| self.push(Inst::Extract(m, k), Ty::Float));
+        let xy = self.push(Inst::Binary(BinOp::Add, x, y), Ty::Float);
+        let d = self.push(Inst::Binary(BinOp::Add, xy, z), Ty::Float);
+        if self.is_unit_bounded(a) && self.is_unit_bounded(b) {
+            // Interval arithmetic loses that both are unit vectors (their box dot product can
+            // reach 3), which a glossy exponent then amplifies. The binary32 fact: each
+            // normalized component is a correct rounding of an f64 value with relative error
+            // below 2^-50, so |a|, |b| <= 1 + 2^-24 (plus 2^-50); the f32 dot of three products
+            // errs by at most gamma_3 * sum|a_i b_i| <= 3.0000002 * 2^-24 * |a||b|
+            // (Cauchy-Schwarz), so |dot| < 1 + 5.1 * 2^-24 < 1 + 2^-20, subnormal products
+            // adding at most 3 * 2^-150 more. NaN (from infinite components) stays NaN.
+            let bound = 1.0 + f32::powi(2.0, -20);
+            return self.push(Inst::Assume(d, -bound, bound), Ty::Float);
+        }
+        d
+    }
+
+    /// Whether `v`'s binary32 value is known to have length at most 1 + 2^-24: a normalize
+    /// result, its negation, or a phi of such (as `faceforward` makes). Looks a few levels deep.
+    pub(super) fn is_unit_bounded(&self, v: Value) -> bool {
+        fn check(b: &Builder, v: Value, depth: u32) -> bool {
+            depth < 8
+                && match *b.inst(v) {
+                    Inst::Normalize(_) => true,
+                    Inst::Unary(UnOp::Neg, a) => check(b, a, depth + 1),
+                    Inst::Phi { then_value, else_value, .. } => check(b, then_value, depth + 1) && check(b, else_value, depth + 1),
+                    _ => false,
+                }
+        }
+        check(&self.b, v, 0)
+    }
+
+    pub(super) fn cross(&mut self, a: Value, b: Value) -> Value {
+        let [ax, ay, az] = [0u8, 1, 2].map(|k| self.push(Inst::Extract(a, k), Ty::Float));
+        let [bx, by, bz] = [0u8, 1, 2].map(|k| self.push(Inst::Extract(b, k), Ty::Float));
+        let mut component = |p: Value, q: Value, r: Value, s: Value| {
+            let left = self.push(Inst::Binary(BinOp::Mul, p, q), Ty::Float);
+            let right = self.push(Inst::Binary(BinOp::Mul, r, s), Ty::Float);
+            self.push(Inst::Binary(BinOp::Sub, left, right), Ty::Float)
+        };
+        let x = component(ay, bz, az, by);
+        let y = component(az, bx, ax, bz);
+        let z = component(ax, by, ay, bx);
+        self.push(Inst::MakeVec(x, y, z), Ty::Vec3)
+    }
+
+    pub(super) fn texture(&mut self, args: &'a [ast::Expr], span: &Span) -> Option<Typed> {
+        if args.len() != 3 {
+            self.error(span.clone(), format!("`texture` takes 3 arguments (\"name\", s, t), found {}", args.len()));
+            return None;
+        }
+        let ExprKind::String(name) = &args[0].node else {
+            self.error(args[0].span.clone(), "the first argument of `texture` must be a string: the texture's file name");
+            return None;
+        };
+        let s = self.value_of_type(&args[1], Ty::Float);
+        let t = self.value_of_type(&args[2], Ty::Float);
+        let index = match self.textures.iter().position(|r| r.name == *name) {
+            Some(i) => i,
+            None => {
+                self.textures.push(TextureRef { name: name.clone(), span: args[0].span.clone() });
+                self.textures.len() - 1
+            }
+        };
+        Some((self.push(Inst::Texture(index as u32, s?, t?), Ty::Vec3), Ty::Vec3))
+    }
+}
+
+/// Names of the built-in functions (constructors and `texture` aside).
+pub const BUILTINS: &[&str] = &[
+    "abs", "min", "max", "clamp", "mix", "step", "smoothstep", "floor", "ceil", "mod", "sign", "sqrt", "pow", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan", "radians", "degrees", "dot", "cross",
+    "length", "distance", "normalize", "reflect", "faceforward", "noise", "vnoise", "texture",
+];
