@@ -1,4 +1,5 @@
-//! Calls: helpers are inlined, built-ins dispatched by name to the instructions they expand to.
+//! Calls: helpers are inlined; built-ins are looked up in the table ([`crate::ir::builtin`])
+//! and lowered to the instructions they expand to.
 //!
 //! Each built-in pushes its instructions in a fixed order: value numbers follow push order, so
 //! the order is part of the SSA output.
@@ -7,6 +8,7 @@ use super::names::ty_word;
 use super::{Lowerer, Typed};
 use crate::ir::builder::Builder;
 use crate::ir::fold::PointValue;
+use crate::ir::builtin::{self, Lowering, Special};
 use crate::ir::{BinOp, CmpOp, Inst, TextureRef, Ty, UnOp, Value};
 use crate::lang::ast::{self, ExprKind, Span};
 
@@ -34,30 +36,43 @@ impl<'a> Lowerer<'a> {
         }
         // Arguments are lowered first; errors in several of them are all reported.
         let lowered: Vec<Option<Typed>> = args.iter().map(|a| self.value(a)).collect();
-        let builtin = BUILTINS.contains(&name) || matches!(name, "color" | "vector" | "point" | "normal" | "surface" | "float");
-        if !builtin {
+        let Some(function) = builtin::function(name) else {
             self.error(callee.span.clone(), format!("unknown function `{name}`"));
             return Err(());
-        }
+        };
         let mut typed = Vec::with_capacity(lowered.len());
         for t in lowered {
             typed.push(t.ok_or(())?);
         }
         let call = BuiltinCall { name, args, typed: &typed, span };
-        let result = match name {
-            "color" | "vector" | "point" | "normal" | "surface" | "float" => self.constructor(&call)?,
-            "abs" | "floor" | "ceil" | "sign" | "sqrt" | "exp" | "log" | "sin" | "cos" | "tan" | "asin" | "acos" | "atan" | "radians" | "degrees" => {
-                self.unary_math(&call)?
+        if let Some(n) = function.arity {
+            self.arity(&call, n)?;
+        }
+        let result = match function.lowering {
+            Lowering::Unary(op) => {
+                let (v, ty) = typed[0];
+                (self.push(Inst::Unary(op, v), ty), ty)
             }
-            "min" | "max" | "mod" | "pow" | "step" | "clamp" | "mix" | "smoothstep" => self.binary_math(&call)?,
-            "dot" | "cross" | "length" | "normalize" | "distance" | "reflect" | "faceforward" => self.geometric(&call)?,
-            "noise" | "vnoise" => self.noise(&call)?,
-            _ => {
-                self.error(callee.span.clone(), format!("unknown function `{name}`"));
-                return Err(());
+            Lowering::Binary(op) => {
+                let (ty, [a, b]) = self.unify([typed[0], typed[1]]);
+                (self.push(Inst::Binary(op, a, b), ty), ty)
             }
+            Lowering::Special(special) => self.special(special, &call)?,
         };
         Ok(Some(result))
+    }
+
+    /// The built-ins that are not one unary or binary operation, by group.
+    fn special(&mut self, special: Special, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+        match special {
+            Special::Vector | Special::Float => self.constructor(special, call),
+            Special::Atan | Special::Scale(_) => self.unary_math(special, call),
+            Special::Clamp | Special::Mix | Special::Smoothstep => self.ternary_math(special, call),
+            Special::Dot | Special::Cross | Special::Length | Special::Normalize | Special::Distance | Special::Reflect | Special::Faceforward => self.geometric(special, call),
+            Special::Noise | Special::VNoise => self.noise(special, call),
+            // Lowered before its arguments: the first is a string, not a value.
+            Special::Texture => unreachable!("texture is lowered by `texture`"),
+        }
     }
 
     /// Checks that a built-in got `n` arguments.
@@ -71,10 +86,10 @@ impl<'a> Lowerer<'a> {
     }
 
     /// `color`, `vector`, `point`, `normal`, `surface` and `float`.
-    fn constructor(&mut self, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+    fn constructor(&mut self, special: Special, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
         let (name, t, span) = (call.name, call.typed, call.span);
-        let result = match name {
-            "float" => match t {
+        let result = match special {
+            Special::Float => match t {
                 [(v, Ty::Float)] => (*v, Ty::Float),
                 _ => {
                     self.error(span.clone(), "`float(...)` takes one float");
@@ -95,11 +110,18 @@ impl<'a> Lowerer<'a> {
         Ok(result)
     }
 
-    /// Functions of one float or vector, componentwise; `atan` also of two.
-    fn unary_math(&mut self, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
-        let (name, t) = (call.name, call.typed);
-        let result = match name {
-            "atan" => match t {
+    /// `atan` of one or two values, and multiplications by a constant (`radians`, `degrees`).
+    fn unary_math(&mut self, special: Special, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+        let t = call.typed;
+        let result = match special {
+            Special::Scale(factor) => {
+                let (v, ty) = t[0];
+                let k = self.constant(PointValue::Float(factor));
+                let (ty, [v, k]) = self.unify([(v, ty), (k, Ty::Float)]);
+                (self.push(Inst::Binary(BinOp::Mul, v, k), ty), ty)
+            }
+            // atan
+            _ => match t {
                 [(v, ty)] => (self.push(Inst::Unary(UnOp::Atan, *v), *ty), *ty),
                 [y, x] => {
                     let (ty, [y, x]) = self.unify([*y, *x]);
@@ -110,49 +132,20 @@ impl<'a> Lowerer<'a> {
                     return Err(());
                 }
             },
-            "radians" | "degrees" => {
-                self.arity(call, 1)?;
-                let factor = if name == "radians" { std::f32::consts::PI / 180.0 } else { 180.0 / std::f32::consts::PI };
-                let (v, ty) = t[0];
-                let k = self.constant(PointValue::Float(factor));
-                let (ty, [v, k]) = self.unify([(v, ty), (k, Ty::Float)]);
-                (self.push(Inst::Binary(BinOp::Mul, v, k), ty), ty)
-            }
-            _ => {
-                self.arity(call, 1)?;
-                let op = match name {
-                    "abs" => UnOp::Abs,
-                    "floor" => UnOp::Floor,
-                    "ceil" => UnOp::Ceil,
-                    "sign" => UnOp::Sign,
-                    "sqrt" => UnOp::Sqrt,
-                    "exp" => UnOp::Exp,
-                    "log" => UnOp::Log,
-                    "sin" => UnOp::Sin,
-                    "cos" => UnOp::Cos,
-                    "tan" => UnOp::Tan,
-                    "asin" => UnOp::Asin,
-                    _ => UnOp::Acos,
-                };
-                let (v, ty) = t[0];
-                (self.push(Inst::Unary(op, v), ty), ty)
-            }
         };
         Ok(result)
     }
 
-    /// Functions of two or three floats or vectors, broadcast to one type.
-    fn binary_math(&mut self, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
-        let (name, t) = (call.name, call.typed);
-        let result = match name {
-            "clamp" => {
-                self.arity(call, 3)?;
+    /// Functions of three floats or vectors, broadcast to one type.
+    fn ternary_math(&mut self, special: Special, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+        let t = call.typed;
+        let result = match special {
+            Special::Clamp => {
                 let (ty, [x, lo, hi]) = self.unify([t[0], t[1], t[2]]);
                 let low = self.push(Inst::Binary(BinOp::Max, x, lo), ty);
                 (self.push(Inst::Binary(BinOp::Min, low, hi), ty), ty)
             }
-            "mix" => {
-                self.arity(call, 3)?;
+            Special::Mix => {
                 let (ty, [a, b, w]) = self.unify([t[0], t[1], t[2]]);
                 let one = match ty {
                     Ty::Vec3 => self.constant(PointValue::Vec3([1.0; 3])),
@@ -163,58 +156,41 @@ impl<'a> Lowerer<'a> {
                 let right = self.push(Inst::Binary(BinOp::Mul, b, w), ty);
                 (self.push(Inst::Binary(BinOp::Add, left, right), ty), ty)
             }
-            "smoothstep" => {
-                self.arity(call, 3)?;
+            // smoothstep
+            _ => {
                 let (ty, [e0, e1, x]) = self.unify([t[0], t[1], t[2]]);
                 (self.push(Inst::Smoothstep(e0, e1, x), ty), ty)
-            }
-            _ => {
-                self.arity(call, 2)?;
-                let op = match name {
-                    "min" => BinOp::Min,
-                    "max" => BinOp::Max,
-                    "mod" => BinOp::Mod,
-                    "pow" => BinOp::Pow,
-                    _ => BinOp::Step,
-                };
-                let (ty, [a, b]) = self.unify([t[0], t[1]]);
-                (self.push(Inst::Binary(op, a, b), ty), ty)
             }
         };
         Ok(result)
     }
 
     /// Functions of vectors only: products, lengths, reflection and facing.
-    fn geometric(&mut self, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
-        let (name, args, t) = (call.name, call.args, call.typed);
-        let result = match name {
-            "dot" => {
-                self.arity(call, 2)?;
+    fn geometric(&mut self, special: Special, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+        let (args, t) = (call.args, call.typed);
+        let result = match special {
+            Special::Dot => {
                 let a = self.expect_vector(t[0], &args[0].span)?;
                 let b = self.expect_vector(t[1], &args[1].span)?;
                 (self.dot(a, b), Ty::Float)
             }
-            "cross" => {
-                self.arity(call, 2)?;
+            Special::Cross => {
                 let a = self.expect_vector(t[0], &args[0].span)?;
                 let b = self.expect_vector(t[1], &args[1].span)?;
                 (self.cross(a, b), Ty::Vec3)
             }
-            "length" | "normalize" => {
-                self.arity(call, 1)?;
+            Special::Length | Special::Normalize => {
                 let v = self.expect_vector(t[0], &args[0].span)?;
-                if name == "length" { (self.push(Inst::Length(v), Ty::Float), Ty::Float) } else { (self.push(Inst::Normalize(v), Ty::Vec3), Ty::Vec3) }
+                if special == Special::Length { (self.push(Inst::Length(v), Ty::Float), Ty::Float) } else { (self.push(Inst::Normalize(v), Ty::Vec3), Ty::Vec3) }
             }
-            "distance" => {
-                self.arity(call, 2)?;
+            Special::Distance => {
                 let a = self.expect_vector(t[0], &args[0].span)?;
                 let b = self.expect_vector(t[1], &args[1].span)?;
                 let d = self.push(Inst::Binary(BinOp::Sub, a, b), Ty::Vec3);
                 (self.push(Inst::Length(d), Ty::Float), Ty::Float)
             }
-            "reflect" => {
+            Special::Reflect => {
                 // reflect(I, N) = I - 2 * dot(N, I) * N
-                self.arity(call, 2)?;
                 let i = self.expect_vector(t[0], &args[0].span)?;
                 let n = self.expect_vector(t[1], &args[1].span)?;
                 let d = self.dot(n, i);
@@ -224,13 +200,12 @@ impl<'a> Lowerer<'a> {
                 let sn = self.push(Inst::Binary(BinOp::Mul, s, n), Ty::Vec3);
                 (self.push(Inst::Binary(BinOp::Sub, i, sn), Ty::Vec3), Ty::Vec3)
             }
-            "faceforward" => {
-                self.arity(call, 2)?;
+            Special::Faceforward => {
                 let n = self.expect_vector(t[0], &args[0].span)?;
                 let i = self.expect_vector(t[1], &args[1].span)?;
                 (self.faceforward(n, i), Ty::Vec3)
             }
-            _ => unreachable!("`{name}` is not a geometric built-in"),
+            other => unreachable!("{other:?} is not a geometric built-in"),
         };
         Ok(result)
     }
@@ -255,16 +230,15 @@ impl<'a> Lowerer<'a> {
     }
 
     /// `noise` (of a float or a vector) and `vnoise` (of a vector, a float broadcast).
-    fn noise(&mut self, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
+    fn noise(&mut self, special: Special, call: &BuiltinCall<'_, 'a>) -> Result<Typed, ()> {
         let t = call.typed;
-        self.arity(call, 1)?;
-        let result = match call.name {
-            "noise" => (self.push(Inst::Noise(t[0].0), Ty::Float), Ty::Float),
-            "vnoise" => {
+        let result = match special {
+            Special::Noise => (self.push(Inst::Noise(t[0].0), Ty::Float), Ty::Float),
+            Special::VNoise => {
                 let v = self.convert(t[0].0, t[0].1, Ty::Vec3, &call.args[0].span).ok_or(())?;
                 (self.push(Inst::VNoise(v), Ty::Vec3), Ty::Vec3)
             }
-            name => unreachable!("`{name}` is not a noise built-in"),
+            other => unreachable!("{other:?} is not a noise built-in"),
         };
         Ok(result)
     }
@@ -347,9 +321,3 @@ impl<'a> Lowerer<'a> {
         Some((self.push(Inst::Texture(index as u32, s?, t?), Ty::Vec3), Ty::Vec3))
     }
 }
-
-/// Names of the built-in functions (constructors and `texture` aside).
-pub const BUILTINS: &[&str] = &[
-    "abs", "min", "max", "clamp", "mix", "step", "smoothstep", "floor", "ceil", "mod", "sign", "sqrt", "pow", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan", "radians", "degrees", "dot", "cross",
-    "length", "distance", "normalize", "reflect", "faceforward", "noise", "vnoise", "texture",
-];

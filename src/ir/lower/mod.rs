@@ -24,7 +24,6 @@ use crate::lang::ast::{self, Function, Span, TypeName};
 use crate::lang::diagnostic::Diagnostic;
 use names::ty_of;
 
-pub use calls::BUILTINS;
 
 /// Loops are unrolled; a shader may run at most this many iterations in all.
 pub const MAX_LOOP_ITERATIONS: usize = 1024;

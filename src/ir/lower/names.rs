@@ -1,7 +1,8 @@
 //! Names and types: variable slots and scopes, declarations and lookup, and the conversions
 //! (a float broadcast to a vector) between the types of values.
 
-use super::{FnContext, Lowerer, Scope, Slot, Typed, BUILTINS};
+use super::{FnContext, Lowerer, Scope, Slot, Typed};
+use crate::ir::builtin::{self, Lowering, Special};
 use crate::ir::fold::PointValue;
 use crate::ir::{CmpOp, Inst, Input, Ty, Value};
 use crate::lang::ast::{self, Span, TypeName};
@@ -77,7 +78,7 @@ impl<'a> Lowerer<'a> {
         if name == "PI" {
             return Some((self.constant(PointValue::Float(std::f32::consts::PI)), Ty::Float));
         }
-        let message = if self.helpers.contains_key(name) || BUILTINS.contains(&name) {
+        let message = if self.helpers.contains_key(name) || builtin::function(name).is_some_and(|f| !matches!(f.lowering, Lowering::Special(Special::Vector | Special::Float))) {
             format!("`{name}` is a function; call it with `{name}(...)`")
         } else {
             format!("unknown name `{name}`")
