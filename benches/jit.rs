@@ -15,7 +15,7 @@ use shadecut::compile::{Shader, compile_file};
 use shadecut::ir::interp::{self, BoxInputs, PointInputs};
 use shadecut::jit::{self, JitOptions, JitShader};
 use shadecut::lift::Variant;
-use shadecut::soundness::{Rng, random_boxes, random_point};
+use shadecut::testkit::soundness::{Rng, random_boxes, random_point};
 use shadecut_runtime::point;
 
 mod common;

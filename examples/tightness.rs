@@ -7,7 +7,7 @@
 
 use shadecut::compile::compile_file;
 use shadecut::lift::Variant;
-use shadecut::soundness::{Rng, check_box, median, random_boxes, tightness_ratios};
+use shadecut::testkit::soundness::{Rng, check_box, median, random_boxes, tightness_ratios};
 
 fn main() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");

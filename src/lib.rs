@@ -7,7 +7,9 @@ pub mod lang;
 pub mod compile;
 pub mod ir;
 pub mod lift;
-pub mod soundness;
 pub mod jit;
-pub mod testgen;
 pub mod render;
+// Test support (random shaders, soundness and differential checks, the fuzz checks): only for
+// tests, benches, examples and the fuzz crate, which enable the feature.
+#[cfg(feature = "testkit")]
+pub mod testkit;

@@ -7,7 +7,7 @@ mod common;
 use shadecut::compile::compile_file;
 use shadecut::ir::interp::{eval_bounds, eval_point};
 use shadecut::lift::Variant;
-use shadecut::soundness::{Rng, random_boxes, random_point};
+use shadecut::testkit::soundness::{Rng, random_boxes, random_point};
 
 fn text(v: [f32; 3]) -> String {
     format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2])

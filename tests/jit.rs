@@ -8,9 +8,10 @@ mod common;
 
 use shadecut::compile::compile_file;
 use shadecut::ir::interp::PointInputs;
-use shadecut::jit::{JitShader, diff};
+use shadecut::jit::JitShader;
 use shadecut::lift::Variant;
-use shadecut::soundness::{Rng, random_boxes, random_point, sample_inside};
+use shadecut::testkit::diff;
+use shadecut::testkit::soundness::{Rng, random_boxes, random_point, sample_inside};
 
 fn special_points() -> Vec<PointInputs> {
     let mut out = vec![PointInputs::default()];

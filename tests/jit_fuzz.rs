@@ -2,7 +2,7 @@
 
 mod common;
 
-use shadecut::jit::fuzzing;
+use shadecut::testkit::fuzzing;
 
 fn replay(target: &str, check: impl Fn(&[u8]) -> Result<(), String>) {
     let dir = common::root().join("fuzz/corpus").join(target);

@@ -7,10 +7,11 @@
 mod common;
 
 use shadecut::compile::compile_source;
-use shadecut::jit::{JitShader, diff};
+use shadecut::jit::JitShader;
 use shadecut::lift::Variant;
-use shadecut::soundness::{Rng, random_boxes, random_point, sample_inside};
-use shadecut::testgen;
+use shadecut::testkit::diff;
+use shadecut::testkit::soundness::{Rng, random_boxes, random_point, sample_inside};
+use shadecut::testkit::testgen;
 
 const PROGRAMS: u64 = 300;
 

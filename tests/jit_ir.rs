@@ -8,9 +8,10 @@ use shadecut::compile::Shader;
 use shadecut::ir::builder::Builder;
 use shadecut::ir::interp::{BoxInputs, PointInputs};
 use shadecut::ir::{BinOp, BoolOp, CmpOp, Inst, Input, ParamInfo, Program, TextureRef, Ty, UnOp, Value};
-use shadecut::jit::{JitOptions, JitShader, diff};
+use shadecut::jit::{JitOptions, JitShader};
 use shadecut::lift::Variant;
-use shadecut::soundness::{Rng, random_boxes, random_point};
+use shadecut::testkit::diff;
+use shadecut::testkit::soundness::{Rng, random_boxes, random_point};
 use shadecut_runtime::{Interval, Texture};
 
 const UNOPS: [UnOp; 15] = [

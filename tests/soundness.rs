@@ -5,7 +5,7 @@
 mod common;
 
 use shadecut::lift::Variant;
-use shadecut::soundness::{Rng, check_box, random_boxes};
+use shadecut::testkit::soundness::{Rng, check_box, random_boxes};
 
 const BOXES: usize = 600;
 const SAMPLES: usize = 64;
@@ -43,7 +43,7 @@ fn s2_of_a_degenerate_box_is_the_point_value() {
     for shader in common::library() {
         let params = shader.default_params();
         for _ in 0..20 {
-            let x = shadecut::soundness::random_point(&mut rng);
+            let x = shadecut::testkit::soundness::random_point(&mut rng);
             let boxes = shadecut::ir::interp::BoxInputs::from_point(&x);
             let report = check_box(&shader, Variant::S2, &boxes, &params, 1, &mut rng).unwrap_or_else(|v| panic!("{}: {v:?}", shader.file));
             for c in 0..3 {
@@ -68,7 +68,7 @@ fn dot_of_normalized_vectors_stays_within_the_assumed_range() {
     let mut rng = Rng::new(99);
     let mut worst = 0f32;
     for _ in 0..200_000 {
-        let mut x = shadecut::soundness::random_point(&mut rng);
+        let mut x = shadecut::testkit::soundness::random_point(&mut rng);
         let scale = |rng: &mut Rng| 10f32.powf(rng.range(-44.0, 38.0));
         let (s, t) = (scale(&mut rng), scale(&mut rng));
         x.p = [rng.range(-1.0, 1.0) * s, rng.range(-1.0, 1.0) * s, rng.range(-1.0, 1.0) * s];

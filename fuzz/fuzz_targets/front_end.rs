@@ -3,7 +3,7 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    if let Err(e) = shadecut::jit::fuzzing::front_end(data) {
+    if let Err(e) = shadecut::testkit::fuzzing::front_end(data) {
         panic!("{e}");
     }
 });

@@ -4,7 +4,7 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
-    if let Err(e) = shadecut::jit::fuzzing::interval_soundness(data, &dir) {
+    if let Err(e) = shadecut::testkit::fuzzing::interval_soundness(data, &dir) {
         panic!("{e}");
     }
 });

@@ -3,7 +3,7 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    if let Err(e) = shadecut::jit::fuzzing::intrinsics(data) {
+    if let Err(e) = shadecut::testkit::fuzzing::intrinsics(data) {
         panic!("{e}");
     }
 });

@@ -23,8 +23,6 @@
 //! callers only borrow it, so no call can be running then. Share it with `Arc`.
 
 mod codegen;
-pub mod diff;
-pub mod fuzzing;
 pub mod registry;
 
 use std::sync::{Arc, OnceLock};

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use shadecut::compile::{Shader, compile_file};
 use shadecut::ir::Ty;
-use shadecut::soundness::Rng;
+use shadecut::testkit::soundness::Rng;
 
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -8,7 +8,7 @@
 //! generator or in the compiler. Textures are named relative to `shaders/` (pass that
 //! directory as the base directory).
 
-use crate::soundness::Rng;
+use super::soundness::Rng;
 
 /// Where the generator's choices come from.
 pub enum Entropy<'a> {

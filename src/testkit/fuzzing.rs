@@ -2,7 +2,7 @@
 //! each takes the fuzzer's bytes and returns `Err(description)` on a finding. They never
 //! panic on their own; a panic inside is a finding too (the fuzzer reports it).
 //!
-//! - [`interval_soundness`]: bytes -> a generated well-typed shader ([`crate::testgen`]),
+//! - [`interval_soundness`]: bytes -> a generated well-typed shader ([`super::testgen`]),
 //!   random boxes and points inside -> JIT s1 values inside the JIT's s2 and s3 bounds, bounds
 //!   never NaN, and the JIT equal to the interpreter.
 //! - [`front_end`]: bytes as shader source -> the compiler returns (no panic, no hang, no stack
@@ -18,12 +18,12 @@ use std::path::Path;
 use shadecut_runtime::abi;
 use shadecut_runtime::{Box3, Interval, Tri, point};
 
-use super::{JitShader, diff};
+use super::soundness::{Rng, random_boxes, random_point, sample_inside};
+use super::{diff, testgen};
 use crate::compile;
 use crate::ir::interp::PointInputs;
+use crate::jit::JitShader;
 use crate::lift::Variant;
-use crate::soundness::{Rng, random_boxes, random_point, sample_inside};
-use crate::testgen;
 
 fn seed_of(data: &[u8]) -> u64 {
     // FNV-1a: the boxes and points depend on every byte.

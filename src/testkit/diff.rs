@@ -2,9 +2,8 @@
 //! any NaN; `-0` and `+0` differ). Shared by the tests and the fuzz targets.
 
 use crate::ir::interp::{self, BoxInputs, PointInputs};
+use crate::jit::JitShader;
 use crate::lift::Variant;
-
-use super::JitShader;
 
 /// Bitwise equality, except that all NaNs are equal.
 pub fn same(a: f32, b: f32) -> bool {
