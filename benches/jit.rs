@@ -16,7 +16,7 @@ use shadecut::abi::{BoxInputs, PointInputs};
 use shadecut::interp;
 use shadecut::jit::{self, JitOptions, JitShader};
 use shadecut::abi::Variant;
-use shadecut::soundness::{Rng, random_boxes, random_point};
+use shadecut::testkit::soundness::{Rng, random_boxes, random_point};
 use shadecut_runtime::point;
 
 mod common;

@@ -1,7 +1,9 @@
 //! shadecut: a shading-language compiler that derives interval bounds of shaders.
 //!
 //! Data flows one way: source -> [`lang`] (AST) -> [`ir`] (SSA) -> [`lift`] (lifted SSA) ->
-//! interpreter / JIT -> integrators.
+//! [`interp`] (the reference) / [`jit`] (machine code) -> [`render`] (integrators). [`abi`]
+//! holds what every stage agrees a shader reads; docs/ARCHITECTURE.md gives the layer order
+//! that tests/layering.rs enforces.
 
 pub mod abi;
 pub mod stack;
@@ -10,7 +12,9 @@ pub mod ir;
 pub mod lift;
 pub mod interp;
 pub mod compile;
-pub mod soundness;
 pub mod jit;
-pub mod testgen;
 pub mod render;
+// Test support (random shaders, soundness and differential checks, the fuzz checks): only for
+// tests, benches, examples and the fuzz crate, which enable the feature.
+#[cfg(feature = "testkit")]
+pub mod testkit;

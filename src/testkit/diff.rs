@@ -3,8 +3,7 @@
 
 use crate::abi::{BoxInputs, PointInputs, Variant};
 use crate::interp;
-
-use super::JitShader;
+use crate::jit::JitShader;
 
 /// Bitwise equality, except that all NaNs are equal.
 pub fn same(a: f32, b: f32) -> bool {
