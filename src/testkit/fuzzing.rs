@@ -21,6 +21,7 @@ use shadecut_runtime::{Box3, Interval, Tri, point};
 use super::soundness::{Rng, random_boxes, random_point, sample_inside};
 use super::{diff, testgen};
 use crate::compile;
+use crate::ir::builtin;
 use crate::abi::{PointInputs, Variant};
 use crate::jit::JitShader;
 
@@ -156,40 +157,58 @@ type IvUnary = unsafe extern "C" fn(f32, f32, u8, *mut Interval);
 type IvBinary = unsafe extern "C" fn(f32, f32, u8, f32, f32, u8, *mut Interval);
 type IvCmp = extern "C" fn(f32, f32, u8, f32, f32, u8) -> u8;
 
-const UNARY: [(&str, IvUnary, fn(f32) -> f32); 16] = [
-    ("neg", abi::rt_neg_i, point::neg),
-    ("abs", abi::rt_abs_i, point::abs),
-    ("floor", abi::rt_floor_i, point::floor),
-    ("ceil", abi::rt_ceil_i, point::ceil),
-    ("sign", abi::rt_sign_i, point::sign),
-    ("sqrt", abi::rt_sqrt_i, point::sqrt),
-    ("exp", abi::rt_exp_i, point::exp),
-    ("log", abi::rt_log_i, point::log),
-    ("sin", abi::rt_sin_i, point::sin),
-    ("cos", abi::rt_cos_i, point::cos),
-    ("tan", abi::rt_tan_i, point::tan),
-    ("asin", abi::rt_asin_i, point::asin),
-    ("acos", abi::rt_acos_i, point::acos),
-    ("atan", abi::rt_atan_i, point::atan),
-    ("sq", abi::rt_sq_i, point::sq),
-    ("noise", abi::rt_noise_i, point::noise1),
-];
+/// The runtime wrapper the built-in table names for an operation, checked against the
+/// signature the caller will call it with.
+fn wrapper(symbol: &str, params: &[abi::AbiTy]) -> *const u8 {
+    match abi::symbol(symbol) {
+        Some(s) if s.params == params => s.addr,
+        Some(_) => panic!("{symbol}: its signature is not the one the table's kind of operation has"),
+        None => panic!("{symbol}: not in the runtime's symbol table"),
+    }
+}
 
-const BINARY: [(&str, IvBinary, fn(f32, f32) -> f32); 10] = [
-    ("add", abi::rt_add_ii, point::add),
-    ("sub", abi::rt_sub_ii, point::sub),
-    ("mul", abi::rt_mul_ii, point::mul),
-    ("div", abi::rt_div_ii, point::div),
-    ("min", abi::rt_min_ii, point::min),
-    ("max", abi::rt_max_ii, point::max),
-    ("mod", abi::rt_mod_ii, point::modulo),
-    ("pow", abi::rt_pow_ii, point::pow),
-    ("atan2", abi::rt_atan2_ii, point::atan2),
-    ("step", abi::rt_step_ii, point::step),
-];
+use abi::AbiTy::{F32, Ptr, U8};
 
-const CMP: [(&str, IvCmp, fn(f32, f32) -> bool); 6] =
-    [("lt", abi::rt_lt_ii, point::lt), ("le", abi::rt_le_ii, point::le), ("gt", abi::rt_gt_ii, point::gt), ("ge", abi::rt_ge_ii, point::ge), ("eq", abi::rt_eq_ii, point::eq), ("ne", abi::rt_ne_ii, point::ne)];
+/// The unary operations of the built-in table, each with the interval wrapper compiled code
+/// calls and the point function, plus the float noise. Order: the table's (corpus files
+/// name operations by index).
+fn unary_ops() -> Vec<(&'static str, IvUnary, fn(f32) -> f32)> {
+    let mut ops: Vec<(&'static str, IvUnary, fn(f32) -> f32)> = builtin::UNARY
+        .iter()
+        .map(|r| {
+            let addr = wrapper(r.interval_symbol, &[F32, F32, U8, Ptr]);
+            // SAFETY: the address is the runtime function of exactly this signature (checked above).
+            (r.name, unsafe { std::mem::transmute::<*const u8, IvUnary>(addr) }, r.point)
+        })
+        .collect();
+    ops.push(("noise", abi::rt_noise_i, point::noise1));
+    ops
+}
+
+/// The binary operations of the built-in table, as [`unary_ops`].
+fn binary_ops() -> Vec<(&'static str, IvBinary, fn(f32, f32) -> f32)> {
+    builtin::BINARY
+        .iter()
+        .map(|r| {
+            let addr = wrapper(r.interval_symbol, &[F32, F32, U8, F32, F32, U8, Ptr]);
+            // SAFETY: as in `unary_ops`.
+            (r.name, unsafe { std::mem::transmute::<*const u8, IvBinary>(addr) }, r.point)
+        })
+        .collect()
+}
+
+/// The comparisons: the table's point functions, and the runtime's tri-state wrappers
+/// `rt_<name>_ii` (the JIT inlines comparisons; the wrappers are the reference).
+fn compare_ops() -> Vec<(&'static str, IvCmp, fn(f32, f32) -> bool)> {
+    builtin::COMPARE
+        .iter()
+        .map(|r| {
+            let addr = wrapper(&format!("rt_{}_ii", r.name), &[F32, F32, U8, F32, F32, U8]);
+            // SAFETY: as in `unary_ops`.
+            (r.name, unsafe { std::mem::transmute::<*const u8, IvCmp>(addr) }, r.point)
+        })
+        .collect()
+}
 
 fn call_unary(f: IvUnary, x: Interval) -> Interval {
     let mut out = Interval::ZERO;
@@ -215,14 +234,15 @@ fn call_box(f: unsafe extern "C" fn(f32, f32, u8, f32, f32, u8, f32, f32, u8, *m
 /// See the module docs: the first byte picks the intrinsic, the rest the intervals.
 pub fn intrinsics(data: &[u8]) -> Result<(), String> {
     let mut bytes = Bytes { data, pos: 0 };
-    let op = bytes.byte() as usize % (UNARY.len() + BINARY.len() + CMP.len() + 3);
+    let (unary, binary, compare) = (unary_ops(), binary_ops(), compare_ops());
+    let op = bytes.byte() as usize % (unary.len() + binary.len() + compare.len() + 3);
     let a = bytes.interval();
     let b = bytes.interval();
     let c = bytes.interval();
     let mut rng = Rng::new(seed_of(data));
     let bad = |name: &str, r: Interval, what: String| Err(format!("{name}: {what} not in {r:?} (inputs {a:?} {b:?} {c:?})"));
-    if op < UNARY.len() {
-        let (name, f, p) = UNARY[op];
+    if op < unary.len() {
+        let (name, f, p) = unary[op];
         let r = call_unary(f, a);
         if !well_formed(r) {
             return bad(name, r, "ill-formed result".into());
@@ -235,9 +255,9 @@ pub fn intrinsics(data: &[u8]) -> Result<(), String> {
         }
         return Ok(());
     }
-    let op = op - UNARY.len();
-    if op < BINARY.len() {
-        let (name, f, p) = BINARY[op];
+    let op = op - unary.len();
+    if op < binary.len() {
+        let (name, f, p) = binary[op];
         let r = call_binary(f, a, b);
         if !well_formed(r) {
             return bad(name, r, "ill-formed result".into());
@@ -266,9 +286,9 @@ pub fn intrinsics(data: &[u8]) -> Result<(), String> {
         }
         return Ok(());
     }
-    let op = op - BINARY.len();
-    if op < CMP.len() {
-        let (name, f, p) = CMP[op];
+    let op = op - binary.len();
+    if op < compare.len() {
+        let (name, f, p) = compare[op];
         let t = f(a.lo, a.hi, a.nan as u8, b.lo, b.hi, b.nan as u8);
         if t > 2 {
             return Err(format!("{name}: tri {t}"));
@@ -285,7 +305,7 @@ pub fn intrinsics(data: &[u8]) -> Result<(), String> {
         }
         return Ok(());
     }
-    let op = op - CMP.len();
+    let op = op - compare.len();
     let bx = [a, b, c];
     let pts: Vec<[f32; 3]> = {
         let (sa, sb, sc) = (samples(a, &mut rng), samples(b, &mut rng), samples(c, &mut rng));

@@ -9,6 +9,7 @@
 //! directory as the base directory).
 
 use super::soundness::Rng;
+use crate::ir::builtin::{self, Lowering, Special};
 
 /// Where the generator's choices come from.
 pub enum Entropy<'a> {
@@ -56,8 +57,21 @@ struct Gen<'a, 'e> {
 }
 
 const LITERALS: [&str; 14] = ["0", "1", "2", "0.5", "0.25", "3", "-1", "1e-3", "1e3", ".75", "10", "0.1", "PI", "-0.0"];
-const F_UNARY: [&str; 16] = ["abs", "floor", "ceil", "sign", "sqrt", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan", "radians", "degrees", "noise"];
-const F_BINARY: [&str; 6] = ["min", "max", "pow", "mod", "atan", "step"];
+/// Built-ins of one float, from the table: every unary operation, and `atan`, `radians`,
+/// `degrees`, `noise` (so a new unary built-in is generated without a change here).
+fn f_unary() -> Vec<&'static str> {
+    builtin::FUNCTIONS
+        .iter()
+        .filter(|f| matches!(f.lowering, Lowering::Unary(_) | Lowering::Special(Special::Atan | Special::Scale(_) | Special::Noise)))
+        .map(|f| f.name)
+        .collect()
+}
+
+/// Built-ins of two floats, from the table: every binary operation, and two-argument `atan`.
+fn f_binary() -> Vec<&'static str> {
+    builtin::FUNCTIONS.iter().filter(|f| matches!(f.lowering, Lowering::Binary(_) | Lowering::Special(Special::Atan))).map(|f| f.name).collect()
+}
+/// Vector built-ins of one vector: a subset whose domains random vectors mostly meet.
 const V_UNARY: [&str; 9] = ["abs", "floor", "normalize", "sqrt", "sin", "vnoise", "sign", "exp", "cos"];
 const F_INPUTS: [&str; 2] = ["S", "T"];
 const V_INPUTS: [&str; 6] = ["P", "N", "Ng", "I", "L", "dPdu"];
@@ -101,8 +115,8 @@ impl Gen<'_, '_> {
             T::F => match self.e.below(16) {
                 0 => format!("({} {} {})", self.expr(scope, T::F, d), self.pick(&["+", "-", "*", "/"]), self.expr(scope, T::F, d)),
                 1 => format!("-{}", self.expr(scope, T::F, d)),
-                2 => format!("{}({})", self.pick(&F_UNARY), self.expr(scope, T::F, d)),
-                3 => format!("{}({}, {})", self.pick(&F_BINARY), self.expr(scope, T::F, d), self.expr(scope, T::F, d)),
+                2 => format!("{}({})", self.pick(&f_unary()), self.expr(scope, T::F, d)),
+                3 => format!("{}({}, {})", self.pick(&f_binary()), self.expr(scope, T::F, d), self.expr(scope, T::F, d)),
                 4 => format!("dot({}, {})", self.expr(scope, T::V, d), self.expr(scope, T::V, d)),
                 5 => format!("{}({})", self.pick(&["length", "noise"]), self.expr(scope, T::V, d)),
                 6 => format!("distance({}, {})", self.expr(scope, T::V, d), self.expr(scope, T::V, d)),
