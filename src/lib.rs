@@ -11,3 +11,4 @@ pub mod soundness;
 pub mod jit;
 pub mod testgen;
 pub mod render;
+pub mod report;

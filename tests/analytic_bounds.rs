@@ -14,8 +14,8 @@ use glam::{DVec3, Vec3};
 use shadecut::compile::compile_file;
 use shadecut::ir::interp::PointInputs;
 use shadecut::jit::JitShader;
-use shadecut::render::lightcuts::analytic::{Directions, Receivers, bound};
-use shadecut::render::lightcuts::bounds::normalized_box;
+use shadecut::render::integrator::lightcuts::analytic::{Directions, Receivers, bound};
+use shadecut::render::integrator::lightcuts::bounds::normalized_box;
 use shadecut::render::material::{AnalyticModel, Material, ShadingPoint};
 use shadecut::render::sampling::Rng;
 

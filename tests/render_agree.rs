@@ -15,7 +15,6 @@ mod common;
 use glam::{DVec3, Vec2, Vec3};
 use shadecut::render::film::{FirstHit, Window};
 use shadecut::render::integrator::{Integrator, brute::Brute, path::PathTracer, render};
-use shadecut::render::light::vpl;
 use shadecut::render::sampling::{Rng, stream};
 use shadecut::render::scene::{Overrides, Scene};
 use shadecut::render::stats::{RenderCounters, Stats};
@@ -59,7 +58,7 @@ fn brute_and_path_agree_on_the_direct_cornell_sphere() {
 fn agree(file: &str) {
     let scene = cornell_direct(file, SPP, 0);
     assert!(!scene.render.indirect && !scene.camera.has_lens());
-    let vpls = vpl::generate(&scene);
+    let vpls = scene.vpls();
     assert_eq!(vpls.vpls.len(), 5000);
     let brute = Brute { vpls: &vpls };
     let (film_b, cb) = render(&scene, &brute, Window::full(SIZE, SIZE), &[], &no_progress);

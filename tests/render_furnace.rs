@@ -13,7 +13,7 @@ use std::f64::consts::PI;
 use glam::{Vec2, Vec3};
 use shadecut::render::film::{FirstHit, Window};
 use shadecut::render::integrator::{Integrator, brute::Brute, path::PathTracer, render};
-use shadecut::render::light::vpl::{self, VplKind};
+use shadecut::render::light::vpl::VplKind;
 use shadecut::render::sampling::Rng;
 use shadecut::render::scene::{Overrides, Scene};
 use shadecut::render::stats::{RenderCounters, Stats};
@@ -154,7 +154,7 @@ material = "white"
 "#;
     let path = furnace_scene(&dir, "width = 24\nheight = 24\nspp = 2\nseed = 5\nintegrator = \"brute\"\nindirect = false", body);
     let scene = load(&path);
-    let vpls = vpl::generate(&scene);
+    let vpls = scene.vpls();
     assert_eq!(vpls.vpls.len(), 20000);
     assert_eq!(vpls.direct_count(), 20000);
     // The VPL set carries the environment's whole power: the intensities sum to the integral
@@ -214,7 +214,7 @@ material = "white"
     //    horizon of every other point of the sphere, so the image keeps every bit.
     let over = Overrides { set: vec![("render.indirect".into(), "true".into())], ..Overrides::default() };
     let scene_gi = Scene::load(&path, &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
-    let vpls_gi = vpl::generate(&scene_gi);
+    let vpls_gi = scene_gi.vpls();
     let indirect = vpls_gi.vpls.len() - vpls_gi.direct_count();
     assert_eq!(vpls_gi.direct_count(), 20000);
     assert!(indirect > 100, "only {indirect} indirect VPLs from 1000 light paths");

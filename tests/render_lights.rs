@@ -18,7 +18,6 @@ use std::path::Path;
 use glam::{DVec3, Vec3};
 use shadecut::render::film::FirstHit;
 use shadecut::render::integrator::{Integrator, brute::Brute, path::PathTracer};
-use shadecut::render::light::vpl;
 use shadecut::render::sampling::Rng;
 use shadecut::render::scene::{Overrides, Scene};
 use shadecut::render::stats::{RenderCounters, Stats};
@@ -126,7 +125,7 @@ fn check_path(name: &str, scene: &Scene, exact: &dyn Fn(DVec3) -> DVec3, m: u32)
 /// that sum within 4.5 standard errors of `exact`, the error of a sum of n independent VPL
 /// terms being sqrt(n) times their standard deviation.
 fn check_brute(name: &str, scene: &Scene, exact: &dyn Fn(DVec3) -> DVec3) {
-    let vpls = vpl::generate(scene);
+    let vpls = scene.vpls();
     let brute = Brute { vpls: &vpls };
     let mut worst_z = 0.0f64;
     let mut worst_rel = 0.0f64;
@@ -199,7 +198,7 @@ fn rectangular_area_light_form_factor() {
 
     // One-sided: seen from below the light is exactly Le (nothing lights its reflecting
     // side); from above, its back is black, for both integrators.
-    let vpls = vpl::generate(&scene);
+    let vpls = scene.vpls();
     let brute = Brute { vpls: &vpls };
     let pt = PathTracer::for_scene(&scene);
     for (o, d, want) in [(Vec3::new(0.1, 0.3, 0.05), Vec3::Y, Vec3::from_array(AREA_LE.map(|x| x as f32))), (Vec3::new(0.05, 3.0, -0.1), -Vec3::Y, Vec3::ZERO)] {
@@ -263,7 +262,7 @@ fn rays_along_negative_axes_hit() {
     // The noon sun's light paths land on the floor and leave indirect VPLs.
     let over = Overrides { set: vec![("render.indirect".into(), "true".into()), ("vpl.indirect".into(), "200".into())], ..Overrides::default() };
     let scene = Scene::load(&dir.join("lights.toml"), &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
-    let vpls = vpl::generate(&scene);
+    let vpls = scene.vpls();
     let indirect = vpls.vpls.len() - vpls.direct_count();
     assert!(indirect > 20, "{indirect} indirect VPLs from 200 light paths of a sun overhead");
 }

@@ -160,7 +160,7 @@ fn run_sweep_refuses_integrators_it_cannot_sweep() {
         let options = SweepOptions { integrators: integrators.clone(), warm_up: false, ..SweepOptions::default() };
         match run_sweep(&mut scene, &options, &|_| {}, &|_, _| {}) {
             Ok(_) => panic!("{integrators:?} was swept"),
-            Err(e) => assert!(e.contains(expected), "{integrators:?}: {e}"),
+            Err(e) => assert!(e.to_string().contains(expected), "{integrators:?}: {e}"),
         }
         assert_eq!(scene.render.integrator, before);
     }

@@ -21,8 +21,8 @@ pub struct CompareArgs {
 
 pub fn run(args: CompareArgs) -> ExitCode {
     let result = (|| -> Result<String, String> {
-        let a = read(&args.image)?;
-        let b = read(&args.reference)?;
+        let a = read(&args.image).map_err(|e| e.to_string())?;
+        let b = read(&args.reference).map_err(|e| e.to_string())?;
         if (a.window.width(), a.window.height()) != (b.window.width(), b.window.height()) {
             return Err(format!("{} is {}x{} but {} is {}x{}", args.image.display(), a.window.width(), a.window.height(), args.reference.display(), b.window.width(), b.window.height()));
         }

@@ -160,7 +160,7 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     let started = Instant::now();
     let mut stats = Stats::default();
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator };
-    let mut scene = Scene::load(&args.scene, &overrides, &mut stats)?;
+    let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
     if let Some(e) = args.error {
         if !(e >= 0.0 && e.is_finite()) {
             return Err("--error must be a non-negative number".into());
@@ -189,29 +189,29 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     let progress = Progress::new(args.quiet);
     let update = |d: usize, t: usize| progress.update(d, t);
     let options = JobOptions { check_bounds: args.check_bounds };
-    let film = job::render(&scene, window, &aovs, &options, &update, &mut stats)?;
+    let film = job::render(&scene, window, &aovs, &options, &update, &mut stats).map_err(|e| e.to_string())?;
     progress.finish();
     let kind = scene.render.integrator;
-    let nan_samples = stats.counts.get("nan_samples").copied().unwrap_or(0);
+    let nan_samples = stats.counts.nan_samples.unwrap_or(0);
     let t = Instant::now();
-    shadecut::render::film::exr::write(&output, &film)?;
+    shadecut::render::film::exr::write(&output, &film).map_err(|e| e.to_string())?;
     let png = output.with_extension("png");
-    shadecut::render::film::png::write_rgb(&png, window.width(), window.height(), &film.rgb)?;
+    shadecut::render::film::png::write_rgb(&png, window.width(), window.height(), &film.rgb).map_err(|e| e.to_string())?;
     stats.phase("write output", t.elapsed());
-    stats.value("total_seconds", started.elapsed().as_secs_f64());
+    stats.values.total_seconds = Some(started.elapsed().as_secs_f64());
     if nan_samples > 0 {
         eprintln!("warning: {nan_samples} shader results or samples were not finite and were replaced by 0 (see the `nan` AOV)");
     }
-    if let Some(v) = stats.counts.get("bound_violations") {
-        println!("check-bounds: {v} violations in {} light-cluster checks", stats.counts.get("bound_checks").copied().unwrap_or(0));
+    if let Some(v) = stats.counts.bound_violations {
+        println!("check-bounds: {v} violations in {} light-cluster checks", stats.counts.bound_checks.unwrap_or(0));
     }
     if matches!(kind, IntegratorKind::Lightcuts | IntegratorKind::Mdlc) {
         if let Some(path) = film.aovs.iter().find(|(a, _)| *a == Aov::CutSize).map(|_| output.with_extension("cutsize.png")) {
-            let (lo, hi) = shadecut::render::film::png::write_false_colour(&path, &film, Aov::CutSize)?;
+            let (lo, hi) = shadecut::render::film::png::write_false_colour(&path, &film, Aov::CutSize).map_err(|e| e.to_string())?;
             println!("wrote {} (cut size {lo:.0} blue .. {hi:.0} red)", path.display());
         }
-        let mean = stats.values.get("cut_size_mean").copied().unwrap_or(0.0);
-        let (max, at_max) = (stats.counts.get("cut_size_max").copied().unwrap_or(0), 100.0 * stats.values.get("max_cut_fraction").copied().unwrap_or(0.0));
+        let mean = stats.values.cut_size_mean.unwrap_or(0.0);
+        let (max, at_max) = (stats.counts.cut_size_max.unwrap_or(0), 100.0 * stats.values.max_cut_fraction.unwrap_or(0.0));
         match kind {
             IntegratorKind::Mdlc => println!("mdlc: mean cut {mean:.1} pairs per pixel, max {max}, {at_max:.2}% of pixels at their budget (max_cut {} per gather point)", scene.lightcuts.max_cut),
             _ => println!("lightcuts: mean cut {mean:.1}, max {max}, {at_max:.2}% of gather points at max_cut {}", scene.lightcuts.max_cut),

@@ -12,6 +12,7 @@ use clap::Args;
 use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
 use shadecut::render::sweep::{self, SweepOptions};
+use shadecut::report;
 
 #[derive(Args)]
 pub struct SweepArgs {
@@ -51,7 +52,7 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 1)]
     pub repeat: u32,
     /// Skips the warm-up renders (then the first swept row's total includes compiling s2, and
-    /// the first mdlc row's render time compiling s3).
+    /// the first mdlc row's compiling s3).
     #[arg(long)]
     pub no_warm_up: bool,
     /// Relative error above which a pixel counts as off.
@@ -114,7 +115,7 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
     }
     let mut stats = Stats::default();
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator.first().copied() };
-    let mut scene = Scene::load(&args.scene, &overrides, &mut stats)?;
+    let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
     if let Some(m) = args.max_cut {
         scene.lightcuts.max_cut = m.max(1);
     }
@@ -123,7 +124,7 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
     }
     let reference = match &args.reference {
         Some(path) => {
-            let image = shadecut::render::film::exr::read(path)?;
+            let image = shadecut::render::film::exr::read(path).map_err(|e| e.to_string())?;
             let (w, h) = (image.window.width(), image.window.height());
             if (w, h) != (scene.render.width, scene.render.height) {
                 return Err(format!("{} is {w}x{h} but the scene renders {}x{}", path.display(), scene.render.width, scene.render.height));
@@ -152,8 +153,8 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
             eprintln!("{line}");
         }
     };
-    let result = sweep::run_sweep(&mut scene, &options, &log, &|_, _| {})?;
-    sweep::write_outputs(&result, &dir)?;
+    let result = sweep::run_sweep(&mut scene, &options, &log, &|_, _| {}).map_err(|e| e.to_string())?;
+    report::sweep::write_outputs(&result, &dir).map_err(|e| e.to_string())?;
     log(&format!("wrote {}/sweep.csv, sweep.md, sweep.png and {} EXRs", dir.display(), result.rows.len()));
-    Ok(sweep::markdown_table(&result))
+    Ok(report::sweep::markdown_table(&result))
 }

@@ -1,16 +1,34 @@
 //! One render of a scene: makes what the chosen integrator needs (VPLs, light tree,
 //! bounding variants) and nothing else, runs it, and records every phase in the stats.
+//! Every bounding variant the integrator will call is compiled here, before the first
+//! pixel, so one that does not compile fails the render with the shader's file and the JIT
+//! error instead of turning into a bound during it.
 
+use std::collections::HashSet;
+use std::sync::Arc;
 use std::time::Instant;
 
-use super::film::{Aov, Film, Window};
+use super::film::{Aov, Film, FilmError, Window};
+use super::integrator::lightcuts::cut::{BoundMode, CutSettings};
+use super::integrator::lightcuts::tree::LightTree;
 use super::integrator::{self, PixelIntegrator, brute::Brute, lightcuts::Lightcuts, mdlc::Mdlc, path::PathTracer};
-use super::light::vpl;
-use super::lightcuts::cut::{BoundMode, CutSettings};
-use super::lightcuts::tree::LightTree;
-use super::scene::{BoundsKind, IntegratorKind, Scene};
-use super::stats::Stats;
+use super::material::{Material, VariantError};
+use super::scene::{BoundsKind, IntegratorKind, Scene, SceneError};
+use super::stats::{Stats, add};
 use crate::lift::Variant;
+
+/// Why a render did not happen or its image was not written. The text is the message the
+/// command line prints.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A bounding variant the integrator needs does not compile.
+    #[error(transparent)]
+    Variant(#[from] VariantError),
+    #[error(transparent)]
+    Film(#[from] FilmError),
+}
 
 /// Options of one render beyond the scene file.
 #[derive(Clone, Copy, Debug, Default)]
@@ -30,16 +48,48 @@ pub fn cut_settings(scene: &Scene, options: &JobOptions) -> CutSettings {
     }
 }
 
+/// Whether the cut integrators bound `m` with its shader (s2, and s3 for mdlc) rather than
+/// a hand-written bound.
+fn bounds_with_shader(m: &Material, mode: BoundMode) -> bool {
+    mode == BoundMode::Interval || m.analytic.is_none()
+}
+
+/// Compiles `variant` for every shader that some material bounds with its shader, once per
+/// shader, and lists each in the stats.
+fn prepare(scene: &Scene, mode: BoundMode, variant: Variant, stats: &mut Stats) -> Result<(), VariantError> {
+    let mut seen = HashSet::new();
+    for m in &scene.materials {
+        if bounds_with_shader(m, mode) && seen.insert(Arc::as_ptr(&m.shader)) {
+            m.prepare(variant)?;
+            stats.variant_compiled(&m.shader.shader().file, variant.name());
+        }
+    }
+    Ok(())
+}
+
+/// The bounding variants the cut integrators call: s2 (lightcuts, and mdlc's pixels and
+/// gather leaves with one point) and, for mdlc with several eye rays per pixel, s3 (its
+/// gather clusters). With one eye ray per pixel mdlc is lightcuts and never calls s3.
+fn prepare_bounds(scene: &Scene, kind: IntegratorKind, mode: BoundMode, stats: &mut Stats) -> Result<(), VariantError> {
+    let t = Instant::now();
+    prepare(scene, mode, Variant::S2, stats)?;
+    if kind == IntegratorKind::Mdlc && scene.render.spp > 1 {
+        prepare(scene, mode, Variant::S3, stats)?;
+    }
+    stats.phase("compile bounds", t.elapsed());
+    Ok(())
+}
+
 /// Renders `window`; `progress(done, total)` is called as tiles finish.
-pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions, progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> Result<Film, String> {
+pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions, progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> Result<Film, RenderError> {
     let kind = scene.render.integrator;
     let vpls = if matches!(kind, IntegratorKind::Brute | IntegratorKind::Lightcuts | IntegratorKind::Mdlc) {
         let t = Instant::now();
-        let v = vpl::generate(scene);
+        let v = scene.vpls();
         stats.phase("vpls", t.elapsed());
-        stats.count("vpls", v.vpls.len() as u64);
-        stats.count("vpls_direct", v.direct_count() as u64);
-        stats.count("vpls_indirect", (v.vpls.len() - v.direct_count()) as u64);
+        add(&mut stats.counts.vpls, v.vpls.len() as u64);
+        add(&mut stats.counts.vpls_direct, v.direct_count() as u64);
+        add(&mut stats.counts.vpls_indirect, (v.vpls.len() - v.direct_count()) as u64);
         Some(v)
     } else {
         None
@@ -54,40 +104,23 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
             let t = Instant::now();
             tree = LightTree::build(v.vpls, v.min_distance, scene.accel.diagonal(), scene.render.seed);
             stats.phase("light tree", t.elapsed());
-            stats.count("light_tree_nodes", tree.nodes.len() as u64);
-            // s2 is needed by every material whose bound is not hand-written.
-            let t = Instant::now();
-            let mut seen = std::collections::HashSet::new();
-            for m in &scene.materials {
-                let needs_s2 = settings.bounds == BoundMode::Interval || m.analytic.is_none();
-                if needs_s2 && seen.insert(std::sync::Arc::as_ptr(&m.shader)) {
-                    m.shader.prepare(Variant::S2).map_err(|e| format!("{}: JIT error in {}: {}", m.shader.shader().file, e.variant, e.message))?;
-                    stats.variant_compiled(&m.shader.shader().file, "s2");
-                }
-            }
-            stats.phase("compile bounds", t.elapsed());
+            add(&mut stats.counts.light_tree_nodes, tree.nodes.len() as u64);
+            prepare_bounds(scene, kind, settings.bounds, stats)?;
             if kind == IntegratorKind::Mdlc { Box::new(Mdlc { tree: &tree, settings }) } else { Box::new(Lightcuts { tree: &tree, settings }) }
         }
     };
     let t = Instant::now();
     let (film, counters) = integrator::render(scene, integrator.as_ref(), window, aovs, progress);
     stats.phase(&format!("render {}", kind.name()), t.elapsed());
-    // s3 compiles on first use: only when some pixel had several gather points.
-    let mut seen = std::collections::HashSet::new();
-    for m in &scene.materials {
-        if seen.insert(std::sync::Arc::as_ptr(&m.shader)) && m.shader.stats(Some(Variant::S3)).is_some() {
-            stats.variant_compiled(&m.shader.shader().file, "s3");
-        }
-    }
     counters.record(stats);
-    stats.count("pixels", window.pixels() as u64);
+    add(&mut stats.counts.pixels, window.pixels() as u64);
     let per_pixel = |n: u64| n as f64 / window.pixels().max(1) as f64;
-    stats.value("shadow_rays_per_pixel", per_pixel(counters.shadow_rays));
-    stats.value("s1_evals_per_pixel", per_pixel(counters.shader_evals));
-    stats.value("s2_evals_per_pixel", per_pixel(counters.bound_evals));
-    stats.count("spp", scene.render.spp as u64);
+    stats.values.shadow_rays_per_pixel = Some(per_pixel(counters.shadow_rays));
+    stats.values.s1_evals_per_pixel = Some(per_pixel(counters.shader_evals));
+    stats.values.s2_evals_per_pixel = Some(per_pixel(counters.bound_evals));
+    add(&mut stats.counts.spp, scene.render.spp as u64);
     if scene.camera.has_lens() {
-        stats.count("lens_samples", counters.camera_rays);
+        add(&mut stats.counts.lens_samples, counters.camera_rays);
     }
     Ok(film)
 }

@@ -1,13 +1,27 @@
 //! Materials: a compiled shader with one set of parameter values, and the shading frame the
-//! renderer hands to it.
+//! renderer hands to it. [`Material`] is the integrators' one way to a shader: `eval` (s1)
+//! and the bounds `bound_s2` / `bound_s3`, which a render prepares before it starts
+//! ([`Material::prepare`]), so a bounding variant that does not compile fails the render up
+//! front and never turns into a bound during it.
 
 use std::sync::Arc;
 
 use glam::Vec3;
+use shadecut_runtime::Box3;
 
 use super::geometry::SurfaceHit;
-use crate::ir::interp::PointInputs;
-use crate::jit::JitShader;
+use crate::ir::interp::{BoxInputs, PointInputs};
+use crate::jit::{JitError, JitShader};
+use crate::lift::Variant;
+
+/// A bounding variant of a material's shader that the JIT could not compile.
+#[derive(Clone, Debug, thiserror::Error)]
+#[error("{file}: JIT error in {}: {}", .error.variant, .error.message)]
+pub struct VariantError {
+    /// The shader file.
+    pub file: String,
+    pub error: JitError,
+}
 
 #[derive(Clone)]
 pub struct Material {
@@ -98,6 +112,51 @@ impl Material {
         let mut x = sp.inputs;
         x.l = l.to_array();
         Vec3::from_array(self.shader.eval(&x, &self.params))
+    }
+
+    /// Compiles the bounding variant `variant` of the material's shader (shared by the
+    /// materials that use the same shader) if it is not compiled yet. A render calls it for
+    /// every variant its integrator will use, before the first pixel.
+    pub fn prepare(&self, variant: Variant) -> Result<(), VariantError> {
+        self.shader.prepare(variant).map_err(|error| VariantError { file: self.shader.shader().file.clone(), error })
+    }
+
+    /// s2's upper bound per channel over the light-direction box `l` at the shading point.
+    /// Needs [`Material::prepare`]`(Variant::S2)` first: without it this panics, naming the
+    /// shader (a bug in the render's set-up, not a condition of the input), instead of
+    /// compiling in the middle of a render or returning a made-up bound.
+    #[inline]
+    pub fn bound_s2(&self, sp: &ShadingPoint, l: &Box3) -> Vec3 {
+        self.expect_prepared(Variant::S2);
+        match self.shader.bound_s2(&sp.inputs, l, &self.params) {
+            Ok((_, hi)) => Vec3::from_array(hi),
+            Err(e) => self.unprepared(Variant::S2, Some(e)),
+        }
+    }
+
+    /// s3's upper bound per channel over the boxes `x` of every input. Needs
+    /// [`Material::prepare`]`(Variant::S3)` first (see [`Material::bound_s2`]).
+    #[inline]
+    pub fn bound_s3(&self, x: &BoxInputs) -> Vec3 {
+        self.expect_prepared(Variant::S3);
+        match self.shader.bound_s3(x, &self.params) {
+            Ok((_, hi)) => Vec3::from_array(hi),
+            Err(e) => self.unprepared(Variant::S3, Some(e)),
+        }
+    }
+
+    #[inline]
+    fn expect_prepared(&self, variant: Variant) {
+        if self.shader.stats(Some(variant)).is_none() {
+            self.unprepared(variant, None);
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn unprepared(&self, variant: Variant, error: Option<JitError>) -> ! {
+        let why = error.map_or(String::new(), |e| format!(": {e}"));
+        panic!("material `{}` ({}): {} used without Material::prepare{why}", self.name, self.shader.shader().file, variant.name())
     }
 
     /// The albedo AOV: pi times s1 for light along the shading normal (Kd for a diffuse

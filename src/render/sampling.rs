@@ -6,6 +6,12 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
+/// Rec. 709 luminance of linear RGB: what light selection, cut thresholds and image metrics
+/// weigh colours by.
+pub fn luminance(c: Vec3) -> f32 {
+    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+}
+
 /// SplitMix64 finalizer: a bijective 64-bit mix.
 #[inline]
 pub fn mix64(mut z: u64) -> u64 {

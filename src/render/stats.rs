@@ -1,9 +1,88 @@
 //! What a render did: the phases that ran with their times, the shader variants compiled,
 //! and counters. `shadecut render --stats FILE.json` writes it, so a test can assert that a
 //! scene ran nothing it did not ask for.
+//!
+//! The counts and values are typed fields, each named as its JSON key and present in the
+//! file only when the render set it; `Counts::get("vpls")` (and indexing) look one up by
+//! that key, for tests and tools that think in the file's names.
 
-use std::collections::BTreeMap;
 use std::time::Duration;
+
+use serde::Serialize;
+
+/// Declares a record of optional statistics: the struct (fields in JSON-key order, absent
+/// ones left out of the file) and the lookup by key.
+macro_rules! stat_record {
+    ($(#[$meta:meta])* $name:ident: $ty:ty { $($(#[$fmeta:meta])* $field:ident,)* }) => {
+        $(#[$meta])*
+        #[derive(Clone, Debug, Default, PartialEq, Serialize)]
+        pub struct $name {
+            $($(#[$fmeta])* #[serde(skip_serializing_if = "Option::is_none")] pub $field: Option<$ty>,)*
+        }
+
+        impl $name {
+            /// The value under its JSON key, if the render set it.
+            pub fn get(&self, key: &str) -> Option<&$ty> {
+                match key {
+                    $(stringify!($field) => self.$field.as_ref(),)*
+                    _ => None,
+                }
+            }
+        }
+
+        impl std::ops::Index<&str> for $name {
+            type Output = $ty;
+            fn index(&self, key: &str) -> &$ty {
+                self.get(key).unwrap_or_else(|| panic!("the stats have no {} `{key}`", stringify!($name)))
+            }
+        }
+    };
+}
+
+stat_record! {
+    /// Counts (summed when a count is recorded twice).
+    Counts: u64 {
+        bound_checks,
+        bound_violations,
+        camera_rays,
+        closest_hit_rays,
+        cut_size_max,
+        cut_size_sum,
+        gather_points,
+        geometry_bytes,
+        lens_samples,
+        light_tree_nodes,
+        max_cut_hits,
+        mdlc_pixels,
+        nan_samples,
+        pixels,
+        primitives,
+        shader_evals_s1,
+        shader_evals_s2,
+        shadow_rays,
+        spp,
+        vpls,
+        vpls_direct,
+        vpls_indirect,
+    }
+}
+
+stat_record! {
+    /// Derived values (the last one recorded wins).
+    Values: f64 {
+        cut_size_mean,
+        max_cut_fraction,
+        s1_evals_per_pixel,
+        s2_evals_per_pixel,
+        shadow_rays_per_pixel,
+        total_seconds,
+    }
+}
+
+/// Adds `n` to a count.
+pub fn add(count: &mut Option<u64>, n: u64) {
+    *count = Some(count.unwrap_or(0) + n);
+}
 
 #[derive(Clone, Debug, Default)]
 pub struct Stats {
@@ -11,8 +90,8 @@ pub struct Stats {
     pub phases: Vec<(String, Duration)>,
     /// (shader file, variant) pairs compiled, in order.
     pub variants: Vec<(String, String)>,
-    pub counts: BTreeMap<String, u64>,
-    pub values: BTreeMap<String, f64>,
+    pub counts: Counts,
+    pub values: Values,
 }
 
 impl Stats {
@@ -24,24 +103,31 @@ impl Stats {
         self.variants.push((shader.to_string(), variant.to_string()));
     }
 
-    pub fn count(&mut self, name: &str, n: u64) {
-        *self.counts.entry(name.to_string()).or_insert(0) += n;
-    }
-
-    pub fn value(&mut self, name: &str, v: f64) {
-        self.values.insert(name.to_string(), v);
-    }
-
     pub fn ran(&self, phase: &str) -> bool {
         self.phases.iter().any(|(p, _)| p == phase)
     }
 
+    /// The wall time of the phases named `phase`, in seconds.
+    pub fn phase_seconds(&self, phase: &str) -> f64 {
+        self.phases.iter().filter(|(n, _)| n == phase).map(|(_, t)| t.as_secs_f64()).sum()
+    }
+
+    /// The wall time of every phase, in seconds.
+    pub fn total_phase_seconds(&self) -> f64 {
+        self.phases.iter().map(|(_, t)| t.as_secs_f64()).sum()
+    }
+
+    /// Whether some shader's `variant` ("s2", "s3") was compiled.
+    pub fn compiled(&self, variant: &str) -> bool {
+        self.variants.iter().any(|(_, v)| v == variant)
+    }
+
     pub fn to_json(&self) -> serde_json::Value {
-        use serde_json::{Map, Value, json};
+        use serde_json::{Value, json};
         let phases: Vec<Value> = self.phases.iter().map(|(n, t)| json!({"name": n, "seconds": t.as_secs_f64()})).collect();
         let variants: Vec<Value> = self.variants.iter().map(|(s, v)| json!({"shader": s, "variant": v})).collect();
-        let counts: Map<String, Value> = self.counts.iter().map(|(k, v)| (k.clone(), json!(v))).collect();
-        let values: Map<String, Value> = self.values.iter().map(|(k, v)| (k.clone(), json!(v))).collect();
+        let counts = serde_json::to_value(&self.counts).expect("counts serialize");
+        let values = serde_json::to_value(&self.values).expect("values serialize");
         json!({"phases": phases, "variants_compiled": variants, "counts": counts, "values": values})
     }
 }
@@ -87,26 +173,27 @@ impl RenderCounters {
     }
 
     pub fn record(&self, stats: &mut Stats) {
-        stats.count("camera_rays", self.camera_rays);
-        stats.count("closest_hit_rays", self.closest_rays);
-        stats.count("shadow_rays", self.shadow_rays);
-        stats.count("shader_evals_s1", self.shader_evals);
-        stats.count("nan_samples", self.nan_samples);
+        let c = &mut stats.counts;
+        add(&mut c.camera_rays, self.camera_rays);
+        add(&mut c.closest_hit_rays, self.closest_rays);
+        add(&mut c.shadow_rays, self.shadow_rays);
+        add(&mut c.shader_evals_s1, self.shader_evals);
+        add(&mut c.nan_samples, self.nan_samples);
         if self.gather_points > 0 {
-            stats.count("shader_evals_s2", self.bound_evals);
-            stats.count("gather_points", self.gather_points);
-            stats.count("cut_size_sum", self.cut_size_sum);
-            stats.count("cut_size_max", self.cut_size_max);
-            stats.count("max_cut_hits", self.max_cut_hits);
-            stats.value("cut_size_mean", self.cut_size_sum as f64 / self.gather_points as f64);
-            stats.value("max_cut_fraction", self.max_cut_hits as f64 / self.gather_points as f64);
+            add(&mut c.shader_evals_s2, self.bound_evals);
+            add(&mut c.gather_points, self.gather_points);
+            add(&mut c.cut_size_sum, self.cut_size_sum);
+            add(&mut c.cut_size_max, self.cut_size_max);
+            add(&mut c.max_cut_hits, self.max_cut_hits);
+            stats.values.cut_size_mean = Some(self.cut_size_sum as f64 / self.gather_points as f64);
+            stats.values.max_cut_fraction = Some(self.max_cut_hits as f64 / self.gather_points as f64);
         }
         if self.mdlc_pixels > 0 {
-            stats.count("mdlc_pixels", self.mdlc_pixels);
+            add(&mut stats.counts.mdlc_pixels, self.mdlc_pixels);
         }
         if self.bound_checks > 0 {
-            stats.count("bound_checks", self.bound_checks);
-            stats.count("bound_violations", self.bound_violations);
+            add(&mut stats.counts.bound_checks, self.bound_checks);
+            add(&mut stats.counts.bound_violations, self.bound_violations);
         }
     }
 }

@@ -6,15 +6,15 @@ use std::path::Path;
 use exr::prelude::*;
 use glam::Vec3;
 
-use super::{Film, Window};
+use super::{Film, FilmError, Window};
 
 /// Writes the film. Channels are sorted by name, as EXR requires.
-pub fn write(path: &Path, film: &Film) -> std::result::Result<(), String> {
+pub fn write(path: &Path, film: &Film) -> std::result::Result<(), FilmError> {
     write_with_extra(path, film, &[])
 }
 
 /// Writes the film plus extra named channels (of the window's size).
-pub fn write_with_extra(path: &Path, film: &Film, extra: &[(String, Vec<f32>)]) -> std::result::Result<(), String> {
+pub fn write_with_extra(path: &Path, film: &Film, extra: &[(String, Vec<f32>)]) -> std::result::Result<(), FilmError> {
     let w = film.window;
     let mut channels = vec![
         AnyChannel::new("R", FlatSamples::F32(film.rgb.iter().map(|c| c.x).collect())),
@@ -35,7 +35,7 @@ pub fn write_with_extra(path: &Path, film: &Film, extra: &[(String, Vec<f32>)]) 
     let display = IntegerBounds::new(Vec2(0, 0), Vec2(film.width as usize, film.height as usize));
     let image = Image::from_layer(layer);
     let image = Image { attributes: ImageAttributes::new(display), ..image };
-    image.write().to_file(path).map_err(|e| format!("{}: cannot write the EXR: {e}", path.display()))
+    image.write().to_file(path).map_err(|e| FilmError::io(path, "cannot write the EXR", e))
 }
 
 /// An EXR read back: its windows and every channel by name.
@@ -59,14 +59,14 @@ impl ExrImage {
     }
 }
 
-pub fn read(path: &Path) -> std::result::Result<ExrImage, String> {
-    let image = exr::prelude::read().no_deep_data().largest_resolution_level().all_channels().first_valid_layer().all_attributes().from_file(path).map_err(|e| format!("{}: cannot read the EXR: {e}", path.display()))?;
+pub fn read(path: &Path) -> std::result::Result<ExrImage, FilmError> {
+    let image = exr::prelude::read().no_deep_data().largest_resolution_level().all_channels().first_valid_layer().all_attributes().from_file(path).map_err(|e| FilmError::io(path, "cannot read the EXR", e))?;
     let disp = image.attributes.display_window;
     let layer = &image.layer_data;
     let pos = layer.attributes.layer_position;
     let (x0, y0) = (pos.0 - disp.position.0, pos.1 - disp.position.1);
     if x0 < 0 || y0 < 0 {
-        return Err(format!("{}: the data window starts outside the display window", path.display()));
+        return Err(FilmError::invalid(path, "the data window starts outside the display window"));
     }
     let window = Window { x0: x0 as u32, y0: y0 as u32, x1: x0 as u32 + layer.size.0 as u32, y1: y0 as u32 + layer.size.1 as u32 };
     let channels = layer.channel_data.list.iter().map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect())).collect();

@@ -2,7 +2,7 @@
 
 use glam::{DVec3, Vec3};
 
-use crate::render::light::luminance;
+use crate::render::sampling::luminance;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ImageError {

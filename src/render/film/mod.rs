@@ -7,7 +7,36 @@ pub mod merge;
 pub mod metrics;
 pub mod png;
 
+use std::path::{Path, PathBuf};
+
 use glam::Vec3;
+
+/// Why an image could not be written, read or merged. The text is what the command line
+/// prints.
+#[derive(Debug, thiserror::Error)]
+pub enum FilmError {
+    /// The file system or the encoder failed: `PATH: cannot write the EXR: why`.
+    #[error("{}: {doing}: {why}", .path.display())]
+    Io { path: PathBuf, doing: &'static str, why: String },
+    /// A file read fine but does not fit: `PATH: message`.
+    #[error("{}: {message}", .path.display())]
+    Invalid { path: PathBuf, message: String },
+    /// Crops that do not make one image: `merge: message`.
+    #[error("merge: {0}")]
+    Merge(String),
+    #[error("the {0} AOV was not rendered")]
+    MissingAov(&'static str),
+}
+
+impl FilmError {
+    pub(crate) fn io(path: &Path, doing: &'static str, why: impl std::fmt::Display) -> FilmError {
+        FilmError::Io { path: path.to_path_buf(), doing, why: why.to_string() }
+    }
+
+    pub(crate) fn invalid(path: &Path, message: impl Into<String>) -> FilmError {
+        FilmError::Invalid { path: path.to_path_buf(), message: message.into() }
+    }
+}
 
 /// An extra output channel group.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

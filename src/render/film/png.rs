@@ -5,6 +5,8 @@ use std::path::Path;
 
 use glam::Vec3;
 
+use super::FilmError;
+
 pub fn srgb_encode(linear: f32) -> u8 {
     let c = if linear.is_finite() { linear.clamp(0.0, 1.0) } else { 0.0 };
     let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
@@ -12,27 +14,27 @@ pub fn srgb_encode(linear: f32) -> u8 {
 }
 
 /// Writes `rgb` (row-major, `width x height`, linear) as an sRGB PNG.
-pub fn write_rgb(path: &Path, width: u32, height: u32, rgb: &[Vec3]) -> Result<(), String> {
+pub fn write_rgb(path: &Path, width: u32, height: u32, rgb: &[Vec3]) -> Result<(), FilmError> {
     let bytes: Vec<u8> = rgb.iter().flat_map(|c| [srgb_encode(c.x), srgb_encode(c.y), srgb_encode(c.z)]).collect();
     write_bytes(path, width, height, &bytes)
 }
 
 /// Writes 8-bit RGB bytes as a PNG.
-pub fn write_bytes(path: &Path, width: u32, height: u32, bytes: &[u8]) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+pub fn write_bytes(path: &Path, width: u32, height: u32, bytes: &[u8]) -> Result<(), FilmError> {
+    let file = std::fs::File::create(path).map_err(|e| FilmError::io(path, "cannot write", e))?;
     let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-    let mut w = enc.write_header().map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
-    w.write_image_data(bytes).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
-    w.finish().map_err(|e| format!("{}: cannot write: {e}", path.display()))
+    let mut w = enc.write_header().map_err(|e| FilmError::io(path, "cannot write", e))?;
+    w.write_image_data(bytes).map_err(|e| FilmError::io(path, "cannot write", e))?;
+    w.finish().map_err(|e| FilmError::io(path, "cannot write", e))
 }
 
 /// A false-colour picture of one single-channel AOV (blue = smallest, red = largest, a
 /// "turbo"-like ramp), as in the lightcuts papers' cut-size figures. Returns the range.
-pub fn write_false_colour(path: &Path, film: &super::Film, aov: super::Aov) -> Result<(f32, f32), String> {
-    let data = film.aovs.iter().find(|(a, _)| *a == aov).map(|(_, c)| &c[0]).ok_or_else(|| format!("the {} AOV was not rendered", aov.name()))?;
+pub fn write_false_colour(path: &Path, film: &super::Film, aov: super::Aov) -> Result<(f32, f32), FilmError> {
+    let data = film.aovs.iter().find(|(a, _)| *a == aov).map(|(_, c)| &c[0]).ok_or(FilmError::MissingAov(aov.name()))?;
     let lo = data.iter().copied().filter(|x| x.is_finite()).fold(f32::INFINITY, f32::min);
     let hi = data.iter().copied().filter(|x| x.is_finite()).fold(f32::NEG_INFINITY, f32::max);
     let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 0.0) };

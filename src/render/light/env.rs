@@ -11,11 +11,7 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 use shadecut_runtime::texture::Texture;
 
-use crate::render::sampling::Distribution1D;
-
-pub fn luminance(c: Vec3) -> f32 {
-    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
-}
+use crate::render::sampling::{Distribution1D, luminance};
 
 pub struct EnvMap {
     width: usize,

@@ -10,8 +10,8 @@ use glam::{Vec2, Vec3};
 
 use super::geometry::accel::Accel;
 use super::geometry::{Geometry, offset_scale};
-use super::sampling::{Distribution1D, triangle_barycentric};
-pub use env::{EnvMap, luminance};
+use super::sampling::{Distribution1D, luminance, triangle_barycentric};
+pub use env::EnvMap;
 
 /// An emitting triangle of an area light, in world space.
 #[derive(Clone, Copy, Debug)]

@@ -23,9 +23,35 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::{Light, Lights};
-use crate::render::material::ShadingPoint;
+use crate::render::geometry::accel::Accel;
+use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::{Distribution1D, Rng, basis, cosine_hemisphere, stream};
-use crate::render::scene::Scene;
+
+/// What VPL generation reads from the scene's settings.
+#[derive(Clone, Copy, Debug)]
+pub struct VplSettings {
+    /// VPLs sampled on the area lights and the environment (`vpl.direct`).
+    pub direct: u32,
+    /// Light paths traced for indirect VPLs; 0 when the scene is direct light only.
+    pub indirect_paths: u32,
+    /// Bounces of a light path at most (`render.max_depth`).
+    pub max_depth: u32,
+    /// The distance floor as a fraction of the scene diagonal (`vpl.min_distance`).
+    pub min_distance: f32,
+}
+
+/// What a light path needs of the scene: where rays hit and what the hit shape is made of
+/// (`materials` indexed by the shapes' material numbers).
+struct World<'a> {
+    accel: &'a Accel,
+    materials: &'a [Material],
+}
+
+impl World<'_> {
+    fn material_of_shape(&self, shape: u32) -> &Material {
+        &self.materials[self.accel.shapes[shape as usize].material as usize]
+    }
+}
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum VplKind {
@@ -97,18 +123,17 @@ fn allocate(total: u32, weights: &[f32]) -> Vec<u32> {
     weights.iter().map(|&w| if w > 0.0 && sum > 0.0 { ((total as f64 * w as f64 / sum).round() as u32).max(1) } else { 0 }).collect()
 }
 
-/// Generates the VPLs of a scene: deterministic for the seed (each VPL and each light path
-/// has its own generator), in a fixed order.
-pub fn generate(scene: &Scene) -> VplSet {
-    let lights = &scene.lights;
-    let radius = 0.5 * scene.accel.diagonal().max(1e-6);
-    let (lo, hi) = scene.accel.bounds();
+/// Generates the VPLs of the `lights` in the scene `accel` (whose shapes' materials are
+/// `materials`): deterministic for the seed (each VPL and each light path has its own
+/// generator), in a fixed order.
+pub fn generate(accel: &Accel, lights: &Lights, materials: &[Material], settings: &VplSettings, seed: u64) -> VplSet {
+    let radius = 0.5 * accel.diagonal().max(1e-6);
+    let (lo, hi) = accel.bounds();
     let center = 0.5 * (lo + hi);
-    let seed = scene.render.seed;
     let mut vpls = Vec::new();
     // Direct: sampled lights share `vpl.direct` in proportion to power.
     let sampled: Vec<f32> = lights.lights.iter().map(|l| if matches!(l, Light::Area { .. } | Light::Environment(_)) { l.power_estimate(radius) } else { 0.0 }).collect();
-    let counts = allocate(scene.vpl.direct, &sampled);
+    let counts = allocate(settings.direct, &sampled);
     let mut index = 0u64;
     for (k, light) in lights.lights.iter().enumerate() {
         match light {
@@ -137,10 +162,10 @@ pub fn generate(scene: &Scene) -> VplSet {
             }
         }
     }
-    if scene.render.indirect && scene.vpl.indirect > 0 {
-        vpls.extend(indirect(scene, lights, radius, center));
+    if settings.indirect_paths > 0 {
+        vpls.extend(indirect(&World { accel, materials }, lights, settings, seed, radius, center));
     }
-    VplSet { vpls, min_distance: scene.vpl.min_distance * scene.accel.diagonal() }
+    VplSet { vpls, min_distance: settings.min_distance * accel.diagonal() }
 }
 
 /// Cosine-sampled directions per indirect VPL for its albedo estimate.
@@ -151,7 +176,7 @@ const ALBEDO_SAMPLES: u32 = 16;
 /// a diffuse material, whatever the samples). The VPL re-emits this energy as a diffuse
 /// surface would; taking s1 at one direction instead would put a glossy lobe's peak into
 /// every direction.
-fn directional_albedo(mat: &crate::render::material::Material, sp: &ShadingPoint, rng: &mut Rng) -> Vec3 {
+fn directional_albedo(mat: &Material, sp: &ShadingPoint, rng: &mut Rng) -> Vec3 {
     let n = ALBEDO_SAMPLES;
     let side = (n as f32).sqrt() as u32;
     let mut sum = Vec3::ZERO;
@@ -206,12 +231,11 @@ fn disk_origin(dir: Vec3, rng: &mut Rng, radius: f32, center: Vec3) -> (Vec3, f3
     (center + dir * (2.0 * radius) + t * d.x + b * d.y, PI * radius * radius)
 }
 
-fn indirect(scene: &Scene, lights: &Lights, radius: f32, center: Vec3) -> Vec<Vpl> {
-    let paths = scene.vpl.indirect;
+fn indirect(world: &World, lights: &Lights, settings: &VplSettings, seed: u64, radius: f32, center: Vec3) -> Vec<Vpl> {
+    let paths = settings.indirect_paths;
     let powers: Vec<f32> = lights.lights.iter().map(|l| l.power_estimate(radius)).collect();
     let pick = Distribution1D::new(&powers);
-    let seed = scene.render.seed;
-    let max_bounces = scene.render.max_depth.max(1);
+    let max_bounces = settings.max_depth.max(1);
     let per_path: Vec<Vec<Vpl>> = (0..paths as u64)
         .into_par_iter()
         .map(|k| {
@@ -228,8 +252,8 @@ fn indirect(scene: &Scene, lights: &Lights, radius: f32, center: Vec3) -> Vec<Vp
             // which is the light's (bounce)th bounce; max_bounces - 1 bounces are left after
             // the gather point's own.
             for bounce in 1..max_bounces {
-                let Some(hit) = scene.accel.trace(o, d) else { break };
-                let mat = scene.material_of_shape(hit.shape);
+                let Some(hit) = world.accel.trace(o, d) else { break };
+                let mat = world.material_of_shape(hit.shape);
                 let Some(sp) = ShadingPoint::new(&hit, d, mat.two_sided) else { break };
                 let intensity = flux * directional_albedo(mat, &sp, &mut rng) / PI;
                 if intensity.is_finite() && intensity.max_element() > 0.0 {

@@ -8,6 +8,8 @@ use std::ops::Range;
 use serde::Deserialize;
 use toml::Spanned;
 
+use super::error::SceneError;
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
@@ -74,12 +76,12 @@ pub struct RenderSection {
     /// Longest path (path tracer) or light path (indirect VPLs), in bounces.
     pub max_depth: u32,
     /// Pixel filter: only `box` (radius 0.5 pixel) for now.
-    pub filter: String,
+    pub filter: FilterKind,
 }
 
 impl Default for RenderSection {
     fn default() -> Self {
-        RenderSection { width: 256, height: 256, spp: 1, seed: 0, integrator: IntegratorKind::Path, indirect: false, max_depth: 16, filter: "box".into() }
+        RenderSection { width: 256, height: 256, spp: 1, seed: 0, integrator: IntegratorKind::Path, indirect: false, max_depth: 16, filter: FilterKind::Box }
     }
 }
 
@@ -167,12 +169,87 @@ pub struct Rotation {
     pub angle: f32,
 }
 
+/// Declares a kind read from a string: each known name a variant, any other name kept as
+/// `Unknown` so that the loader reports it in its own words at the section's place (serde's
+/// "unknown variant" would point at the value and list the names differently).
+macro_rules! kind_enum {
+    ($(#[$meta:meta])* $name:ident { $($(#[$vmeta:meta])* $variant:ident = $text:literal,)* }) => {
+        $(#[$meta])*
+        #[derive(Clone, Debug, PartialEq, Eq, Deserialize)]
+        #[serde(from = "String")]
+        pub enum $name {
+            $($(#[$vmeta])* $variant,)*
+            /// A name that is none of the above (an error when the scene is built).
+            Unknown(String),
+        }
+
+        impl From<String> for $name {
+            fn from(s: String) -> $name {
+                match s.as_str() {
+                    $($text => $name::$variant,)*
+                    _ => $name::Unknown(s),
+                }
+            }
+        }
+
+        impl $name {
+            /// The name as written in a scene file.
+            pub fn name(&self) -> &str {
+                match self {
+                    $($name::$variant => $text,)*
+                    $name::Unknown(s) => s,
+                }
+            }
+        }
+
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    };
+}
+
+kind_enum! {
+    /// `render.filter`.
+    FilterKind {
+        /// The pixel square (radius 0.5 pixel).
+        Box = "box",
+    }
+}
+
+kind_enum! {
+    /// A `[[shape]]`'s `type`.
+    ShapeKind {
+        /// A Wavefront OBJ mesh (`file`).
+        Obj = "obj",
+        /// Four `corners`.
+        Quad = "quad",
+        /// The square [-1,1]^2 in the xy plane, placed by a transform.
+        Rectangle = "rectangle",
+        /// The cube [-1,1]^3, placed by a transform.
+        Box = "box",
+        Sphere = "sphere",
+        /// Strands grown on an OBJ mesh.
+        Fur = "fur",
+    }
+}
+
+kind_enum! {
+    /// A `[[light]]`'s `type` (area lights are shapes with `emission`).
+    LightKind {
+        Point = "point",
+        Sun = "sun",
+        Environment = "environment",
+    }
+}
+
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShapeSection {
     /// `obj`, `quad`, `rectangle`, `box`, `sphere` or `fur`.
     #[serde(rename = "type")]
-    pub kind: String,
+    pub kind: ShapeKind,
     pub name: Option<String>,
     pub material: Option<String>,
     pub emission: Option<[f32; 3]>,
@@ -201,7 +278,7 @@ pub struct ShapeSection {
 pub struct LightSection {
     /// `point`, `sun` or `environment`.
     #[serde(rename = "type")]
-    pub kind: String,
+    pub kind: LightKind,
     /// point
     pub position: Option<[f32; 3]>,
     pub intensity: Option<[f32; 3]>,
@@ -222,21 +299,23 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-/// `file:line:col: error: message`, then the source line and a caret.
-pub fn located(file: &str, text: &str, span: Option<Range<usize>>, message: &str) -> String {
+/// `file:line:col: error: message`, then the source line and a caret (the whole file when
+/// there is no place).
+pub fn located(file: &str, text: &str, span: Option<Range<usize>>, message: &str) -> SceneError {
     match span {
         Some(span) if !text.is_empty() => {
             let (line, col) = line_col(text, span.start);
             let src = text.lines().nth(line - 1).unwrap_or("");
             let width = text[span.start.min(text.len())..span.end.min(text.len())].lines().next().map_or(1, |s| s.chars().count().max(1));
-            format!("{file}:{line}:{col}: error: {message}\n{line:>5} | {src}\n      | {}{}", " ".repeat(col - 1), "^".repeat(width.min(src.len().saturating_sub(col - 1)).max(1)))
+            let snippet = format!("\n{line:>5} | {src}\n      | {}{}", " ".repeat(col - 1), "^".repeat(width.min(src.len().saturating_sub(col - 1)).max(1)));
+            SceneError::At { file: file.to_string(), line, col, message: message.to_string(), snippet }
         }
-        _ => format!("{file}: error: {message}"),
+        _ => SceneError::whole(file, message),
     }
 }
 
 /// Parses the text; on failure returns the located message.
-pub fn parse(file: &str, text: &str) -> Result<SceneFile, String> {
+pub fn parse(file: &str, text: &str) -> Result<SceneFile, SceneError> {
     toml::from_str::<SceneFile>(text).map_err(|e| located(file, text, e.span(), &with_key(text, e.span(), e.message().trim())))
 }
 
@@ -271,7 +350,7 @@ fn with_key(text: &str, span: Option<Range<usize>>, message: &str) -> String {
 
 /// Parses the text after applying `--set key.path=value` overrides (each a TOML value; a
 /// bare word is taken as a string).
-pub fn parse_with_overrides(file: &str, text: &str, overrides: &[(String, String)]) -> Result<SceneFile, String> {
+pub fn parse_with_overrides(file: &str, text: &str, overrides: &[(String, String)]) -> Result<SceneFile, SceneError> {
     let first = parse(file, text)?;
     if overrides.is_empty() {
         return Ok(first);
@@ -286,10 +365,10 @@ pub fn parse_with_overrides(file: &str, text: &str, overrides: &[(String, String
         let mut cur = &mut table;
         for part in &parts[..parts.len() - 1] {
             let entry = cur.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-            cur = entry.as_table_mut().ok_or_else(|| format!("--set {key}={value}: `{part}` is not a table in {file}"))?;
+            cur = entry.as_table_mut().ok_or_else(|| SceneError::Set { key: key.clone(), value: value.clone(), message: format!("`{part}` is not a table in {file}") })?;
         }
         cur.insert(parts[parts.len() - 1].to_string(), parsed);
     }
-    let text2 = toml::to_string(&table).map_err(|e| format!("--set: {e}"))?;
-    toml::from_str::<SceneFile>(&text2).map_err(|e| format!("{file}: error in the scene after `--set`: {}", with_key(&text2, e.span(), e.message().trim())))
+    let text2 = toml::to_string(&table).map_err(|e| SceneError::SetToml(e.to_string()))?;
+    toml::from_str::<SceneFile>(&text2).map_err(|e| SceneError::AfterSet { file: file.to_string(), message: with_key(&text2, e.span(), e.message().trim()) })
 }

@@ -2,6 +2,7 @@
 //! BVH built and lights gathered; everything an integrator needs, and nothing it does not
 //! (no shader variant beyond s1 is compiled here).
 
+pub mod error;
 pub mod file;
 
 use std::collections::HashMap;
@@ -15,12 +16,14 @@ use toml::Spanned;
 use super::camera::Camera;
 use super::geometry::accel::Accel;
 use super::geometry::{Geometry, Mesh, Shape, Sphere, fur, mesh};
+use super::light::vpl::{self, VplSet, VplSettings};
 use super::light::{EnvMap, Light, Lights};
 use super::material::{AnalyticModel, Material};
-use super::stats::Stats;
+use super::stats::{Stats, add};
 use crate::compile::compile_file;
 use crate::jit::JitShader;
-pub use file::{BoundsKind, IntegratorKind, LightcutsSection, RenderSection, VplSection};
+pub use error::SceneError;
+pub use file::{BoundsKind, FilterKind, IntegratorKind, LightKind, LightcutsSection, RenderSection, ShapeKind, VplSection};
 
 #[derive(Debug)]
 pub struct Scene {
@@ -51,7 +54,7 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn err<T>(&self, span: std::ops::Range<usize>, message: impl AsRef<str>) -> Result<T, String> {
+    fn err<T>(&self, span: std::ops::Range<usize>, message: impl AsRef<str>) -> Result<T, SceneError> {
         Err(file::located(self.file, self.text, Some(span), message.as_ref()))
     }
 
@@ -66,112 +69,38 @@ fn finite3(v: [f32; 3]) -> bool {
 }
 
 impl Scene {
-    /// Reads and builds the scene. Errors are complete messages naming the file and place
-    /// (a shader's own diagnostics for a shader that does not compile).
-    pub fn load(path: &Path, overrides: &Overrides, stats: &mut Stats) -> Result<Scene, String> {
+    /// Reads and builds the scene. Errors name the file and place (a shader's own
+    /// diagnostics for a shader that does not compile).
+    pub fn load(path: &Path, overrides: &Overrides, stats: &mut Stats) -> Result<Scene, SceneError> {
         let t0 = Instant::now();
         let name = path.display().to_string();
-        let meta = std::fs::metadata(path).map_err(|e| format!("{name}: cannot read the scene: {e}"))?;
-        if !meta.is_file() {
-            return Err(format!("{name}: not a regular file"));
-        }
-        if meta.len() > 64 << 20 {
-            return Err(format!("{name}: the scene file is larger than 64 MiB"));
-        }
-        let bytes = std::fs::read(path).map_err(|e| format!("{name}: cannot read the scene: {e}"))?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            let (line, col) = file::line_col(&String::from_utf8_lossy(&e.as_bytes()[..e.utf8_error().valid_up_to()]), usize::MAX);
-            format!("{name}:{line}:{col}: error: the scene file is not valid UTF-8")
-        })?;
+        let text = read_text(path, &name)?;
         let parsed = file::parse_with_overrides(&name, &text, &overrides.set)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let ctx = Ctx { file: &name, text: &text, dir };
         stats.phase("parse scene", t0.elapsed());
-
-        let mut render = parsed.render.clone();
-        if let Some(spp) = overrides.spp {
-            render.spp = spp;
-        }
-        if let Some(seed) = overrides.seed {
-            render.seed = seed;
-        }
-        if let Some(i) = overrides.integrator {
-            render.integrator = i;
-        }
-        if render.width == 0 || render.height == 0 || render.width > 1 << 15 || render.height > 1 << 15 {
-            return Err(format!("{name}: error: render.width and render.height must be between 1 and 32768"));
-        }
-        if render.spp == 0 {
-            return Err(format!("{name}: error: render.spp must be at least 1"));
-        }
-        if render.filter != "box" {
-            return Err(format!("{name}: error: render.filter `{}`: only `box` is supported", render.filter));
-        }
+        let render = render_settings(&name, &parsed, overrides)?;
         let vpl = parsed.vpl.clone();
         let lightcuts = parsed.lightcuts.clone();
         if !(lightcuts.error >= 0.0 && lightcuts.error.is_finite()) || lightcuts.max_cut == 0 {
-            return Err(format!("{name}: error: lightcuts.error must be a non-negative number and lightcuts.max_cut at least 1"));
+            return Err(SceneError::whole(&name, "lightcuts.error must be a non-negative number and lightcuts.max_cut at least 1"));
         }
         if !(vpl.min_distance >= 0.0 && vpl.min_distance.is_finite()) {
-            return Err(format!("{name}: error: vpl.min_distance must be a non-negative number"));
+            return Err(SceneError::whole(&name, "vpl.min_distance must be a non-negative number"));
         }
+        let camera = build_camera(&ctx, &parsed.camera, &render)?;
 
-        let cam = parsed.camera.get_ref();
-        let cam_span = parsed.camera.span();
-        for (key, v) in [("position", cam.position), ("look_at", cam.look_at), ("up", cam.up)] {
-            if !finite3(v) {
-                return ctx.err(cam_span.clone(), format!("camera.{key} must be finite"));
-            }
-        }
-        let (position, look_at) = (Vec3::from_array(cam.position), Vec3::from_array(cam.look_at));
-        let focus = cam.focus_distance.unwrap_or((look_at - position).length());
-        if !(cam.aperture >= 0.0 && cam.aperture.is_finite()) || !(focus > 0.0 && focus.is_finite()) {
-            return ctx.err(cam_span, "camera.aperture must be >= 0 and camera.focus_distance > 0");
-        }
-        let camera = Camera::new(position, look_at, Vec3::from_array(cam.up), cam.fov, render.width, render.height, cam.aperture, focus).or_else(|e| ctx.err(cam_span.clone(), e))?;
-
-        // Shaders: each file compiled once, shared by the materials that use it.
         let t1 = Instant::now();
-        let mut shaders: HashMap<PathBuf, Arc<JitShader>> = HashMap::new();
-        let mut materials = Vec::new();
-        let mut material_index = HashMap::new();
-        for (mat_name, section) in &parsed.materials {
-            let span = section.span();
-            let m = section.get_ref();
-            let shader_path = ctx.resolve(&m.shader);
-            let key = shader_path.canonicalize().unwrap_or(shader_path.clone());
-            let shader = match shaders.get(&key) {
-                Some(s) => s.clone(),
-                None => {
-                    if !shader_path.is_file() {
-                        return ctx.err(span, format!("material `{mat_name}`: shader file {} does not exist", shader_path.display()));
-                    }
-                    let compiled = compile_file(&shader_path).map_err(|e| format!("{}\n{name}: material `{mat_name}`: the shader does not compile", e.render(false)))?;
-                    let jit = JitShader::from_arc(Arc::new(compiled)).map_err(|e| format!("{name}: material `{mat_name}`: JIT error in {}: {}", e.variant, e.message))?;
-                    stats.variant_compiled(&shader_path.display().to_string(), "s1");
-                    let jit = Arc::new(jit);
-                    shaders.insert(key, jit.clone());
-                    jit
-                }
-            };
-            let params = material_params(&ctx, mat_name, &shader, &m.params)?;
-            let analytic = match &m.analytic {
-                Some(model) => Some(AnalyticModel::new(model, shader.shader(), &params).or_else(|e| ctx.err(span.clone(), format!("material `{mat_name}`: {e}")))?),
-                None => None,
-            };
-            material_index.insert(mat_name.clone(), materials.len() as u32);
-            materials.push(Material { name: mat_name.clone(), shader, params, two_sided: m.two_sided, analytic });
-        }
+        let (materials, material_index) = build_materials(&ctx, &parsed.materials, stats)?;
         stats.phase("compile shaders", t1.elapsed());
 
-        // Shapes.
         let t2 = Instant::now();
         let mut shapes = Vec::new();
         for (k, section) in parsed.shapes.iter().enumerate() {
             shapes.push(build_shape(&ctx, k, section, &material_index)?);
         }
         if shapes.is_empty() {
-            return Err(format!("{name}: error: the scene has no [[shape]]"));
+            return Err(SceneError::whole(&name, "the scene has no [[shape]]"));
         }
         stats.phase("load geometry", t2.elapsed());
 
@@ -190,8 +119,8 @@ impl Scene {
         let t3 = Instant::now();
         let accel = Accel::build(shapes);
         stats.phase("build bvh", t3.elapsed());
-        stats.count("primitives", accel.primitive_count() as u64);
-        stats.count("geometry_bytes", accel.memory_bytes() as u64);
+        add(&mut stats.counts.primitives, accel.primitive_count() as u64);
+        add(&mut stats.counts.geometry_bytes, accel.memory_bytes() as u64);
         let lights = Lights::new(&accel, others);
         Ok(Scene { path: path.to_path_buf(), render, vpl, lightcuts, camera, materials, accel, lights })
     }
@@ -199,9 +128,114 @@ impl Scene {
     pub fn material_of_shape(&self, shape: u32) -> &Material {
         &self.materials[self.accel.shapes[shape as usize].material as usize]
     }
+
+    /// The scene's `[vpl]` and `[render]` settings as VPL generation reads them.
+    pub fn vpl_settings(&self) -> VplSettings {
+        VplSettings { direct: self.vpl.direct, indirect_paths: if self.render.indirect { self.vpl.indirect } else { 0 }, max_depth: self.render.max_depth, min_distance: self.vpl.min_distance }
+    }
+
+    /// The scene's virtual point lights (see [`vpl::generate`]).
+    pub fn vpls(&self) -> VplSet {
+        vpl::generate(&self.accel, &self.lights, &self.materials, &self.vpl_settings(), self.render.seed)
+    }
 }
 
-fn material_params(ctx: &Ctx, mat_name: &str, shader: &JitShader, given: &std::collections::BTreeMap<String, Spanned<toml::Value>>) -> Result<Vec<[f32; 3]>, String> {
+/// The scene file's text: a regular file of at most 64 MiB, in UTF-8.
+fn read_text(path: &Path, name: &str) -> Result<String, SceneError> {
+    let unreadable = |source| SceneError::Read { file: name.to_string(), source };
+    let not_a_scene = |message: &str| SceneError::NotAScene { file: name.to_string(), message: message.to_string() };
+    let meta = std::fs::metadata(path).map_err(unreadable)?;
+    if !meta.is_file() {
+        return Err(not_a_scene("not a regular file"));
+    }
+    if meta.len() > 64 << 20 {
+        return Err(not_a_scene("the scene file is larger than 64 MiB"));
+    }
+    let bytes = std::fs::read(path).map_err(unreadable)?;
+    String::from_utf8(bytes).map_err(|e| {
+        let (line, col) = file::line_col(&String::from_utf8_lossy(&e.as_bytes()[..e.utf8_error().valid_up_to()]), usize::MAX);
+        SceneError::At { file: name.to_string(), line, col, message: "the scene file is not valid UTF-8".into(), snippet: String::new() }
+    })
+}
+
+/// `[render]` with the command line's overrides, checked.
+fn render_settings(name: &str, parsed: &file::SceneFile, overrides: &Overrides) -> Result<RenderSection, SceneError> {
+    let mut render = parsed.render.clone();
+    if let Some(spp) = overrides.spp {
+        render.spp = spp;
+    }
+    if let Some(seed) = overrides.seed {
+        render.seed = seed;
+    }
+    if let Some(i) = overrides.integrator {
+        render.integrator = i;
+    }
+    if render.width == 0 || render.height == 0 || render.width > 1 << 15 || render.height > 1 << 15 {
+        return Err(SceneError::whole(name, "render.width and render.height must be between 1 and 32768"));
+    }
+    if render.spp == 0 {
+        return Err(SceneError::whole(name, "render.spp must be at least 1"));
+    }
+    if render.filter != FilterKind::Box {
+        return Err(SceneError::whole(name, format!("render.filter `{}`: only `box` is supported", render.filter)));
+    }
+    Ok(render)
+}
+
+fn build_camera(ctx: &Ctx, section: &Spanned<file::CameraSection>, render: &RenderSection) -> Result<Camera, SceneError> {
+    let cam = section.get_ref();
+    let cam_span = section.span();
+    for (key, v) in [("position", cam.position), ("look_at", cam.look_at), ("up", cam.up)] {
+        if !finite3(v) {
+            return ctx.err(cam_span.clone(), format!("camera.{key} must be finite"));
+        }
+    }
+    let (position, look_at) = (Vec3::from_array(cam.position), Vec3::from_array(cam.look_at));
+    let focus = cam.focus_distance.unwrap_or((look_at - position).length());
+    if !(cam.aperture >= 0.0 && cam.aperture.is_finite()) || !(focus > 0.0 && focus.is_finite()) {
+        return ctx.err(cam_span, "camera.aperture must be >= 0 and camera.focus_distance > 0");
+    }
+    Camera::new(position, look_at, Vec3::from_array(cam.up), cam.fov, render.width, render.height, cam.aperture, focus).or_else(|e| ctx.err(cam_span.clone(), e))
+}
+
+/// The materials in name order, and their indices by name. Each shader file is compiled
+/// once, shared by the materials that use it.
+fn build_materials(ctx: &Ctx, sections: &std::collections::BTreeMap<String, Spanned<file::MaterialSection>>, stats: &mut Stats) -> Result<(Vec<Material>, HashMap<String, u32>), SceneError> {
+    let name = ctx.file;
+    let mut shaders: HashMap<PathBuf, Arc<JitShader>> = HashMap::new();
+    let mut materials = Vec::new();
+    let mut material_index = HashMap::new();
+    for (mat_name, section) in sections {
+        let span = section.span();
+        let m = section.get_ref();
+        let shader_path = ctx.resolve(&m.shader);
+        let key = shader_path.canonicalize().unwrap_or(shader_path.clone());
+        let shader = match shaders.get(&key) {
+            Some(s) => s.clone(),
+            None => {
+                if !shader_path.is_file() {
+                    return ctx.err(span, format!("material `{mat_name}`: shader file {} does not exist", shader_path.display()));
+                }
+                let compiled = compile_file(&shader_path).map_err(|e| SceneError::Shader { file: name.to_string(), material: mat_name.clone(), diagnostics: e.render(false) })?;
+                let jit = JitShader::from_arc(Arc::new(compiled)).map_err(|error| SceneError::Jit { file: name.to_string(), material: mat_name.clone(), error })?;
+                stats.variant_compiled(&shader_path.display().to_string(), "s1");
+                let jit = Arc::new(jit);
+                shaders.insert(key, jit.clone());
+                jit
+            }
+        };
+        let params = material_params(ctx, mat_name, &shader, &m.params)?;
+        let analytic = match &m.analytic {
+            Some(model) => Some(AnalyticModel::new(model, shader.shader(), &params).or_else(|e| ctx.err(span.clone(), format!("material `{mat_name}`: {e}")))?),
+            None => None,
+        };
+        material_index.insert(mat_name.clone(), materials.len() as u32);
+        materials.push(Material { name: mat_name.clone(), shader, params, two_sided: m.two_sided, analytic });
+    }
+    Ok((materials, material_index))
+}
+
+fn material_params(ctx: &Ctx, mat_name: &str, shader: &JitShader, given: &std::collections::BTreeMap<String, Spanned<toml::Value>>) -> Result<Vec<[f32; 3]>, SceneError> {
     let program = &shader.shader().program;
     let mut params = shader.shader().default_params();
     for (pname, value) in given {
@@ -236,7 +270,7 @@ fn material_params(ctx: &Ctx, mat_name: &str, shader: &JitShader, given: &std::c
     Ok(params)
 }
 
-fn transform_of(ctx: &Ctx, span: std::ops::Range<usize>, s: &file::ShapeSection) -> Result<Mat4, String> {
+fn transform_of(ctx: &Ctx, span: std::ops::Range<usize>, s: &file::ShapeSection) -> Result<Mat4, SceneError> {
     if let Some(m) = s.matrix {
         if s.translate.is_some() || s.rotate.is_some() || s.scale.is_some() {
             return ctx.err(span, "give either `matrix` or `translate`/`rotate`/`scale`, not both");
@@ -269,7 +303,7 @@ fn transform_of(ctx: &Ctx, span: std::ops::Range<usize>, s: &file::ShapeSection)
     Ok(Mat4::from_scale_rotation_translation(sc, r, t))
 }
 
-fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, material_index: &HashMap<String, u32>) -> Result<Shape, String> {
+fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, material_index: &HashMap<String, u32>) -> Result<Shape, SceneError> {
     let span = section.span();
     let s = section.get_ref();
     let name = s.name.clone().unwrap_or_else(|| format!("shape {} ({})", k + 1, s.kind));
@@ -285,7 +319,7 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
             return ctx.err(span, format!("{name}: `emission` must be finite and non-negative"));
         }
     }
-    let not_for = |keys: &[(&str, bool)]| -> Result<(), String> {
+    let not_for = |keys: &[(&str, bool)]| -> Result<(), SceneError> {
         for (key, present) in keys {
             if *present {
                 return ctx.err(span.clone(), format!("{name}: key `{key}` does not apply to a shape of type `{}`", s.kind));
@@ -293,7 +327,7 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
         }
         Ok(())
     };
-    if s.kind != "fur" {
+    if s.kind != ShapeKind::Fur {
         for (key, present) in [("strands", s.strands.is_some()), ("length", s.length.is_some()), ("width", s.width.is_some()), ("segments", s.segments.is_some()), ("droop", s.droop.is_some())] {
             if present {
                 return ctx.err(span.clone(), format!("{name}: key `{key}` applies only to a shape of type `fur`"));
@@ -301,15 +335,15 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
         }
     }
     let has_transform = s.translate.is_some() || s.rotate.is_some() || s.scale.is_some() || s.matrix.is_some();
-    let geometry = match s.kind.as_str() {
-        "obj" => {
+    let geometry = match &s.kind {
+        ShapeKind::Obj => {
             not_for(&[("corners", s.corners.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
             let Some(f) = &s.file else { return ctx.err(span, format!("{name}: an `obj` shape needs a `file`")) };
             let mut m = mesh::load_obj(&ctx.resolve(f)).or_else(|e| ctx.err(span.clone(), e))?;
             m.transform(&transform_of(ctx, span.clone(), s)?);
             Geometry::Mesh(m)
         }
-        "fur" => {
+        ShapeKind::Fur => {
             not_for(&[("corners", s.corners.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
             let Some(f) = &s.file else { return ctx.err(span, format!("{name}: a `fur` shape needs the base mesh `file`")) };
             let mut base = mesh::load_obj(&ctx.resolve(f)).or_else(|e| ctx.err(span.clone(), e))?;
@@ -328,7 +362,7 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
             }
             Geometry::Mesh(fur::grow(&base, &params))
         }
-        "quad" => {
+        ShapeKind::Quad => {
             not_for(&[("file", s.file.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
             let Some(c) = s.corners else { return ctx.err(span, format!("{name}: a `quad` needs `corners` (or use type `rectangle` with a transform)")) };
             if !c.iter().all(|v| finite3(*v)) {
@@ -340,13 +374,13 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
             }
             Geometry::Mesh(m)
         }
-        "rectangle" | "box" => {
+        ShapeKind::Rectangle | ShapeKind::Box => {
             not_for(&[("file", s.file.is_some()), ("corners", s.corners.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
-            let mut m = if s.kind == "box" { Mesh::cube() } else { Mesh::rectangle() };
+            let mut m = if s.kind == ShapeKind::Box { Mesh::cube() } else { Mesh::rectangle() };
             m.transform(&transform_of(ctx, span.clone(), s)?);
             Geometry::Mesh(m)
         }
-        "sphere" => {
+        ShapeKind::Sphere => {
             not_for(&[("file", s.file.is_some()), ("corners", s.corners.is_some()), ("rotate", s.rotate.is_some()), ("scale", s.scale.is_some()), ("matrix", s.matrix.is_some())])?;
             let c = Vec3::from_array(s.center.unwrap_or([0.0; 3])) + Vec3::from_array(s.translate.unwrap_or([0.0; 3]));
             let r = s.radius.unwrap_or(1.0);
@@ -355,22 +389,22 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
             }
             Geometry::Sphere(Sphere { center: c, radius: r })
         }
-        other => return ctx.err(span, format!("{name}: unknown shape type `{other}` (expected obj, quad, rectangle, box, sphere or fur)")),
+        ShapeKind::Unknown(other) => return ctx.err(span, format!("{name}: unknown shape type `{other}` (expected obj, quad, rectangle, box, sphere or fur)")),
     };
     Ok(Shape { name, geometry, material, emission: s.emission.map(Vec3::from_array) })
 }
 
-fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light, String> {
+fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light, SceneError> {
     let span = section.span();
     let l = section.get_ref();
-    let need3 = |key: &str, v: Option<[f32; 3]>| -> Result<Vec3, String> {
+    let need3 = |key: &str, v: Option<[f32; 3]>| -> Result<Vec3, SceneError> {
         match v {
             Some(v) if finite3(v) => Ok(Vec3::from_array(v)),
             Some(_) => ctx.err(span.clone(), format!("light `{}`: `{key}` must be finite", l.kind)),
             None => ctx.err(span.clone(), format!("light `{}` needs `{key}`", l.kind)),
         }
     };
-    let unused = |keys: &[(&str, bool)]| -> Result<(), String> {
+    let unused = |keys: &[(&str, bool)]| -> Result<(), SceneError> {
         for (key, present) in keys {
             if *present {
                 return ctx.err(span.clone(), format!("key `{key}` does not apply to a light of type `{}`", l.kind));
@@ -378,12 +412,12 @@ fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light
         }
         Ok(())
     };
-    match l.kind.as_str() {
-        "point" => {
+    match &l.kind {
+        LightKind::Point => {
             unused(&[("direction", l.direction.is_some()), ("irradiance", l.irradiance.is_some()), ("file", l.file.is_some()), ("scale", l.scale.is_some())])?;
             Ok(Light::Point { position: need3("position", l.position)?, intensity: need3("intensity", l.intensity)? })
         }
-        "sun" => {
+        LightKind::Sun => {
             unused(&[("position", l.position.is_some()), ("intensity", l.intensity.is_some()), ("file", l.file.is_some()), ("scale", l.scale.is_some())])?;
             let d = need3("direction", l.direction)?;
             if !(d.length() > 0.0) {
@@ -391,7 +425,7 @@ fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light
             }
             Ok(Light::Sun { direction: d.normalize(), irradiance: need3("irradiance", l.irradiance)? })
         }
-        "environment" => {
+        LightKind::Environment => {
             unused(&[("position", l.position.is_some()), ("intensity", l.intensity.is_some()), ("direction", l.direction.is_some()), ("irradiance", l.irradiance.is_some())])?;
             let Some(f) = &l.file else { return ctx.err(span, "light `environment` needs a `file` (a lat-long EXR)") };
             let scale = l.scale.unwrap_or(1.0);
@@ -400,6 +434,6 @@ fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light
             }
             Ok(Light::Environment(EnvMap::load(&ctx.resolve(f), scale).or_else(|e| ctx.err(span.clone(), e))?))
         }
-        other => ctx.err(span, format!("unknown light type `{other}` (expected point, sun or environment; area lights are shapes with `emission`)")),
+        LightKind::Unknown(other) => ctx.err(span, format!("unknown light type `{other}` (expected point, sun or environment; area lights are shapes with `emission`)")),
     }
 }

@@ -11,8 +11,8 @@ use shadecut_runtime::Box3;
 use super::analytic::{self, Directions, Receivers};
 use super::bounds::{INFLATE, cos_ub, normalized_box};
 use super::tree::{ClusterKind, LightTree, Node};
-use crate::render::integrator::brute::unit_contribution;
-use crate::render::light::luminance;
+use crate::render::integrator::vpl_eval::unit_contribution;
+use crate::render::sampling::luminance;
 use crate::render::material::{Material, ShadingPoint};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
@@ -137,10 +137,7 @@ fn material_bound(sp: &ShadingPoint, mat: &Material, mode: BoundMode, dirs: &Dir
         return analytic::bound(model, &Receivers::at(sp), dirs);
     }
     c.bound_evals += 1;
-    match mat.shader.bound_s2(&sp.inputs, &dirs.unit, &mat.params) {
-        Ok((_, hi)) => Vec3::from_array(hi).max(Vec3::ZERO),
-        Err(_) => Vec3::INFINITY,
-    }
+    mat.bound_s2(sp, &dirs.unit).max(Vec3::ZERO)
 }
 
 /// Debug (`--check-bounds`): the exact contribution without visibility of every light below

@@ -10,7 +10,7 @@
 use glam::Vec3;
 
 use super::bounds::{Aabb, Cone};
-use crate::render::light::luminance;
+use crate::render::sampling::luminance;
 use crate::render::light::vpl::{Vpl, VplKind};
 use crate::render::sampling::{Rng, stream};
 

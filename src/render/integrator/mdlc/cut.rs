@@ -8,12 +8,12 @@ use std::collections::BinaryHeap;
 use glam::{DVec3, Vec3};
 
 use super::gather::GatherTree;
-use crate::render::integrator::brute::unit_contribution;
-use crate::render::light::luminance;
-use crate::render::lightcuts::bounds::normalized_box;
-use crate::render::lightcuts::analytic::{self, Directions};
-use crate::render::lightcuts::cut::{BoundMode, CutEntry, CutSettings, check_bound, cluster_bound, key_of, light_geometry, times_geometry};
-use crate::render::lightcuts::tree::{ClusterKind, LightTree, Node};
+use crate::render::integrator::vpl_eval::unit_contribution;
+use crate::render::sampling::luminance;
+use crate::render::integrator::lightcuts::bounds::normalized_box;
+use crate::render::integrator::lightcuts::analytic::{self, Directions};
+use crate::render::integrator::lightcuts::cut::{BoundMode, CutEntry, CutSettings, check_bound, cluster_bound, key_of, light_geometry, times_geometry};
+use crate::render::integrator::lightcuts::tree::{ClusterKind, LightTree, Node};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
 
@@ -39,10 +39,7 @@ fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &Light
             let mut inputs = gn.inputs;
             inputs.l = unit;
             c.bound_evals += 1;
-            match mat.shader.bound_s3(&inputs, &mat.params) {
-                Ok((_, hi)) => Vec3::from_array(hi).max(Vec3::ZERO),
-                Err(_) => Vec3::INFINITY,
-            }
+            mat.bound_s3(&inputs).max(Vec3::ZERO)
         }
     };
     times_geometry(m, geo)

@@ -1,13 +1,22 @@
+//! Lightcuts (Walter et al. 2005) with material bounds from the compiler's s2 variant or,
+//! for comparison, hand-written analytic bounds: a light tree over the VPLs ([`tree`]),
+//! bounds per cluster ([`bounds`], [`analytic`]) and the per-gather-point cut ([`cut`]).
+//!
 //! `lightcuts`: the gather point of each eye ray (as `brute`), lit by a lightcut over the
 //! scene's VPLs instead of the full sum.
+
+pub mod analytic;
+pub mod bounds;
+pub mod cut;
+pub mod tree;
 
 use glam::Vec3;
 
 use super::Integrator;
-use super::brute::first_hit;
+use super::vpl_eval::first_hit;
 use crate::render::film::FirstHit;
-use crate::render::lightcuts::cut::{CutSettings, lightcut};
-use crate::render::lightcuts::tree::LightTree;
+use crate::render::integrator::lightcuts::cut::{CutSettings, lightcut};
+use crate::render::integrator::lightcuts::tree::LightTree;
 use crate::render::sampling::Rng;
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;

@@ -12,8 +12,8 @@
 use shadecut_runtime::{Box3, Interval};
 
 use crate::ir::interp::BoxInputs;
-use crate::render::lightcuts::analytic::Receivers;
-use crate::render::lightcuts::bounds::{Aabb, Cone};
+use crate::render::integrator::lightcuts::analytic::Receivers;
+use crate::render::integrator::lightcuts::bounds::{Aabb, Cone};
 use crate::render::material::ShadingPoint;
 use crate::render::sampling::Rng;
 

@@ -1,16 +1,26 @@
+//! Multidimensional lightcuts (Walter et al. 2006): the gather points of all of a pixel's
+//! eye rays ([`gather`]) and the VPLs are clustered together, and a cut through the product
+//! of the gather tree and the light tree ([`cut`]) approximates the sum over every
+//! (gather point, light) pair. Pair bounds come from the shaders' s3 variant over the
+//! gather cluster's input boxes; a pair whose gather side is one point uses s2, and a pixel
+//! with a single gather point is plain lightcuts.
+//!
 //! `mdlc`: multidimensional lightcuts over all of a pixel's eye rays. A pixel whose eye rays
 //! found one gather point is plain lightcuts (s2); otherwise the product-graph cut (s3).
 
+pub mod cut;
+pub mod gather;
+
 use glam::{DVec3, Vec3};
 
-use super::brute::first_hit;
+use super::vpl_eval::first_hit;
 use super::{Integrator, accumulate_first, average_first, eye_ray, finite_or_count};
 use super::lightcuts::Lightcuts;
 use crate::render::film::FirstHit;
-use crate::render::lightcuts::cut::{CutSettings, lightcut};
-use crate::render::lightcuts::tree::LightTree;
-use crate::render::mdlc::cut::product_cut;
-use crate::render::mdlc::gather::{GatherPoint, GatherTree};
+use crate::render::integrator::lightcuts::cut::{CutSettings, lightcut};
+use crate::render::integrator::lightcuts::tree::LightTree;
+use crate::render::integrator::mdlc::cut::product_cut;
+use crate::render::integrator::mdlc::gather::{GatherPoint, GatherTree};
 use crate::render::sampling::{Rng, stream};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
