@@ -4,6 +4,17 @@ use glam::{Vec2, Vec3};
 
 use super::sampling::concentric_disk;
 
+/// A camera that cannot be set up.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CameraError {
+    #[error("the camera's `look_at` equals its `position`")]
+    LookAtPosition,
+    #[error("the camera's `up` is parallel to its viewing direction")]
+    UpParallel,
+    #[error("the camera's `fov` must be between 0 and 180 degrees, not {0}")]
+    Fov(f32),
+}
+
 #[derive(Clone, Copy, Debug)]
 pub struct Camera {
     pub position: Vec3,
@@ -21,17 +32,17 @@ pub struct Camera {
 
 impl Camera {
     /// `fov_degrees` is the full angle on the smaller image axis.
-    pub fn new(position: Vec3, look_at: Vec3, up: Vec3, fov_degrees: f32, width: u32, height: u32, aperture: f32, focus_distance: f32) -> Result<Camera, String> {
+    pub fn new(position: Vec3, look_at: Vec3, up: Vec3, fov_degrees: f32, width: u32, height: u32, aperture: f32, focus_distance: f32) -> Result<Camera, CameraError> {
         let forward = (look_at - position).normalize_or_zero();
         if forward == Vec3::ZERO {
-            return Err("the camera's `look_at` equals its `position`".into());
+            return Err(CameraError::LookAtPosition);
         }
         let right = forward.cross(up).normalize_or_zero();
         if right == Vec3::ZERO {
-            return Err("the camera's `up` is parallel to its viewing direction".into());
+            return Err(CameraError::UpParallel);
         }
         if !(fov_degrees > 0.0 && fov_degrees < 180.0) {
-            return Err(format!("the camera's `fov` must be between 0 and 180 degrees, not {fov_degrees}"));
+            return Err(CameraError::Fov(fov_degrees));
         }
         let true_up = right.cross(forward);
         let t = (fov_degrees.to_radians() / 2.0).tan();

@@ -52,19 +52,26 @@ impl AnalyticModel {
     pub const NAMES: [&'static str; 3] = ["diffuse", "phong", "ward"];
 
     /// The model `name` with parameters taken from the shader's parameter values.
-    pub fn new(name: &str, shader: &crate::compile::Shader, params: &[[f32; 3]]) -> Result<AnalyticModel, String> {
-        let get = |p: &str| -> Result<[f32; 3], String> {
-            shader.param_index(p).map(|i| params[i]).ok_or_else(|| format!("analytic model `{name}` needs a shader parameter `{p}`, which {} does not have", shader.file))
-        };
-        let v = |p: &str| get(p).map(Vec3::from_array);
-        let f = |p: &str| get(p).map(|x| x[0]);
+    pub fn new(name: &str, shader: &crate::compile::Shader, params: &[[f32; 3]]) -> Result<AnalyticModel, AnalyticError> {
+        let get = |p: &'static str| -> Result<[f32; 3], AnalyticError> { shader.param_index(p).map(|i| params[i]).ok_or_else(|| AnalyticError::MissingParam { model: name.to_string(), param: p, file: shader.file.clone() }) };
+        let v = |p| get(p).map(Vec3::from_array);
+        let f = |p| get(p).map(|x| x[0]);
         match name {
             "diffuse" => Ok(AnalyticModel::Diffuse { kd: v("Kd")? }),
             "phong" => Ok(AnalyticModel::Phong { kd: v("Kd")?, ks: v("Ks")?, exponent: f("exponent")? }),
             "ward" => Ok(AnalyticModel::Ward { kd: v("Kd")?, ks: v("Ks")?, alpha_x: f("alpha_x")?, alpha_y: f("alpha_y")? }),
-            other => Err(format!("unknown analytic model `{other}` (expected diffuse, phong or ward)")),
+            other => Err(AnalyticError::Unknown(other.to_string())),
         }
     }
+}
+
+/// A material's `analytic` model that does not fit its shader.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum AnalyticError {
+    #[error("analytic model `{model}` needs a shader parameter `{param}`, which {file} does not have")]
+    MissingParam { model: String, param: &'static str, file: String },
+    #[error("unknown analytic model `{0}` (expected diffuse, phong or ward)")]
+    Unknown(String),
 }
 
 impl std::fmt::Debug for Material {

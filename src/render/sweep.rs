@@ -3,7 +3,7 @@
 //! each image with a reference (the brute render unless one is given). Both cut integrators
 //! read the same `lightcuts` settings (error, max cut, bounds), so their rows compare at equal
 //! thresholds and, through the plot, at equal image error. [`run_sweep`] does the renders
-//! and returns a [`SweepResult`]; `crate::report::sweep` turns it into the table, the CSV
+//! and returns a [`SweepResult`]; the top-level `report` module turns it into the table, the CSV
 //! and the plot.
 //!
 //! Fairness: the scene is loaded once, so every run shares the shaders JIT-compiled at load.

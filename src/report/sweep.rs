@@ -119,7 +119,7 @@ pub fn markdown(r: &SweepResult) -> String {
             r.swept_names(),
             match (s3, r.warm_up_s3) {
                 (true, true) => " and s3 (mdlc compiles it before rendering when pixels have several eye rays), so no row pays for compilation",
-                (true, false) => " but not s3 (every material has a hand-written bound), so no row pays for compilation",
+                (true, false) => " but not s3 (no material is bounded by its shader), so no row pays for compilation",
                 (false, _) => ", so no row pays for compilation",
             }
         ),

@@ -9,7 +9,7 @@ use std::f32::consts::PI;
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
-use shadecut_runtime::texture::Texture;
+use shadecut_runtime::texture::{Texture, TextureError};
 
 use crate::render::sampling::{Distribution1D, luminance};
 
@@ -30,8 +30,8 @@ impl std::fmt::Debug for EnvMap {
 }
 
 impl EnvMap {
-    pub fn load(path: &Path, scale: f32) -> Result<EnvMap, String> {
-        let tex = Texture::load(path).map_err(|e| e.to_string())?;
+    pub fn load(path: &Path, scale: f32) -> Result<EnvMap, TextureError> {
+        let tex = Texture::load(path)?;
         let (w, h) = (tex.width(), tex.height());
         let texels = (0..h).flat_map(|j| (0..w).map(move |i| (i, j))).map(|(i, j)| Vec3::from_array(tex.texel(i, j)) * scale).collect();
         Ok(EnvMap::from_texels(w, h, texels, scale))

@@ -54,8 +54,8 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn err<T>(&self, span: std::ops::Range<usize>, message: impl AsRef<str>) -> Result<T, SceneError> {
-        Err(file::located(self.file, self.text, Some(span), message.as_ref()))
+    fn err<T>(&self, span: std::ops::Range<usize>, message: impl std::fmt::Display) -> Result<T, SceneError> {
+        Err(file::located(self.file, self.text, Some(span), &message.to_string()))
     }
 
     fn resolve(&self, p: &str) -> PathBuf {
