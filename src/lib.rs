@@ -14,6 +14,7 @@ pub mod interp;
 pub mod compile;
 pub mod jit;
 pub mod render;
+pub mod report;
 // Test support (random shaders, soundness and differential checks, the fuzz checks): only for
 // tests, benches, examples and the fuzz crate, which enable the feature.
 #[cfg(feature = "testkit")]

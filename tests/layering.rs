@@ -42,7 +42,6 @@ impl Module {
 }
 
 #[test]
-#[ignore = "enabled when the restructuring lands"]
 fn no_module_uses_a_layer_above_its_own() {
     let sources = read_sources(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"));
     assert!(sources.len() > 10, "found only {} files under src/", sources.len());

@@ -1,6 +1,6 @@
 //! The Cranelift JIT: compiles a shader's SSA ([`crate::ir`]) to machine code for the point
 //! variant s1 and, on first use, the bounding variants s2 and s3, each in its own
-//! `JITModule`. The compiled code computes exactly what [`crate::ir::interp`] computes, bit for
+//! `JITModule`. The compiled code computes exactly what [`crate::interp`] computes, bit for
 //! bit (the differential tests in `tests/jit*.rs` hold it to that).
 //!
 //! ## Function ABI

@@ -13,7 +13,7 @@
 //! with `select`s: the hull when both ran, else the side that ran — exactly
 //! `interp::LiftedRun::body`.
 //!
-//! Semantics are those of `ir::interp`, bit for bit: point arithmetic is single IEEE
+//! Semantics are those of `interp`, bit for bit: point arithmetic is single IEEE
 //! instructions (never fused), `min`/`max` are emulated as IEEE minNum/maxNum the way Rust's
 //! `f32::min`/`max` compile on x86-64 (`a` is returned when `b` is not strictly smaller, `b`
 //! when `a` is NaN), `length`/`normalize` are inlined in f64 in the order `point::` uses,
