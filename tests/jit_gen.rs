@@ -1,4 +1,4 @@
-//! Random well-typed shaders from `shadecut::testgen` (source text, through the whole
+//! Random well-typed shaders from `shadecut::testkit::testgen` (source text, through the whole
 //! compiler): the JIT equals the interpreter bitwise in s1, s2 and s3, and point values at
 //! points inside random boxes lie inside the JIT's s2/s3 bounds, which are never NaN.
 

@@ -97,8 +97,26 @@ fn only_the_command_line_prints() {
     assert!(found.is_empty(), "printing outside src/cli (return the text instead):\n{}", found.join("\n"));
 }
 
+/// The interpreter is the oracle: the code it checks, and what runs on that code, must not
+/// lean on it (a bug shared by both would then go unseen).
+#[test]
+fn neither_the_jit_nor_the_renderer_uses_the_interpreter() {
+    let found: Vec<String> = sources()
+        .iter()
+        .filter(|(p, _)| ["src/jit/", "src/render/", "src/report/"].iter().any(|d| relative(p).starts_with(d)))
+        .flat_map(|(p, t)| uses_of(t, "crate::interp").into_iter().map(move |line| format!("{}:{line}", relative(p))))
+        .collect();
+    assert!(found.is_empty(), "the interpreter used outside the tests' side:\n{}", found.join("\n"));
+}
+
+/// Lines (comments aside) that name `path`.
+fn uses_of(text: &str, path: &str) -> Vec<usize> {
+    text.lines().enumerate().filter(|(_, l)| !l.trim_start().starts_with("//") && l.contains(path)).map(|(i, _)| i + 1).collect()
+}
+
 #[test]
 fn the_checks_find_what_they_look_for() {
+    assert_eq!(uses_of("//! see crate::interp\nuse crate::interp::eval_point;\n", "crate::interp"), vec![2]);
     let body: String = (0..151).map(|k| format!("    let x{k} = {k};\n")).collect();
     let text = format!("impl A {{\n    pub(super) fn long(&self) {{\n{body}    }}\n\n    fn short() {{\n    }}\n}}\nfn decl();\n");
     assert_eq!(long_functions(&text, MAX_FUNCTION_LINES), vec![(2, 153)]);
