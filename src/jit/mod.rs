@@ -297,11 +297,29 @@ impl JitShader {
         [out[0], out[1], out[2]]
     }
 
+    /// A bounding variant if it has been compiled; never compiles (see [`JitShader::prepare`]).
+    #[inline]
+    fn ready(&self, variant: Variant) -> Option<&Compiled> {
+        self.cell(variant)?.get()?.as_ref().ok()
+    }
+
     /// s2: the bound over the light-direction box `l` at the shading point `x` (its `l` is
-    /// ignored). Returns `(lo, hi)` per colour channel.
+    /// ignored). Returns `(lo, hi)` per colour channel. Compiles s2 on first use.
     #[inline]
     pub fn bound_s2(&self, x: &PointInputs, l: &Box3, params: &[[f32; 3]]) -> Result<([f32; 3], [f32; 3]), JitError> {
         let c = self.variant(Variant::S2)?;
+        Ok(self.run_s2(c, x, l, params))
+    }
+
+    /// [`JitShader::bound_s2`] if s2 has been compiled, else `None` (for callers that compile
+    /// every variant before their hot loop and must not compile inside it).
+    #[inline]
+    pub fn bound_s2_prepared(&self, x: &PointInputs, l: &Box3, params: &[[f32; 3]]) -> Option<([f32; 3], [f32; 3])> {
+        self.ready(Variant::S2).map(|c| self.run_s2(c, x, l, params))
+    }
+
+    #[inline]
+    fn run_s2(&self, c: &Compiled, x: &PointInputs, l: &Box3, params: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
         let mut inputs = [0.0f32; POINT_INPUTS + 9];
         inputs[..POINT_INPUTS].copy_from_slice(&point_array(x));
         for k in 0..3 {
@@ -309,13 +327,24 @@ impl JitShader {
         }
         let mut out = [0.0f32; 6];
         self.call(c.func, &inputs, params, &mut out);
-        Ok(split(out))
+        split(out)
     }
 
-    /// s3: the bound over boxes of every input.
+    /// s3: the bound over boxes of every input. Compiles s3 on first use.
     #[inline]
     pub fn bound_s3(&self, b: &BoxInputs, params: &[[f32; 3]]) -> Result<([f32; 3], [f32; 3]), JitError> {
         let c = self.variant(Variant::S3)?;
+        Ok(self.run_s3(c, b, params))
+    }
+
+    /// [`JitShader::bound_s3`] if s3 has been compiled, else `None`.
+    #[inline]
+    pub fn bound_s3_prepared(&self, b: &BoxInputs, params: &[[f32; 3]]) -> Option<([f32; 3], [f32; 3])> {
+        self.ready(Variant::S3).map(|c| self.run_s3(c, b, params))
+    }
+
+    #[inline]
+    fn run_s3(&self, c: &Compiled, b: &BoxInputs, params: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
         let mut inputs = [0.0f32; 3 * POINT_INPUTS];
         let vecs = [b.p, b.n, b.ng, b.i, b.l, b.dpdu];
         for (v, bx) in vecs.iter().enumerate() {
@@ -327,7 +356,7 @@ impl JitShader {
         put_iv(&mut inputs[3 * 19..], b.t);
         let mut out = [0.0f32; 6];
         self.call(c.func, &inputs, params, &mut out);
-        Ok(split(out))
+        split(out)
     }
 
     /// Any variant on boxes, with the interpreter's convention: inputs a variant does not lift

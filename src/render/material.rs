@@ -133,10 +133,9 @@ impl Material {
     /// compiling in the middle of a render or returning a made-up bound.
     #[inline]
     pub fn bound_s2(&self, sp: &ShadingPoint, l: &Box3) -> Vec3 {
-        self.expect_prepared(Variant::S2);
-        match self.shader.bound_s2(&sp.inputs, l, &self.params) {
-            Ok((_, hi)) => Vec3::from_array(hi),
-            Err(e) => self.unprepared(Variant::S2, Some(e)),
+        match self.shader.bound_s2_prepared(&sp.inputs, l, &self.params) {
+            Some((_, hi)) => Vec3::from_array(hi),
+            None => self.unprepared(Variant::S2),
         }
     }
 
@@ -144,25 +143,16 @@ impl Material {
     /// [`Material::prepare`]`(Variant::S3)` first (see [`Material::bound_s2`]).
     #[inline]
     pub fn bound_s3(&self, x: &BoxInputs) -> Vec3 {
-        self.expect_prepared(Variant::S3);
-        match self.shader.bound_s3(x, &self.params) {
-            Ok((_, hi)) => Vec3::from_array(hi),
-            Err(e) => self.unprepared(Variant::S3, Some(e)),
-        }
-    }
-
-    #[inline]
-    fn expect_prepared(&self, variant: Variant) {
-        if self.shader.stats(variant).is_none() {
-            self.unprepared(variant, None);
+        match self.shader.bound_s3_prepared(x, &self.params) {
+            Some((_, hi)) => Vec3::from_array(hi),
+            None => self.unprepared(Variant::S3),
         }
     }
 
     #[cold]
     #[inline(never)]
-    fn unprepared(&self, variant: Variant, error: Option<JitError>) -> ! {
-        let why = error.map_or(String::new(), |e| format!(": {e}"));
-        panic!("material `{}` ({}): {} used without Material::prepare{why}", self.name, self.shader.shader().file, variant.name())
+    fn unprepared(&self, variant: Variant) -> ! {
+        panic!("material `{}` ({}): {} used without Material::prepare", self.name, self.shader.shader().file, variant.name())
     }
 
     /// The albedo AOV: pi times s1 for light along the shading normal (Kd for a diffuse
