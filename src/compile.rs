@@ -90,7 +90,7 @@ pub fn compile_file(path: &Path) -> Result<Shader, CompileError> {
         Ok(text) => text,
         Err(d) => {
             // Show the valid prefix, so the caret lands on the bad byte's line and column.
-            let valid = String::from_utf8_lossy(&bytes[..d.span.start]).into_owned();
+            let valid = String::from_utf8_lossy(&source::without_byte_order_mark(&bytes)[..d.span.start]).into_owned();
             return Err(CompileError::single(&file, &valid, d));
         }
     };

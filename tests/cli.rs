@@ -167,3 +167,23 @@ fn check_stats_reports_every_variant() {
         assert!(out.lines().any(|l| l.starts_with(v) && l.contains(" ms") && l.contains(" bytes")), "{out}");
     }
 }
+
+#[test]
+fn check_skips_a_leading_byte_order_mark() {
+    // Some editors write a UTF-8 byte-order mark first; it is not part of the program, and the
+    // locations of errors count from after it.
+    let dir = std::env::temp_dir().join(format!("shadecut-bom-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("good.sl");
+    std::fs::write(&good, b"\xEF\xBB\xBFcolor f(color Kd = color(0.5)) { return Kd; }\n").unwrap();
+    let (code, _, err) = shadecut(&["check", good.to_str().unwrap()], "");
+    assert_eq!(code, 0, "a shader after a byte-order mark compiles: {err}");
+    let bad = dir.join("bad.sl");
+    std::fs::write(&bad, b"\xEF\xBB\xBFcolor f()\n{\n    return color(x);\n}\n").unwrap();
+    let (code, _, err) = shadecut(&["check", bad.to_str().unwrap()], "");
+    assert_eq!(code, 1);
+    assert!(err.contains("bad.sl:3:18: error: unknown name `x`"), "{err}");
+    let (code, out, err) = shadecut(&["eval", good.to_str().unwrap()], "{\"variant\": \"point\"}\n");
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("0.5"), "{out}");
+}

@@ -137,3 +137,12 @@ fn toml_syntax_error_and_non_utf8() {
     assert_eq!(code, 1);
     assert!(err.contains("latin1.toml:") && err.contains("not valid UTF-8") && !err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn max_cut_zero_is_refused_like_the_scene_setting() {
+    // `--set lightcuts.max_cut=0` is refused; the flag used to be taken as 1 without a word.
+    let err = fails("max-cut-0", &["good.toml", "--integrator", "lightcuts", "--max-cut", "0"], 1);
+    has(&err, &["--max-cut must be at least 1"]);
+    let err = fails("max-cut-0-set", &["good.toml", "--integrator", "lightcuts", "--set", "lightcuts.max_cut=0"], 1);
+    has(&err, &["max_cut at least 1"]);
+}

@@ -168,7 +168,11 @@ fn render(args: &RenderArgs) -> Result<(), String> {
         scene.lightcuts.error = e;
     }
     if let Some(m) = args.max_cut {
-        scene.lightcuts.max_cut = m.max(1);
+        // As `--set lightcuts.max_cut=0` is refused: a cut has at least one cluster.
+        if m == 0 {
+            return Err("--max-cut must be at least 1".into());
+        }
+        scene.lightcuts.max_cut = m;
     }
     if let Some(b) = args.bounds {
         scene.lightcuts.bounds = b;
