@@ -146,3 +146,46 @@ fn max_cut_zero_is_refused_like_the_scene_setting() {
     let err = fails("max-cut-0-set", &["good.toml", "--integrator", "lightcuts", "--set", "lightcuts.max_cut=0"], 1);
     has(&err, &["max_cut at least 1"]);
 }
+
+#[test]
+fn negative_light_power_is_refused_like_negative_emission() {
+    // Path and brute gave negative pixels and lightcuts 0 for these; `emission` was refused.
+    let err = fails("negative-intensity", &["negative-intensity.toml"], 1);
+    has(&err, &["negative-intensity.toml:", "light `point`: `intensity` must be finite and non-negative"]);
+    let err = fails("negative-irradiance", &["negative-irradiance.toml"], 1);
+    has(&err, &["negative-irradiance.toml:", "light `sun`: `irradiance` must be finite and non-negative"]);
+}
+
+#[test]
+fn a_camera_looking_at_its_own_position_is_named() {
+    // It used to read "camera.aperture must be >= 0 and camera.focus_distance > 0".
+    let err = fails("camera-look-at-position", &["camera-look-at-position.toml"], 1);
+    has(&err, &["camera-look-at-position.toml:", "the camera's `look_at` equals its `position`"]);
+    assert!(!err.contains("aperture"), "{err}");
+}
+
+#[test]
+fn an_absurd_thread_count_is_capped_with_a_warning() {
+    // 100,000 threads on 2 cores gave no result in 60 s (the load average went past 900).
+    let dir = common::render_temp_dir("threads-cap");
+    let out = dir.join("out.exr").display().to_string();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_shadecut"))
+        .args(["render", "good.toml", "--threads", "100000", "-q", "-o", &out])
+        .current_dir(bad_dir())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the shadecut binary runs");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while child.try_wait().expect("waitable").is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("render with --threads 100000 did not finish in 60 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let output = child.wait_with_output().expect("finished");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    has(&stderr, &["warning: --threads 100000 is more than 4 per core", "using"]);
+    assert!(dir.join("out.exr").exists(), "the image is written");
+}

@@ -151,12 +151,7 @@ pub fn run(args: RenderArgs) -> ExitCode {
 }
 
 fn render(args: &RenderArgs) -> Result<(), String> {
-    if let Some(t) = args.threads {
-        if t == 0 {
-            return Err("--threads must be at least 1".into());
-        }
-        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().map_err(|e| format!("cannot start {t} threads: {e}"))?;
-    }
+    super::start_threads(args.threads)?;
     let started = Instant::now();
     let mut stats = Stats::default();
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator };

@@ -104,12 +104,7 @@ pub fn run(args: SweepArgs) -> ExitCode {
 }
 
 fn run_sweep(args: &SweepArgs) -> Result<String, String> {
-    if let Some(t) = args.threads {
-        if t == 0 {
-            return Err("--threads must be at least 1".into());
-        }
-        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().map_err(|e| format!("cannot start {t} threads: {e}"))?;
-    }
+    super::start_threads(args.threads)?;
     if args.repeat == 0 {
         return Err("--repeat must be at least 1".into());
     }

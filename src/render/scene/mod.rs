@@ -13,7 +13,7 @@ use std::time::Instant;
 use glam::{Mat4, Quat, Vec3};
 use toml::Spanned;
 
-use super::camera::Camera;
+use super::camera::{Camera, CameraError};
 use super::geometry::accel::Accel;
 use super::geometry::{Geometry, Mesh, Shape, Sphere, fur, mesh};
 use super::light::vpl::{self, VplSet, VplSettings};
@@ -191,6 +191,10 @@ fn build_camera(ctx: &Ctx, section: &Spanned<file::CameraSection>, render: &Rend
         }
     }
     let (position, look_at) = (Vec3::from_array(cam.position), Vec3::from_array(cam.look_at));
+    if look_at == position {
+        // Checked before the focus distance, which defaults to their distance (0 here).
+        return ctx.err(cam_span, CameraError::LookAtPosition);
+    }
     let focus = cam.focus_distance.unwrap_or((look_at - position).length());
     if !(cam.aperture >= 0.0 && cam.aperture.is_finite()) || !(focus > 0.0 && focus.is_finite()) {
         return ctx.err(cam_span, "camera.aperture must be >= 0 and camera.focus_distance > 0");
@@ -404,6 +408,14 @@ fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light
             None => ctx.err(span.clone(), format!("light `{}` needs `{key}`", l.kind)),
         }
     };
+    // Emitted power, like a shape's `emission`: finite and never negative.
+    let power3 = |key: &str, v: Option<[f32; 3]>| -> Result<Vec3, SceneError> {
+        let v = need3(key, v)?;
+        if v.min_element() < 0.0 {
+            return ctx.err(span.clone(), format!("light `{}`: `{key}` must be finite and non-negative", l.kind));
+        }
+        Ok(v)
+    };
     let unused = |keys: &[(&str, bool)]| -> Result<(), SceneError> {
         for (key, present) in keys {
             if *present {
@@ -415,7 +427,7 @@ fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light
     match &l.kind {
         LightKind::Point => {
             unused(&[("direction", l.direction.is_some()), ("irradiance", l.irradiance.is_some()), ("file", l.file.is_some()), ("scale", l.scale.is_some())])?;
-            Ok(Light::Point { position: need3("position", l.position)?, intensity: need3("intensity", l.intensity)? })
+            Ok(Light::Point { position: need3("position", l.position)?, intensity: power3("intensity", l.intensity)? })
         }
         LightKind::Sun => {
             unused(&[("position", l.position.is_some()), ("intensity", l.intensity.is_some()), ("file", l.file.is_some()), ("scale", l.scale.is_some())])?;
@@ -423,7 +435,7 @@ fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light
             if !(d.length() > 0.0) {
                 return ctx.err(span, "light `sun`: `direction` must be non-zero");
             }
-            Ok(Light::Sun { direction: d.normalize(), irradiance: need3("irradiance", l.irradiance)? })
+            Ok(Light::Sun { direction: d.normalize(), irradiance: power3("irradiance", l.irradiance)? })
         }
         LightKind::Environment => {
             unused(&[("position", l.position.is_some()), ("intensity", l.intensity.is_some()), ("direction", l.direction.is_some()), ("irradiance", l.irradiance.is_some())])?;
