@@ -187,3 +187,17 @@ fn check_skips_a_leading_byte_order_mark() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("0.5"), "{out}");
 }
+
+#[test]
+fn eval_keeps_a_nan_input_as_nan() {
+    // `"nan"` is accepted on input; it used to reach the shader as 0 in both engines.
+    let dir = std::env::temp_dir().join(format!("shadecut-nan-in-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("returns_l.sl");
+    std::fs::write(&path, "color f() { return L; }\n").unwrap();
+    for engine in ["jit", "interp"] {
+        let (code, out, err) = shadecut(&["eval", path.to_str().unwrap(), "--engine", engine], "{\"variant\": \"point\", \"L\": [\"nan\", 0, 1]}\n");
+        assert_eq!(code, 0, "{engine}: {err}");
+        assert_eq!(out.trim(), "{\"value\": [\"nan\", 0, 1]}", "{engine}");
+    }
+}

@@ -168,7 +168,7 @@ fn set_float(point: &mut PointInputs, boxes: &mut BoxInputs, input: Input, i: In
         Input::S => (&mut point.s, &mut boxes.s),
         _ => (&mut point.t, &mut boxes.t),
     };
-    *p = i.lo;
+    *p = point_value(i);
     *b = i;
 }
 
@@ -181,8 +181,14 @@ fn set_vector(point: &mut PointInputs, boxes: &mut BoxInputs, input: Input, v: [
         Input::L => (&mut point.l, &mut boxes.l),
         _ => (&mut point.dpdu, &mut boxes.dpdu),
     };
-    *p = v.map(|i| i.lo);
+    *p = v.map(point_value);
     *b = v;
+}
+
+/// The point a point input's interval stands for: `Interval::point(NaN)` is the NaN-only
+/// interval, and the point variant must see the NaN, not its placeholder bounds.
+fn point_value(i: Interval) -> f32 {
+    if i == Interval::NAN_ONLY { f32::NAN } else { i.lo }
 }
 
 /// A JSON number read as binary32 directly from its text (no rounding through f64).
