@@ -189,3 +189,32 @@ fn an_absurd_thread_count_is_capped_with_a_warning() {
     has(&stderr, &["warning: --threads 100000 is more than 4 per core", "using"]);
     assert!(dir.join("out.exr").exists(), "the image is written");
 }
+
+#[test]
+fn outputs_never_overwrite_inputs_or_each_other() {
+    // `-o out.png` wrote the EXR there and then the PNG over it; `-o scene.toml` and
+    // `--stats scene.toml` overwrote the scene; `merge a.exr b.exr -o a.exr` overwrote a crop.
+    let dir = common::render_temp_dir("err-outputs");
+    std::fs::copy(bad_dir().join("good.toml"), dir.join("good.toml")).unwrap();
+    let scene = std::fs::read_to_string(dir.join("good.toml")).unwrap().replace("../../../shaders/", &format!("{}/", common::root().join("shaders").display()));
+    std::fs::write(dir.join("good.toml"), &scene).unwrap();
+    for (args, message) in [
+        (vec!["render", "good.toml", "-o", "out.png", "-q"], "must end in .exr"),
+        (vec!["render", "good.toml", "-o", "good.toml", "-q"], "must end in .exr"),
+        (vec!["render", "good.toml", "-o", "o.exr", "--stats", "good.toml", "-q"], "would overwrite the scene file"),
+        (vec!["render", "good.toml", "-o", "o.exr", "--stats", "o.png", "-q"], "would overwrite the PNG preview"),
+    ] {
+        let (code, _, err) = common::run_shadecut_in(&dir, &args);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert!(err.contains(message), "{args:?}: {err}");
+        assert_eq!(std::fs::read_to_string(dir.join("good.toml")).unwrap(), scene, "{args:?}: the scene was changed");
+        assert!(!dir.join("out.png").exists() && !dir.join("o.exr").exists(), "{args:?}: something was written");
+    }
+    let (code, _, err) = common::run_shadecut_in(&dir, &["render", "good.toml", "-o", "a.exr", "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let before = std::fs::read(dir.join("a.exr")).unwrap();
+    let (code, _, err) = common::run_shadecut_in(&dir, &["merge", "a.exr", "-o", "a.exr"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("would overwrite its input"), "{err}");
+    assert_eq!(std::fs::read(dir.join("a.exr")).unwrap(), before, "the crop is intact");
+}

@@ -2,7 +2,7 @@
 //! and writes the EXR, a PNG preview beside it, and optionally the stats.
 
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -153,6 +153,8 @@ pub fn run(args: RenderArgs) -> ExitCode {
 fn render(args: &RenderArgs) -> Result<(), String> {
     super::start_threads(args.threads)?;
     let started = Instant::now();
+    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(args.scene.file_stem().map_or("render".into(), |s| s.to_os_string())).with_extension("exr"));
+    check_outputs(&args.scene, &output, args.stats.as_deref())?;
     let mut stats = Stats::default();
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
@@ -178,7 +180,6 @@ fn render(args: &RenderArgs) -> Result<(), String> {
         Some(c) => c,
         None => Window::full(w, h),
     };
-    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(args.scene.file_stem().map_or("render".into(), |s| s.to_os_string())).with_extension("exr"));
     let mut aovs = args.aov.clone();
     if matches!(scene.render.integrator, IntegratorKind::Lightcuts | IntegratorKind::Mdlc) && !aovs.contains(&Aov::CutSize) {
         aovs.push(Aov::CutSize);
@@ -225,4 +226,31 @@ fn render(args: &RenderArgs) -> Result<(), String> {
         println!("wrote {} and {} ({}x{}, {} spp, {}, {:.2} s; mean RGB {:.4} {:.4} {:.4})", output.display(), png.display(), window.width(), window.height(), scene.render.spp, kind.name(), started.elapsed().as_secs_f64(), m.x, m.y, m.z);
     }
     Ok(())
+}
+
+/// Refuses outputs that would overwrite an input or each other, before any work is done.
+/// `-o` names the EXR, so it must end in `.exr`: the PNG preview goes beside it with `.png`
+/// (`-o out.png` used to write the EXR there and then overwrite it with the PNG).
+fn check_outputs(scene: &Path, output: &Path, stats: Option<&Path>) -> Result<(), String> {
+    if !output.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
+        return Err(format!("-o {}: the output is an OpenEXR image and its name must end in .exr (the PNG preview is written beside it, as {})", output.display(), output.with_extension("png").display()));
+    }
+    let png = output.with_extension("png");
+    if same_file(output, scene) || same_file(&png, scene) {
+        return Err(format!("-o {}: the output would overwrite the scene file {}", output.display(), scene.display()));
+    }
+    if let Some(stats) = stats {
+        for (what, other) in [("the scene file", scene), ("the EXR output", output), ("the PNG preview", png.as_path())] {
+            if same_file(stats, other) {
+                return Err(format!("--stats {}: it would overwrite {what} {}", stats.display(), other.display()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether two paths name one file (links resolved where the files exist).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    let resolve = |p: &Path| std::fs::canonicalize(p).or_else(|_| std::path::absolute(p)).unwrap_or_else(|_| p.to_path_buf());
+    resolve(a) == resolve(b)
 }
