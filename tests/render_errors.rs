@@ -166,7 +166,8 @@ fn a_camera_looking_at_its_own_position_is_named() {
 
 #[test]
 fn an_absurd_thread_count_is_capped_with_a_warning() {
-    // 100,000 threads on 2 cores gave no result in 60 s (the load average went past 900).
+    // 100,000 threads on 2 cores gave no result in 60 s (the load average went past 900). Capped
+    // to the cores, this starts no more threads than the machine has.
     let dir = common::render_temp_dir("threads-cap");
     let out = dir.join("out.exr").display().to_string();
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_shadecut"))
@@ -186,7 +187,7 @@ fn an_absurd_thread_count_is_capped_with_a_warning() {
     let output = child.wait_with_output().expect("finished");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
-    has(&stderr, &["warning: --threads 100000 is more than 4 per core", "using"]);
+    has(&stderr, &["warning: --threads 100000 is more than this machine's", "cores; using"]);
     assert!(dir.join("out.exr").exists(), "the image is written");
 }
 

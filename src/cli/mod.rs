@@ -33,22 +33,19 @@ enum Command {
     Sweep(sweep::SweepArgs),
 }
 
-/// More worker threads than this many per core only add scheduling (the tiles are CPU-bound).
-const MAX_THREADS_PER_CORE: usize = 4;
-
-/// Starts the render worker pool for `--threads` (default: one per core). A count above
-/// [`MAX_THREADS_PER_CORE`] per core is capped, with a warning: 100,000 threads on 2 cores
-/// took the load average past 900. Images do not depend on the thread count.
+/// Starts the render worker pool for `--threads` (default: one per core). A count above the
+/// number of cores is capped to it, with a warning: the tiles are CPU-bound, so more threads
+/// only add scheduling (100,000 threads on 2 cores took the load average past 900). Images do
+/// not depend on the thread count.
 fn start_threads(requested: Option<usize>) -> Result<(), String> {
     let Some(t) = requested else { return Ok(()) };
     if t == 0 {
         return Err("--threads must be at least 1".into());
     }
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let max = MAX_THREADS_PER_CORE * cores;
-    let t = if t > max {
-        eprintln!("warning: --threads {t} is more than {MAX_THREADS_PER_CORE} per core on this machine's {cores}; using {max}");
-        max
+    let t = if t > cores {
+        eprintln!("warning: --threads {t} is more than this machine's {cores} cores; using {cores}");
+        cores
     } else {
         t
     };
