@@ -85,7 +85,7 @@ impl Shader {
 /// Reads and compiles a shader file. Textures are found relative to the file.
 pub fn compile_file(path: &Path) -> Result<Shader, CompileError> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| CompileError::single(&file, "", Diagnostic::new(0..0, format!("cannot read shader file: {e}"))))?;
+    let bytes = read_shader_file(path).map_err(|message| CompileError::single(&file, "", Diagnostic::new(0..0, message)))?;
     let text = match source::decode(&bytes) {
         Ok(text) => text,
         Err(d) => {
@@ -95,6 +95,20 @@ pub fn compile_file(path: &Path) -> Result<Shader, CompileError> {
         }
     };
     compile_source(&file, text, path.parent())
+}
+
+/// The bytes of a shader file, read no further than one byte past the size limit (so a device
+/// such as /dev/zero or an endless pipe cannot exhaust memory; `source::decode` then refuses
+/// the size). A directory is named as such.
+pub fn read_shader_file(path: &Path) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let cannot = |e: std::io::Error| format!("cannot read shader file: {e}");
+    if std::fs::metadata(path).map_err(cannot)?.is_dir() {
+        return Err("cannot read shader file: it is a directory".into());
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path).map_err(cannot)?.take(source::MAX_SOURCE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(cannot)?;
+    Ok(bytes)
 }
 
 /// Parses only (for `--emit ast`).

@@ -201,3 +201,27 @@ fn eval_keeps_a_nan_input_as_nan() {
         assert_eq!(out.trim(), "{\"value\": [\"nan\", 0, 1]}", "{engine}");
     }
 }
+
+#[test]
+fn check_stops_reading_a_device_at_the_size_limit() {
+    // `check /dev/zero` used to read until memory ran out; a directory is named as one.
+    if !std::path::Path::new("/dev/zero").exists() {
+        return;
+    }
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shadecut")).args(["check", "/dev/zero"]).stderr(Stdio::piped()).spawn().expect("runs");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while child.try_wait().expect("waitable").is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("check /dev/zero did not stop within 30 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().expect("finished");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("shader source is over the limit of 1048576 bytes"), "{err}");
+    let (code, _, err) = shadecut(&["check", "shaders"], "");
+    assert_eq!(code, 1);
+    assert!(err.contains("it is a directory"), "{err}");
+}

@@ -219,3 +219,15 @@ fn outputs_never_overwrite_inputs_or_each_other() {
     assert!(err.contains("would overwrite its input"), "{err}");
     assert_eq!(std::fs::read(dir.join("a.exr")).unwrap(), before, "the crop is intact");
 }
+
+#[test]
+fn a_shader_path_that_is_a_directory_is_named() {
+    // `shader = "."` used to say "shader file ./. does not exist".
+    let dir = common::render_temp_dir("err-shader-dir");
+    let scene = std::fs::read_to_string(bad_dir().join("good.toml")).unwrap().replace("../../../shaders/diffuse.sl", ".");
+    std::fs::write(dir.join("dir-shader.toml"), scene).unwrap();
+    let (code, _, err) = common::run_shadecut_in(&dir, &["render", "dir-shader.toml", "-o", "o.exr", "-q"]);
+    assert_eq!(code, 1, "{err}");
+    has(&err, &["dir-shader.toml:", "is a directory"]);
+    assert!(!err.contains("does not exist"), "{err}");
+}

@@ -35,10 +35,10 @@ pub fn run(args: CheckArgs) -> ExitCode {
     let color = super::stderr_is_terminal();
     if let Some(Emit::Ast) = args.emit {
         let file = args.file.display().to_string();
-        let text = match std::fs::read(&args.file) {
+        let text = match compile::read_shader_file(&args.file) {
             Ok(bytes) => bytes,
             Err(e) => {
-                eprintln!("{file}: error: cannot read shader file: {e}");
+                eprintln!("{file}: error: {e}");
                 return ExitCode::from(1);
             }
         };

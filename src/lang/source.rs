@@ -21,7 +21,7 @@ pub fn decode(bytes: &[u8]) -> Result<&str, Diagnostic> {
     if bytes.len() > MAX_SOURCE_BYTES {
         return Err(Diagnostic::new(
             0..0,
-            format!("shader source is {} bytes; the limit is {MAX_SOURCE_BYTES}", bytes.len()),
+            format!("shader source is over the limit of {MAX_SOURCE_BYTES} bytes"),
         ));
     }
     std::str::from_utf8(bytes).map_err(|e| {

@@ -217,7 +217,10 @@ fn build_materials(ctx: &Ctx, sections: &std::collections::BTreeMap<String, Span
         let shader = match shaders.get(&key) {
             Some(s) => s.clone(),
             None => {
-                if !shader_path.is_file() {
+                if shader_path.is_dir() {
+                    return ctx.err(span, format!("material `{mat_name}`: shader file {} is a directory", shader_path.display()));
+                }
+                if !shader_path.exists() {
                     return ctx.err(span, format!("material `{mat_name}`: shader file {} does not exist", shader_path.display()));
                 }
                 let compiled = compile_file(&shader_path).map_err(|e| SceneError::Shader { file: name.to_string(), material: mat_name.clone(), diagnostics: e.render(false) })?;
