@@ -231,3 +231,21 @@ fn a_shader_path_that_is_a_directory_is_named() {
     has(&err, &["dir-shader.toml:", "is a directory"]);
     assert!(!err.contains("does not exist"), "{err}");
 }
+
+#[test]
+fn compare_refuses_crops_of_different_data_windows() {
+    // Two 4x4 crops of one frame at different places used to be compared pixel for pixel.
+    let dir = common::render_temp_dir("compare-windows");
+    let scene = std::fs::read_to_string(bad_dir().join("good.toml")).unwrap().replace("../../../shaders/", &format!("{}/", common::root().join("shaders").display()));
+    std::fs::write(dir.join("good.toml"), scene).unwrap();
+    for (crop, out) in [("0,0,4,4", "a.exr"), ("4,4,8,8", "b.exr"), ("0,0,4,4", "c.exr")] {
+        let (code, _, err) = common::run_shadecut_in(&dir, &["render", "good.toml", "--crop", crop, "-o", out, "-q"]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let (code, _, err) = common::run_shadecut_in(&dir, &["compare", "a.exr", "b.exr"]);
+    assert_eq!(code, 1, "{err}");
+    has(&err, &["covers pixels 0,0 to 4,4 of 8x8", "covers pixels 4,4 to 8,8 of 8x8", "same data window"]);
+    let (code, out, err) = common::run_shadecut_in(&dir, &["compare", "a.exr", "c.exr"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("rmse 0.000000"), "the same crop twice: {out}");
+}

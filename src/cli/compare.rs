@@ -26,6 +26,11 @@ pub fn run(args: CompareArgs) -> ExitCode {
         if (a.window.width(), a.window.height()) != (b.window.width(), b.window.height()) {
             return Err(format!("{} is {}x{} but {} is {}x{}", args.image.display(), a.window.width(), a.window.height(), args.reference.display(), b.window.width(), b.window.height()));
         }
+        // Crops are compared pixel for pixel only where they cover the same pixels.
+        if a.window != b.window || (a.width, a.height) != (b.width, b.height) {
+            let w = |i: &shadecut::render::film::exr::ExrImage| format!("pixels {},{} to {},{} of {}x{}", i.window.x0, i.window.y0, i.window.x1, i.window.y1, i.width, i.height);
+            return Err(format!("{} covers {} but {} covers {}: compare images of the same data window", args.image.display(), w(&a), args.reference.display(), w(&b)));
+        }
         let (ra, rb) = (a.rgb().ok_or("the image has no R, G, B channels")?, b.rgb().ok_or("the reference has no R, G, B channels")?);
         let e = compare(&ra, &rb, args.threshold, args.floor);
         Ok(format!(
