@@ -67,10 +67,6 @@ impl Variant {
         }
     }
 
-    pub fn from_name(name: &str) -> Option<Variant> {
-        Variant::ALL.into_iter().find(|v| v.name() == name)
-    }
-
     /// Whether `input` is a box in this variant.
     pub fn lifts(self, input: Input) -> bool {
         match self {
@@ -78,10 +74,6 @@ impl Variant {
             Variant::S2 => input == Input::L,
             Variant::S3 => true,
         }
-    }
-
-    pub fn is_bounding(self) -> bool {
-        self != Variant::S1
     }
 }
 
@@ -112,30 +104,6 @@ impl Default for PointInputs {
     }
 }
 
-impl PointInputs {
-    /// A vector input's value (`None` for the floats `S`, `T`).
-    pub fn vector(&self, input: Input) -> Option<[f32; 3]> {
-        match input {
-            Input::P => Some(self.p),
-            Input::N => Some(self.n),
-            Input::Ng => Some(self.ng),
-            Input::I => Some(self.i),
-            Input::L => Some(self.l),
-            Input::DPdu => Some(self.dpdu),
-            Input::S | Input::T => None,
-        }
-    }
-
-    /// A float input's value (`None` for the vectors).
-    pub fn float(&self, input: Input) -> Option<f32> {
-        match input {
-            Input::S => Some(self.s),
-            Input::T => Some(self.t),
-            _ => None,
-        }
-    }
-}
-
 /// The predefined inputs as boxes (a point input is a degenerate box).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoxInputs {
@@ -153,28 +121,6 @@ impl BoxInputs {
     pub fn from_point(x: &PointInputs) -> Self {
         let b = |v: [f32; 3]| v.map(Interval::point);
         BoxInputs { p: b(x.p), n: b(x.n), ng: b(x.ng), i: b(x.i), l: b(x.l), dpdu: b(x.dpdu), s: Interval::point(x.s), t: Interval::point(x.t) }
-    }
-
-    /// A vector input's box (`None` for the floats `S`, `T`).
-    pub fn vector(&self, input: Input) -> Option<Box3> {
-        match input {
-            Input::P => Some(self.p),
-            Input::N => Some(self.n),
-            Input::Ng => Some(self.ng),
-            Input::I => Some(self.i),
-            Input::L => Some(self.l),
-            Input::DPdu => Some(self.dpdu),
-            Input::S | Input::T => None,
-        }
-    }
-
-    /// A float input's interval (`None` for the vectors).
-    pub fn float(&self, input: Input) -> Option<Interval> {
-        match input {
-            Input::S => Some(self.s),
-            Input::T => Some(self.t),
-            _ => None,
-        }
     }
 
     /// The lower corner of every box: a point inside the boxes.

@@ -135,13 +135,27 @@ fn eval_line(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]], line
         let lifted = variant.lifts(input);
         let context = |e: String| format!("`{key}`: {e}");
         match input.ty() {
+            // A point input keeps its exact value (NaN included) for the point variant; a lifted
+            // one is read only by the bounding variants.
             Ty::Float => {
-                let i = if lifted { interval_or_point(value).map_err(context)? } else { Interval::point(number(value).map_err(context)?) };
-                set_float(&mut point, &mut boxes, input, i);
+                let (p, i) = if lifted {
+                    let i = interval_or_point(value).map_err(context)?;
+                    (i.lo, i)
+                } else {
+                    let p = number(value).map_err(context)?;
+                    (p, Interval::point(p))
+                };
+                set_float(&mut point, &mut boxes, input, p, i);
             }
             _ => {
-                let b = if lifted { box_or_point(value).map_err(context)? } else { vector(value).map_err(context)?.map(Interval::point) };
-                set_vector(&mut point, &mut boxes, input, b);
+                let (p, b) = if lifted {
+                    let b = box_or_point(value).map_err(context)?;
+                    (b.map(|i| i.lo), b)
+                } else {
+                    let p = vector(value).map_err(context)?;
+                    (p, p.map(Interval::point))
+                };
+                set_vector(&mut point, &mut boxes, input, p, b);
             }
         }
     }
@@ -163,16 +177,16 @@ fn eval_line(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]], line
     }
 }
 
-fn set_float(point: &mut PointInputs, boxes: &mut BoxInputs, input: Input, i: Interval) {
+fn set_float(point: &mut PointInputs, boxes: &mut BoxInputs, input: Input, value: f32, i: Interval) {
     let (p, b) = match input {
         Input::S => (&mut point.s, &mut boxes.s),
         _ => (&mut point.t, &mut boxes.t),
     };
-    *p = point_value(i);
+    *p = value;
     *b = i;
 }
 
-fn set_vector(point: &mut PointInputs, boxes: &mut BoxInputs, input: Input, v: [Interval; 3]) {
+fn set_vector(point: &mut PointInputs, boxes: &mut BoxInputs, input: Input, value: [f32; 3], v: [Interval; 3]) {
     let (p, b) = match input {
         Input::P => (&mut point.p, &mut boxes.p),
         Input::N => (&mut point.n, &mut boxes.n),
@@ -181,14 +195,8 @@ fn set_vector(point: &mut PointInputs, boxes: &mut BoxInputs, input: Input, v: [
         Input::L => (&mut point.l, &mut boxes.l),
         _ => (&mut point.dpdu, &mut boxes.dpdu),
     };
-    *p = v.map(point_value);
+    *p = value;
     *b = v;
-}
-
-/// The point a point input's interval stands for: `Interval::point(NaN)` is the NaN-only
-/// interval, and the point variant must see the NaN, not its placeholder bounds.
-fn point_value(i: Interval) -> f32 {
-    if i == Interval::NAN_ONLY { f32::NAN } else { i.lo }
 }
 
 /// A JSON number read as binary32 directly from its text (no rounding through f64).

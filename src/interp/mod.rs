@@ -14,17 +14,29 @@ use crate::lift::Lifting;
 
 /// A point input's value.
 fn point_input(x: &PointInputs, input: Input) -> PointValue {
-    match (x.vector(input), x.float(input)) {
-        (Some(v), _) => PointValue::Vec3(v),
-        (None, f) => PointValue::Float(f.unwrap_or(f32::NAN)),
+    match input {
+        Input::P => PointValue::Vec3(x.p),
+        Input::N => PointValue::Vec3(x.n),
+        Input::Ng => PointValue::Vec3(x.ng),
+        Input::I => PointValue::Vec3(x.i),
+        Input::L => PointValue::Vec3(x.l),
+        Input::DPdu => PointValue::Vec3(x.dpdu),
+        Input::S => PointValue::Float(x.s),
+        Input::T => PointValue::Float(x.t),
     }
 }
 
 /// A boxed input's value.
 fn box_input(x: &BoxInputs, input: Input) -> LiftedValue {
-    match (x.vector(input), x.float(input)) {
-        (Some(v), _) => LiftedValue::Box(v),
-        (None, i) => LiftedValue::Interval(i.unwrap_or(Interval::point(f32::NAN))),
+    match input {
+        Input::P => LiftedValue::Box(x.p),
+        Input::N => LiftedValue::Box(x.n),
+        Input::Ng => LiftedValue::Box(x.ng),
+        Input::I => LiftedValue::Box(x.i),
+        Input::L => LiftedValue::Box(x.l),
+        Input::DPdu => LiftedValue::Box(x.dpdu),
+        Input::S => LiftedValue::Interval(x.s),
+        Input::T => LiftedValue::Interval(x.t),
     }
 }
 

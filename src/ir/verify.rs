@@ -28,9 +28,6 @@ impl VerifiedProgram {
         self.id
     }
 
-    pub fn program(&self) -> &Program {
-        &self.program
-    }
 }
 
 impl std::ops::Deref for VerifiedProgram {

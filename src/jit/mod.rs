@@ -119,8 +119,6 @@ fn compile_variant(program: &VerifiedProgram, lifting: &Lifting, options: JitOpt
 fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptions) -> Result<Compiled, JitError> {
     let variant = lifting.variant;
     let err = |message: String| JitError { variant, message };
-    // The point variant's code generator sees no lifting at all.
-    let lifting = Some(lifting).filter(|l| l.variant.is_bounding());
     let start = Instant::now();
     let mut flags = settings::builder();
     flags.set("opt_level", "speed").map_err(|e| err(e.to_string()))?;

@@ -14,6 +14,7 @@
 #![allow(clippy::type_complexity, clippy::nonminimal_bool)]
 
 use std::path::Path;
+use std::sync::LazyLock;
 
 use shadecut_runtime::abi;
 use shadecut_runtime::{Box3, Interval, Tri, point};
@@ -234,7 +235,11 @@ fn call_box(f: unsafe extern "C" fn(f32, f32, u8, f32, f32, u8, f32, f32, u8, *m
 /// See the module docs: the first byte picks the intrinsic, the rest the intervals.
 pub fn intrinsics(data: &[u8]) -> Result<(), String> {
     let mut bytes = Bytes { data, pos: 0 };
-    let (unary, binary, compare) = (unary_ops(), binary_ops(), compare_ops());
+    // Looked up once per process, not per input.
+    static UNARY: LazyLock<Vec<(&'static str, IvUnary, fn(f32) -> f32)>> = LazyLock::new(unary_ops);
+    static BINARY: LazyLock<Vec<(&'static str, IvBinary, fn(f32, f32) -> f32)>> = LazyLock::new(binary_ops);
+    static COMPARE: LazyLock<Vec<(&'static str, IvCmp, fn(f32, f32) -> bool)>> = LazyLock::new(compare_ops);
+    let (unary, binary, compare) = (&*UNARY, &*BINARY, &*COMPARE);
     let op = bytes.byte() as usize % (unary.len() + binary.len() + compare.len() + 3);
     let a = bytes.interval();
     let b = bytes.interval();

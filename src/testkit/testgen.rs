@@ -8,6 +8,8 @@
 //! generator or in the compiler. Textures are named relative to `shaders/` (pass that
 //! directory as the base directory).
 
+use std::sync::LazyLock;
+
 use super::soundness::Rng;
 use crate::ir::builtin::{self, Lowering, Special};
 
@@ -59,17 +61,22 @@ struct Gen<'a, 'e> {
 const LITERALS: [&str; 14] = ["0", "1", "2", "0.5", "0.25", "3", "-1", "1e-3", "1e3", ".75", "10", "0.1", "PI", "-0.0"];
 /// Built-ins of one float, from the table: every unary operation, and `atan`, `radians`,
 /// `degrees`, `noise` (so a new unary built-in is generated without a change here).
-fn f_unary() -> Vec<&'static str> {
-    builtin::FUNCTIONS
-        .iter()
-        .filter(|f| matches!(f.lowering, Lowering::Unary(_) | Lowering::Special(Special::Atan | Special::Scale(_) | Special::Noise)))
-        .map(|f| f.name)
-        .collect()
+fn f_unary() -> &'static [&'static str] {
+    static NAMES: LazyLock<Vec<&'static str>> = LazyLock::new(|| {
+        builtin::FUNCTIONS
+            .iter()
+            .filter(|f| matches!(f.lowering, Lowering::Unary(_) | Lowering::Special(Special::Atan | Special::Scale(_) | Special::Noise)))
+            .map(|f| f.name)
+            .collect()
+    });
+    &NAMES
 }
 
 /// Built-ins of two floats, from the table: every binary operation, and two-argument `atan`.
-fn f_binary() -> Vec<&'static str> {
-    builtin::FUNCTIONS.iter().filter(|f| matches!(f.lowering, Lowering::Binary(_) | Lowering::Special(Special::Atan))).map(|f| f.name).collect()
+fn f_binary() -> &'static [&'static str] {
+    static NAMES: LazyLock<Vec<&'static str>> =
+        LazyLock::new(|| builtin::FUNCTIONS.iter().filter(|f| matches!(f.lowering, Lowering::Binary(_) | Lowering::Special(Special::Atan))).map(|f| f.name).collect());
+    &NAMES
 }
 /// Vector built-ins of one vector: a subset whose domains random vectors mostly meet.
 const V_UNARY: [&str; 9] = ["abs", "floor", "normalize", "sqrt", "sin", "vnoise", "sign", "exp", "cos"];
@@ -115,8 +122,8 @@ impl Gen<'_, '_> {
             T::F => match self.e.below(16) {
                 0 => format!("({} {} {})", self.expr(scope, T::F, d), self.pick(&["+", "-", "*", "/"]), self.expr(scope, T::F, d)),
                 1 => format!("-{}", self.expr(scope, T::F, d)),
-                2 => format!("{}({})", self.pick(&f_unary()), self.expr(scope, T::F, d)),
-                3 => format!("{}({}, {})", self.pick(&f_binary()), self.expr(scope, T::F, d), self.expr(scope, T::F, d)),
+                2 => format!("{}({})", self.pick(f_unary()), self.expr(scope, T::F, d)),
+                3 => format!("{}({}, {})", self.pick(f_binary()), self.expr(scope, T::F, d), self.expr(scope, T::F, d)),
                 4 => format!("dot({}, {})", self.expr(scope, T::V, d), self.expr(scope, T::V, d)),
                 5 => format!("{}({})", self.pick(&["length", "noise"]), self.expr(scope, T::V, d)),
                 6 => format!("distance({}, {})", self.expr(scope, T::V, d), self.expr(scope, T::V, d)),

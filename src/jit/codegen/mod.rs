@@ -116,7 +116,7 @@ pub struct Gen<'a, 'b, M: Module> {
     pub module: &'a mut M,
     pub imports: &'a Imports,
     pub program: &'a Program,
-    pub lifting: Option<&'a Lifting>,
+    pub lifting: &'a Lifting,
     pub mode: Variant,
     vals: Vec<Option<CV>>,
     refs: HashMap<&'static str, ir::FuncRef>,
@@ -135,8 +135,8 @@ fn mem() -> MemFlagsData {
 
 impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// Emits the whole function: signature `(inputs, params, textures, out)`.
-    pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: Option<&'a Lifting>, options: super::JitOptions) -> Result<(), String> {
-        let mode = lifting.map_or(Variant::S1, |l| l.variant);
+    pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: &'a Lifting, options: super::JitOptions) -> Result<(), String> {
+        let mode = lifting.variant;
         let ptr = module.target_config().pointer_type();
         let mut b = b;
         let entry = b.create_block();
@@ -188,7 +188,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     }
 
     fn lifted(&self, v: Value) -> bool {
-        self.lifting.is_some_and(|l| l.is_lifted(v))
+        self.lifting.is_lifted(v)
     }
 
     fn get(&self, v: Value) -> Result<CV, String> {
