@@ -53,6 +53,8 @@ pub struct Shader {
     pub file: String,
     pub program: VerifiedProgram,
     pub textures: Vec<Texture>,
+    /// The files the textures were read from, in the order of `textures`.
+    pub texture_files: Vec<PathBuf>,
     /// The lifting of each variant (s1's lifts nothing), made when first asked for.
     liftings: [OnceLock<Lifting>; 3],
 }
@@ -69,7 +71,7 @@ impl Shader {
 
     /// A shader from a verified program (tests and tools that build SSA directly).
     pub fn from_program(file: &str, program: VerifiedProgram, textures: Vec<Texture>) -> Shader {
-        Shader { file: file.to_string(), program, textures, liftings: Default::default() }
+        Shader { file: file.to_string(), program, textures, texture_files: Vec::new(), liftings: Default::default() }
     }
 
     pub fn param_index(&self, name: &str) -> Option<usize> {
@@ -144,16 +146,22 @@ pub fn compile_source(file: &str, text: &str, base_dir: Option<&Path>) -> Result
         Err(e) => return Err(err(vec![Diagnostic::new(0..0, format!("internal compiler error: {e}"))])),
     };
     let mut textures = Vec::with_capacity(program.textures.len());
+    let mut texture_files = Vec::with_capacity(program.textures.len());
     let mut texture_errors = Vec::new();
     for r in &program.textures {
         let path: PathBuf = base_dir.map_or_else(|| PathBuf::from(&r.name), |d| d.join(&r.name));
         match Texture::load(&path) {
-            Ok(t) => textures.push(t),
+            Ok(t) => {
+                textures.push(t);
+                texture_files.push(path);
+            }
             Err(e) => texture_errors.push(Diagnostic::new(r.span.clone(), format!("cannot load texture: {e}")).with_label("this texture")),
         }
     }
     if !texture_errors.is_empty() {
         return Err(err(texture_errors));
     }
-    Ok(Shader::from_program(file, program, textures))
+    let mut shader = Shader::from_program(file, program, textures);
+    shader.texture_files = texture_files;
+    Ok(shader)
 }

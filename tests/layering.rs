@@ -13,7 +13,7 @@ use std::path::Path;
 /// states the same order. A module with `inner` rows orders its own submodules the same way.
 /// The crate roots (lib.rs, main.rs) sit above every layer.
 const LAYERS: &[&[Module]] = &[
-    &[Module::leaf("abi"), Module::leaf("stack")],
+    &[Module::leaf("abi"), Module::leaf("stack"), Module::leaf("output")],
     &[Module::leaf("lang")],
     &[Module::leaf("ir")],
     &[Module::leaf("lift")],

@@ -202,7 +202,7 @@ fn outputs_never_overwrite_inputs_or_each_other() {
     for (args, message) in [
         (vec!["render", "good.toml", "-o", "out.png", "-q"], "must end in .exr"),
         (vec!["render", "good.toml", "-o", "good.toml", "-q"], "must end in .exr"),
-        (vec!["render", "good.toml", "-o", "o.exr", "--stats", "good.toml", "-q"], "would overwrite the scene file"),
+        (vec!["render", "good.toml", "-o", "o.exr", "--stats", "good.toml", "-q"], "would overwrite the input good.toml"),
         (vec!["render", "good.toml", "-o", "o.exr", "--stats", "o.png", "-q"], "would overwrite the PNG preview"),
     ] {
         let (code, _, err) = common::run_shadecut_in(&dir, &args);
@@ -216,8 +216,59 @@ fn outputs_never_overwrite_inputs_or_each_other() {
     let before = std::fs::read(dir.join("a.exr")).unwrap();
     let (code, _, err) = common::run_shadecut_in(&dir, &["merge", "a.exr", "-o", "a.exr"]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("would overwrite its input"), "{err}");
+    assert!(err.contains("would overwrite the input a.exr"), "{err}");
     assert_eq!(std::fs::read(dir.join("a.exr")).unwrap(), before, "the crop is intact");
+}
+
+#[test]
+fn outputs_never_overwrite_the_files_a_scene_reads() {
+    // Shaders, their textures, meshes and the environment map are inputs as much as the scene:
+    // an EXR or a PNG preview written over one of them loses the user's file.
+    let dir = common::render_temp_dir("err-output-inputs");
+    let shaders = common::root().join("shaders");
+    std::fs::copy(shaders.join("textured_ward.sl"), dir.join("textured_ward.sl")).unwrap();
+    std::fs::create_dir_all(dir.join("textures")).unwrap();
+    for t in ["albedo.png", "aniso.png"] {
+        std::fs::copy(shaders.join("textures").join(t), dir.join("textures").join(t)).unwrap();
+    }
+    std::fs::write(dir.join("quad.obj"), "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n").unwrap();
+    // The environment map is an EXR this very command could write: render one first.
+    let base = std::fs::read_to_string(bad_dir().join("good.toml")).unwrap().replace("../../../shaders/", &format!("{}/", shaders.display()));
+    std::fs::write(dir.join("plain.toml"), &base).unwrap();
+    let (code, _, err) = common::run_shadecut_in(&dir, &["render", "plain.toml", "-o", "sky.exr", "-q"]);
+    assert_eq!(code, 0, "{err}");
+    let scene = format!(
+        "{}\n[materials.ward]\nshader = \"textured_ward.sl\"\n\n[[shape]]\ntype = \"obj\"\nfile = \"quad.obj\"\nmaterial = \"ward\"\n\n[[light]]\ntype = \"environment\"\nfile = \"sky.exr\"\n",
+        base
+    );
+    std::fs::write(dir.join("scene.toml"), &scene).unwrap();
+    let (code, _, err) = common::run_shadecut_in(&dir, &["render", "scene.toml", "-o", "ok.exr", "-q"]);
+    assert_eq!(code, 0, "the scene itself renders: {err}");
+    let keep: Vec<(&str, Vec<u8>)> = ["textured_ward.sl", "textures/albedo.png", "quad.obj", "sky.exr", "sky.png"].iter().map(|f| (*f, std::fs::read(dir.join(f)).unwrap())).collect();
+    for (args, message) in [
+        (vec!["-o", "sky.exr"], "-o sky.exr: it would overwrite the input"),
+        (vec!["-o", "textures/albedo.exr"], "the PNG preview textures/albedo.png: it would overwrite the input"),
+        (vec!["-o", "o.exr", "--stats", "quad.obj"], "--stats quad.obj: it would overwrite the input"),
+        (vec!["-o", "o.exr", "--stats", "textured_ward.sl"], "--stats textured_ward.sl: it would overwrite the input"),
+        (vec!["-o", "textures/../o.exr", "--stats", "o.exr"], "it would overwrite -o"),
+        (vec!["-o", "o.exr", "--integrator", "lightcuts", "--stats", "o.cutsize.png"], "it would overwrite the cut-size picture"),
+        (vec!["-o", "textures.exr"], ""),
+    ] {
+        let mut all = vec!["render", "scene.toml", "-q"];
+        all.extend(&args);
+        if args[1] == "textures.exr" {
+            // The PNG preview's path is a directory: refused before rendering, not after the EXR.
+            std::fs::create_dir_all(dir.join("textures.png")).unwrap();
+        }
+        let (code, _, err) = common::run_shadecut_in(&dir, &all);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        let message = if message.is_empty() { "textures.png: it is a directory" } else { message };
+        assert!(err.contains(message), "{args:?}: {err}");
+        assert!(!dir.join("o.exr").exists() && !dir.join("textures.exr").exists(), "{args:?}: something was written");
+        for (f, bytes) in &keep {
+            assert_eq!(&std::fs::read(dir.join(f)).unwrap(), bytes, "{args:?}: {f} was changed");
+        }
+    }
 }
 
 #[test]

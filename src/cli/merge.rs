@@ -5,6 +5,8 @@ use std::process::ExitCode;
 
 use clap::Args;
 
+use super::outputs::{Output, refuse_overwrites};
+
 #[derive(Args)]
 pub struct MergeArgs {
     /// The crop EXRs.
@@ -17,9 +19,13 @@ pub struct MergeArgs {
 
 pub fn run(args: MergeArgs) -> ExitCode {
     // The merged image (or its PNG preview) must not overwrite a crop it is made of.
-    let png = args.output.with_extension("png");
-    if let Some(input) = args.inputs.iter().find(|i| super::render::same_file(i, &args.output) || super::render::same_file(i, &png)) {
-        eprintln!("-o {}: the merged image would overwrite its input {}", args.output.display(), input.display());
+    let outputs = [Output::new("-o", &args.output), Output::new("the PNG preview", args.output.with_extension("png"))];
+    if !args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
+        eprintln!("-o {}: the merged image is an OpenEXR image and its name must end in .exr", args.output.display());
+        return ExitCode::FAILURE;
+    }
+    if let Err(message) = refuse_overwrites(&outputs, &args.inputs) {
+        eprintln!("{message}");
         return ExitCode::FAILURE;
     }
     let result = shadecut::render::film::merge::merge(&args.inputs).and_then(|img| shadecut::render::film::merge::write_merged(&img, &args.output));

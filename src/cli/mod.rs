@@ -4,6 +4,7 @@ mod check;
 mod compare;
 mod eval;
 mod merge;
+mod outputs;
 mod render;
 mod sweep;
 

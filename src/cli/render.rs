@@ -9,6 +9,8 @@ use std::time::Instant;
 
 use clap::Args;
 
+use super::outputs::{Output, refuse_overwrites};
+
 use shadecut::render::film::{Aov, Window};
 use shadecut::render::job::{self, JobOptions};
 use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
@@ -154,7 +156,8 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     super::start_threads(args.threads)?;
     let started = Instant::now();
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from(args.scene.file_stem().map_or("render".into(), |s| s.to_os_string())).with_extension("exr"));
-    check_outputs(&args.scene, &output, args.stats.as_deref())?;
+    // Checked twice: against the scene file before it is read, then against every file it reads.
+    refuse_overwrites(&outputs(&output, true, args.stats.as_deref())?, std::slice::from_ref(&args.scene))?;
     let mut stats = Stats::default();
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
@@ -174,6 +177,8 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     if let Some(b) = args.bounds {
         scene.lightcuts.bounds = b;
     }
+    let cut_size = matches!(scene.render.integrator, IntegratorKind::Lightcuts | IntegratorKind::Mdlc);
+    refuse_overwrites(&outputs(&output, cut_size, args.stats.as_deref())?, &scene.inputs)?;
     let (w, h) = (scene.render.width, scene.render.height);
     let window = match args.crop {
         Some(c) if c.x1 > w || c.y1 > h => return Err(format!("--crop {},{},{},{} lies outside the {w}x{h} image", c.x0, c.y0, c.x1, c.y1)),
@@ -219,7 +224,7 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     }
     if let Some(path) = &args.stats {
         let text = serde_json::to_string_pretty(&stats.to_json()).map_err(|e| e.to_string())?;
-        std::fs::write(path, text + "\n").map_err(|e| format!("{}: cannot write the stats: {e}", path.display()))?;
+        shadecut::output::write_bytes_atomically(path, (text + "\n").as_bytes()).map_err(|e| format!("{}: cannot write the stats: {e}", path.display()))?;
     }
     if !args.quiet {
         let m = film.mean();
@@ -228,29 +233,18 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// Refuses outputs that would overwrite an input or each other, before any work is done.
-/// `-o` names the EXR, so it must end in `.exr`: the PNG preview goes beside it with `.png`
-/// (`-o out.png` used to write the EXR there and then overwrite it with the PNG).
-fn check_outputs(scene: &Path, output: &Path, stats: Option<&Path>) -> Result<(), String> {
+/// The files a render writes: the EXR, its PNG preview, the cut-size picture of lightcuts and
+/// mdlc, and the stats. `-o` names the EXR, so it must end in `.exr`: the PNG preview goes
+/// beside it with `.png` (`-o out.png` used to write the EXR there and then overwrite it with
+/// the PNG).
+fn outputs(output: &Path, cut_size: bool, stats: Option<&Path>) -> Result<Vec<Output>, String> {
     if !output.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
         return Err(format!("-o {}: the output is an OpenEXR image and its name must end in .exr (the PNG preview is written beside it, as {})", output.display(), output.with_extension("png").display()));
     }
-    let png = output.with_extension("png");
-    if same_file(output, scene) || same_file(&png, scene) {
-        return Err(format!("-o {}: the output would overwrite the scene file {}", output.display(), scene.display()));
+    let mut list = vec![Output::new("-o", output), Output::new("the PNG preview", output.with_extension("png"))];
+    if cut_size {
+        list.push(Output::new("the cut-size picture", output.with_extension("cutsize.png")));
     }
-    if let Some(stats) = stats {
-        for (what, other) in [("the scene file", scene), ("the EXR output", output), ("the PNG preview", png.as_path())] {
-            if same_file(stats, other) {
-                return Err(format!("--stats {}: it would overwrite {what} {}", stats.display(), other.display()));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Whether two paths name one file (links resolved where the files exist).
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    let resolve = |p: &Path| std::fs::canonicalize(p).or_else(|_| std::path::absolute(p)).unwrap_or_else(|_| p.to_path_buf());
-    resolve(a) == resolve(b)
+    list.extend(stats.map(|s| Output::new("--stats", s)));
+    Ok(list)
 }

@@ -9,6 +9,8 @@ use std::process::ExitCode;
 
 use clap::Args;
 
+use super::outputs::{Output, refuse_overwrites};
+
 use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
 use shadecut::render::sweep::{self, SweepOptions};
@@ -112,7 +114,11 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator.first().copied() };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
     if let Some(m) = args.max_cut {
-        scene.lightcuts.max_cut = m.max(1);
+        // As in `render`, and as `--set lightcuts.max_cut=0` is refused.
+        if m == 0 {
+            return Err("--max-cut must be at least 1".into());
+        }
+        scene.lightcuts.max_cut = m;
     }
     if let Some(b) = args.bounds {
         scene.lightcuts.bounds = b;
@@ -129,6 +135,14 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
         None => None,
     };
     let dir = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("sweep-{}", args.scene.file_stem().map_or("scene".into(), |s| s.to_string_lossy()))));
+    let mut outputs: Vec<Output> = ["sweep.csv", "sweep.md", "sweep.png"].iter().map(|n| Output::new("the sweep output", dir.join(n))).collect();
+    outputs.push(Output::new("the sweep's EXR", dir.join(sweep::exr_name(IntegratorKind::Brute, None))));
+    for &kind in &args.integrator {
+        outputs.extend(args.errors.iter().map(|&e| Output::new("the sweep's EXR", dir.join(sweep::exr_name(kind, Some(e))))));
+    }
+    let mut inputs = scene.inputs.clone();
+    inputs.extend(args.reference.clone());
+    refuse_overwrites(&outputs, &inputs)?;
     let command = std::iter::once("shadecut".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     let options = SweepOptions {
         integrators: args.integrator.clone(),

@@ -229,6 +229,14 @@ pub fn run_sweep(scene: &mut Scene, options: &SweepOptions, log: &dyn Fn(&str), 
     result
 }
 
+/// The file name of one run's EXR in the output directory: `brute.exr`, `lightcuts-0.01.exr`.
+pub fn exr_name(kind: IntegratorKind, error: Option<f32>) -> String {
+    match error {
+        Some(e) => format!("{}-{e}.exr", kind.name()),
+        None => format!("{}.exr", kind.name()),
+    }
+}
+
 fn sweep(scene: &mut Scene, options: &SweepOptions, log: &dyn Fn(&str), progress: &(dyn Fn(usize, usize) + Sync)) -> Result<SweepResult, SweepError> {
     let (w, h) = (scene.render.width, scene.render.height);
     let pixels = (w as f64) * (h as f64);
@@ -282,11 +290,7 @@ fn sweep(scene: &mut Scene, options: &SweepOptions, log: &dyn Fn(&str), progress
     for (kind, error, run) in &runs {
         let exr = match &options.exr_dir {
             Some(dir) => {
-                let name = match error {
-                    Some(e) => format!("{}-{e}.exr", kind.name()),
-                    None => format!("{}.exr", kind.name()),
-                };
-                let path = dir.join(name);
+                let path = dir.join(exr_name(*kind, *error));
                 super::film::exr::write(&path, &run.film)?;
                 Some(path)
             }

@@ -149,13 +149,15 @@ fn short(v: f64) -> String {
 /// The plot as a PNG, compressed hard (it goes into docs/).
 pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), ReportError> {
     let fail = |e: &dyn std::fmt::Display| ReportError::Write { path: path.to_path_buf(), why: e.to_string() };
-    let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    enc.set_compression(png::Compression::Best);
-    enc.set_filter(png::FilterType::Paeth);
-    let mut w = enc.write_header().map_err(|e| fail(&e))?;
-    w.write_image_data(rgb).map_err(|e| fail(&e))?;
-    w.finish().map_err(|e| fail(&e))
+    crate::output::write_atomically(path, |file| {
+        let mut enc = png::Encoder::new(file, width, height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Best);
+        enc.set_filter(png::FilterType::Paeth);
+        let mut w = enc.write_header().map_err(std::io::Error::other)?;
+        w.write_image_data(rgb).map_err(std::io::Error::other)?;
+        w.finish().map_err(std::io::Error::other)
+    })
+    .map_err(|e| fail(&e))
 }

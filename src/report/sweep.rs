@@ -173,7 +173,7 @@ pub fn write_outputs(r: &SweepResult, dir: &Path) -> Result<(), ReportError> {
     std::fs::create_dir_all(dir).map_err(|source| ReportError::CreateDir { dir: dir.to_path_buf(), source })?;
     let write = |name: &str, text: String| {
         let path = dir.join(name);
-        std::fs::write(&path, text).map_err(|e| ReportError::Write { path, why: e.to_string() })
+        crate::output::write_bytes_atomically(&path, text.as_bytes()).map_err(|e| ReportError::Write { path, why: e.to_string() })
     };
     write("sweep.csv", csv(r))?;
     write("sweep.md", markdown(r))?;

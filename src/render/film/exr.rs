@@ -35,7 +35,7 @@ pub fn write_with_extra(path: &Path, film: &Film, extra: &[(String, Vec<f32>)]) 
     let display = IntegerBounds::new(Vec2(0, 0), Vec2(film.width as usize, film.height as usize));
     let image = Image::from_layer(layer);
     let image = Image { attributes: ImageAttributes::new(display), ..image };
-    image.write().to_file(path).map_err(|e| FilmError::io(path, "cannot write the EXR", e))
+    crate::output::write_atomically(path, |w| image.write().to_buffered(w).map_err(std::io::Error::other)).map_err(|e| FilmError::io(path, "cannot write the EXR", e))
 }
 
 /// An EXR read back: its windows and every channel by name.

@@ -1,6 +1,5 @@
 //! The PNG preview: sRGB, clamped to [0, 1], 8 bit. For viewing only; the EXR is the data.
 
-use std::io::BufWriter;
 use std::path::Path;
 
 use glam::Vec3;
@@ -21,14 +20,16 @@ pub fn write_rgb(path: &Path, width: u32, height: u32, rgb: &[Vec3]) -> Result<(
 
 /// Writes 8-bit RGB bytes as a PNG.
 pub fn write_bytes(path: &Path, width: u32, height: u32, bytes: &[u8]) -> Result<(), FilmError> {
-    let file = std::fs::File::create(path).map_err(|e| FilmError::io(path, "cannot write", e))?;
-    let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-    let mut w = enc.write_header().map_err(|e| FilmError::io(path, "cannot write", e))?;
-    w.write_image_data(bytes).map_err(|e| FilmError::io(path, "cannot write", e))?;
-    w.finish().map_err(|e| FilmError::io(path, "cannot write", e))
+    crate::output::write_atomically(path, |file| {
+        let mut enc = png::Encoder::new(file, width, height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        let mut w = enc.write_header().map_err(std::io::Error::other)?;
+        w.write_image_data(bytes).map_err(std::io::Error::other)?;
+        w.finish().map_err(std::io::Error::other)
+    })
+    .map_err(|e| FilmError::io(path, "cannot write", e))
 }
 
 /// A false-colour picture of one single-channel AOV (blue = smallest, red = largest, a

@@ -35,6 +35,9 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub accel: Accel,
     pub lights: Lights,
+    /// Every file the scene was read from: the scene file, shaders, their textures, meshes and
+    /// the environment map. Outputs may not overwrite them; look development watches them.
+    pub inputs: Vec<PathBuf>,
 }
 
 /// Options given on the command line that change the scene as read.
@@ -51,6 +54,8 @@ struct Ctx<'a> {
     file: &'a str,
     text: &'a str,
     dir: &'a Path,
+    /// The input files read so far (see [`Scene::inputs`]).
+    inputs: std::cell::RefCell<Vec<PathBuf>>,
 }
 
 impl Ctx<'_> {
@@ -61,6 +66,13 @@ impl Ctx<'_> {
     fn resolve(&self, p: &str) -> PathBuf {
         let path = Path::new(p);
         if path.is_absolute() { path.to_path_buf() } else { self.dir.join(path) }
+    }
+
+    /// [`Ctx::resolve`] for a file the scene reads, which is recorded as an input.
+    fn input(&self, p: &str) -> PathBuf {
+        let path = self.resolve(p);
+        self.inputs.borrow_mut().push(path.clone());
+        path
     }
 }
 
@@ -77,7 +89,7 @@ impl Scene {
         let text = read_text(path, &name)?;
         let parsed = file::parse_with_overrides(&name, &text, &overrides.set)?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let ctx = Ctx { file: &name, text: &text, dir };
+        let ctx = Ctx { file: &name, text: &text, dir, inputs: std::cell::RefCell::new(vec![path.to_path_buf()]) };
         stats.phase("parse scene", t0.elapsed());
         let render = render_settings(&name, &parsed, overrides)?;
         let vpl = parsed.vpl.clone();
@@ -122,7 +134,8 @@ impl Scene {
         add(&mut stats.counts.primitives, accel.primitive_count() as u64);
         add(&mut stats.counts.geometry_bytes, accel.memory_bytes() as u64);
         let lights = Lights::new(&accel, others);
-        Ok(Scene { path: path.to_path_buf(), render, vpl, lightcuts, camera, materials, accel, lights })
+        let inputs = ctx.inputs.into_inner();
+        Ok(Scene { path: path.to_path_buf(), render, vpl, lightcuts, camera, materials, accel, lights, inputs })
     }
 
     pub fn material_of_shape(&self, shape: u32) -> &Material {
@@ -212,7 +225,7 @@ fn build_materials(ctx: &Ctx, sections: &std::collections::BTreeMap<String, Span
     for (mat_name, section) in sections {
         let span = section.span();
         let m = section.get_ref();
-        let shader_path = ctx.resolve(&m.shader);
+        let shader_path = ctx.input(&m.shader);
         let key = shader_path.canonicalize().unwrap_or(shader_path.clone());
         let shader = match shaders.get(&key) {
             Some(s) => s.clone(),
@@ -227,6 +240,7 @@ fn build_materials(ctx: &Ctx, sections: &std::collections::BTreeMap<String, Span
                 let jit = JitShader::from_arc(Arc::new(compiled)).map_err(|error| SceneError::Jit { file: name.to_string(), material: mat_name.clone(), error })?;
                 stats.variant_compiled(&shader_path.display().to_string(), "s1");
                 let jit = Arc::new(jit);
+                ctx.inputs.borrow_mut().extend(jit.shader().texture_files.iter().cloned());
                 shaders.insert(key, jit.clone());
                 jit
             }
@@ -346,14 +360,14 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
         ShapeKind::Obj => {
             not_for(&[("corners", s.corners.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
             let Some(f) = &s.file else { return ctx.err(span, format!("{name}: an `obj` shape needs a `file`")) };
-            let mut m = mesh::load_obj(&ctx.resolve(f)).or_else(|e| ctx.err(span.clone(), e))?;
+            let mut m = mesh::load_obj(&ctx.input(f)).or_else(|e| ctx.err(span.clone(), e))?;
             m.transform(&transform_of(ctx, span.clone(), s)?);
             Geometry::Mesh(m)
         }
         ShapeKind::Fur => {
             not_for(&[("corners", s.corners.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
             let Some(f) = &s.file else { return ctx.err(span, format!("{name}: a `fur` shape needs the base mesh `file`")) };
-            let mut base = mesh::load_obj(&ctx.resolve(f)).or_else(|e| ctx.err(span.clone(), e))?;
+            let mut base = mesh::load_obj(&ctx.input(f)).or_else(|e| ctx.err(span.clone(), e))?;
             base.transform(&transform_of(ctx, span.clone(), s)?);
             let params = fur::FurParams {
                 strands: s.strands.unwrap_or(10_000),
@@ -447,7 +461,7 @@ fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light
             if !(scale >= 0.0 && scale.is_finite()) {
                 return ctx.err(span, "light `environment`: `scale` must be a non-negative number");
             }
-            Ok(Light::Environment(EnvMap::load(&ctx.resolve(f), scale).or_else(|e| ctx.err(span.clone(), e))?))
+            Ok(Light::Environment(EnvMap::load(&ctx.input(f), scale).or_else(|e| ctx.err(span.clone(), e))?))
         }
         LightKind::Unknown(other) => ctx.err(span, format!("unknown light type `{other}` (expected point, sun or environment; area lights are shapes with `emission`)")),
     }

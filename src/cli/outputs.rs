@@ -1,0 +1,52 @@
+//! What a command may write: never onto one of its inputs (the scene, its shaders, textures,
+//! meshes and environment map, merge crops, a sweep's reference) and never two outputs onto one
+//! file, checked before the work that would be lost. The writes themselves are atomic
+//! ([`shadecut::output`]).
+
+use std::path::{Path, PathBuf};
+
+/// One file a command will write, with what it is for the message.
+pub struct Output {
+    pub what: &'static str,
+    pub path: PathBuf,
+}
+
+impl Output {
+    pub fn new(what: &'static str, path: impl Into<PathBuf>) -> Output {
+        Output { what, path: path.into() }
+    }
+}
+
+/// Refuses an output that is a directory, that names one of `inputs`, or that names the same
+/// file as an earlier output.
+pub fn refuse_overwrites(outputs: &[Output], inputs: &[PathBuf]) -> Result<(), String> {
+    for (k, out) in outputs.iter().enumerate() {
+        if out.path.is_dir() {
+            return Err(format!("{} {}: it is a directory", out.what, out.path.display()));
+        }
+        if let Some(input) = inputs.iter().find(|i| same_file(i, &out.path)) {
+            return Err(format!("{} {}: it would overwrite the input {}", out.what, out.path.display(), input.display()));
+        }
+        if let Some(earlier) = outputs[..k].iter().find(|o| same_file(&o.path, &out.path)) {
+            return Err(format!("{} {}: it would overwrite {} {}", out.what, out.path.display(), earlier.what, earlier.path.display()));
+        }
+    }
+    Ok(())
+}
+
+/// Whether two paths name one file (links resolved where the files exist; a missing file's
+/// folder resolved, so `a/../x` and `x` match).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    resolve(a) == resolve(b)
+}
+
+fn resolve(p: &Path) -> PathBuf {
+    if let Ok(c) = std::fs::canonicalize(p) {
+        return c;
+    }
+    let absolute = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    match (absolute.parent().and_then(|d| std::fs::canonicalize(d).ok()), absolute.file_name()) {
+        (Some(dir), Some(name)) => dir.join(name),
+        _ => absolute,
+    }
+}
