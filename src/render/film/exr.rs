@@ -31,7 +31,11 @@ pub fn write_with_extra(path: &Path, film: &Film, extra: &[(String, Vec<f32>)]) 
     }
     let channels = AnyChannels::sort(SmallVec::from_vec(channels));
     let attributes = LayerAttributes::default().with_position(Vec2(w.x0 as i32, w.y0 as i32));
-    let layer = Layer::new((w.width() as usize, w.height() as usize), attributes, Encoding::FAST_LOSSLESS, channels);
+    // Blocks are compressed in parallel; in increasing order they are also written in a fixed
+    // order, so one image always gives the same bytes (with `Unspecified`, a block's place in
+    // the file depended on which thread finished first).
+    let encoding = Encoding { line_order: LineOrder::Increasing, ..Encoding::FAST_LOSSLESS };
+    let layer = Layer::new((w.width() as usize, w.height() as usize), attributes, encoding, channels);
     let display = IntegerBounds::new(Vec2(0, 0), Vec2(film.width as usize, film.height as usize));
     let image = Image::from_layer(layer);
     let image = Image { attributes: ImageAttributes::new(display), ..image };
