@@ -80,6 +80,16 @@ fn malformed_obj() {
 }
 
 #[test]
+fn geometry_outside_the_safe_range_is_refused_before_the_bvh() {
+    // A box of scale 1e19 or an OBJ with vertices at ±1e20 made the BVH builder index out of
+    // bounds (a panic with a backtrace, exit 101).
+    let err = fails("huge-box", &["huge-box.toml"], 1);
+    has(&err, &["huge-box.toml:", "huge box: the geometry reaches coordinate 1e19", "outside the supported range of ±1e12"]);
+    let err = fails("huge-obj", &["huge-obj.toml"], 1);
+    has(&err, &["huge-obj.toml:", "huge.obj", "reaches coordinate 1e20", "±1e12"]);
+}
+
+#[test]
 fn missing_texture() {
     let err = fails("missing-texture", &["missing-texture.toml"], 1);
     // The shader's own diagnostic (file:line:col at the texture name), then the scene and

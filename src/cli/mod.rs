@@ -55,7 +55,47 @@ fn start_threads(requested: Option<usize>) -> Result<(), String> {
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
+    let command_line = std::env::args().collect::<Vec<_>>().join(" ");
+    match guarded(&command_line, || run(cli.command)) {
+        Ok(code) => code,
+        Err(message) => {
+            eprintln!("{message}");
+            ExitCode::from(INTERNAL_ERROR)
+        }
+    }
+}
+
+/// The exit code of an internal error (sysexits' EX_SOFTWARE), apart from bad input's 1.
+const INTERNAL_ERROR: u8 = 70;
+
+/// Runs `f`; a panic that escapes it (a bug here or in a dependency, such as the BVH builder)
+/// becomes one message naming the command line, and so its input files, instead of a backtrace.
+/// With RUST_BACKTRACE set the standard report is printed as well, for debugging.
+fn guarded(command_line: &str, f: impl FnOnce() -> ExitCode) -> Result<ExitCode, String> {
+    let last = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+    let record = last.clone();
+    let standard = std::panic::take_hook();
+    let verbose = std::env::var_os("RUST_BACKTRACE").is_some();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let text = payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_else(|| "no message".into());
+        let place = info.location().map_or(String::new(), |l| format!(" ({}:{})", l.file(), l.line()));
+        // The last one: panics caught on purpose (a texture decoder's) come before.
+        *record.lock().unwrap_or_else(|e| e.into_inner()) = format!("{text}{place}");
+        if verbose {
+            standard(info);
+        }
+    }));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    let _ = std::panic::take_hook();
+    result.map_err(|_| {
+        let what = last.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        format!("internal error while running `{command_line}`: {what}\nThis is a bug in shadecut or a library it uses, not a problem with the input as such; please report it with the files named above.")
+    })
+}
+
+fn run(command: Command) -> ExitCode {
+    match command {
         Command::Check(args) => check::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Render(args) => render::run(args),
@@ -80,4 +120,19 @@ pub fn parse_set(text: &str) -> Result<(String, Vec<f32>), String> {
         return Err(format!("`--set {text}`: give one number or three"));
     }
     Ok((name.trim().to_string(), numbers))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_escaping_panic_becomes_one_message_naming_the_command_line() {
+        let result = guarded("shadecut render bad.toml", || panic!("index out of bounds: the len is 175 but the index is {}", 262));
+        let message = result.expect_err("the panic is caught");
+        assert!(message.starts_with("internal error while running `shadecut render bad.toml`: index out of bounds: the len is 175 but the index is 262 (src/cli/mod.rs:"), "{message}");
+        assert!(!message.contains("panicked"), "{message}");
+        // A run that does not panic passes its exit code through.
+        assert_eq!(guarded("shadecut check x.sl", || ExitCode::from(3)), Ok(ExitCode::from(3)));
+    }
 }

@@ -95,6 +95,21 @@ pub enum Geometry {
     Sphere(Sphere),
 }
 
+/// The largest coordinate magnitude a scene may have. The BVH builder (obvhs) squares extents
+/// into surface areas in f32, and a box of scale 1e19 made it index out of bounds; 1e12 leaves
+/// six orders of magnitude below that, and far more than any scene's precision needs.
+pub const MAX_COORDINATE: f32 = 1e12;
+
+impl Geometry {
+    /// The largest coordinate magnitude of the geometry (a sphere's centre plus radius).
+    pub fn max_abs_coordinate(&self) -> f32 {
+        match self {
+            Geometry::Mesh(m) => m.positions.iter().map(|p| p.abs().max_element()).fold(0.0, f32::max),
+            Geometry::Sphere(s) => s.center.abs().max_element() + s.radius,
+        }
+    }
+}
+
 /// One shape of the scene: its geometry, its material and (for an area light) its emitted
 /// radiance, from the front side only.
 #[derive(Clone, Debug)]

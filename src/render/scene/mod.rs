@@ -15,7 +15,7 @@ use toml::Spanned;
 
 use super::camera::{Camera, CameraError};
 use super::geometry::accel::Accel;
-use super::geometry::{Geometry, Mesh, Shape, Sphere, fur, mesh};
+use super::geometry::{Geometry, MAX_COORDINATE, Mesh, Shape, Sphere, fur, mesh};
 use super::light::vpl::{self, VplSet, VplSettings};
 use super::light::{EnvMap, Light, Lights};
 use super::material::{AnalyticModel, Material};
@@ -412,6 +412,11 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
         }
         ShapeKind::Unknown(other) => return ctx.err(span, format!("{name}: unknown shape type `{other}` (expected obj, quad, rectangle, box, sphere or fur)")),
     };
+    let reach = geometry.max_abs_coordinate();
+    if !(reach <= MAX_COORDINATE) {
+        let from = s.file.as_ref().map_or(String::new(), |f| format!(" (from {})", ctx.resolve(f).display()));
+        return ctx.err(span, format!("{name}: the geometry{from} reaches coordinate {reach:e}, outside the supported range of ±{MAX_COORDINATE:e}"));
+    }
     Ok(Shape { name, geometry, material, emission: s.emission.map(Vec3::from_array) })
 }
 
