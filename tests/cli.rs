@@ -203,6 +203,42 @@ fn eval_keeps_a_nan_input_as_nan() {
 }
 
 #[test]
+fn eval_stops_at_a_line_over_the_limit_in_bounded_memory() {
+    // `eval diffuse.sl < /dev/zero` (one endless line) grew without limit until the kernel
+    // killed it at 24 GB.
+    if !std::path::Path::new("/dev/zero").exists() {
+        return;
+    }
+    let zero = std::fs::File::open("/dev/zero").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shadecut")).args(["eval", "shaders/diffuse.sl"]).current_dir(common::root()).stdin(zero).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().expect("runs");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while child.try_wait().expect("waitable").is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("eval < /dev/zero did not stop within 30 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().expect("finished");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("stdin:1: error: the line is longer than the limit of 1048576 bytes"), "{err}");
+
+    // Up to the limit a line is read: a good line padded to exactly 1 MiB, then the next one
+    // over it by one byte stops the run, located at its own line number.
+    let good = r#"{"P": [0, 0, 0], "N": [0, 0, 1], "L": [0, 0, 1], "I": [0, 0, -1]}"#;
+    let padded = format!("{good}{}", " ".repeat((1 << 20) - good.len()));
+    let over = format!("{good}{}", " ".repeat((1 << 20) + 1 - good.len()));
+    let (code, stdout, err) = shadecut(&["eval", "shaders/diffuse.sl"], &format!("{good}\n{padded}\n{over}\n{good}\n"));
+    assert_eq!(code, 1, "{err}");
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 3, "two results, then the error: {lines:?}");
+    assert_eq!(lines[0], lines[1], "the padded line is the same input");
+    assert!(lines[2].contains("line 3: longer than 1048576 bytes"), "{}", lines[2]);
+    assert!(err.contains("stdin:3: error: the line is longer than the limit"), "{err}");
+}
+
+#[test]
 fn check_stops_reading_a_device_at_the_size_limit() {
     // `check /dev/zero` used to read until memory ran out; a directory is named as one.
     if !std::path::Path::new("/dev/zero").exists() {

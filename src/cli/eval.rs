@@ -6,7 +6,7 @@
 //! strings "inf", "-inf", "nan". Output: `{"value": [r, g, b]}` or `{"lo": [...], "hi": [...]}`,
 //! numbers in the shortest text that reads back as the same binary32.
 
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -85,17 +85,34 @@ fn bind_params(shader: &Shader, sets: &[String]) -> Result<Vec<[f32; 3]>, String
     Ok(params)
 }
 
-/// Reads stdin to the end. Returns false if any line was bad (each got an error line).
+/// The longest input line `eval` reads: one endless line (`< /dev/zero`) must not take all the
+/// memory. An input object is a few hundred bytes.
+const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// Reads stdin to the end, or to a line over [`MAX_LINE_BYTES`]. Returns false if any line was
+/// bad (each got an error line).
 fn eval_lines(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]]) -> bool {
     let stdin = std::io::stdin();
+    let mut input = stdin.lock();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let mut ok = true;
-    for (index, line) in stdin.lock().lines().enumerate() {
-        let number = index + 1;
-        let result = match line {
-            Ok(line) if line.trim().is_empty() => continue,
-            Ok(line) => eval_line(shader, jit, params, &line),
+    let mut bytes = Vec::new();
+    for number in 1.. {
+        bytes.clear();
+        let result = match (&mut input).take(MAX_LINE_BYTES as u64 + 1).read_until(b'\n', &mut bytes) {
+            Ok(0) => break,
+            Ok(_) if bytes.last() != Some(&b'\n') && bytes.len() > MAX_LINE_BYTES => {
+                eprintln!("stdin:{number}: error: the line is longer than the limit of {MAX_LINE_BYTES} bytes; stopping");
+                let _ = writeln!(out, "{}", serde_json::json!({ "error": format!("line {number}: longer than {MAX_LINE_BYTES} bytes") }));
+                let _ = out.flush();
+                return false;
+            }
+            Ok(_) => match std::str::from_utf8(bytes.strip_suffix(b"\n").unwrap_or(&bytes)) {
+                Ok(line) if line.trim().is_empty() => continue,
+                Ok(line) => eval_line(shader, jit, params, line),
+                Err(_) => Err("the line is not valid UTF-8".to_string()),
+            },
             Err(e) => Err(format!("cannot read input: {e}")),
         };
         let text = match result {
