@@ -90,6 +90,40 @@ fn geometry_outside_the_safe_range_is_refused_before_the_bvh() {
 }
 
 #[test]
+fn counts_that_multiply_into_memory_are_checked_before_allocating() {
+    // `[vpl] direct = 4000000000` was accepted and aborted on an 11.8 GB allocation with a
+    // backtrace. Each of these is far over any machine's budget (the VPLs alone are 4e9 times
+    // 40-odd bytes; the film 2^30 pixels times 2 x (12 + 4 x 11) bytes; the fur 20M strands times 12 KB).
+    for integrator in ["brute", "lightcuts"] {
+        let err = fails(&format!("many-vpls-{integrator}"), &["many-vpls.toml", "--integrator", integrator], 1);
+        has(&err, &["many-vpls.toml: 4000000001 VPLs (vpl.direct 4000000000, 1 lights", "would need about", "GiB of memory, more than the budget of", "% of this machine's memory"]);
+    }
+    let err = fails("huge-film", &["good.toml", "--set", "render.width=32768", "--set", "render.height=32768", "--aov", "albedo,normal,position,depth,nan"], 1);
+    has(&err, &["good.toml: the film (1073741824 pixels with 11 AOV channels) would need about 112.000 GiB"]);
+    let err = fails("many-strands", &["many-strands.toml"], 1);
+    has(&err, &["many-strands.toml:", "pelt: 20000000 fur strands of 64 segments would need about", "more than the budget"]);
+}
+
+#[test]
+fn an_enormous_sample_count_is_warned_of_with_its_estimate() {
+    // `--spp 4294967295` started with no estimate or warning.
+    use std::io::BufRead;
+    let dir = common::render_temp_dir("err-huge-spp");
+    let out = dir.join("o.exr").display().to_string();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_shadecut"))
+        .args(["render", "good.toml", "--spp", "4294967295", "--threads", "1", "-q", "-o", &out])
+        .current_dir(bad_dir())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let mut line = String::new();
+    std::io::BufReader::new(child.stderr.take().unwrap()).read_line(&mut line).unwrap();
+    let _ = child.kill();
+    child.wait().unwrap();
+    has(&line, &["warning: 4294967295 samples per pixel on 64 pixels is 2.75e11 camera rays", "7.6 hours"]);
+}
+
+#[test]
 fn missing_texture() {
     let err = fails("missing-texture", &["missing-texture.toml"], 1);
     // The shader's own diagnostic (file:line:col at the texture name), then the scene and

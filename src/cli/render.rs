@@ -142,6 +142,9 @@ impl Progress {
     }
 }
 
+/// Camera rays above which a render is warned of: about 20 minutes at ten million a second.
+const LONG_RENDER_CAMERA_RAYS: f64 = 1e10;
+
 pub fn run(args: RenderArgs) -> ExitCode {
     match render(&args) {
         Ok(()) => ExitCode::SUCCESS,
@@ -185,6 +188,11 @@ fn render(args: &RenderArgs) -> Result<(), String> {
         Some(c) => c,
         None => Window::full(w, h),
     };
+    // Not refused (a farm may mean it), but said: `--spp 4294967295` used to start silently.
+    let rays = window.pixels() as f64 * scene.render.spp as f64;
+    if rays > LONG_RENDER_CAMERA_RAYS {
+        eprintln!("warning: {} samples per pixel on {} pixels is {rays:.2e} camera rays; at ten million rays a second that is {:.1} hours", scene.render.spp, window.pixels(), rays / 1e7 / 3600.0);
+    }
     let mut aovs = args.aov.clone();
     if matches!(scene.render.integrator, IntegratorKind::Lightcuts | IntegratorKind::Mdlc) && !aovs.contains(&Aov::CutSize) {
         aovs.push(Aov::CutSize);

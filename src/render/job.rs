@@ -8,9 +8,11 @@ use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::Instant;
 
+use super::budget::{BudgetError, MemoryBudget};
 use super::film::{Aov, Film, FilmError, Window};
 use super::integrator::lightcuts::cut::{BoundMode, CutSettings};
-use super::integrator::lightcuts::tree::LightTree;
+use super::integrator::lightcuts::tree::{LightTree, Node};
+use super::light::vpl::Vpl;
 use super::integrator::{self, PixelIntegrator, brute::Brute, lightcuts::Lightcuts, mdlc::Mdlc, path::PathTracer};
 use super::material::{Material, VariantError};
 use super::scene::{BoundsKind, IntegratorKind, Scene, SceneError};
@@ -28,6 +30,8 @@ pub enum RenderError {
     Variant(#[from] VariantError),
     #[error(transparent)]
     Film(#[from] FilmError),
+    #[error(transparent)]
+    Budget(#[from] BudgetError),
 }
 
 /// Options of one render beyond the scene file.
@@ -81,8 +85,26 @@ fn prepare_bounds(scene: &Scene, kind: IntegratorKind, mode: BoundMode, stats: &
 }
 
 /// Renders `window`; `progress(done, total)` is called as tiles finish.
+/// Refuses a render whose film or VPLs (with their light tree) would not fit the memory
+/// budget, before allocating them.
+fn check_memory(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget) -> Result<(), BudgetError> {
+    let channels: usize = aovs.iter().map(|a| a.channels().len()).sum();
+    // The film, and its copy into the EXR's channels when it is written.
+    let pixel_bytes = 2 * (std::mem::size_of::<glam::Vec3>() + 4 * channels);
+    budget.check(format!("{}: the film ({} pixels with {} AOV channels)", scene.path.display(), window.pixels(), channels), window.pixels() as u128, pixel_bytes as u128)?;
+    let kind = scene.render.integrator;
+    if matches!(kind, IntegratorKind::Brute | IntegratorKind::Lightcuts | IntegratorKind::Mdlc) {
+        let v = scene.vpl_settings();
+        let count = v.direct as u128 + scene.lights.lights.len() as u128 + v.indirect_paths as u128 * v.max_depth.saturating_sub(1) as u128;
+        let tree = if kind == IntegratorKind::Brute { 0 } else { 2 * std::mem::size_of::<Node>() };
+        budget.check(format!("{}: {count} VPLs (vpl.direct {}, {} lights, vpl.indirect {} paths of up to {} VPLs each){}", scene.path.display(), v.direct, scene.lights.lights.len(), v.indirect_paths, v.max_depth.saturating_sub(1), if tree > 0 { " and their light tree" } else { "" }), count, (std::mem::size_of::<Vpl>() + tree) as u128)?;
+    }
+    Ok(())
+}
+
 pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions, progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> Result<Film, RenderError> {
     let kind = scene.render.integrator;
+    check_memory(scene, window, aovs, &MemoryBudget::of_machine())?;
     let vpls = if matches!(kind, IntegratorKind::Brute | IntegratorKind::Lightcuts | IntegratorKind::Mdlc) {
         let t = Instant::now();
         let v = scene.vpls();

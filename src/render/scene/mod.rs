@@ -13,6 +13,7 @@ use std::time::Instant;
 use glam::{Mat4, Quat, Vec3};
 use toml::Spanned;
 
+use super::budget::MemoryBudget;
 use super::camera::{Camera, CameraError};
 use super::geometry::accel::Accel;
 use super::geometry::{Geometry, MAX_COORDINATE, Mesh, Shape, Sphere, fur, mesh};
@@ -381,6 +382,10 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
             if !ok {
                 return ctx.err(span, format!("{name}: fur needs 1..=20,000,000 `strands`, positive `length` and `width`, 1..=64 `segments` and a finite `droop`"));
             }
+            // Each strand is a ribbon: 2 (segments + 1) vertices (position, normal) and
+            // 2 segments triangles (indices, and about 64 bytes of BVH each).
+            let per_strand = 2 * (params.segments as u128 + 1) * 24 + 2 * params.segments as u128 * (12 + 64);
+            MemoryBudget::of_machine().check(format!("{name}: {} fur strands of {} segments", params.strands, params.segments), params.strands as u128, per_strand).or_else(|e| ctx.err(span.clone(), e))?;
             Geometry::Mesh(fur::grow(&base, &params))
         }
         ShapeKind::Quad => {
