@@ -66,6 +66,20 @@ fn wrong_type_names_line_and_key() {
 }
 
 #[test]
+fn set_errors_name_the_flag_not_invented_lines() {
+    // These pointed at line 1 (`[render]`) and line 18 (`[[light]]`) of good.toml: places in
+    // the rewritten scene, not in the file.
+    for (set, message) in [("camera.fov=nan", "the camera's `fov` must be between 0 and 180 degrees, not NaN"), ("materials.white.params.Zz=1", "material `white`: the shader has no parameter `Zz` (it has: Kd)")] {
+        let err = fails(&format!("set-{set}"), &["good.toml", "--set", set], 1);
+        has(&err, &[&format!("good.toml, with --set {set}: error: {message}")]);
+        assert!(!err.contains("good.toml:") && !err.contains(" | "), "a line of the file is shown:\n{err}");
+    }
+    // Without `--set` the same mistakes in the file itself are located.
+    let err = fails("unknown-param-file", &["unknown-param.toml"], 1);
+    has(&err, &["unknown-param.toml:12:"]);
+}
+
+#[test]
 fn unknown_key_names_line_and_key() {
     let err = fails("unknown-key", &["unknown-key.toml"], 1);
     has(&err, &["unknown-key.toml:8:1: error:", "unknown field `fvo`", "`fov`"]);

@@ -32,10 +32,10 @@ pub enum SceneError {
     /// The scene with the `--set` values applied does not serialize back to TOML.
     #[error("--set: {0}")]
     SetToml(String),
-    /// The scene with the `--set` values applied does not read (there is no line in the file
-    /// to point at).
-    #[error("{file}: error in the scene after `--set`: {message}")]
-    AfterSet { file: String, message: String },
+    /// The scene with the `--set` values applied does not read or build. There is no line to
+    /// point at: the scene was rewritten, and a line of the file would be an invented place.
+    #[error("{file}, with {}: error: {message}", .set.iter().map(|(k, v)| format!("--set {k}={v}")).collect::<Vec<_>>().join(" "))]
+    AfterSet { file: String, set: Vec<(String, String)>, message: String },
 }
 
 impl SceneError {

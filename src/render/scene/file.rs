@@ -370,5 +370,5 @@ pub fn parse_with_overrides(file: &str, text: &str, overrides: &[(String, String
         cur.insert(parts[parts.len() - 1].to_string(), parsed);
     }
     let text2 = toml::to_string(&table).map_err(|e| SceneError::SetToml(e.to_string()))?;
-    toml::from_str::<SceneFile>(&text2).map_err(|e| SceneError::AfterSet { file: file.to_string(), message: with_key(&text2, e.span(), e.message().trim()) })
+    toml::from_str::<SceneFile>(&text2).map_err(|e| SceneError::AfterSet { file: file.to_string(), set: overrides.to_vec(), message: with_key(&text2, e.span(), e.message().trim()) })
 }

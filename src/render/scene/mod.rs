@@ -55,12 +55,18 @@ struct Ctx<'a> {
     file: &'a str,
     text: &'a str,
     dir: &'a Path,
+    /// The `--set` overrides applied to `text`.
+    set: &'a [(String, String)],
     /// The input files read so far (see [`Scene::inputs`]).
     inputs: std::cell::RefCell<Vec<PathBuf>>,
 }
 
 impl Ctx<'_> {
     fn err<T>(&self, span: std::ops::Range<usize>, message: impl std::fmt::Display) -> Result<T, SceneError> {
+        if !self.set.is_empty() {
+            // The spans are in the rewritten scene, not in the file.
+            return Err(SceneError::AfterSet { file: self.file.to_string(), set: self.set.to_vec(), message: message.to_string() });
+        }
         Err(file::located(self.file, self.text, Some(span), &message.to_string()))
     }
 
@@ -90,7 +96,7 @@ impl Scene {
         let text = read_text(path, &name)?;
         let parsed = file::parse_with_overrides(&name, &text, &overrides.set)?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let ctx = Ctx { file: &name, text: &text, dir, inputs: std::cell::RefCell::new(vec![path.to_path_buf()]) };
+        let ctx = Ctx { file: &name, text: &text, dir, set: &overrides.set, inputs: std::cell::RefCell::new(vec![path.to_path_buf()]) };
         stats.phase("parse scene", t0.elapsed());
         let render = render_settings(&name, &parsed, overrides)?;
         let vpl = parsed.vpl.clone();
