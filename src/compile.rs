@@ -27,16 +27,25 @@ impl CompileError {
     }
 
     /// Every diagnostic with its source picture; colour for terminals.
+    /// The first [`MAX_SHOWN_DIAGNOSTICS`] diagnostics with their source lines, then the count.
+    /// A mistake repeated down a generated shader gives thousands; each rendering re-reads the
+    /// source, so showing all of them took minutes.
     pub fn render(&self, color: bool) -> String {
         let mut out = String::new();
-        for d in &self.diagnostics {
+        for d in self.diagnostics.iter().take(MAX_SHOWN_DIAGNOSTICS) {
             out.push_str(&diagnostic::render(&self.file, &self.source, d, color));
         }
         let n = self.diagnostics.len();
+        if n > MAX_SHOWN_DIAGNOSTICS {
+            out.push_str(&format!("{}: {} more errors not shown\n", self.file, n - MAX_SHOWN_DIAGNOSTICS));
+        }
         out.push_str(&format!("{}: {n} error{} in shader\n", self.file, if n == 1 { "" } else { "s" }));
         out
     }
 }
+
+/// How many diagnostics [`CompileError::render`] shows in full.
+pub const MAX_SHOWN_DIAGNOSTICS: usize = 100;
 
 impl std::fmt::Display for CompileError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {

@@ -239,6 +239,26 @@ fn eval_stops_at_a_line_over_the_limit_in_bounded_memory() {
 }
 
 #[test]
+fn a_flat_sum_of_max_chain_terms_compiles_and_evaluates_exactly() {
+    // "nesting too deep: more than 256 levels" for a flat sum of 257 terms: a chain is not
+    // nesting. Every partial sum of 0.5s is exact in f32, so the value is known exactly.
+    let n = shadecut::lang::parser::MAX_CHAIN;
+    let dir = common::render_temp_dir("flat-chain");
+    let file = dir.join("chain.sl");
+    std::fs::write(&file, format!("color chain(float k = 0.5)\n{{\n    float x = k{};\n    return color(x) * max(dot(N, L), 0);\n}}\n", " + k".repeat(n))).unwrap();
+    let path = file.display().to_string();
+    let (code, _, err) = shadecut(&["check", &path], "");
+    assert_eq!(code, 0, "{err}");
+    let input = r#"{"P": [0, 0, 0], "N": [0, 0, 1], "L": [0, 0, 1], "I": [0, 0, -1]}"#;
+    for engine in ["jit", "interp"] {
+        let (code, out, err) = shadecut(&["eval", &path, "--engine", engine], input);
+        assert_eq!(code, 0, "{engine}: {err}");
+        let expected = 0.5 * (n as f64 + 1.0);
+        assert_eq!(out.trim(), format!("{{\"value\": [{expected}, {expected}, {expected}]}}"), "{engine}");
+    }
+}
+
+#[test]
 fn check_stops_reading_a_device_at_the_size_limit() {
     // `check /dev/zero` used to read until memory ran out; a directory is named as one.
     if !std::path::Path::new("/dev/zero").exists() {

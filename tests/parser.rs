@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use shadecut::lang::ast::*;
 use shadecut::lang::diagnostic::{self, Diagnostic};
-use shadecut::lang::parser::{MAX_NESTING, parse};
+use shadecut::lang::parser::{MAX_CHAIN, MAX_NESTING, parse};
 
 // ---------------------------------------------------------------------------------------------
 // A compact dump of the tree: `(op args...)` for nodes, `{ ... }` for blocks.
@@ -834,8 +834,6 @@ fn too_deep_other_chains() {
             format!("void t() {{ x = {}1; }}", "-".repeat(20000)),
             format!("void t() {{ x = {}1; }}", "!".repeat(20000)),
             format!("void t() {{ x = {}1; }}", "a ? b : ".repeat(20000)),
-            format!("void t() {{ x = 1{}; }}", " + 1".repeat(20000)),
-            format!("void t() {{ x = v{}; }}", ".x".repeat(20000)),
             format!(
                 "void t() {{ if (a) x = 1; {} }}",
                 "else if (a) x = 1; ".repeat(20000)
@@ -854,6 +852,35 @@ fn too_deep_other_chains() {
             );
         }
     });
+}
+
+/// A flat chain of binary operators or components is not nesting: MAX_CHAIN links parse (on
+/// the compiler's stack, as `compile` runs the parser; the left-deep tree is dropped there too),
+/// one more is "expression too long", located at the extra operator. A flat sum of 257 terms
+/// used to be "nesting too deep".
+#[test]
+fn flat_chains_up_to_max_chain_parse_and_one_more_is_refused() {
+    for (link, op) in [(" + 1", "+"), (" * 1", "*"), (" && a", "&&"), (" < 1", "<"), (".x", ".")] {
+        let at_limit = format!("void t() {{ x = v{}; }}", link.repeat(MAX_CHAIN));
+        let (functions, count) = shadecut::stack::with_big_stack(move || {
+            let (f, ds) = parse(&at_limit);
+            (f.functions.len(), ds.len())
+        });
+        assert_eq!((functions, count), (1, 0), "{MAX_CHAIN} links of `{link}`");
+        let over = format!("void t() {{ x = v{}; }}", link.repeat(MAX_CHAIN + 1));
+        let (_, ds) = parse(&over);
+        assert_eq!(ds.len(), 1, "{} links of `{link}`", MAX_CHAIN + 1);
+        assert!(ds[0].message.starts_with(&format!("expression too long: more than {MAX_CHAIN} operators")), "{}", ds[0].message);
+        let at = "void t() { x = v".len() + link.len() * MAX_CHAIN + link.find(op).unwrap();
+        assert_eq!(ds[0].span.start, at, "the extra `{op}`");
+    }
+    // The count is per expression: a `;` or `,` starts a new chain, and prefix operators and
+    // brackets still count as nesting.
+    let two = format!("void t() {{ x = v{0}; y = v{0}; z = f(v{0}, v{0}); }}", " + 1".repeat(MAX_CHAIN));
+    let ds = shadecut::stack::with_big_stack(move || parse(&two).1);
+    assert!(ds.is_empty(), "{}", ds[0].message);
+    let (_, ds) = parse(&format!("void t() {{ x = 1 - {}1; }}", "-".repeat(MAX_NESTING)));
+    assert!(ds[0].message.starts_with("nesting too deep"), "{}", ds[0].message);
 }
 
 /// Nesting up to the limit of every kind parses (the AST shape is checked at the leaf) on a

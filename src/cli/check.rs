@@ -52,9 +52,11 @@ pub fn run(args: CheckArgs) -> ExitCode {
                 return ExitCode::from(1);
             }
         };
-        return match compile::parse_source(&file, &text) {
-            Ok(ast) => {
-                println!("{ast:#?}");
+        // The tree's printer recurses once per level (a chain of MAX_CHAIN operators is that
+        // deep): on the compiler's big stack, as parsing.
+        return match shadecut::stack::with_big_stack(|| compile::parse_source(&file, &text).map(|ast| format!("{ast:#?}"))) {
+            Ok(tree) => {
+                println!("{tree}");
                 ExitCode::SUCCESS
             }
             Err(e) => {

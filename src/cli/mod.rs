@@ -54,6 +54,14 @@ fn start_threads(requested: Option<usize>) -> Result<(), String> {
 }
 
 pub fn main() -> ExitCode {
+    // Output piped into `head` ends the process quietly, as with other Unix tools, instead of
+    // a failed print (Rust ignores SIGPIPE by default). Outputs are written atomically, so
+    // nothing is left half-written by it.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to the default, before any other thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let command_line = std::env::args().collect::<Vec<_>>().join(" ");
     match guarded(&command_line, || run(cli.command)) {

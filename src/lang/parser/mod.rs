@@ -4,8 +4,11 @@
 //!
 //! 1. A cheap hand-written scan ([`scan`]) cuts the text into tokens, records where whitespace
 //!    and comments are, and measures nesting depth. Input nested more than [`MAX_NESTING`]
-//!    levels is rejected here with one diagnostic, before any recursive code runs, so later
-//!    stages (lowering, printing, even `Drop` of the tree) never recurse deeper than that.
+//!    levels, or with a chain of more than [`MAX_CHAIN`] binary operators in one expression, is
+//!    rejected here with one diagnostic, before any recursive code runs. The parser loops over
+//!    a chain; the later stages (lowering, printing, even `Drop` of the tree) recurse once per
+//!    link of its left-deep tree, which they do on the compiler's big stack
+//!    ([`crate::stack`]).
 //! 2. The chumsky grammar ([`item::file`]) parses the `&str` directly (no token stream). Every
 //!    token eats the whitespace and comments *after* it, so a node starts at its first token.
 //!    Recovery: a bad expression in parentheses becomes `ExprKind::Error`, a bad statement is
@@ -54,6 +57,11 @@ use trim::Trim;
 
 /// Deepest nesting accepted (see the module doc for what counts as a level).
 pub const MAX_NESTING: usize = 256;
+
+/// Longest chain of binary operators and components in one expression (`a + b + ... `, a
+/// flat chain, which is not nesting). The tree is left-deep, one level per link, and every
+/// stage after the parser handles this many on its stack (tests/parser.rs, tests/lower.rs).
+pub const MAX_CHAIN: usize = 100_000;
 
 /// Parses a whole file. Always returns a tree (possibly partial, with `Error` nodes where
 /// recovery skipped text) and every diagnostic found, in source order.

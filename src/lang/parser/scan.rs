@@ -4,7 +4,7 @@
 
 use std::ops::Range;
 
-use super::MAX_NESTING;
+use super::{MAX_CHAIN, MAX_NESTING};
 use crate::lang::diagnostic::Diagnostic;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -110,8 +110,33 @@ pub(super) struct Scanned {
 struct Frame {
     /// `if`/`for` statements whose body has not ended yet.
     stmts: usize,
-    /// Operators since the start of the current expression (`;` or `,` resets it).
+    /// Prefix operators and `?` since the start of the current expression (`;` or `,` resets
+    /// it): each nests what follows.
     ops: usize,
+    /// Binary operators and components since the start of the current expression.
+    chain: usize,
+}
+
+/// The binary operators and the component `.`, whose repetition is a flat chain.
+fn is_chain_link(p: &str) -> bool {
+    matches!(p, "*" | "/" | "+" | "-" | "<" | "<=" | ">" | ">=" | "==" | "!=" | "&&" | "||" | ".")
+}
+
+/// Whether the token before an operator ends an operand, so the operator is binary (`a - b`)
+/// rather than prefix (`- b`, `(-b`, `= -b`, `return -b`).
+fn ends_operand(before: Option<&(Tok, Range<usize>)>, src: &str) -> bool {
+    match before {
+        Some((Tok::Number | Tok::Str, _)) => true,
+        Some((Tok::Ident, r)) => !super::is_keyword(&src[r.clone()]) || matches!(&src[r.clone()], "float" | "vector" | "color" | "point" | "normal"),
+        Some((Tok::Punct, r)) => &src[r.clone()] == ")",
+        _ => false,
+    }
+}
+
+fn chain_error(range: Range<usize>, t: &str) -> Diagnostic {
+    Diagnostic::new(range, format!("expression too long: more than {MAX_CHAIN} operators in a row"))
+        .with_label(format!("operator `{t}` number {}", MAX_CHAIN + 1))
+        .with_note("split the expression with temporary variables")
 }
 
 pub(super) fn scan(src: &str) -> Scanned {
@@ -211,8 +236,19 @@ fn nesting_error(src: &str, tokens: &[(Tok, Range<usize>)]) -> Option<Diagnostic
             (Tok::Punct, ";" | ",") => {
                 depth -= frame.ops;
                 frame.ops = 0;
+                frame.chain = 0;
             }
             (Tok::Punct, ":") => {}
+            // A binary operator or a component continues a left-associative chain: the tree
+            // grows one level per link, but the parser loops over it, and the later stages
+            // handle a chain of MAX_CHAIN links, so a chain is not nesting (a flat sum of 257
+            // terms used to be "nesting too deep").
+            (Tok::Punct, p) if is_chain_link(p) && ends_operand(i.checked_sub(1).map(|j| &tokens[j]), src) => {
+                frame.chain += 1;
+                if frame.chain > MAX_CHAIN {
+                    return Some(chain_error(range.clone(), t));
+                }
+            }
             (Tok::Punct, p) if !p.ends_with('=') || matches!(p, "<=" | ">=" | "==" | "!=") => {
                 frame.ops += 1;
                 depth += 1;
