@@ -5,7 +5,9 @@
 mod common;
 
 use shadecut::abi::Variant;
-use shadecut::testkit::soundness::{Rng, check_box, random_boxes};
+use shadecut::jit::JitShader;
+use shadecut::testkit::diff;
+use shadecut::testkit::soundness::{Rng, check_box, check_points, hard_boxes, hard_points, random_boxes};
 
 const BOXES: usize = 600;
 const SAMPLES: usize = 64;
@@ -34,6 +36,96 @@ fn s2_bounds_contain_point_values_for_every_library_shader() {
 #[test]
 fn s3_bounds_contain_point_values_for_every_library_shader() {
     check_variant(Variant::S3, 3);
+}
+
+/// Hard inputs (`hard_boxes`: signed zeros, subnormals, tiny and huge magnitudes, infinities,
+/// non-unit vectors, boxes across zero; `hard_points`: every corner with each dimension
+/// chosen independently, or a seeded set of them in s3, then bounds, zeros of both signs,
+/// neighbours of bounds and interior values) with extreme parameters (`extreme_params`).
+/// The interpreter's bound must contain the interpreter's point values, and the JIT must
+/// agree with the interpreter bit for bit on the same boxes and points, which makes the
+/// JIT's bound contain the JIT's point values too.
+fn check_hard(variant: Variant, seed: u64, boxes: usize, max_enumerated: u32, extra: usize) {
+    let mut failures = Vec::new();
+    let mut report = Vec::new();
+    for shader in common::library() {
+        let jit = JitShader::new(shader).unwrap_or_else(|e| panic!("{e}"));
+        let shader = jit.shader();
+        let mut rng = Rng::new(seed);
+        // Coverage: channels with a finite, non-degenerate bound whose box produced a number
+        // (the cases where a bound can be wrong by a little), and point values that are numbers.
+        let (mut finite_bounds, mut values, mut numbers) = (0usize, 0usize, 0usize);
+        for k in 0..boxes {
+            let b = hard_boxes(&mut rng, variant);
+            let params = if k % 4 == 0 { common::random_params(shader, &mut rng, k) } else { common::extreme_params(shader, &mut rng) };
+            let points = hard_points(&mut rng, &b, variant, max_enumerated, extra);
+            match check_points(shader, variant, &b, &params, &points) {
+                Err(v) => {
+                    failures.push(format!("{}: box {k}: {v:?} with params {params:?}", shader.file));
+                    break;
+                }
+                Ok(r) => {
+                    finite_bounds += (0..3).filter(|&c| r.lo[c].is_finite() && r.hi[c].is_finite() && r.lo[c] < r.hi[c] && r.sampled_min[c] <= r.sampled_max[c]).count();
+                }
+            }
+            for x in &points {
+                let v = shadecut::interp::eval_point(&shader.program, x, &params, &shader.textures);
+                values += 3;
+                numbers += v.iter().filter(|c| !c.is_nan()).count();
+            }
+            let jit_differs = diff::check_bounds(&jit, variant, &b, &params).err().or_else(|| points.iter().find_map(|x| diff::check_point(&jit, x, &params).err()));
+            if let Some(e) = jit_differs {
+                failures.push(format!("box {k}: {e} with params {params:?}"));
+                break;
+            }
+        }
+        let share = |a: usize, b: usize| a as f64 / b as f64;
+        report.push(format!("{}: {:.0}% of channels with a finite, non-degenerate bound; {:.0}% of point values are numbers", shader.file, 100.0 * share(finite_bounds, 3 * boxes), 100.0 * share(numbers, values)));
+        assert!(share(finite_bounds, 3 * boxes) > 0.2 && share(numbers, values) > 0.5, "hard inputs that test little: {}", report.last().unwrap());
+    }
+    eprintln!("{} on hard inputs:\n{}", variant.name(), report.join("\n"));
+    assert!(failures.is_empty(), "{} failure(s):\n{}", failures.len(), failures.join("\n\n"));
+}
+
+#[test]
+fn s2_bounds_hold_on_hard_inputs_and_extreme_parameters() {
+    // L has three dimensions: all 8 corners (with -0 and +0 for a zero), then 24 more.
+    check_hard(Variant::S2, 21, 2000, 3, 24);
+}
+
+#[test]
+fn s3_bounds_hold_on_hard_inputs_and_extreme_parameters() {
+    // Up to 20 dimensions: the two extreme corners and 62 seeded ones, then 64 more points.
+    check_hard(Variant::S3, 31, 1000, 6, 64);
+}
+
+#[test]
+fn hard_points_enumerate_independent_corners() {
+    use shadecut::testkit::soundness::dims;
+    // The sampler itself: in s2 with three two-ended dimensions every one of the 8 corners
+    // appears, and in s3 the seeded corners vary each dimension on its own (the old `bit % 4`
+    // tied the 20 dimensions to 4 patterns).
+    let mut rng = Rng::new(5);
+    let mut b = shadecut::abi::BoxInputs::from_point(&shadecut::testkit::soundness::random_point(&mut rng));
+    b.l = [shadecut_runtime::Interval::new(-1.0, 1.0), shadecut_runtime::Interval::new(0.0, 0.0), shadecut_runtime::Interval::new(0.25, 0.5)];
+    let pts = hard_points(&mut rng, &b, Variant::S2, 3, 0);
+    let mut seen: Vec<[u32; 3]> = pts.iter().map(|x| x.l.map(f32::to_bits)).collect();
+    seen.sort();
+    seen.dedup();
+    assert_eq!(seen.len(), 8, "{seen:?}");
+    let b3 = shadecut::testkit::soundness::from_dims([shadecut_runtime::Interval::new(1.0, 2.0); 20]);
+    let pts = hard_points(&mut rng, &b3, Variant::S3, 6, 0);
+    let patterns: Vec<u32> = pts.iter().map(|x| dims(&shadecut::abi::BoxInputs::from_point(x)).iter().enumerate().map(|(k, i)| u32::from(i.lo == 2.0) << k).sum()).collect();
+    let mut distinct = patterns.clone();
+    distinct.sort();
+    distinct.dedup();
+    // 62 random 20-bit patterns: a repeat has probability 62^2 / 2^21 = 0.2%.
+    assert!(distinct.len() >= 62, "corner patterns repeat: {} distinct", distinct.len());
+    for k in 0..20 {
+        for j in 0..k {
+            assert!(patterns.iter().any(|p| (p >> k & 1) != (p >> j & 1)), "dimensions {j} and {k} always share a corner");
+        }
+    }
 }
 
 #[test]

@@ -60,6 +60,27 @@ pub fn random_params(shader: &Shader, rng: &mut Rng, k: usize) -> Vec<[f32; 3]> 
     params
 }
 
+/// Parameter values that stress the bounds: per value (per component of a colour) the
+/// default, a random scaling of it, or one of `EXTREME_PARAMS` (zeros, subnormal, tiny, huge,
+/// negative, a Phong exponent of 2000 and a roughness of 1e-3); the `use_*` switches of uber
+/// are then on or off at random, as the scene may bind them.
+pub fn extreme_params(shader: &Shader, rng: &mut Rng) -> Vec<[f32; 3]> {
+    const EXTREME_PARAMS: [f32; 16] = [0.0, -0.0, 1e-40, 1e-6, 1e-3, 0.01, 0.5, 0.999, 1.0, 1.5, 2000.0, 1e6, 1e30, -1e-3, -0.5, -2.0];
+    let mut params = shader.default_params();
+    for (p, info) in params.iter_mut().zip(&shader.program.params) {
+        let mut one = |d: f32| match rng.next_u64() % 4 {
+            0 => d,
+            1 => d * rng.range(0.0, 2.0),
+            _ => EXTREME_PARAMS[(rng.next_u64() % EXTREME_PARAMS.len() as u64) as usize],
+        };
+        *p = match info.ty {
+            Ty::Float => [one(p[0]); 3],
+            _ => [one(p[0]), one(p[1]), one(p[2])],
+        };
+    }
+    params
+}
+
 /// A fresh, empty directory under the system temp dir for one renderer test.
 pub fn render_temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("shadecut-{name}-{}", std::process::id()));
