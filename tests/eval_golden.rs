@@ -1,6 +1,8 @@
 //! Golden values of every library shader: s1 at fixed points and s2/s3 bounds over fixed boxes,
 //! committed in `tests/eval/NAME.expected` (`BLESS=1` rewrites). Any change to the language's
-//! point semantics or to a bound shows up here as a diff to review.
+//! point semantics or to a bound shows up here as a diff to review. The values were blessed
+//! from the implementation, so they only catch changes: tests/brdf_reference.rs checks s1
+//! against independent formulas, and tests/soundness.rs checks the bounds.
 
 mod common;
 
