@@ -7,8 +7,8 @@
 //   specular  : F = Ks + (1 - Ks) fw;  base <- base * (1 - F) + F D(h) Vis(l, v)
 //               GGX D and height-correlated Smith Vis, alpha = roughness^2 (see ggx.sl)
 //   clearcoat : Fc = 0.04 + 0.96 fw;   f <- f * (1 - clearcoat Fc) + clearcoat Fc D_c Vis_c
-//               (GGX with alpha = clearcoat_roughness^2; the layer below is attenuated by
-//               the coat's Fresnel, so the stack stays energy conserving)
+//               (GGX, alpha = clearcoat_roughness^2; the layers below are attenuated by the
+//               coat's F(v.h): energy conserving only away from grazing views, tests/brdf_furnace.rs)
 //   rim       = rim_color / PI * ((rim_width - n.v) / rim_width)^rim_power   for n.v < rim_width
 //               (a non-physical artistic grazing-view highlight)
 // Returns: s1 = f_r * dot(N, L); 0 when the light is below the surface.
