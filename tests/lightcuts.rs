@@ -14,7 +14,8 @@ use shadecut::render::stats::Stats;
 
 fn no_progress(_: usize, _: usize) {}
 
-/// A small full-GI Cornell box: 24x24, 1 spp, 2000 direct VPLs and 6000 light paths.
+/// A small full-GI Cornell box: 24x24, 1 spp, 2000 direct VPLs and 6000 light paths (15,493
+/// VPLs in all; 526 pixels see the box and are compared).
 fn small_cornell(set_extra: &[(&str, &str)]) -> Scene {
     let mut set: Vec<(String, String)> = [("render.width", "24"), ("render.height", "24"), ("vpl.direct", "2000"), ("vpl.indirect", "6000")].iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
     set.extend(set_extra.iter().map(|(k, v)| (k.to_string(), v.to_string())));
@@ -47,14 +48,20 @@ fn lightcuts_converges_to_brute_force() {
     // A 0.1% threshold with no practical cap on the cut size.
     let (fine, stats) = run(&mut scene, IntegratorKind::Lightcuts, 0.001, 1_000_000, BoundsKind::Interval, false);
     let e = error_against(&fine, &reference, 0.01);
-    eprintln!("error 0.1%: {e:?}, mean cut {:?}", stats.values.get("cut_size_mean"));
-    // Measured: mean relative error 0.26% and no pixel above 2% (16x16, 115k VPLs).
+    eprintln!("error 0.1%: {e:?}, mean cut {:?}, {} VPLs", stats.values.get("cut_size_mean"), stats.counts["vpls"]);
+    // Measured on this box: mean relative error 0.13%, no pixel above 1%, channel mean
+    // differences below 0.0003, mean cut 1887 of 15,493 lights. A 0.1% threshold bounds each
+    // cluster's error by 0.1% of the pixel's estimate; the errors of a cut's clusters partly
+    // cancel, so the pixel's mean stays near the threshold: the limits (0.5% mean, under 1%
+    // of pixels above 1%, mean differences under 0.003) hold that with about 4x room and fail
+    // a cut that stops refining well above the threshold.
     assert!(e.mean_relative < 0.005, "{e:?}");
     assert!(e.fraction_above < 0.01, "{e:?}");
     assert!(e.mean_difference.iter().all(|d| d.abs() < 0.003), "{e:?}");
-    // And a tighter threshold gets closer still.
+    // And a tighter threshold gets closer still (measured: 0.015% mean relative at 0.01%).
     let (finer, _) = run(&mut scene, IntegratorKind::Lightcuts, 0.0001, 1_000_000, BoundsKind::Interval, false);
     let e2 = error_against(&finer, &reference, 0.01);
+    eprintln!("error 0.01%: {e2:?}");
     assert!(e2.mean_relative < e.mean_relative, "{e2:?} vs {e:?}");
 }
 
@@ -67,8 +74,10 @@ fn at_two_percent_the_error_stays_near_the_threshold() {
     let e = error_against(&lc, &reference, 0.02);
     eprintln!("error 2%: {e:?}; within 2x: {:.4}, 3x: {:.4}, 5x: {:.4}; mean cut {:?}", within(0.04), within(0.06), within(0.10), stats.values.get("cut_size_mean"));
     // The threshold bounds each cluster's error (2% of the total), not the pixel's: the
-    // errors of a few hundred clusters add up. Measured on 32x32 with 115k VPLs: mean 1.8%,
-    // 89% of pixels within 4%, 97% within 6%, all within 10%.
+    // errors of a cut's clusters add up. Measured on this 24x24 box (15,493 VPLs, 526
+    // pixels): mean 1.39%, 96.6% of pixels within 4%, 99.8% within 6%, all within 10%; mean
+    // cut 178. The limits: the mean below the threshold itself, 95% within 3x and 99.5%
+    // within 5x of it, and a cut under a tenth of the lights (measured: an 87th).
     assert!(e.mean_relative < 0.02, "{e:?}");
     assert!(within(0.06) >= 0.95, "only {} of pixels within 3x the threshold", within(0.06));
     assert!(within(0.10) >= 0.995, "only {} of pixels within 5x the threshold", within(0.10));
@@ -120,6 +129,8 @@ fn check_bounds_finds_no_violation_on_any_library_shader() {
         let checks = stats.counts.get("bound_checks").copied().unwrap_or(0);
         let violations = stats.counts.get("bound_violations").copied().unwrap_or(0);
         report.push(format!("{}: {violations} violations in {checks} checks", shader.display()));
+        // Measured: 467,000 to 485,000 checks per shader, none violated. The 1000 only guards
+        // against a scene that stops exercising the bounds.
         assert!(checks > 1000, "{}: only {checks} light-cluster checks", shader.display());
         assert_eq!(violations, 0, "{}", report.last().unwrap());
         assert!(stats.variants.iter().any(|(_, v)| v == "s2"), "lightcuts compiles s2");
@@ -135,7 +146,8 @@ fn interval_cut_sizes_are_close_to_hand_written_ones_on_diffuse() {
     let (ci, ca) = (interval.values["cut_size_mean"], analytic.values["cut_size_mean"]);
     eprintln!("diffuse Cornell: interval cut {ci:.1}, analytic cut {ca:.1}, ratio {:.3}", ci / ca);
     // The design measured 2.8x on its scene; on a diffuse box the compiler's tight
-    // normalize and unit-dot range make s2 as tight as the hand-written cosine bound.
+    // normalize and unit-dot range make s2 as tight as the hand-written cosine bound
+    // (measured on this box: 178.0 against 178.0, ratio 1.000; the limit allows 10%).
     assert!(ci / ca < 1.1, "interval {ci} vs analytic {ca}");
     // With analytic bounds for every material, no s2 is compiled at all.
     assert!(!analytic.variants.iter().any(|(_, v)| v == "s2"), "{:?}", analytic.variants);
@@ -149,15 +161,18 @@ fn lightcuts_is_deterministic_and_its_bounds_never_fail_on_the_cornell_box() {
     let mut b = small_cornell(&[]);
     let (fb, _) = run(&mut b, IntegratorKind::Lightcuts, 0.02, 1000, BoundsKind::Interval, false);
     assert!(fa.rgb.iter().zip(&fb.rgb).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
+    eprintln!("cornell: {} bound checks, {} violations", sa.counts["bound_checks"], sa.counts["bound_violations"]);
+    // Measured: 65.7 million bound checks, no violation.
     assert_eq!(sa.counts["bound_violations"], 0);
     assert!(sa.counts["bound_checks"] > 100_000);
 }
 
 /// The light tree is good enough that the canonical scene's cuts finish within the budget:
 /// the Cornell box with its own 115,000 VPLs (most of them indirect, on the walls and boxes),
-/// a 32x32 crop of the boxes and walls at 2%, and no gather point stops at max_cut. Median
-/// splits cut through the dense VPL groups near corners and left 40% of this crop at the
-/// maximum cut (mean cut 814; midpoint splits: 183).
+/// a 32x32 crop of the boxes and walls at 2%, and no gather point stops at max_cut (1000).
+/// Measured on this crop: 115,275 VPLs, mean cut 183.1, no gather point at max_cut. Median
+/// splits (before the midpoint split of the light tree) cut through the dense VPL groups
+/// near corners and left 40% of this same crop at the maximum cut (mean cut 814).
 #[test]
 fn cornell_cuts_finish_within_the_budget() {
     let mut scene = load(&common::root().join("scenes/cornell.toml"), vec![]);

@@ -59,13 +59,16 @@ fn mdlc_converges_to_the_pair_sum() {
     let mut scene = small_cornell(4, 12);
     let (brute, _) = run(&mut scene, IntegratorKind::Brute, 0.0, 1, false);
     let (exact, es) = run(&mut scene, IntegratorKind::Mdlc, 0.0, u32::MAX, false);
+    eprintln!("small cornell: {} VPLs, {} mdlc pixels", es.counts["vpls"], es.counts["mdlc_pixels"]);
     assert!(es.counts["mdlc_pixels"] > 100, "most pixels are cut over several gather points");
     assert!(es.variants.iter().any(|(_, v)| v == "s3"));
     // A zero threshold refines every pair down to single (gather point, light) pairs.
     let e0 = compare(&exact.rgb, &brute.rgb, 1e-4, 1e-3);
     assert!(e0.mean_relative < 1e-5 && e0.fraction_above == 0.0, "{e0:?}");
-    // The error falls with the threshold (measured on this 12x12 x 4: 1.7% mean relative at
-    // 2%, 0.40% at 0.2%, 0.06% at 0.02%).
+    // The error falls with the threshold (measured on this 12x12 x 4 box, 7,736 VPLs, 143 of
+    // 144 pixels cut over several gather points: 1.74% mean relative at 2%, 0.40% at 0.2%,
+    // 0.061% at 0.02%; the last limit, 1%, is the 0.02% threshold with room for the errors
+    // of a cut's pairs to add up).
     let mut last = f64::INFINITY;
     for t in [0.02f32, 0.002, 0.0002] {
         let (img, _) = run(&mut scene, IntegratorKind::Mdlc, t, u32::MAX, false);
@@ -80,9 +83,13 @@ fn mdlc_converges_to_the_pair_sum() {
 /// Depth of field spreads a pixel's 16 gather points over surfaces in and out of shadow.
 /// mdlc sums the same (gather point, light) pairs as 16 per-eye-ray lightcuts with one cut,
 /// and its mean error stays below the 2% threshold, the contract lightcuts' own test holds
-/// it to: each pair draws its gather point per light representative. With one
+/// it to: each pair draws its gather point per light representative (with one
 /// representative per gather node every unrefined pair sampled the same point and the
-/// errors added up (4.65% here, 6.7% on the bench crop).
+/// errors added up past the threshold). Measured on this 12x12 crop x 16 spp (1500 direct
+/// VPLs, 4000 light paths): mdlc 1.90% mean relative error with 195 pairs per pixel,
+/// lightcuts 0.81% with 1893 clusters per pixel (16 cuts). The 2% limit is the threshold
+/// and the margin is thin (5%); the pairs limit (4x fewer than lightcuts' clusters) has
+/// 2.4x room (measured 9.7x fewer).
 #[test]
 fn defocused_mdlc_error_stays_below_the_threshold() {
     let set = [("vpl.direct", "1500"), ("vpl.indirect", "4000")].map(|(k, v)| (k.to_string(), v.to_string())).to_vec();
@@ -104,7 +111,9 @@ fn defocused_mdlc_error_stays_below_the_threshold() {
     assert!(em.mean_relative < 0.02, "mdlc {em:?}\nlightcuts {el:?}");
     assert!(per_pixel(&ms) * 4.0 < per_pixel(&ls), "mdlc should need far fewer pairs than 16 cuts");
     // The pair budget is max_cut per gather point, the budget the 16 cuts had (a fixed
-    // max_cut pairs per pixel stopped 8.8% of a 64x48 frame short, dark on glossy surfaces).
+    // max_cut pairs per pixel stopped cuts short, dark on glossy surfaces). Measured with
+    // max_cut 100: the largest cut 343 pairs (above 100, so the budget is not per pixel;
+    // at most 16 x 100 + 1), no pixel at the budget.
     let (_, small) = render_with(IntegratorKind::Mdlc, 100);
     let largest = small.counts["cut_size_max"];
     eprintln!("max_cut 100: largest mdlc cut {largest} pairs, {} pixels at the budget", small.counts.get("max_cut_hits").copied().unwrap_or(0));
@@ -114,8 +123,9 @@ fn defocused_mdlc_error_stays_below_the_threshold() {
 /// Fur under a sky and a sun (directional VPLs only): a pair's refinement side compares
 /// directions with directions. Scaling the sky clusters' angles by the scene diagonal (a
 /// 40 m ground plane) refined every sky cluster down to single lights before any gather
-/// split: 1,055 pairs per covered pixel here against lightcuts' 629 clusters for the 4 eye
-/// rays (now 254 against 579).
+/// split, and mdlc needed more pairs than the 4 per-eye-ray cuts had clusters. Measured on
+/// this 24x24 crop x 4 spp: mdlc 127 pairs per pixel against lightcuts' 290 clusters (4
+/// cuts), mdlc 1.17% mean relative error against brute (the limit is the 2% threshold).
 #[test]
 fn fur_under_the_sky_needs_fewer_pairs_than_per_eye_ray_cuts() {
     let mut scene = load(&common::root().join("scenes/furry-bunny.toml"), vec![], 4);
@@ -140,8 +150,12 @@ fn pairs_per_pixel_grow_far_slower_than_eye_rays() {
         let (_, s) = run(&mut scene, IntegratorKind::Mdlc, 0.02, 1000, false);
         pairs.push(s.counts["cut_size_sum"] as f64 / s.counts["pixels"] as f64);
     }
-    eprintln!("pairs per pixel at 1, 4, 16 eye rays: {pairs:?}");
-    // 16x the eye rays for well under 2x the pairs (measured 583 -> 647 -> 679 on 32x32).
+    eprintln!("pairs per pixel at 1, 4, 16 eye rays: {pairs:?}, ratio 16 / 1: {:.3}", pairs[2] / pairs[0]);
+    // 16x the eye rays for under 2x the pairs (16 per-eye-ray cuts would be 16x). Measured
+    // on this 12x12 box (7,736 VPLs): 157.6 -> 234.3 -> 296.5 pairs per pixel at 1, 4, 16 eye
+    // rays, 1.88x: the margin to the limit is 6%. At 12x12 a pixel's eye rays spread over a
+    // larger part of the scene, so its gather clusters are wider and need more refinement:
+    // the same box at 32x32 measured 154.3 -> 202.3 -> 231.9, 1.50x.
     assert!(pairs[2] < 2.0 * pairs[0], "{pairs:?}");
 }
 
@@ -186,6 +200,8 @@ fn s3_pair_bounds_hold_on_every_library_shader() {
         let (checks, violations) = (s.counts.get("bound_checks").copied().unwrap_or(0), s.counts.get("bound_violations").copied().unwrap_or(0));
         report.push(format!("{}: {violations} violations in {checks} checks, {} mdlc pixels", shader.display(), s.counts.get("mdlc_pixels").copied().unwrap_or(0)));
         assert!(s.counts.get("mdlc_pixels").copied().unwrap_or(0) > 0, "{}", report.last().unwrap());
+        // Measured: 285,000 to 316,000 checks per shader, 25 of the 36 pixels cut over
+        // several gather points, no violation.
         assert!(checks > 10_000, "{}", report.last().unwrap());
         assert_eq!(violations, 0, "{}", report.last().unwrap());
     }
@@ -223,6 +239,7 @@ fn hand_written_pair_bounds_hold_over_gather_clusters() {
             if kind == IntegratorKind::Mdlc {
                 assert!(s.counts.get("mdlc_pixels").copied().unwrap_or(0) > 0, "{}", report.last().unwrap());
             }
+            // Measured: 224,000 to 306,000 checks per case and integrator, no violation.
             assert!(checks > 10_000, "{}", report.last().unwrap());
             assert_eq!(violations, 0, "{}", report.last().unwrap());
             assert!(!s.variants.iter().any(|(_, v)| v == "s2" || v == "s3"), "{:?}", s.variants);
