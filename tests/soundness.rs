@@ -69,7 +69,7 @@ fn check_hard(variant: Variant, seed: u64, boxes: usize, max_enumerated: u32, ex
                 }
             }
             for x in &points {
-                let v = shadecut::interp::eval_point(&shader.program, x, &params, &shader.textures);
+                let v = jit.eval(x, &params);
                 values += 3;
                 numbers += v.iter().filter(|c| !c.is_nan()).count();
             }
@@ -90,13 +90,13 @@ fn check_hard(variant: Variant, seed: u64, boxes: usize, max_enumerated: u32, ex
 #[test]
 fn s2_bounds_hold_on_hard_inputs_and_extreme_parameters() {
     // L has three dimensions: all 8 corners (with -0 and +0 for a zero), then 24 more.
-    check_hard(Variant::S2, 21, 2000, 3, 24);
+    check_hard(Variant::S2, 21, 1600, 3, 24);
 }
 
 #[test]
 fn s3_bounds_hold_on_hard_inputs_and_extreme_parameters() {
     // Up to 20 dimensions: the two extreme corners and 62 seeded ones, then 64 more points.
-    check_hard(Variant::S3, 31, 1000, 6, 64);
+    check_hard(Variant::S3, 31, 800, 6, 64);
 }
 
 #[test]

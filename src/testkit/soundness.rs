@@ -198,7 +198,38 @@ pub fn hard_boxes(rng: &mut Rng, variant: Variant) -> BoxInputs {
             *d = if lifts(variant, k) { h } else { Interval::point(pick(rng, h, None)) };
         }
     }
-    from_dims(ds)
+    let mut b = from_dims(ds);
+    if rng.unit() < 0.3 {
+        coincide(rng, &mut b, variant);
+    }
+    b
+}
+
+/// Makes two inputs coincide where the library's shaders have their singular or peak
+/// configurations: a tangent along the normal (a degenerate Gram-Schmidt frame), the light
+/// at the mirror direction (lobe peaks, `pow(1, n)`), along the normal or the view ray,
+/// normal incidence. The copied box is the original one (negated where needed), so in s3
+/// both inputs range over the same box.
+fn coincide(rng: &mut Rng, b: &mut BoxInputs, variant: Variant) {
+    let neg = |v: [Interval; 3]| v.map(|i| Interval::new(-i.hi, -i.lo));
+    let mirror = {
+        let (i, n) = (b.i.map(|c| c.lo), b.n.map(|c| c.lo));
+        let d = i[0] * n[0] + i[1] * n[1] + i[2] * n[2];
+        [0, 1, 2].map(|k| Interval::point(i[k] - 2.0 * d * n[k]))
+    };
+    match rng.next_u64() % 6 {
+        0 => b.dpdu = b.n,
+        1 => b.dpdu = neg(b.n),
+        2 => b.l = mirror,
+        3 => b.l = b.n,
+        4 => b.l = neg(b.i),
+        _ => b.i = neg(b.n),
+    }
+    if variant != Variant::S3 {
+        // Only L is a box in s2: the others must stay points.
+        let point = |v: [Interval; 3]| v.map(|i| Interval::point(i.lo));
+        (b.dpdu, b.i) = (point(b.dpdu), point(b.i));
+    }
 }
 
 /// A value of `i` chosen for a hard point: a bound, a zero of either sign when the interval
