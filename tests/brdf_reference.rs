@@ -30,7 +30,7 @@ use refmath::{E, V3, ZERO, add3, cross, dot, k, mix, neg3, normalize, scale3, sc
 use shadecut::abi::PointInputs;
 use shadecut::compile::{Shader, compile_file};
 use shadecut::jit::JitShader;
-use shadecut::testkit::soundness::{Rng, random_point};
+use shadecut::testkit::soundness::{Rng, median, random_point};
 use shadecut_runtime::{Texture, point};
 
 /// One shading point, exact.
@@ -489,7 +489,7 @@ fn every_library_shader_matches_its_reference_formula() {
     let tex = textures();
     let files = common::shader_files(&common::root().join("shaders"));
     assert_eq!(files.len(), MODELS.len(), "a library shader without a reference formula");
-    let mut failures = Vec::new();
+    let (mut failures, mut mismatches) = (Vec::new(), 0usize);
     let mut report = Vec::new();
     for (name, model) in MODELS {
         let jit = compile(name);
@@ -513,7 +513,10 @@ fn every_library_shader_matches_its_reference_formula() {
                         let tol = 2.0 * r[c].e;
                         let err = (v[c] as f64 - r[c].v).abs();
                         if !(err <= tol) {
-                            failures.push(format!("{name}: {engine} s1 channel {c} = {} but the formula gives {} +- {tol:e}, at {:?} with {:?}", v[c], r[c].v, input.x, p.values));
+                            mismatches += 1;
+                            if mismatches <= 3 {
+                                failures.push(format!("{name}: {engine} s1 channel {c} = {} but the formula gives {} +- {tol:e}, at {:?} with {:?}", v[c], r[c].v, input.x, p.values));
+                            }
                         }
                         if tol > 0.0 && tol.is_finite() {
                             worst = worst.max(err / tol);
@@ -524,21 +527,15 @@ fn every_library_shader_matches_its_reference_formula() {
                 rel_tol.extend(r.iter().filter(|c| c.v.abs() > 1e-30).map(|c| 2.0 * c.e / c.v.abs()));
             }
         }
-        let median = common_median(&mut rel_tol);
-        report.push(format!("{name}: {checked} points ({skipped} skipped at a branch edge), median relative tolerance {median:.1e}, largest error / tolerance {worst:.3}"));
+        let typical = median(&mut rel_tol).unwrap_or(f64::NAN);
+        report.push(format!("{name}: {checked} points ({skipped} skipped at a branch edge), median relative tolerance {typical:.1e}, largest error / tolerance {worst:.3}"));
         assert!(skipped * 50 < POINTS, "{}", report.last().unwrap());
         // The tolerance is a few thousand ulps at most for the typical point: tight enough
         // that a wrong constant, sign or factor shows.
-        assert!(median < 1e-4, "tolerances too loose to test anything: {}", report.last().unwrap());
-        failures.truncate(10);
+        assert!(typical < 1e-4, "tolerances too loose to test anything: {}", report.last().unwrap());
     }
     eprintln!("{}", report.join("\n"));
-    assert!(failures.is_empty(), "{} mismatch(es):\n{}", failures.len(), failures.join("\n"));
-}
-
-fn common_median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    assert!(failures.is_empty(), "{mismatches} mismatch(es), the first ones:\n{}", failures.join("\n"));
 }
 
 // ---------------------------------------------------------------------------------------
