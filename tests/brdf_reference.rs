@@ -395,7 +395,7 @@ fn draw_params(name: &str, rng: &mut Rng, p: &mut Pm) {
             p.set("vein_color", colour(rng, 1.0));
             p.set("freq", s(rng.range(0.5, 8.0)));
             p.set("turbulence", s(rng.range(0.0, 8.0)));
-            p.set("coat", s(if rng.next_u64() % 3 == 0 { 0.0 } else { rng.range(0.0, 0.5) }));
+            p.set("coat", s(if rng.next_u64().is_multiple_of(3) { 0.0 } else { rng.range(0.0, 0.5) }));
             p.set("coat_exponent", s(exponent(rng)));
         }
         "wood" => {
@@ -416,7 +416,7 @@ fn draw_params(name: &str, rng: &mut Rng, p: &mut Pm) {
             p.set("Ks", colour(rng, 1.0));
             p.set("exponent", s(exponent(rng)));
             p.set("bump_freq", s(rng.range(1.0, 24.0)));
-            p.set("bump_strength", s(if rng.next_u64() % 3 == 0 { 0.0 } else { rng.range(0.0, 1.0) }));
+            p.set("bump_strength", s(if rng.next_u64().is_multiple_of(3) { 0.0 } else { rng.range(0.0, 1.0) }));
         }
         "textured_ward" => {
             p.set("Ks", colour(rng, 1.0));
@@ -512,7 +512,7 @@ fn every_library_shader_matches_its_reference_formula() {
                     for c in 0..3 {
                         let tol = 2.0 * r[c].e;
                         let err = (v[c] as f64 - r[c].v).abs();
-                        if !(err <= tol) {
+                        if err.is_nan() || err > tol {
                             mismatches += 1;
                             if mismatches <= 3 {
                                 failures.push(format!("{name}: {engine} s1 channel {c} = {} but the formula gives {} +- {tol:e}, at {:?} with {:?}", v[c], r[c].v, input.x, p.values));
@@ -594,7 +594,8 @@ fn reciprocal_models_are_reciprocal_and_the_others_measurably_not() {
     // (the half vector, D, Smith G2 and Schlick's F(v.h = l.h) are symmetric), Ward (the
     // 1 / sqrt(cos_i cos_o) normalisation is symmetric), uber without its rim, the bumped
     // Blinn-Phong with the bumps off.
-    let reciprocal: Vec<(&str, Box<dyn Fn(&mut Pm)>)> = vec![
+    type Setting<'a> = Box<dyn Fn(&mut Pm) + 'a>;
+    let reciprocal: Vec<(&str, Setting)> = vec![
         ("diffuse", Box::new(|_: &mut Pm| {})),
         ("checker", Box::new(|_: &mut Pm| {})),
         ("wood", Box::new(|_: &mut Pm| {})),
