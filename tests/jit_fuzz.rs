@@ -34,3 +34,34 @@ fn front_end_corpus() {
 fn intrinsics_corpus() {
     replay("intrinsics", fuzzing::intrinsics);
 }
+
+#[test]
+fn scene_file_corpus() {
+    let shaders = common::root().join("shaders");
+    replay("scene_file", |d| fuzzing_scene(d, &shaders).map(|_| ()));
+}
+
+fn fuzzing_scene(data: &[u8], shaders: &std::path::Path) -> Result<shadecut::testkit::scene_fuzz::Outcome, String> {
+    shadecut::testkit::scene_fuzz::scene_file(data, shaders)
+}
+
+/// The hand-written seeds (named, where the fuzzer's finds are hashes) exercise the whole path:
+/// each loads and renders with every integrator, or the replay above would pass on inputs that
+/// all fail to load.
+#[test]
+fn scene_file_seeds_load_and_render_with_every_integrator() {
+    let shaders = common::root().join("shaders");
+    let dir = common::root().join("fuzz/corpus/scene_file");
+    let mut seeds = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if name.len() == 40 && name.chars().all(|c| c.is_ascii_hexdigit()) {
+            continue;
+        }
+        seeds += 1;
+        let outcome = fuzzing_scene(&std::fs::read(&path).unwrap(), &shaders).unwrap();
+        assert!(outcome.loaded && outcome.rendered.len() == 4, "{name}: {outcome:?}");
+    }
+    assert!(seeds >= 6, "found {seeds} seeds in {}", dir.display());
+}

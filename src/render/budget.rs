@@ -4,11 +4,21 @@
 //! on a failed 12 GB allocation.
 
 use std::fmt;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The part of physical memory a render may plan to use.
 const SHARE_OF_MEMORY: f64 = 0.75;
 /// The budget where the machine's memory cannot be read.
 const FALLBACK_BYTES: u64 = 8 << 30;
+
+/// A process-wide cap below the machine's budget ([`limit_process_budget`]).
+static PROCESS_LIMIT: AtomicU64 = AtomicU64::new(u64::MAX);
+
+/// Caps every later [`MemoryBudget::of_machine`] at `bytes`: a fuzzer (or a host program that
+/// runs several renders side by side) keeps each render far below the machine's memory.
+pub fn limit_process_budget(bytes: u64) {
+    PROCESS_LIMIT.store(bytes, Ordering::Relaxed);
+}
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MemoryBudget {
@@ -26,10 +36,11 @@ pub struct BudgetError {
 
 impl MemoryBudget {
     /// Three quarters of this machine's physical memory (`MemTotal` of /proc/meminfo), or
-    /// 8 GiB where that cannot be read.
+    /// 8 GiB where that cannot be read; at most the process's limit, if one was set.
     pub fn of_machine() -> MemoryBudget {
         let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|text| parse_mem_total(&text));
-        MemoryBudget { bytes: total.map_or(FALLBACK_BYTES, |t| (t as f64 * SHARE_OF_MEMORY) as u64) }
+        let machine = total.map_or(FALLBACK_BYTES, |t| (t as f64 * SHARE_OF_MEMORY) as u64);
+        MemoryBudget { bytes: machine.min(PROCESS_LIMIT.load(Ordering::Relaxed)) }
     }
 
     fn describe(&self) -> String {

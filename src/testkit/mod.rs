@@ -6,8 +6,10 @@
 //! - [`testgen`]: random well-typed shader source text.
 //! - [`diff`]: the JIT against the interpreter, bit for bit.
 //! - [`fuzzing`]: the checks behind the fuzz targets.
+//! - [`scene_fuzz`]: the check behind the `scene_file` fuzz target.
 
 pub mod diff;
 pub mod fuzzing;
+pub mod scene_fuzz;
 pub mod soundness;
 pub mod testgen;
