@@ -163,10 +163,12 @@ mod tests {
 
     #[test]
     fn rng_depends_on_every_key_and_not_on_order() {
-        let a: Vec<u64> = (0..4).map(|i| Rng::new(7, 1, i).next_u64()).collect();
+        // All distinct, not only neighbours: `dedup` alone misses a repeat two indices apart.
+        let a: Vec<u64> = (0..16).map(|i| Rng::new(7, 1, i).next_u64()).collect();
         let mut b = a.clone();
+        b.sort_unstable();
         b.dedup();
-        assert_eq!(a.len(), b.len());
+        assert_eq!(a.len(), b.len(), "two indices gave the same first draw: {a:x?}");
         assert_ne!(Rng::new(7, 1, 0).next_u64(), Rng::new(8, 1, 0).next_u64());
         assert_ne!(Rng::new(7, 1, 0).next_u64(), Rng::new(7, 2, 0).next_u64());
         assert_eq!(Rng::new(7, 1, 3).next_u64(), Rng::new(7, 1, 3).next_u64());
