@@ -25,6 +25,7 @@
 mod codegen;
 pub mod registry;
 
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -180,6 +181,8 @@ pub struct JitShader {
     s1: Compiled,
     s2: OnceLock<Result<Compiled, JitError>>,
     s3: OnceLock<Result<Compiled, JitError>>,
+    /// How many times s2 and s3 were compiled (each should be at most once).
+    compiles: [AtomicUsize; 2],
 }
 
 impl std::fmt::Debug for JitShader {
@@ -219,7 +222,7 @@ impl JitShader {
 
     pub fn with_options(shader: Arc<Shader>, options: JitOptions) -> Result<JitShader, JitError> {
         let s1 = compile_variant(&shader.program, shader.lifting(Variant::S1), options)?;
-        Ok(JitShader { shader, options, s1, s2: OnceLock::new(), s3: OnceLock::new() })
+        Ok(JitShader { shader, options, s1, s2: OnceLock::new(), s3: OnceLock::new(), compiles: [AtomicUsize::new(0), AtomicUsize::new(0)] })
     }
 
     pub fn shader(&self) -> &Shader {
@@ -238,7 +241,22 @@ impl JitShader {
     fn variant(&self, variant: Variant) -> Result<&Compiled, JitError> {
         match self.cell(variant) {
             None => Ok(&self.s1),
-            Some(cell) => cell.get_or_init(|| compile_variant(&self.shader.program, self.shader.lifting(variant), self.options)).as_ref().map_err(Clone::clone),
+            Some(cell) => cell
+                .get_or_init(|| {
+                    self.compiles[(variant == Variant::S3) as usize].fetch_add(1, Ordering::Relaxed);
+                    compile_variant(&self.shader.program, self.shader.lifting(variant), self.options)
+                })
+                .as_ref()
+                .map_err(Clone::clone),
+        }
+    }
+
+    /// How many times `variant` has been compiled for this shader: s1 once at creation, s2 and
+    /// s3 at most once each, however many threads ask for them first at the same time.
+    pub fn compile_count(&self, variant: Variant) -> usize {
+        match variant {
+            Variant::S1 => 1,
+            Variant::S2 | Variant::S3 => self.compiles[(variant == Variant::S3) as usize].load(Ordering::Relaxed),
         }
     }
 
