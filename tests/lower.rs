@@ -5,6 +5,9 @@
 mod common;
 
 use shadecut::compile::compile_source;
+use shadecut::ir::builder::MAX_INSTRUCTIONS;
+use shadecut::ir::lower::{MAX_LOWERING_STEPS, lower_counting};
+use shadecut::lang::parser::parse;
 
 fn diagnostics(name: &str, text: &str) -> String {
     match compile_source(name, text, None) {
@@ -63,11 +66,19 @@ fn exponential_inlining_hits_the_instruction_limit() {
         text.push_str(&format!("float h{k}(float x) {{ return h{}(x) * h{}(x + 1); }}\n", k - 1, k - 1));
     }
     text.push_str("color f() { return color(h40(L.x)); }\n");
-    let start = std::time::Instant::now();
     let out = diagnostics("big.sl", &text);
     assert!(out.contains("shader too large"), "{out}");
-    // A generous ceiling: the point is that it stops, not how fast.
-    assert!(start.elapsed().as_secs() < 60, "took {:?}", start.elapsed());
+    // A work budget, not a clock: lowering stops at a limit, and once it has, each frame
+    // still on the stack makes at most one more limit check on its way out. The recursion is
+    // at most 41 inlined calls deep with a few statement and expression frames each: far
+    // fewer than 1000 checks after the limit.
+    let (file, parse_errors) = parse(&text);
+    assert!(parse_errors.is_empty());
+    let (program, _, work) = lower_counting(&file);
+    assert!(program.is_none());
+    assert!(work.steps <= MAX_LOWERING_STEPS + 1, "{work:?}");
+    assert!(work.instructions <= MAX_INSTRUCTIONS + 1000, "{work:?}");
+    assert!(work.checks <= work.steps + 1000, "lowering went on after the limit: {work:?}");
 }
 
 #[test]

@@ -28,6 +28,15 @@ impl Builder {
         Builder { values: Vec::new(), bodies: vec![Vec::new()], shared: vec![HashMap::new()] }
     }
 
+    /// Instructions built so far.
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
     pub fn over_limit(&self) -> bool {
         self.values.len() > MAX_INSTRUCTIONS
     }

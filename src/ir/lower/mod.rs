@@ -34,15 +34,34 @@ pub const MAX_LOWERING_STEPS: usize = 2_000_000;
 
 /// Lowers the last function of `file` (the shader), inlining the others where called.
 pub fn lower(file: &ast::File) -> (Option<Program>, Vec<Diagnostic>) {
+    let (program, diagnostics, _) = lower_counting(file);
+    (program, diagnostics)
+}
+
+/// How much work one lowering did: what the limits bound, for tests that hold lowering to a
+/// budget instead of a wall-clock time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoweringWork {
+    /// Statements and expressions lowered (what [`MAX_LOWERING_STEPS`] bounds).
+    pub steps: usize,
+    /// Every limit check, including those after a limit was hit (each then returns at once).
+    pub checks: usize,
+    /// Instructions in the builder at the last limit check (what `MAX_INSTRUCTIONS` bounds).
+    pub instructions: usize,
+}
+
+/// [`lower`], and how much work it did.
+pub fn lower_counting(file: &ast::File) -> (Option<Program>, Vec<Diagnostic>, LoweringWork) {
     let Some(shader) = file.functions.last() else {
-        return (None, vec![Diagnostic::new(0..0, "no shader found: a shader file needs at least one function (the last one is the shader)")]);
+        return (None, vec![Diagnostic::new(0..0, "no shader found: a shader file needs at least one function (the last one is the shader)")], LoweringWork::default());
     };
     let mut lowerer = Lowerer::new(file, shader);
     let program = lowerer.shader(shader);
+    let work = lowerer.work;
     let mut diagnostics = lowerer.diagnostics;
     diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
     diagnostics.dedup();
-    if diagnostics.is_empty() { (program, diagnostics) } else { (None, diagnostics) }
+    if diagnostics.is_empty() { (program, diagnostics, work) } else { (None, diagnostics, work) }
 }
 
 type Slot = usize;
@@ -71,6 +90,7 @@ struct Lowerer<'a> {
     contexts: Vec<FnContext<'a>>,
     iterations: usize,
     steps: usize,
+    work: LoweringWork,
     params: Vec<ParamInfo>,
     textures: Vec<TextureRef>,
     /// Set once a limit is hit: lowering stops at once, the limit's diagnostic says why.
@@ -94,6 +114,7 @@ impl<'a> Lowerer<'a> {
             contexts: Vec::new(),
             iterations: 0,
             steps: 0,
+            work: LoweringWork::default(),
             params: Vec::new(),
             textures: Vec::new(),
             aborted: false,
@@ -136,10 +157,13 @@ impl<'a> Lowerer<'a> {
 
     // ---- variables ------------------------------------------------------------------------
     fn check_limits(&mut self, span: &Span) -> bool {
+        self.work.checks += 1;
+        self.work.instructions = self.b.len();
         if self.aborted {
             return false;
         }
         self.steps += 1;
+        self.work.steps = self.steps;
         if self.steps > MAX_LOWERING_STEPS {
             self.error(span.clone(), format!("shader too large: inlining and unrolling expand it past {MAX_LOWERING_STEPS} steps"));
             self.aborted = true;
