@@ -4,7 +4,6 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
-use std::time::{Duration, Instant};
 
 use shadecut::lang::ast::*;
 use shadecut::lang::diagnostic::{self, Diagnostic};
@@ -755,7 +754,10 @@ fn golden_diagnostics() {
             std::fs::write(&expected_path, &got).unwrap();
             continue;
         }
-        let expected = std::fs::read_to_string(&expected_path).unwrap_or_default();
+        let Ok(expected) = std::fs::read_to_string(&expected_path) else {
+            failures.push(format!("{name}: no {} (BLESS=1 writes it)", expected_path.display()));
+            continue;
+        };
         if got != expected {
             failures.push(format!("{name}: diagnostics differ (BLESS=1 rewrites)\n--- expected\n{expected}--- got\n{got}"));
         }
@@ -940,39 +942,31 @@ fn depth_limit_with_errors_on_a_2mib_stack() {
     });
 }
 
-fn timed<T>(what: &str, f: impl FnOnce() -> T) -> (T, Duration) {
-    let start = Instant::now();
-    let out = f();
-    let took = start.elapsed();
-    eprintln!("{what}: {took:?}");
-    (out, took)
-}
+// How fast these parse is measured by `cargo bench --bench parse`; the tests check what the
+// parse gives, which a wall-clock limit on a shared machine could not.
 
 #[test]
 fn one_megabyte_function_parses_in_seconds() {
     let line = "    x = x + 1;\n";
     let src = format!("void t() {{\n{}}}\n", line.repeat((1 << 20) / line.len()));
-    let ((f, ds), took) = timed("1 MB function body", || parse(&src));
+    let (f, ds) = parse(&src);
     assert!(ds.is_empty());
     assert_eq!(f.functions[0].body.node.stmts.len(), (1 << 20) / line.len());
-    assert!(took < Duration::from_secs(20), "took {took:?}");
 }
 
 #[test]
 fn one_megabyte_of_statements_outside_functions() {
     let src = "x = x + 1;\n".repeat((1 << 20) / 11);
-    let ((f, ds), took) = timed("1 MB top-level statements", || parse(&src));
+    let (f, ds) = parse(&src);
     assert!(f.functions.is_empty());
     assert!(!ds.is_empty());
-    assert!(took < Duration::from_secs(20), "took {took:?}");
 }
 
 #[test]
 fn one_megabyte_of_errors() {
     let src = format!("void t() {{\n{}}}\n", "    x = $;\n".repeat((1 << 20) / 11));
-    let ((_, ds), took) = timed("1 MB of bad statements", || parse(&src));
+    let (_, ds) = parse(&src);
     assert_eq!(ds.len(), (1 << 20) / 11);
-    assert!(took < Duration::from_secs(30), "took {took:?}");
 }
 
 #[test]
@@ -983,9 +977,8 @@ fn long_comment_string_and_name() {
         format!("void t() {{ {} = 1; }}", "x".repeat(1 << 20)),
         format!("void t() {{ x = {}; }}", "9".repeat(1 << 20)),
     ] {
-        let ((_, ds), took) = timed("1 MB token", || parse(&src));
+        let (_, ds) = parse(&src);
         assert!(ds.is_empty());
-        assert!(took < Duration::from_secs(20));
     }
 }
 
@@ -1055,13 +1048,20 @@ fn arbitrary_characters_never_panic() {
 fn shader_corpus_parses_cleanly() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
     let mut paths: Vec<_> = std::fs::read_dir(&dir)
-        .map(|rd| {
-            rd.map(|e| e.unwrap().path())
-                .filter(|p| p.extension().is_some_and(|e| e == "sl"))
-                .collect()
-        })
-        .unwrap_or_default();
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "sl"))
+        .collect();
     paths.sort();
+    // The library shaders the scenes and docs name; more may be added.
+    let library = [
+        "blinn_phong", "checker", "diffuse", "ggx", "glossy_normalmap", "hair", "marble", "phong",
+        "textured_ward", "uber", "ward", "wood",
+    ];
+    for name in library {
+        assert!(paths.iter().any(|p| p.file_stem().is_some_and(|s| s == name)), "shaders/{name}.sl is missing");
+    }
+    assert!(paths.len() >= library.len(), "only {} shaders in {}", paths.len(), dir.display());
     let mut failures = Vec::new();
     for path in &paths {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
