@@ -6,7 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use shadecut::render::film::metrics::{ImageError, compare};
+use shadecut::render::film::metrics::ImageError;
 use shadecut::render::film::{Film, Window};
 use shadecut::render::job::{JobOptions, render};
 use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
@@ -36,8 +36,9 @@ fn run(scene: &mut Scene, kind: IntegratorKind, error: f32, max_cut: u32, bounds
     (film, stats)
 }
 
+/// Most of the Cornell box is lit: at least half its pixels must be compared.
 fn error_against(a: &Film, reference: &Film, threshold: f64) -> ImageError {
-    compare(&a.rgb, &reference.rgb, threshold, 1e-3)
+    common::compare_counted(a, reference, threshold, 1e-3, 0.5)
 }
 
 #[test]
@@ -120,7 +121,11 @@ fn check_bounds_finds_no_violation_on_any_library_shader() {
         let checks = stats.counts.get("bound_checks").copied().unwrap_or(0);
         let violations = stats.counts.get("bound_violations").copied().unwrap_or(0);
         report.push(format!("{}: {violations} violations in {checks} checks", shader.display()));
-        assert!(checks > 1000, "{}: only {checks} light-cluster checks", shader.display());
+        // Each gather point's root cluster is bounded and checked against every light below
+        // it, and about half the lights face a point: a real check for at least a quarter of
+        // all (pixel, light) pairs (skipped pairs are not counted).
+        let pairs = 12 * 12 * stats.counts["vpls"];
+        assert!(4 * checks >= pairs, "{}: only {checks} light-cluster checks for {pairs} (pixel, light) pairs", shader.display());
         assert_eq!(violations, 0, "{}", report.last().unwrap());
         assert!(stats.variants.iter().any(|(_, v)| v == "s2"), "lightcuts compiles s2");
     }
@@ -150,7 +155,8 @@ fn lightcuts_is_deterministic_and_its_bounds_never_fail_on_the_cornell_box() {
     let (fb, _) = run(&mut b, IntegratorKind::Lightcuts, 0.02, 1000, BoundsKind::Interval, false);
     assert!(fa.rgb.iter().zip(&fb.rgb).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits)));
     assert_eq!(sa.counts["bound_violations"], 0);
-    assert!(sa.counts["bound_checks"] > 100_000);
+    // A real check for at least a quarter of all (pixel, light) pairs (see above).
+    assert!(4 * sa.counts["bound_checks"] >= 24 * 24 * sa.counts["vpls"], "{} checks", sa.counts["bound_checks"]);
 }
 
 /// The light tree is good enough that the canonical scene's cuts finish within the budget:

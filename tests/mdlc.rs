@@ -6,7 +6,6 @@ mod common;
 
 use std::path::Path;
 
-use shadecut::render::film::metrics::compare;
 use shadecut::render::film::{Aov, Film, Window};
 use shadecut::render::job::{JobOptions, render};
 use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
@@ -62,14 +61,14 @@ fn mdlc_converges_to_the_pair_sum() {
     assert!(es.counts["mdlc_pixels"] > 100, "most pixels are cut over several gather points");
     assert!(es.variants.iter().any(|(_, v)| v == "s3"));
     // A zero threshold refines every pair down to single (gather point, light) pairs.
-    let e0 = compare(&exact.rgb, &brute.rgb, 1e-4, 1e-3);
+    let e0 = common::compare_counted(&exact, &brute, 1e-4, 1e-3, 1.0);
     assert!(e0.mean_relative < 1e-5 && e0.fraction_above == 0.0, "{e0:?}");
     // The error falls with the threshold (measured on this 12x12 x 4: 1.7% mean relative at
     // 2%, 0.40% at 0.2%, 0.06% at 0.02%).
     let mut last = f64::INFINITY;
     for t in [0.02f32, 0.002, 0.0002] {
         let (img, _) = run(&mut scene, IntegratorKind::Mdlc, t, u32::MAX, false);
-        let e = compare(&img.rgb, &brute.rgb, 0.02, 1e-3);
+        let e = common::compare_counted(&img, &brute, 0.02, 1e-3, 1.0);
         eprintln!("threshold {t}: {e:?}");
         assert!(e.mean_relative < last, "error did not fall at threshold {t}: {e:?}");
         last = e.mean_relative;
@@ -97,7 +96,7 @@ fn defocused_mdlc_error_stays_below_the_threshold() {
     let (brute, _) = render_with(IntegratorKind::Brute, 1000);
     let (md, ms) = render_with(IntegratorKind::Mdlc, 1000);
     let (lc, ls) = render_with(IntegratorKind::Lightcuts, 1000);
-    let (em, el) = (compare(&md.rgb, &brute.rgb, 0.02, 1e-3), compare(&lc.rgb, &brute.rgb, 0.02, 1e-3));
+    let (em, el) = (common::compare_counted(&md, &brute, 0.02, 1e-3, 1.0), common::compare_counted(&lc, &brute, 0.02, 1e-3, 1.0));
     let per_pixel = |s: &Stats| s.counts["cut_size_sum"] as f64 / 144.0;
     eprintln!("tableau-dof 12x12 x 16 spp at 2%: mdlc {em:?}, {:.0} pairs/px; lightcuts {el:?}, {:.0} clusters/px", per_pixel(&ms), per_pixel(&ls));
     assert_eq!(ms.counts["mdlc_pixels"], 144, "every pixel has 16 gather points");
@@ -126,7 +125,7 @@ fn fur_under_the_sky_needs_fewer_pairs_than_per_eye_ray_cuts() {
     let (md, ms) = render_with(IntegratorKind::Mdlc);
     let (_, ls) = render_with(IntegratorKind::Lightcuts);
     let per_pixel = |s: &Stats| s.counts["cut_size_sum"] as f64 / window.pixels() as f64;
-    let e = compare(&md.rgb, &brute.rgb, 0.02, 1e-3);
+    let e = common::compare_counted(&md, &brute, 0.02, 1e-3, 1.0);
     eprintln!("furry bunny 24x24 x 4 spp: mdlc {:.1} pairs/px, {e:?}; lightcuts {:.1} clusters/px", per_pixel(&ms), per_pixel(&ls));
     assert!(per_pixel(&ms) < per_pixel(&ls), "mdlc {:.1} pairs vs lightcuts {:.1} clusters per pixel", per_pixel(&ms), per_pixel(&ls));
     assert!(e.mean_relative < 0.02, "{e:?}");
@@ -186,7 +185,9 @@ fn s3_pair_bounds_hold_on_every_library_shader() {
         let (checks, violations) = (s.counts.get("bound_checks").copied().unwrap_or(0), s.counts.get("bound_violations").copied().unwrap_or(0));
         report.push(format!("{}: {violations} violations in {checks} checks, {} mdlc pixels", shader.display(), s.counts.get("mdlc_pixels").copied().unwrap_or(0)));
         assert!(s.counts.get("mdlc_pixels").copied().unwrap_or(0) > 0, "{}", report.last().unwrap());
-        assert!(checks > 10_000, "{}", report.last().unwrap());
+        // As in tests/lightcuts.rs: a real check for at least a quarter of all (gather point,
+        // light) pairs; 6x6 pixels at 4 spp.
+        assert!(4 * checks >= 144 * s.counts["vpls"], "{}", report.last().unwrap());
         assert_eq!(violations, 0, "{}", report.last().unwrap());
     }
     eprintln!("{}", report.join("\n"));
@@ -223,7 +224,7 @@ fn hand_written_pair_bounds_hold_over_gather_clusters() {
             if kind == IntegratorKind::Mdlc {
                 assert!(s.counts.get("mdlc_pixels").copied().unwrap_or(0) > 0, "{}", report.last().unwrap());
             }
-            assert!(checks > 10_000, "{}", report.last().unwrap());
+            assert!(4 * checks >= 144 * s.counts["vpls"], "{}", report.last().unwrap());
             assert_eq!(violations, 0, "{}", report.last().unwrap());
             assert!(!s.variants.iter().any(|(_, v)| v == "s2" || v == "s3"), "{:?}", s.variants);
         }

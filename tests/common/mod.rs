@@ -129,3 +129,15 @@ pub fn render_crop(scene: &mut shadecut::render::scene::Scene, kind: shadecut::r
     let film = shadecut::render::job::render(scene, window, &[], &shadecut::render::job::JobOptions::default(), &|_, _| {}, &mut stats).unwrap_or_else(|e| panic!("{e}"));
     (film, stats)
 }
+
+/// The error of `image` against `reference`, after checking that the comparison counted what
+/// it should: every pixel whose reference luminance is above `floor` (no more, no fewer), and
+/// at least `min_share` of the image's pixels.
+pub fn compare_counted(image: &shadecut::render::film::Film, reference: &shadecut::render::film::Film, threshold: f64, floor: f32, min_share: f64) -> shadecut::render::film::metrics::ImageError {
+    let e = shadecut::render::film::metrics::compare(&image.rgb, &reference.rgb, threshold, floor);
+    let above_floor = reference.rgb.iter().filter(|c| shadecut::render::sampling::luminance(**c) > floor).count();
+    assert_eq!(e.pixels_counted, above_floor, "compared {} pixels, but the reference has {above_floor} above the floor {floor}", e.pixels_counted);
+    let share = above_floor as f64 / reference.rgb.len().max(1) as f64;
+    assert!(above_floor > 0 && share >= min_share, "only {above_floor} of {} pixels are above the floor {floor}", reference.rgb.len());
+    e
+}

@@ -11,10 +11,13 @@ pub struct ImageError {
     /// Mean over pixels of |luminance difference| / reference luminance (pixels whose
     /// reference luminance is below `floor` are left out).
     pub mean_relative: f64,
-    /// Fraction of (counted) pixels whose relative error exceeds the given threshold.
+    /// Fraction of (counted) pixels whose relative error exceeds the given threshold (a NaN
+    /// error counts as above it).
     pub fraction_above: f64,
     /// Relative difference of the image means per channel.
     pub mean_difference: [f64; 3],
+    /// Pixels whose relative error was taken: those with reference luminance above `floor`
+    /// (a NaN reference pixel is not). Zero means the relative figures compared nothing.
     pub pixels_counted: usize,
 }
 
@@ -39,7 +42,8 @@ pub fn compare(image: &[Vec3], reference: &[Vec3], threshold: f64, floor: f32) -
             let rel = ((luminance(*a) - lb).abs() / lb) as f64;
             rel_sum += rel;
             counted += 1;
-            if rel > threshold {
+            // NaN (a NaN pixel in the image) is an error above every threshold.
+            if !(rel <= threshold) {
                 above += 1;
             }
         }
@@ -51,5 +55,87 @@ pub fn compare(image: &[Vec3], reference: &[Vec3], threshold: f64, floor: f32) -
         fraction_above: above as f64 / counted.max(1) as f64,
         mean_difference: md.to_array(),
         pixels_counted: counted,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gray(v: f32) -> Vec3 {
+        Vec3::splat(v)
+    }
+
+    /// Luminance of a gray pixel is its value (the Rec. 709 weights sum to 1) up to f32
+    /// rounding, so the expected figures below are worked out by hand on the values.
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-6 * b.abs().max(1.0)
+    }
+
+    const REFERENCE: [f32; 4] = [1.0, 2.0, 0.0005, 4.0];
+    const IMAGE: [f32; 4] = [1.1, 2.0, 0.5, 3.0];
+
+    #[test]
+    fn hand_computed_errors() {
+        let (a, b) = (IMAGE.map(gray), REFERENCE.map(gray));
+        let e = compare(&a, &b, 0.2, 1e-3);
+        // Pixel 2's reference (0.0005) is below the floor: three pixels have relative errors
+        // 0.1, 0 and 0.25; only the last is above 0.2.
+        assert_eq!(e.pixels_counted, 3, "{e:?}");
+        assert!(close(e.mean_relative, (0.1 + 0.0 + 0.25) / 3.0), "{e:?}");
+        assert!(close(e.fraction_above, 1.0 / 3.0), "{e:?}");
+        // RMSE over all 4 pixels and 3 channels: per-channel differences 0.1, 0, 0.4995, 1.
+        let rmse = ((3.0 * (0.01 + 0.4995f64 * 0.4995 + 1.0)) / 12.0).sqrt();
+        assert!(close(e.rmse, rmse), "{e:?} vs {rmse}");
+        // Means: 6.6 against 7.0005 in every channel.
+        for d in e.mean_difference {
+            assert!(close(d, (6.6 - 7.0005) / 7.0005), "{e:?}");
+        }
+        // A lower threshold counts the 0.1 error too; a higher one neither.
+        assert!(close(compare(&a, &b, 0.05, 1e-3).fraction_above, 2.0 / 3.0));
+        assert_eq!(compare(&a, &b, 0.3, 1e-3).fraction_above, 0.0);
+    }
+
+    #[test]
+    fn the_floor_leaves_out_dark_reference_pixels() {
+        let (a, b) = (IMAGE.map(gray), REFERENCE.map(gray));
+        // Only the references 2 and 4 are above 1.5: errors 0 and 0.25.
+        let e = compare(&a, &b, 0.2, 1.5);
+        assert_eq!(e.pixels_counted, 2, "{e:?}");
+        assert!(close(e.mean_relative, 0.125), "{e:?}");
+        assert!(close(e.fraction_above, 0.5), "{e:?}");
+        // The floor does not touch the RMSE or the means.
+        let all = compare(&a, &b, 0.2, 1e-3);
+        assert_eq!((e.rmse, e.mean_difference), (all.rmse, all.mean_difference));
+        // Above every reference: nothing is counted, and the relative figures say 0.
+        let none = compare(&a, &b, 0.2, 10.0);
+        assert_eq!((none.pixels_counted, none.mean_relative, none.fraction_above), (0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn nan_pixels_are_errors_not_skipped() {
+        let b = REFERENCE.map(gray);
+        let mut a = REFERENCE.map(gray);
+        a[0] = Vec3::new(f32::NAN, 1.0, 1.0);
+        let e = compare(&a, &b, 0.2, 1e-3);
+        // A NaN in the image is counted, above the threshold, and poisons the means.
+        assert_eq!(e.pixels_counted, 3, "{e:?}");
+        assert!(close(e.fraction_above, 1.0 / 3.0), "{e:?}");
+        assert!(e.mean_relative.is_nan() && e.rmse.is_nan(), "{e:?}");
+        assert!(e.mean_difference[0].is_nan() && close(e.mean_difference[1], 0.0), "{e:?}");
+        // A NaN in the reference has no relative error to take: it is not counted.
+        let e = compare(&b, &a, 0.2, 1e-3);
+        assert_eq!(e.pixels_counted, 2, "{e:?}");
+        assert!(e.rmse.is_nan(), "{e:?}");
+        assert_eq!(e.fraction_above, 0.0, "{e:?}");
+    }
+
+    #[test]
+    fn identical_and_empty_images() {
+        let b = REFERENCE.map(gray);
+        let e = compare(&b, &b, 0.0, 1e-3);
+        assert_eq!(e, ImageError { pixels_counted: 3, ..ImageError::default() });
+        let e = compare(&[], &[], 0.02, 1e-3);
+        assert_eq!(e, ImageError::default(), "an empty comparison counts nothing");
     }
 }

@@ -142,7 +142,9 @@ fn material_bound(sp: &ShadingPoint, mat: &Material, mode: BoundMode, dirs: &Dir
 
 /// Debug (`--check-bounds`): the exact contribution without visibility of every light below
 /// `node_id` at every receiver, compared with the bound per unit intensity; counts a
-/// violation for each (receiver, light) whose s1 x G exceeds it.
+/// violation for each (receiver, light) whose s1 x G exceeds it. Pairs without geometry
+/// (the receiver at the light or behind an oriented one), below the receiver's horizon or
+/// with a non-finite s1 are skipped and not counted as checks.
 pub(crate) fn check_bound(tree: &LightTree, node_id: u32, bound: Vec3, receivers: &[(&ShadingPoint, &Material)], c: &mut RenderCounters) {
     let mut stack = vec![node_id];
     while let Some(n) = stack.pop() {
@@ -153,7 +155,6 @@ pub(crate) fn check_bound(tree: &LightTree, node_id: u32, bound: Vec3, receivers
         }
         let vpl = &tree.vpls[node.rep as usize];
         for &(sp, mat) in receivers {
-            c.bound_checks += 1;
             let Some((wi, _, g)) = vpl.geometry(sp.p, tree.min_distance) else { continue };
             if wi.dot(sp.ng) <= 0.0 {
                 continue;
@@ -162,6 +163,8 @@ pub(crate) fn check_bound(tree: &LightTree, node_id: u32, bound: Vec3, receivers
             if !f.is_finite() {
                 continue;
             }
+            // Only a (receiver, light) pair that was compared with the bound is a check.
+            c.bound_checks += 1;
             let v = f * g;
             if v.x > bound.x || v.y > bound.y || v.z > bound.z {
                 c.bound_violations += 1;
