@@ -100,16 +100,69 @@ fn eval_reads_and_writes_non_finite_numbers_as_strings() {
     assert_eq!(lines[1], "{\"value\": [\"nan\", \"nan\", \"nan\"]}");
 }
 
+/// The decimal significand digits (no leading or trailing zeros) and the power of ten of the
+/// last one: `"0.0250"` is `("25", -3)`, `"1.5e-30"` is `("15", -31)`.
+fn significand(text: &str) -> (String, i32) {
+    let text = text.trim_start_matches('-');
+    let (mantissa, exp) = match text.split_once(['e', 'E']) {
+        Some((m, e)) => (m, e.parse::<i32>().unwrap_or_else(|_| panic!("bad exponent in {text}"))),
+        None => (text, 0),
+    };
+    let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
+    assert!(!frac.ends_with('0'), "{text}: a trailing zero is not shortest");
+    let mut digits: String = format!("{int}{frac}").trim_start_matches('0').to_string();
+    let mut exp = exp - frac.len() as i32;
+    while digits.ends_with('0') {
+        digits.pop();
+        exp += 1;
+    }
+    (digits, exp)
+}
+
+/// `text` reads back as exactly `x`, and no number with one significant digit fewer does: the
+/// two such numbers nearest `x` (the significand cut short, and one unit above that) both
+/// read back as other floats.
+fn assert_shortest_round_trip(text: &str, x: f32) {
+    let back: f32 = text.parse().unwrap_or_else(|_| panic!("`{text}` is not a number"));
+    assert_eq!(back.to_bits(), x.to_bits(), "`{text}` reads back as {back:?}, not {x:?}");
+    let (digits, exp) = significand(text);
+    if digits.len() <= 1 {
+        return;
+    }
+    let shorter: u64 = digits[..digits.len() - 1].parse().unwrap();
+    let sign = if x < 0.0 { "-" } else { "" };
+    for candidate in [shorter, shorter + 1] {
+        let t = format!("{sign}{candidate}e{}", exp + 1);
+        let y: f32 = t.parse().unwrap();
+        assert_ne!(y.to_bits(), x.to_bits(), "`{text}` is not shortest: `{t}` also reads back as {x:?}");
+    }
+}
+
+#[test]
+fn shortest_round_trip_check_can_fail() {
+    // The check itself: a text with a digit too many, or one that reads back as another float.
+    for (text, x) in [("0.10000000", 0.1f32), ("0.100000001", 0.1), ("3.14159274", std::f32::consts::PI), ("0.1", 0.2)] {
+        assert!(std::panic::catch_unwind(|| assert_shortest_round_trip(text, x)).is_err(), "`{text}` passed for {x:?}");
+    }
+    for (text, x) in [("0.1", 0.1f32), ("3.1415927", std::f32::consts::PI), ("1e-30", 1e-30), ("100", 100.0), ("-2.5", -2.5)] {
+        assert_shortest_round_trip(text, x);
+    }
+}
+
 #[test]
 fn eval_numbers_are_shortest_round_trip_text() {
-    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", "Kd=0.1,3.14159265,1e-30"], "{\"variant\": \"point\", \"N\": [0, 0, 1], \"L\": [0, 0, 1]}\n");
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
-    for x in v["value"].as_array().unwrap() {
-        let text = x.to_string();
-        let f: f32 = text.parse().unwrap();
-        // Shortest: dropping the last significant digit must change the value.
-        assert_eq!(text, format!("{f:?}").trim_end_matches(".0"), "{text}");
+    // Defaults N = L = +z: the value is Kd * 1 / PI in binary32, subnormals and large values too.
+    for kd in [[0.1f32, 3.141_592_7, 1e-30], [1.0, 0.5, 100.0], [7e-39, 123_456.7, 0.3], [3.4e38, 2.0, 1e-45]] {
+        let set = format!("Kd={},{},{}", kd[0], kd[1], kd[2]);
+        let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", &set], "{\"variant\": \"point\", \"N\": [0, 0, 1], \"L\": [0, 0, 1]}\n");
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        let values = v["value"].as_array().unwrap();
+        assert_eq!(values.len(), 3, "{out}");
+        for (x, k) in values.iter().zip(kd) {
+            // With serde_json's arbitrary_precision, `to_string` is the text as printed.
+            assert_shortest_round_trip(&x.to_string(), k * 1.0 / std::f32::consts::PI);
+        }
     }
 }
 
