@@ -1,4 +1,5 @@
-//! The `check` and `eval` command-line contract that other tools rely on.
+//! The `check`, `eval` and `compare` command-line contract that other tools rely on, and the
+//! `progress NN%` lines `render` prints for farm managers.
 
 mod common;
 
@@ -277,4 +278,99 @@ fn check_stops_reading_a_device_at_the_size_limit() {
     let (code, _, err) = shadecut(&["check", "shaders"], "");
     assert_eq!(code, 1);
     assert!(err.contains("it is a directory"), "{err}");
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("shadecut-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Writes a `width x height` EXR of gray pixels.
+fn write_gray(path: &std::path::Path, width: u32, height: u32, values: &[f32]) {
+    use shadecut::render::film::{Film, Window, exr};
+    let mut film = Film::new(width, height, Window::full(width, height), &[]);
+    film.rgb = values.iter().map(|&v| glam::Vec3::splat(v)).collect();
+    exr::write(path, &film).unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn compare_prints_hand_computed_errors() {
+    let dir = temp_dir("compare");
+    let (image, reference) = (dir.join("image.exr"), dir.join("reference.exr"));
+    write_gray(&image, 2, 2, &[1.1, 2.0, 0.5, 3.0]);
+    write_gray(&reference, 2, 2, &[1.0, 2.0, 0.0005, 4.0]);
+    let (i, r) = (image.to_str().unwrap(), reference.to_str().unwrap());
+    let (code, out, err) = shadecut(&["compare", i, r], "");
+    assert_eq!(code, 0, "{err}");
+    // Per-channel differences 0.1, 0, 0.4995, 1: rmse = sqrt((0.01 + 0.24950025 + 1) / 4).
+    // The third reference pixel (0.0005) is below the default floor 1e-3: relative errors 0.1,
+    // 0 and 0.25, mean 0.116667, two of three above the default threshold 0.02. Means 6.6
+    // against 7.0005: -5.7210%.
+    let expected = "rmse 0.561137\nmean relative error 0.116667\npixels above 0.02 relative error 66.6667%\nmean difference R -5.7210% G -5.7210% B -5.7210%\npixels counted 3\n";
+    assert_eq!(out, expected);
+    let (code, out, err) = shadecut(&["compare", i, r, "--threshold", "0.2", "--floor", "1.5"], "");
+    assert_eq!(code, 0, "{err}");
+    // Only the references 2 and 4 are above 1.5: errors 0 and 0.25, one above 0.2.
+    assert!(out.contains("mean relative error 0.125000\n") && out.contains("pixels above 0.2 relative error 50.0000%\n") && out.ends_with("pixels counted 2\n"), "{out}");
+    let (code, out, _) = shadecut(&["compare", r, r], "");
+    assert_eq!(code, 0);
+    assert!(out.starts_with("rmse 0.000000\nmean relative error 0.000000\n"), "{out}");
+}
+
+#[test]
+fn compare_fails_on_missing_or_mismatched_images() {
+    let dir = temp_dir("compare-bad");
+    let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
+    write_gray(&a, 2, 2, &[1.0; 4]);
+    write_gray(&b, 4, 1, &[1.0; 4]);
+    let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let (code, out, err) = shadecut(&["compare", a, b], "");
+    assert_eq!(code, 1, "{out}");
+    assert!(out.is_empty() && err.contains("is 2x2 but") && err.contains("is 4x1"), "{err}");
+    let missing = dir.join("missing.exr");
+    let (code, out, err) = shadecut(&["compare", a, missing.to_str().unwrap()], "");
+    assert_eq!(code, 1, "{out}");
+    assert!(out.is_empty() && err.contains("missing.exr"), "{err}");
+    let (code, _, _) = shadecut(&["compare", a], "");
+    assert_eq!(code, 2, "a missing argument is a usage error");
+}
+
+/// The `progress NN%` lines of a render, and everything else it printed.
+fn render_progress(dir: &std::path::Path, extra: &[&str]) -> (Vec<u32>, String) {
+    let scene = common::root().join("scenes/cornell.toml");
+    let out = dir.join(format!("r{}.exr", extra.len()));
+    let mut args = vec!["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--set", "render.width=64", "--set", "render.height=48", "--spp", "1", "--integrator", "path", "--threads", "1"];
+    args.extend(extra);
+    let (code, stdout, err) = shadecut(&args, "");
+    assert_eq!(code, 0, "{err}");
+    let mut percents = Vec::new();
+    let mut rest = String::new();
+    for line in stdout.lines() {
+        match line.strip_prefix("progress ") {
+            Some(p) => {
+                let n = p.strip_suffix('%').and_then(|n| n.parse::<u32>().ok()).unwrap_or_else(|| panic!("malformed progress line `{line}`"));
+                assert_eq!(format!("progress {n}%"), line, "no padding or sign");
+                percents.push(n);
+            }
+            None => rest.push_str(line),
+        }
+    }
+    (percents, rest)
+}
+
+#[test]
+fn render_prints_progress_lines_up_to_100_percent() {
+    let dir = temp_dir("progress");
+    let (percents, rest) = render_progress(&dir, &[]);
+    // 64x48 is several tiles: more than one line, rising strictly, ending at 100.
+    assert!(percents.len() >= 2, "{percents:?}");
+    assert!(percents.windows(2).all(|w| w[0] < w[1]), "not strictly rising: {percents:?}");
+    assert_eq!(percents.last(), Some(&100), "{percents:?}");
+    assert!(percents.iter().all(|&p| p <= 100));
+    assert!(rest.contains("wrote "), "{rest}");
+    // -q prints none.
+    let (quiet, _) = render_progress(&dir, &["-q"]);
+    assert!(quiet.is_empty(), "{quiet:?}");
 }
