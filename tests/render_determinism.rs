@@ -2,14 +2,19 @@
 //! with 2, and crops rendered separately (as on a farm) merge into exactly the full render,
 //! for every integrator (brute with indirect VPLs on the full-GI Cornell box, so the parallel
 //! generation of the light paths is covered too; lightcuts and mdlc with their cut-size
-//! AOV). Runs the binary, as a farm would.
+//! AOV). Runs the binary, as a farm would; and, in-process, the same bits from rayon pools
+//! of one and two threads and from a two-thread pool whose second worker starts late, so the
+//! tiles are taken in another order by other threads (never more threads than cores).
 
 mod common;
 
 use std::path::Path;
 
-use shadecut::render::film::Window;
 use shadecut::render::film::exr::{ExrImage, read};
+use shadecut::render::film::{Aov, Film, Window};
+use shadecut::render::job::{JobOptions, render as render_job};
+use shadecut::render::scene::{IntegratorKind, Overrides, Scene};
+use shadecut::render::stats::Stats;
 
 /// Small, fast versions of the Cornell scenes.
 fn small(extra: &[&str]) -> Vec<String> {
@@ -156,4 +161,43 @@ fn merge_refuses_crops_of_different_images() {
     assert_ne!(code, 0);
     assert!(err.contains("missing.exr") && !err.contains("panicked"), "{err}");
     assert!(!dir.join("bad.exr").exists(), "a failed merge wrote its output");
+}
+
+/// Renders `scene` with `kind` on `pool`; with `late_start`, one of the pool's workers is
+/// first kept busy for a moment, so the other takes the first tiles and the VPL work.
+fn render_on(pool: &rayon::ThreadPool, late_start: bool, scene: &mut Scene, kind: IntegratorKind) -> (Film, Stats) {
+    scene.render.integrator = kind;
+    if late_start {
+        pool.spawn(|| std::thread::sleep(std::time::Duration::from_millis(50)));
+    }
+    let mut stats = Stats::default();
+    let window = Window::full(scene.render.width, scene.render.height);
+    let film = pool.install(|| render_job(scene, window, &[Aov::CutSize], &JobOptions::default(), &|_, _| {}, &mut stats)).unwrap_or_else(|e| panic!("{e}"));
+    (film, stats)
+}
+
+fn film_bits(f: &Film) -> Vec<u32> {
+    let aovs = f.aovs.iter().flat_map(|(_, chans)| chans.iter().flatten().copied());
+    f.rgb.iter().flat_map(|c| c.to_array()).chain(aovs).map(f32::to_bits).collect()
+}
+
+#[test]
+fn rayon_pools_of_one_and_two_threads_and_a_late_worker_give_the_same_bits() {
+    let pool = |n: usize| rayon::ThreadPoolBuilder::new().num_threads(n).build().expect("a rayon pool");
+    let (one, two) = (pool(1), pool(2));
+    let cases = [("scenes/cornell.toml", IntegratorKind::Lightcuts, 1), ("scenes/cornell.toml", IntegratorKind::Path, 2), ("scenes/tableau-dof.toml", IntegratorKind::Mdlc, 4)];
+    for (file, kind, spp) in cases {
+        let set = [("render.width", "40"), ("render.height", "24"), ("vpl.direct", "300"), ("vpl.indirect", "900")].map(|(k, v)| (k.to_string(), v.to_string())).to_vec();
+        let overrides = Overrides { set, spp: Some(spp), ..Overrides::default() };
+        let mut scene = Scene::load(&common::root().join(file), &overrides, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+        let what = format!("{file} {}", kind.name());
+        let (reference, ref_stats) = render_on(&one, false, &mut scene, kind);
+        assert!(reference.rgb.iter().any(|c| c.x > 0.0), "{what}: an empty image");
+        for (name, pool, late) in [("2 threads", &two, false), ("2 threads, one late", &two, true), ("1 thread again", &one, false)] {
+            let (film, stats) = render_on(pool, late, &mut scene, kind);
+            let differ = film_bits(&film).iter().zip(film_bits(&reference)).filter(|(a, b)| **a != *b).count();
+            assert_eq!(differ, 0, "{what}: {name}: {differ} values differ from 1 thread");
+            assert_eq!(stats.counts, ref_stats.counts, "{what}: {name}: the counts differ");
+        }
+    }
 }
