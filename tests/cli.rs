@@ -1,4 +1,5 @@
-//! The `check` and `eval` command-line contract that other tools rely on.
+//! The `check`, `eval` and `compare` command-line contract that other tools rely on, and the
+//! `progress NN%` lines `render` prints for farm managers.
 
 mod common;
 
@@ -100,16 +101,69 @@ fn eval_reads_and_writes_non_finite_numbers_as_strings() {
     assert_eq!(lines[1], "{\"value\": [\"nan\", \"nan\", \"nan\"]}");
 }
 
+/// The decimal significand digits (no leading or trailing zeros) and the power of ten of the
+/// last one: `"0.0250"` is `("25", -3)`, `"1.5e-30"` is `("15", -31)`.
+fn significand(text: &str) -> (String, i32) {
+    let text = text.trim_start_matches('-');
+    let (mantissa, exp) = match text.split_once(['e', 'E']) {
+        Some((m, e)) => (m, e.parse::<i32>().unwrap_or_else(|_| panic!("bad exponent in {text}"))),
+        None => (text, 0),
+    };
+    let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
+    assert!(!frac.ends_with('0'), "{text}: a trailing zero is not shortest");
+    let mut digits: String = format!("{int}{frac}").trim_start_matches('0').to_string();
+    let mut exp = exp - frac.len() as i32;
+    while digits.ends_with('0') {
+        digits.pop();
+        exp += 1;
+    }
+    (digits, exp)
+}
+
+/// `text` reads back as exactly `x`, and no number with one significant digit fewer does: the
+/// two such numbers nearest `x` (the significand cut short, and one unit above that) both
+/// read back as other floats.
+fn assert_shortest_round_trip(text: &str, x: f32) {
+    let back: f32 = text.parse().unwrap_or_else(|_| panic!("`{text}` is not a number"));
+    assert_eq!(back.to_bits(), x.to_bits(), "`{text}` reads back as {back:?}, not {x:?}");
+    let (digits, exp) = significand(text);
+    if digits.len() <= 1 {
+        return;
+    }
+    let shorter: u64 = digits[..digits.len() - 1].parse().unwrap();
+    let sign = if x < 0.0 { "-" } else { "" };
+    for candidate in [shorter, shorter + 1] {
+        let t = format!("{sign}{candidate}e{}", exp + 1);
+        let y: f32 = t.parse().unwrap();
+        assert_ne!(y.to_bits(), x.to_bits(), "`{text}` is not shortest: `{t}` also reads back as {x:?}");
+    }
+}
+
+#[test]
+fn shortest_round_trip_check_can_fail() {
+    // The check itself: a text with a digit too many, or one that reads back as another float.
+    for (text, x) in [("0.10000000", 0.1f32), ("0.100000001", 0.1), ("3.14159274", std::f32::consts::PI), ("0.1", 0.2)] {
+        assert!(std::panic::catch_unwind(|| assert_shortest_round_trip(text, x)).is_err(), "`{text}` passed for {x:?}");
+    }
+    for (text, x) in [("0.1", 0.1f32), ("3.1415927", std::f32::consts::PI), ("1e-30", 1e-30), ("100", 100.0), ("-2.5", -2.5)] {
+        assert_shortest_round_trip(text, x);
+    }
+}
+
 #[test]
 fn eval_numbers_are_shortest_round_trip_text() {
-    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", "Kd=0.1,3.14159265,1e-30"], "{\"variant\": \"point\", \"N\": [0, 0, 1], \"L\": [0, 0, 1]}\n");
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
-    for x in v["value"].as_array().unwrap() {
-        let text = x.to_string();
-        let f: f32 = text.parse().unwrap();
-        // Shortest: dropping the last significant digit must change the value.
-        assert_eq!(text, format!("{f:?}").trim_end_matches(".0"), "{text}");
+    // Defaults N = L = +z: the value is Kd * 1 / PI in binary32, subnormals and large values too.
+    for kd in [[0.1f32, 3.141_592_7, 1e-30], [1.0, 0.5, 100.0], [7e-39, 123_456.7, 0.3], [3.4e38, 2.0, 1e-45]] {
+        let set = format!("Kd={},{},{}", kd[0], kd[1], kd[2]);
+        let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", &set], "{\"variant\": \"point\", \"N\": [0, 0, 1], \"L\": [0, 0, 1]}\n");
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        let values = v["value"].as_array().unwrap();
+        assert_eq!(values.len(), 3, "{out}");
+        for (x, k) in values.iter().zip(kd) {
+            // With serde_json's arbitrary_precision, `to_string` is the text as printed.
+            assert_shortest_round_trip(&x.to_string(), k * 1.0 / std::f32::consts::PI);
+        }
     }
 }
 
@@ -280,4 +334,99 @@ fn check_stops_reading_a_device_at_the_size_limit() {
     let (code, _, err) = shadecut(&["check", "shaders"], "");
     assert_eq!(code, 1);
     assert!(err.contains("it is a directory"), "{err}");
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("shadecut-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Writes a `width x height` EXR of gray pixels.
+fn write_gray(path: &std::path::Path, width: u32, height: u32, values: &[f32]) {
+    use shadecut::render::film::{Film, Window, exr};
+    let mut film = Film::new(width, height, Window::full(width, height), &[]);
+    film.rgb = values.iter().map(|&v| glam::Vec3::splat(v)).collect();
+    exr::write(path, &film).unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn compare_prints_hand_computed_errors() {
+    let dir = temp_dir("compare");
+    let (image, reference) = (dir.join("image.exr"), dir.join("reference.exr"));
+    write_gray(&image, 2, 2, &[1.1, 2.0, 0.5, 3.0]);
+    write_gray(&reference, 2, 2, &[1.0, 2.0, 0.0005, 4.0]);
+    let (i, r) = (image.to_str().unwrap(), reference.to_str().unwrap());
+    let (code, out, err) = shadecut(&["compare", i, r], "");
+    assert_eq!(code, 0, "{err}");
+    // Per-channel differences 0.1, 0, 0.4995, 1: rmse = sqrt((0.01 + 0.24950025 + 1) / 4).
+    // The third reference pixel (0.0005) is below the default floor 1e-3: relative errors 0.1,
+    // 0 and 0.25, mean 0.116667, two of three above the default threshold 0.02. Means 6.6
+    // against 7.0005: -5.7210%.
+    let expected = "rmse 0.561137\nmean relative error 0.116667\npixels above 0.02 relative error 66.6667%\nmean difference R -5.7210% G -5.7210% B -5.7210%\npixels counted 3\n";
+    assert_eq!(out, expected);
+    let (code, out, err) = shadecut(&["compare", i, r, "--threshold", "0.2", "--floor", "1.5"], "");
+    assert_eq!(code, 0, "{err}");
+    // Only the references 2 and 4 are above 1.5: errors 0 and 0.25, one above 0.2.
+    assert!(out.contains("mean relative error 0.125000\n") && out.contains("pixels above 0.2 relative error 50.0000%\n") && out.ends_with("pixels counted 2\n"), "{out}");
+    let (code, out, _) = shadecut(&["compare", r, r], "");
+    assert_eq!(code, 0);
+    assert!(out.starts_with("rmse 0.000000\nmean relative error 0.000000\n"), "{out}");
+}
+
+#[test]
+fn compare_fails_on_missing_or_mismatched_images() {
+    let dir = temp_dir("compare-bad");
+    let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
+    write_gray(&a, 2, 2, &[1.0; 4]);
+    write_gray(&b, 4, 1, &[1.0; 4]);
+    let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let (code, out, err) = shadecut(&["compare", a, b], "");
+    assert_eq!(code, 1, "{out}");
+    assert!(out.is_empty() && err.contains("is 2x2 but") && err.contains("is 4x1"), "{err}");
+    let missing = dir.join("missing.exr");
+    let (code, out, err) = shadecut(&["compare", a, missing.to_str().unwrap()], "");
+    assert_eq!(code, 1, "{out}");
+    assert!(out.is_empty() && err.contains("missing.exr"), "{err}");
+    let (code, _, _) = shadecut(&["compare", a], "");
+    assert_eq!(code, 2, "a missing argument is a usage error");
+}
+
+/// The `progress NN%` lines of a render, and everything else it printed.
+fn render_progress(dir: &std::path::Path, extra: &[&str]) -> (Vec<u32>, String) {
+    let scene = common::root().join("scenes/cornell.toml");
+    let out = dir.join(format!("r{}.exr", extra.len()));
+    let mut args = vec!["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--set", "render.width=64", "--set", "render.height=48", "--spp", "1", "--integrator", "path", "--threads", "1"];
+    args.extend(extra);
+    let (code, stdout, err) = shadecut(&args, "");
+    assert_eq!(code, 0, "{err}");
+    let mut percents = Vec::new();
+    let mut rest = String::new();
+    for line in stdout.lines() {
+        match line.strip_prefix("progress ") {
+            Some(p) => {
+                let n = p.strip_suffix('%').and_then(|n| n.parse::<u32>().ok()).unwrap_or_else(|| panic!("malformed progress line `{line}`"));
+                assert_eq!(format!("progress {n}%"), line, "no padding or sign");
+                percents.push(n);
+            }
+            None => rest.push_str(line),
+        }
+    }
+    (percents, rest)
+}
+
+#[test]
+fn render_prints_progress_lines_up_to_100_percent() {
+    let dir = temp_dir("progress");
+    let (percents, rest) = render_progress(&dir, &[]);
+    // 64x48 is several tiles: more than one line, rising strictly, ending at 100.
+    assert!(percents.len() >= 2, "{percents:?}");
+    assert!(percents.windows(2).all(|w| w[0] < w[1]), "not strictly rising: {percents:?}");
+    assert_eq!(percents.last(), Some(&100), "{percents:?}");
+    assert!(percents.iter().all(|&p| p <= 100));
+    assert!(rest.contains("wrote "), "{rest}");
+    // -q prints none.
+    let (quiet, _) = render_progress(&dir, &["-q"]);
+    assert!(quiet.is_empty(), "{quiet:?}");
 }
