@@ -22,7 +22,7 @@ const LAYERS: &[&[Module]] = &[
     &[Module::leaf("jit")],
     &[Module {
         name: "render",
-        inner: &[&["sampling", "budget", "camera", "geometry", "film", "stats"], &["material"], &["light"], &["scene"], &["integrator"], &["job", "sweep"]],
+        inner: &[&["sampling", "budget", "camera", "geometry", "film", "stats"], &["material"], &["importance"], &["light"], &["scene"], &["integrator"], &["job", "sweep"]],
     }],
     &[Module::leaf("report")],
     &[Module::leaf("testkit")],

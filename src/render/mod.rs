@@ -5,6 +5,7 @@ pub mod budget;
 pub mod camera;
 pub mod film;
 pub mod geometry;
+pub mod importance;
 pub mod integrator;
 pub mod job;
 pub mod light;
