@@ -1,0 +1,332 @@
+//! The importance function (src/render/importance) on the library shaders: its cell values
+//! bound s1, its pdf integrates to 1, sampling follows the pdf (chi-square), every weight
+//! s1/pdf is at most Z, sample and pdf agree, a build costs exactly 6·4^d + 4K s2 calls, and
+//! a shader whose bound stays infinite still gives a finite, normalized pdf. Seeded, so each
+//! run checks the same directions. `--nocapture` prints the tightness Z / ∫ s1 per shader.
+
+mod common;
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use glam::Vec3;
+use shadecut::abi::{PointInputs, Variant};
+use shadecut::compile::{compile_file, compile_source};
+use shadecut::jit::JitShader;
+use shadecut::render::importance::{BuildSettings, ImportanceFunction, cube};
+use shadecut::render::material::{Material, ShadingPoint};
+use shadecut::render::sampling::Rng;
+
+fn material(model: &str, values: &[(&str, [f32; 3])]) -> Material {
+    let shader = compile_file(&common::root().join(format!("shaders/{model}.sl"))).unwrap_or_else(|e| panic!("{e}"));
+    let mut params = shader.default_params();
+    for (name, v) in values {
+        params[shader.param_index(name).unwrap_or_else(|| panic!("{model}.sl has no {name}"))] = *v;
+    }
+    let label = format!("{model} {values:?}");
+    let m = Material { name: label, shader: Arc::new(JitShader::new(shader).unwrap_or_else(|e| panic!("{e}"))), params, two_sided: false, analytic: None };
+    m.prepare(Variant::S2).unwrap_or_else(|e| panic!("{e}"));
+    m
+}
+
+/// The library shaders, broad and sharp lobes (Phong 2000, Blinn 1000, Ward 0.02, GGX 0.02).
+fn materials() -> Vec<Material> {
+    vec![
+        material("diffuse", &[("Kd", [0.8, 0.5, 0.2])]),
+        material("phong", &[("Kd", [0.3; 3]), ("Ks", [0.6; 3]), ("exponent", [32.0; 3])]),
+        material("phong", &[("Kd", [0.0; 3]), ("Ks", [0.95; 3]), ("exponent", [2000.0; 3])]),
+        material("ward", &[("Kd", [0.2; 3]), ("Ks", [0.6; 3]), ("alpha_x", [0.4; 3]), ("alpha_y", [0.15; 3])]),
+        material("ward", &[("Kd", [0.0; 3]), ("Ks", [0.9; 3]), ("alpha_x", [0.02; 3]), ("alpha_y", [0.05; 3])]),
+        material("ggx", &[("roughness", [0.5; 3]), ("F0", [0.04; 3]), ("Kd", [0.8; 3])]),
+        material("ggx", &[("roughness", [0.02; 3]), ("F0", [0.9, 0.6, 0.3]), ("Kd", [0.0; 3])]),
+        material("blinn_phong", &[]),
+        material("blinn_phong", &[("Kd", [0.05; 3]), ("Ks", [0.9; 3]), ("exponent", [1000.0; 3])]),
+    ]
+}
+
+fn unit(r: &mut Rng) -> Vec3 {
+    loop {
+        let v = Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0;
+        if v.length_squared() > 1e-4 && v.length_squared() <= 1.0 {
+            return v.normalize();
+        }
+    }
+}
+
+/// A shading point with a random normal, seen from its side (grazing when `k % 4 == 3`), with
+/// a tangent across the normal.
+fn point(r: &mut Rng, k: usize) -> ShadingPoint {
+    let n = unit(r);
+    let mut v = unit(r);
+    if v.dot(n) < 0.0 {
+        v = -v;
+    }
+    if k % 4 == 3 {
+        v = (v - n * v.dot(n) + n * 0.02).normalize();
+    }
+    let t = (unit(r).cross(n)).normalize();
+    let p = Vec3::new(r.uniform(), r.uniform(), r.uniform());
+    let inputs = PointInputs { p: p.to_array(), n: n.to_array(), ng: n.to_array(), i: (-v).to_array(), l: n.to_array(), dpdu: t.to_array(), s: r.uniform(), t: r.uniform() };
+    ShadingPoint { inputs, p, n, ng: n }
+}
+
+fn settings(k: u32) -> BuildSettings {
+    BuildSettings { refinements: k, ..BuildSettings::default() }
+}
+
+fn max_channel(c: Vec3) -> f32 {
+    c.max_element()
+}
+
+/// Some builds: every material at a few points.
+fn builds(points: usize, k: u32, seed: u64) -> Vec<(Material, ShadingPoint, ImportanceFunction)> {
+    let mut r = Rng::new(seed, 0, 0);
+    let mut out = Vec::new();
+    for m in materials() {
+        for j in 0..points {
+            let sp = point(&mut r, j);
+            let f = ImportanceFunction::build(&m, &sp, &settings(k));
+            out.push((m.clone(), sp, f));
+        }
+    }
+    out
+}
+
+#[test]
+fn a_cell_value_bounds_s1_for_directions_in_the_cell() {
+    let mut r = Rng::new(1, 1, 0);
+    let (mut checks, mut violations, mut first) = (0u64, 0u64, String::new());
+    for (m, sp, f) in builds(4, 48, 11) {
+        // s1 <= +inf holds trivially: an unbounded leaf (GGX's s2 is infinite on some cells)
+        // checks nothing, but the bounded leaves of the same build still do.
+        for i in 0..f.leaf_count() {
+            let leaf = f.leaf(i);
+            let c = leaf.cell;
+            // Corners, edge midpoints and random points, normalized in f32 and in f64.
+            let mut uv: Vec<(f32, f32)> = vec![(c.u0, c.v0), (c.u1, c.v0), (c.u0, c.v1), (c.u1, c.v1), (0.5 * (c.u0 + c.u1), c.v0), (c.u1, 0.5 * (c.v0 + c.v1))];
+            uv.extend((0..40).map(|_| (c.u0 + r.uniform() * (c.u1 - c.u0), c.v0 + r.uniform() * (c.v1 - c.v0))));
+            for (u, v) in uv {
+                let w = cube::to_world(c.face, u as f64, v as f64);
+                for dir in [w.as_vec3().normalize(), w.normalize().as_vec3()] {
+                    let s1 = m.eval(&sp, dir);
+                    checks += 1;
+                    if !(s1.cmple(Vec3::splat(leaf.value)).all()) {
+                        violations += 1;
+                        if first.is_empty() {
+                            first = format!("{}: leaf {i} {c:?} value {} < s1 {s1:?} at {dir:?}", m.name, leaf.value);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(checks > 100_000, "{checks}");
+    assert_eq!(violations, 0, "{violations} of {checks} directions above their cell's value; first: {first}");
+}
+
+#[test]
+fn the_pdf_integrates_to_one() {
+    for (m, _, f) in builds(3, 64, 12) {
+        let (mut mass, mut omega) = (0.0f64, 0.0f64);
+        for i in 0..f.leaf_count() {
+            let leaf = f.leaf(i);
+            // The pdf as queried at the cell's centre, times the cell's exact solid angle.
+            let c = leaf.cell;
+            let centre = cube::to_world(c.face, 0.5 * (c.u0 + c.u1) as f64, 0.5 * (c.v0 + c.v1) as f64).normalize().as_vec3();
+            assert_eq!(f.locate(centre), Some(i));
+            mass += f.pdf(centre) as f64 * leaf.solid_angle;
+            omega += leaf.solid_angle;
+        }
+        assert!((omega - 4.0 * PI).abs() < 1e-9, "{}: leaves cover {omega} sr", m.name);
+        assert!((mass - 1.0).abs() < 1e-5, "{}: Σ pdf·Ω = {mass}", m.name);
+    }
+    // Monte Carlo with uniform directions, on the broad lobes (sharp ones make the estimate
+    // itself heavy-tailed): E[4π pdf] = 1 within 5 standard errors.
+    let mut r = Rng::new(2, 2, 0);
+    for (m, _, f) in builds(2, 64, 13).into_iter().filter(|(m, _, _)| !m.name.contains("2000") && !m.name.contains("1000") && !m.name.contains("0.02")) {
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| 4.0 * PI * f.pdf(unit(&mut r)) as f64).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let se = (var / n as f64).sqrt();
+        assert!((mean - 1.0).abs() < 5.0 * se + 1e-9, "{}: mean 4π·pdf = {mean} ± {se}", m.name);
+    }
+}
+
+/// The chi-square quantile at significance `alpha` = 1e-4 (Wilson-Hilferty, z = 3.719).
+fn chi2_critical(df: f64) -> f64 {
+    let z = 3.719;
+    df * (1.0 - 2.0 / (9.0 * df) + z * (2.0 / (9.0 * df)).sqrt()).powi(3)
+}
+
+/// Chi-square of `n` samples over bins = (leaf, one of 4×4 equal (u, v) sub-rectangles),
+/// with the expected count from the pdf: leaf probability × the sub-rectangle's exact share
+/// of the leaf's solid angle. Bins expected below 5 are pooled. Returns (statistic, df).
+fn chi_square(f: &ImportanceFunction, n: usize, r: &mut Rng) -> (f64, f64) {
+    const S: usize = 4;
+    let bins = f.leaf_count() * S * S;
+    let mut expected = vec![0.0f64; bins];
+    for i in 0..f.leaf_count() {
+        let leaf = f.leaf(i);
+        let p = f.leaf_probability(i);
+        let c = leaf.cell;
+        let (du, dv) = ((c.u1 - c.u0) / S as f32, (c.v1 - c.v0) / S as f32);
+        for a in 0..S {
+            for b in 0..S {
+                let sub = cube::Cell { face: c.face, u0: c.u0 + a as f32 * du, u1: c.u0 + (a + 1) as f32 * du, v0: c.v0 + b as f32 * dv, v1: c.v0 + (b + 1) as f32 * dv };
+                expected[(i * S + a) * S + b] = n as f64 * p * sub.solid_angle() / leaf.solid_angle;
+            }
+        }
+    }
+    let mut observed = vec![0u64; bins];
+    for _ in 0..n {
+        let (dir, _) = f.sample([r.uniform(), r.uniform()]);
+        let i = f.locate(dir).unwrap();
+        let c = f.leaf(i).cell;
+        let (_, u, v) = cube::to_face(dir).unwrap();
+        let a = (((u - c.u0) / (c.u1 - c.u0) * S as f32) as usize).min(S - 1);
+        let b = (((v - c.v0) / (c.v1 - c.v0) * S as f32) as usize).min(S - 1);
+        observed[(i * S + a) * S + b] += 1;
+    }
+    let (mut stat, mut df, mut pool_e, mut pool_o) = (0.0, 0.0, 0.0, 0.0);
+    for (e, &o) in expected.iter().zip(&observed) {
+        if *e < 5.0 {
+            pool_e += e;
+            pool_o += o as f64;
+        } else {
+            stat += (o as f64 - e).powi(2) / e;
+            df += 1.0;
+        }
+    }
+    if pool_e > 0.0 {
+        stat += (pool_o - pool_e).powi(2) / pool_e.max(1e-300);
+        df += 1.0;
+    }
+    (stat, df - 1.0)
+}
+
+#[test]
+fn sampling_follows_the_pdf_chi_square() {
+    let mut r = Rng::new(3, 3, 0);
+    let mut report = Vec::new();
+    for (m, _, f) in builds(1, 40, 14) {
+        let (stat, df) = chi_square(&f, 300_000, &mut r);
+        let crit = chi2_critical(df);
+        report.push(format!("{}: chi2 {stat:.1} df {df} critical {crit:.1}", m.name));
+        assert!(stat < crit, "{}: chi-square {stat:.1} over {df} degrees of freedom exceeds the 1e-4 critical value {crit:.1}", m.name);
+    }
+    println!("{}", report.join("\n"));
+}
+
+#[test]
+fn every_weight_is_at_most_z_and_sample_agrees_with_pdf() {
+    let mut r = Rng::new(4, 4, 0);
+    let (mut n, mut moved, mut worst, mut bounded, mut total) = (0u64, 0u64, 0.0f64, 0, 0);
+    for (m, sp, f) in builds(4, 64, 15) {
+        let z = f.z();
+        total += 1;
+        bounded += usize::from(f.is_bounded());
+        assert_eq!(f.is_bounded(), z.is_finite(), "{}", m.name);
+        assert!(z > 0.0, "{}: Z = {z}", m.name);
+        for _ in 0..4000 {
+            let s = f.sample_leaf([r.uniform(), r.uniform()]);
+            assert!((s.dir.length() - 1.0).abs() < 1e-6, "{:?}", s.dir);
+            // (e) the pdf sample returns is the pdf queried, bit for bit.
+            assert_eq!(s.pdf.to_bits(), f.pdf(s.dir).to_bits(), "{}: {:?}", m.name, s.dir);
+            assert!(s.pdf > 0.0 && s.pdf.is_finite(), "{}: pdf {}", m.name, s.pdf);
+            moved += u64::from(f.locate(s.dir) != Some(s.leaf));
+            // (d) the weight: §5.2 gives Z (r_max/r_min)^3 for uniform-area sampling in a cell;
+            // sampling by solid angle gives Z itself (f32 pdf rounding: 1e-5).
+            let w = max_channel(m.eval(&sp, s.dir)) as f64 / s.pdf as f64;
+            // Unbounded builds (an s2 that stays infinite) promise no weight bound, only a
+            // finite one.
+            assert!(w.is_finite(), "{}: weight {w} at {:?}", m.name, s.dir);
+            if f.is_bounded() {
+                worst = worst.max(w / z);
+                assert!(w <= z * (1.0 + 1e-5), "{}: weight {w} > Z {z} at {:?}", m.name, s.dir);
+                n += 1;
+            }
+        }
+    }
+    println!("{bounded} of {total} builds bounded; {n} samples of them: largest weight / Z = {worst:.6}; {moved} samples left their drawn leaf by rounding");
+    assert!(bounded * 4 >= total * 3, "only {bounded} of {total} builds have a finite bound");
+    assert!(moved * 10_000 <= 4000 * total as u64, "{moved} samples located outside the leaf they were drawn in");
+}
+
+#[test]
+fn a_build_costs_six_times_four_to_the_depth_plus_four_k_bounds() {
+    let m = material("phong", &[("exponent", [200.0; 3])]);
+    let sp = point(&mut Rng::new(5, 5, 0), 0);
+    for d in 0..3 {
+        for k in [0, 1, 10, 100] {
+            let f = ImportanceFunction::build(&m, &sp, &BuildSettings { initial_depth: d, refinements: k, max_depth: 20 });
+            let base = 6 * 4u32.pow(d);
+            assert_eq!(f.evaluations(), base + 4 * k, "d {d} K {k}");
+            assert_eq!(f.leaf_count() as u32, base + 3 * k, "d {d} K {k}");
+        }
+    }
+    // Refinement shrinks Z (greedy splits of the largest U·Ω), never grows it.
+    let zs: Vec<f64> = [0, 16, 64, 256].iter().map(|&k| ImportanceFunction::build(&m, &sp, &settings(k)).z()).collect();
+    assert!(zs.windows(2).all(|w| w[1] <= w[0]), "{zs:?}");
+}
+
+#[test]
+fn an_infinite_bound_is_refined_and_falls_back_to_a_finite_normalized_pdf() {
+    // 1 / (N.L - 0.5) has an unbounded s2 on every cell crossing the circle N.L = 0.5.
+    let text = "color pole() { return color(abs(1 / (dot(N, L) - 0.5))); }\n";
+    let shader = compile_source("pole.sl", text, None).unwrap_or_else(|e| panic!("{e}"));
+    let params = shader.default_params();
+    let m = Material { name: "pole".into(), shader: Arc::new(JitShader::new(shader).unwrap()), params, two_sided: false, analytic: None };
+    m.prepare(Variant::S2).unwrap();
+    let sp = point(&mut Rng::new(6, 6, 0), 0);
+    let f = ImportanceFunction::build(&m, &sp, &settings(200));
+    assert!(!f.is_bounded() && f.z().is_infinite(), "z {}", f.z());
+    // The infinite cells were split first: every unbounded leaf is small.
+    for i in 0..f.leaf_count() {
+        let leaf = f.leaf(i);
+        if !leaf.value.is_finite() {
+            assert!(leaf.solid_angle < 0.05, "an unbounded leaf of {} sr was left unsplit", leaf.solid_angle);
+        }
+        assert!(leaf.pdf.is_finite() && leaf.pdf > 0.0, "leaf {i}: pdf {}", leaf.pdf);
+    }
+    let mass: f64 = (0..f.leaf_count()).map(|i| f.leaf(i).pdf * f.leaf(i).solid_angle).sum();
+    assert!((mass - 1.0).abs() < 1e-9, "{mass}");
+    let mut r = Rng::new(6, 7, 0);
+    for _ in 0..2000 {
+        let (d, p) = f.sample([r.uniform(), r.uniform()]);
+        assert!(p.is_finite() && p > 0.0 && d.is_finite());
+    }
+}
+
+#[test]
+fn tightness_report() {
+    // Z / ∫ max-channel s1 dω, with the integral estimated from 2048 importance samples
+    // (w <= Z, so the estimate is good). Printed with --nocapture.
+    let mut r = Rng::new(7, 7, 0);
+    let mut lines = Vec::new();
+    for m in materials() {
+        for k in [0u32, 64, 256, 1024] {
+            let (mut ratios, mut evals, mut unbounded) = (Vec::new(), 0, 0);
+            for j in 0..64 {
+                let sp = point(&mut r, j);
+                let f = ImportanceFunction::build(&m, &sp, &settings(k));
+                evals = f.evaluations();
+                unbounded += usize::from(!f.is_bounded());
+                let n = 2048;
+                let mu: f64 = (0..n).map(|_| {
+                    let (d, p) = f.sample([r.uniform(), r.uniform()]);
+                    max_channel(m.eval(&sp, d)) as f64 / p as f64
+                }).sum::<f64>() / n as f64;
+                if mu > 0.0 {
+                    ratios.push(f.z() / mu);
+                }
+            }
+            ratios.sort_by(f64::total_cmp);
+            let q = |p: f64| ratios[((ratios.len() - 1) as f64 * p).round() as usize];
+            lines.push(format!("{:<70} K {k:>3} ({evals:>4} s2): Z/∫s1 median {:>9.3e} p99 {:>9.3e}, {unbounded}/64 unbounded", m.name, q(0.5), q(0.99)));
+            assert!(ratios.iter().all(|&x| x >= 1.0 - 0.05), "{}: Z below the integral it bounds: {ratios:?}", m.name);
+        }
+    }
+    println!("{}", lines.join("\n"));
+}
+
