@@ -13,7 +13,7 @@ use glam::Vec3;
 use shadecut::abi::{PointInputs, Variant};
 use shadecut::compile::{compile_file, compile_source};
 use shadecut::jit::JitShader;
-use shadecut::render::importance::{BuildSettings, ImportanceFunction, cube};
+use shadecut::render::importance::{BuildSettings, ImportanceFunction, cell_value, cube};
 use shadecut::render::material::{Material, ShadingPoint};
 use shadecut::render::sampling::Rng;
 
@@ -80,12 +80,16 @@ fn max_channel(c: Vec3) -> f32 {
 
 /// Some builds: every material at a few points.
 fn builds(points: usize, k: u32, seed: u64) -> Vec<(Material, ShadingPoint, ImportanceFunction)> {
+    builds_with(points, &settings(k), seed)
+}
+
+fn builds_with(points: usize, settings: &BuildSettings, seed: u64) -> Vec<(Material, ShadingPoint, ImportanceFunction)> {
     let mut r = Rng::new(seed, 0, 0);
     let mut out = Vec::new();
     for m in materials() {
         for j in 0..points {
             let sp = point(&mut r, j);
-            let f = ImportanceFunction::build(&m, &sp, &settings(k));
+            let f = ImportanceFunction::build(&m, &sp, settings);
             out.push((m.clone(), sp, f));
         }
     }
@@ -96,7 +100,9 @@ fn builds(points: usize, k: u32, seed: u64) -> Vec<(Material, ShadingPoint, Impo
 fn a_cell_value_bounds_s1_for_directions_in_the_cell() {
     let mut r = Rng::new(1, 1, 0);
     let (mut checks, mut violations, mut first) = (0u64, 0u64, String::new());
-    for (m, sp, f) in builds(4, 48, 11) {
+    // Whole faces (depth 0, no refinement: cells holding a face's centre) to deep leaves.
+    let all = [(0, 0), (0, 8), (1, 48), (2, 16)].into_iter().flat_map(|(d, k)| builds_with(3, &BuildSettings { initial_depth: d, refinements: k, max_depth: 20 }, 11 + d as u64));
+    for (m, sp, f) in all {
         // s1 <= +inf holds trivially: an unbounded leaf (GGX's s2 is infinite on some cells)
         // checks nothing, but the bounded leaves of the same build still do.
         for i in 0..f.leaf_count() {
@@ -330,3 +336,56 @@ fn tightness_report() {
     println!("{}", lines.join("\n"));
 }
 
+
+#[test]
+fn cube_cells_faces_and_values() {
+    // A face is a sixth of the sphere (4 atan(1/sqrt 3) = 2π/3); quadrants add up.
+    let f = cube::Cell::face(3);
+    assert!((f.solid_angle() - 2.0 * PI / 3.0).abs() < 1e-14, "{}", f.solid_angle());
+    let s: f64 = f.split().iter().map(|c| c.solid_angle()).sum();
+    assert!((s - f.solid_angle()).abs() < 1e-14);
+    // A small cell against the area element at its centre.
+    let c = cube::Cell { face: 0, u0: 0.5, u1: 0.5 + 1.0 / 1024.0, v0: -0.25, v1: -0.25 + 1.0 / 1024.0 };
+    let (u, v): (f64, f64) = (0.5 + 0.5 / 1024.0, -0.25 + 0.5 / 1024.0);
+    let approx = (1.0 / 1024.0f64).powi(2) / (1.0 + u * u + v * v).powf(1.5);
+    assert!((c.solid_angle() / approx - 1.0).abs() < 1e-5, "{} vs {approx}", c.solid_angle());
+    // Faces round-trip, and a direction's face is its major axis with its sign.
+    for face in 0..6u8 {
+        let d = cube::to_world(face, 0.25, -0.5).normalize().as_vec3();
+        let (g, u, v) = cube::to_face(d).unwrap();
+        assert_eq!(g, face);
+        assert!((u - 0.25).abs() < 1e-6 && (v + 0.5).abs() < 1e-6);
+    }
+    assert_eq!(cube::to_face(Vec3::ZERO), None);
+    assert_eq!(cube::to_face(Vec3::new(f32::NAN, 0.0, 1.0)), None);
+    // The value: the largest channel, at least 0; NaN or +inf anywhere is +inf.
+    assert_eq!(cell_value(Vec3::new(0.2, 0.7, 0.1)), 0.7);
+    assert_eq!(cell_value(Vec3::new(-3.0, -1.0, -2.0)), 0.0);
+    assert_eq!(cell_value(Vec3::new(0.2, f32::NAN, 0.1)), f32::INFINITY);
+    assert_eq!(cell_value(Vec3::new(f32::NAN, 0.5, 0.1)), f32::INFINITY);
+    assert_eq!(cell_value(Vec3::new(0.2, 0.1, f32::INFINITY)), f32::INFINITY);
+    assert_eq!(cell_value(Vec3::new(f32::NEG_INFINITY, 0.1, 0.0)), 0.1);
+}
+
+#[test]
+fn samples_stay_in_their_cell_at_every_depth_and_the_pdf_of_nothing_is_zero() {
+    let mut r = Rng::new(8, 8, 0);
+    for depth in [0u32, 3, 8, 14, 20] {
+        let n = 1u32 << depth;
+        let w = 2.0 / n as f32;
+        for _ in 0..200 {
+            let (i, j) = ((r.uniform() * n as f32) as u32 % n, (r.uniform() * n as f32) as u32 % n);
+            let c = cube::Cell { face: (r.uniform() * 6.0) as u8 % 6, u0: -1.0 + i as f32 * w, u1: -1.0 + (i + 1) as f32 * w, v0: -1.0 + j as f32 * w, v1: -1.0 + (j + 1) as f32 * w };
+            let (u, v) = c.sample([r.uniform() as f64, r.uniform() as f64]);
+            assert!((c.u0 as f64..=c.u1 as f64).contains(&u) && (c.v0 as f64..=c.v1 as f64).contains(&v), "{c:?}: ({u}, {v})");
+            let d = cube::to_world(c.face, u, v).normalize().as_vec3();
+            let b = c.direction_box();
+            assert!((0..3).all(|k| b[k].lo <= d[k] && d[k] <= b[k].hi), "{c:?}: {d:?} outside {b:?}");
+        }
+    }
+    let m = material("diffuse", &[]);
+    let f = ImportanceFunction::build(&m, &point(&mut r, 0), &settings(8));
+    assert_eq!(f.pdf(Vec3::ZERO), 0.0);
+    assert_eq!(f.pdf(Vec3::new(f32::INFINITY, 0.0, 0.0)), 0.0);
+    assert_eq!(f.pdf(Vec3::new(0.0, 3.0, 4.0)), f.pdf(Vec3::new(0.0, 0.6, 0.8)), "pdf takes any length");
+}

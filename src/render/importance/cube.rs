@@ -159,25 +159,3 @@ pub fn to_face(d: Vec3) -> Option<(u8, f32, f32)> {
     Some((face, u.clamp(-1.0, 1.0), v.clamp(-1.0, 1.0)))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_face_is_a_sixth_of_the_sphere_and_quadrants_add_up() {
-        let f = Cell::face(3);
-        assert!((f.solid_angle() - 2.0 * std::f64::consts::PI / 3.0).abs() < 1e-14);
-        let s: f64 = f.split().iter().map(|c| c.solid_angle()).sum();
-        assert!((s - f.solid_angle()).abs() < 1e-14);
-    }
-
-    #[test]
-    fn faces_round_trip() {
-        for face in 0..6u8 {
-            let d = to_world(face, 0.25, -0.5).normalize().as_vec3();
-            let (f, u, v) = to_face(d).unwrap();
-            assert_eq!(f, face);
-            assert!((u - 0.25).abs() < 1e-6 && (v + 0.5).abs() < 1e-6);
-        }
-    }
-}

@@ -304,3 +304,4 @@ fn finish(mut nodes: Vec<Node>, evaluations: u32) -> ImportanceFunction {
     let density = values.iter().map(|v| v / total).collect();
     ImportanceFunction { nodes, leaves, cdf, density, z, evaluations, unbounded }
 }
+
