@@ -169,7 +169,12 @@ fn chi2_critical(df: f64) -> f64 {
 /// with the expected count from the pdf: leaf probability × the sub-rectangle's exact share
 /// of the leaf's solid angle. Bins expected below 5 are pooled. Returns (statistic, df).
 fn chi_square(f: &ImportanceFunction, n: usize, r: &mut Rng) -> (f64, f64) {
-    const S: usize = 4;
+    chi_square_grid(f, n, 4, r)
+}
+
+fn chi_square_grid(f: &ImportanceFunction, n: usize, grid: usize, r: &mut Rng) -> (f64, f64) {
+    #[allow(non_snake_case)]
+    let S = grid;
     let bins = f.leaf_count() * S * S;
     let mut expected = vec![0.0f64; bins];
     for i in 0..f.leaf_count() {
@@ -220,6 +225,13 @@ fn sampling_follows_the_pdf_chi_square() {
         let crit = chi2_critical(df);
         report.push(format!("{}: chi2 {stat:.1} df {df} critical {crit:.1}", m.name));
         assert!(stat < crit, "{}: chi-square {stat:.1} over {df} degrees of freedom exceeds the 1e-4 critical value {crit:.1}", m.name);
+    }
+    // Deep leaves (sharp lobes refined 400 times): the in-cell sampling of small cells.
+    for (m, _, f) in builds(1, 400, 16).into_iter().filter(|(m, _, f)| f.is_bounded() && (m.name.contains("2000") || m.name.contains("0.02") || m.name.contains("1000"))) {
+        let (stat, df) = chi_square_grid(&f, 400_000, 2, &mut r);
+        let crit = chi2_critical(df);
+        report.push(format!("{} (K 400, 2x2): chi2 {stat:.1} df {df} critical {crit:.1}", m.name));
+        assert!(stat < crit, "{} (K 400): chi-square {stat:.1} over {df} degrees of freedom exceeds the 1e-4 critical value {crit:.1}", m.name);
     }
     println!("{}", report.join("\n"));
 }
@@ -312,10 +324,12 @@ fn tightness_report() {
     let mut lines = Vec::new();
     for m in materials() {
         for k in [0u32, 64, 256, 1024] {
-            let (mut ratios, mut evals, mut unbounded) = (Vec::new(), 0, 0);
+            let (mut ratios, mut evals, mut unbounded, mut build_time) = (Vec::new(), 0, 0, 0.0);
             for j in 0..64 {
                 let sp = point(&mut r, j);
+                let t = std::time::Instant::now();
                 let f = ImportanceFunction::build(&m, &sp, &settings(k));
+                build_time += t.elapsed().as_secs_f64();
                 evals = f.evaluations();
                 unbounded += usize::from(!f.is_bounded());
                 let n = 2048;
@@ -329,7 +343,7 @@ fn tightness_report() {
             }
             ratios.sort_by(f64::total_cmp);
             let q = |p: f64| ratios[((ratios.len() - 1) as f64 * p).round() as usize];
-            lines.push(format!("{:<70} K {k:>3} ({evals:>4} s2): Z/∫s1 median {:>9.3e} p99 {:>9.3e}, {unbounded}/64 unbounded", m.name, q(0.5), q(0.99)));
+            lines.push(format!("{:<70} K {k:>3} ({evals:>4} s2): Z/∫s1 median {:>9.3e} p99 {:>9.3e}, {unbounded}/64 unbounded, {:.0} µs per build", m.name, q(0.5), q(0.99), build_time / 64.0 * 1e6));
             assert!(ratios.iter().all(|&x| x >= 1.0 - 0.05), "{}: Z below the integral it bounds: {ratios:?}", m.name);
         }
     }
