@@ -12,7 +12,8 @@
 //! the candidate outgoing direction as `L`; the sampled `L` is the direction the photon
 //! leaves along. With a reciprocal BRDF this is the same density as for an eye path; the
 //! cosine in s1 is then the cosine at the outgoing side, which is the one photon power
-//! needs (`f_r |cos θ_out| / pdf`).
+//! needs (`f_r |cos θ_out| / pdf`). Photon power (§5.2): continue with probability
+//! `q = min(1, Z)` and scale by `s1 / (pdf q)`, which is at most `max(1, Z)`.
 //!
 //! **Construction.** Six cube-map faces, each the root of a quadtree
 //! ([`cube`]: face `f` has the major axis `f / 2`, negative when `f` is odd). The faces are
@@ -186,6 +187,8 @@ impl ImportanceFunction {
     /// [`ImportanceFunction::sample`] with the leaf the direction was drawn in. The pdf is
     /// the one of the leaf [`ImportanceFunction::pdf`] finds for the direction (the drawn
     /// leaf but for a direction rounded onto a neighbour's edge), so the two always agree.
+    /// The pdf is 0 only if the direction rounded into a leaf whose bound is 0, where s1 is
+    /// 0 too: callers take a zero pdf as a zero weight.
     pub fn sample_leaf(&self, u: [f32; 2]) -> ImportanceSample {
         let x = (u[0] as f64).clamp(0.0, 1.0);
         let n = self.leaves.len();
