@@ -342,7 +342,7 @@ fn tightness_report() {
                 }
             }
             ratios.sort_by(f64::total_cmp);
-            let q = |p: f64| ratios[((ratios.len() - 1) as f64 * p).round() as usize];
+            let q = |p: f64| if ratios.is_empty() { f64::NAN } else { ratios[((ratios.len() - 1) as f64 * p).round() as usize] };
             lines.push(format!("{:<70} K {k:>3} ({evals:>4} s2): Z/∫s1 median {:>9.3e} p99 {:>9.3e}, {unbounded}/64 unbounded, {:.0} µs per build", m.name, q(0.5), q(0.99), build_time / 64.0 * 1e6));
             assert!(ratios.iter().all(|&x| x >= 1.0 - 0.05), "{}: Z below the integral it bounds: {ratios:?}", m.name);
         }
