@@ -7,7 +7,7 @@
 //! as `shaders/NAME.sl`, and `image.sl`, a shader that samples `image.png`.
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 
 use crate::render::budget::limit_process_budget;
 use crate::render::film::{Aov, Window};
@@ -44,6 +44,9 @@ pub struct Outcome {
 
 /// See the module docs. `shaders` is the library's shader directory.
 pub fn scene_file(data: &[u8], shaders: &Path) -> Result<Outcome, String> {
+    // One input at a time: they share the work directory (tests call this from several threads).
+    static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     limit_process_budget(FUZZ_BUDGET_BYTES);
     let dir = work_dir(shaders);
     let mut parts = data.splitn(3, |&b| b == 0);

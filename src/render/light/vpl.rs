@@ -235,6 +235,11 @@ fn indirect(world: &World, lights: &Lights, settings: &VplSettings, seed: u64, r
     let paths = settings.indirect_paths;
     let powers: Vec<f32> = lights.lights.iter().map(|l| l.power_estimate(radius)).collect();
     let pick = Distribution1D::new(&powers);
+    // A scene without lights has no light paths (sampling an empty distribution is a bug; the
+    // scene_file fuzz target found it).
+    if pick.is_empty() {
+        return Vec::new();
+    }
     let max_bounces = settings.max_depth.max(1);
     let per_path: Vec<Vec<Vpl>> = (0..paths as u64)
         .into_par_iter()
