@@ -369,7 +369,7 @@ fn draw_params(name: &str, rng: &mut Rng, p: &mut Pm) {
     let s = |v: f32| [v; 3];
     match name {
         "diffuse" => p.set("Kd", colour(rng, 1.0)),
-        "phong" | "blinn_phong" => {
+        "phong" | "blinn_phong" | "hair" => {
             p.set("Kd", colour(rng, 1.0));
             p.set("Ks", colour(rng, 1.0));
             p.set("exponent", s(exponent(rng)));
@@ -384,11 +384,6 @@ fn draw_params(name: &str, rng: &mut Rng, p: &mut Pm) {
             p.set("roughness", s(roughness(rng)));
             p.set("F0", colour(rng, 1.0));
             p.set("Kd", colour(rng, 1.0));
-        }
-        "hair" => {
-            p.set("Kd", colour(rng, 1.0));
-            p.set("Ks", colour(rng, 1.0));
-            p.set("exponent", s(exponent(rng)));
         }
         "marble" => {
             p.set("base_color", colour(rng, 1.0));

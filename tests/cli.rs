@@ -264,16 +264,8 @@ fn eval_stops_at_a_line_over_the_limit_in_bounded_memory() {
         return;
     }
     let zero = std::fs::File::open("/dev/zero").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_shadecut")).args(["eval", "shaders/diffuse.sl"]).current_dir(common::root()).stdin(zero).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().expect("runs");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
-    while child.try_wait().expect("waitable").is_none() {
-        if std::time::Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("eval < /dev/zero did not stop within 30 s");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let out = child.wait_with_output().expect("finished");
+    let child = Command::new(env!("CARGO_BIN_EXE_shadecut")).args(["eval", "shaders/diffuse.sl"]).current_dir(common::root()).stdin(zero).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().expect("runs");
+    let out = common::wait_within(child, 30, "eval < /dev/zero");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("stdin:1: error: the line is longer than the limit of 1048576 bytes"), "{err}");
@@ -318,16 +310,8 @@ fn check_stops_reading_a_device_at_the_size_limit() {
     if !std::path::Path::new("/dev/zero").exists() {
         return;
     }
-    let mut child = Command::new(env!("CARGO_BIN_EXE_shadecut")).args(["check", "/dev/zero"]).stderr(Stdio::piped()).spawn().expect("runs");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
-    while child.try_wait().expect("waitable").is_none() {
-        if std::time::Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("check /dev/zero did not stop within 30 s");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let out = child.wait_with_output().expect("finished");
+    let child = Command::new(env!("CARGO_BIN_EXE_shadecut")).args(["check", "/dev/zero"]).stderr(Stdio::piped()).spawn().expect("runs");
+    let out = common::wait_within(child, 30, "check /dev/zero");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("shader source is over the limit of 1048576 bytes"), "{err}");

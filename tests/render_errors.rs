@@ -228,21 +228,13 @@ fn an_absurd_thread_count_is_capped_with_a_warning() {
     // to the cores, this starts no more threads than the machine has.
     let dir = common::render_temp_dir("threads-cap");
     let out = dir.join("out.exr").display().to_string();
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_shadecut"))
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_shadecut"))
         .args(["render", "good.toml", "--threads", "100000", "-q", "-o", &out])
         .current_dir(bad_dir())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("the shadecut binary runs");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while child.try_wait().expect("waitable").is_none() {
-        if std::time::Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("render with --threads 100000 did not finish in 60 s");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
-    let output = child.wait_with_output().expect("finished");
+    let output = common::wait_within(child, 60, "render with --threads 100000");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
     has(&stderr, &["warning: --threads 100000 is more than this machine's", "cores; using"]);

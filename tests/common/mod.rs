@@ -162,3 +162,16 @@ pub fn compare_counted(image: &shadecut::render::film::Film, reference: &shadecu
     assert!(above_floor > 0 && share >= min_share, "only {above_floor} of {} pixels are above the floor {floor}", reference.rgb.len());
     e
 }
+
+/// Waits for `child` at most `seconds`, then kills it and fails naming `what`; its output.
+pub fn wait_within(mut child: std::process::Child, seconds: u64, what: &str) -> std::process::Output {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(seconds);
+    while child.try_wait().expect("waitable").is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("{what} did not finish within {seconds} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("finished")
+}
