@@ -194,7 +194,7 @@ fn render(args: &RenderArgs) -> Result<(), String> {
         eprintln!("warning: {} samples per pixel on {} pixels is {rays:.2e} camera rays; at ten million rays a second that is {:.1} hours", scene.render.spp, window.pixels(), rays / 1e7 / 3600.0);
     }
     let mut aovs = args.aov.clone();
-    if matches!(scene.render.integrator, IntegratorKind::Lightcuts | IntegratorKind::Mdlc) && !aovs.contains(&Aov::CutSize) {
+    if cut_size && !aovs.contains(&Aov::CutSize) {
         aovs.push(Aov::CutSize);
     }
     aovs.dedup();
@@ -218,7 +218,7 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     if let Some(v) = stats.counts.bound_violations {
         println!("check-bounds: {v} violations in {} light-cluster checks", stats.counts.bound_checks.unwrap_or(0));
     }
-    if matches!(kind, IntegratorKind::Lightcuts | IntegratorKind::Mdlc) {
+    if cut_size {
         if let Some(path) = film.aovs.iter().find(|(a, _)| *a == Aov::CutSize).map(|_| output.with_extension("cutsize.png")) {
             let (lo, hi) = shadecut::render::film::png::write_false_colour(&path, &film, Aov::CutSize).map_err(|e| e.to_string())?;
             println!("wrote {} (cut size {lo:.0} blue .. {hi:.0} red)", path.display());

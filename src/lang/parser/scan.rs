@@ -127,7 +127,8 @@ fn is_chain_link(p: &str) -> bool {
 fn ends_operand(before: Option<&(Tok, Range<usize>)>, src: &str) -> bool {
     match before {
         Some((Tok::Number | Tok::Str, _)) => true,
-        Some((Tok::Ident, r)) => !super::is_keyword(&src[r.clone()]) || matches!(&src[r.clone()], "float" | "vector" | "color" | "point" | "normal"),
+        // A constructor (`color(..)`) ends at its `)`; a keyword itself never ends an operand.
+        Some((Tok::Ident, r)) => !super::is_keyword(&src[r.clone()]),
         Some((Tok::Punct, r)) => &src[r.clone()] == ")",
         _ => false,
     }
