@@ -3,6 +3,11 @@
 //! error threshold and with brute, compares each image with a reference (brute's unless
 //! `--reference` is given), and writes sweep.csv, sweep.md, sweep.png and every render's EXR
 //! into the output directory. Prints the table.
+//!
+//! `shadecut sweep SCENE --integrator photon --vary photon.photons=1000,10000,...`: the
+//! convergence sweep, for an integrator whose accuracy is a count: one render per value of
+//! the key, each beside the path tracer at equal time, against `--reference` or a path render
+//! at `--reference-spp`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -13,6 +18,7 @@ use super::outputs::{Output, refuse_overwrites};
 
 use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
+use shadecut::render::sweep::convergence::{self, ConvergenceOptions, Reference};
 use shadecut::render::sweep::{self, SweepOptions};
 use shadecut::report;
 
@@ -22,12 +28,30 @@ pub struct SweepArgs {
     pub scene: PathBuf,
     /// Comma-separated integrators whose error thresholds are swept: `lightcuts` and/or
     /// `mdlc` (the others have none), each at every threshold; `brute` always runs first.
+    /// With `--vary`: the one integrator swept over the key's values.
     #[arg(long, value_delimiter = ',', default_value = "lightcuts", value_parser = parse_integrator)]
     pub integrator: Vec<IntegratorKind>,
-    /// Comma-separated error thresholds (`lightcuts.error`), for every swept integrator.
-    #[arg(long, value_delimiter = ',', default_value = "0.005,0.01,0.02,0.05,0.1")]
-    pub errors: Vec<f32>,
-    /// The reference image (EXR of the scene's full size); default: the brute render.
+    /// Comma-separated error thresholds (`lightcuts.error`), for every swept integrator
+    /// (default 0.005,0.01,0.02,0.05,0.1).
+    #[arg(long, value_delimiter = ',')]
+    pub errors: Option<Vec<f32>>,
+    /// The convergence sweep: `KEY=V1,V2,...`, a scene key and its values, e.g.
+    /// `photon.photons=10000,100000`; each value's render is put beside the path tracer at
+    /// equal time.
+    #[arg(long, value_parser = parse_vary)]
+    pub vary: Option<(String, Vec<String>)>,
+    /// The convergence sweep without the path renders beside each row.
+    #[arg(long)]
+    pub no_equal_time: bool,
+    /// The convergence sweep: samples per pixel of the path reference it renders when no
+    /// `--reference` is given (with another seed than the measured renders).
+    #[arg(long, default_value_t = 1024)]
+    pub reference_spp: u32,
+    /// The convergence sweep: the side of the pixel blocks whose mean error is reported.
+    #[arg(long, default_value_t = 8)]
+    pub block: u32,
+    /// The reference image (EXR of the scene's full size); default: the brute render (the
+    /// convergence sweep: a path render at `--reference-spp`).
     #[arg(long)]
     pub reference: Option<PathBuf>,
     /// Output directory (default: sweep-<scene name>).
@@ -69,10 +93,23 @@ pub struct SweepArgs {
 }
 
 fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
-    match IntegratorKind::parse(s.trim()) {
-        Some(k @ (IntegratorKind::Lightcuts | IntegratorKind::Mdlc)) => Ok(k),
-        Some(_) => Err(format!("`{s}` has no error threshold to sweep (expected lightcuts or mdlc, comma-separated)")),
-        None => Err(format!("unknown integrator `{s}` (expected lightcuts or mdlc, comma-separated)")),
+    IntegratorKind::parse(s.trim()).ok_or_else(|| format!("unknown integrator `{s}` (expected lightcuts or mdlc, comma-separated; or one integrator with --vary)"))
+}
+
+fn parse_vary(s: &str) -> Result<(String, Vec<String>), String> {
+    let (key, values) = parse_key_value(s)?;
+    let values: Vec<String> = values.split(',').map(|v| v.trim().to_string()).collect();
+    if values.iter().any(String::is_empty) {
+        return Err(format!("`{s}`: expected KEY=V1,V2,... with no empty value"));
+    }
+    Ok((key, values))
+}
+
+/// The threshold sweep's integrators: lightcuts and/or mdlc.
+fn check_threshold_integrators(kinds: &[IntegratorKind]) -> Result<(), String> {
+    match kinds.iter().find(|k| !matches!(k, IntegratorKind::Lightcuts | IntegratorKind::Mdlc)) {
+        Some(k) => Err(format!("`{}` has no error threshold to sweep (expected lightcuts or mdlc, comma-separated; or sweep a count with --vary KEY=V1,V2,...)", k.name())),
+        None => Ok(()),
     }
 }
 
@@ -110,6 +147,42 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
     if args.repeat == 0 {
         return Err("--repeat must be at least 1".into());
     }
+    let dir = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("sweep-{}", args.scene.file_stem().map_or("scene".into(), |s| s.to_string_lossy()))));
+    let command = std::iter::once("shadecut".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+    let quiet = args.quiet;
+    let log = |line: &str| {
+        if !quiet {
+            eprintln!("{line}");
+        }
+    };
+    match &args.vary {
+        Some((key, values)) => convergence_sweep(args, key, values, &dir, command, &log),
+        None => threshold_sweep(args, &dir, command, &log),
+    }
+}
+
+/// The reference image given with `--reference`, checked against the scene's size.
+fn read_reference(args: &SweepArgs, scene: &Scene) -> Result<Option<Vec<glam::Vec3>>, String> {
+    let Some(path) = &args.reference else { return Ok(None) };
+    let image = shadecut::render::film::exr::read(path).map_err(|e| e.to_string())?;
+    let (w, h) = (image.window.width(), image.window.height());
+    if (w, h) != (scene.render.width, scene.render.height) {
+        return Err(format!("{} is {w}x{h} but the scene renders {}x{}", path.display(), scene.render.width, scene.render.height));
+    }
+    Ok(Some(image.rgb().ok_or_else(|| format!("{}: no R, G, B channels", path.display()))?))
+}
+
+/// The report's three files in `dir`.
+fn report_outputs(dir: &std::path::Path) -> Vec<Output> {
+    ["sweep.csv", "sweep.md", "sweep.png"].iter().map(|n| Output::new("the sweep output", dir.join(n))).collect()
+}
+
+fn threshold_sweep(args: &SweepArgs, dir: &std::path::Path, command: String, log: &dyn Fn(&str)) -> Result<String, String> {
+    check_threshold_integrators(&args.integrator)?;
+    if args.no_equal_time {
+        return Err("--no-equal-time belongs to the convergence sweep (--vary KEY=V1,V2,...)".into());
+    }
+    let errors = args.errors.clone().unwrap_or_else(|| vec![0.005, 0.01, 0.02, 0.05, 0.1]);
     let mut stats = Stats::default();
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator.first().copied() };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
@@ -123,47 +196,70 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
     if let Some(b) = args.bounds {
         scene.lightcuts.bounds = b;
     }
-    let reference = match &args.reference {
-        Some(path) => {
-            let image = shadecut::render::film::exr::read(path).map_err(|e| e.to_string())?;
-            let (w, h) = (image.window.width(), image.window.height());
-            if (w, h) != (scene.render.width, scene.render.height) {
-                return Err(format!("{} is {w}x{h} but the scene renders {}x{}", path.display(), scene.render.width, scene.render.height));
-            }
-            Some(image.rgb().ok_or_else(|| format!("{}: no R, G, B channels", path.display()))?)
-        }
-        None => None,
-    };
-    let dir = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("sweep-{}", args.scene.file_stem().map_or("scene".into(), |s| s.to_string_lossy()))));
-    let mut outputs: Vec<Output> = ["sweep.csv", "sweep.md", "sweep.png"].iter().map(|n| Output::new("the sweep output", dir.join(n))).collect();
+    let reference = read_reference(args, &scene)?;
+    let mut outputs = report_outputs(dir);
     outputs.push(Output::new("the sweep's EXR", dir.join(sweep::exr_name(IntegratorKind::Brute, None))));
     for &kind in &args.integrator {
-        outputs.extend(args.errors.iter().map(|&e| Output::new("the sweep's EXR", dir.join(sweep::exr_name(kind, Some(e))))));
+        outputs.extend(errors.iter().map(|&e| Output::new("the sweep's EXR", dir.join(sweep::exr_name(kind, Some(e))))));
     }
     let mut inputs = scene.inputs.clone();
     inputs.extend(args.reference.clone());
     refuse_overwrites(&outputs, &inputs)?;
-    let command = std::iter::once("shadecut".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     let options = SweepOptions {
         integrators: args.integrator.clone(),
-        errors: args.errors.clone(),
+        errors,
         reference,
         reference_name: args.reference.as_ref().map(|p| p.display().to_string()),
         repeat: args.repeat,
         warm_up: !args.no_warm_up,
         threshold: args.threshold,
         floor: args.floor,
-        exr_dir: Some(dir.clone()),
+        exr_dir: Some(dir.to_path_buf()),
         command: Some(command),
     };
-    let quiet = args.quiet;
-    let log = |line: &str| {
-        if !quiet {
-            eprintln!("{line}");
-        }
-    };
-    let result = sweep::run_sweep(&mut scene, &options, &log, &|_, _| {}).map_err(|e| e.to_string())?;
-    report::sweep::write_outputs(&result, &dir).map_err(|e| e.to_string())?;
+    let result = sweep::run_sweep(&mut scene, &options, log, &|_, _| {}).map_err(|e| e.to_string())?;
+    report::sweep::write_outputs(&result, dir).map_err(|e| e.to_string())?;
     log(&format!("wrote {}/sweep.csv, sweep.md, sweep.png and {} EXRs", dir.display(), result.rows.len()));
     Ok(report::sweep::markdown_table(&result))
+}
+
+fn convergence_sweep(args: &SweepArgs, key: &str, values: &[String], dir: &std::path::Path, command: String, log: &dyn Fn(&str)) -> Result<String, String> {
+    let [integrator] = args.integrator[..] else {
+        return Err("--vary sweeps one integrator: give one --integrator".into());
+    };
+    let threshold_only = [(args.errors.is_some(), "--errors"), (args.bounds.is_some(), "--bounds"), (args.max_cut.is_some(), "--max-cut")];
+    if let Some((_, flag)) = threshold_only.iter().find(|(given, _)| *given) {
+        return Err(format!("{flag} belongs to the threshold sweep; with --vary, set scene keys with --set"));
+    }
+    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: Some(integrator) };
+    let scene = Scene::load(&args.scene, &overrides, &mut Stats::default()).map_err(|e| e.to_string())?;
+    let reference = match (read_reference(args, &scene)?, &args.reference) {
+        (Some(rgb), Some(path)) => Reference::Given { rgb, name: path.display().to_string() },
+        _ => Reference::Path { spp: args.reference_spp },
+    };
+    let options = ConvergenceOptions {
+        integrator,
+        key: key.to_string(),
+        values: values.to_vec(),
+        equal_time_path: !args.no_equal_time,
+        reference,
+        repeat: args.repeat,
+        warm_up: !args.no_warm_up,
+        threshold: args.threshold,
+        floor: args.floor,
+        block: args.block.max(1),
+        exr_dir: Some(dir.to_path_buf()),
+        command: Some(command),
+    };
+    convergence::validate(&options).map_err(|e| e.to_string())?;
+    let mut outputs = report_outputs(dir);
+    outputs.extend(convergence::exr_names(&options).iter().map(|n| Output::new("the sweep's EXR", dir.join(n))));
+    let mut inputs = scene.inputs.clone();
+    inputs.extend(args.reference.clone());
+    refuse_overwrites(&outputs, &inputs)?;
+    drop(scene);
+    let result = convergence::run_convergence(&args.scene, &overrides, &options, log, &|_, _| {}).map_err(|e| e.to_string())?;
+    report::convergence::write_outputs(&result, dir).map_err(|e| e.to_string())?;
+    log(&format!("wrote {}/sweep.csv, sweep.md, sweep.png and {} EXRs", dir.display(), result.rows.len()));
+    Ok(report::convergence::markdown_table(&result))
 }

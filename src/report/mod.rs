@@ -1,5 +1,7 @@
-//! Reports made from renders, apart from rendering itself: the sweep's table, CSV and plot
-//! ([`sweep`], [`plot`]). `report` reads `render`'s results; `render` never imports it.
+//! Reports made from renders, apart from rendering itself: the sweeps' tables, CSVs and plots
+//! ([`sweep`] for error thresholds, [`convergence`] for counts beside the path tracer,
+//! [`plot`]). `report` reads `render`'s results; `render` never imports it.
 
+pub mod convergence;
 pub mod plot;
 pub mod sweep;

@@ -12,7 +12,7 @@ use crate::render::sweep::{SweepResult, SweepRow};
 /// (assets/fonts/LICENSE-DejaVu.txt).
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
-fn register_font() -> Result<(), ReportError> {
+pub(super) fn register_font() -> Result<(), ReportError> {
     static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *ONCE.get_or_init(|| plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT).is_ok());
     if ok { Ok(()) } else { Err(ReportError::Font) }
@@ -140,7 +140,7 @@ pub fn plot(r: &SweepResult) -> Result<Vec<u8>, ReportError> {
 }
 
 /// A tick label: three significant digits at most, no trailing zeros.
-fn short(v: f64) -> String {
+pub(super) fn short(v: f64) -> String {
     let digits = if v <= 0.0 { 0 } else { (2 - v.log10().floor() as i32).clamp(0, 9) as usize };
     let s = format!("{v:.digits$}");
     if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }

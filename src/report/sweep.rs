@@ -170,13 +170,17 @@ pub fn csv(r: &SweepResult) -> String {
 
 /// Writes `sweep.csv`, `sweep.md` and `sweep.png` into `dir`.
 pub fn write_outputs(r: &SweepResult, dir: &Path) -> Result<(), ReportError> {
+    write_report(dir, csv(r), markdown(r), plot(r)?)
+}
+
+/// Writes a sweep's `sweep.csv`, `sweep.md` and `sweep.png` (`PLOT_SIZE` RGB) into `dir`.
+pub fn write_report(dir: &Path, csv: String, markdown: String, plot_rgb: Vec<u8>) -> Result<(), ReportError> {
     std::fs::create_dir_all(dir).map_err(|source| ReportError::CreateDir { dir: dir.to_path_buf(), source })?;
     let write = |name: &str, text: String| {
         let path = dir.join(name);
         crate::output::write_bytes_atomically(&path, text.as_bytes()).map_err(|e| ReportError::Write { path, why: e.to_string() })
     };
-    write("sweep.csv", csv(r))?;
-    write("sweep.md", markdown(r))?;
-    let pixels = plot(r)?;
-    write_png(&dir.join("sweep.png"), PLOT_SIZE.0, PLOT_SIZE.1, &pixels)
+    write("sweep.csv", csv)?;
+    write("sweep.md", markdown)?;
+    write_png(&dir.join("sweep.png"), PLOT_SIZE.0, PLOT_SIZE.1, &plot_rgb)
 }

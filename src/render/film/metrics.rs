@@ -58,6 +58,50 @@ pub fn compare(image: &[Vec3], reference: &[Vec3], threshold: f64, floor: f32) -
     }
 }
 
+/// Relative error of block means: the image and the reference are averaged over
+/// `block`×`block` tiles (the last row and column of tiles may be smaller), and each tile's
+/// relative luminance error is taken where the reference tile's mean luminance exceeds
+/// `floor`. Block means average out pixel noise, so this shows bias (a shifted or blurred
+/// image) that the per-pixel figures hide under noise.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BlockError {
+    pub mean_relative: f64,
+    pub max_relative: f64,
+    /// Tiles whose relative error was taken.
+    pub blocks_counted: usize,
+}
+
+/// [`BlockError`] of `image` against `reference`, both `width` pixels wide and of the same size.
+pub fn block_error(image: &[Vec3], reference: &[Vec3], width: usize, block: usize, floor: f32) -> BlockError {
+    assert_eq!(image.len(), reference.len(), "images of different sizes");
+    let (width, block) = (width.max(1), block.max(1));
+    let height = image.len() / width;
+    let (mut sum, mut max, mut counted) = (0.0f64, 0.0f64, 0usize);
+    for by in (0..height).step_by(block) {
+        for bx in (0..width).step_by(block) {
+            let (mut a, mut b) = (0.0f64, 0.0f64);
+            let mut n = 0usize;
+            for y in by..(by + block).min(height) {
+                for x in bx..(bx + block).min(width) {
+                    a += luminance(image[y * width + x]) as f64;
+                    b += luminance(reference[y * width + x]) as f64;
+                    n += 1;
+                }
+            }
+            let (a, b) = (a / n as f64, b / n as f64);
+            if b > floor as f64 {
+                let rel = (a - b).abs() / b;
+                // A NaN tile is an error larger than any other.
+                let rel = if rel.is_nan() { f64::INFINITY } else { rel };
+                sum += rel;
+                max = max.max(rel);
+                counted += 1;
+            }
+        }
+    }
+    BlockError { mean_relative: sum / counted.max(1) as f64, max_relative: max, blocks_counted: counted }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -137,5 +181,26 @@ mod tests {
         assert_eq!(e, ImageError { pixels_counted: 3, ..ImageError::default() });
         let e = compare(&[], &[], 0.02, 1e-3);
         assert_eq!(e, ImageError::default(), "an empty comparison counts nothing");
+    }
+
+    #[test]
+    fn block_means_hide_noise_but_not_bias() {
+        // A 4x2 image in two 2x2 tiles: tile 0 is noise around the reference (mean exact),
+        // tile 1 is 10% high everywhere.
+        let reference = [1.0, 1.0, 2.0, 2.0, 1.0, 1.0, 2.0, 2.0].map(gray);
+        let image = [0.5, 1.5, 2.2, 2.2, 1.5, 0.5, 2.2, 2.2].map(gray);
+        let e = block_error(&image, &reference, 4, 2, 1e-3);
+        assert_eq!(e.blocks_counted, 2, "{e:?}");
+        assert!(close(e.max_relative, 0.1), "{e:?}");
+        assert!(close(e.mean_relative, 0.05), "{e:?}");
+        // Per pixel the noise shows: the mean relative error is far above the blocks'.
+        assert!(compare(&image, &reference, 0.2, 1e-3).mean_relative > 0.2);
+        // Edge tiles are smaller (3 wide: tiles of 2 and 1 columns); dark tiles are left out.
+        let e = block_error(&[gray(1.0), gray(2.0), gray(0.0)], &[gray(1.0), gray(1.0), gray(0.0)], 3, 2, 1e-3);
+        assert_eq!(e.blocks_counted, 1, "{e:?}");
+        assert!(close(e.max_relative, 0.5), "{e:?}");
+        // A NaN tile is the largest error.
+        let e = block_error(&[gray(f32::NAN)], &[gray(1.0)], 1, 8, 1e-3);
+        assert_eq!(e.max_relative, f64::INFINITY);
     }
 }

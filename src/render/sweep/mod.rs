@@ -4,7 +4,9 @@
 //! read the same `lightcuts` settings (error, max cut, bounds), so their rows compare at equal
 //! thresholds and, through the plot, at equal image error. [`run_sweep`] does the renders
 //! and returns a [`SweepResult`]; the top-level `report` module turns it into the table, the CSV
-//! and the plot.
+//! and the plot. [`convergence`] is the other kind of sweep, for integrators whose accuracy
+//! is a count (photons, passes) rather than a threshold, each row beside the path tracer at
+//! equal time.
 //!
 //! Fairness: the scene is loaded once, so every run shares the shaders JIT-compiled at load.
 //! A warm-up render of a small crop with each swept integrator runs first (it compiles the
@@ -12,6 +14,8 @@
 //! code and data every run uses) and is not reported. The times reported
 //! are the "render <integrator>" phases of [`crate::render::job::render`]; the total adds
 //! that job's VPL generation, light tree and bound compilation.
+
+pub mod convergence;
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -33,6 +37,14 @@ pub enum SweepError {
     NotSwept(IntegratorKind),
     #[error("`{}` is listed twice among the swept integrators", .0.name())]
     Twice(IntegratorKind),
+    #[error("no values of `{0}` to sweep")]
+    NoValues(String),
+    #[error("the path tracer is swept: there is no other path render to put beside it (use --no-equal-time)")]
+    PathBesidePath,
+    #[error("`{0}`: a swept key or value may hold only letters, digits and `._+-` (it names the EXR files), and may not start with `.`")]
+    NotPlain(String),
+    #[error("the reference needs at least 1 sample per pixel")]
+    ReferenceSpp,
     #[error("no error thresholds to sweep")]
     NoThresholds,
     #[error("error threshold {0}: must be a non-negative number")]
