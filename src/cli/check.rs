@@ -1,6 +1,7 @@
-//! `shadecut check FILE [--emit ast|ssa|s2|s3] [--stats]`: exit 0 when the shader compiles, 1
-//! with diagnostics on stderr when it does not. `--stats` JIT-compiles all three variants and
-//! prints each one's compile time and code size.
+//! `shadecut check FILE [--emit ast|ssa|s2|s3] [--stats] [--bench]`: exit 0 when the shader
+//! compiles, 1 with diagnostics on stderr when it does not. `--stats` JIT-compiles all three
+//! variants and prints each one's compile time and code size; `--bench` prints one JSON line
+//! per variant with its compile time and nanoseconds per evaluation ([`shadecut::jit::bench`]).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -29,6 +30,11 @@ pub struct CheckArgs {
     /// JIT-compile s1, s2 and s3 and print compile time and code size per variant.
     #[arg(long)]
     stats: bool,
+    /// JIT-compile s1, s2 and s3 and print one JSON line per variant:
+    /// `{"variant": "s1", "compile_ms": .., "eval_ns": ..}` (default parameter values,
+    /// fixed seeded inputs; single-threaded).
+    #[arg(long)]
+    bench: bool,
 }
 
 pub fn run(args: CheckArgs) -> ExitCode {
@@ -78,6 +84,9 @@ pub fn run(args: CheckArgs) -> ExitCode {
         Some(Emit::S3) => print!("{}", lift::print_lifted(&shader.program, shader.lifting(Variant::S3))),
         Some(Emit::Ast) | None => {}
     }
+    if args.bench {
+        return print_bench(shader);
+    }
     if args.stats {
         return print_stats(shader);
     }
@@ -104,3 +113,23 @@ fn print_stats(shader: compile::Shader) -> ExitCode {
     }
     ExitCode::SUCCESS
 }
+
+fn print_bench(shader: compile::Shader) -> ExitCode {
+    let params = shader.default_params();
+    let measured = shadecut::jit::JitShader::new(shader).and_then(|jit| shadecut::jit::bench::measure(&jit, &shadecut::jit::bench::BenchInputs::new(BENCH_SEED), &params));
+    match measured {
+        Ok(costs) => {
+            for c in costs {
+                println!("{}", serde_json::json!({"variant": c.variant.name(), "compile_ms": c.compile_ms, "eval_ns": c.eval_ns}));
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// The seed of `--bench`'s inputs: the same set on every run and machine.
+const BENCH_SEED: u64 = 2009;

@@ -22,6 +22,7 @@
 //! A [`JitShader`] owns its machine code and frees it (`JITModule::free_memory`) on drop;
 //! callers only borrow it, so no call can be running then. Share it with `Arc`.
 
+pub mod bench;
 mod codegen;
 pub mod registry;
 
