@@ -178,3 +178,66 @@ fn dot_of_normalized_vectors_stays_within_the_assumed_range() {
     }
     assert!(worst > 0.999, "the test should reach parallel vectors: {worst}");
 }
+
+#[test]
+fn dot_with_one_normalized_vector_stays_within_the_assumed_length_bound() {
+    // The compiler's `assume |dot(v, normalize w)| <= length(v) (1 + 2^-19) + 2^-140`: check the
+    // binary32 point computation on vectors of every magnitude, subnormal to huge, parallel
+    // ones included (where the dot product reaches the bound). The shader's own dot carries
+    // the assume, which s1 passes through; the bound is computed as the compiler does.
+    let source = "color f() { return color(dot(P, normalize(Ng)), length(P) * 1.0000019073486328 + 7.174648137343064e-43, dot(normalize(Ng), P)); }";
+    let shader = shadecut::compile::compile_source("unit1.sl", source, None).unwrap_or_else(|e| panic!("{e}"));
+    let mut rng = Rng::new(98);
+    let mut closest = f32::INFINITY;
+    for _ in 0..200_000 {
+        let mut x = shadecut::testkit::soundness::random_point(&mut rng);
+        let scale = |rng: &mut Rng| 10f32.powf(rng.range(-46.0, 39.0));
+        let (s, t) = (scale(&mut rng), scale(&mut rng));
+        x.p = [rng.range(-1.0, 1.0) * s, rng.range(-1.0, 1.0) * s, rng.range(-1.0, 1.0) * s];
+        x.ng = [rng.range(-1.0, 1.0) * t, rng.range(-1.0, 1.0) * t, rng.range(-1.0, 1.0) * t];
+        match rng.next_u64() % 4 {
+            0 => x.ng = x.p.map(|c| c * t),
+            1 => x.ng = x.p.map(|c| -c),
+            _ => {}
+        }
+        let [d, bound, d2] = shadecut::interp::eval_point(&shader.program, &x, &[], &[]);
+        for d in [d, d2] {
+            assert!(d.is_nan() || bound.is_nan() || d.abs() <= bound, "dot({:?}, normalize {:?}) = {d} above the bound {bound}", x.p, x.ng);
+            if d.is_finite() && d != 0.0 && bound.is_finite() {
+                closest = closest.min((bound - d.abs()) / bound);
+            }
+        }
+    }
+    assert!(closest < 1e-5, "the test should reach parallel vectors, where |dot| meets the bound: {closest}");
+}
+
+/// Microfacet and Blinn-Phong lobes written the usual way, dot(N, normalize(L + V)) with N
+/// not normalized by the shader: s2 and s3 bounds (now narrowed by the length assume) hold
+/// on random and hard boxes, and the JIT agrees with the interpreter bit for bit.
+#[test]
+fn bounds_of_half_vector_lobes_hold_with_the_length_assume() {
+    let source = "color f(float a2 = 0.01, float e = 200) {
+        vector H = normalize(L - I);
+        float nh = max(dot(N, H), 0);
+        float d = nh * nh * (a2 - 1) + 1;
+        return color(a2 / (d * d), pow(nh, e), dot(H, P));
+    }";
+    let shader = shadecut::compile::compile_source("half_vector.sl", source, None).unwrap_or_else(|e| panic!("{e}"));
+    let jit = JitShader::new(shader).unwrap_or_else(|e| panic!("{e}"));
+    let shader = jit.shader();
+    let mut rng = Rng::new(77);
+    let mut finite = 0usize;
+    for variant in [Variant::S2, Variant::S3] {
+        for k in 0..3000 {
+            let b = if k % 2 == 0 { random_boxes(&mut rng, variant) } else { hard_boxes(&mut rng, variant) };
+            let params = if k % 3 == 0 { common::extreme_params(shader, &mut rng) } else { shader.default_params() };
+            let points = hard_points(&mut rng, &b, variant, 3, 24);
+            let r = check_points(shader, variant, &b, &params, &points).unwrap_or_else(|v| panic!("{}: box {k}: {v:?} with {params:?}", variant.name()));
+            finite += r.hi.iter().filter(|h| h.is_finite()).count();
+            if let Some(e) = diff::check_bounds(&jit, variant, &b, &params).err() {
+                panic!("{}: box {k}: {e}", variant.name());
+            }
+        }
+    }
+    assert!(finite > 3 * 3000, "the boxes test little: {finite} finite upper bounds");
+}

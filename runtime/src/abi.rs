@@ -167,7 +167,7 @@ ival_ii! {
     rt_add_ii => ival::add, rt_sub_ii => ival::sub, rt_mul_ii => ival::mul, rt_div_ii => ival::div,
     rt_min_ii => ival::min, rt_max_ii => ival::max, rt_mod_ii => ival::modulo, rt_pow_ii => ival::pow,
     rt_atan2_ii => ival::atan2, rt_step_ii => ival::step, rt_hull_ii => Interval::hull,
-    rt_assume_ii => assume_range,
+    rt_assume_ii => assume_range, rt_assume_abs_ii => ival::assume_abs,
 }
 
 /// [`ival::assume`] with its range passed as an interval (so it shares `rt_*_ii`'s signature).
@@ -255,7 +255,7 @@ table! {
     rt_acos_i: S_IO -> None, rt_atan_i: S_IO -> None, rt_sq_i: S_IO -> None, rt_noise_i: S_IO -> None,
     rt_add_ii: S_IIO -> None, rt_sub_ii: S_IIO -> None, rt_mul_ii: S_IIO -> None, rt_div_ii: S_IIO -> None,
     rt_min_ii: S_IIO -> None, rt_max_ii: S_IIO -> None, rt_mod_ii: S_IIO -> None, rt_pow_ii: S_IIO -> None,
-    rt_atan2_ii: S_IIO -> None, rt_step_ii: S_IIO -> None, rt_hull_ii: S_IIO -> None, rt_assume_ii: S_IIO -> None,
+    rt_atan2_ii: S_IIO -> None, rt_step_ii: S_IIO -> None, rt_hull_ii: S_IIO -> None, rt_assume_ii: S_IIO -> None, rt_assume_abs_ii: S_IIO -> None,
     rt_lt_ii: S_II -> Some(U8), rt_le_ii: S_II -> Some(U8), rt_gt_ii: S_II -> Some(U8),
     rt_ge_ii: S_II -> Some(U8), rt_eq_ii: S_II -> Some(U8), rt_ne_ii: S_II -> Some(U8),
     rt_smoothstep_iii: S_IIIO -> None,

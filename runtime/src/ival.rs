@@ -987,3 +987,13 @@ pub fn assume(x: Interval, lo: f32, hi: f32) -> Interval {
     let h = if hi < x.hi { hi } else { x.hi };
     if l <= h { Interval { lo: l, hi: h, nan: x.nan } } else { x }
 }
+
+/// Narrows `x` to `[-bound.hi, bound.hi]`, where `|x| <= bound` is known (proven by the caller)
+/// for the point values unless `x` is NaN. A bound that may be NaN, or is not at least 0,
+/// bounds nothing: `x` is returned unchanged.
+pub fn assume_abs(x: Interval, bound: Interval) -> Interval {
+    if bound.nan || !(bound.hi >= 0.0) {
+        return x;
+    }
+    assume(x, -bound.hi, bound.hi)
+}

@@ -238,7 +238,10 @@ pub const TEXTURE: SpecialRow = SpecialRow { name: "texture", point_symbols: &["
 /// `assume v in [lo, hi]`: pass-through in s1, an intersection in s2/s3.
 pub const ASSUME: SpecialRow = SpecialRow { name: "assume", point_symbols: &[], interval_symbols: &["rt_assume_ii"] };
 
-pub const SPECIAL: &[SpecialRow] = &[SMOOTHSTEP, LENGTH, NORMALIZE, NOISE, VNOISE, TEXTURE, ASSUME];
+/// `assume |v| <= m`: pass-through in s1, an intersection with `[-m.hi, m.hi]` in s2/s3.
+pub const ASSUME_ABS: SpecialRow = SpecialRow { name: "assume_abs", point_symbols: &[], interval_symbols: &["rt_assume_abs_ii"] };
+
+pub const SPECIAL: &[SpecialRow] = &[SMOOTHSTEP, LENGTH, NORMALIZE, NOISE, VNOISE, TEXTURE, ASSUME, ASSUME_ABS];
 
 impl UnOp {
     pub fn row(self) -> &'static UnaryRow {

@@ -144,6 +144,12 @@ pub enum Inst {
     /// of two normalized vectors: s1 passes the value through, the bounding variants intersect
     /// their interval with the range. Only the compiler emits it, with a proof in a comment.
     Assume(Value, f32, f32),
+    /// `|value| <= bound` (or the value is NaN), with the bound an f32 value computed by the
+    /// program: e.g. a dot product of a normalized vector with any vector `a`, bounded by
+    /// `length(a)` (Cauchy-Schwarz). s1 passes the value through; the bounding variants
+    /// intersect its interval with `[-bound.hi, bound.hi]` (no change when the bound may be
+    /// NaN). Only the compiler emits it, with a proof in a comment.
+    AssumeAbs(Value, Value),
     /// Floats -> bool.
     Cmp(CmpOp, Value, Value),
     BoolOp(BoolOp, Value, Value),
@@ -166,7 +172,7 @@ impl Inst {
             | Inst::Splat(a)
             | Inst::Assume(a, ..)
             | Inst::Not(a) => vec![a],
-            Inst::Binary(_, a, b) | Inst::Cmp(_, a, b) | Inst::BoolOp(_, a, b) | Inst::Texture(_, a, b) => vec![a, b],
+            Inst::Binary(_, a, b) | Inst::Cmp(_, a, b) | Inst::BoolOp(_, a, b) | Inst::Texture(_, a, b) | Inst::AssumeAbs(a, b) => vec![a, b],
             Inst::Smoothstep(a, b, c) | Inst::MakeVec(a, b, c) => vec![a, b, c],
             Inst::Phi { cond, then_value, else_value } => vec![cond, then_value, else_value],
         }

@@ -268,6 +268,28 @@ impl<'a> Lowerer<'a> {
             let bound = 1.0 + f32::powi(2.0, -20);
             return self.push(Inst::Assume(d, -bound, bound), Ty::Float);
         }
+        if let Some(other) = match (self.is_unit_bounded(a), self.is_unit_bounded(b)) {
+            (true, false) => Some(b),
+            (false, true) => Some(a),
+            _ => None,
+        } {
+            // One unit vector u (|u| <= 1 + 2^-24 + 2^-50, as above) and any vector v, e.g.
+            // dot(N, normalize(L + V)): the box of the normalized vector reaches past the
+            // sphere, so the interval dot product can exceed |v|, where a microfacet
+            // distribution's denominator reaches 0 or a glossy power explodes. The f32 dot
+            // errs by at most gamma_3 sum|u_i v_i| <= 3.0000002 * 2^-24 |u||v| plus at most
+            // 3 * 2^-150 from subnormal products, so |dot| <= |v| (1 + 4.01 * 2^-24) + 2^-147.5.
+            // `length` rounds the exact f64 length once to f32 (relative 2^-24, or absolute
+            // 2^-150 below the normal range); the bound |v| (1 + 2^-19) + 2^-140 computed in
+            // f32 (or outward in the bounding variants) then exceeds |dot| with 27 * 2^-24 of
+            // relative and 2^-141 of absolute margin. An infinite or NaN length bounds nothing.
+            let length = self.push(Inst::Length(other), Ty::Float);
+            let scale = self.constant(PointValue::Float(1.0 + f32::powi(2.0, -19)));
+            let slack = self.constant(PointValue::Float(f32::powi(2.0, -140)));
+            let scaled = self.push(Inst::Binary(BinOp::Mul, length, scale), Ty::Float);
+            let bound = self.push(Inst::Binary(BinOp::Add, scaled, slack), Ty::Float);
+            return self.push(Inst::AssumeAbs(d, bound), Ty::Float);
+        }
         d
     }
 

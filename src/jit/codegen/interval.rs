@@ -265,6 +265,13 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             Inst::Extract(_, k) => CV::I(self.to_box(ops[0])?[(*k as usize).min(2)]),
             Inst::Splat(_) => CV::X([self.to_iv(ops[0])?; 3]),
             Inst::Assume(_, lo, hi) => self.lifted_assume(*lo, *hi, ops)?,
+            Inst::AssumeAbs(..) => {
+                let (x, bound) = (self.to_iv(ops[0])?, self.to_iv(ops[1])?);
+                let mut args = Vec::with_capacity(6);
+                Self::iv_args(x, &mut args);
+                Self::iv_args(bound, &mut args);
+                CV::I(self.call_iv(builtin::ASSUME_ABS.interval_symbols[0], args)?)
+            }
             Inst::Cmp(op, ..) => self.lifted_cmp(*op, ops)?,
             Inst::BoolOp(op, ..) => self.tri_bool_op(*op, ops)?,
             Inst::Not(_) => self.tri_not(ops)?,
