@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use super::plot::{PLOT_SIZE, register_font, short};
+use super::plot::{PLOT_SIZE, draw_legend, log_log_chart, register_font};
 use super::sweep::ReportError;
 use crate::render::scene::IntegratorKind;
 use crate::render::sweep::convergence::{ConvergenceResult, ConvergenceRow};
@@ -133,25 +133,7 @@ pub fn plot(r: &ConvergenceResult) -> Result<Vec<u8>, ReportError> {
         let (tmin, tmax) = range(|p| p.0, 1.6);
         let (emin, emax) = range(|p| p.1, 2.0);
         let caption = format!("{}: time vs net RMSE, {} over {} beside path ({}x{})", r.scene, r.integrator.name(), r.key, r.width, r.height);
-        let mut chart = ChartBuilder::on(&root)
-            .caption(caption, ("sans-serif", 20))
-            .margin(20)
-            .x_label_area_size(50)
-            .y_label_area_size(80)
-            .build_cartesian_2d((tmin..tmax).log_scale(), (emin..emax).log_scale())
-            .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s, log scale)")
-            .y_desc("net RMSE vs reference (log scale)")
-            .x_labels(8)
-            .x_label_formatter(&|v| short(*v))
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 17))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|e| err(&e))?;
+        let mut chart = log_log_chart(&root, caption, (tmin, tmax), (emin, emax), ("time (s, log scale)", "net RMSE vs reference (log scale)"))?;
         let label_style = ("sans-serif", 14).into_font().color(&BLACK);
         let swept_name = format!("{}: {}", r.integrator.name(), r.key);
         for (pts, colour, name, dy) in [(&swept, RGBColor(31, 119, 180), swept_name, -20), (&path, RGBColor(200, 30, 30), "path at equal time: spp".to_string(), 6)] {
@@ -166,14 +148,7 @@ pub fn plot(r: &ConvergenceResult) -> Result<Vec<u8>, ReportError> {
             chart.draw_series(pts.iter().map(|(t, e, _)| Circle::new((*t, *e), 5, colour.filled()))).map_err(|e| err(&e))?;
             chart.draw_series(pts.iter().map(|(t, e, l)| EmptyElement::at((*t, *e)) + Text::new(l.clone(), (7, dy), label_style.clone()))).map_err(|e| err(&e))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(("sans-serif", 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| err(&e))?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         root.present().map_err(|e| err(&e))?;
     }
     Ok(buf)

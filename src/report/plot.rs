@@ -43,28 +43,11 @@ pub fn plot(r: &SweepResult) -> Result<Vec<u8>, ReportError> {
         let (emin, emax) = if errors.is_empty() { (1e-4, 1.0) } else { (emin / 2.0, emax * 2.0) };
 
         let caption = format!("{}: render time vs image error ({}x{}, {} spp, {} VPLs)", r.scene, r.width, r.height, r.spp, r.vpls);
-        let mut chart = ChartBuilder::on(&root)
-            .caption(caption, ("sans-serif", 20))
-            .margin(20)
-            .x_label_area_size(50)
-            .y_label_area_size(80)
-            .build_cartesian_2d((tmin..tmax).log_scale(), (emin..emax).log_scale())
-            .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("render time (s, log scale)")
-            .y_desc(match r.reference_name {
-                Some(_) => "error vs reference (log scale)",
-                None => "error vs brute (log scale)",
-            })
-            .x_labels(8)
-            .x_label_formatter(&|v| short(*v))
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 17))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|e| err(&e))?;
+        let y_desc = match r.reference_name {
+            Some(_) => "error vs reference (log scale)",
+            None => "error vs brute (log scale)",
+        };
+        let mut chart = log_log_chart(&root, caption, (tmin, tmax), (emin, emax), ("render time (s, log scale)", y_desc))?;
 
         let red = RGBColor(200, 30, 30);
         let label_style = ("sans-serif", 14).into_font().color(&BLACK);
@@ -126,17 +109,53 @@ pub fn plot(r: &SweepResult) -> Result<Vec<u8>, ReportError> {
                     .map_err(|e| err(&e))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .label_font(("sans-serif", 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| err(&e))?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
         root.present().map_err(|e| err(&e))?;
     }
     Ok(buf)
+}
+
+/// The chart both sweep plots draw on: log-scale time and error axes.
+pub(super) type LogLogChart<'a, 'b> = plotters::chart::ChartContext<'a, plotters::backend::BitMapBackend<'b>, plotters::coord::cartesian::Cartesian2d<plotters::coord::combinators::LogCoord<f64>, plotters::coord::combinators::LogCoord<f64>>>;
+
+/// A log-log chart on `root` over the ranges `x` and `y`, with its caption, axis names
+/// (`desc`: x, y), ticks and light grid drawn.
+pub(super) fn log_log_chart<'a, 'b>(root: &'a plotters::drawing::DrawingArea<plotters::backend::BitMapBackend<'b>, plotters::coord::Shift>, caption: String, x: (f64, f64), y: (f64, f64), desc: (&str, &str)) -> Result<LogLogChart<'a, 'b>, ReportError> {
+    use plotters::prelude::*;
+    let err = |e: &dyn std::fmt::Display| ReportError::Plot(e.to_string());
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, ("sans-serif", 20))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d((x.0..x.1).log_scale(), (y.0..y.1).log_scale())
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc(desc.0)
+        .y_desc(desc.1)
+        .x_labels(8)
+        .x_label_formatter(&|v| short(*v))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| err(&e))?;
+    Ok(chart)
+}
+
+/// The series' legend at `position`, on a light box.
+pub(super) fn draw_legend<'a, 'b: 'a>(chart: &mut LogLogChart<'a, 'b>, position: plotters::chart::SeriesLabelPosition) -> Result<(), ReportError> {
+    use plotters::prelude::*;
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| ReportError::Plot(e.to_string()))
 }
 
 /// A tick label: three significant digits at most, no trailing zeros.
