@@ -13,7 +13,7 @@ use super::outputs::{Output, refuse_overwrites};
 
 use shadecut::render::film::{Aov, Window};
 use shadecut::render::job::{self, JobOptions};
-use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
+use shadecut::render::scene::{BoundsKind, BsdfSampling, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
 
 #[derive(Args)]
@@ -27,6 +27,10 @@ pub struct RenderArgs {
     /// Overrides the scene's integrator.
     #[arg(long, value_parser = parse_integrator)]
     pub integrator: Option<IntegratorKind>,
+    /// Path tracer: BSDF-side sampling, `cosine` or `bounds` (the importance function of
+    /// the shader's s2 bound); overrides `render.bsdf_sampling`.
+    #[arg(long, value_parser = parse_bsdf_sampling)]
+    pub bsdf_sampling: Option<BsdfSampling>,
     /// Eye rays per pixel.
     #[arg(long)]
     pub spp: Option<u32>,
@@ -73,6 +77,10 @@ fn parse_bounds(s: &str) -> Result<BoundsKind, String> {
         "analytic" => Ok(BoundsKind::Analytic),
         _ => Err(format!("unknown bounds `{s}` (expected interval or analytic)")),
     }
+}
+
+fn parse_bsdf_sampling(s: &str) -> Result<BsdfSampling, String> {
+    BsdfSampling::parse(s).ok_or_else(|| format!("unknown BSDF sampling `{s}` (expected cosine or bounds)"))
 }
 
 fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
@@ -162,7 +170,7 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     // Checked twice: against the scene file before it is read, then against every file it reads.
     refuse_overwrites(&outputs(&output, true, args.stats.as_deref())?, std::slice::from_ref(&args.scene))?;
     let mut stats = Stats::default();
-    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator };
+    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator, bsdf_sampling: args.bsdf_sampling };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
     if let Some(e) = args.error {
         if !(e >= 0.0 && e.is_finite()) {

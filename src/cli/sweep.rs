@@ -111,7 +111,7 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
         return Err("--repeat must be at least 1".into());
     }
     let mut stats = Stats::default();
-    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator.first().copied() };
+    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator.first().copied(), ..Overrides::default() };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
     if let Some(m) = args.max_cut {
         // As in `render`, and as `--set lightcuts.max_cut=0` is refused.

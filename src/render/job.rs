@@ -15,7 +15,7 @@ use super::integrator::lightcuts::tree::{LightTree, Node};
 use super::light::vpl::Vpl;
 use super::integrator::{self, PixelIntegrator, brute::Brute, lightcuts::Lightcuts, mdlc::Mdlc, path::PathTracer};
 use super::material::{Material, VariantError};
-use super::scene::{BoundsKind, IntegratorKind, Scene, SceneError};
+use super::scene::{BoundsKind, BsdfSampling, IntegratorKind, Scene, SceneError};
 use super::stats::{Stats, add};
 use crate::abi::Variant;
 
@@ -118,7 +118,12 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
     };
     let tree;
     let integrator: Box<dyn PixelIntegrator + '_> = match kind {
-        IntegratorKind::Path => Box::new(PathTracer::for_scene(scene)),
+        IntegratorKind::Path => {
+            if scene.render.bsdf_sampling == BsdfSampling::Bounds {
+                prepare_bounds(scene, kind, BoundMode::Interval, stats)?;
+            }
+            Box::new(PathTracer::for_scene(scene))
+        }
         IntegratorKind::Brute => Box::new(Brute { vpls: vpls.as_ref().expect("made above") }),
         IntegratorKind::Lightcuts | IntegratorKind::Mdlc => {
             let settings = cut_settings(scene, options);

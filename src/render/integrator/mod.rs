@@ -2,6 +2,7 @@
 //! renders in parallel; every eye sample draws from its own generator, seeded by (seed,
 //! pixel, sample index), so the image is the same bits for any thread count or crop.
 
+pub mod bsdf;
 pub mod brute;
 pub mod lightcuts;
 pub mod mdlc;

@@ -1,26 +1,45 @@
 //! The reference path tracer: unbiased, next-event estimation towards area lights, sun and
-//! environment combined with BSDF-side (cosine) sampling by multiple importance sampling
-//! (power heuristic), Russian roulette; s1 is the BRDF times the cosine.
-
-use std::f32::consts::PI;
+//! environment combined with BSDF-side sampling by multiple importance sampling (power
+//! heuristic), Russian roulette; s1 is the BRDF times the cosine. The BSDF side is sampled
+//! by cosine or, with `render.bsdf_sampling = "bounds"`, from the importance function of
+//! the shader's s2 bound on the materials where it pays ([`super::bsdf`]); every MIS weight
+//! uses the density of the strategy the vertex used.
 
 use glam::Vec3;
 
+use super::bsdf::{VertexSampling, choose_materials};
 use super::{Integrator, record_first};
 use crate::render::film::FirstHit;
+use crate::render::importance::BuildSettings;
 use crate::render::material::ShadingPoint;
-use crate::render::sampling::{Rng, cosine_hemisphere, power_heuristic};
-use crate::render::scene::Scene;
+use crate::render::sampling::{Rng, power_heuristic};
+use crate::render::scene::{BsdfSampling, Scene};
 use crate::render::stats::RenderCounters;
 
 pub struct PathTracer {
     /// Bounces of light: 1 = direct light only.
     pub max_bounces: u32,
+    /// How the importance function is built (bounds sampling).
+    pub importance: BuildSettings,
+    /// Per material: sampled with the importance function (else by cosine).
+    pub bounds_sampled: Vec<bool>,
 }
 
+/// The importance function's settings in the path tracer (docs/PERFORMANCE.md, "Importance
+/// sampling in the path tracer").
+pub const PATH_IMPORTANCE: BuildSettings = BuildSettings { initial_depth: 1, refinements: 64, max_depth: 20 };
+
 impl PathTracer {
+    /// The path tracer the scene asks for. With `bounds` sampling every material's s2 must
+    /// be prepared (`Material::prepare`), as `render::job` does.
     pub fn for_scene(scene: &Scene) -> PathTracer {
-        PathTracer { max_bounces: if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 } }
+        let max_bounces = if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 };
+        let importance = PATH_IMPORTANCE;
+        let bounds_sampled = match scene.render.bsdf_sampling {
+            BsdfSampling::Cosine => vec![false; scene.materials.len()],
+            BsdfSampling::Bounds => choose_materials(&scene.materials, &importance),
+        };
+        PathTracer { max_bounces, importance, bounds_sampled }
     }
 }
 
@@ -61,6 +80,9 @@ impl Integrator for PathTracer {
             if depth == self.max_bounces {
                 break;
             }
+            let bounds = self.bounds_sampled[shape.material as usize].then_some(&self.importance);
+            let (sampling, s2_calls) = VertexSampling::at(mat, &sp, bounds);
+            c.bound_evals += s2_calls as u64;
             // Next-event estimation.
             if let Some(ls) = lights.sample(sp.p, rng.uniform(), rng.uniform2()) {
                 if ls.wi.dot(sp.ng) > 0.0 {
@@ -76,15 +98,14 @@ impl Integrator for PathTracer {
                             None => !scene.accel.occluded(from, ls.wi, f32::INFINITY),
                         };
                         if visible {
-                            let w = if ls.pdf > 0.0 { power_heuristic(ls.pdf, (ls.wi.dot(sp.n)).max(0.0) / PI) } else { 1.0 };
+                            let w = if ls.pdf > 0.0 { power_heuristic(ls.pdf, sampling.pdf(&sp, ls.wi)) } else { 1.0 };
                             l += beta * f * ls.weight * w;
                         }
                     }
                 }
             }
-            // BSDF-side sample (cosine-weighted about the shading normal).
-            let wi = cosine_hemisphere(sp.n, rng.uniform2());
-            let pdf = wi.dot(sp.n).max(0.0) / PI;
+            // BSDF-side sample.
+            let (wi, pdf) = sampling.sample(&sp, rng.uniform2());
             if !(pdf > 0.0) || wi.dot(sp.ng) <= 0.0 {
                 break;
             }

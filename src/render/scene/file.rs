@@ -62,6 +62,33 @@ impl IntegratorKind {
     }
 }
 
+/// `render.bsdf_sampling`: how the path tracer samples the BSDF side of a vertex.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum BsdfSampling {
+    /// Cosine-weighted about the shading normal.
+    Cosine,
+    /// From the importance function built from the shader's s2 bound at the vertex.
+    Bounds,
+}
+
+impl BsdfSampling {
+    pub fn name(self) -> &'static str {
+        match self {
+            BsdfSampling::Cosine => "cosine",
+            BsdfSampling::Bounds => "bounds",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<BsdfSampling> {
+        match s {
+            "cosine" => Some(BsdfSampling::Cosine),
+            "bounds" => Some(BsdfSampling::Bounds),
+            _ => None,
+        }
+    }
+}
+
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RenderSection {
@@ -77,11 +104,13 @@ pub struct RenderSection {
     pub max_depth: u32,
     /// Pixel filter: only `box` (radius 0.5 pixel) for now.
     pub filter: FilterKind,
+    /// The path tracer's BSDF-side sampling.
+    pub bsdf_sampling: BsdfSampling,
 }
 
 impl Default for RenderSection {
     fn default() -> Self {
-        RenderSection { width: 256, height: 256, spp: 1, seed: 0, integrator: IntegratorKind::Path, indirect: false, max_depth: 16, filter: FilterKind::Box }
+        RenderSection { width: 256, height: 256, spp: 1, seed: 0, integrator: IntegratorKind::Path, indirect: false, max_depth: 16, filter: FilterKind::Box, bsdf_sampling: BsdfSampling::Cosine }
     }
 }
 

@@ -24,7 +24,7 @@ use super::stats::{Stats, add};
 use crate::compile::compile_file;
 use crate::jit::JitShader;
 pub use error::SceneError;
-pub use file::{BoundsKind, FilterKind, IntegratorKind, LightKind, LightcutsSection, RenderSection, ShapeKind, VplSection};
+pub use file::{BoundsKind, BsdfSampling, FilterKind, IntegratorKind, LightKind, LightcutsSection, RenderSection, ShapeKind, VplSection};
 
 #[derive(Debug)]
 pub struct Scene {
@@ -49,6 +49,7 @@ pub struct Overrides {
     pub spp: Option<u32>,
     pub seed: Option<u64>,
     pub integrator: Option<IntegratorKind>,
+    pub bsdf_sampling: Option<BsdfSampling>,
 }
 
 struct Ctx<'a> {
@@ -189,6 +190,9 @@ fn render_settings(name: &str, parsed: &file::SceneFile, overrides: &Overrides) 
     }
     if let Some(i) = overrides.integrator {
         render.integrator = i;
+    }
+    if let Some(b) = overrides.bsdf_sampling {
+        render.bsdf_sampling = b;
     }
     if render.width == 0 || render.height == 0 || render.width > 1 << 15 || render.height > 1 << 15 {
         return Err(SceneError::whole(name, "render.width and render.height must be between 1 and 32768"));

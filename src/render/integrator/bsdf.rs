@@ -1,0 +1,128 @@
+//! The path tracer's BSDF-side sampling at one vertex: cosine-weighted about the shading
+//! normal, or from the importance function of the shader's s2 bound
+//! ([`crate::render::importance`]), built once per vertex and used both for the BSDF sample
+//! and for the density the next-event MIS weight needs.
+//!
+//! Which materials get the importance function is decided once per render
+//! ([`choose_materials`]): where the bound says cosine sampling is already about as good
+//! (a diffuse-like material), the build would cost hundreds of s2 calls per vertex for
+//! nothing, so those materials keep cosine sampling. The choice is per material, fixed
+//! before the first pixel and independent of the random numbers, so each vertex's estimator
+//! is one fixed strategy (with its own density in the MIS weights) and stays unbiased.
+//!
+//! Densities are in solid angle over the whole sphere. Cosine sampling has density 0 below
+//! the shading normal; the importance function has a positive density wherever its bound is
+//! positive, also below the geometric normal, where s1 contributes nothing: such a sample
+//! ends the path (its contribution is 0), as a cosine sample there does.
+
+use std::f32::consts::PI;
+
+use glam::{Vec2, Vec3};
+
+use crate::render::importance::{BuildSettings, ImportanceFunction};
+use crate::render::material::{Material, ShadingPoint};
+use crate::render::sampling::{Rng, cosine_hemisphere};
+
+/// The sampling strategy at one vertex.
+pub enum VertexSampling {
+    Cosine,
+    Bounds(ImportanceFunction),
+}
+
+impl VertexSampling {
+    /// Builds the importance function when `bounds`; returns the strategy and the s2 calls
+    /// the build made.
+    pub fn at(material: &Material, sp: &ShadingPoint, bounds: Option<&BuildSettings>) -> (VertexSampling, u32) {
+        match bounds {
+            Some(settings) => {
+                let f = ImportanceFunction::build(material, sp, settings);
+                let n = f.evaluations();
+                (VertexSampling::Bounds(f), n)
+            }
+            None => (VertexSampling::Cosine, 0),
+        }
+    }
+
+    /// The density in solid angle of sampling `wi` (unit) at `sp`.
+    pub fn pdf(&self, sp: &ShadingPoint, wi: Vec3) -> f32 {
+        match self {
+            VertexSampling::Cosine => wi.dot(sp.n).max(0.0) / PI,
+            VertexSampling::Bounds(f) => f.pdf(wi),
+        }
+    }
+
+    /// A direction and its density, from `u` in `[0, 1)^2`.
+    pub fn sample(&self, sp: &ShadingPoint, u: Vec2) -> (Vec3, f32) {
+        match self {
+            VertexSampling::Cosine => {
+                let wi = cosine_hemisphere(sp.n, u);
+                (wi, wi.dot(sp.n).max(0.0) / PI)
+            }
+            VertexSampling::Bounds(f) => f.sample(u.to_array()),
+        }
+    }
+}
+
+/// The importance function's advantage a material needs to get it: the estimated variance
+/// of one cosine-sampled weight over that of one importance-sampled weight, at the probe
+/// points ([`variance_ratio`]), must exceed this. It stands for the build's cost in path
+/// vertices (docs/PERFORMANCE.md, "Importance sampling in the path tracer").
+pub const MIN_VARIANCE_RATIO: f64 = 4.0;
+
+/// For each material, whether the path tracer samples it with the importance function
+/// (`bounds` sampling): those whose [`variance_ratio`] exceeds [`MIN_VARIANCE_RATIO`].
+/// Needs `Material::prepare(Variant::S2)` on every material.
+pub fn choose_materials(materials: &[Material], settings: &BuildSettings) -> Vec<bool> {
+    materials.iter().map(|m| variance_ratio(m, settings) > MIN_VARIANCE_RATIO).collect()
+}
+
+/// Views of the probe, in degrees from the normal.
+const PROBE_VIEWS: [f32; 4] = [0.0, 35.0, 60.0, 80.0];
+const PROBE_SAMPLES: u32 = 256;
+
+/// Variance of the cosine-sampled weight `π s1 / cos` over that of the importance-sampled
+/// weight `s1 / pdf` (max channel), summed over probe shading points (normal +z, tangent
+/// +x, views [`PROBE_VIEWS`]). Both second moments are estimated from the same importance
+/// samples, which cover sharp lobes that a grid or cosine samples would miss:
+/// `E_cos[w²] = ∫ π s1² / cos dω` and `E_imp[w²] = ∫ s1² / pdf dω`. A diffuse material
+/// gives about 0 (its cosine weight is constant); `+inf` when only the importance weight
+/// has no variance.
+pub fn variance_ratio(m: &Material, settings: &BuildSettings) -> f64 {
+    let mut rng = Rng::new(0x5eed, 0xb5df, 0);
+    let (mut var_cos, mut var_imp) = (0.0f64, 0.0f64);
+    for (k, deg) in PROBE_VIEWS.iter().enumerate() {
+        let sp = probe_point(deg.to_radians(), k as f32 * 0.25);
+        let f = ImportanceFunction::build(m, &sp, settings);
+        let (mut m1, mut m2_imp, mut m2_cos) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..PROBE_SAMPLES {
+            let (wi, pdf) = f.sample(rng.uniform2().to_array());
+            let cos = wi.dot(sp.n);
+            if !(pdf > 0.0) || cos <= 0.0 {
+                continue;
+            }
+            let s1 = m.eval(&sp, wi).max_element() as f64;
+            if !s1.is_finite() {
+                continue;
+            }
+            let w = s1 / pdf as f64;
+            m1 += w;
+            m2_imp += w * w;
+            m2_cos += std::f64::consts::PI * s1 * s1 / (cos as f64 * pdf as f64);
+        }
+        let n = PROBE_SAMPLES as f64;
+        let mean = m1 / n;
+        var_imp += (m2_imp / n - mean * mean).max(0.0);
+        var_cos += (m2_cos / n - mean * mean).max(0.0);
+    }
+    if var_imp > 0.0 { var_cos / var_imp } else if var_cos > 0.0 { f64::INFINITY } else { 0.0 }
+}
+
+/// A shading point at the origin with normal +z, tangent +x, seen from `theta` off the
+/// normal (in the xz plane), texture coordinates (`st`, `st`).
+fn probe_point(theta: f32, st: f32) -> ShadingPoint {
+    use crate::abi::PointInputs;
+    let n = Vec3::Z;
+    let v = Vec3::new(theta.sin(), 0.0, theta.cos());
+    let inputs = PointInputs { p: [0.0; 3], n: n.to_array(), ng: n.to_array(), i: (-v).to_array(), l: n.to_array(), dpdu: Vec3::X.to_array(), s: 0.5 + st, t: 0.5 - st };
+    ShadingPoint { inputs, p: Vec3::ZERO, n, ng: n }
+}

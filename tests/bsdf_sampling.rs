@@ -1,0 +1,264 @@
+//! The path tracer's BSDF-side sampling (`render.bsdf_sampling`, `--bsdf-sampling`): `bounds`
+//! (the importance function of the shader's s2 bound, with MIS against light sampling) and
+//! `cosine` agree in expectation on scenes/glossy.toml, per object, within a tolerance from
+//! the measured standard errors; an estimator with a wrong density in its MIS weight fails
+//! that same check (so it can fail); renders are the same bits for a seed with one thread or
+//! two; the key and the flag parse, and bad values are clear errors.
+//!
+//! The agreement is checked on fixed eye rays (one through each pixel's centre), each
+//! estimated many times with independent generators: per object hit by the eye rays and per
+//! channel, `z = (mean_bounds - mean_cosine) / sqrt(se_bounds² + se_cosine²)` with the standard
+//! errors from the sample variances. Cosine samples are cheap, so it gets many more.
+
+mod common;
+
+use glam::{DVec3, Vec2, Vec3};
+use shadecut::render::film::{Aov, FirstHit, Film, Window};
+use shadecut::render::integrator::bsdf::{VertexSampling, choose_materials, variance_ratio};
+use shadecut::render::integrator::path::{PATH_IMPORTANCE, PathTracer};
+use shadecut::render::integrator::Integrator;
+use shadecut::render::job::{JobOptions, render as render_job};
+use shadecut::render::material::ShadingPoint;
+use shadecut::render::sampling::{Rng, power_heuristic};
+use shadecut::render::scene::{BsdfSampling, Overrides, Scene};
+use shadecut::render::stats::{RenderCounters, Stats};
+use shadecut::abi::Variant;
+
+const W: u32 = 36;
+const H: u32 = 24;
+const COSINE_PATHS: u32 = 1024;
+const BOUNDS_PATHS: u32 = 32;
+/// |z| above this fails. With about 9 objects x 3 channels checked, the chance that a
+/// correct estimator fails somewhere is below 27 * P(|N(0,1)| > 4.5) = 2e-4.
+const Z_MAX: f64 = 4.5;
+
+fn glossy(set: &[(&str, &str)], bsdf: BsdfSampling) -> Scene {
+    let mut all = vec![("render.width".to_string(), W.to_string()), ("render.height".to_string(), H.to_string())];
+    all.extend(set.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+    let over = Overrides { set: all, bsdf_sampling: Some(bsdf), ..Overrides::default() };
+    let scene = Scene::load(&common::root().join("scenes/glossy.toml"), &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+    for m in &scene.materials {
+        m.prepare(Variant::S2).unwrap_or_else(|e| panic!("{e}"));
+    }
+    scene
+}
+
+/// The eye ray through the centre of pixel `i`, and the shape it hits first (the object it
+/// is counted under; `None`: it leaves the scene).
+fn centre_ray(scene: &Scene, i: u32) -> (Vec3, Vec3, Option<u32>) {
+    let (x, y) = (i % W, i / W);
+    let (o, d) = scene.camera.ray(Vec2::new((x as f32 + 0.5) / W as f32, (y as f32 + 0.5) / H as f32), Vec2::ZERO);
+    (o, d, scene.accel.closest(o, d, f32::INFINITY).map(|h| scene.accel.surface(o, d, h).shape))
+}
+
+/// Per object: the mean over its pixels of each pixel's mean radiance, and the variance of
+/// that mean (from the per-pixel sample variances), for `paths` samples along every ray.
+struct Estimate {
+    mean: Vec<DVec3>,
+    var: Vec<DVec3>,
+    pixels: Vec<u32>,
+}
+
+fn estimate(scene: &Scene, paths: u32, stream: u64, radiance: &dyn Fn(Vec3, Vec3, &mut Rng) -> Vec3) -> Estimate {
+    let shapes = scene.accel.shapes.len();
+    let mut e = Estimate { mean: vec![DVec3::ZERO; shapes], var: vec![DVec3::ZERO; shapes], pixels: vec![0; shapes] };
+    for i in 0..W * H {
+        let (o, d, Some(shape)) = centre_ray(scene, i) else { continue };
+        let (mut sum, mut sq) = (DVec3::ZERO, DVec3::ZERO);
+        for k in 0..paths {
+            let mut rng = Rng::new(99, stream, ((i as u64) << 32) | k as u64);
+            let l = radiance(o, d, &mut rng).as_dvec3();
+            assert!(l.is_finite(), "pixel {i}: {l}");
+            sum += l;
+            sq += l * l;
+        }
+        let n = paths as f64;
+        let m = sum / n;
+        let s = shape as usize;
+        e.mean[s] += m;
+        e.var[s] += (sq / n - m * m) * (n / (n - 1.0)) / n;
+        e.pixels[s] += 1;
+    }
+    for s in 0..shapes {
+        let p = e.pixels[s].max(1) as f64;
+        e.mean[s] /= p;
+        e.var[s] /= p * p;
+    }
+    e
+}
+
+/// The largest |z| over the objects seen by at least 4 pixels and the channels, with where.
+fn max_z(scene: &Scene, a: &Estimate, b: &Estimate) -> (f64, String) {
+    let mut worst = (0.0, String::new());
+    for s in 0..a.mean.len() {
+        if a.pixels[s] < 4 {
+            continue;
+        }
+        for c in 0..3 {
+            let se = (a.var[s][c] + b.var[s][c]).sqrt();
+            let d = a.mean[s][c] - b.mean[s][c];
+            let z = if se > 0.0 { d / se } else if d == 0.0 { 0.0 } else { f64::INFINITY };
+            if z.abs() >= worst.0 {
+                let name = scene.accel.shapes[s].name.clone();
+                worst = (z.abs(), format!("{name} channel {c}: {:.5} against {:.5}, se {se:.2e}, z {z:.2}", a.mean[s][c], b.mean[s][c]));
+            }
+        }
+    }
+    worst
+}
+
+fn path_radiance<'a>(scene: &'a Scene, pt: &'a PathTracer) -> impl Fn(Vec3, Vec3, &mut Rng) -> Vec3 + 'a {
+    move |o, d, rng| pt.radiance(scene, o, d, rng, &mut RenderCounters::default(), &mut FirstHit { depth: f32::INFINITY, ..FirstHit::default() })
+}
+
+fn agree(set: &[(&str, &str)]) {
+    let scene = glossy(set, BsdfSampling::Bounds);
+    let cosine = PathTracer { bounds_sampled: vec![false; scene.materials.len()], ..PathTracer::for_scene(&scene) };
+    let bounds = PathTracer::for_scene(&scene);
+    // The glossy materials are sampled with their bounds, the floor and wall by cosine.
+    let names: Vec<&str> = scene.materials.iter().zip(&bounds.bounds_sampled).filter(|(_, b)| **b).map(|(m, _)| m.name.as_str()).collect();
+    assert!(names.contains(&"phong-sharp") && names.contains(&"ward-sharp") && names.contains(&"ggx-sharp") && !names.contains(&"floor"), "{names:?}");
+    let c = estimate(&scene, COSINE_PATHS, 1, &path_radiance(&scene, &cosine));
+    let b = estimate(&scene, BOUNDS_PATHS, 2, &path_radiance(&scene, &bounds));
+    // Every material with the importance function, the diffuse ones too.
+    let all = PathTracer { bounds_sampled: vec![true; scene.materials.len()], ..PathTracer::for_scene(&scene) };
+    let a = estimate(&scene, BOUNDS_PATHS / 2, 3, &path_radiance(&scene, &all));
+    for (what, e) in [("bounds", &b), ("bounds on every material", &a)] {
+        let (z, at) = max_z(&scene, e, &c);
+        eprintln!("{set:?} {what} against cosine: max |z| {z:.2} at {at}");
+        assert!(z < Z_MAX, "{set:?}: {what} and cosine disagree: {at}");
+    }
+}
+
+#[test]
+fn bounds_and_cosine_sampling_agree_with_direct_light() {
+    agree(&[("render.indirect", "false")]);
+}
+
+#[test]
+fn bounds_and_cosine_sampling_agree_with_global_illumination() {
+    agree(&[("render.max_depth", "3")]);
+}
+
+/// Direct light with importance-sampled BSDF samples but the *cosine* density in the light
+/// sample's MIS weight (the mistake the path tracer must not make): its weights no longer
+/// add up to one where the lobe is sharp, so it is biased, and the check above sees it.
+fn direct_with_cosine_mis_weight(scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng) -> Vec3 {
+    let Some(hit) = scene.accel.closest(o, d, f32::INFINITY) else { return Vec3::ZERO };
+    let s = scene.accel.surface(o, d, hit);
+    let shape = &scene.accel.shapes[s.shape as usize];
+    let mat = &scene.materials[shape.material as usize];
+    let Some(sp) = ShadingPoint::new(&s, d, mat.two_sided) else { return Vec3::ZERO };
+    let mut l = if s.front { shape.emission.unwrap_or(Vec3::ZERO) } else { Vec3::ZERO };
+    let (sampling, _) = VertexSampling::at(mat, &sp, Some(&PATH_IMPORTANCE));
+    if let Some(ls) = scene.lights.sample(sp.p, rng.uniform(), rng.uniform2()) {
+        let visible = |from: Vec3| match ls.point {
+            Some(q) => scene.accel.visible(from, q),
+            None => !scene.accel.occluded(from, ls.wi, f32::INFINITY),
+        };
+        if ls.wi.dot(sp.ng) > 0.0 && visible(sp.spawn(ls.wi)) {
+            let wrong = VertexSampling::Cosine.pdf(&sp, ls.wi);
+            let w = if ls.pdf > 0.0 { power_heuristic(ls.pdf, wrong) } else { 1.0 };
+            l += mat.eval(&sp, ls.wi) * ls.weight * w;
+        }
+    }
+    let (wi, pdf) = sampling.sample(&sp, rng.uniform2());
+    if pdf > 0.0 && wi.dot(sp.ng) > 0.0 {
+        if let Some(h) = scene.accel.closest(sp.spawn(wi), wi, f32::INFINITY) {
+            let q = scene.accel.surface(sp.spawn(wi), wi, h);
+            if let (Some(le), true, Some(light)) = (scene.accel.shapes[q.shape as usize].emission, q.front, scene.lights.light_of_shape(q.shape)) {
+                l += mat.eval(&sp, wi) / pdf * le * power_heuristic(pdf, scene.lights.pdf_area(light, sp.p, q.p, q.ng));
+            }
+        }
+    }
+    l
+}
+
+#[test]
+fn a_wrong_density_in_the_mis_weight_fails_the_agreement_check() {
+    let scene = glossy(&[("render.indirect", "false")], BsdfSampling::Bounds);
+    let cosine = PathTracer { bounds_sampled: vec![false; scene.materials.len()], ..PathTracer::for_scene(&scene) };
+    let c = estimate(&scene, COSINE_PATHS, 1, &path_radiance(&scene, &cosine));
+    let wrong = estimate(&scene, BOUNDS_PATHS, 4, &|o, d, rng| direct_with_cosine_mis_weight(&scene, o, d, rng));
+    let (z, at) = max_z(&scene, &wrong, &c);
+    eprintln!("cosine MIS weight with bounds sampling: max |z| {z:.2} at {at}");
+    assert!(z > Z_MAX, "the check does not see the wrong MIS weight: max |z| {z:.2} at {at}");
+}
+
+#[test]
+fn the_choice_of_materials_follows_their_lobes() {
+    let scene = glossy(&[], BsdfSampling::Bounds);
+    let chosen = choose_materials(&scene.materials, &PATH_IMPORTANCE);
+    for (m, c) in scene.materials.iter().zip(&chosen) {
+        let r = variance_ratio(m, &PATH_IMPORTANCE);
+        eprintln!("{:<12} variance ratio cosine / bounds {r:>10.3e} -> {}", m.name, if *c { "bounds" } else { "cosine" });
+        // Lambert's cosine weight is constant: no variance to remove.
+        if m.name == "floor" || m.name == "wall" {
+            assert!(r < 1e-3 && !c, "{}: {r}", m.name);
+        }
+        if m.name.ends_with("-sharp") {
+            assert!(*c, "{}: {r}", m.name);
+        }
+    }
+}
+
+fn render_film(scene: &Scene, threads: usize) -> Film {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a rayon pool");
+    let mut stats = Stats::default();
+    let film = pool.install(|| render_job(scene, Window::full(W, H), &[Aov::Albedo], &JobOptions::default(), &|_, _| {}, &mut stats)).unwrap_or_else(|e| panic!("{e}"));
+    assert!(stats.values.s2_evals_per_pixel.unwrap_or(0.0) > 0.0, "bounds sampling made no s2 call");
+    film
+}
+
+#[test]
+fn bounds_sampling_gives_the_same_bits_for_a_seed_on_one_thread_or_two() {
+    let over = |seed: u64| Overrides { set: vec![("render.width".into(), W.to_string()), ("render.height".into(), H.to_string())], spp: Some(2), seed: Some(seed), bsdf_sampling: Some(BsdfSampling::Bounds), ..Overrides::default() };
+    let load = |seed| Scene::load(&common::root().join("scenes/glossy.toml"), &over(seed), &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = load(0);
+    let (one, two) = (render_film(&scene, 1), render_film(&scene, 2));
+    let bits = |f: &Film| f.rgb.iter().flat_map(|c| c.to_array().map(f32::to_bits)).collect::<Vec<_>>();
+    assert!(one.rgb.iter().any(|c| c.max_element() > 0.0));
+    assert_eq!(bits(&one), bits(&two), "1 thread vs 2");
+    assert_ne!(bits(&one), bits(&render_film(&load(1), 1)), "another seed gives the same image");
+}
+
+#[test]
+fn the_key_and_the_flag_parse() {
+    let dir = common::render_temp_dir("bsdf-sampling-parse");
+    let good = std::fs::read_to_string(common::root().join("tests/scenes/bad/good.toml")).expect("good.toml");
+    let shader = common::root().join("shaders/diffuse.sl").display().to_string();
+    let good = good.replace("../../../shaders/diffuse.sl", &shader);
+    for (value, expected) in [("cosine", BsdfSampling::Cosine), ("bounds", BsdfSampling::Bounds)] {
+        let path = dir.join(format!("{value}.toml"));
+        std::fs::write(&path, good.replace("height = 8\n", &format!("height = 8\nbsdf_sampling = \"{value}\"\n"))).unwrap();
+        let scene = Scene::load(&path, &Overrides::default(), &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(scene.render.bsdf_sampling, expected);
+        // The flag overrides the key.
+        let other = if expected == BsdfSampling::Cosine { BsdfSampling::Bounds } else { BsdfSampling::Cosine };
+        let scene = Scene::load(&path, &Overrides { bsdf_sampling: Some(other), ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(scene.render.bsdf_sampling, other);
+    }
+    let default = dir.join("default.toml");
+    std::fs::write(&default, &good).unwrap();
+    let scene = Scene::load(&default, &Overrides::default(), &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.render.bsdf_sampling, BsdfSampling::Cosine, "the documented default");
+
+    // A bad value in the file: the file, line and column, the key and the value.
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, good.replace("height = 8\n", "height = 8\nbsdf_sampling = \"importance\"\n")).unwrap();
+    let (code, _, err) = common::run_shadecut_in(&dir, &["render", "bad.toml", "-o", "out.exr", "-q"]);
+    assert_eq!(code, 1, "{err}");
+    for part in ["bad.toml:4:", "render.bsdf_sampling", "importance", "cosine", "bounds"] {
+        assert!(err.contains(part), "the message lacks `{part}`:\n{err}");
+    }
+    assert!(!err.contains("panicked") && !dir.join("out.exr").exists(), "{err}");
+    // A bad value of the flag: clap's usage error, naming the value and the choices.
+    let (code, _, err) = common::run_shadecut_in(&dir, &["render", "default.toml", "-o", "out.exr", "-q", "--bsdf-sampling", "uniform"]);
+    assert_eq!(code, 2, "{err}");
+    for part in ["--bsdf-sampling", "unknown BSDF sampling `uniform`", "cosine or bounds"] {
+        assert!(err.contains(part), "the message lacks `{part}`:\n{err}");
+    }
+    // The flag renders.
+    let (code, out, err) = common::run_shadecut_in(&dir, &["render", "default.toml", "-o", "out.exr", "--bsdf-sampling", "bounds", "--threads", "1"]);
+    assert_eq!(code, 0, "{out}\n{err}");
+}
