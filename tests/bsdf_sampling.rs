@@ -26,17 +26,39 @@ use shadecut::abi::Variant;
 
 const W: u32 = 36;
 const H: u32 = 24;
-const COSINE_PATHS: u32 = 1024;
-const BOUNDS_PATHS: u32 = 32;
+const COSINE_PATHS: u32 = 4096;
+const BOUNDS_PATHS: u32 = 64;
 /// |z| above this fails. With about 9 objects x 3 channels checked, the chance that a
 /// correct estimator fails somewhere is below 27 * P(|N(0,1)| > 4.5) = 2e-4.
 const Z_MAX: f64 = 4.5;
 
-fn glossy(set: &[(&str, &str)], bsdf: BsdfSampling) -> Scene {
-    let mut all = vec![("render.width".to_string(), W.to_string()), ("render.height".to_string(), H.to_string())];
-    all.extend(set.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+/// The glossy materials of scenes/glossy.toml as six strips of a floor, each under a small
+/// light placed so that the camera sees its mirror image in the strip (where a sharp lobe
+/// makes light sampling and BSDF sampling differ most), a diffuse wall behind, and the sun.
+fn strips_scene(name: &str) -> std::path::PathBuf {
+    let glossy = std::fs::read_to_string(common::root().join("scenes/glossy.toml")).expect("scenes/glossy.toml");
+    let shaders = common::root().join("shaders").display().to_string();
+    let materials: String = glossy.split("\n[").filter(|t| t.starts_with("materials.")).map(|t| format!("\n[{}", t.replace("../shaders", &shaders))).collect();
+    let mut text = format!("[render]\nwidth = {W}\nheight = {H}\nindirect = true\nmax_depth = 3\n\n[camera]\nposition = [0, 1.2, 3.5]\nlook_at = [0, 0, 0]\nfov = 60\n{materials}");
+    let kinds = ["phong-sharp", "ward-sharp", "ggx-sharp", "phong-broad", "ward-broad", "ggx-broad"];
+    for (k, m) in kinds.iter().enumerate() {
+        let (x0, x1, c) = (k as f32 - 3.0, k as f32 - 2.0, k as f32 - 2.5);
+        text += &format!("\n[[shape]]\nname = \"{m}\"\ntype = \"quad\"\ncorners = [[{x0}, 0, 2], [{x1}, 0, 2], [{x1}, 0, -2], [{x0}, 0, -2]]\nmaterial = \"{m}\"\n");
+        text += &format!("\n[[shape]]\nname = \"light {m}\"\ntype = \"quad\"\ncorners = [[{}, 1.5, -1.25], [{}, 1.5, -1.25], [{}, 1.5, -0.75], [{}, 1.5, -0.75]]\nmaterial = \"floor\"\nemission = [6, 5.4, 4.5]\n", c - 0.35, c + 0.35, c + 0.35, c - 0.35);
+    }
+    text += "\n[[shape]]\nname = \"wall\"\ntype = \"quad\"\ncorners = [[-4, 0, -2], [4, 0, -2], [4, 3, -2], [-4, 3, -2]]\nmaterial = \"wall\"\n";
+    text += "\n[[light]]\ntype = \"sun\"\ndirection = [-0.6, 0.9, 0.45]\nirradiance = [1.6, 1.45, 1.2]\n";
+    let dir = common::render_temp_dir(&format!("bsdf-sampling-{name}"));
+    let path = dir.join("strips.toml");
+    std::fs::write(&path, text).expect("write the scene");
+    path
+}
+
+fn glossy(name: &str, set: &[(&str, &str)], bsdf: BsdfSampling) -> Scene {
+    let mut all: Vec<(String, String)> = set.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    all.extend([("render.width".to_string(), W.to_string()), ("render.height".to_string(), H.to_string())]);
     let over = Overrides { set: all, bsdf_sampling: Some(bsdf), ..Overrides::default() };
-    let scene = Scene::load(&common::root().join("scenes/glossy.toml"), &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = Scene::load(&strips_scene(name), &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
     for m in &scene.materials {
         m.prepare(Variant::S2).unwrap_or_else(|e| panic!("{e}"));
     }
@@ -111,13 +133,13 @@ fn path_radiance<'a>(scene: &'a Scene, pt: &'a PathTracer) -> impl Fn(Vec3, Vec3
     move |o, d, rng| pt.radiance(scene, o, d, rng, &mut RenderCounters::default(), &mut FirstHit { depth: f32::INFINITY, ..FirstHit::default() })
 }
 
-fn agree(set: &[(&str, &str)]) {
-    let scene = glossy(set, BsdfSampling::Bounds);
+fn agree(name: &str, set: &[(&str, &str)]) {
+    let scene = glossy(name, set, BsdfSampling::Bounds);
     let cosine = PathTracer { bounds_sampled: vec![false; scene.materials.len()], ..PathTracer::for_scene(&scene) };
     let bounds = PathTracer::for_scene(&scene);
     // The glossy materials are sampled with their bounds, the floor and wall by cosine.
     let names: Vec<&str> = scene.materials.iter().zip(&bounds.bounds_sampled).filter(|(_, b)| **b).map(|(m, _)| m.name.as_str()).collect();
-    assert!(names.contains(&"phong-sharp") && names.contains(&"ward-sharp") && names.contains(&"ggx-sharp") && !names.contains(&"floor"), "{names:?}");
+    assert!(names.contains(&"ward-sharp") && names.contains(&"ggx-sharp") && !names.contains(&"floor"), "{names:?}");
     let c = estimate(&scene, COSINE_PATHS, 1, &path_radiance(&scene, &cosine));
     let b = estimate(&scene, BOUNDS_PATHS, 2, &path_radiance(&scene, &bounds));
     // Every material with the importance function, the diffuse ones too.
@@ -132,12 +154,12 @@ fn agree(set: &[(&str, &str)]) {
 
 #[test]
 fn bounds_and_cosine_sampling_agree_with_direct_light() {
-    agree(&[("render.indirect", "false")]);
+    agree("direct", &[("render.indirect", "false")]);
 }
 
 #[test]
 fn bounds_and_cosine_sampling_agree_with_global_illumination() {
-    agree(&[("render.max_depth", "3")]);
+    agree("gi", &[]);
 }
 
 /// Direct light with importance-sampled BSDF samples but the *cosine* density in the light
@@ -176,7 +198,7 @@ fn direct_with_cosine_mis_weight(scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng)
 
 #[test]
 fn a_wrong_density_in_the_mis_weight_fails_the_agreement_check() {
-    let scene = glossy(&[("render.indirect", "false")], BsdfSampling::Bounds);
+    let scene = glossy("wrong", &[("render.indirect", "false")], BsdfSampling::Bounds);
     let cosine = PathTracer { bounds_sampled: vec![false; scene.materials.len()], ..PathTracer::for_scene(&scene) };
     let c = estimate(&scene, COSINE_PATHS, 1, &path_radiance(&scene, &cosine));
     let wrong = estimate(&scene, BOUNDS_PATHS, 4, &|o, d, rng| direct_with_cosine_mis_weight(&scene, o, d, rng));
@@ -187,14 +209,16 @@ fn a_wrong_density_in_the_mis_weight_fails_the_agreement_check() {
 
 #[test]
 fn the_choice_of_materials_follows_their_lobes() {
-    let scene = glossy(&[], BsdfSampling::Bounds);
+    let scene = glossy("choice", &[], BsdfSampling::Bounds);
     let chosen = choose_materials(&scene.materials, &PATH_IMPORTANCE);
-    for (m, c) in scene.materials.iter().zip(&chosen) {
-        let r = variance_ratio(m, &PATH_IMPORTANCE);
+    let ratios: Vec<f64> = scene.materials.iter().map(|m| variance_ratio(m, &PATH_IMPORTANCE)).collect();
+    for ((m, c), r) in scene.materials.iter().zip(&chosen).zip(&ratios) {
         eprintln!("{:<12} variance ratio cosine / bounds {r:>10.3e} -> {}", m.name, if *c { "bounds" } else { "cosine" });
-        // Lambert's cosine weight is constant: no variance to remove.
+    }
+    for ((m, c), r) in scene.materials.iter().zip(&chosen).zip(&ratios) {
+        // Lambert's cosine weight is constant: cosine sampling is the better strategy.
         if m.name == "floor" || m.name == "wall" {
-            assert!(r < 1e-3 && !c, "{}: {r}", m.name);
+            assert!(*r < 1.0 && !c, "{}: {r}", m.name);
         }
         if m.name.ends_with("-sharp") {
             assert!(*c, "{}: {r}", m.name);

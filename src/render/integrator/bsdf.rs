@@ -78,7 +78,7 @@ pub fn choose_materials(materials: &[Material], settings: &BuildSettings) -> Vec
 
 /// Views of the probe, in degrees from the normal.
 const PROBE_VIEWS: [f32; 4] = [0.0, 35.0, 60.0, 80.0];
-const PROBE_SAMPLES: u32 = 256;
+const PROBE_SAMPLES: u32 = 1024;
 
 /// Variance of the cosine-sampled weight `π s1 / cos` over that of the importance-sampled
 /// weight `s1 / pdf` (max channel), summed over probe shading points (normal +z, tangent
