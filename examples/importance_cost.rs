@@ -1,9 +1,11 @@
 //! What an importance function costs and how tight it is, on every library shader
 //! (shaders/*.sl, default parameters, and the sharp lobes of scenes/glossy.toml): per build
 //! the s2 calls and the microseconds (one thread, the median over the shading points; the
-//! time of one s1 call beside it, for scale), and the tightness `Z / ∫ s1 dω` (max channel,
-//! the integral estimated from 1024 importance samples, whose weights are at most Z), its
-//! median and 99th percentile over 200 random shading points, for several K.
+//! time of one s1 call beside it, for scale), and the tightness `Z / ∫ s1 dω` (max channel),
+//! its median and 99th percentile over 200 random shading points, for several K. The
+//! integral is estimated once per point, from 4096 samples of a fine importance function
+//! (depth 2, K = 1024: weights at most its own Z, close to the integral), not from the
+//! function under test, whose few samples in a sharp lobe would make the estimate noisy.
 //!
 //! ```sh
 //! cargo run --release --example importance_cost              # K = 0, 16, 64, 256
@@ -22,7 +24,8 @@ use shadecut::render::material::{Material, ShadingPoint};
 use shadecut::render::sampling::Rng;
 
 const POINTS: usize = 200;
-const SAMPLES: usize = 1024;
+const SAMPLES: usize = 4096;
+const FINE: BuildSettings = BuildSettings { initial_depth: 2, refinements: 1024, max_depth: 20 };
 
 fn unit(r: &mut Rng) -> Vec3 {
     loop {
@@ -95,12 +98,13 @@ fn main() {
             let (mut ratios, mut build_us, mut s1_us, mut evals, mut unbounded) = (Vec::new(), Vec::new(), Vec::new(), 0, 0);
             for _ in 0..POINTS {
                 let sp = point(&mut r);
+                let fine = ImportanceFunction::build(m, &sp, &FINE);
+                let dirs: Vec<(Vec3, f32)> = (0..SAMPLES).map(|_| fine.sample([r.uniform(), r.uniform()])).collect();
                 let t = Instant::now();
                 let f = ImportanceFunction::build(m, &sp, s);
                 build_us.push(t.elapsed().as_secs_f64() * 1e6);
                 evals = f.evaluations();
                 unbounded += usize::from(!f.is_bounded());
-                let dirs: Vec<(Vec3, f32)> = (0..SAMPLES).map(|_| f.sample([r.uniform(), r.uniform()])).collect();
                 let t = Instant::now();
                 let mu: f64 = dirs.iter().map(|&(d, p)| if p > 0.0 { m.eval(&sp, d).max_element() as f64 / p as f64 } else { 0.0 }).sum::<f64>() / SAMPLES as f64;
                 s1_us.push(t.elapsed().as_secs_f64() * 1e6 / SAMPLES as f64);

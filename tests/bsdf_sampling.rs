@@ -13,8 +13,9 @@
 mod common;
 
 use glam::{DVec3, Vec2, Vec3};
+use shadecut::render::importance::BuildSettings;
 use shadecut::render::film::{Aov, FirstHit, Film, Window};
-use shadecut::render::integrator::bsdf::{VertexSampling, choose_materials, variance_ratio};
+use shadecut::render::integrator::bsdf::{MIN_VARIANCE_RATIO, VertexSampling, choose_materials, variance_ratio};
 use shadecut::render::integrator::path::{PATH_IMPORTANCE, PathTracer};
 use shadecut::render::integrator::Integrator;
 use shadecut::render::job::{JobOptions, render as render_job};
@@ -137,7 +138,7 @@ fn agree(name: &str, set: &[(&str, &str)]) {
     let scene = glossy(name, set, BsdfSampling::Bounds);
     let cosine = PathTracer { bounds_sampled: vec![false; scene.materials.len()], ..PathTracer::for_scene(&scene) };
     let bounds = PathTracer::for_scene(&scene);
-    // The glossy materials are sampled with their bounds, the floor and wall by cosine.
+    // The sharp materials are sampled with their bounds, the floor and wall by cosine.
     let names: Vec<&str> = scene.materials.iter().zip(&bounds.bounds_sampled).filter(|(_, b)| **b).map(|(m, _)| m.name.as_str()).collect();
     assert!(names.contains(&"ward-sharp") && names.contains(&"ggx-sharp") && !names.contains(&"floor"), "{names:?}");
     let c = estimate(&scene, COSINE_PATHS, 1, &path_radiance(&scene, &cosine));
@@ -172,7 +173,8 @@ fn direct_with_cosine_mis_weight(scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng)
     let mat = &scene.materials[shape.material as usize];
     let Some(sp) = ShadingPoint::new(&s, d, mat.two_sided) else { return Vec3::ZERO };
     let mut l = if s.front { shape.emission.unwrap_or(Vec3::ZERO) } else { Vec3::ZERO };
-    let (sampling, _) = VertexSampling::at(mat, &sp, Some(&PATH_IMPORTANCE));
+    // A finer function than the path tracer's, whose density differs more from the cosine's.
+    let (sampling, _) = VertexSampling::at(mat, &sp, Some(&BuildSettings { initial_depth: 1, refinements: 64, max_depth: 20 }));
     if let Some(ls) = scene.lights.sample(sp.p, rng.uniform(), rng.uniform2()) {
         let visible = |from: Vec3| match ls.point {
             Some(q) => scene.accel.visible(from, q),
@@ -215,14 +217,18 @@ fn the_choice_of_materials_follows_their_lobes() {
     for ((m, c), r) in scene.materials.iter().zip(&chosen).zip(&ratios) {
         eprintln!("{:<12} variance ratio cosine / bounds {r:>10.3e} -> {}", m.name, if *c { "bounds" } else { "cosine" });
     }
+    let ratio = |name: &str| ratios[scene.materials.iter().position(|m| m.name == name).unwrap_or_else(|| panic!("no material {name}"))];
     for ((m, c), r) in scene.materials.iter().zip(&chosen).zip(&ratios) {
+        assert_eq!(*c, *r > MIN_VARIANCE_RATIO, "{}: {r}", m.name);
         // Lambert's cosine weight is constant: cosine sampling is the better strategy.
         if m.name == "floor" || m.name == "wall" {
             assert!(*r < 1.0 && !c, "{}: {r}", m.name);
         }
-        if m.name.ends_with("-sharp") {
-            assert!(*c, "{}: {r}", m.name);
-        }
+    }
+    // The sharper lobe of each model gains more from its bound than the broad one.
+    for model in ["phong", "ward", "ggx"] {
+        let (sharp, broad) = (ratio(&format!("{model}-sharp")), ratio(&format!("{model}-broad")));
+        assert!(sharp > broad && sharp > MIN_VARIANCE_RATIO, "{model}: sharp {sharp}, broad {broad}");
     }
 }
 

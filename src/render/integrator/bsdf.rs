@@ -65,9 +65,12 @@ impl VertexSampling {
 
 /// The importance function's advantage a material needs to get it: the estimated variance
 /// of one cosine-sampled weight over that of one importance-sampled weight, at the probe
-/// points ([`variance_ratio`]), must exceed this. It stands for the build's cost in path
-/// vertices (docs/PERFORMANCE.md, "Importance sampling in the path tracer").
-pub const MIN_VARIANCE_RATIO: f64 = 4.0;
+/// points ([`variance_ratio`]), must exceed this. A variance criterion, not a cost one: a
+/// build at [`super::path::PATH_IMPORTANCE`] costs about as much as 10-40 whole cosine
+/// paths on scenes/glossy.toml (an s2 call costs 30-50 s1 calls), and no material of that
+/// scene gains that much per sample, so a cost threshold would turn `bounds` into `cosine`
+/// everywhere (docs/PERFORMANCE.md, "Importance sampling in the path tracer").
+pub const MIN_VARIANCE_RATIO: f64 = 2.0;
 
 /// For each material, whether the path tracer samples it with the importance function
 /// (`bounds` sampling): those whose [`variance_ratio`] exceeds [`MIN_VARIANCE_RATIO`].

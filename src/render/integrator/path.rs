@@ -25,9 +25,10 @@ pub struct PathTracer {
     pub bounds_sampled: Vec<bool>,
 }
 
-/// The importance function's settings in the path tracer (docs/PERFORMANCE.md, "Importance
-/// sampling in the path tracer").
-pub const PATH_IMPORTANCE: BuildSettings = BuildSettings { initial_depth: 1, refinements: 64, max_depth: 20 };
+/// The importance function's settings in the path tracer: the six faces and 4 refinements,
+/// 22 s2 calls per vertex, which gave the lowest MSE × time of the settings measured on
+/// scenes/glossy.toml (docs/PERFORMANCE.md, "Importance sampling in the path tracer").
+pub const PATH_IMPORTANCE: BuildSettings = BuildSettings { initial_depth: 0, refinements: 4, max_depth: 20 };
 
 impl PathTracer {
     /// The path tracer the scene asks for. With `bounds` sampling every material's s2 must
