@@ -10,6 +10,9 @@
 //! cargo run --release --example bsdf_sampling -- /tmp/glossy-ref.exr --cosine-spp 64 --bounds-spp 8
 //! ```
 //!
+//! `--set KEY=VALUE` changes the scene as `shadecut render --set` does (the reference must
+//! be rendered with the same), `--settings D:K,...` adds build settings to compare.
+//!
 //! Time is the rendering thread's CPU time (`/proc/thread-self/schedstat`), which another
 //! process's load inflates much less than wall time. MSE is over pixels and channels.
 
@@ -36,11 +39,13 @@ struct Args {
     cosine_spp: u32,
     bounds_spp: u32,
     settings: Vec<BuildSettings>,
+    /// `--set KEY=VALUE`, as for `shadecut render`.
+    set: Vec<(String, String)>,
 }
 
 fn args() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let mut a = Args { reference: PathBuf::new(), scene: common::root().join("scenes/glossy.toml"), cosine_spp: 64, bounds_spp: 8, settings: Vec::new() };
+    let mut a = Args { reference: PathBuf::new(), scene: common::root().join("scenes/glossy.toml"), cosine_spp: 64, bounds_spp: 8, settings: Vec::new(), set: Vec::new() };
     let mut reference = None;
     while let Some(x) = it.next() {
         let mut value = || it.next().ok_or(format!("{x} needs a value"));
@@ -48,6 +53,11 @@ fn args() -> Result<Args, String> {
             "--scene" => a.scene = PathBuf::from(value()?),
             "--cosine-spp" => a.cosine_spp = value()?.parse().map_err(|e| format!("--cosine-spp: {e}"))?,
             "--bounds-spp" => a.bounds_spp = value()?.parse().map_err(|e| format!("--bounds-spp: {e}"))?,
+            "--set" => {
+                let v = value()?;
+                let (k, val) = v.split_once('=').ok_or(format!("--set {v}: expected KEY=VALUE"))?;
+                a.set.push((k.to_string(), val.to_string()));
+            }
             // DEPTH:K[,DEPTH:K...]
             "--settings" => {
                 for s in value()?.split(',') {
@@ -60,7 +70,7 @@ fn args() -> Result<Args, String> {
             _ => return Err(format!("unexpected argument {x}")),
         }
     }
-    a.reference = reference.ok_or("usage: bsdf_sampling REFERENCE.exr [--scene S] [--cosine-spp N] [--bounds-spp N] [--settings D:K,...]")?;
+    a.reference = reference.ok_or("usage: bsdf_sampling REFERENCE.exr [--scene S] [--cosine-spp N] [--bounds-spp N] [--settings D:K,...] [--set KEY=VALUE]")?;
     Ok(a)
 }
 
@@ -96,7 +106,7 @@ fn main() {
     let reference = read(&a.reference).unwrap_or_else(|e| panic!("{e}"));
     let ref_rgb = reference.rgb().expect("the reference has R, G, B");
     let load = |spp: u32| {
-        let scene = Scene::load(&a.scene, &Overrides { spp: Some(spp), ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+        let scene = Scene::load(&a.scene, &Overrides { set: a.set.clone(), spp: Some(spp), ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
         for m in &scene.materials {
             m.prepare(Variant::S2).unwrap_or_else(|e| panic!("{e}"));
         }
@@ -119,7 +129,7 @@ fn main() {
         configs.push((format!("bounds {label}, all"), &bounds_scene, PathTracer { importance: s, bounds_sampled: vec![true; n], ..PathTracer::for_scene(&bounds_scene) }));
     }
     let probe: Vec<&str> = bounds_scene.materials.iter().zip(&choose_materials(&bounds_scene.materials, &PATH_IMPORTANCE)).filter(|(_, b)| **b).map(|(m, _)| m.name.as_str()).collect();
-    println!("scene {}, reference {}, load {}", a.scene.display(), a.reference.display(), common::loadavg());
+    println!("scene {} {:?}, reference {}, load {}", a.scene.display(), a.set, a.reference.display(), common::loadavg());
     println!("cosine {} spp, bounds {} spp; the probe samples {probe:?} with bounds (path settings)", a.cosine_spp, a.bounds_spp);
     println!("| crop | sampling | spp | MSE | CPU s | MSE x s | gain over cosine | s2 per pixel |");
     println!("|---|---|---|---|---|---|---|---|");
