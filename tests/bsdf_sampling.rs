@@ -1,7 +1,8 @@
 //! The path tracer's BSDF-side sampling (`render.bsdf_sampling`, `--bsdf-sampling`): `bounds`
 //! (the importance function of the shader's s2 bound, with MIS against light sampling) and
-//! `cosine` agree in expectation on scenes/glossy.toml, per object, within a tolerance from
-//! the measured standard errors; an estimator with a wrong density in its MIS weight fails
+//! `cosine` agree in expectation on the materials of scenes/glossy.toml (as six floor strips,
+//! each reflecting a small light towards the camera, with direct light and with global
+//! illumination), per object, within a tolerance from the measured standard errors; an estimator with a wrong density in its MIS weight fails
 //! that same check (so it can fail); renders are the same bits for a seed with one thread or
 //! two; the key and the flag parse, and bad values are clear errors.
 //!
@@ -29,8 +30,10 @@ const W: u32 = 36;
 const H: u32 = 24;
 const COSINE_PATHS: u32 = 4096;
 const BOUNDS_PATHS: u32 = 64;
-/// |z| above this fails. With about 9 objects x 3 channels checked, the chance that a
-/// correct estimator fails somewhere is below 27 * P(|N(0,1)| > 4.5) = 2e-4.
+/// |z| above this fails. With at most 13 objects (6 strips, their lights, the wall) x 3
+/// channels checked, the chance that a correct estimator fails somewhere is below
+/// 39 * P(|N(0,1)| > 4.5) = 3e-4 (if the means were normal; the heavy tails of cosine
+/// sampling on sharp lobes are why it gets 4096 samples per ray).
 const Z_MAX: f64 = 4.5;
 
 /// The glossy materials of scenes/glossy.toml as six strips of a floor, each under a small
