@@ -13,6 +13,11 @@
 //! `--set KEY=VALUE` changes the scene as `shadecut render --set` does (the reference must
 //! be rendered with the same), `--settings D:K,...` adds build settings to compare.
 //!
+//! Every configuration is rendered twice, with seeds 0 and 1: MSE is the first render's
+//! against the reference (whose own error is in it too), "variance" half the mean squared
+//! difference of the two (the variance of one render, free of the reference: the
+//! estimators are unbiased), time the mean of the two.
+//!
 //! Time is the rendering thread's CPU time (`/proc/thread-self/schedstat`), which another
 //! process's load inflates much less than wall time. MSE is over pixels and channels.
 
@@ -105,14 +110,18 @@ fn main() {
     };
     let reference = read(&a.reference).unwrap_or_else(|e| panic!("{e}"));
     let ref_rgb = reference.rgb().expect("the reference has R, G, B");
-    let load = |spp: u32| {
-        let scene = Scene::load(&a.scene, &Overrides { set: a.set.clone(), spp: Some(spp), ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+    let load_seed = |spp: u32, seed: u64| {
+        let scene = Scene::load(&a.scene, &Overrides { set: a.set.clone(), spp: Some(spp), seed: Some(seed), ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
         for m in &scene.materials {
             m.prepare(Variant::S2).unwrap_or_else(|e| panic!("{e}"));
         }
         scene
     };
+    let load = |spp| load_seed(spp, 0);
     let (cosine_scene, bounds_scene) = (load(a.cosine_spp), load(a.bounds_spp));
+    // The same with another seed: half the mean squared difference of two independent
+    // renders is the variance of one, with no reference in it.
+    let (cosine_other, bounds_other) = (load_seed(a.cosine_spp, 1), load_seed(a.bounds_spp, 1));
     let (w, h) = (cosine_scene.render.width, cosine_scene.render.height);
     assert_eq!((reference.width, reference.height, reference.window), (w, h, Window::full(w, h)), "the reference is not a full render of the scene");
     let mut crops = vec![("image".to_string(), Window::full(w, h))];
@@ -131,24 +140,31 @@ fn main() {
     let probe: Vec<&str> = bounds_scene.materials.iter().zip(&choose_materials(&bounds_scene.materials, &PATH_IMPORTANCE)).filter(|(_, b)| **b).map(|(m, _)| m.name.as_str()).collect();
     println!("scene {} {:?}, reference {}, load {}", a.scene.display(), a.set, a.reference.display(), common::loadavg());
     println!("cosine {} spp, bounds {} spp; the probe samples {probe:?} with bounds (path settings)", a.cosine_spp, a.bounds_spp);
-    println!("| crop | sampling | spp | MSE | CPU s | MSE x s | gain over cosine | s2 per pixel |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| crop | sampling | spp | MSE | CPU s | MSE x s | gain over cosine | variance (2 seeds) | var x s | gain | s2 per pixel |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let pool = common::one_thread();
     for (name, window) in &crops {
         let reference_crop = crop_of(&ref_rgb, w, *window);
-        let mut cosine_cost = f64::NAN;
+        let (mut cosine_cost, mut cosine_var_cost) = (f64::NAN, f64::NAN);
         for (label, scene, pt) in &configs {
-            let (film, counters, seconds) = pool.install(|| {
-                let t0 = common::thread_cpu().0;
-                let (film, counters) = render(scene, pt, *window, &[], &common::no_progress);
-                (film, counters, common::thread_cpu().0 - t0)
-            });
+            let run = |scene: &Scene| {
+                pool.install(|| {
+                    let t0 = common::thread_cpu().0;
+                    let (film, counters) = render(scene, pt, *window, &[], &common::no_progress);
+                    (film, counters, common::thread_cpu().0 - t0)
+                })
+            };
+            let (film, counters, seconds) = run(scene);
+            let other = if std::ptr::eq(*scene, &cosine_scene) { &cosine_other } else { &bounds_other };
+            let (film2, _, seconds2) = run(other);
             let mse = compare(&film.rgb, &reference_crop, 0.02, 1e-3).rmse.powi(2);
-            let cost = mse * seconds;
+            let var = 0.5 * compare(&film.rgb, &film2.rgb, 0.02, 1e-3).rmse.powi(2);
+            let seconds = 0.5 * (seconds + seconds2);
+            let (cost, var_cost) = (mse * seconds, var * seconds);
             if label == "cosine" {
-                cosine_cost = cost;
+                (cosine_cost, cosine_var_cost) = (cost, var_cost);
             }
-            println!("| {name} | {label} | {} | {mse:.3e} | {seconds:.2} | {cost:.3e} | {:.2} | {:.0} |", scene.render.spp, cosine_cost / cost, counters.bound_evals as f64 / window.pixels() as f64);
+            println!("| {name} | {label} | {} | {mse:.3e} | {seconds:.2} | {cost:.3e} | {:.2} | {var:.3e} | {var_cost:.3e} | {:.2} | {:.0} |", scene.render.spp, cosine_cost / cost, cosine_var_cost / var_cost, counters.bound_evals as f64 / window.pixels() as f64);
         }
     }
 }
