@@ -11,7 +11,8 @@
 //! ```
 //!
 //! `--set KEY=VALUE` changes the scene as `shadecut render --set` does (the reference must
-//! be rendered with the same), `--settings D:K,...` adds build settings to compare.
+//! be rendered with the same), `--settings D:K,...` adds build settings to compare,
+//! `--first-vertex` a `bounds` row that builds at the camera's hit only.
 //!
 //! Every configuration is rendered twice, with seeds 0 and 1: MSE is the first render's
 //! against the reference (whose own error is in it too), "variance" half the mean squared
@@ -46,11 +47,13 @@ struct Args {
     settings: Vec<BuildSettings>,
     /// `--set KEY=VALUE`, as for `shadecut render`.
     set: Vec<(String, String)>,
+    /// Also `bounds` at the camera's hit only (deeper vertices by cosine).
+    first_vertex: bool,
 }
 
 fn args() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let mut a = Args { reference: PathBuf::new(), scene: common::root().join("scenes/glossy.toml"), cosine_spp: 64, bounds_spp: 8, settings: Vec::new(), set: Vec::new() };
+    let mut a = Args { reference: PathBuf::new(), scene: common::root().join("scenes/glossy.toml"), cosine_spp: 64, bounds_spp: 8, settings: Vec::new(), set: Vec::new(), first_vertex: false };
     let mut reference = None;
     while let Some(x) = it.next() {
         let mut value = || it.next().ok_or(format!("{x} needs a value"));
@@ -58,6 +61,7 @@ fn args() -> Result<Args, String> {
             "--scene" => a.scene = PathBuf::from(value()?),
             "--cosine-spp" => a.cosine_spp = value()?.parse().map_err(|e| format!("--cosine-spp: {e}"))?,
             "--bounds-spp" => a.bounds_spp = value()?.parse().map_err(|e| format!("--bounds-spp: {e}"))?,
+            "--first-vertex" => a.first_vertex = true,
             "--set" => {
                 let v = value()?;
                 let (k, val) = v.split_once('=').ok_or(format!("--set {v}: expected KEY=VALUE"))?;
@@ -75,7 +79,7 @@ fn args() -> Result<Args, String> {
             _ => return Err(format!("unexpected argument {x}")),
         }
     }
-    a.reference = reference.ok_or("usage: bsdf_sampling REFERENCE.exr [--scene S] [--cosine-spp N] [--bounds-spp N] [--settings D:K,...] [--set KEY=VALUE]")?;
+    a.reference = reference.ok_or("usage: bsdf_sampling REFERENCE.exr [--scene S] [--cosine-spp N] [--bounds-spp N] [--settings D:K,...] [--set KEY=VALUE] [--first-vertex]")?;
     Ok(a)
 }
 
@@ -136,6 +140,10 @@ fn main() {
         let chosen = choose_materials(&bounds_scene.materials, &s);
         configs.push((format!("bounds {label}, probe"), &bounds_scene, PathTracer { importance: s, bounds_sampled: chosen, ..PathTracer::for_scene(&bounds_scene) }));
         configs.push((format!("bounds {label}, all"), &bounds_scene, PathTracer { importance: s, bounds_sampled: vec![true; n], ..PathTracer::for_scene(&bounds_scene) }));
+        if a.first_vertex {
+            let chosen = choose_materials(&bounds_scene.materials, &s);
+            configs.push((format!("bounds {label}, probe, first vertex"), &bounds_scene, PathTracer { importance: s, bounds_sampled: chosen, bounds_depth: 1, ..PathTracer::for_scene(&bounds_scene) }));
+        }
     }
     let probe: Vec<&str> = bounds_scene.materials.iter().zip(&choose_materials(&bounds_scene.materials, &PATH_IMPORTANCE)).filter(|(_, b)| **b).map(|(m, _)| m.name.as_str()).collect();
     println!("scene {} {:?}, reference {}, load {}", a.scene.display(), a.set, a.reference.display(), common::loadavg());

@@ -23,6 +23,9 @@ pub struct PathTracer {
     pub importance: BuildSettings,
     /// Per material: sampled with the importance function (else by cosine).
     pub bounds_sampled: Vec<bool>,
+    /// Vertices at this depth and deeper sample by cosine (1: only the camera's hit builds;
+    /// `for_scene` sets no limit). For measurements (examples/bsdf_sampling.rs).
+    pub bounds_depth: u32,
 }
 
 /// The importance function's settings in the path tracer: the six faces and 4 refinements,
@@ -40,7 +43,7 @@ impl PathTracer {
             BsdfSampling::Cosine => vec![false; scene.materials.len()],
             BsdfSampling::Bounds => choose_materials(&scene.materials, &importance),
         };
-        PathTracer { max_bounces, importance, bounds_sampled }
+        PathTracer { max_bounces, importance, bounds_sampled, bounds_depth: u32::MAX }
     }
 }
 
@@ -81,7 +84,7 @@ impl Integrator for PathTracer {
             if depth == self.max_bounces {
                 break;
             }
-            let bounds = self.bounds_sampled[shape.material as usize].then_some(&self.importance);
+            let bounds = (depth < self.bounds_depth && self.bounds_sampled[shape.material as usize]).then_some(&self.importance);
             let (sampling, s2_calls) = VertexSampling::at(mat, &sp, bounds);
             c.bound_evals += s2_calls as u64;
             // Next-event estimation.
