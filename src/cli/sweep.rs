@@ -184,7 +184,7 @@ fn threshold_sweep(args: &SweepArgs, dir: &std::path::Path, command: String, log
     }
     let errors = args.errors.clone().unwrap_or_else(|| vec![0.005, 0.01, 0.02, 0.05, 0.1]);
     let mut stats = Stats::default();
-    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator.first().copied() };
+    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator.first().copied(), ..Overrides::default() };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
     if let Some(m) = args.max_cut {
         // As in `render`, and as `--set lightcuts.max_cut=0` is refused.
