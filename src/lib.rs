@@ -16,6 +16,7 @@ pub mod compile;
 pub mod jit;
 pub mod render;
 pub mod report;
+pub mod look;
 // Test support (random shaders, soundness and differential checks, the fuzz checks): only for
 // tests, benches, examples and the fuzz crate, which enable the feature.
 #[cfg(feature = "testkit")]

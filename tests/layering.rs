@@ -25,6 +25,7 @@ const LAYERS: &[&[Module]] = &[
         inner: &[&["sampling", "budget", "camera", "geometry", "film", "stats"], &["material"], &["importance"], &["light"], &["scene"], &["integrator"], &["job", "sweep"]],
     }],
     &[Module::leaf("report")],
+    &[Module::leaf("look")],
     &[Module::leaf("testkit")],
     &[Module::leaf("cli")],
 ];

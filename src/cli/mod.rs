@@ -3,6 +3,7 @@
 mod check;
 mod compare;
 mod eval;
+mod look;
 mod merge;
 mod outputs;
 mod render;
@@ -26,6 +27,8 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Render a scene file to OpenEXR (and a PNG preview).
     Render(render::RenderArgs),
+    /// Look development: progressive render with hot reload and a browser preview.
+    Look(look::LookArgs),
     /// Join crops rendered with `render --crop` into one image.
     Merge(merge::MergeArgs),
     /// Error metrics of a render against a reference render.
@@ -107,6 +110,7 @@ fn run(command: Command) -> ExitCode {
         Command::Check(args) => check::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Render(args) => render::run(args),
+        Command::Look(args) => look::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Sweep(args) => sweep::run(args),

@@ -96,6 +96,18 @@ impl ShaderRegistry {
         Ok(slots.entry(k).or_insert_with(|| ShaderSlot { current: Arc::new(RwLock::new(shader)) }).clone())
     }
 
+    /// Makes `shader`, compiled elsewhere (by a scene load), the current version of `path`:
+    /// loaded if it was not, swapped for new callers if it was.
+    pub fn insert(&self, path: &Path, shader: Arc<JitShader>) -> ShaderSlot {
+        let mut slots = match self.slots.write() {
+            Ok(g) => g,
+            Err(p) => p.into_inner(),
+        };
+        let slot = slots.entry(key(path)).or_insert_with(|| ShaderSlot { current: Arc::new(RwLock::new(shader.clone())) }).clone();
+        drop(slot.swap(shader));
+        slot
+    }
+
     /// The current version of a loaded shader.
     pub fn get(&self, path: &Path) -> Option<Arc<JitShader>> {
         self.slot(&key(path)).map(|s| s.current())

@@ -14,22 +14,33 @@ pub fn srgb_encode(linear: f32) -> u8 {
 
 /// Writes `rgb` (row-major, `width x height`, linear) as an sRGB PNG.
 pub fn write_rgb(path: &Path, width: u32, height: u32, rgb: &[Vec3]) -> Result<(), FilmError> {
-    let bytes: Vec<u8> = rgb.iter().flat_map(|c| [srgb_encode(c.x), srgb_encode(c.y), srgb_encode(c.z)]).collect();
-    write_bytes(path, width, height, &bytes)
+    write_bytes(path, width, height, &srgb_bytes(rgb))
+}
+
+fn srgb_bytes(rgb: &[Vec3]) -> Vec<u8> {
+    rgb.iter().flat_map(|c| [srgb_encode(c.x), srgb_encode(c.y), srgb_encode(c.z)]).collect()
 }
 
 /// Writes 8-bit RGB bytes as a PNG.
 pub fn write_bytes(path: &Path, width: u32, height: u32, bytes: &[u8]) -> Result<(), FilmError> {
-    crate::output::write_atomically(path, |file| {
-        let mut enc = png::Encoder::new(file, width, height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        let mut w = enc.write_header().map_err(std::io::Error::other)?;
-        w.write_image_data(bytes).map_err(std::io::Error::other)?;
-        w.finish().map_err(std::io::Error::other)
-    })
-    .map_err(|e| FilmError::io(path, "cannot write", e))
+    crate::output::write_atomically(path, |file| encode(file, width, height, bytes)).map_err(|e| FilmError::io(path, "cannot write", e))
+}
+
+/// `rgb` as an sRGB PNG file's bytes, in memory (the look page's image).
+pub fn encode_rgb(width: u32, height: u32, rgb: &[Vec3]) -> std::io::Result<Vec<u8>> {
+    let mut out = Vec::new();
+    encode(&mut out, width, height, &srgb_bytes(rgb))?;
+    Ok(out)
+}
+
+fn encode(file: impl std::io::Write, width: u32, height: u32, bytes: &[u8]) -> std::io::Result<()> {
+    let mut enc = png::Encoder::new(file, width, height);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    let mut w = enc.write_header().map_err(std::io::Error::other)?;
+    w.write_image_data(bytes).map_err(std::io::Error::other)?;
+    w.finish().map_err(std::io::Error::other)
 }
 
 /// A false-colour picture of one single-channel AOV (blue = smallest, red = largest, a

@@ -91,6 +91,13 @@ impl Scene {
     /// Reads and builds the scene. Errors name the file and place (a shader's own
     /// diagnostics for a shader that does not compile).
     pub fn load(path: &Path, overrides: &Overrides, stats: &mut Stats) -> Result<Scene, SceneError> {
+        Scene::load_reusing(path, overrides, stats, &|_| None)
+    }
+
+    /// [`Scene::load`], taking each shader from `compiled` (by the path the scene names) where
+    /// it has one instead of compiling it: look development reloads a scene with the shaders it
+    /// already holds, recompiling only those that changed.
+    pub fn load_reusing(path: &Path, overrides: &Overrides, stats: &mut Stats, compiled: &dyn Fn(&Path) -> Option<Arc<JitShader>>) -> Result<Scene, SceneError> {
         let t0 = Instant::now();
         let name = path.display().to_string();
         let text = read_text(path, &name)?;
@@ -110,7 +117,7 @@ impl Scene {
         let camera = build_camera(&ctx, &parsed.camera, &render)?;
 
         let t1 = Instant::now();
-        let (materials, material_index) = build_materials(&ctx, &parsed.materials, stats)?;
+        let (materials, material_index) = build_materials(&ctx, &parsed.materials, stats, compiled)?;
         stats.phase("compile shaders", t1.elapsed());
 
         let t2 = Instant::now();
@@ -224,7 +231,7 @@ fn build_camera(ctx: &Ctx, section: &Spanned<file::CameraSection>, render: &Rend
 
 /// The materials in name order, and their indices by name. Each shader file is compiled
 /// once, shared by the materials that use it.
-fn build_materials(ctx: &Ctx, sections: &std::collections::BTreeMap<String, Spanned<file::MaterialSection>>, stats: &mut Stats) -> Result<(Vec<Material>, HashMap<String, u32>), SceneError> {
+fn build_materials(ctx: &Ctx, sections: &std::collections::BTreeMap<String, Spanned<file::MaterialSection>>, stats: &mut Stats, compiled: &dyn Fn(&Path) -> Option<Arc<JitShader>>) -> Result<(Vec<Material>, HashMap<String, u32>), SceneError> {
     let name = ctx.file;
     let mut shaders: HashMap<PathBuf, Arc<JitShader>> = HashMap::new();
     let mut materials = Vec::new();
@@ -234,8 +241,13 @@ fn build_materials(ctx: &Ctx, sections: &std::collections::BTreeMap<String, Span
         let m = section.get_ref();
         let shader_path = ctx.input(&m.shader);
         let key = shader_path.canonicalize().unwrap_or(shader_path.clone());
-        let shader = match shaders.get(&key) {
-            Some(s) => s.clone(),
+        let shader = match shaders.get(&key).cloned().or_else(|| compiled(&shader_path)) {
+            Some(s) => {
+                if shaders.insert(key, s.clone()).is_none() {
+                    ctx.inputs.borrow_mut().extend(s.shader().texture_files.iter().cloned());
+                }
+                s
+            }
             None => {
                 if shader_path.is_dir() {
                     return ctx.err(span, format!("material `{mat_name}`: shader file {} is a directory", shader_path.display()));

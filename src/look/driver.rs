@@ -1,0 +1,244 @@
+//! The look loop: one thread owns the [`Session`]; file changes and the page's requests reach
+//! it as [`Request`]s on a channel, between passes. After each pass it publishes a [`Status`]
+//! and the image as PNG bytes in [`Shared`] (which the web server reads), writes the PNG
+//! preview if asked, and tells the caller what happened through [`Event`]s (which the command
+//! line prints). Every file it writes goes through the caller's output check and is written
+//! atomically.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+
+use super::params::{self, MaterialInfo};
+use super::watch::Change;
+use super::{Pass, Problem, Reload, Session};
+use crate::render::film::{Film, Window, exr, png};
+
+/// What the loop is asked to do.
+pub enum Request {
+    Files(Change),
+    SetParam { material: String, param: String, value: Vec<f32>, reply: Sender<Result<(), String>> },
+    /// Writes the current image to the EXR output; the reply names it.
+    SaveExr { reply: Sender<Result<PathBuf, String>> },
+}
+
+/// What the loop did, for the terminal.
+pub enum Event {
+    /// A change and its reload, told after the first pass that followed it (`first_pass`:
+    /// from the change's arrival to that pass's end), or at once if nothing was swapped in.
+    /// `inputs`: the scene's input files after it (new folders to watch).
+    Reloaded { reload: Reload, first_pass: Option<Duration>, problems: Vec<Problem>, inputs: Vec<PathBuf> },
+    Param { material: String, param: String, first_pass: Duration },
+    Pass(Pass),
+    /// A pass that could not render, or a file that could not be written.
+    Failed(String),
+    Saved(PathBuf),
+}
+
+/// What the page shows.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Status {
+    /// Increases with every image published.
+    pub version: u64,
+    pub width: u32,
+    pub height: u32,
+    pub pass: u32,
+    pub spp: u32,
+    pub target_spp: u32,
+    pub integrator: String,
+    /// The last pass, and every pass since the last restart.
+    pub pass_ms: f64,
+    pub render_ms: f64,
+    /// The last reload's compile time and its time from the change to the first pass.
+    pub compile_ms: f64,
+    pub first_pass_ms: f64,
+    /// Shaders compiled since the start (a parameter edit adds none).
+    pub compiles: u64,
+    pub reloads: u64,
+    pub last_change: String,
+    pub problems: Vec<Problem>,
+    pub materials: Vec<MaterialInfo>,
+}
+
+/// The status and the image's PNG bytes, with a condition variable signalled on each update.
+#[derive(Default)]
+pub struct Shared {
+    state: Mutex<(Status, Arc<Vec<u8>>)>,
+    updated: Condvar,
+}
+
+impl Shared {
+    pub fn status(&self) -> Status {
+        self.state.lock().unwrap_or_else(|e| e.into_inner()).0.clone()
+    }
+
+    pub fn png(&self) -> Arc<Vec<u8>> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner()).1.clone()
+    }
+
+    /// Waits up to `timeout` for a status newer than `version`; returns the current one.
+    pub fn wait_newer(&self, version: u64, timeout: Duration) -> Status {
+        let guard = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        let (guard, _) = self.updated.wait_timeout_while(guard, timeout, |s| s.0.version <= version).unwrap_or_else(|e| e.into_inner());
+        guard.0.clone()
+    }
+
+    fn publish(&self, update: impl FnOnce(&mut Status, &mut Arc<Vec<u8>>)) {
+        let mut guard = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        let (status, png) = &mut *guard;
+        update(status, png);
+        status.version += 1;
+        self.updated.notify_all();
+    }
+}
+
+/// Where the loop writes, and the check each write passes first (no output onto an input of
+/// the scene as it is now).
+pub struct Outputs<'a> {
+    pub exr: PathBuf,
+    /// The PNG written after every pass (`--no-web`), if any.
+    pub png_each_pass: Option<PathBuf>,
+    pub check: &'a dyn Fn(&[PathBuf]) -> Result<(), String>,
+}
+
+/// How long the loop sleeps on its channel when the image is complete.
+const IDLE_WAIT: Duration = Duration::from_millis(100);
+
+/// Runs until `stop` is set (or every sender is gone and the image is complete).
+pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared, outputs: &Outputs, stop: &AtomicBool, on_event: &mut dyn FnMut(Event)) {
+    publish_state(session, shared, None);
+    // The change whose first pass is still to come, with when it arrived.
+    let mut pending: Option<(Instant, PendingKind)> = None;
+    while !stop.load(Ordering::SeqCst) {
+        let first = if session.progression.next_pass().is_none() {
+            match requests.recv_timeout(IDLE_WAIT) {
+                Ok(r) => Some(r),
+                Err(RecvTimeoutError::Timeout) => None,
+                Err(RecvTimeoutError::Disconnected) => return,
+            }
+        } else {
+            requests.try_recv().ok()
+        };
+        let mut changes: Vec<Change> = Vec::new();
+        for request in first.into_iter().chain(std::iter::from_fn(|| requests.try_recv().ok())) {
+            match request {
+                Request::Files(c) => changes.push(c),
+                Request::SetParam { material, param, value, reply } => {
+                    let result = session.set_param(&material, &param, &value);
+                    if result.is_ok() {
+                        pending = Some((Instant::now(), PendingKind::Param { material, param }));
+                        publish_state(session, shared, None);
+                    }
+                    let _ = reply.send(result);
+                }
+                Request::SaveExr { reply } => {
+                    let result = save_exr(session, outputs);
+                    if let Ok(p) = &result {
+                        on_event(Event::Saved(p.clone()));
+                    }
+                    let _ = reply.send(result);
+                }
+            }
+        }
+        if !changes.is_empty() {
+            let arrived = Instant::now();
+            let all = changes.iter().any(|c| c.0.is_none());
+            let paths: Vec<PathBuf> = changes.into_iter().flat_map(|c| c.0.unwrap_or_default()).collect();
+            let reload = session.reload(if all { None } else { Some(&paths) });
+            if !reload.what.is_empty() {
+                publish_state(session, shared, Some(&reload));
+                if reload.restarted {
+                    pending = Some((arrived, PendingKind::Reload(reload)));
+                } else {
+                    on_event(Event::Reloaded { reload, first_pass: None, problems: session.problems(), inputs: session.inputs().to_vec() });
+                }
+            }
+        }
+        let Some(result) = session.render_pass() else { continue };
+        match result {
+            Ok(pass) => {
+                publish_pass(session, shared, &pass, pending.as_ref().map(|p| p.0));
+                if let Some(path) = &outputs.png_each_pass {
+                    if let Err(e) = write_png(session, path, outputs) {
+                        on_event(Event::Failed(e));
+                    }
+                }
+                on_event(Event::Pass(pass));
+                if let Some((arrived, kind)) = pending.take() {
+                    let first_pass = arrived.elapsed();
+                    on_event(match kind {
+                        PendingKind::Reload(reload) => Event::Reloaded { reload, first_pass: Some(first_pass), problems: session.problems(), inputs: session.inputs().to_vec() },
+                        PendingKind::Param { material, param } => Event::Param { material, param, first_pass },
+                    });
+                }
+            }
+            Err(problem) => {
+                shared.publish(|s, _| s.problems = session.problems().into_iter().chain([problem.clone()]).collect());
+                on_event(Event::Failed(problem.text));
+            }
+        }
+    }
+}
+
+enum PendingKind {
+    Reload(Reload),
+    Param { material: String, param: String },
+}
+
+/// Publishes what a reload or parameter edit changed (problems, parameters, counters) without
+/// a new image.
+fn publish_state(session: &Session, shared: &Shared, reload: Option<&Reload>) {
+    shared.publish(|s, _| {
+        s.problems = session.problems();
+        s.materials = params::materials(&session.scene.materials);
+        s.compiles = session.compiles;
+        s.integrator = session.scene.render.integrator.name().to_string();
+        s.target_spp = session.progression.target;
+        if let Some(r) = reload {
+            s.reloads += 1;
+            s.compile_ms = r.compile_time.as_secs_f64() * 1e3;
+            s.last_change = r.what.join(", ");
+        }
+    });
+}
+
+fn publish_pass(session: &Session, shared: &Shared, pass: &Pass, change: Option<Instant>) {
+    let p = &session.progression;
+    let bytes = png::encode_rgb(p.width, p.height, &p.image()).unwrap_or_default();
+    shared.publish(|s, png| {
+        *png = Arc::new(bytes);
+        (s.width, s.height, s.pass, s.spp, s.target_spp) = (p.width, p.height, pass.pass, pass.total_spp, p.target);
+        s.pass_ms = pass.took.as_secs_f64() * 1e3;
+        s.render_ms = if pass.pass == 1 { s.pass_ms } else { s.render_ms + s.pass_ms };
+        if let Some(t) = change {
+            s.first_pass_ms = t.elapsed().as_secs_f64() * 1e3;
+        }
+        s.problems = session.problems();
+    });
+}
+
+fn film_of(session: &Session) -> Film {
+    let p = &session.progression;
+    let mut film = Film::new(p.width, p.height, Window::full(p.width, p.height), &[]);
+    film.rgb = p.image();
+    film
+}
+
+fn save_exr(session: &Session, outputs: &Outputs) -> Result<PathBuf, String> {
+    if session.progression.spp == 0 {
+        return Err("no pass has finished yet".into());
+    }
+    (outputs.check)(session.inputs())?;
+    exr::write(&outputs.exr, &film_of(session)).map_err(|e| e.to_string())?;
+    Ok(outputs.exr.clone())
+}
+
+fn write_png(session: &Session, path: &std::path::Path, outputs: &Outputs) -> Result<(), String> {
+    (outputs.check)(session.inputs())?;
+    let p = &session.progression;
+    png::write_rgb(path, p.width, p.height, &p.image()).map_err(|e| e.to_string())
+}

@@ -1,0 +1,251 @@
+//! Look development (`shadecut look`): a scene held open, rendered progressively, and reloaded
+//! piece by piece as its files change. Owns the [`Session`] (the scene, its compiled shaders in
+//! a [`ShaderRegistry`], the parameter values set from the page, the current problems),
+//! the progression ([`progress`]), the file watcher ([`watch`]) and the loop that ties them
+//! to the page's requests ([`driver`]). Does not print or serve HTTP: that is `cli::look`.
+//!
+//! What a change reloads:
+//! - a shader file: that shader alone is recompiled through the registry; if it does not
+//!   compile, the previous version stays and keeps rendering, and its diagnostics are the
+//!   current problems until a later save compiles;
+//! - a texture: the shaders that read it are recompiled (a half-written image is such a
+//!   compile error, retried on its next change);
+//! - the scene file, a mesh or the environment map: the scene is read and built again, reusing
+//!   every compiled shader (only a shader the scene did not use before is compiled); if it
+//!   does not load, the previous scene stays;
+//! - a parameter set from the page: the material's run-time values; nothing is compiled.
+//! Every change that swaps something restarts the progression.
+
+pub mod driver;
+pub mod params;
+pub mod problem;
+pub mod progress;
+pub mod watch;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use crate::jit::registry::ShaderRegistry;
+use crate::jit::registry::RegistryError;
+use crate::render::film::Window;
+use crate::render::job::{self, JobOptions};
+use crate::render::scene::{Overrides, Scene};
+use crate::render::stats::Stats;
+pub use problem::Problem;
+use progress::Progression;
+
+/// What one reload did, for its terminal line.
+#[derive(Clone, Debug, Default)]
+pub struct Reload {
+    /// What changed, e.g. `shader diffuse.sl` or `scene`.
+    pub what: Vec<String>,
+    /// Shaders compiled (successfully or not).
+    pub compiled: u32,
+    pub compile_time: Duration,
+    /// Whether something was swapped in (so the progression restarted).
+    pub restarted: bool,
+}
+
+/// One pass folded into the image.
+#[derive(Clone, Copy, Debug)]
+pub struct Pass {
+    pub pass: u32,
+    pub spp: u32,
+    pub total_spp: u32,
+    pub took: Duration,
+}
+
+/// The open scene and everything reloading it needs.
+pub struct Session {
+    path: PathBuf,
+    overrides: Overrides,
+    registry: ShaderRegistry,
+    pub scene: Scene,
+    /// Values set from the page, by (material, parameter); re-applied after a scene reload.
+    edits: BTreeMap<(String, String), Vec<f32>>,
+    /// Shaders (by canonical path) whose last compile failed, with why.
+    broken: BTreeMap<PathBuf, Vec<Problem>>,
+    /// Why the last scene load failed, if it did.
+    scene_problem: Option<Problem>,
+    /// Shaders compiled since the start, the first load included.
+    pub compiles: u64,
+    pub progression: Progression,
+}
+
+/// `path` made absolute with links in its folder resolved, also for a file that is missing
+/// for a moment (an editor's save by rename).
+pub fn canonical(path: &Path) -> PathBuf {
+    if let Ok(c) = std::fs::canonicalize(path) {
+        return c;
+    }
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    match (absolute.parent().and_then(|d| std::fs::canonicalize(d).ok()), absolute.file_name()) {
+        (Some(dir), Some(name)) => dir.join(name),
+        _ => absolute,
+    }
+}
+
+impl Session {
+    /// Loads the scene (its errors are the caller's to report: there is nothing to show yet).
+    pub fn open(path: &Path, overrides: Overrides) -> Result<Session, String> {
+        let registry = ShaderRegistry::new();
+        let scene = Scene::load(path, &overrides, &mut Stats::default()).map_err(|e| e.to_string())?;
+        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), scene, edits: BTreeMap::new(), broken: BTreeMap::new(), scene_problem: None, compiles: 0 };
+        session.compiles += session.register_new_shaders() as u64;
+        Ok(session)
+    }
+
+    /// Records every material's shader in the registry that it does not hold yet; returns how
+    /// many were new (compiled by the scene load).
+    fn register_new_shaders(&mut self) -> u32 {
+        let mut new = 0;
+        for m in &self.scene.materials {
+            let file = Path::new(&m.shader.shader().file);
+            if self.registry.get(file).is_none() {
+                self.registry.insert(file, m.shader.clone());
+                new += 1;
+            }
+        }
+        new
+    }
+
+    /// The scene's input files (scene, shaders, textures, meshes, environment map).
+    pub fn inputs(&self) -> &[PathBuf] {
+        &self.scene.inputs
+    }
+
+    /// The current problems: broken shaders, then the scene's.
+    pub fn problems(&self) -> Vec<Problem> {
+        self.broken.values().flatten().chain(&self.scene_problem).cloned().collect()
+    }
+
+    /// Reloads what `changed` (paths as the watcher reports them) touches; `None` for every
+    /// input (the watcher missed events).
+    pub fn reload(&mut self, changed: Option<&[PathBuf]>) -> Reload {
+        let changed: Option<BTreeSet<PathBuf>> = changed.map(|c| c.iter().map(|p| canonical(p)).collect());
+        let touched = |p: &Path| changed.as_ref().is_none_or(|c| c.contains(&canonical(p)));
+        let mut reload = Reload::default();
+        let mut shaders: BTreeSet<PathBuf> = BTreeSet::new();
+        for path in self.registry.paths() {
+            let Some(current) = self.registry.get(&path) else { continue };
+            if touched(&path) || current.shader().texture_files.iter().any(|t| touched(t)) {
+                shaders.insert(path);
+            }
+        }
+        let scene_touched = touched(&self.path);
+        let other_input = self.scene.inputs.iter().any(|p| touched(p) && !shaders.contains(&canonical(p)) && canonical(p) != canonical(&self.path) && !self.is_texture(p));
+        let mut swapped = false;
+        for path in &shaders {
+            reload.what.push(format!("shader {}", short(path)));
+            let t = Instant::now();
+            let result = self.registry.reload(path);
+            reload.compile_time += t.elapsed();
+            reload.compiled += 1;
+            self.compiles += 1;
+            match result {
+                Ok(_) => {
+                    self.broken.remove(path);
+                    swapped = true;
+                }
+                Err(RegistryError::Compile(e)) => {
+                    self.broken.insert(path.clone(), Problem::from_compile(&e));
+                }
+                Err(e) => {
+                    self.broken.insert(path.clone(), vec![Problem::whole(&path.display().to_string(), e.to_string())]);
+                }
+            }
+        }
+        // A scene that failed to load may be fixed by any file, e.g. a new shader it names.
+        let retry = self.scene_problem.is_some() && changed.as_ref().is_none_or(|c| !c.is_empty());
+        if scene_touched || other_input || swapped || retry {
+            if scene_touched || retry {
+                reload.what.insert(0, "scene".into());
+            } else if other_input {
+                reload.what.push("scene input".into());
+            }
+            let t = Instant::now();
+            swapped |= self.reload_scene(&mut reload);
+            reload.compile_time += t.elapsed();
+        }
+        reload.restarted = swapped;
+        if swapped {
+            self.progression = progression_of(&self.scene);
+        }
+        reload
+    }
+
+    fn is_texture(&self, p: &Path) -> bool {
+        let p = canonical(p);
+        self.scene.materials.iter().any(|m| m.shader.shader().texture_files.iter().any(|t| canonical(t) == p))
+    }
+
+    /// Builds the scene again with the registry's shaders; keeps the old one on failure.
+    fn reload_scene(&mut self, reload: &mut Reload) -> bool {
+        let registry = &self.registry;
+        match Scene::load_reusing(&self.path, &self.overrides, &mut Stats::default(), &|p| registry.get(p)) {
+            Ok(scene) => {
+                self.scene = scene;
+                self.scene_problem = None;
+                let new = self.register_new_shaders();
+                reload.compiled += new;
+                self.compiles += new as u64;
+                // Values set on the page stay while their material and parameter exist.
+                let edits = std::mem::take(&mut self.edits);
+                for ((material, param), value) in edits {
+                    if params::set(&mut self.scene.materials, &material, &param, &value).is_ok() {
+                        self.edits.insert((material, param), value);
+                    }
+                }
+                true
+            }
+            Err(e) => {
+                self.scene_problem = Some(Problem::whole(&self.path.display().to_string(), e.to_string()));
+                false
+            }
+        }
+    }
+
+    /// Sets a parameter from the page (see [`params::set`]) and restarts the progression.
+    pub fn set_param(&mut self, material: &str, param: &str, value: &[f32]) -> Result<(), String> {
+        params::set(&mut self.scene.materials, material, param, value)?;
+        self.edits.insert((material.to_string(), param.to_string()), value.to_vec());
+        self.progression = progression_of(&self.scene);
+        Ok(())
+    }
+
+    /// Renders the next pass and folds it in; `None` once the scene's samples are reached.
+    pub fn render_pass(&mut self) -> Option<Result<Pass, Problem>> {
+        let spp = self.progression.next_pass()?;
+        let pass = self.progression.passes;
+        let (spp0, seed0) = (self.scene.render.spp, self.scene.render.seed);
+        // Each pass draws new samples: its own seed, the first pass the scene's.
+        self.scene.render.spp = spp;
+        self.scene.render.seed = seed0.wrapping_add(pass as u64);
+        let window = Window::full(self.progression.width, self.progression.height);
+        let t = Instant::now();
+        let result = job::render(&self.scene, window, &[], &JobOptions::default(), &|_, _| {}, &mut Stats::default());
+        (self.scene.render.spp, self.scene.render.seed) = (spp0, seed0);
+        let took = t.elapsed();
+        Some(match result {
+            Ok(film) => {
+                self.progression.fold(&film.rgb, spp, took);
+                Ok(Pass { pass: pass + 1, spp, total_spp: self.progression.spp, took })
+            }
+            Err(e) => {
+                // Not retried until something changes: stop this progression.
+                self.progression.target = self.progression.spp;
+                Err(Problem::whole(&self.path.display().to_string(), e.to_string()))
+            }
+        })
+    }
+}
+
+fn progression_of(scene: &Scene) -> Progression {
+    Progression::new(scene.render.width, scene.render.height, scene.render.spp)
+}
+
+/// A file's name for a terminal line.
+fn short(path: &Path) -> String {
+    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
