@@ -1,0 +1,286 @@
+//! `shadecut look` end to end, on temporary copies of a small scene: the page's HTTP API
+//! (image, status, parameters, save) while shader, texture and scene files are saved the way
+//! editors save them (a new file renamed over the old); `--no-web`; the refusals (a bind
+//! beyond localhost, paths outside the fixed routes, bad parameter values); and the page itself
+//! in headless Chromium, driven over the DevTools protocol.
+
+mod common;
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// The deadline of every wait: generous for a loaded 2-core machine; the waits end as soon as
+/// their condition holds.
+const DEADLINE: Duration = Duration::from_secs(60);
+
+const SHADER: &str = "color look(color Kd = color(0.6), float gain = 1)\n{\n    return Kd * gain * max(dot(N, L), 0) / PI;\n}\n";
+
+/// The same shader, darker: a different image.
+const SHADER_DARKER: &str = "color look(color Kd = color(0.6), float gain = 1)\n{\n    return 0.25 * Kd * gain * max(dot(N, L), 0) / PI;\n}\n";
+
+/// A syntax error on line 3.
+const SHADER_BROKEN: &str = "color look(color Kd = color(0.6), float gain = 1)\n{\n    return Kd * * gain;\n}\n";
+
+/// Waits until `f` gives a value, polling; panics naming `what` at the deadline.
+fn poll<T>(what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+    let start = Instant::now();
+    loop {
+        if let Some(v) = f() {
+            return v;
+        }
+        assert!(start.elapsed() < DEADLINE, "{what}: not within {} s", DEADLINE.as_secs());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Saves `text` to `path` as editors do: a temporary file renamed over it.
+fn save(path: &Path, text: &[u8]) {
+    let temp = path.with_extension("saving");
+    std::fs::write(&temp, text).expect("write the temporary");
+    std::fs::rename(&temp, path).expect("rename over the file");
+}
+
+/// A scene dir with `look.sl` and `scene.toml` (32x32, `spp` samples, path tracer).
+fn scene_dir(name: &str, spp: u32) -> PathBuf {
+    let dir = common::render_temp_dir(name);
+    std::fs::write(dir.join("look.sl"), SHADER).expect("shader");
+    let scene = format!("[render]\nwidth = 32\nheight = 32\nspp = {spp}\nseed = 1\nintegrator = \"path\"\n\n[camera]\nposition = [0, 1, 4]\nlook_at = [0, 0.5, 0]\nup = [0, 1, 0]\nfov = 45\n{}", common::sphere_floor_and_light(Path::new("look.sl")));
+    std::fs::write(dir.join("scene.toml"), scene).expect("scene");
+    dir
+}
+
+/// A running `shadecut look`, killed when dropped.
+struct Look {
+    child: Child,
+    /// `127.0.0.1:PORT`, or empty with --no-web.
+    addr: String,
+    stdout: mpsc::Receiver<String>,
+}
+
+impl Drop for Look {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Look {
+    /// Starts `look` in `dir` with `args` after the scene and waits for its first line.
+    fn start(dir: &Path, args: &[&str]) -> Look {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_shadecut"))
+            .args(["look", "scene.toml", "--threads", "1"])
+            .args(args)
+            .current_dir(dir)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("shadecut runs");
+        let (send, stdout) = mpsc::channel();
+        let out = child.stdout.take().expect("piped");
+        std::thread::spawn(move || {
+            for line in BufReader::new(out).lines().map_while(Result::ok) {
+                if send.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let first = match stdout.recv_timeout(DEADLINE) {
+            Ok(l) => l,
+            Err(_) => {
+                let _ = child.kill();
+                let mut err = String::new();
+                let _ = child.stderr.take().expect("piped").read_to_string(&mut err);
+                panic!("look printed nothing within the deadline; stderr:\n{err}");
+            }
+        };
+        let addr = first.split("http://").nth(1).map(|r| r.split('/').next().unwrap_or_default().to_string()).unwrap_or_default();
+        Look { child, addr, stdout }
+    }
+
+    fn status(&self) -> Value {
+        let (code, body) = http(&self.addr, "GET", "/status", None);
+        assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+        serde_json::from_slice(&body).expect("status is JSON")
+    }
+
+    /// The image once the progression is complete, with the status it was taken under.
+    fn finished_image(&self, what: &str) -> (Vec<u8>, Value) {
+        poll(what, || {
+            let s = self.status();
+            let done = s["pass"].as_u64() > Some(0) && s["spp"] == s["target_spp"];
+            let (code, png) = http(&self.addr, "GET", "/image.png", None);
+            // Still complete after the fetch: the image belongs to this status.
+            (done && code == 200 && self.status()["version"] == s["version"]).then_some((png, s))
+        })
+    }
+
+    /// stdout lines printed so far.
+    fn lines(&self) -> Vec<String> {
+        self.stdout.try_iter().collect()
+    }
+}
+
+/// One HTTP/1.0 request to `addr` with its own Host header; the status code and body.
+fn http(addr: &str, method: &str, path: &str, body: Option<&str>) -> (u16, Vec<u8>) {
+    raw_http(addr, &format!("{method} {path} HTTP/1.0\r\nHost: {addr}\r\nContent-Length: {}\r\n\r\n{}", body.map_or(0, str::len), body.unwrap_or("")))
+}
+
+fn raw_http(addr: &str, request: &str) -> (u16, Vec<u8>) {
+    let mut stream = TcpStream::connect(addr).unwrap_or_else(|e| panic!("connect to {addr}: {e}"));
+    stream.set_read_timeout(Some(DEADLINE)).expect("timeout");
+    stream.write_all(request.as_bytes()).expect("send");
+    let mut response = Vec::new();
+    stream.read_to_end(&mut response).expect("read the response");
+    let split = response.windows(4).position(|w| w == b"\r\n\r\n").expect("a header");
+    let head = String::from_utf8_lossy(&response[..split]).into_owned();
+    let code = head.split_whitespace().nth(1).and_then(|c| c.parse().ok()).expect("a status code");
+    (code, response[split + 4..].to_vec())
+}
+
+#[test]
+fn a_shader_save_changes_the_image_a_broken_one_keeps_it_and_a_parameter_compiles_nothing() {
+    let dir = scene_dir("look-api", 4);
+    let look = Look::start(&dir, &["--port", "0", "-o", "saved.exr"]);
+    assert!(!look.addr.is_empty(), "no URL printed");
+    let (first, status) = look.finished_image("the first image");
+    assert_eq!(status["compiles"], 1, "{status}");
+    let white = |s: &Value| s["materials"][0]["params"].clone();
+    assert_eq!(white(&status)[0]["name"], "Kd");
+    assert_eq!(white(&status)[1]["kind"], "float");
+
+    save(&dir.join("look.sl"), SHADER_DARKER.as_bytes());
+    let (darker, status) = poll("a changed image after the shader save", || {
+        let (png, s) = look.finished_image("the darker image");
+        (png != first).then_some((png, s))
+    });
+    assert_eq!(status["compiles"], 2, "{status}");
+    assert!(status["last_change"].as_str().is_some_and(|c| c.contains("look.sl")), "{status}");
+
+    save(&dir.join("look.sl"), SHADER_BROKEN.as_bytes());
+    let problems = poll("the broken shader's error", || {
+        let s = look.status();
+        s["problems"].as_array().filter(|p| !p.is_empty()).cloned()
+    });
+    let p = &problems[0];
+    assert!(p["file"].as_str().is_some_and(|f| f.ends_with("look.sl")), "{p}");
+    assert_eq!((p["line"].as_u64(), p["column"].as_u64()), (Some(3), Some(17)), "{p}");
+    assert!(p["text"].as_str().is_some_and(|t| t.contains("return Kd * * gain;")), "the caret picture: {p}");
+    let (kept, _) = look.finished_image("the image under the broken shader");
+    assert_eq!(kept, darker, "a broken shader keeps the last image");
+
+    save(&dir.join("look.sl"), SHADER.as_bytes());
+    let status = poll("the error to go", || Some(look.status()).filter(|s| s["problems"].as_array().is_some_and(|p| p.is_empty())));
+    let compiles = status["compiles"].as_u64().expect("a count");
+    assert_eq!(compiles, 4, "two saves since: {status}");
+    let (fixed, _) = look.finished_image("the fixed image");
+
+    let (code, body) = http(&look.addr, "POST", "/param", Some(r#"{"material":"m","param":"gain","value":3.5}"#));
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+    let (brighter, status) = poll("the image after the parameter edit", || {
+        let (png, s) = look.finished_image("the brighter image");
+        (png != fixed).then_some((png, s))
+    });
+    assert_eq!(status["compiles"].as_u64(), Some(compiles), "a parameter edit compiles nothing: {status}");
+    assert_eq!(status["materials"][0]["params"][1]["value"][0], 3.5, "{status}");
+    assert_ne!(brighter, first);
+
+    let (code, body) = http(&look.addr, "POST", "/save", None);
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+    let exr = shadecut::render::film::exr::read(&dir.join("saved.exr")).expect("the saved EXR reads");
+    assert_eq!((exr.width, exr.height), (32, 32));
+    let lines = look.lines().join("\n");
+    assert!(lines.contains("reload: shader look.sl (compiled 1,") && lines.contains("first pass"), "{lines}");
+    assert!(lines.contains("param: m.gain (compiled 0;"), "{lines}");
+}
+
+#[test]
+fn requests_outside_the_routes_or_with_bad_values_are_refused() {
+    let dir = scene_dir("look-refuse", 1);
+    let look = Look::start(&dir, &["--port", "0"]);
+    look.finished_image("the first image");
+    for path in ["/../scene.toml", "/..%2fscene.toml", "/%2e%2e/scene.toml", "/image.png/../../scene.toml"] {
+        let (code, body) = http(&look.addr, "GET", path, None);
+        assert_eq!(code, 400, "{path}: {}", String::from_utf8_lossy(&body));
+    }
+    for path in ["/scene.toml", "/look.sl", "/etc/passwd"] {
+        assert_eq!(http(&look.addr, "GET", path, None).0, 404, "{path}");
+    }
+    let (code, _) = raw_http(&look.addr, "GET /status HTTP/1.0\r\nHost: attacker.example:80\r\n\r\n");
+    assert_eq!(code, 403, "another host name (DNS rebinding)");
+    for (body, want) in [
+        (r#"{"material":"m","param":"gain","value":1e39}"#, "finite"),
+        (r#"{"material":"m","param":"gain","value":"NaN"}"#, "finite"),
+        (r#"{"material":"m","param":"nope","value":1}"#, "no parameter `nope`"),
+        (r#"{"material":"x","param":"gain","value":1}"#, "no material `x`"),
+        (r#"{"material":"m","param":"gain","value":[1,2,3]}"#, "one number"),
+        (r#"{"material":"m","param":"gain","value":1,"path":"/tmp/x"}"#, "unknown field"),
+    ] {
+        let (code, reply) = http(&look.addr, "POST", "/param", Some(body));
+        let reply = String::from_utf8_lossy(&reply);
+        assert!(code == 400 && reply.contains(want), "{body}: {code} {reply}");
+    }
+    assert_eq!(look.status()["compiles"], 1);
+}
+
+#[test]
+fn a_bind_beyond_localhost_is_refused_unless_asked() {
+    let dir = scene_dir("look-bind", 1);
+    let (code, _, err) = common::run_shadecut_in(&dir, &["look", "scene.toml", "--bind", "0.0.0.0", "--port", "0", "--threads", "1"]);
+    assert!(code == 1 && err.contains("--allow-remote"), "{code}: {err}");
+}
+
+#[test]
+fn a_broken_scene_keeps_the_previous_one_and_a_half_written_texture_is_retried() {
+    let dir = scene_dir("look-scene", 1);
+    let texture = "color look(float gain = 1)\n{\n    return texture(\"t.png\", S, T) * gain * max(dot(N, L), 0);\n}\n";
+    shadecut::render::film::png::write_rgb(&dir.join("t.png"), 2, 2, &[glam::Vec3::splat(0.5); 4]).expect("texture");
+    std::fs::write(dir.join("look.sl"), texture).expect("shader");
+    let look = Look::start(&dir, &["--port", "0"]);
+    let (first, _) = look.finished_image("the first image");
+
+    let scene = std::fs::read_to_string(dir.join("scene.toml")).expect("scene");
+    save(&dir.join("scene.toml"), scene.replace("fov = 45", "fov = [").as_bytes());
+    let p = poll("the scene's error", || look.status()["problems"].as_array().and_then(|p| p.first().cloned()));
+    assert!(p["file"].as_str().is_some_and(|f| f.ends_with("scene.toml")) && p["line"].as_u64().is_some(), "{p}");
+    assert_eq!(look.finished_image("the kept scene").0, first);
+    save(&dir.join("scene.toml"), scene.replace("fov = 45", "fov = 30").as_bytes());
+    let (narrower, _) = poll("the scene's new camera", || {
+        let (png, s) = look.finished_image("the narrower image");
+        (png != first && s["problems"].as_array().is_some_and(|p| p.is_empty())).then_some((png, s))
+    });
+
+    let png = std::fs::read(dir.join("t.png")).expect("texture");
+    save(&dir.join("t.png"), &png[..png.len() / 2]);
+    let p = poll("the texture's error", || look.status()["problems"].as_array().and_then(|p| p.first().cloned()));
+    assert!(p["text"].as_str().is_some_and(|t| t.contains("t.png")), "{p}");
+    assert_eq!(look.finished_image("the kept texture").0, narrower);
+    shadecut::render::film::png::write_rgb(&dir.join("t.png"), 2, 2, &[glam::Vec3::splat(0.9); 4]).expect("texture");
+    poll("the texture retried", || {
+        let (png, s) = look.finished_image("the brighter texture");
+        (png != narrower && s["problems"].as_array().is_some_and(|p| p.is_empty())).then_some(())
+    });
+}
+
+#[test]
+fn no_web_writes_the_preview_after_each_pass_and_ctrl_c_leaves_no_partial_file() {
+    let dir = scene_dir("look-noweb", 2);
+    let mut look = Look::start(&dir, &["--no-web"]);
+    let png = dir.join("scene.png");
+    let first = poll("the first preview", || std::fs::read(&png).ok());
+    save(&dir.join("look.sl"), SHADER_DARKER.as_bytes());
+    poll("a changed preview", || std::fs::read(&png).ok().filter(|p| *p != first));
+    // SAFETY: a signal to our own child process.
+    assert_eq!(unsafe { libc::kill(look.child.id() as i32, libc::SIGINT) }, 0);
+    let status = poll("the exit after Ctrl-C", || look.child.try_wait().expect("waitable"));
+    assert!(status.success(), "{status}");
+    let left: Vec<String> = std::fs::read_dir(&dir).expect("dir").filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| n.ends_with(".partial")).collect();
+    assert!(left.is_empty(), "{left:?}");
+    assert!(look.lines().iter().any(|l| l == "look: stopped"));
+}
