@@ -284,3 +284,172 @@ fn no_web_writes_the_preview_after_each_pass_and_ctrl_c_leaves_no_partial_file()
     assert!(left.is_empty(), "{left:?}");
     assert!(look.lines().iter().any(|l| l == "look: stopped"));
 }
+
+/// Headless Chromium with one page, driven over the DevTools protocol (a websocket); the
+/// browser's process group is killed when dropped.
+struct Browser {
+    child: Child,
+    ws: tungstenite::WebSocket<TcpStream>,
+    session: String,
+    next_id: u64,
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        // Closed the browser's way first, so that it ends its renderers and helpers itself.
+        self.session.clear();
+        self.next_id += 1;
+        let close = serde_json::json!({ "id": self.next_id, "method": "Browser.close" });
+        if self.ws.send(tungstenite::Message::text(close.to_string())).is_ok() {
+            let start = Instant::now();
+            while self.child.try_wait().ok().flatten().is_none() && start.elapsed() < Duration::from_secs(10) {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+        // SAFETY: a signal to the process group of our own child (whatever is left of it).
+        unsafe { libc::kill(-(self.child.id() as i32), libc::SIGKILL) };
+        let _ = self.child.wait();
+    }
+}
+
+impl Browser {
+    /// Starts Chromium (`$CHROMIUM`, else `chromium`) and opens `url` in a new page.
+    fn open(url: &str, profile: &Path) -> Browser {
+        use std::os::unix::process::CommandExt;
+        let program = std::env::var("CHROMIUM").unwrap_or_else(|_| "chromium".into());
+        let spawned = Command::new(&program)
+            .args(["--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--no-first-run", "--remote-debugging-port=0", "--window-size=1100,760"])
+            .arg(format!("--user-data-dir={}", profile.display()))
+            .arg("about:blank")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .process_group(0)
+            .spawn();
+        let mut child = spawned.unwrap_or_else(|e| panic!("cannot start `{program}` ({e}): the browser test needs Chromium; install Debian's `chromium` package (.ci/run does when it is missing) or set CHROMIUM to its path"));
+        let (send, lines) = mpsc::channel();
+        let err = child.stderr.take().expect("piped");
+        std::thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                let _ = send.send(line);
+            }
+        });
+        let endpoint = poll("Chromium's DevTools address", || lines.try_iter().find_map(|l| l.split("DevTools listening on ").nth(1).map(str::to_string)));
+        let host = endpoint.trim_start_matches("ws://").split('/').next().expect("host:port").to_string();
+        let stream = TcpStream::connect(&host).expect("connect to DevTools");
+        stream.set_read_timeout(Some(DEADLINE)).expect("timeout");
+        let (ws, _) = tungstenite::client(endpoint.as_str(), stream).unwrap_or_else(|e| panic!("DevTools handshake: {e}"));
+        let mut browser = Browser { child, ws, session: String::new(), next_id: 0 };
+        let target = browser.call("Target.createTarget", serde_json::json!({ "url": url }))["targetId"].clone();
+        let attached = browser.call("Target.attachToTarget", serde_json::json!({ "targetId": target, "flatten": true }));
+        browser.session = attached["sessionId"].as_str().expect("a session").to_string();
+        browser
+    }
+
+    /// Calls a DevTools method (on the page once attached) and returns its result.
+    fn call(&mut self, method: &str, params: Value) -> Value {
+        self.next_id += 1;
+        let id = self.next_id;
+        let mut message = serde_json::json!({ "id": id, "method": method, "params": params });
+        if !self.session.is_empty() {
+            message["sessionId"] = Value::String(self.session.clone());
+        }
+        self.ws.send(tungstenite::Message::text(message.to_string())).expect("send to DevTools");
+        loop {
+            let reply = self.ws.read().expect("read from DevTools");
+            let Ok(text) = reply.to_text() else { continue };
+            let v: Value = serde_json::from_str(text).expect("DevTools sends JSON");
+            if v["id"] == id {
+                assert!(v.get("error").is_none(), "{method}: {v}");
+                return v["result"].clone();
+            }
+        }
+    }
+
+    /// Evaluates `expression` in the page (awaiting a promise) and returns its value.
+    fn eval(&mut self, expression: &str) -> Value {
+        let r = self.call("Runtime.evaluate", serde_json::json!({ "expression": expression, "returnByValue": true, "awaitPromise": true }));
+        assert!(r.get("exceptionDetails").is_none(), "{expression}: {r}");
+        r["result"]["value"].clone()
+    }
+
+    /// A left click at (x, y) in the page.
+    fn click(&mut self, x: f64, y: f64) {
+        for kind in ["mousePressed", "mouseReleased"] {
+            self.call("Input.dispatchMouseEvent", serde_json::json!({ "type": kind, "x": x, "y": y, "button": "left", "clickCount": 1 }));
+        }
+    }
+}
+
+/// The page's image as the browser decoded it: its version and a checksum of its pixels
+/// (drawn into a canvas), or null before it has loaded.
+const IMAGE_IN_PAGE: &str = r#"(() => {
+  const img = document.getElementById("image");
+  if (!img || !img.complete || img.naturalWidth === 0) return null;
+  const c = document.createElement("canvas");
+  c.width = img.naturalWidth; c.height = img.naturalHeight;
+  const g = c.getContext("2d");
+  g.drawImage(img, 0, 0);
+  const d = g.getImageData(0, 0, c.width, c.height).data;
+  let sum = 0;
+  for (let i = 0; i < d.length; i++) sum = (sum * 31 + d[i]) % 1000000007;
+  return { version: img.dataset.version, sum: sum, mean: d.reduce((a, b) => a + b, 0) / d.length };
+})()"#;
+
+fn decode_base64(text: &str) -> Vec<u8> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        b'/' => 63,
+        _ => panic!("not base64: {c}"),
+    };
+    let digits: Vec<u8> = text.bytes().filter(|&c| c != b'=').map(value).collect();
+    digits.chunks(4).flat_map(|q| {
+        let n = q.iter().enumerate().fold(0u32, |n, (i, &d)| n | (d as u32) << (18 - 6 * i));
+        n.to_be_bytes()[1..q.len()].to_vec()
+    }).collect()
+}
+
+#[test]
+fn the_page_in_headless_chromium_moves_a_parameter_and_shows_a_broken_shader() {
+    let dir = scene_dir("look-browser", 4);
+    let look = Look::start(&dir, &["--port", "0"]);
+    look.finished_image("the first image");
+    let mut browser = Browser::open(&format!("http://{}/", look.addr), &dir.join("profile"));
+    let before = poll("the page's first image and its controls", || {
+        let controls = browser.eval("document.querySelectorAll('input.param').length");
+        let image = browser.eval(IMAGE_IN_PAGE);
+        (controls == 2 && !image.is_null()).then_some(image)
+    });
+    let compiles = look.status()["compiles"].clone();
+
+    // Click near the right end of the `gain` slider's track: the thumb jumps there.
+    let rect = browser.eval("(() => { const r = document.querySelector('input.param[data-param=gain]').getBoundingClientRect(); return [r.x, r.y, r.width, r.height]; })()");
+    let r: Vec<f64> = rect.as_array().expect("a rectangle").iter().map(|v| v.as_f64().expect("a number")).collect();
+    browser.click(r[0] + 0.9 * r[2], r[1] + r[3] / 2.0);
+    // The page's image once it shows the complete progression after the edit.
+    let after = poll("the image element to change after the slider moved", || {
+        let image = browser.eval(IMAGE_IN_PAGE);
+        let s = look.status();
+        let complete = s["spp"] == s["target_spp"] && image["version"].as_str() == Some(&s["version"].to_string());
+        (!image.is_null() && complete && image["sum"] != before["sum"]).then_some(image)
+    });
+    assert!(after["mean"].as_f64() > before["mean"].as_f64(), "a larger gain is brighter: {before} -> {after}");
+    let status = look.status();
+    assert!(status["materials"][0]["params"][1]["value"][0].as_f64().is_some_and(|g| g > 1.0), "{status}");
+    assert_eq!(status["compiles"], compiles, "moving a slider compiles nothing");
+
+    save(&dir.join("look.sl"), SHADER_BROKEN.as_bytes());
+    let shown = poll("the error text in the page", || {
+        let text = browser.eval("Array.from(document.querySelectorAll('#problems pre')).map((p) => p.textContent).join('\\n')");
+        text.as_str().filter(|t| t.contains("look.sl:3:17: error") && t.contains("return Kd * * gain;")).map(str::to_string)
+    });
+    assert!(shown.contains("expected"), "{shown}");
+    let shot = browser.call("Page.captureScreenshot", serde_json::json!({ "format": "png" }));
+    let png = decode_base64(shot["data"].as_str().expect("a screenshot"));
+    assert!(png.starts_with(b"\x89PNG"), "a PNG screenshot");
+    // The README's picture of the page comes from here (copied into docs/ by hand).
+    std::fs::write(Path::new(env!("CARGO_TARGET_TMPDIR")).join("look-page.png"), &png).expect("write the screenshot");
+}

@@ -136,10 +136,12 @@ impl Session {
         let scene_touched = touched(&self.path);
         let other_input = self.scene.inputs.iter().any(|p| touched(p) && !shaders.contains(&canonical(p)) && canonical(p) != canonical(&self.path) && !self.is_texture(p));
         let mut swapped = false;
+        // Compiled under the name the scene gives it (diagnostics name the file as the scene does).
+        let given: BTreeMap<PathBuf, PathBuf> = self.scene.materials.iter().map(|m| (canonical(Path::new(&m.shader.shader().file)), PathBuf::from(&m.shader.shader().file))).collect();
         for path in &shaders {
             reload.what.push(format!("shader {}", short(path)));
             let t = Instant::now();
-            let result = self.registry.reload(path);
+            let result = self.registry.reload(given.get(path).unwrap_or(path));
             reload.compile_time += t.elapsed();
             reload.compiled += 1;
             self.compiles += 1;

@@ -48,15 +48,15 @@ pub fn materials(list: &[Material]) -> Vec<MaterialInfo> {
         .collect()
 }
 
-/// A slider range around a default: [0, 1] for a default in it, [0, 4 d] above, symmetric
-/// below 0.
+/// A slider range with the default inside it: [0, 1] for a default up to 0.5 (a weight or
+/// reflectance), [0, 2 d] for a larger one (a gain, an exponent), [2 d, -2 d] below 0.
 fn range(default: f32) -> (f32, f32) {
-    if (0.0..=1.0).contains(&default) {
+    if (0.0..=0.5).contains(&default) {
         (0.0, 1.0)
-    } else if default > 1.0 {
-        (0.0, 4.0 * default)
+    } else if default > 0.5 {
+        (0.0, 2.0 * default)
     } else {
-        (4.0 * default, -4.0 * default)
+        (2.0 * default, -2.0 * default)
     }
 }
 
@@ -104,6 +104,7 @@ mod tests {
         for d in [0.0, 0.5, 1.0, 20.0, -3.0] {
             let (lo, hi) = range(d);
             assert!(lo <= d && d <= hi && lo < hi, "{d}: [{lo}, {hi}]");
+            assert!(d == 0.0 || (lo < d && d < hi), "a non-zero default can be moved both ways: {d}: [{lo}, {hi}]");
         }
     }
 }
