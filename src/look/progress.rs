@@ -8,7 +8,7 @@ use std::time::Duration;
 use glam::{DVec3, Vec3};
 
 /// The longest a pass should take once the time per sample is known.
-pub const PASS_TIME: Duration = Duration::from_millis(250);
+pub const PASS_TIME: Duration = Duration::from_millis(100);
 
 /// The running image of one progression.
 #[derive(Clone, Debug)]

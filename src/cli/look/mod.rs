@@ -36,7 +36,7 @@ pub struct LookArgs {
     #[arg(long)]
     pub allow_remote: bool,
     /// Overrides the scene's integrator.
-    #[arg(long, value_parser = parse_integrator)]
+    #[arg(long, value_parser = super::render::parse_integrator)]
     pub integrator: Option<IntegratorKind>,
     /// Opens the page in the desktop's browser (xdg-open).
     #[arg(long)]
@@ -54,10 +54,6 @@ pub struct LookArgs {
     /// Render threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-}
-
-fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
-    IntegratorKind::parse(s).ok_or_else(|| format!("unknown integrator `{s}` (expected path, brute, lightcuts or mdlc)"))
 }
 
 /// Set by SIGINT or SIGTERM; the loop ends at its next check.
