@@ -37,16 +37,5 @@ pub fn refuse_overwrites(outputs: &[Output], inputs: &[PathBuf]) -> Result<(), S
 /// Whether two paths name one file (links resolved where the files exist; a missing file's
 /// folder resolved, so `a/../x` and `x` match).
 pub fn same_file(a: &Path, b: &Path) -> bool {
-    resolve(a) == resolve(b)
-}
-
-fn resolve(p: &Path) -> PathBuf {
-    if let Ok(c) = std::fs::canonicalize(p) {
-        return c;
-    }
-    let absolute = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-    match (absolute.parent().and_then(|d| std::fs::canonicalize(d).ok()), absolute.file_name()) {
-        (Some(dir), Some(name)) => dir.join(name),
-        _ => absolute,
-    }
+    shadecut::look::canonical(a) == shadecut::look::canonical(b)
 }
