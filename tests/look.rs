@@ -214,6 +214,9 @@ fn requests_outside_the_routes_or_with_bad_values_are_refused() {
     }
     let (code, _) = raw_http(&look.addr, "GET /status HTTP/1.0\r\nHost: attacker.example:80\r\n\r\n");
     assert_eq!(code, 403, "another host name (DNS rebinding)");
+    let body = r#"{"material":"m","param":"gain","value":2}"#;
+    let (code, _) = raw_http(&look.addr, &format!("POST /param HTTP/1.0\r\nHost: {}\r\nOrigin: http://attacker.example\r\nContent-Length: {}\r\n\r\n{body}", look.addr, body.len()));
+    assert_eq!(code, 403, "a post from another site's page");
     for (body, want) in [
         (r#"{"material":"m","param":"gain","value":1e39}"#, "finite"),
         (r#"{"material":"m","param":"gain","value":"NaN"}"#, "finite"),

@@ -115,9 +115,11 @@ impl Session {
         &self.scene.inputs
     }
 
-    /// The current problems: broken shaders, then the scene's.
+    /// The current problems: the broken shaders the scene uses, then the scene's.
     pub fn problems(&self) -> Vec<Problem> {
-        self.broken.values().flatten().chain(&self.scene_problem).cloned().collect()
+        let used: BTreeSet<PathBuf> = self.scene.materials.iter().map(|m| canonical(Path::new(&m.shader.shader().file))).collect();
+        let shaders = self.broken.iter().filter(|(path, _)| used.contains(*path)).flat_map(|(_, p)| p);
+        shaders.chain(&self.scene_problem).cloned().collect()
     }
 
     /// Reloads what `changed` (paths as the watcher reports them) touches; `None` for every

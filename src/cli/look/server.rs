@@ -2,7 +2,8 @@
 //! routes and nothing from disk: the page (embedded in the binary), the image, the status
 //! JSON, server-sent events, and two actions (set a parameter, save the EXR) handed to the
 //! look loop. Every request is checked: a known route and method, a Host header naming this
-//! server (so another site's page cannot reach it through DNS rebinding), a small JSON body
+//! server (so another site's page cannot reach it through DNS rebinding), for a post an Origin
+//! header, if any, naming this server (so another site's page cannot post to it), a small JSON body
 //! with known fields; anything else is refused with its reason.
 
 use std::io::{Read, Write};
@@ -78,6 +79,14 @@ fn host_is_ours(request: &tiny_http::Request, port: u16) -> bool {
     ["127.0.0.1", "localhost", "[::1]"].iter().any(|name| host == format!("{name}:{port}"))
 }
 
+/// Whether a request's Origin header, if it has one, is this server's page.
+fn origin_is_ours(request: &tiny_http::Request, port: u16) -> bool {
+    match request.headers().iter().find(|h| h.field.equiv("Origin")) {
+        None => true,
+        Some(h) => ["127.0.0.1", "localhost", "[::1]"].iter().any(|name| h.value.as_str().eq_ignore_ascii_case(&format!("http://{name}:{port}"))),
+    }
+}
+
 fn handle(mut request: tiny_http::Request, port: u16, any_host: bool, shared: &Shared, requests: &Mutex<Sender<Request>>) {
     let url = request.url().to_string();
     let (path, _query) = url.split_once('?').unwrap_or((&url, ""));
@@ -88,6 +97,11 @@ fn handle(mut request: tiny_http::Request, port: u16, any_host: bool, shared: &S
         return refuse(request, 403, "the Host header does not name this server");
     }
     let method = request.method().clone();
+    // A page from another site may post to us (a "simple" request needs no permission): its
+    // Origin header gives it away. Tools that send none are not browsers.
+    if method == Method::Post && !any_host && !origin_is_ours(&request, port) {
+        return refuse(request, 403, "the Origin header does not name this server");
+    }
     match (&method, path) {
         (Method::Get, "/") => {
             let _ = request.respond(Response::from_string(PAGE).with_header(header("Content-Type", "text/html; charset=utf-8")));
