@@ -83,7 +83,7 @@ fn parse_bsdf_sampling(s: &str) -> Result<BsdfSampling, String> {
     BsdfSampling::parse(s).ok_or_else(|| format!("unknown BSDF sampling `{s}` (expected cosine or bounds)"))
 }
 
-fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
+pub(super) fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
     IntegratorKind::parse(s).ok_or_else(|| format!("unknown integrator `{s}` (expected path, brute, lightcuts or mdlc)"))
 }
 
