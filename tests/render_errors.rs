@@ -166,8 +166,8 @@ fn unknown_material() {
 #[test]
 fn unknown_integrator_on_the_command_line() {
     // A usage error: clap's exit code 2.
-    let err = fails("unknown-integrator", &["good.toml", "--integrator", "photon"], 2);
-    has(&err, &["unknown integrator `photon`", "path", "brute"]);
+    let err = fails("unknown-integrator", &["good.toml", "--integrator", "bidir"], 2);
+    has(&err, &["unknown integrator `bidir`", "path", "brute"]);
 }
 
 #[test]

@@ -76,7 +76,7 @@ fn parse_bounds(s: &str) -> Result<BoundsKind, String> {
 }
 
 fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
-    IntegratorKind::parse(s).ok_or_else(|| format!("unknown integrator `{s}` (expected path, brute, lightcuts or mdlc)"))
+    IntegratorKind::parse(s).ok_or_else(|| format!("unknown integrator `{s}` (expected path, brute, lightcuts, mdlc or photon)"))
 }
 
 fn parse_aov(s: &str) -> Result<Aov, String> {

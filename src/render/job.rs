@@ -16,7 +16,7 @@ use super::light::vpl::Vpl;
 use super::integrator::{self, PixelIntegrator, brute::Brute, lightcuts::Lightcuts, mdlc::Mdlc, path::PathTracer};
 use super::material::{Material, VariantError};
 use super::scene::{BoundsKind, IntegratorKind, Scene, SceneError};
-use super::stats::{Stats, add};
+use super::stats::{RenderCounters, Stats, add};
 use crate::abi::Variant;
 
 /// Why a render did not happen or its image was not written. The text is the message the
@@ -105,6 +105,13 @@ fn check_memory(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudg
 pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions, progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> Result<Film, RenderError> {
     let kind = scene.render.integrator;
     check_memory(scene, window, aovs, &MemoryBudget::of_machine())?;
+    if kind == IntegratorKind::Photon {
+        // Photon tracing and the render record their own phases (maps, passes).
+        prepare_bounds(scene, kind, BoundMode::Interval, stats)?;
+        let (film, counters) = integrator::photon::render(scene, window, aovs, &MemoryBudget::of_machine(), progress, stats)?;
+        record_render(scene, window, &counters, stats);
+        return Ok(film);
+    }
     let vpls = if matches!(kind, IntegratorKind::Brute | IntegratorKind::Lightcuts | IntegratorKind::Mdlc) {
         let t = Instant::now();
         let v = scene.vpls();
@@ -119,6 +126,7 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
     let tree;
     let integrator: Box<dyn PixelIntegrator + '_> = match kind {
         IntegratorKind::Path => Box::new(PathTracer::for_scene(scene)),
+        IntegratorKind::Photon => unreachable!("photon renders return above"),
         IntegratorKind::Brute => Box::new(Brute { vpls: vpls.as_ref().expect("made above") }),
         IntegratorKind::Lightcuts | IntegratorKind::Mdlc => {
             let settings = cut_settings(scene, options);
@@ -134,6 +142,12 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
     let t = Instant::now();
     let (film, counters) = integrator::render(scene, integrator.as_ref(), window, aovs, progress);
     stats.phase(&format!("render {}", kind.name()), t.elapsed());
+    record_render(scene, window, &counters, stats);
+    Ok(film)
+}
+
+/// The counters of the render and the per-pixel values derived from them.
+fn record_render(scene: &Scene, window: Window, counters: &RenderCounters, stats: &mut Stats) {
     counters.record(stats);
     add(&mut stats.counts.pixels, window.pixels() as u64);
     let per_pixel = |n: u64| n as f64 / window.pixels().max(1) as f64;
@@ -144,5 +158,4 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
     if scene.camera.has_lens() {
         add(&mut stats.counts.lens_samples, counters.camera_rays);
     }
-    Ok(film)
 }

@@ -27,6 +27,10 @@ pub mod stream {
     pub const VPL_INDIRECT: u64 = 3;
     pub const LIGHT_TREE: u64 = 4;
     pub const GATHER_TREE: u64 = 5;
+    /// Photon paths (global or progressive map), index `(pass << 32) | photon`.
+    pub const PHOTON: u64 = 6;
+    /// Caustic photon paths, indexed as [`PHOTON`].
+    pub const PHOTON_CAUSTIC: u64 = 7;
 }
 
 /// A small, fast generator (xoshiro128+ style state advanced by SplitMix64 steps).

@@ -45,6 +45,9 @@ stat_record! {
         bound_checks,
         bound_violations,
         camera_rays,
+        caustic_map,
+        caustic_photons_shot,
+        caustic_photons_stored,
         closest_hit_rays,
         cut_size_max,
         cut_size_sum,
@@ -55,11 +58,17 @@ stat_record! {
         max_cut_hits,
         mdlc_pixels,
         nan_samples,
+        photon_passes,
+        photon_scatters,
+        photon_z_unbounded,
+        photons_shot,
+        photons_stored,
         pixels,
         primitives,
         shader_evals_s1,
         shader_evals_s2,
         shadow_rays,
+        sharp_materials,
         spp,
         vpls,
         vpls_direct,
@@ -72,6 +81,9 @@ stat_record! {
     Values: f64 {
         cut_size_mean,
         max_cut_fraction,
+        photon_s2_evals_per_scatter,
+        photon_z_mean,
+        photon_z_p99,
         s1_evals_per_pixel,
         s2_evals_per_pixel,
         shadow_rays_per_pixel,
@@ -92,6 +104,9 @@ pub struct Stats {
     pub variants: Vec<(String, String)>,
     pub counts: Counts,
     pub values: Values,
+    /// Decisions a render made, in words (key, text), e.g. which materials the photon
+    /// integrator found sharp; in the JSON only when there are some.
+    pub notes: Vec<(String, String)>,
 }
 
 impl Stats {
@@ -101,6 +116,10 @@ impl Stats {
 
     pub fn variant_compiled(&mut self, shader: &str, variant: &str) {
         self.variants.push((shader.to_string(), variant.to_string()));
+    }
+
+    pub fn note(&mut self, key: &str, text: String) {
+        self.notes.push((key.to_string(), text));
     }
 
     pub fn ran(&self, phase: &str) -> bool {
@@ -128,7 +147,11 @@ impl Stats {
         let variants: Vec<Value> = self.variants.iter().map(|(s, v)| json!({"shader": s, "variant": v})).collect();
         let counts = serde_json::to_value(&self.counts).expect("counts serialize");
         let values = serde_json::to_value(&self.values).expect("values serialize");
-        json!({"phases": phases, "variants_compiled": variants, "counts": counts, "values": values})
+        let mut out = json!({"phases": phases, "variants_compiled": variants, "counts": counts, "values": values});
+        if !self.notes.is_empty() {
+            out["notes"] = self.notes.iter().map(|(k, t)| json!({"key": k, "text": t})).collect();
+        }
+        out
     }
 }
 

@@ -6,6 +6,7 @@ pub mod brute;
 pub mod lightcuts;
 pub mod mdlc;
 pub mod path;
+pub mod photon;
 pub mod vpl_eval;
 
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -121,6 +121,15 @@ impl Lights {
         self.shape_light.get(shape as usize).copied().flatten()
     }
 
+    /// A light drawn in proportion to estimated power (as next-event estimation draws
+    /// them) and its probability; `None` without lights.
+    pub fn select_by_power(&self, u: f32) -> Option<(usize, f32)> {
+        let select = self.select.as_ref()?;
+        let (k, _) = select.sample(u);
+        let pmf = select.pmf(k);
+        if pmf > 0.0 { Some((k, pmf)) } else { None }
+    }
+
     pub fn select_pmf(&self, light: u32) -> f32 {
         self.select.as_ref().map_or(0.0, |d| d.pmf(light as usize))
     }
@@ -135,12 +144,7 @@ impl Lights {
     /// Next-event estimation: picks a light by power and samples a direction towards it
     /// from `p`. `u_pick` picks the light; `u` samples on it.
     pub fn sample(&self, p: Vec3, u_pick: f32, u: Vec2) -> Option<LightSample> {
-        let select = self.select.as_ref()?;
-        let (k, _) = select.sample(u_pick);
-        let pmf = select.pmf(k);
-        if !(pmf > 0.0) {
-            return None;
-        }
+        let (k, pmf) = self.select_by_power(u_pick)?;
         let mut s = self.lights[k].sample(p, u)?;
         s.weight /= pmf;
         s.pdf *= pmf;

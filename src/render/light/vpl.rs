@@ -195,8 +195,11 @@ fn directional_albedo(mat: &Material, sp: &ShadingPoint, rng: &mut Rng) -> Vec3 
     sum / n as f32
 }
 
-/// Starts a light path: origin, direction, flux.
-fn emit(light: &Light, rng: &mut Rng, radius: f32, center: Vec3) -> Option<(Vec3, Vec3, Vec3)> {
+/// Starts a light path from `light` (shared with the photon tracer): origin, direction,
+/// and the light's whole flux carried by this one path (area: `Le * pi * A` with cosine
+/// emission; point: `I * 4 pi`; sun and environment: from a disk of the scene's `radius`
+/// facing the light, outside the scene).
+pub fn emit(light: &Light, rng: &mut Rng, radius: f32, center: Vec3) -> Option<(Vec3, Vec3, Vec3)> {
     match light {
         Light::Area { radiance, area, .. } => {
             let (q, nq, _) = light.sample_point(rng.uniform2())?;

@@ -20,6 +20,9 @@ pub struct SceneFile {
     pub vpl: VplSection,
     #[serde(default)]
     pub lightcuts: LightcutsSection,
+    /// `[photon]`: absent means the defaults ([`PhotonSection::default`]).
+    #[serde(default)]
+    pub photon: Option<Spanned<PhotonSection>>,
     #[serde(default)]
     pub materials: BTreeMap<String, Spanned<MaterialSection>>,
     #[serde(default, rename = "shape")]
@@ -39,6 +42,8 @@ pub enum IntegratorKind {
     Lightcuts,
     /// Multidimensional lightcuts over all of a pixel's eye rays (s3 bounds).
     Mdlc,
+    /// Photon mapping (global and caustic maps, final gathering; progressive over passes).
+    Photon,
 }
 
 impl IntegratorKind {
@@ -48,6 +53,7 @@ impl IntegratorKind {
             IntegratorKind::Brute => "brute",
             IntegratorKind::Lightcuts => "lightcuts",
             IntegratorKind::Mdlc => "mdlc",
+            IntegratorKind::Photon => "photon",
         }
     }
 
@@ -57,6 +63,7 @@ impl IntegratorKind {
             "brute" => Some(IntegratorKind::Brute),
             "lightcuts" => Some(IntegratorKind::Lightcuts),
             "mdlc" => Some(IntegratorKind::Mdlc),
+            "photon" => Some(IntegratorKind::Photon),
             _ => None,
         }
     }
@@ -139,6 +146,31 @@ pub struct LightcutsSection {
 impl Default for LightcutsSection {
     fn default() -> Self {
         LightcutsSection { error: 0.02, max_cut: 1000, bounds: BoundsKind::Interval }
+    }
+}
+
+/// `[photon]`: the photon integrator's settings (checked by the scene loader).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhotonSection {
+    /// Photons shot for the global map (per pass).
+    pub photons: u32,
+    /// Photons shot for the caustic map (per pass), used only when a material is sharp; 0
+    /// turns the caustic map off.
+    pub caustic_photons: u32,
+    /// Photons per radiance estimate (k nearest); in progressive mode, for the first radius.
+    pub k: u32,
+    /// Final-gather rays per pixel, spread over its eye rays (single pass only).
+    pub gather_rays: u32,
+    /// K: greedy refinements of the importance function at each scattering event.
+    pub refinements: u32,
+    /// 1: photon mapping with final gathering; more: progressive (SPPM) passes.
+    pub passes: u32,
+}
+
+impl Default for PhotonSection {
+    fn default() -> Self {
+        PhotonSection { photons: 200_000, caustic_photons: 200_000, k: 64, gather_rays: 64, refinements: 16, passes: 1 }
     }
 }
 

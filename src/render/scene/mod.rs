@@ -24,7 +24,7 @@ use super::stats::{Stats, add};
 use crate::compile::compile_file;
 use crate::jit::JitShader;
 pub use error::SceneError;
-pub use file::{BoundsKind, FilterKind, IntegratorKind, LightKind, LightcutsSection, RenderSection, ShapeKind, VplSection};
+pub use file::{BoundsKind, FilterKind, IntegratorKind, LightKind, LightcutsSection, PhotonSection, RenderSection, ShapeKind, VplSection};
 
 #[derive(Debug)]
 pub struct Scene {
@@ -32,6 +32,7 @@ pub struct Scene {
     pub render: RenderSection,
     pub vpl: VplSection,
     pub lightcuts: LightcutsSection,
+    pub photon: PhotonSection,
     pub camera: Camera,
     pub materials: Vec<Material>,
     pub accel: Accel,
@@ -107,6 +108,7 @@ impl Scene {
         if !(vpl.min_distance >= 0.0 && vpl.min_distance.is_finite()) {
             return Err(SceneError::whole(&name, "vpl.min_distance must be a non-negative number"));
         }
+        let photon = photon_settings(&ctx, parsed.photon.as_ref(), render.spp)?;
         let camera = build_camera(&ctx, &parsed.camera, &render)?;
 
         let t1 = Instant::now();
@@ -142,7 +144,7 @@ impl Scene {
         add(&mut stats.counts.geometry_bytes, accel.memory_bytes() as u64);
         let lights = Lights::new(&accel, others);
         let inputs = ctx.inputs.into_inner();
-        Ok(Scene { path: path.to_path_buf(), render, vpl, lightcuts, camera, materials, accel, lights, inputs })
+        Ok(Scene { path: path.to_path_buf(), render, vpl, lightcuts, photon, camera, materials, accel, lights, inputs })
     }
 
     pub fn material_of_shape(&self, shape: u32) -> &Material {
@@ -200,6 +202,30 @@ fn render_settings(name: &str, parsed: &file::SceneFile, overrides: &Overrides) 
         return Err(SceneError::whole(name, format!("render.filter `{}`: only `box` is supported", render.filter)));
     }
     Ok(render)
+}
+
+/// `[photon]` (the defaults when absent), checked: located at the section.
+fn photon_settings(ctx: &Ctx, section: Option<&Spanned<PhotonSection>>, spp: u32) -> Result<PhotonSection, SceneError> {
+    let Some(section) = section else { return Ok(PhotonSection::default()) };
+    let p = section.get_ref();
+    let limits: [(&str, u32, u32, u32); 6] = [
+        ("photons", p.photons, 1, 1 << 28),
+        ("caustic_photons", p.caustic_photons, 0, 1 << 28),
+        ("k", p.k, 1, 4096),
+        ("gather_rays", p.gather_rays, 1, 1 << 16),
+        ("refinements", p.refinements, 0, 4096),
+        ("passes", p.passes, 1, 1 << 16),
+    ];
+    for (key, value, lo, hi) in limits {
+        if !(lo..=hi).contains(&value) {
+            return ctx.err(section.span(), format!("photon.{key} = {value}: must be between {lo} and {hi}"));
+        }
+    }
+    // Every pass draws new eye rays: their sample numbers must stay below 2^24.
+    if p.passes as u64 * spp as u64 > 1 << 24 {
+        return ctx.err(section.span(), format!("photon.passes = {} with render.spp = {spp}: more than 2^24 eye rays per pixel", p.passes));
+    }
+    Ok(p.clone())
 }
 
 fn build_camera(ctx: &Ctx, section: &Spanned<file::CameraSection>, render: &RenderSection) -> Result<Camera, SceneError> {

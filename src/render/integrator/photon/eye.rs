@@ -1,0 +1,169 @@
+//! The camera side of the photon integrator: eye paths through sharp surfaces to the first
+//! non-sharp hit (the *visible point*), direct light there by light sampling, and final
+//! gathering with importance-sampled gather rays whose hits are looked up in the global
+//! map.
+//!
+//! **What counts each light path once.**
+//! - Emission (area lights, the environment) seen by the camera directly or through sharp
+//!   bounces: counted on the eye path (no light sampling happens at sharp vertices).
+//! - Direct light at the visible point: light sampling only; a gather ray that reaches an
+//!   emitter straight away adds nothing.
+//! - Light reaching the visible point through sharp surfaces (caustics): from the caustic
+//!   map when there is one, and then gather rays through sharp surfaces add no emission;
+//!   without a caustic map, those gather rays count the emission they reach.
+//! - Everything else arrives from a non-sharp surface, whose outgoing radiance is the
+//!   global map's estimate at the gather ray's (first non-sharp) hit.
+
+use glam::Vec3;
+
+use super::map::PhotonMap;
+use crate::render::film::FirstHit;
+use crate::render::importance::{BuildSettings, ImportanceFunction};
+use crate::render::integrator::record_first;
+use crate::render::material::{Material, ShadingPoint};
+use crate::render::sampling::Rng;
+use crate::render::scene::Scene;
+use crate::render::stats::RenderCounters;
+
+/// What the eye side needs of the set-up.
+#[derive(Clone, Copy, Debug)]
+pub struct EyeSettings<'a> {
+    /// `sharp[m]`: material `m` is traced through, never looked up.
+    pub sharp: &'a [bool],
+    pub build: BuildSettings,
+    /// Sharp bounces of an eye or gather path at most.
+    pub max_depth: u32,
+    pub k: u32,
+    pub max_radius: f32,
+}
+
+/// The first non-sharp hit of an eye path, and the path's throughput to it.
+pub struct VisiblePoint<'a> {
+    pub sp: ShadingPoint,
+    pub mat: &'a Material,
+    pub beta: Vec3,
+}
+
+/// A direction drawn from `imp` (built at `sp`), its pdf and s1 there; `None` for a
+/// direction of zero pdf, below the geometric surface, or a not finite or zero s1.
+pub fn sample_eval(imp: &ImportanceFunction, mat: &Material, sp: &ShadingPoint, rng: &mut Rng, c: &mut RenderCounters) -> Option<(Vec3, f32, Vec3)> {
+    let s = imp.sample_leaf([rng.uniform(), rng.uniform()]);
+    if !(s.pdf > 0.0) || s.dir.dot(sp.ng) <= 0.0 {
+        return None;
+    }
+    c.shader_evals += 1;
+    let f = mat.eval(sp, s.dir);
+    if !f.is_finite() {
+        c.nan_samples += 1;
+        return None;
+    }
+    if f.max_element() > 0.0 { Some((s.dir, s.pdf, f)) } else { None }
+}
+
+/// Continues a path at a sharp vertex: the next direction and the throughput factor
+/// `s1 / pdf`, or `None` when the path ends.
+fn sample_sharp(mat: &Material, sp: &ShadingPoint, build: &BuildSettings, rng: &mut Rng, c: &mut RenderCounters) -> Option<(Vec3, Vec3)> {
+    let imp = ImportanceFunction::build(mat, sp, build);
+    c.bound_evals += imp.evaluations() as u64;
+    let (dir, pdf, f) = sample_eval(&imp, mat, sp, rng, c)?;
+    Some((dir, f / pdf))
+}
+
+/// Follows the ray `(o, d)` through sharp surfaces. Returns the emission the path saw
+/// (weighted by its throughput) where `count_emission(bounce)` says it counts, and its
+/// first non-sharp hit, if it reaches one. Fills `first` at the first hit (eye paths).
+fn walk<'s>(scene: &'s Scene, eye: &EyeSettings, mut o: Vec3, mut d: Vec3, count_emission: &dyn Fn(u32) -> bool, rng: &mut Rng, c: &mut RenderCounters, mut first: Option<&mut FirstHit>) -> (Vec3, Option<VisiblePoint<'s>>) {
+    let mut beta = Vec3::ONE;
+    let mut l = Vec3::ZERO;
+    for bounce in 0..=eye.max_depth {
+        c.closest_rays += 1;
+        let Some(hit) = scene.accel.closest(o, d, f32::INFINITY) else {
+            if let (Some(env), true) = (scene.lights.env(), count_emission(bounce)) {
+                l += beta * env.radiance(d);
+            }
+            break;
+        };
+        let s = scene.accel.surface(o, d, hit);
+        let shape = &scene.accel.shapes[s.shape as usize];
+        if let (Some(le), true) = (shape.emission, s.front && count_emission(bounce)) {
+            l += beta * le;
+        }
+        let m = shape.material as usize;
+        let mat = &scene.materials[m];
+        let sp = ShadingPoint::new(&s, d, mat.two_sided);
+        if let (Some(first), 0) = (first.as_deref_mut(), bounce) {
+            record_first(first, scene, &s, sp.as_ref());
+        }
+        let Some(sp) = sp else { break };
+        if !eye.sharp[m] {
+            return (l, Some(VisiblePoint { sp, mat, beta }));
+        }
+        if bounce == eye.max_depth {
+            break;
+        }
+        let Some((wi, w)) = sample_sharp(mat, &sp, &eye.build, rng, c) else { break };
+        beta *= w;
+        o = sp.spawn(wi);
+        d = wi;
+    }
+    (l, None)
+}
+
+/// Follows the eye ray `(o, d)` through sharp surfaces: the emission it saw on the way
+/// (all of it counts) and its visible point. Fills `first`.
+pub fn visible_point<'s>(scene: &'s Scene, eye: &EyeSettings, o: Vec3, d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> (Vec3, Option<VisiblePoint<'s>>) {
+    walk(scene, eye, o, d, &|_| true, rng, c, Some(first))
+}
+
+/// Direct light at `sp` by light sampling (one sample, lights chosen by power; no MIS: the
+/// other strategies never count direct emission at a visible point).
+pub fn direct(scene: &Scene, mat: &Material, sp: &ShadingPoint, rng: &mut Rng, c: &mut RenderCounters) -> Vec3 {
+    let (u_pick, u) = (rng.uniform(), rng.uniform2());
+    let Some(ls) = scene.lights.sample(sp.p, u_pick, u) else { return Vec3::ZERO };
+    if ls.wi.dot(sp.ng) <= 0.0 {
+        return Vec3::ZERO;
+    }
+    c.shader_evals += 1;
+    let f = mat.eval(sp, ls.wi);
+    if !f.is_finite() {
+        c.nan_samples += 1;
+        return Vec3::ZERO;
+    }
+    if f.max_element() <= 0.0 {
+        return Vec3::ZERO;
+    }
+    c.shadow_rays += 1;
+    let from = sp.spawn(ls.wi);
+    let visible = match ls.point {
+        Some(q) => scene.accel.visible(from, q),
+        None => !scene.accel.occluded(from, ls.wi, f32::INFINITY),
+    };
+    if visible { f * ls.weight } else { Vec3::ZERO }
+}
+
+/// The indirect light at the visible point from `n` gather rays drawn from its importance
+/// function (their mean).
+pub fn gather(scene: &Scene, eye: &EyeSettings, global: &PhotonMap, caustics_mapped: bool, vp: &VisiblePoint, n: u32, rng: &mut Rng, c: &mut RenderCounters) -> Vec3 {
+    if n == 0 {
+        return Vec3::ZERO;
+    }
+    let imp = ImportanceFunction::build(vp.mat, &vp.sp, &eye.build);
+    c.bound_evals += imp.evaluations() as u64;
+    let mut sum = Vec3::ZERO;
+    for _ in 0..n {
+        if let Some((dir, pdf, f)) = sample_eval(&imp, vp.mat, &vp.sp, rng, c) {
+            sum += f / pdf * gather_ray(scene, eye, global, caustics_mapped, vp.sp.spawn(dir), dir, rng, c);
+        }
+    }
+    sum / n as f32
+}
+
+/// The radiance arriving back along one gather ray: the global map at its first non-sharp
+/// hit, through sharp surfaces (with their emission when the caustics are not mapped).
+fn gather_ray(scene: &Scene, eye: &EyeSettings, global: &PhotonMap, caustics_mapped: bool, o: Vec3, d: Vec3, rng: &mut Rng, c: &mut RenderCounters) -> Vec3 {
+    let (l, vp) = walk(scene, eye, o, d, &|bounce| bounce > 0 && !caustics_mapped, rng, c, None);
+    match vp {
+        Some(vp) => l + vp.beta * global.radiance(vp.mat, &vp.sp, eye.k, eye.max_radius, c),
+        None => l,
+    }
+}

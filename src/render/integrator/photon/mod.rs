@@ -1,0 +1,252 @@
+//! The photon integrator (Jensen's two passes, ALGORITHMS.md §5.1, with the shader's
+//! importance function of §5.2 for every sampled direction), and its progressive mode.
+//!
+//! - [`trace`]: photons from every light kind, importance-sampled scattering with the
+//!   power rule and Russian roulette; [`map`]: the kd-tree maps and the radiance estimate;
+//!   [`eye`]: eye paths, direct light, final gathering; [`sppm`]: progressive passes.
+//! - **Sharp materials.** A material is *sharp* when its importance function, built at a
+//!   probe point (normal +z, the viewer at 0°, 45° and 75°), has a peak density above
+//!   [`SHARP_PEAK`] per steradian (a diffuse bound peaks near `1/π`; a Phong exponent of 100
+//!   near 16, of 1000 near 160). Photons are never stored on sharp materials, eye and gather
+//!   paths go through them by sampling, and the caustic map (paths light → sharp → non-sharp)
+//!   is built only when some material is sharp and `photon.caustic_photons > 0`. The stats
+//!   say which materials were found sharp and whether the caustic map was built.
+//! - **One pass** (`photon.passes = 1`): the global map (every non-sharp photon hit) and the
+//!   caustic map; at each eye ray's visible point: direct light by light sampling, the
+//!   caustic map's estimate, and `photon.gather_rays` per pixel final-gather rays spread
+//!   over the pixel's eye rays (see [`gather_share`]) with the global map at their hits.
+//! - **Progressive** (`passes > 1`): [`sppm`].
+
+pub mod eye;
+pub mod map;
+pub mod sppm;
+pub mod trace;
+
+use std::time::Instant;
+
+use glam::{DVec3, Vec3};
+
+use self::eye::{EyeSettings, direct, gather, visible_point};
+use self::map::{BYTES_PER_PHOTON, PhotonMap};
+use self::trace::{MapKind, TraceCounts, TraceSettings};
+use super::{PixelIntegrator, accumulate_first, average_first, eye_ray, finite_or_count};
+use crate::abi::PointInputs;
+use crate::render::budget::{BudgetError, MemoryBudget};
+use crate::render::film::{Aov, Film, FirstHit, Window};
+use crate::render::importance::{BuildSettings, ImportanceFunction};
+use crate::render::material::{Material, ShadingPoint};
+use crate::render::scene::Scene;
+use crate::render::stats::{RenderCounters, Stats, add};
+
+/// Peak importance density (per steradian) above which a material is sharp.
+pub const SHARP_PEAK: f64 = 20.0;
+
+/// The largest radius of an estimate, as a fraction of the scene's diagonal.
+pub const MAX_RADIUS: f32 = 0.1;
+
+/// Refinements of the probe that decides sharpness (at least this many, so a narrow
+/// lobe is resolved).
+const PROBE_REFINEMENTS: u32 = 64;
+
+/// The importance function's peak density for `mat` at the probe point (module docs).
+pub fn peak_density(mat: &Material, build: &BuildSettings) -> f64 {
+    let settings = BuildSettings { refinements: build.refinements.max(PROBE_REFINEMENTS), ..*build };
+    let mut peak = 0.0f64;
+    for degrees in [0.0f32, 45.0, 75.0] {
+        let (s, c) = degrees.to_radians().sin_cos();
+        let inputs = PointInputs { i: [s, 0.0, -c], s: 0.5, t: 0.5, ..PointInputs::default() };
+        let sp = ShadingPoint { inputs, p: Vec3::ZERO, n: Vec3::Z, ng: Vec3::Z };
+        let imp = ImportanceFunction::build(mat, &sp, &settings);
+        for i in 0..imp.leaf_count() {
+            peak = peak.max(imp.leaf(i).pdf);
+        }
+    }
+    peak
+}
+
+/// The photon settings of a scene, as the integrator reads them.
+#[derive(Clone, Debug)]
+pub struct PhotonSettings {
+    pub photons: u32,
+    pub caustic_photons: u32,
+    pub k: u32,
+    pub gather_rays: u32,
+    pub passes: u32,
+    pub build: BuildSettings,
+    pub max_depth: u32,
+    pub max_radius: f32,
+}
+
+impl PhotonSettings {
+    pub fn of_scene(scene: &Scene) -> PhotonSettings {
+        let p = &scene.photon;
+        let build = BuildSettings { refinements: p.refinements, ..BuildSettings::default() };
+        let max_depth = if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 };
+        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6) }
+    }
+}
+
+/// Which materials are sharp (indexed as the scene's materials), with the decision in the
+/// stats.
+pub fn classify(scene: &Scene, build: &BuildSettings, stats: &mut Stats) -> Vec<bool> {
+    let mut sharp = Vec::with_capacity(scene.materials.len());
+    let mut named = Vec::new();
+    for m in &scene.materials {
+        let peak = peak_density(m, build);
+        sharp.push(peak > SHARP_PEAK);
+        if peak > SHARP_PEAK {
+            named.push(format!("{} (peak {peak:.0}/sr)", m.name));
+        }
+    }
+    add(&mut stats.counts.sharp_materials, named.len() as u64);
+    let text = if named.is_empty() { format!("none (no importance peak above {SHARP_PEAK}/sr)") } else { named.join(", ") };
+    stats.note("sharp materials", text);
+    sharp
+}
+
+/// Mean, 99th percentile (nearest rank) and count of the `Z` values.
+pub fn z_summary(z: &mut [f32]) -> Option<(f64, f64)> {
+    if z.is_empty() {
+        return None;
+    }
+    let mean = z.iter().map(|&v| v as f64).sum::<f64>() / z.len() as f64;
+    let rank = ((0.99 * z.len() as f64).ceil() as usize).clamp(1, z.len()) - 1;
+    let (_, p99, _) = z.select_nth_unstable_by(rank, f32::total_cmp);
+    Some((mean, *p99 as f64))
+}
+
+/// Traces one map's photons and builds the map, recording its phases (`photons NAME`,
+/// `photon map NAME`) and counts.
+pub fn build_map(scene: &Scene, sharp: &[bool], settings: &TraceSettings, name: &str, all: &mut TraceCounts, stats: &mut Stats) -> PhotonMap {
+    let t = Instant::now();
+    let (photons, counts) = trace::trace(scene, sharp, settings);
+    stats.phase(&format!("photons {name}"), t.elapsed());
+    let (shot, stored) = if settings.kind == MapKind::Caustic { (&mut stats.counts.caustic_photons_shot, &mut stats.counts.caustic_photons_stored) } else { (&mut stats.counts.photons_shot, &mut stats.counts.photons_stored) };
+    add(shot, counts.shot);
+    add(stored, photons.len() as u64);
+    all.add(counts);
+    let t = Instant::now();
+    let map = PhotonMap::build(photons);
+    stats.phase(&format!("photon map {name}"), t.elapsed());
+    map
+}
+
+/// Records what all photon tracing did: scattering events, s2 calls per event, `Z`.
+pub fn record_tracing(all: &mut TraceCounts, stats: &mut Stats) {
+    add(&mut stats.counts.photon_scatters, all.scatters);
+    add(&mut stats.counts.photon_z_unbounded, all.unbounded);
+    add(&mut stats.counts.shader_evals_s2, all.calls.bound_evals);
+    add(&mut stats.counts.nan_samples, all.calls.nan_samples);
+    if all.scatters > 0 {
+        stats.values.photon_s2_evals_per_scatter = Some(all.calls.bound_evals as f64 / all.scatters as f64);
+    }
+    if let Some((mean, p99)) = z_summary(&mut all.z) {
+        stats.values.photon_z_mean = Some(mean);
+        stats.values.photon_z_p99 = Some(p99);
+    }
+}
+
+/// Refuses photon maps that would not fit the memory budget: each path stores at most
+/// `max_depth` photons.
+pub fn check_memory(scene: &Scene, settings: &PhotonSettings, budget: &MemoryBudget) -> Result<(), BudgetError> {
+    let paths = settings.photons as u128 + settings.caustic_photons as u128;
+    let count = paths * settings.max_depth as u128;
+    budget.check(format!("{}: photon maps of up to {count} photons (photon.photons {} + photon.caustic_photons {} paths of up to {} hits)", scene.path.display(), settings.photons, settings.caustic_photons, settings.max_depth), count, BYTES_PER_PHOTON)
+}
+
+/// The one-pass photon mapper: maps made, eye rays rendered per pixel.
+pub struct PhotonMapper<'a> {
+    pub settings: &'a PhotonSettings,
+    pub sharp: &'a [bool],
+    pub global: &'a PhotonMap,
+    pub caustic: Option<&'a PhotonMap>,
+}
+
+/// How many gather rays eye sample `s` of `spp` casts when a pixel has `total`, and the
+/// weight of its gathered light: the rays are dealt out as evenly as possible; with fewer
+/// rays than eye samples only the first `total` samples gather, each weighted
+/// `spp / total` (the jittered eye rays make each one an unbiased sample of the pixel).
+pub fn gather_share(total: u32, spp: u32, s: u32) -> (u32, f32) {
+    if total >= spp {
+        (total / spp + u32::from(s < total % spp), 1.0)
+    } else if s < total {
+        (1, spp as f32 / total as f32)
+    } else {
+        (0, 0.0)
+    }
+}
+
+impl PhotonMapper<'_> {
+    fn eye(&self) -> EyeSettings<'_> {
+        EyeSettings { sharp: self.sharp, build: self.settings.build, max_depth: self.settings.max_depth, k: self.settings.k, max_radius: self.settings.max_radius }
+    }
+}
+
+impl PixelIntegrator for PhotonMapper<'_> {
+    fn render_pixel(&self, scene: &Scene, x: u32, y: u32, albedo: bool, c: &mut RenderCounters) -> (Vec3, FirstHit, u32) {
+        let spp = scene.render.spp;
+        let eye = self.eye();
+        let mut sum = DVec3::ZERO;
+        let mut first_sum = FirstHit::default();
+        let mut first_hits = 0u32;
+        let nan_before = c.nan_samples;
+        for s in 0..spp {
+            let (o, d, mut rng) = eye_ray(scene, x, y, s);
+            c.camera_rays += 1;
+            let mut first = FirstHit { depth: f32::INFINITY, want_albedo: albedo, ..FirstHit::default() };
+            let (mut l, vp) = visible_point(scene, &eye, o, d, &mut rng, c, &mut first);
+            if let Some(vp) = vp {
+                let mut at = direct(scene, vp.mat, &vp.sp, &mut rng, c);
+                if let Some(caustic) = self.caustic {
+                    at += caustic.radiance(vp.mat, &vp.sp, self.settings.k, self.settings.max_radius, c);
+                }
+                let (n, weight) = gather_share(self.settings.gather_rays, spp, s);
+                if n > 0 && self.settings.max_depth > 1 {
+                    at += weight * gather(scene, &eye, self.global, self.caustic.is_some(), &vp, n, &mut rng, c);
+                }
+                l += vp.beta * at;
+            }
+            sum += finite_or_count(l, c).as_dvec3();
+            accumulate_first(&mut first_sum, &mut first_hits, &first);
+        }
+        let first = average_first(&first_sum, first_hits, spp);
+        ((sum / spp as f64).as_vec3(), first, (c.nan_samples - nan_before) as u32)
+    }
+}
+
+/// Renders `window` with the photon integrator (the bounding variant s2 prepared), each
+/// phase in the stats; the progressive mode when `photon.passes > 1`.
+pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget, progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> Result<(Film, RenderCounters), BudgetError> {
+    let settings = PhotonSettings::of_scene(scene);
+    check_memory(scene, &settings, budget)?;
+    let t = Instant::now();
+    let sharp = classify(scene, &settings.build, stats);
+    stats.phase("photon sharpness", t.elapsed());
+    if settings.passes > 1 {
+        return Ok(sppm::render(scene, &settings, &sharp, window, aovs, progress, stats));
+    }
+    let mut all = TraceCounts::default();
+    // Direct light only: the visible points need no map (light sampling is the whole answer).
+    let global_kind = TraceSettings { kind: MapKind::Global, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, pass: 0 };
+    let global = if settings.max_depth > 1 { build_map(scene, &sharp, &global_kind, "global", &mut all, stats) } else { PhotonMap::build(Vec::new()) };
+    let wants_caustics = sharp.iter().any(|&s| s) && settings.caustic_photons > 0 && settings.max_depth > 1;
+    let caustic = wants_caustics.then(|| build_map(scene, &sharp, &TraceSettings { kind: MapKind::Caustic, photons: settings.caustic_photons, ..global_kind }, "caustic", &mut all, stats));
+    add(&mut stats.counts.caustic_map, u64::from(caustic.is_some()));
+    stats.note("caustic map", caustic_decision(&sharp, &settings, caustic.as_ref()));
+    record_tracing(&mut all, stats);
+    add(&mut stats.counts.photon_passes, 1);
+    let mapper = PhotonMapper { settings: &settings, sharp: &sharp, global: &global, caustic: caustic.as_ref() };
+    let t = Instant::now();
+    let out = super::render(scene, &mapper, window, aovs, progress);
+    stats.phase("render photon", t.elapsed());
+    Ok(out)
+}
+
+fn caustic_decision(sharp: &[bool], settings: &PhotonSettings, map: Option<&PhotonMap>) -> String {
+    match map {
+        Some(m) => format!("built: {} photons stored of {} shot", m.len(), settings.caustic_photons),
+        None if !sharp.iter().any(|&s| s) => "not built: no sharp material".to_string(),
+        None if settings.max_depth <= 1 => "not built: direct light only".to_string(),
+        None => "not built: photon.caustic_photons = 0 (gather rays through sharp surfaces count the emission they reach)".to_string(),
+    }
+}

@@ -1,0 +1,190 @@
+//! Photon tracing: photons leave the lights (chosen in proportion to power, emitted as the
+//! VPL light paths are, [`crate::render::light::vpl::emit`]), scatter by the importance
+//! function of the shader at every hit, and are stored where the map's kind says.
+//!
+//! **Scattering** (ALGORITHMS.md §5.2, the reciprocity convention of
+//! [`crate::render::importance`]): at a hit reached travelling along `d`, the shading point
+//! sees `I = d`; a direction `L` is drawn from the importance function (the direction the
+//! photon leaves along), and s1 at `L` carries the outgoing cosine. The photon continues
+//! with probability `q = min(1, Z)` and then, by Russian roulette on what is left, with
+//! probability `p = min(1, max channel of s1 / (pdf q))`; its power is multiplied by
+//! `s1 / (pdf q p)`. So a photon's power never grows while `Z <= 1` and its largest channel
+//! stays what it was (Jensen's constant power); a loose bound (`Z > 1`) lets it grow by at
+//! most `Z`, which is why the stats report the distribution of `Z`. Photons do not pass
+//! below the geometric surface (no transmission).
+//!
+//! **Storage.** A photon stores its position, power, the unit direction back towards where
+//! it came from (`wi`) and the shading normal of the side it arrived on. It is never stored
+//! on a *sharp* material (its radiance there would be a useless blur of a lobe; camera and
+//! gather paths go through sharp surfaces by sampling instead). [`MapKind`] says which
+//! non-sharp hits keep one.
+//!
+//! **Determinism.** Photon `k` of pass `pass` draws from its own generator
+//! (`Rng::new(seed, stream, (pass << 32) | k)`), chunks of photons run in parallel and are
+//! concatenated in order, so the maps and counts are the same for any thread count.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::eye::sample_eval;
+use crate::render::importance::{BuildSettings, ImportanceFunction};
+use crate::render::light::vpl::emit;
+use crate::render::material::ShadingPoint;
+use crate::render::sampling::{Rng, stream};
+use crate::render::scene::Scene;
+use crate::render::stats::RenderCounters;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Photon {
+    pub position: Vec3,
+    pub power: Vec3,
+    /// Unit direction from the photon's position back towards where it came from.
+    pub wi: Vec3,
+    /// The shading normal on the side the photon arrived on.
+    pub normal: Vec3,
+}
+
+/// Which hits of a photon path keep a photon.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapKind {
+    /// Every non-sharp hit (Jensen's global map, looked up at final-gather hits).
+    Global,
+    /// The first non-sharp hit after one sharp bounce or more, and then the path ends;
+    /// paths whose first hit is not sharp end there with nothing stored.
+    Caustic,
+    /// Every non-sharp hit but the first (progressive mode: direct light is sampled at the
+    /// visible point instead).
+    Indirect,
+}
+
+/// How photons are traced.
+#[derive(Clone, Copy, Debug)]
+pub struct TraceSettings {
+    pub kind: MapKind,
+    /// Photons shot.
+    pub photons: u32,
+    /// Hits a photon path has at most (`render.max_depth`).
+    pub max_depth: u32,
+    pub build: BuildSettings,
+    /// Which pass this is (progressive mode; 0 otherwise): part of every photon's stream index.
+    pub pass: u32,
+}
+
+/// What tracing did, for the stats.
+#[derive(Clone, Debug, Default)]
+pub struct TraceCounts {
+    pub shot: u64,
+    /// Scattering events (an importance function built for each).
+    pub scatters: u64,
+    /// s2 calls of those builds (`bound_evals`), s1 calls and not finite s1 values.
+    pub calls: RenderCounters,
+    /// `Z` of every scattering event with a bounded importance function (the first
+    /// [`Z_KEPT`]), and the count of unbounded ones.
+    pub z: Vec<f32>,
+    pub unbounded: u64,
+}
+
+impl TraceCounts {
+    pub fn add(&mut self, o: TraceCounts) {
+        self.shot += o.shot;
+        self.scatters += o.scatters;
+        self.calls.add(&o.calls);
+        let room = Z_KEPT.saturating_sub(self.z.len());
+        self.z.extend(o.z.into_iter().take(room));
+        self.unbounded += o.unbounded;
+    }
+}
+
+/// `Z` values kept for the statistics (the first ones, in photon order).
+pub const Z_KEPT: usize = 1 << 22;
+
+/// Photons per parallel work item: the unit of the fixed order.
+const CHUNK: u64 = 1024;
+
+/// Traces `settings.photons` photons through `scene`; `sharp[m]` says whether material `m` is
+/// sharp. Each photon's power is its light's flux over (selection probability × photons
+/// shot), so a map's powers sum to an unbiased estimate of the flux it receives.
+pub fn trace(scene: &Scene, sharp: &[bool], settings: &TraceSettings) -> (Vec<Photon>, TraceCounts) {
+    let n = settings.photons as u64;
+    let chunks: Vec<(Vec<Photon>, TraceCounts)> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut out = Vec::new();
+            let mut counts = TraceCounts::default();
+            for k in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                trace_one(scene, sharp, settings, k, &mut out, &mut counts);
+            }
+            (out, counts)
+        })
+        .collect();
+    let mut photons = Vec::new();
+    let mut counts = TraceCounts { shot: n, ..TraceCounts::default() };
+    for (p, c) in chunks {
+        photons.extend(p);
+        counts.add(c);
+    }
+    (photons, counts)
+}
+
+fn trace_one(scene: &Scene, sharp: &[bool], settings: &TraceSettings, k: u64, out: &mut Vec<Photon>, counts: &mut TraceCounts) {
+    let tag = if settings.kind == MapKind::Caustic { stream::PHOTON_CAUSTIC } else { stream::PHOTON };
+    let mut rng = Rng::new(scene.render.seed, tag, ((settings.pass as u64) << 32) | k);
+    let lights = &scene.lights;
+    let Some((li, pmf)) = lights.select_by_power(rng.uniform()) else { return };
+    let radius = 0.5 * scene.accel.diagonal().max(1e-6);
+    let (lo, hi) = scene.accel.bounds();
+    let Some((mut o, mut d, flux)) = emit(&lights.lights[li], &mut rng, radius, 0.5 * (lo + hi)) else { return };
+    let mut power = flux / (pmf * settings.photons as f32);
+    let mut sharp_bounces = 0u32;
+    for depth in 0..settings.max_depth.max(1) {
+        let Some(hit) = scene.accel.trace(o, d) else { break };
+        let material = scene.accel.shapes[hit.shape as usize].material as usize;
+        let mat = &scene.materials[material];
+        let Some(sp) = ShadingPoint::new(&hit, d, mat.two_sided) else { break };
+        let is_sharp = sharp[material];
+        if !is_sharp {
+            let keep = match settings.kind {
+                MapKind::Global => true,
+                MapKind::Caustic => sharp_bounces > 0,
+                MapKind::Indirect => depth > 0,
+            };
+            if keep && power.is_finite() && power.max_element() > 0.0 {
+                out.push(Photon { position: hit.p, power, wi: -d, normal: sp.n });
+            }
+            if settings.kind == MapKind::Caustic {
+                break;
+            }
+        } else {
+            sharp_bounces += 1;
+        }
+        let Some((wo, factor)) = scatter(mat, &sp, &settings.build, &mut rng, counts) else { break };
+        power *= factor;
+        o = sp.spawn(wo);
+        d = wo;
+    }
+}
+
+/// One scattering event: the outgoing direction and the factor on the photon's power, or
+/// `None` when the photon is absorbed (see the module docs for the rule).
+fn scatter(mat: &crate::render::material::Material, sp: &ShadingPoint, build: &BuildSettings, rng: &mut Rng, counts: &mut TraceCounts) -> Option<(Vec3, Vec3)> {
+    let imp = ImportanceFunction::build(mat, sp, build);
+    counts.scatters += 1;
+    counts.calls.bound_evals += imp.evaluations() as u64;
+    let z = imp.z();
+    if imp.is_bounded() {
+        counts.z.push(z as f32);
+    } else {
+        counts.unbounded += 1;
+    }
+    let q = if z.is_finite() { z.min(1.0) as f32 } else { 1.0 };
+    if !(q > 0.0) || rng.uniform() >= q {
+        return None;
+    }
+    let (dir, pdf, f) = sample_eval(&imp, mat, sp, rng, &mut counts.calls)?;
+    let factor = f / (pdf * q);
+    let p = factor.max_element().min(1.0);
+    if !(p > 0.0) || rng.uniform() >= p {
+        return None;
+    }
+    Some((dir, factor / p))
+}
