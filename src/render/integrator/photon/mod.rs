@@ -17,6 +17,7 @@
 //!   over the pixel's eye rays (see [`gather_share`]) with the global map at their hits.
 //! - **Progressive** (`passes > 1`): [`sppm`].
 
+pub mod aim;
 pub mod eye;
 pub mod map;
 pub mod sppm;
@@ -227,10 +228,10 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     }
     let mut all = TraceCounts::default();
     // Direct light only: the visible points need no map (light sampling is the whole answer).
-    let global_kind = TraceSettings { kind: MapKind::Global, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, pass: 0 };
+    let global_kind = TraceSettings { kind: MapKind::Global, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, pass: 0, target: None };
     let global = if settings.max_depth > 1 { build_map(scene, &sharp, &global_kind, "global", &mut all, stats) } else { PhotonMap::build(Vec::new()) };
     let wants_caustics = sharp.iter().any(|&s| s) && settings.caustic_photons > 0 && settings.max_depth > 1;
-    let caustic = wants_caustics.then(|| build_map(scene, &sharp, &TraceSettings { kind: MapKind::Caustic, photons: settings.caustic_photons, ..global_kind }, "caustic", &mut all, stats));
+    let caustic = wants_caustics.then(|| build_map(scene, &sharp, &TraceSettings { kind: MapKind::Caustic, photons: settings.caustic_photons, target: aim::sharp_target(scene, &sharp), ..global_kind }, "caustic", &mut all, stats));
     add(&mut stats.counts.caustic_map, u64::from(caustic.is_some()));
     stats.note("caustic map", caustic_decision(&sharp, &settings, caustic.as_ref()));
     record_tracing(&mut all, stats);

@@ -132,7 +132,7 @@ pub fn render(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], window: 
     let want_albedo = aovs.contains(&Aov::Albedo);
     for p in 0..settings.passes {
         let map = if settings.max_depth > 1 {
-            let trace = TraceSettings { kind: MapKind::Indirect, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, pass: p };
+            let trace = TraceSettings { kind: MapKind::Indirect, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, pass: p, target: None };
             build_map(scene, sharp, &trace, "progressive", &mut all, stats)
         } else {
             PhotonMap::build(Vec::new())

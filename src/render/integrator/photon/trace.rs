@@ -26,6 +26,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
+use super::aim::{Target, emit_towards};
 use super::eye::sample_eval;
 use crate::render::importance::{BuildSettings, ImportanceFunction};
 use crate::render::light::vpl::emit;
@@ -68,6 +69,8 @@ pub struct TraceSettings {
     pub build: BuildSettings,
     /// Which pass this is (progressive mode; 0 otherwise): part of every photon's stream index.
     pub pass: u32,
+    /// Where photons are aimed ([`super::aim`]); `None`: emitted as the lights emit.
+    pub target: Option<Target>,
 }
 
 /// What tracing did, for the stats.
@@ -133,7 +136,12 @@ fn trace_one(scene: &Scene, sharp: &[bool], settings: &TraceSettings, k: u64, ou
     let Some((li, pmf)) = lights.select_by_power(rng.uniform()) else { return };
     let radius = 0.5 * scene.accel.diagonal().max(1e-6);
     let (lo, hi) = scene.accel.bounds();
-    let Some((mut o, mut d, flux)) = emit(&lights.lights[li], &mut rng, radius, 0.5 * (lo + hi)) else { return };
+    let light = &lights.lights[li];
+    let emitted = match &settings.target {
+        Some(target) => emit_towards(scene, light, target, &mut rng),
+        None => emit(light, &mut rng, radius, 0.5 * (lo + hi)),
+    };
+    let Some((mut o, mut d, flux)) = emitted else { return };
     let mut power = flux / (pmf * settings.photons as f32);
     let mut sharp_bounces = 0u32;
     for depth in 0..settings.max_depth.max(1) {
