@@ -83,17 +83,249 @@ material = "white"
     path
 }
 
+/// The furnace with one-pass photon mapping. The estimate is biased (density estimation
+/// blurs over edges and the sphere's curvature; the normal filter drops photons of
+/// neighbouring faces at the box's edges) and noisy (photon powers, light sampling, gather
+/// rays), so four independent renders (seeds 11-14) are averaged and the tolerance is their
+/// own: the mean of the object pixels must be 1 within 6 standard errors of the four (t with
+/// 3 degrees of freedom: P(|t| > 5.84) = 1%) plus 1% for the density estimate's bias, and the
+/// four must agree to 1% (standard error), so that noise cannot pass it.
+/// Measured: object means 0.9879, 0.9923, 1.0052, 0.9957 (standard error 0.0037).
 #[test]
 fn photon_white_furnace() {
     let dir = common::render_temp_dir("photon-furnace");
-    let path = furnace(&dir, "photons = 100000\nk = 64\ngather_rays = 64");
-    let mut scene = load_with(&path, &[]);
-    let (film, stats) = render_full(&mut scene, IntegratorKind::Photon);
-    let m = mean(&film);
-    let objects: Vec<f64> = film.rgb.iter().filter(|c| c.x != 1.0).map(|c| c.x as f64).collect();
-    let obj_mean = objects.iter().sum::<f64>() / objects.len() as f64;
-    eprintln!("photon furnace: image mean {m:?}, {} object pixels with mean {obj_mean:.4}, stats {:?}", objects.len(), stats.values);
-    assert!(objects.len() > 300, "the objects cover {} pixels", objects.len());
-    assert_eq!(stats.counts["nan_samples"], 0);
-    assert!((obj_mean - 1.0).abs() < 0.03, "object pixels average {obj_mean}, not 1");
+    let path = furnace(&dir, "photons = 50000\nk = 64\ngather_rays = 64");
+    let mut means = Vec::new();
+    for seed in 11..15u64 {
+        let over = Overrides { seed: Some(seed), ..Overrides::default() };
+        let mut scene = Scene::load(&path, &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+        let (film, stats) = render_full(&mut scene, IntegratorKind::Photon);
+        assert_eq!(stats.counts["nan_samples"], 0);
+        assert!(stats.counts["photons_stored"] > 10_000, "{} photons stored", stats.counts["photons_stored"]);
+        for c in &film.rgb {
+            assert!(c.x == c.y && c.y == c.z, "channels differ: {c:?}");
+        }
+        let objects: Vec<f64> = film.rgb.iter().filter(|c| c.x != 1.0).map(|c| c.x as f64).collect();
+        assert!(objects.len() > 300, "the objects cover {} pixels", objects.len());
+        means.push(objects.iter().sum::<f64>() / objects.len() as f64);
+    }
+    let k = means.len() as f64;
+    let m = means.iter().sum::<f64>() / k;
+    let se = (means.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (k - 1.0) / k).sqrt();
+    eprintln!("photon furnace: object means {means:?}, mean {m:.4}, standard error {se:.4}");
+    assert!(se < 0.01, "the four renders disagree: standard error {se}");
+    assert!((m - 1.0).abs() < 6.0 * se + 0.01, "the furnace's objects average {m}, not 1 (standard error {se})");
+}
+
+fn cornell() -> PathBuf {
+    common::root().join("scenes/cornell.toml")
+}
+
+/// The mean of the pixels whose reference luminance is below 2 (not the light: whether an
+/// eye ray hits the light's edge is the same noise for both, and dominates a small image).
+fn mean_off_light(image: &Film, reference: &Film) -> [f64; 3] {
+    let mut s = [0.0f64; 3];
+    let mut n = 0.0;
+    for (c, r) in image.rgb.iter().zip(&reference.rgb) {
+        if shadecut::render::sampling::luminance(*r) < 2.0 {
+            s = [s[0] + c.x as f64, s[1] + c.y as f64, s[2] + c.z as f64];
+            n += 1.0;
+        }
+    }
+    s.map(|v| v / n)
+}
+
+/// Photon mapping against the path tracer on the Cornell box (24 x 24). Tolerance per
+/// channel: 3% of the path mean. Derived from measurements (seeds 0-3, 30000 photons,
+/// 16 spp): the photon means off the light lie within {SPREAD} of each other, and 0.6% below a
+/// 4096-spp path reference (the density estimate's bias at 100000 photons); the path
+/// reference here (1024 spp) has a standard error under 0.3%.
+#[test]
+fn photon_agrees_with_path_on_the_cornell_box() {
+    let size = [("render.width", "24"), ("render.height", "24")];
+    let mut path_scene = load_with(&cornell(), &size);
+    path_scene.render.spp = 1024;
+    let (reference, _) = render_full(&mut path_scene, IntegratorKind::Path);
+    let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "30000"), ("render.spp", "16")]);
+    let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
+    let (p, r) = (mean_off_light(&image, &reference), mean_off_light(&reference, &reference));
+    eprintln!("cornell: photon {p:?}, path {r:?}");
+    for c in 0..3 {
+        assert!((p[c] / r[c] - 1.0).abs() < 0.03, "channel {c}: photon mean {} vs path {}", p[c], r[c]);
+    }
+    // The one-pass phases ran, and no caustic map: the box has no sharp material.
+    for phase in ["compile bounds", "photon sharpness", "photons global", "photon map global", "render photon"] {
+        assert!(stats.ran(phase), "phase `{phase}` did not run: {:?}", stats.phases);
+    }
+    assert!(!stats.ran("photons caustic"));
+    assert_eq!(stats.counts["caustic_map"], 0);
+    assert_eq!(stats.counts["sharp_materials"], 0);
+    assert_eq!(stats.counts["photons_shot"], 30000);
+    // Each importance function: 24 cells and 16 splits of 4 (no leaf at the depth limit).
+    assert_eq!(stats.values.photon_s2_evals_per_scatter, Some(24.0 + 4.0 * 16.0));
+    let (zm, z99) = (stats.values.photon_z_mean.unwrap(), stats.values.photon_z_p99.unwrap());
+    assert!(zm > 0.0 && z99 >= zm * 0.5 && z99.is_finite(), "Z mean {zm}, p99 {z99}");
+}
+
+/// A diffuse floor and a GGX sphere of roughness `roughness` under a small quad light.
+fn sharp_scene(dir: &Path, roughness: f32, photon: &str) -> PathBuf {
+    let ggx = common::root().join("shaders/ggx.sl");
+    let text = format!(
+        r#"[render]
+width = 16
+height = 16
+spp = 2
+indirect = true
+max_depth = 8
+integrator = "photon"
+
+[photon]
+{photon}
+
+[camera]
+position = [0, 1.5, 3]
+look_at = [0, 0.4, 0]
+fov = 45
+
+[materials.floor]
+shader = "{}"
+params = {{ Kd = [0.7, 0.7, 0.7] }}
+
+[materials.metal]
+shader = "{}"
+params = {{ Kd = [0, 0, 0], F0 = [0.9, 0.9, 0.9], roughness = {roughness} }}
+
+[[shape]]
+type = "quad"
+corners = [[-2, 0, 2], [2, 0, 2], [2, 0, -2], [-2, 0, -2]]
+material = "floor"
+
+[[shape]]
+type = "sphere"
+center = [0, 0.5, 0]
+radius = 0.5
+material = "metal"
+
+[[shape]]
+type = "quad"
+corners = [[-0.2, 2, -0.2], [0.2, 2, -0.2], [0.2, 2, 0.2], [-0.2, 2, 0.2]]
+material = "floor"
+emission = [20, 20, 20]
+"#,
+        common::diffuse_shader(),
+        ggx.display()
+    );
+    let path = dir.join(format!("sharp-{roughness}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The caustic map is built only when a material is sharp (and caustic photons are asked
+/// for): a near-mirror GGX sphere is sharp, a rough one is not, and the Cornell box has no
+/// sharp material (checked above).
+#[test]
+fn caustic_map_only_where_the_scene_calls_for_it() {
+    let dir = common::render_temp_dir("photon-caustic");
+    let photons = "photons = 2000\ncaustic_photons = 4000\ngather_rays = 4";
+    let mut sharp = load_with(&sharp_scene(&dir, 0.1, photons), &[]);
+    let (_, stats) = render_full(&mut sharp, IntegratorKind::Photon);
+    assert_eq!(stats.counts["sharp_materials"], 1);
+    assert_eq!(stats.counts["caustic_map"], 1);
+    assert!(stats.ran("photons caustic") && stats.ran("photon map caustic"));
+    assert_eq!(stats.counts["caustic_photons_shot"], 4000);
+    assert!(stats.counts["caustic_photons_stored"] > 100, "{} caustic photons stored", stats.counts["caustic_photons_stored"]);
+    let note = |s: &Stats, key: &str| s.notes.iter().find(|(k, _)| k == key).map(|(_, t)| t.clone()).unwrap_or_default();
+    assert!(note(&stats, "sharp materials").starts_with("metal"), "{:?}", stats.notes);
+
+    let mut rough = load_with(&sharp_scene(&dir, 0.7, photons), &[]);
+    let (_, stats) = render_full(&mut rough, IntegratorKind::Photon);
+    assert_eq!(stats.counts["sharp_materials"], 0);
+    assert_eq!(stats.counts["caustic_map"], 0);
+    assert!(!stats.ran("photons caustic"));
+    assert!(note(&stats, "caustic map").contains("no sharp material"), "{:?}", stats.notes);
+
+    let mut off = load_with(&sharp_scene(&dir, 0.1, photons), &[("photon.caustic_photons", "0")]);
+    let (_, stats) = render_full(&mut off, IntegratorKind::Photon);
+    assert_eq!(stats.counts["caustic_map"], 0);
+    assert!(!stats.ran("photons caustic"));
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+}
+
+/// The same seed gives the same bits with one thread or two, and a crop is the same bits as
+/// that window of the full image: one pass (global and caustic maps, gathering) and
+/// progressive passes.
+#[test]
+fn photon_is_deterministic_across_threads_and_crops() {
+    let dir = common::render_temp_dir("photon-determinism");
+    for passes in ["1", "3"] {
+        let path = sharp_scene(&dir, 0.1, &format!("photons = 2000\ncaustic_photons = 2000\ngather_rays = 4\npasses = {passes}"));
+        let mut scene = load_with(&path, &[]);
+        let (one, _) = pool(1).install(|| render_full(&mut scene, IntegratorKind::Photon));
+        let (two, _) = pool(2).install(|| render_full(&mut scene, IntegratorKind::Photon));
+        assert!(one.rgb.iter().any(|c| c.max_element() > 0.0));
+        assert!(one.rgb == two.rgb, "passes = {passes}: 1 and 2 threads differ");
+        let window = Window { x0: 3, y0: 5, x1: 11, y1: 14 };
+        let (crop, _) = pool(2).install(|| common::render_crop(&mut scene, IntegratorKind::Photon, window));
+        for y in window.y0..window.y1 {
+            for x in window.x0..window.x1 {
+                let c = crop.rgb[((y - window.y0) * window.width() + (x - window.x0)) as usize];
+                assert!(c == one.rgb[(y * 16 + x) as usize], "passes = {passes}: pixel ({x}, {y}) differs in the crop");
+            }
+        }
+    }
+}
+
+/// Progressive photon mapping (SPPM) on the Cornell box: radii shrink over the passes, and
+/// the image agrees with the path tracer (the same 3% as one pass: measured 1.4% below).
+#[test]
+fn progressive_photon_mapping_agrees_with_path() {
+    let size = [("render.width", "16"), ("render.height", "16")];
+    let mut path_scene = load_with(&cornell(), &size);
+    path_scene.render.spp = 1024;
+    let (reference, _) = render_full(&mut path_scene, IntegratorKind::Path);
+    let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "4000"), ("photon.passes", "8"), ("render.spp", "4")]);
+    let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
+    assert_eq!(stats.counts["photon_passes"], 8);
+    assert_eq!(stats.counts["photons_shot"], 8 * 4000);
+    assert!(!stats.ran("photons global"));
+    assert!(stats.ran("photons progressive"));
+    let (p, r) = (mean_off_light(&image, &reference), mean_off_light(&reference, &reference));
+    eprintln!("cornell progressive: photon {p:?}, path {r:?}");
+    for c in 0..3 {
+        assert!((p[c] / r[c] - 1.0).abs() < 0.03, "channel {c}: progressive mean {} vs path {}", p[c], r[c]);
+    }
+}
+
+/// A `[photon]` key out of range, of the wrong type or unknown is an error naming the file,
+/// the place and the key.
+#[test]
+fn photon_keys_are_validated() {
+    let dir = common::render_temp_dir("photon-keys");
+    let cases: [(&str, &[&str]); 6] = [
+        ("k = 0", &["bad.toml:3:", "photon.k = 0", "between 1 and 4096"]),
+        ("passes = 0", &["bad.toml:3:", "photon.passes = 0"]),
+        ("photons = 0", &["bad.toml:3:", "photon.photons = 0"]),
+        ("gather_rays = 100000", &["photon.gather_rays = 100000", "between 1 and 65536"]),
+        ("photons = -5", &["bad.toml:4:", "photon.photons"]),
+        ("caustics = true", &["bad.toml:4:", "unknown field `caustics`"]),
+    ];
+    for (line, wanted) in cases {
+        let text = format!("[render]\nwidth = 4\n[photon]\n{line}\n[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\nfov = 40\n[[shape]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n");
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, text).unwrap();
+        let err = Scene::load(&path, &Overrides::default(), &mut Stats::default()).map(|_| ()).unwrap_err().to_string();
+        for w in wanted {
+            assert!(err.contains(w), "`{line}`: the error does not say `{w}`:\n{err}");
+        }
+    }
+    // Through --set, and the eye-ray limit of progressive passes.
+    let good = cornell();
+    for (key, value, wanted) in [("photon.k", "0", "photon.k = 0"), ("photon.passes", "65536", "more than 2^24 eye rays")] {
+        let over = Overrides { set: vec![(key.into(), value.into())], spp: Some(1024), ..Overrides::default() };
+        let err = Scene::load(&good, &over, &mut Stats::default()).map(|_| ()).unwrap_err().to_string();
+        assert!(err.contains(wanted), "--set {key}={value}: {err}");
+    }
 }

@@ -75,6 +75,26 @@ fn parse_bounds(s: &str) -> Result<BoundsKind, String> {
     }
 }
 
+/// The photon integrator's decisions and counts, one line each.
+fn print_photon_summary(stats: &Stats) {
+    let c = &stats.counts;
+    for (key, text) in &stats.notes {
+        println!("photon: {key}: {text}");
+    }
+    let n = |v: Option<u64>| v.unwrap_or(0);
+    println!("photon: {} passes; global: {} shot, {} stored; caustic: {} shot, {} stored", n(c.photon_passes), n(c.photons_shot), n(c.photons_stored), n(c.caustic_photons_shot), n(c.caustic_photons_stored));
+    let map_seconds: f64 = stats.phases.iter().filter(|(p, _)| p.starts_with("photon map")).map(|(_, t)| t.as_secs_f64()).sum();
+    let v = &stats.values;
+    println!(
+        "photon: {} scattering events, {:.1} s2 calls each, Z mean {:.3} p99 {:.3} ({} unbounded); map build {map_seconds:.3} s",
+        n(c.photon_scatters),
+        v.photon_s2_evals_per_scatter.unwrap_or(0.0),
+        v.photon_z_mean.unwrap_or(f64::NAN),
+        v.photon_z_p99.unwrap_or(f64::NAN),
+        n(c.photon_z_unbounded)
+    );
+}
+
 fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
     IntegratorKind::parse(s).ok_or_else(|| format!("unknown integrator `{s}` (expected path, brute, lightcuts, mdlc or photon)"))
 }
@@ -229,6 +249,9 @@ fn render(args: &RenderArgs) -> Result<(), String> {
             IntegratorKind::Mdlc => println!("mdlc: mean cut {mean:.1} pairs per pixel, max {max}, {at_max:.2}% of pixels at their budget (max_cut {} per gather point)", scene.lightcuts.max_cut),
             _ => println!("lightcuts: mean cut {mean:.1}, max {max}, {at_max:.2}% of gather points at max_cut {}", scene.lightcuts.max_cut),
         }
+    }
+    if kind == IntegratorKind::Photon {
+        print_photon_summary(&stats);
     }
     if let Some(path) = &args.stats {
         let text = serde_json::to_string_pretty(&stats.to_json()).map_err(|e| e.to_string())?;
