@@ -23,6 +23,12 @@ fn main() {
     let (ma, mb) = (mean(&a), mean(&b));
     let rel = (ma / mb - glam::DVec3::ONE) * 100.0;
     println!("mean: image {:.5} {:.5} {:.5}, reference {:.5} {:.5} {:.5}, difference {:+.2}% {:+.2}% {:+.2}%", ma.x, ma.y, ma.z, mb.x, mb.y, mb.z, rel.x, rel.y, rel.z);
+    // Off the light: pixels whose reference luminance is below 2 (whether an eye ray hits
+    // the light's edge dominates the mean of a small image).
+    let off: Vec<(glam::Vec3, glam::Vec3)> = a.iter().zip(&b).filter(|(_, r)| luminance(**r) < 2.0).map(|(x, r)| (*x, *r)).collect();
+    let (oa, ob) = (mean(&off.iter().map(|p| p.0).collect::<Vec<_>>()), mean(&off.iter().map(|p| p.1).collect::<Vec<_>>()));
+    let orel = (oa / ob - glam::DVec3::ONE) * 100.0;
+    println!("mean off the light ({} pixels): difference {:+.2}% {:+.2}% {:+.2}%", off.len(), orel.x, orel.y, orel.z);
     let mut errors = Vec::new();
     for by in 0..h / 8 {
         for bx in 0..w / 8 {

@@ -31,6 +31,8 @@ pub struct EyeSettings<'a> {
     /// `sharp[m]`: material `m` is traced through, never looked up.
     pub sharp: &'a [bool],
     pub build: BuildSettings,
+    /// The importance function's settings on sharp materials.
+    pub build_sharp: BuildSettings,
     /// Sharp bounces of an eye or gather path at most.
     pub max_depth: u32,
     pub k: u32,
@@ -101,7 +103,7 @@ fn walk<'s>(scene: &'s Scene, eye: &EyeSettings, mut o: Vec3, mut d: Vec3, count
         if bounce == eye.max_depth {
             break;
         }
-        let Some((wi, w)) = sample_sharp(mat, &sp, &eye.build, rng, c) else { break };
+        let Some((wi, w)) = sample_sharp(mat, &sp, &eye.build_sharp, rng, c) else { break };
         beta *= w;
         o = sp.spawn(wi);
         d = wi;

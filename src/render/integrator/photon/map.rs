@@ -14,8 +14,11 @@
 //! (slightly dark for those photons, which carry a negligible share of the flux), so a
 //! rounding in s1 near grazing cannot blow up.
 //!
-//! **Surface filter.** Only photons whose stored normal is within [`NORMAL_DOT_MIN`] of the
-//! query's count: the disc does not pick up photons of a perpendicular wall in a corner.
+//! **Surface filter.** Photons whose stored normal faces away from the query's
+//! (`n_p · n < NORMAL_DOT_MIN`) do not count: the other side of a thin wall. Photons of a
+//! perpendicular wall in a corner do count: they stand in for the part of the disc beyond
+//! the corner (measured on the Cornell box: rejecting them, `0.7`, made the image 0.9% darker
+//! than the path tracer's, off the light, at 100000 photons; keeping them, 0.2-1.2%).
 
 use std::num::NonZero;
 
@@ -31,7 +34,7 @@ use crate::render::stats::RenderCounters;
 pub const COS_MIN: f32 = 1e-2;
 
 /// A photon counts in an estimate only if its normal and the query's agree this well.
-pub const NORMAL_DOT_MIN: f32 = 0.7;
+pub const NORMAL_DOT_MIN: f32 = 0.0;
 
 /// Memory per stored photon: the photon, its position in the tree and its index.
 pub const BYTES_PER_PHOTON: u128 = (std::mem::size_of::<Photon>() + 16) as u128;

@@ -42,6 +42,10 @@ use crate::render::stats::{RenderCounters, Stats, add};
 /// Peak importance density (per steradian) above which a material is sharp.
 pub const SHARP_PEAK: f64 = 20.0;
 
+/// Refinements of the importance function on sharp materials at least: a narrow lobe needs
+/// small cells, and bounds that are not finite near the horizon (GGX's) are refined first.
+pub const SHARP_REFINEMENTS: u32 = 256;
+
 /// The largest radius of an estimate, as a fraction of the scene's diagonal.
 pub const MAX_RADIUS: f32 = 0.1;
 
@@ -74,6 +78,7 @@ pub struct PhotonSettings {
     pub gather_rays: u32,
     pub passes: u32,
     pub build: BuildSettings,
+    pub build_sharp: BuildSettings,
     pub max_depth: u32,
     pub max_radius: f32,
 }
@@ -83,7 +88,8 @@ impl PhotonSettings {
         let p = &scene.photon;
         let build = BuildSettings { refinements: p.refinements, ..BuildSettings::default() };
         let max_depth = if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 };
-        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6) }
+        let build_sharp = BuildSettings { refinements: p.refinements.max(SHARP_REFINEMENTS), ..build };
+        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, build_sharp, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6) }
     }
 }
 
@@ -179,7 +185,7 @@ pub fn gather_share(total: u32, spp: u32, s: u32) -> (u32, f32) {
 
 impl PhotonMapper<'_> {
     fn eye(&self) -> EyeSettings<'_> {
-        EyeSettings { sharp: self.sharp, build: self.settings.build, max_depth: self.settings.max_depth, k: self.settings.k, max_radius: self.settings.max_radius }
+        EyeSettings { sharp: self.sharp, build: self.settings.build, build_sharp: self.settings.build_sharp, max_depth: self.settings.max_depth, k: self.settings.k, max_radius: self.settings.max_radius }
     }
 }
 
@@ -228,7 +234,7 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     }
     let mut all = TraceCounts::default();
     // Direct light only: the visible points need no map (light sampling is the whole answer).
-    let global_kind = TraceSettings { kind: MapKind::Global, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, pass: 0, target: None };
+    let global_kind = TraceSettings { kind: MapKind::Global, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, build_sharp: settings.build_sharp, pass: 0, target: None };
     let global = if settings.max_depth > 1 { build_map(scene, &sharp, &global_kind, "global", &mut all, stats) } else { PhotonMap::build(Vec::new()) };
     let wants_caustics = sharp.iter().any(|&s| s) && settings.caustic_photons > 0 && settings.max_depth > 1;
     let caustic = wants_caustics.then(|| build_map(scene, &sharp, &TraceSettings { kind: MapKind::Caustic, photons: settings.caustic_photons, target: aim::sharp_target(scene, &sharp), ..global_kind }, "caustic", &mut all, stats));

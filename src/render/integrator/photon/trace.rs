@@ -67,6 +67,8 @@ pub struct TraceSettings {
     /// Hits a photon path has at most (`render.max_depth`).
     pub max_depth: u32,
     pub build: BuildSettings,
+    /// The importance function's settings on sharp materials ([`super::SHARP_REFINEMENTS`]).
+    pub build_sharp: BuildSettings,
     /// Which pass this is (progressive mode; 0 otherwise): part of every photon's stream index.
     pub pass: u32,
     /// Where photons are aimed ([`super::aim`]); `None`: emitted as the lights emit.
@@ -165,7 +167,8 @@ fn trace_one(scene: &Scene, sharp: &[bool], settings: &TraceSettings, k: u64, ou
         } else {
             sharp_bounces += 1;
         }
-        let Some((wo, factor)) = scatter(mat, &sp, &settings.build, &mut rng, counts) else { break };
+        let build = if is_sharp { &settings.build_sharp } else { &settings.build };
+        let Some((wo, factor)) = scatter(mat, &sp, build, &mut rng, counts) else { break };
         power *= factor;
         o = sp.spawn(wo);
         d = wo;
