@@ -119,6 +119,12 @@ pub fn render(scene: &Scene, integrator: &dyn PixelIntegrator, window: Window, a
 
 /// The box-filtered mean of `radiance` over the pixel's eye samples.
 pub fn render_pixel<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, x: u32, y: u32, albedo: bool, counters: &mut RenderCounters) -> (Vec3, FirstHit, u32) {
+    render_pixel_with(scene, x, y, albedo, counters, |_, o, d, rng, c, first| integrator.radiance(scene, o, d, rng, c, first))
+}
+
+/// The box-filtered mean over the pixel's eye samples of `radiance(sample, origin, dir,
+/// rng, counters, first)`: for integrators whose work depends on the sample's number.
+pub fn render_pixel_with(scene: &Scene, x: u32, y: u32, albedo: bool, counters: &mut RenderCounters, mut radiance: impl FnMut(u32, Vec3, Vec3, &mut Rng, &mut RenderCounters, &mut FirstHit) -> Vec3) -> (Vec3, FirstHit, u32) {
     let spp = scene.render.spp;
     let mut sum = glam::DVec3::ZERO;
     let mut first_sum = FirstHit::default();
@@ -128,7 +134,7 @@ pub fn render_pixel<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, x: u3
         let (o, d, mut rng) = eye_ray(scene, x, y, s);
         counters.camera_rays += 1;
         let mut first = FirstHit { depth: f32::INFINITY, want_albedo: albedo, ..FirstHit::default() };
-        let l = integrator.radiance(scene, o, d, &mut rng, counters, &mut first);
+        let l = radiance(s, o, d, &mut rng, counters, &mut first);
         sum += finite_or_count(l, counters).as_dvec3();
         accumulate_first(&mut first_sum, &mut first_hits, &first);
     }

@@ -46,6 +46,19 @@ pub struct VisiblePoint<'a> {
     pub beta: Vec3,
 }
 
+/// s1 at `sp` for light from `l`, counted; `None` (counted as not finite) for a NaN or
+/// infinite value.
+pub fn eval_counted(mat: &Material, sp: &ShadingPoint, l: Vec3, c: &mut RenderCounters) -> Option<Vec3> {
+    c.shader_evals += 1;
+    let f = mat.eval(sp, l);
+    if f.is_finite() {
+        Some(f)
+    } else {
+        c.nan_samples += 1;
+        None
+    }
+}
+
 /// A direction drawn from `imp` (built at `sp`), its pdf and s1 there; `None` for a
 /// direction of zero pdf, below the geometric surface, or a not finite or zero s1.
 pub fn sample_eval(imp: &ImportanceFunction, mat: &Material, sp: &ShadingPoint, rng: &mut Rng, c: &mut RenderCounters) -> Option<(Vec3, f32, Vec3)> {
@@ -53,12 +66,7 @@ pub fn sample_eval(imp: &ImportanceFunction, mat: &Material, sp: &ShadingPoint, 
     if !(s.pdf > 0.0) || s.dir.dot(sp.ng) <= 0.0 {
         return None;
     }
-    c.shader_evals += 1;
-    let f = mat.eval(sp, s.dir);
-    if !f.is_finite() {
-        c.nan_samples += 1;
-        return None;
-    }
+    let f = eval_counted(mat, sp, s.dir, c)?;
     if f.max_element() > 0.0 { Some((s.dir, s.pdf, f)) } else { None }
 }
 
@@ -125,12 +133,7 @@ pub fn direct(scene: &Scene, mat: &Material, sp: &ShadingPoint, rng: &mut Rng, c
     if ls.wi.dot(sp.ng) <= 0.0 {
         return Vec3::ZERO;
     }
-    c.shader_evals += 1;
-    let f = mat.eval(sp, ls.wi);
-    if !f.is_finite() {
-        c.nan_samples += 1;
-        return Vec3::ZERO;
-    }
+    let Some(f) = eval_counted(mat, sp, ls.wi, c) else { return Vec3::ZERO };
     if f.max_element() <= 0.0 {
         return Vec3::ZERO;
     }

@@ -26,6 +26,7 @@ use glam::Vec3;
 use kiddo::SquaredEuclidean;
 use kiddo::immutable::float::kdtree::ImmutableKdTree;
 
+use super::eye::eval_counted;
 use super::trace::Photon;
 use crate::render::material::{Material, ShadingPoint};
 use crate::render::stats::RenderCounters;
@@ -91,12 +92,7 @@ impl PhotonMap {
         if cos <= 0.0 {
             return None;
         }
-        c.shader_evals += 1;
-        let s1 = mat.eval(sp, p.wi);
-        if !s1.is_finite() {
-            c.nan_samples += 1;
-            return None;
-        }
+        let s1 = eval_counted(mat, sp, p.wi, c)?;
         Some(s1 / cos.max(COS_MIN) * p.power)
     }
 

@@ -25,12 +25,12 @@ pub mod trace;
 
 use std::time::Instant;
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 
 use self::eye::{EyeSettings, direct, gather, visible_point};
 use self::map::{BYTES_PER_PHOTON, PhotonMap};
 use self::trace::{MapKind, TraceCounts, TraceSettings};
-use super::{PixelIntegrator, accumulate_first, average_first, eye_ray, finite_or_count};
+use super::{PixelIntegrator, render_pixel_with};
 use crate::abi::PointInputs;
 use crate::render::budget::{BudgetError, MemoryBudget};
 use crate::render::film::{Aov, Film, FirstHit, Window};
@@ -191,33 +191,22 @@ impl PhotonMapper<'_> {
 
 impl PixelIntegrator for PhotonMapper<'_> {
     fn render_pixel(&self, scene: &Scene, x: u32, y: u32, albedo: bool, c: &mut RenderCounters) -> (Vec3, FirstHit, u32) {
-        let spp = scene.render.spp;
         let eye = self.eye();
-        let mut sum = DVec3::ZERO;
-        let mut first_sum = FirstHit::default();
-        let mut first_hits = 0u32;
-        let nan_before = c.nan_samples;
-        for s in 0..spp {
-            let (o, d, mut rng) = eye_ray(scene, x, y, s);
-            c.camera_rays += 1;
-            let mut first = FirstHit { depth: f32::INFINITY, want_albedo: albedo, ..FirstHit::default() };
-            let (mut l, vp) = visible_point(scene, &eye, o, d, &mut rng, c, &mut first);
+        render_pixel_with(scene, x, y, albedo, c, |s, o, d, rng, c, first| {
+            let (mut l, vp) = visible_point(scene, &eye, o, d, rng, c, first);
             if let Some(vp) = vp {
-                let mut at = direct(scene, vp.mat, &vp.sp, &mut rng, c);
+                let mut at = direct(scene, vp.mat, &vp.sp, rng, c);
                 if let Some(caustic) = self.caustic {
                     at += caustic.radiance(vp.mat, &vp.sp, self.settings.k, self.settings.max_radius, c);
                 }
-                let (n, weight) = gather_share(self.settings.gather_rays, spp, s);
+                let (n, weight) = gather_share(self.settings.gather_rays, scene.render.spp, s);
                 if n > 0 && self.settings.max_depth > 1 {
-                    at += weight * gather(scene, &eye, self.global, self.caustic.is_some(), &vp, n, &mut rng, c);
+                    at += weight * gather(scene, &eye, self.global, self.caustic.is_some(), &vp, n, rng, c);
                 }
                 l += vp.beta * at;
             }
-            sum += finite_or_count(l, c).as_dvec3();
-            accumulate_first(&mut first_sum, &mut first_hits, &first);
-        }
-        let first = average_first(&first_sum, first_hits, spp);
-        ((sum / spp as f64).as_vec3(), first, (c.nan_samples - nan_before) as u32)
+            l
+        })
     }
 }
 

@@ -154,3 +154,25 @@ pub fn render(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], window: 
     }
     (film, counters)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The update is Hachisuka and Jensen's: N' = N + αM, R'² = R² N' / (N + M), and τ
+    /// rescaled with the disc, so τ / (π R²) (the flux density) is what it was plus the new
+    /// photons' share; no photons change nothing.
+    #[test]
+    fn radius_and_flux_follow_the_sppm_rule() {
+        let mut st = PixelState { radius: 0.2, n: 30.0, tau: Vec3::splat(3.0), ..PixelState::default() };
+        st.update(0.0, Vec3::ONE);
+        assert_eq!((st.radius, st.n, st.tau), (0.2, 30.0, Vec3::splat(3.0)));
+        let density_before = (st.tau.x + 1.5) / (0.2f32 * 0.2);
+        st.update(12.0, Vec3::splat(1.5));
+        let n = 30.0 + ALPHA * 12.0;
+        assert!((st.n - n).abs() < 1e-5);
+        assert!((st.radius * st.radius - 0.04 * n / 42.0).abs() < 1e-6, "radius {}", st.radius);
+        assert!((st.tau.x / (st.radius * st.radius) - density_before).abs() < 1e-3 * density_before);
+        assert!(st.radius < 0.2);
+    }
+}
