@@ -20,12 +20,6 @@ fn render_full(scene: &mut Scene, kind: IntegratorKind) -> (Film, Stats) {
     common::render_crop(scene, kind, Window::full(w, h))
 }
 
-fn mean(film: &Film) -> [f64; 3] {
-    let n = film.rgb.len() as f64;
-    let s = film.rgb.iter().fold([0.0f64; 3], |a, c| [a[0] + c.x as f64, a[1] + c.y as f64, a[2] + c.z as f64]);
-    s.map(|v| v / n)
-}
-
 /// White (Kd = 1) diffuse objects under a uniform environment of radiance 1: the radiance
 /// is 1 everywhere. A sphere and a rotated box on a floor, so the gather rays find the
 /// photon map on every object (the background pixels are exactly 1: the camera sees the
@@ -44,11 +38,6 @@ integrator = "photon"
 [photon]
 {photon}
 
-[camera]
-position = [0, 2.2, 4]
-look_at = [0, 0.3, 0]
-fov = 45
-
 [materials.white]
 shader = "{}"
 params = {{ Kd = [1, 1, 1] }}
@@ -57,26 +46,9 @@ two_sided = true
 [[light]]
 type = "environment"
 file = "env.exr"
-
-[[shape]]
-type = "quad"
-corners = [[-3, 0, 3], [3, 0, 3], [3, 0, -3], [-3, 0, -3]]
-material = "white"
-
-[[shape]]
-type = "sphere"
-center = [-0.4, 0.5, 0]
-radius = 0.5
-material = "white"
-
-[[shape]]
-type = "box"
-translate = [0.6, 0.45, -0.2]
-rotate = {{ axis = [0, 1, 0], angle = 30 }}
-scale = [0.35, 0.45, 0.35]
-material = "white"
-"#,
-        common::diffuse_shader()
+{}"#,
+        common::diffuse_shader(),
+        common::FURNACE_OBJECTS
     );
     let path = dir.join("furnace.toml");
     std::fs::write(&path, text).unwrap();

@@ -93,31 +93,7 @@ fn check_furnace(what: &str, (mean, noisy, zmax, beyond3, z2): (f64, usize, f64,
 #[test]
 fn path_tracer_white_furnace_with_interreflection() {
     let dir = common::render_temp_dir("furnace-path");
-    let body = r#"
-[camera]
-position = [0, 2.2, 4]
-look_at = [0, 0.3, 0]
-fov = 45
-
-[[shape]]
-type = "quad"
-corners = [[-3, 0, 3], [3, 0, 3], [3, 0, -3], [-3, 0, -3]]
-material = "white"
-
-[[shape]]
-type = "sphere"
-center = [-0.4, 0.5, 0]
-radius = 0.5
-material = "white"
-
-[[shape]]
-type = "box"
-translate = [0.6, 0.45, -0.2]
-rotate = { axis = [0, 1, 0], angle = 30 }
-scale = [0.35, 0.45, 0.35]
-material = "white"
-"#;
-    let path = furnace_scene(&dir, "width = 32\nheight = 32\nspp = 32\nindirect = true\nmax_depth = 64", body);
+    let path = furnace_scene(&dir, "width = 32\nheight = 32\nspp = 32\nindirect = true\nmax_depth = 64", common::FURNACE_OBJECTS);
     let scene = load(&path);
     let pt = PathTracer::for_scene(&scene);
     assert_eq!(pt.max_bounces, 64);

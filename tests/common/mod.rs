@@ -103,6 +103,34 @@ pub fn write_constant_env(path: &Path, width: u32, height: u32, value: f32) {
     exr::write(path, &film).unwrap_or_else(|e| panic!("{e}"));
 }
 
+/// The camera and objects of the interreflecting white furnaces (tests/render_furnace.rs and
+/// tests/photon.rs): a floor, a sphere and a rotated box standing on it, all of material
+/// `white`.
+pub const FURNACE_OBJECTS: &str = r#"
+[camera]
+position = [0, 2.2, 4]
+look_at = [0, 0.3, 0]
+fov = 45
+
+[[shape]]
+type = "quad"
+corners = [[-3, 0, 3], [3, 0, 3], [3, 0, -3], [-3, 0, -3]]
+material = "white"
+
+[[shape]]
+type = "sphere"
+center = [-0.4, 0.5, 0]
+radius = 0.5
+material = "white"
+
+[[shape]]
+type = "box"
+translate = [0.6, 0.45, -0.2]
+rotate = { axis = [0, 1, 0], angle = 30 }
+scale = [0.35, 0.45, 0.35]
+material = "white"
+"#;
+
 /// The library's diffuse shader, as an absolute path for scenes written to a temp dir.
 pub fn diffuse_shader() -> String {
     root().join("shaders/diffuse.sl").display().to_string()
