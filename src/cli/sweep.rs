@@ -231,7 +231,7 @@ fn convergence_sweep(args: &SweepArgs, key: &str, values: &[String], dir: &std::
     if let Some((_, flag)) = threshold_only.iter().find(|(given, _)| *given) {
         return Err(format!("{flag} belongs to the threshold sweep; with --vary, set scene keys with --set"));
     }
-    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: Some(integrator) };
+    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: Some(integrator), ..Overrides::default() };
     let scene = Scene::load(&args.scene, &overrides, &mut Stats::default()).map_err(|e| e.to_string())?;
     let reference = match (read_reference(args, &scene)?, &args.reference) {
         (Some(rgb), Some(path)) => Reference::Given { rgb, name: path.display().to_string() },
