@@ -28,7 +28,8 @@ pub struct SweepArgs {
     pub scene: PathBuf,
     /// Comma-separated integrators whose error thresholds are swept: `lightcuts` and/or
     /// `mdlc` (the others have none), each at every threshold; `brute` always runs first.
-    /// With `--vary`: the one integrator swept over the key's values.
+    /// With `--vary`: the one integrator swept over the key's values; `photon` alone sweeps
+    /// `photon.passes=1,2,4,8` unless `--vary` says otherwise.
     #[arg(long, value_delimiter = ',', default_value = "lightcuts", value_parser = parse_integrator)]
     pub integrator: Vec<IntegratorKind>,
     /// Comma-separated error thresholds (`lightcuts.error`), for every swept integrator
@@ -155,11 +156,19 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
             eprintln!("{line}");
         }
     };
-    match &args.vary {
-        Some((key, values)) => convergence_sweep(args, key, values, &dir, command, &log),
-        None => threshold_sweep(args, &dir, command, &log),
+    match (&args.vary, &args.integrator[..]) {
+        (Some((key, values)), _) => convergence_sweep(args, key, values, &dir, command, &log),
+        // Photon mapping has no threshold: by default its progressive passes are swept.
+        (None, [IntegratorKind::Photon]) => {
+            let values: Vec<String> = DEFAULT_PHOTON_PASSES.iter().map(|p| p.to_string()).collect();
+            convergence_sweep(args, "photon.passes", &values, &dir, command, &log)
+        }
+        (None, _) => threshold_sweep(args, &dir, command, &log),
     }
 }
+
+/// `sweep --integrator photon` without `--vary`: these `photon.passes`.
+const DEFAULT_PHOTON_PASSES: [u32; 4] = [1, 2, 4, 8];
 
 /// The reference image given with `--reference`, checked against the scene's size.
 fn read_reference(args: &SweepArgs, scene: &Scene) -> Result<Option<Vec<glam::Vec3>>, String> {
