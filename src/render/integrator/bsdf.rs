@@ -66,7 +66,7 @@ impl VertexSampling {
 /// The importance function's advantage a material needs to get it: the estimated variance
 /// of one cosine-sampled weight over that of one importance-sampled weight, at the probe
 /// points ([`variance_ratio`]), must exceed this. A variance criterion, not a cost one: a
-/// build at [`super::path::PATH_IMPORTANCE`] costs about as much as 10-40 whole cosine
+/// build at [`super::path::PATH_IMPORTANCE`] costs about as much as 25-100 whole cosine
 /// paths on scenes/glossy.toml (an s2 call costs 30-50 s1 calls), and no material of that
 /// scene gains that much per sample, so a cost threshold would turn `bounds` into `cosine`
 /// everywhere (docs/PERFORMANCE.md, "Importance sampling in the path tracer").
