@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use super::plot::{PLOT_SIZE, draw_legend, log_log_chart, register_font};
+use super::plot::{draw_legend, draw_plot, log_log_chart};
 use super::sweep::ReportError;
 use crate::render::scene::IntegratorKind;
 use crate::render::sweep::convergence::{ConvergenceResult, ConvergenceRow};
@@ -112,13 +112,8 @@ pub fn csv(r: &ConvergenceResult) -> String {
 /// labelled with its setting. Returns 8-bit RGB, `PLOT_SIZE`.
 pub fn plot(r: &ConvergenceResult) -> Result<Vec<u8>, ReportError> {
     use plotters::prelude::*;
-    register_font()?;
-    let (width, height) = PLOT_SIZE;
-    let mut buf = vec![255u8; (width * height * 3) as usize];
-    let err = |e: &dyn std::fmt::Display| ReportError::Plot(e.to_string());
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(&e))?;
+    draw_plot(|root| {
+        let err = |e: &dyn std::fmt::Display| ReportError::Plot(e.to_string());
         let points = |kind: IntegratorKind| -> Vec<(f64, f64, String)> {
             let label = |row: &ConvergenceRow| row.setting.rsplit('=').next().unwrap_or("").to_string();
             r.rows.iter().filter(|row| row.integrator == kind).map(|row| (row.total_seconds, row.net_rmse, label(row))).filter(|(t, e, _)| *t > 0.0 && *e > 0.0 && e.is_finite()).collect()
@@ -133,7 +128,7 @@ pub fn plot(r: &ConvergenceResult) -> Result<Vec<u8>, ReportError> {
         let (tmin, tmax) = range(|p| p.0, 1.6);
         let (emin, emax) = range(|p| p.1, 2.0);
         let caption = format!("{}: time vs net RMSE, {} over {} beside path ({}x{})", r.scene, r.integrator.name(), r.key, r.width, r.height);
-        let mut chart = log_log_chart(&root, caption, (tmin, tmax), (emin, emax), ("time (s, log scale)", "net RMSE vs reference (log scale)"))?;
+        let mut chart = log_log_chart(root, caption, (tmin, tmax), (emin, emax), ("time (s, log scale)", "net RMSE vs reference (log scale)"))?;
         let label_style = ("sans-serif", 14).into_font().color(&BLACK);
         let swept_name = format!("{}: {}", r.integrator.name(), r.key);
         for (pts, colour, name, dy) in [(&swept, RGBColor(31, 119, 180), swept_name, -20), (&path, RGBColor(200, 30, 30), "path at equal time: spp".to_string(), 6)] {
@@ -149,9 +144,8 @@ pub fn plot(r: &ConvergenceResult) -> Result<Vec<u8>, ReportError> {
             chart.draw_series(pts.iter().map(|(t, e, l)| EmptyElement::at((*t, *e)) + Text::new(l.clone(), (7, dy), label_style.clone()))).map_err(|e| err(&e))?;
         }
         draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-        root.present().map_err(|e| err(&e))?;
-    }
-    Ok(buf)
+        Ok(())
+    })
 }
 
 /// Writes `sweep.csv`, `sweep.md` and `sweep.png` into `dir`.

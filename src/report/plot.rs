@@ -26,13 +26,8 @@ pub const PLOT_SIZE: (u32, u32) = (960, 640);
 /// with their thresholds, brute marked. Returns 8-bit RGB, `PLOT_SIZE`.
 pub fn plot(r: &SweepResult) -> Result<Vec<u8>, ReportError> {
     use plotters::prelude::*;
-    register_font()?;
-    let (width, height) = PLOT_SIZE;
-    let mut buf = vec![255u8; (width * height * 3) as usize];
-    let err = |e: &dyn std::fmt::Display| ReportError::Plot(e.to_string());
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(&e))?;
+    draw_plot(|root| {
+        let err = |e: &dyn std::fmt::Display| ReportError::Plot(e.to_string());
 
         let brute = r.brute();
         let times: Vec<f64> = r.rows.iter().map(|row| row.render_seconds).filter(|t| *t > 0.0 && t.is_finite()).collect();
@@ -47,7 +42,7 @@ pub fn plot(r: &SweepResult) -> Result<Vec<u8>, ReportError> {
             Some(_) => "error vs reference (log scale)",
             None => "error vs brute (log scale)",
         };
-        let mut chart = log_log_chart(&root, caption, (tmin, tmax), (emin, emax), ("render time (s, log scale)", y_desc))?;
+        let mut chart = log_log_chart(root, caption, (tmin, tmax), (emin, emax), ("render time (s, log scale)", y_desc))?;
 
         let red = RGBColor(200, 30, 30);
         let label_style = ("sans-serif", 14).into_font().color(&BLACK);
@@ -110,6 +105,21 @@ pub fn plot(r: &SweepResult) -> Result<Vec<u8>, ReportError> {
             }
         }
         draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
+        Ok(())
+    })
+}
+
+/// A white `PLOT_SIZE` canvas with the embedded font for `draw`; returns its 8-bit RGB.
+pub(super) fn draw_plot(draw: impl FnOnce(&plotters::drawing::DrawingArea<plotters::backend::BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), ReportError>) -> Result<Vec<u8>, ReportError> {
+    use plotters::prelude::*;
+    register_font()?;
+    let (width, height) = PLOT_SIZE;
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    let err = |e: &dyn std::fmt::Display| ReportError::Plot(e.to_string());
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        draw(&root)?;
         root.present().map_err(|e| err(&e))?;
     }
     Ok(buf)
