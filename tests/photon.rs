@@ -62,11 +62,22 @@ file = "env.exr"
 /// own: the mean of the object pixels must be 1 within 6 standard errors of the four (t with
 /// 3 degrees of freedom: P(|t| > 5.84) = 1%) plus 1% for the density estimate's bias, and the
 /// standard error must stay below 2%, so that a noisy renderer cannot pass it.
-/// Measured: object means 0.9906, 1.0228, 1.0101, 0.9968: mean 1.0051, standard error 0.0072.
+/// Measured with `bounds`: object means 0.9906, 1.0228, 1.0101, 0.9968: mean 1.0051, standard
+/// error 0.0072; with `auto`: 0.9987, 1.0151, 1.0065, 0.9952: mean 1.0039, standard error 0.0044.
+/// With `photon.sampling = "bounds"` every scattering event and gather point samples the
+/// importance function (the reciprocity convention under test); with `"auto"` the diffuse
+/// white material is found not to need it and photons and gather rays leave it by cosine
+/// sampling. Both must conserve energy.
 #[test]
 fn photon_white_furnace() {
-    let dir = common::render_temp_dir("photon-furnace");
-    let path = furnace(&dir, "photons = 100000\nk = 64\ngather_rays = 64");
+    for (sampling, cosine) in [("bounds", false), ("auto", true)] {
+        white_furnace(sampling, cosine);
+    }
+}
+
+fn white_furnace(sampling: &str, cosine: bool) {
+    let dir = common::render_temp_dir(&format!("photon-furnace-{sampling}"));
+    let path = furnace(&dir, &format!("photons = 100000\nk = 64\ngather_rays = 64\nsampling = \"{sampling}\""));
     let mut means = Vec::new();
     for seed in 11..15u64 {
         let over = Overrides { seed: Some(seed), spp: Some(8), ..Overrides::default() };
@@ -74,6 +85,8 @@ fn photon_white_furnace() {
         let (film, stats) = render_full(&mut scene, IntegratorKind::Photon);
         assert_eq!(stats.counts["nan_samples"], 0);
         assert!(stats.counts["photons_stored"] > 10_000, "{} photons stored", stats.counts["photons_stored"]);
+        let (scatters, by_cosine) = (stats.counts["photon_scatters"], stats.counts["photon_cosine_scatters"]);
+        assert_eq!(by_cosine, if cosine { scatters } else { 0 }, "{sampling}: {by_cosine} of {scatters} scattering events by cosine sampling");
         for c in &film.rgb {
             assert!(c.x == c.y && c.y == c.z, "channels differ: {c:?}");
         }
@@ -84,7 +97,7 @@ fn photon_white_furnace() {
     let k = means.len() as f64;
     let m = means.iter().sum::<f64>() / k;
     let se = (means.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (k - 1.0) / k).sqrt();
-    eprintln!("photon furnace: object means {means:?}, mean {m:.4}, standard error {se:.4}");
+    eprintln!("photon furnace, sampling {sampling}: object means {means:?}, mean {m:.4}, standard error {se:.4}");
     assert!(se < 0.02, "the four renders disagree: standard error {se}");
     assert!((m - 1.0).abs() < 6.0 * se + 0.01, "the furnace's objects average {m}, not 1 (standard error {se})");
 }
@@ -111,20 +124,35 @@ fn mean_off_light(image: &Film, reference: &Film) -> [f64; 3] {
 /// light. Tolerance per channel: 3% of the path mean, from measurements: at 48 x 48 with
 /// 100000 photons two seeds gave -0.1..-0.3% and -1.0..-1.8% against a 2048-spp path
 /// reference (the density estimate's bias, dark, plus the map's noise); fewer photons here
-/// mean larger radii and more bias. Measured here: -1.5%, -2.0%, -2.7% (R, G, B).
+/// mean larger radii and more bias. Measured here: `auto` -2.0%, -2.1%, -2.9%, `bounds` -1.5%,
+/// -2.0%, -2.7% (R, G, B).
 #[test]
 fn photon_agrees_with_path_on_the_cornell_box() {
     let size = [("render.width", "32"), ("render.height", "32")];
     let mut path_scene = load_with(&cornell(), &size);
     path_scene.render.spp = 1024;
     let (reference, _) = render_full(&mut path_scene, IntegratorKind::Path);
+    let r = mean_off_light(&reference, &reference);
+    // The box's materials are diffuse: `auto` leaves them by cosine sampling (no s2 call in
+    // tracing or gathering), `bounds` by their importance functions; both agree with path.
     let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "60000"), ("render.spp", "16")]);
     let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
-    let (p, r) = (mean_off_light(&image, &reference), mean_off_light(&reference, &reference));
-    eprintln!("cornell: photon {p:?}, path {r:?}");
+    let p = mean_off_light(&image, &reference);
+    eprintln!("cornell, sampling auto: photon {p:?}, path {r:?}");
     for c in 0..3 {
-        assert!((p[c] / r[c] - 1.0).abs() < 0.03, "channel {c}: photon mean {} vs path {}", p[c], r[c]);
+        assert!((p[c] / r[c] - 1.0).abs() < 0.03, "auto, channel {c}: photon mean {} vs path {}", p[c], r[c]);
     }
+    assert_eq!(stats.counts["photon_cosine_materials"], scene.materials.len() as u64);
+    assert_eq!(stats.counts["photon_cosine_scatters"], stats.counts["photon_scatters"]);
+    assert_eq!(stats.values.photon_s2_evals_per_scatter, Some(0.0));
+    let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "60000"), ("render.spp", "16"), ("photon.sampling", "\"bounds\"")]);
+    let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
+    let p = mean_off_light(&image, &reference);
+    eprintln!("cornell, sampling bounds: photon {p:?}, path {r:?}");
+    for c in 0..3 {
+        assert!((p[c] / r[c] - 1.0).abs() < 0.03, "bounds, channel {c}: photon mean {} vs path {}", p[c], r[c]);
+    }
+    assert_eq!(stats.counts["photon_cosine_scatters"], 0);
     // The one-pass phases ran, and no caustic map: the box has no sharp material.
     for phase in ["compile bounds", "photon sharpness", "photons global", "photon map global", "render photon"] {
         assert!(stats.ran(phase), "phase `{phase}` did not run: {:?}", stats.phases);
@@ -285,13 +313,14 @@ fn progressive_photon_mapping_agrees_with_path() {
 #[test]
 fn photon_keys_are_validated() {
     let dir = common::render_temp_dir("photon-keys");
-    let cases: [(&str, &[&str]); 6] = [
+    let cases: [(&str, &[&str]); 7] = [
         ("k = 0", &["bad.toml:3:", "photon.k = 0", "between 1 and 4096"]),
         ("passes = 0", &["bad.toml:3:", "photon.passes = 0"]),
         ("photons = 0", &["bad.toml:3:", "photon.photons = 0"]),
         ("gather_rays = 100000", &["photon.gather_rays = 100000", "between 1 and 65536"]),
         ("photons = -5", &["bad.toml:4:", "photon.photons"]),
         ("caustics = true", &["bad.toml:4:", "unknown field `caustics`"]),
+        ("sampling = \"cosine\"", &["bad.toml:4:", "unknown variant `cosine`"]),
     ];
     for (line, wanted) in cases {
         let text = format!("[render]\nwidth = 4\n[photon]\n{line}\n[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\nfov = 40\n[[shape]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n");

@@ -94,8 +94,9 @@ fn print_photon_summary(stats: &Stats) {
     let map_seconds: f64 = stats.phases.iter().filter(|(p, _)| p.starts_with("photon map")).map(|(_, t)| t.as_secs_f64()).sum();
     let v = &stats.values;
     println!(
-        "photon: {} scattering events, {:.1} s2 calls each, Z mean {:.3} p99 {:.3} ({} unbounded); map build {map_seconds:.3} s",
+        "photon: {} scattering events ({} by cosine sampling), {:.1} s2 calls each, Z mean {:.3} p99 {:.3} ({} unbounded); map build {map_seconds:.3} s",
         n(c.photon_scatters),
+        n(c.photon_cosine_scatters),
         v.photon_s2_evals_per_scatter.unwrap_or(0.0),
         v.photon_z_mean.unwrap_or(f64::NAN),
         v.photon_z_p99.unwrap_or(f64::NAN),

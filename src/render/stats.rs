@@ -58,6 +58,8 @@ stat_record! {
         max_cut_hits,
         mdlc_pixels,
         nan_samples,
+        photon_cosine_materials,
+        photon_cosine_scatters,
         photon_passes,
         photon_scatters,
         photon_z_unbounded,

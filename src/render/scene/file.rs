@@ -195,12 +195,27 @@ pub struct PhotonSection {
     pub refinements: u32,
     /// 1: photon mapping with final gathering; more: progressive (SPPM) passes.
     pub passes: u32,
+    /// How photons and gather rays leave a non-sharp material.
+    pub sampling: PhotonSampling,
 }
 
 impl Default for PhotonSection {
     fn default() -> Self {
-        PhotonSection { photons: 200_000, caustic_photons: 200_000, k: 64, gather_rays: 64, refinements: 16, passes: 1 }
+        PhotonSection { photons: 200_000, caustic_photons: 200_000, k: 64, gather_rays: 64, refinements: 16, passes: 1, sampling: PhotonSampling::Auto }
     }
+}
+
+/// `photon.sampling`: which non-sharp materials photons and gather rays leave by their
+/// importance function.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum PhotonSampling {
+    /// Those where the importance function removes enough variance to pay (the path
+    /// tracer's probe); the others (diffuse ones) by cosine sampling, with no s2 call.
+    #[default]
+    Auto,
+    /// Every material, by its importance function.
+    Bounds,
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -30,6 +30,8 @@ use crate::render::stats::RenderCounters;
 pub struct EyeSettings<'a> {
     /// `sharp[m]`: material `m` is traced through, never looked up.
     pub sharp: &'a [bool],
+    /// `cosine[m]`: gather rays leave material `m` by cosine sampling ([`super::cosine_sampled`]).
+    pub cosine: &'a [bool],
     pub build: BuildSettings,
     /// The importance function's settings on sharp materials.
     pub build_sharp: BuildSettings,
@@ -44,6 +46,8 @@ pub struct VisiblePoint<'a> {
     pub sp: ShadingPoint,
     pub mat: &'a Material,
     pub beta: Vec3,
+    /// Whether gather rays leave it by cosine sampling.
+    pub cosine: bool,
 }
 
 /// s1 at `sp` for light from `l`, counted; `None` (counted as not finite) for a NaN or
@@ -68,6 +72,14 @@ pub fn sample_eval(imp: &ImportanceFunction, mat: &Material, sp: &ShadingPoint, 
     }
     let f = eval_counted(mat, sp, s.dir, c)?;
     if f.max_element() > 0.0 { Some((s.dir, s.pdf, f)) } else { None }
+}
+
+/// A direction by cosine sampling about the shading normal and its pdf; `None` below the
+/// geometric surface.
+pub fn cosine_direction(sp: &ShadingPoint, rng: &mut Rng) -> Option<(Vec3, f32)> {
+    let wi = crate::render::sampling::cosine_hemisphere(sp.n, rng.uniform2());
+    let pdf = wi.dot(sp.n).max(0.0) / std::f32::consts::PI;
+    (pdf > 0.0 && wi.dot(sp.ng) > 0.0).then_some((wi, pdf))
 }
 
 /// Continues a path at a sharp vertex: the next direction and the throughput factor
@@ -106,7 +118,7 @@ fn walk<'s>(scene: &'s Scene, eye: &EyeSettings, mut o: Vec3, mut d: Vec3, count
         }
         let Some(sp) = sp else { break };
         if !eye.sharp[m] {
-            return (l, Some(VisiblePoint { sp, mat, beta }));
+            return (l, Some(VisiblePoint { sp, mat, beta, cosine: eye.cosine[m] }));
         }
         if bounce == eye.max_depth {
             break;
@@ -147,10 +159,22 @@ pub fn direct(scene: &Scene, mat: &Material, sp: &ShadingPoint, rng: &mut Rng, c
 }
 
 /// The indirect light at the visible point from `n` gather rays drawn from its importance
-/// function (their mean).
+/// function, or by cosine sampling on a material whose importance function would remove
+/// little variance (their mean).
 pub fn gather(scene: &Scene, eye: &EyeSettings, global: &PhotonMap, caustics_mapped: bool, vp: &VisiblePoint, n: u32, rng: &mut Rng, c: &mut RenderCounters) -> Vec3 {
     if n == 0 {
         return Vec3::ZERO;
+    }
+    if vp.cosine {
+        let mut sum = Vec3::ZERO;
+        for _ in 0..n {
+            let Some((dir, pdf)) = cosine_direction(&vp.sp, rng) else { continue };
+            let Some(f) = eval_counted(vp.mat, &vp.sp, dir, c) else { continue };
+            if f.max_element() > 0.0 {
+                sum += f / pdf * gather_ray(scene, eye, global, caustics_mapped, vp.sp.spawn(dir), dir, rng, c);
+            }
+        }
+        return sum / n as f32;
     }
     let imp = ImportanceFunction::build(vp.mat, &vp.sp, &eye.build);
     c.bound_evals += imp.evaluations() as u64;

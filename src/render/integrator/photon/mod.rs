@@ -36,7 +36,7 @@ use crate::render::budget::{BudgetError, MemoryBudget};
 use crate::render::film::{Aov, Film, FirstHit, Window};
 use crate::render::importance::{BuildSettings, ImportanceFunction};
 use crate::render::material::{Material, ShadingPoint};
-use crate::render::scene::Scene;
+use crate::render::scene::{PhotonSampling, Scene};
 use crate::render::stats::{RenderCounters, Stats, add};
 
 /// Peak importance density (per steradian) above which a material is sharp.
@@ -81,6 +81,7 @@ pub struct PhotonSettings {
     pub build_sharp: BuildSettings,
     pub max_depth: u32,
     pub max_radius: f32,
+    pub sampling: PhotonSampling,
 }
 
 impl PhotonSettings {
@@ -89,7 +90,7 @@ impl PhotonSettings {
         let build = BuildSettings { refinements: p.refinements, ..BuildSettings::default() };
         let max_depth = if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 };
         let build_sharp = BuildSettings { refinements: p.refinements.max(SHARP_REFINEMENTS), ..build };
-        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, build_sharp, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6) }
+        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, build_sharp, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6), sampling: p.sampling }
     }
 }
 
@@ -111,6 +112,23 @@ pub fn classify(scene: &Scene, build: &BuildSettings, stats: &mut Stats) -> Vec<
     sharp
 }
 
+/// For each material, whether photons and gather rays leave it by cosine sampling instead of
+/// its importance function. With `photon.sampling = "auto"`: the non-sharp materials whose
+/// importance function removes at most [`super::bsdf::MIN_VARIANCE_RATIO`] of a cosine
+/// sample's variance ([`super::bsdf::variance_ratio`], the path tracer's probe), such as
+/// diffuse ones, where cosine sampling is already nearly proportional to s1; they cost no s2
+/// call per event. With `"bounds"`: none. The choice is in the stats.
+pub fn cosine_sampled(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], stats: &mut Stats) -> Vec<bool> {
+    let cosine: Vec<bool> = match settings.sampling {
+        PhotonSampling::Bounds => vec![false; scene.materials.len()],
+        PhotonSampling::Auto => scene.materials.iter().zip(sharp).map(|(m, &s)| !s && super::bsdf::variance_ratio(m, &settings.build) <= super::bsdf::MIN_VARIANCE_RATIO).collect(),
+    };
+    let named: Vec<&str> = scene.materials.iter().zip(&cosine).filter(|(_, c)| **c).map(|(m, _)| m.name.as_str()).collect();
+    add(&mut stats.counts.photon_cosine_materials, named.len() as u64);
+    stats.note("cosine-sampled materials", if named.is_empty() { "none".to_string() } else { named.join(", ") });
+    cosine
+}
+
 /// Mean, 99th percentile (nearest rank) and count of the `Z` values.
 pub fn z_summary(z: &mut [f32]) -> Option<(f64, f64)> {
     if z.is_empty() {
@@ -124,9 +142,9 @@ pub fn z_summary(z: &mut [f32]) -> Option<(f64, f64)> {
 
 /// Traces one map's photons and builds the map, recording its phases (`photons NAME`,
 /// `photon map NAME`) and counts.
-pub fn build_map(scene: &Scene, sharp: &[bool], settings: &TraceSettings, name: &str, all: &mut TraceCounts, stats: &mut Stats) -> PhotonMap {
+pub fn build_map(scene: &Scene, roles: (&[bool], &[bool]), settings: &TraceSettings, name: &str, all: &mut TraceCounts, stats: &mut Stats) -> PhotonMap {
     let t = Instant::now();
-    let (photons, counts) = trace::trace(scene, sharp, settings);
+    let (photons, counts) = trace::trace(scene, roles, settings);
     stats.phase(&format!("photons {name}"), t.elapsed());
     let (shot, stored) = if settings.kind == MapKind::Caustic { (&mut stats.counts.caustic_photons_shot, &mut stats.counts.caustic_photons_stored) } else { (&mut stats.counts.photons_shot, &mut stats.counts.photons_stored) };
     add(shot, counts.shot);
@@ -142,6 +160,7 @@ pub fn build_map(scene: &Scene, sharp: &[bool], settings: &TraceSettings, name: 
 pub fn record_tracing(all: &mut TraceCounts, stats: &mut Stats) {
     add(&mut stats.counts.photon_scatters, all.scatters);
     add(&mut stats.counts.photon_z_unbounded, all.unbounded);
+    add(&mut stats.counts.photon_cosine_scatters, all.cosine_scatters);
     add(&mut stats.counts.shader_evals_s2, all.calls.bound_evals);
     add(&mut stats.counts.nan_samples, all.calls.nan_samples);
     if all.scatters > 0 {
@@ -165,6 +184,7 @@ pub fn check_memory(scene: &Scene, settings: &PhotonSettings, budget: &MemoryBud
 pub struct PhotonMapper<'a> {
     pub settings: &'a PhotonSettings,
     pub sharp: &'a [bool],
+    pub cosine: &'a [bool],
     pub global: &'a PhotonMap,
     pub caustic: Option<&'a PhotonMap>,
 }
@@ -185,7 +205,7 @@ pub fn gather_share(total: u32, spp: u32, s: u32) -> (u32, f32) {
 
 impl PhotonMapper<'_> {
     fn eye(&self) -> EyeSettings<'_> {
-        EyeSettings { sharp: self.sharp, build: self.settings.build, build_sharp: self.settings.build_sharp, max_depth: self.settings.max_depth, k: self.settings.k, max_radius: self.settings.max_radius }
+        EyeSettings { sharp: self.sharp, cosine: self.cosine, build: self.settings.build, build_sharp: self.settings.build_sharp, max_depth: self.settings.max_depth, k: self.settings.k, max_radius: self.settings.max_radius }
     }
 }
 
@@ -217,21 +237,22 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     check_memory(scene, &settings, budget)?;
     let t = Instant::now();
     let sharp = classify(scene, &settings.build, stats);
+    let cosine = cosine_sampled(scene, &settings, &sharp, stats);
     stats.phase("photon sharpness", t.elapsed());
     if settings.passes > 1 {
-        return Ok(sppm::render(scene, &settings, &sharp, window, aovs, progress, stats));
+        return Ok(sppm::render(scene, &settings, (&sharp, &cosine), window, aovs, progress, stats));
     }
     let mut all = TraceCounts::default();
     // Direct light only: the visible points need no map (light sampling is the whole answer).
     let global_kind = TraceSettings { kind: MapKind::Global, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, build_sharp: settings.build_sharp, pass: 0, target: None };
-    let global = if settings.max_depth > 1 { build_map(scene, &sharp, &global_kind, "global", &mut all, stats) } else { PhotonMap::build(Vec::new()) };
+    let global = if settings.max_depth > 1 { build_map(scene, (&sharp, &cosine), &global_kind, "global", &mut all, stats) } else { PhotonMap::build(Vec::new()) };
     let wants_caustics = sharp.iter().any(|&s| s) && settings.caustic_photons > 0 && settings.max_depth > 1;
-    let caustic = wants_caustics.then(|| build_map(scene, &sharp, &TraceSettings { kind: MapKind::Caustic, photons: settings.caustic_photons, target: aim::sharp_target(scene, &sharp), ..global_kind }, "caustic", &mut all, stats));
+    let caustic = wants_caustics.then(|| build_map(scene, (&sharp, &cosine), &TraceSettings { kind: MapKind::Caustic, photons: settings.caustic_photons, target: aim::sharp_target(scene, &sharp), ..global_kind }, "caustic", &mut all, stats));
     add(&mut stats.counts.caustic_map, u64::from(caustic.is_some()));
     stats.note("caustic map", caustic_decision(&sharp, &settings, caustic.as_ref()));
     record_tracing(&mut all, stats);
     add(&mut stats.counts.photon_passes, 1);
-    let mapper = PhotonMapper { settings: &settings, sharp: &sharp, global: &global, caustic: caustic.as_ref() };
+    let mapper = PhotonMapper { settings: &settings, sharp: &sharp, cosine: &cosine, global: &global, caustic: caustic.as_ref() };
     let t = Instant::now();
     let out = super::render(scene, &mapper, window, aovs, progress);
     stats.phase("render photon", t.elapsed());

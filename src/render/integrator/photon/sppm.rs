@@ -124,8 +124,8 @@ fn pass(scene: &Scene, settings: &PhotonSettings, eye: &EyeSettings, map: &Photo
 }
 
 /// Renders `window` progressively (module docs), recording each pass's phases.
-pub fn render(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], window: Window, aovs: &[Aov], progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> (Film, RenderCounters) {
-    let eye = EyeSettings { sharp, build: settings.build, build_sharp: settings.build_sharp, max_depth: settings.max_depth, k: settings.k, max_radius: settings.max_radius };
+pub fn render(scene: &Scene, settings: &PhotonSettings, (sharp, cosine): (&[bool], &[bool]), window: Window, aovs: &[Aov], progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> (Film, RenderCounters) {
+    let eye = EyeSettings { sharp, cosine, build: settings.build, build_sharp: settings.build_sharp, max_depth: settings.max_depth, k: settings.k, max_radius: settings.max_radius };
     let mut states = vec![PixelState::default(); window.pixels()];
     let mut counters = RenderCounters::default();
     let mut all = TraceCounts::default();
@@ -133,7 +133,7 @@ pub fn render(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], window: 
     for p in 0..settings.passes {
         let map = if settings.max_depth > 1 {
             let trace = TraceSettings { kind: MapKind::Indirect, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, build_sharp: settings.build_sharp, pass: p, target: None };
-            build_map(scene, sharp, &trace, "progressive", &mut all, stats)
+            build_map(scene, (sharp, cosine), &trace, "progressive", &mut all, stats)
         } else {
             PhotonMap::build(Vec::new())
         };

@@ -79,8 +79,10 @@ pub struct TraceSettings {
 #[derive(Clone, Debug, Default)]
 pub struct TraceCounts {
     pub shot: u64,
-    /// Scattering events (an importance function built for each).
+    /// Scattering events (an importance function built for each but the cosine ones).
     pub scatters: u64,
+    /// Those of them by cosine sampling.
+    pub cosine_scatters: u64,
     /// s2 calls of those builds (`bound_evals`), s1 calls and not finite s1 values.
     pub calls: RenderCounters,
     /// `Z` of every scattering event with a bounded importance function (the first
@@ -93,6 +95,7 @@ impl TraceCounts {
     pub fn add(&mut self, o: TraceCounts) {
         self.shot += o.shot;
         self.scatters += o.scatters;
+        self.cosine_scatters += o.cosine_scatters;
         self.calls.add(&o.calls);
         let room = Z_KEPT.saturating_sub(self.z.len());
         self.z.extend(o.z.into_iter().take(room));
@@ -107,9 +110,9 @@ pub const Z_KEPT: usize = 1 << 22;
 const CHUNK: u64 = 1024;
 
 /// Traces `settings.photons` photons through `scene`; `sharp[m]` says whether material `m` is
-/// sharp. Each photon's power is its light's flux over (selection probability × photons
+/// sharp, `cosine[m]` whether photons leave it by cosine sampling ([`super::cosine_sampled`]). Each photon's power is its light's flux over (selection probability × photons
 /// shot), so a map's powers sum to an unbiased estimate of the flux it receives.
-pub fn trace(scene: &Scene, sharp: &[bool], settings: &TraceSettings) -> (Vec<Photon>, TraceCounts) {
+pub fn trace(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &TraceSettings) -> (Vec<Photon>, TraceCounts) {
     let n = settings.photons as u64;
     let chunks: Vec<(Vec<Photon>, TraceCounts)> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
@@ -117,7 +120,7 @@ pub fn trace(scene: &Scene, sharp: &[bool], settings: &TraceSettings) -> (Vec<Ph
             let mut out = Vec::new();
             let mut counts = TraceCounts::default();
             for k in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                trace_one(scene, sharp, settings, k, &mut out, &mut counts);
+                trace_one(scene, (sharp, cosine), settings, k, &mut out, &mut counts);
             }
             (out, counts)
         })
@@ -131,7 +134,7 @@ pub fn trace(scene: &Scene, sharp: &[bool], settings: &TraceSettings) -> (Vec<Ph
     (photons, counts)
 }
 
-fn trace_one(scene: &Scene, sharp: &[bool], settings: &TraceSettings, k: u64, out: &mut Vec<Photon>, counts: &mut TraceCounts) {
+fn trace_one(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &TraceSettings, k: u64, out: &mut Vec<Photon>, counts: &mut TraceCounts) {
     let tag = if settings.kind == MapKind::Caustic { stream::PHOTON_CAUSTIC } else { stream::PHOTON };
     let mut rng = Rng::new(scene.render.seed, tag, ((settings.pass as u64) << 32) | k);
     let lights = &scene.lights;
@@ -168,11 +171,28 @@ fn trace_one(scene: &Scene, sharp: &[bool], settings: &TraceSettings, k: u64, ou
             sharp_bounces += 1;
         }
         let build = if is_sharp { &settings.build_sharp } else { &settings.build };
-        let Some((wo, factor)) = scatter(mat, &sp, build, &mut rng, counts) else { break };
+        let scattered = if cosine[material] { scatter_cosine(mat, &sp, &mut rng, counts) } else { scatter(mat, &sp, build, &mut rng, counts) };
+        let Some((wo, factor)) = scattered else { break };
         power *= factor;
         o = sp.spawn(wo);
         d = wo;
     }
+}
+
+/// A scattering event by cosine sampling about the shading normal (a material whose
+/// importance function would remove little variance: [`super::cosine_sampled`]): the factor
+/// is `s1 / pdf`, with Russian roulette on its largest channel; no s2 call, no `Z`.
+fn scatter_cosine(mat: &crate::render::material::Material, sp: &ShadingPoint, rng: &mut Rng, counts: &mut TraceCounts) -> Option<(Vec3, Vec3)> {
+    counts.scatters += 1;
+    counts.cosine_scatters += 1;
+    let (wi, pdf) = super::eye::cosine_direction(sp, rng)?;
+    let f = super::eye::eval_counted(mat, sp, wi, &mut counts.calls)?;
+    let factor = f / pdf;
+    let p = factor.max_element().min(1.0);
+    if !(p > 0.0) || rng.uniform() >= p {
+        return None;
+    }
+    Some((wi, factor / p))
 }
 
 /// One scattering event: the outgoing direction and the factor on the photon's power, or
