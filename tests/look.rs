@@ -415,8 +415,25 @@ fn decode_base64(text: &str) -> Vec<u8> {
     }).collect()
 }
 
+/// Whether Chromium can be started (`$CHROMIUM`, else `chromium`). A machine with only the
+/// Rust toolchain has none, and the README's `cargo test --release` must pass there: the
+/// browser test then says it did not run, unless `SHADECUT_REQUIRE_CHROMIUM=1` (set by
+/// .ci/run, which installs Chromium) makes a missing browser a failure.
+fn chromium_available() -> bool {
+    let program = std::env::var("CHROMIUM").unwrap_or_else(|_| "chromium".into());
+    let found = Command::new(&program).arg("--version").stdout(Stdio::null()).stderr(Stdio::null()).status().is_ok_and(|s| s.success());
+    if !found {
+        assert!(std::env::var("SHADECUT_REQUIRE_CHROMIUM").map_or(true, |v| v != "1"), "SHADECUT_REQUIRE_CHROMIUM=1 but `{program}` does not run: install Debian's `chromium` package or set CHROMIUM to its path");
+        eprintln!("the browser test did not run: `{program}` is not installed (install Debian's `chromium`; .ci/run does, and requires it)");
+    }
+    found
+}
+
 #[test]
 fn the_page_in_headless_chromium_moves_a_parameter_and_shows_a_broken_shader() {
+    if !chromium_available() {
+        return;
+    }
     let dir = scene_dir("look-browser", 4);
     let look = Look::start(&dir, &["--port", "0"]);
     look.finished_image("the first image");
