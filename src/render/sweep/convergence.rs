@@ -179,7 +179,7 @@ pub fn run_convergence(path: &Path, base: &Overrides, options: &ConvergenceOptio
         std::fs::create_dir_all(dir).map_err(|source| SweepError::CreateDir { dir: dir.clone(), source })?;
     }
 
-    let (reference, reference_name, reference_noise) = reference_image(path, &path_overrides, options, (w, h), log, progress)?;
+    let (reference, reference_name, reference_noise) = reference_image(&mut path_scene, options, log, progress)?;
     if options.warm_up {
         warm_up(&scenes[0], &path_scene)?;
     }
@@ -238,7 +238,9 @@ pub fn run_convergence(path: &Path, base: &Overrides, options: &ConvergenceOptio
 /// its own noise. A rendered reference is the mean of two halves with two seeds other than
 /// every measured render's (so its noise is independent of theirs); the halves' difference
 /// gives its noise: each half's variance is `E|A - B|² / 2`, the mean's a quarter of that.
-fn reference_image(path: &Path, overrides: &Overrides, options: &ConvergenceOptions, (w, h): (u32, u32), log: &dyn Fn(&str), progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(Vec<Vec3>, String, Option<f64>), SweepError> {
+/// Renders with `scene` (the path tracer's), whose spp and seed it puts back.
+fn reference_image(scene: &mut Scene, options: &ConvergenceOptions, log: &dyn Fn(&str), progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(Vec<Vec3>, String, Option<f64>), SweepError> {
+    let (w, h) = (scene.render.width, scene.render.height);
     let spp = match &options.reference {
         Reference::Given { rgb, name } => {
             if rgb.len() != (w as usize) * (h as usize) {
@@ -248,18 +250,18 @@ fn reference_image(path: &Path, overrides: &Overrides, options: &ConvergenceOpti
         }
         Reference::Path { spp } => *spp,
     };
-    let mut scene = load_with(path, overrides, None)?;
-    let seed = scene.render.seed;
+    let (seed, scene_spp) = (scene.render.seed, scene.render.spp);
     let halves = if spp >= 2 { [spp / 2, spp - spp / 2] } else { [spp, 0] };
     let mut runs = Vec::new();
     for (k, &half) in halves.iter().enumerate().filter(|(_, n)| **n > 0) {
         scene.render.spp = half;
         scene.render.seed = seed.wrapping_add(REFERENCE_SEED_OFFSET.wrapping_mul(k as u64 + 1));
         log(&format!("rendering the reference: path, {half} spp, seed {} ({w}x{h})...", scene.render.seed));
-        let run = run_one(&scene, 1, progress)?;
+        let run = run_one(scene, 1, progress)?;
         log(&format!("  reference: {:.2} s", run.total_seconds));
         runs.push((half, run));
     }
+    (scene.render.seed, scene.render.spp) = (seed, scene_spp);
     let noise = match &runs[..] {
         [(na, a), (nb, b)] => {
             let mse = a.film.rgb.iter().zip(&b.film.rgb).map(|(x, y)| (*x - *y).as_dvec3().length_squared()).sum::<f64>() / (3 * a.film.rgb.len().max(1)) as f64;
