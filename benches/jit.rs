@@ -14,7 +14,7 @@ use criterion::{Criterion, Throughput, criterion_group};
 use shadecut::compile::{Shader, compile_file};
 use shadecut::abi::{BoxInputs, PointInputs};
 use shadecut::interp;
-use shadecut::jit::{self, JitOptions, JitShader};
+use shadecut::jit::{self, IntervalCode, JitOptions, JitShader};
 use shadecut::abi::Variant;
 use shadecut::testkit::soundness::{Rng, random_boxes, random_point};
 use shadecut_runtime::point;
@@ -245,11 +245,11 @@ fn summary() {
             ns(i2) / ns(t2)
         );
     }
-    println!("\n-- inline interval add/sub (JitOptions::inline_interval_add) vs runtime calls --");
+    println!("\n-- inline interval arithmetic (IntervalCode::Inline, the default) vs runtime calls --");
     for name in ["phong", "ggx", "uber"] {
         let mut row = Vec::new();
-        for inline in [false, true] {
-            let options = JitOptions { inline_interval_add: inline };
+        for code in [IntervalCode::Calls, IntervalCode::Inline] {
+            let options = JitOptions { interval_code: code };
             let sh = std::sync::Arc::new(load(name));
             let compile: f64 = (0..5)
                 .map(|_| Variant::BOUNDING.iter().map(|&v| jit::compile_only(&sh, v, options).expect("compiles").compile_time.as_secs_f64() * 1e3).sum::<f64>())

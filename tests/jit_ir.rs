@@ -8,7 +8,7 @@ use shadecut::compile::Shader;
 use shadecut::ir::builder::Builder;
 use shadecut::abi::{BoxInputs, PointInputs};
 use shadecut::ir::{BinOp, BoolOp, CmpOp, Inst, Input, ParamInfo, Program, TextureRef, Ty, UnOp, Value};
-use shadecut::jit::{JitOptions, JitShader};
+use shadecut::jit::{IntervalCode, JitOptions, JitShader};
 use shadecut::abi::Variant;
 use shadecut::testkit::diff;
 use shadecut::testkit::soundness::{Rng, random_boxes, random_point};
@@ -239,8 +239,8 @@ fn random_ir_programs_agree_bitwise() {
     for seed in 0..150u64 {
         let shader = random_program(seed);
         tri_ifs += lifted_ifs(&shader, &shader.program.body);
-        // Odd seeds with the inlined interval add/sub.
-        let options = JitOptions { inline_interval_add: seed % 2 == 1 };
+        // Every third seed with all-calls interval code, the others inline (the default).
+        let options = JitOptions { interval_code: if seed % 3 == 0 { IntervalCode::Calls } else { IntervalCode::Inline } };
         let jit = match JitShader::with_options(std::sync::Arc::new(shader), options) {
             Ok(j) => j,
             Err(e) => {
@@ -306,7 +306,7 @@ fn inline_interval_add_and_sub_match_the_runtime() {
     let r = b.push(Inst::MakeVec(s, d, e), Ty::Vec3);
     let (values, body) = b.finish();
     let program = Program { name: "adds".into(), values, body, result: r, params: vec![], textures: vec![] };
-    let options = JitOptions { inline_interval_add: true };
+    let options = JitOptions::default();
     let jit = JitShader::with_options(std::sync::Arc::new(Shader::from_program("adds", shadecut::ir::verify::verify(program).expect("verifies"), vec![])), options).unwrap();
     let ends = [0.0, -0.0, 1.0, -1.0, 1e-45, -1e-45, 1.1754942e-38, f32::MAX, -f32::MAX, 3.4e38, -3.4e38, f32::INFINITY, f32::NEG_INFINITY, 0.1, 1e8, -1e-8, 16777217.0, 0.3];
     let mut rng = Rng::new(99);
@@ -440,5 +440,5 @@ fn inline_interval_mul_matches_the_runtime() {
     let r = b.push(Inst::MakeVec(p, q, m), Ty::Vec3);
     let (values, body) = b.finish();
     let program = Program { name: "muls".into(), values, body, result: r, params: vec![], textures: vec![] };
-    check_extreme_with("muls", program, 123, JitOptions { inline_interval_add: true }, 20000);
+    check_extreme_with("muls", program, 123, JitOptions::default(), 20000);
 }

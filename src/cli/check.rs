@@ -116,7 +116,7 @@ fn print_stats(shader: compile::Shader) -> ExitCode {
 
 fn print_bench(shader: compile::Shader) -> ExitCode {
     let params = shader.default_params();
-    let measured = shadecut::jit::JitShader::new(shader).and_then(|jit| shadecut::jit::bench::measure(&jit, &shadecut::jit::bench::BenchInputs::new(BENCH_SEED), &params));
+    let measured = shadecut::jit::JitShader::new(shader).and_then(|jit| shadecut::jit::bench::measure(&jit, &shadecut::jit::bench::BenchInputs::new(shadecut::jit::bench::BENCH_SEED), &params));
     match measured {
         Ok(costs) => {
             for c in costs {
@@ -131,5 +131,3 @@ fn print_bench(shader: compile::Shader) -> ExitCode {
     }
 }
 
-/// The seed of `--bench`'s inputs: the same set on every run and machine.
-const BENCH_SEED: u64 = 2009;

@@ -15,6 +15,9 @@ use shadecut_runtime::Interval;
 use super::{JitError, JitShader};
 use crate::abi::{BoxInputs, PointInputs, Variant};
 
+/// The seed of `check --bench`'s inputs: the same set on every run and machine.
+pub const BENCH_SEED: u64 = 2009;
+
 /// Inputs per set: enough that the loop over them is not one input's cache-hot path.
 pub const INPUTS: usize = 256;
 /// Half the side of s2's light-direction boxes (and of s3's).

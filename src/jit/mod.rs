@@ -34,7 +34,7 @@ use cranelift_codegen::ir::AbiParam;
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 use cranelift_jit::{JITBuilder, JITModule};
-use cranelift_module::{Linkage, Module};
+use cranelift_module::{FuncId, Linkage, Module};
 use shadecut_runtime::Box3;
 use shadecut_runtime::abi::{self, TextureTable};
 
@@ -94,16 +94,26 @@ fn max_depth(body: &[Stmt]) -> usize {
     body.iter().map(|s| if let Stmt::If(i) = s { 1 + max_depth(&i.then_body).max(max_depth(&i.else_body)) } else { 0 }).max().unwrap_or(0)
 }
 
+/// How a bounding variant's interval arithmetic is generated (s1 has none). Every choice
+/// gives the runtime's bits (`interp` is the oracle the tests hold each to).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum IntervalCode {
+    /// `+ - * /`, `sq`, `sqrt`, `abs`, `floor`, `ceil` inline on registers, exact while every
+    /// bound is finite; an evaluation that leaves that domain is computed again by a second,
+    /// all-calls function (see `codegen::inline`).
+    #[default]
+    Inline,
+    /// Every interval operation but `-`, `min`, `max` and the comparisons calls the runtime.
+    Calls,
+    /// `Inline` whose bailed evaluations return NaN bounds instead of the all-calls result:
+    /// for tests, to see which evaluations the inline code computed.
+    InlineNoFallback,
+}
+
 /// How to generate code. The default is what the benchmarks found best.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct JitOptions {
-    /// Inline interval `+`, `-` (TwoSum in IR) and `*` (exact f64 products, outward
-    /// conversion), a runtime call only for infinite bounds, instead of calling the runtime.
-    /// Bit-identical either way. Measured (benches/jit.rs, noisy 2-vCPU machine): add/sub
-    /// alone about 2x the s2/s3 compile time for no clear evaluation speedup; with `*` too
-    /// about 3-5x the compile time for s2 0.8-1.1x the time. Off by default.
-    /// (`min`/`max` and the comparisons are always inlined: they are a few selects.)
-    pub inline_interval_add: bool,
+    pub interval_code: IntervalCode,
 }
 
 fn compile_variant(program: &VerifiedProgram, lifting: &Lifting, options: JitOptions) -> Result<Compiled, JitError> {
@@ -139,16 +149,28 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptio
         for _ in 0..4 {
             sig.params.push(AbiParam::new(ptr));
         }
-        let id = module.declare_function(variant.name(), Linkage::Export, &sig).map_err(|e| e.to_string())?;
-        let mut ctx = module.make_context();
-        ctx.func.signature = sig;
-        let mut fbc = FunctionBuilderContext::new();
-        let builder = FunctionBuilder::new(&mut ctx.func, &mut fbc);
-        codegen::Gen::emit(builder, &mut module, &imports, program, lifting, options)?;
-        let clif_insts = ctx.func.dfg.num_insts();
-        module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
-        let code_size = ctx.compiled_code().map_or(0, |c| c.code_buffer().len());
-        module.clear_context(&mut ctx);
+        let mut define = |name: &str, fallback: Option<codegen::Fallback>| -> Result<(FuncId, usize, usize), String> {
+            let id = module.declare_function(name, Linkage::Local, &sig).map_err(|e| e.to_string())?;
+            let mut ctx = module.make_context();
+            ctx.func.signature = sig.clone();
+            let mut fbc = FunctionBuilderContext::new();
+            let builder = FunctionBuilder::new(&mut ctx.func, &mut fbc);
+            codegen::Gen::emit(builder, &mut module, &imports, program, lifting, fallback)?;
+            let clif_insts = ctx.func.dfg.num_insts();
+            module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
+            let code_size = ctx.compiled_code().map_or(0, |c| c.code_buffer().len());
+            module.clear_context(&mut ctx);
+            Ok((id, code_size, clif_insts))
+        };
+        let (id, code_size, clif_insts) = match (variant, options.interval_code) {
+            (Variant::S1, _) | (_, IntervalCode::Calls) => define(variant.name(), None)?,
+            (_, IntervalCode::InlineNoFallback) => define(variant.name(), Some(codegen::Fallback::Nan))?,
+            (_, IntervalCode::Inline) => {
+                let (slow, slow_size, slow_insts) = define(&format!("{}_calls", variant.name()), None)?;
+                let (id, size, insts) = define(variant.name(), Some(codegen::Fallback::Call(slow)))?;
+                (id, size + slow_size, insts + slow_insts)
+            }
+        };
         module.finalize_definitions().map_err(|e| e.to_string())?;
         let raw = module.get_finalized_function(id);
         // SAFETY: the function was declared with exactly this signature.

@@ -92,12 +92,12 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
                 self.b.ins().brif(c, then_block, &[], else_block, &[]);
                 self.b.switch_to_block(then_block);
                 self.b.seal_block(then_block);
-                self.body(&branch.then_body)?;
+                self.scoped(|g| g.body(&branch.then_body))?;
                 let args = block_args(&self.side_args(phis, true)?);
                 self.b.ins().jump(join, &args);
                 self.b.switch_to_block(else_block);
                 self.b.seal_block(else_block);
-                self.body(&branch.else_body)?;
+                self.scoped(|g| g.body(&branch.else_body))?;
                 let args = block_args(&self.side_args(phis, false)?);
                 self.b.ins().jump(join, &args);
                 self.b.switch_to_block(join);
@@ -120,7 +120,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
                 self.b.ins().brif(run_then, then_block, &[], mid, &dummies);
                 self.b.switch_to_block(then_block);
                 self.b.seal_block(then_block);
-                self.body(&branch.then_body)?;
+                self.scoped(|g| g.body(&branch.then_body))?;
                 let a = block_args(&self.side_args(phis, true)?);
                 self.b.ins().jump(mid, &a);
                 self.b.switch_to_block(mid);
@@ -131,7 +131,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
                 self.b.ins().brif(run_else, else_block, &[], join, &pass);
                 self.b.switch_to_block(else_block);
                 self.b.seal_block(else_block);
-                self.body(&branch.else_body)?;
+                self.scoped(|g| g.body(&branch.else_body))?;
                 let mut ab: Vec<ir::Value> = mid_a.clone();
                 ab.extend(self.side_args(phis, false)?);
                 let ab = block_args(&ab);

@@ -1,15 +1,15 @@
-//! Interval (lifted) operations: `-`, `min`/`max` and the comparisons always inline, `+`/`-`/`*`
-//! inline behind a finite-bounds check when [`crate::jit::JitOptions::inline_interval_add`]
-//! is set, the tri-state logic inline, everything else calls into the runtime.
+//! Interval (lifted) operations: `-`, `min`/`max`, the comparisons and the tri-state logic
+//! always inline; the arithmetic of [`super::inline`] inline in a variant's fast path;
+//! everything else calls into the runtime.
 
 use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
-use cranelift_codegen::ir::{self, InstBuilder, MemFlagsData, types};
+use cranelift_codegen::ir::{self, InstBuilder, types};
 use cranelift_module::Module;
 
 use crate::ir::{BinOp, BoolOp, CmpOp, Inst, UnOp, builtin};
 
 use super::Gen;
-use super::repr::{CV, Iv, block_args};
+use super::repr::{CV, Iv};
 
 impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     fn iv_args(i: Iv, args: &mut Vec<ir::Value>) {
@@ -21,62 +21,13 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             // Exact and tiny: -hi, -lo.
             return Ok(Iv { lo: self.b.ins().fneg(x.hi), hi: self.b.ins().fneg(x.lo), nan: x.nan });
         }
+        if self.bail_var().is_some() {
+            if let Some(r) = self.inline_unary(op, x)? {
+                return Ok(r);
+            }
+        }
         let name = op.row().interval_symbol;
         self.call_iv(name, vec![x.lo, x.hi, x.nan])
-    }
-
-    /// `f32::next_up` in 11 instructions (checked exhaustively against Rust in the toolchain
-    /// notes): step the bits towards +inf; ±0 -> the smallest subnormal; +inf and NaN stay.
-    fn next_up(&mut self, x: ir::Value) -> ir::Value {
-        let bits = self.b.ins().bitcast(types::I32, MemFlagsData::new(), x);
-        let sign = self.b.ins().sshr_imm_u(bits, 31);
-        let step = self.b.ins().bor_imm_u(sign, 1);
-        let r = self.b.ins().iadd(bits, step);
-        let zero = self.f32c(0.0);
-        let is0 = self.b.ins().fcmp(FloatCC::Equal, x, zero);
-        let tiny = self.b.ins().iconst(types::I32, 1);
-        let r = self.b.ins().select(is0, tiny, r);
-        let inf = self.f32c(f32::INFINITY);
-        let keep = self.b.ins().fcmp(FloatCC::UnorderedOrEqual, x, inf);
-        let r = self.b.ins().select(keep, bits, r);
-        self.b.ins().bitcast(types::F32, MemFlagsData::new(), r)
-    }
-
-    fn next_down(&mut self, x: ir::Value) -> ir::Value {
-        let n = self.b.ins().fneg(x);
-        let u = self.next_up(n);
-        self.b.ins().fneg(u)
-    }
-
-    /// The TwoSum error of `a + b` (as `shadecut_runtime::two_sum`, operation for operation).
-    fn two_sum_err(&mut self, a: ir::Value, b: ir::Value, s: ir::Value) -> ir::Value {
-        let bb = self.b.ins().fsub(s, a);
-        let t = self.b.ins().fsub(s, bb);
-        let t = self.b.ins().fsub(a, t);
-        let u = self.b.ins().fsub(b, bb);
-        self.b.ins().fadd(t, u)
-    }
-
-    /// Interval `a + b` or `a - b`, inline when every bound is finite (then `ival::add` is
-    /// exactly: round-to-nearest sums, stepped one ulp outward when TwoSum says inexact, NaN
-    /// flag the union), through the runtime otherwise (the infinite cases).
-    fn inline_add(&mut self, a: Iv, b: Iv, sub: bool) -> Result<Iv, String> {
-        self.finite_fast_path(a, b, if sub { BinOp::Sub.row().interval_symbol } else { BinOp::Add.row().interval_symbol }, |g| {
-            let (blo, bhi) = if sub { (g.b.ins().fneg(b.hi), g.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) };
-            let zero = g.f32c(0.0);
-            let s_lo = g.b.ins().fadd(a.lo, blo);
-            let e_lo = g.two_sum_err(a.lo, blo, s_lo);
-            let keep_lo = g.b.ins().fcmp(FloatCC::GreaterThanOrEqual, e_lo, zero);
-            let down = g.next_down(s_lo);
-            let lo = g.b.ins().select(keep_lo, s_lo, down);
-            let s_hi = g.b.ins().fadd(a.hi, bhi);
-            let e_hi = g.two_sum_err(a.hi, bhi, s_hi);
-            let keep_hi = g.b.ins().fcmp(FloatCC::LessThanOrEqual, e_hi, zero);
-            let up = g.next_up(s_hi);
-            let hi = g.b.ins().select(keep_hi, s_hi, up);
-            let nan = g.b.ins().bor(a.nan, b.nan);
-            Ok(Iv { lo, hi, nan })
-        })
     }
 
     /// `ival::min` / `ival::max` inline: componentwise minNum/maxNum of the bounds (as
@@ -128,97 +79,11 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.b.ins().select(disjoint, cn, r)
     }
 
-    /// Interval `a * b` inline when every bound is finite (then `ival::mul` is exactly: the
-    /// four exact f64 products, their min and max folded in the same order, converted outward
-    /// to f32, NaN flag the union), through the runtime otherwise (`0 * inf` and overflow
-    /// cases).
-    fn inline_mul(&mut self, a: Iv, b: Iv) -> Result<Iv, String> {
-        self.finite_fast_path(a, b, BinOp::Mul.row().interval_symbol, |g| {
-            let ext = |g: &mut Self, x: ir::Value| g.b.ins().fpromote(types::F64, x);
-            let (al, ah, bl, bh) = (ext(g, a.lo), ext(g, a.hi), ext(g, b.lo), ext(g, b.hi));
-            let mut lo = None;
-            let mut hi = None;
-            for (x, y) in [(al, bl), (al, bh), (ah, bl), (ah, bh)] {
-                let p = g.b.ins().fmul(x, y);
-                lo = Some(match lo {
-                    None => p,
-                    Some(l) => {
-                        let lt = g.b.ins().fcmp(FloatCC::LessThan, p, l);
-                        g.b.ins().select(lt, p, l)
-                    }
-                });
-                hi = Some(match hi {
-                    None => p,
-                    Some(h) => {
-                        let gt = g.b.ins().fcmp(FloatCC::GreaterThan, p, h);
-                        g.b.ins().select(gt, p, h)
-                    }
-                });
-            }
-            let (lo, hi) = (lo.ok_or("no products")?, hi.ok_or("no products")?);
-            // down_f64 / up_f64: round to nearest, then one step outward if that went inward.
-            let rl = g.b.ins().fdemote(types::F32, lo);
-            let rl64 = g.b.ins().fpromote(types::F64, rl);
-            let inward = g.b.ins().fcmp(FloatCC::GreaterThan, rl64, lo);
-            let dn = g.next_down(rl);
-            let lo = g.b.ins().select(inward, dn, rl);
-            let rh = g.b.ins().fdemote(types::F32, hi);
-            let rh64 = g.b.ins().fpromote(types::F64, rh);
-            let inward = g.b.ins().fcmp(FloatCC::LessThan, rh64, hi);
-            let up = g.next_up(rh);
-            let hi = g.b.ins().select(inward, up, rh);
-            let nan = g.b.ins().bor(a.nan, b.nan);
-            Ok(Iv { lo, hi, nan })
-        })
-    }
-
-    /// Emits `fast` (which may assume every bound of `a` and `b` is finite) behind a check of
-    /// exactly that, and the runtime call `name` otherwise; returns the merged result.
-    fn finite_fast_path(&mut self, a: Iv, b: Iv, name: &'static str, fast: impl FnOnce(&mut Self) -> Result<Iv, String>) -> Result<Iv, String> {
-        let inf = self.f32c(f32::INFINITY);
-        let mut all = None;
-        for x in [a.lo, a.hi, b.lo, b.hi] {
-            let m = self.b.ins().fabs(x);
-            let f = self.b.ins().fcmp(FloatCC::LessThan, m, inf);
-            all = Some(match all {
-                None => f,
-                Some(acc) => self.b.ins().band(acc, f),
-            });
-        }
-        let all = all.ok_or("no bounds")?;
-        let fast_block = self.b.create_block();
-        let slow = self.b.create_block();
-        let join = self.b.create_block();
-        let lo_p = self.b.append_block_param(join, types::F32);
-        let hi_p = self.b.append_block_param(join, types::F32);
-        let nan_p = self.b.append_block_param(join, types::I8);
-        self.b.ins().brif(all, fast_block, &[], slow, &[]);
-        self.b.set_cold_block(slow);
-
-        self.b.switch_to_block(fast_block);
-        self.b.seal_block(fast_block);
-        let r = fast(self)?;
-        self.b.ins().jump(join, &block_args(&[r.lo, r.hi, r.nan]));
-
-        self.b.switch_to_block(slow);
-        self.b.seal_block(slow);
-        let mut args = Vec::with_capacity(7);
-        Self::iv_args(a, &mut args);
-        Self::iv_args(b, &mut args);
-        let r = self.call_iv(name, args)?;
-        self.b.ins().jump(join, &block_args(&[r.lo, r.hi, r.nan]));
-
-        self.b.switch_to_block(join);
-        self.b.seal_block(join);
-        Ok(Iv { lo: lo_p, hi: hi_p, nan: nan_p })
-    }
-
     fn ival_binary(&mut self, op: BinOp, a: Iv, b: Iv) -> Result<Iv, String> {
-        if self.inline && matches!(op, BinOp::Add | BinOp::Sub) {
-            return self.inline_add(a, b, op == BinOp::Sub);
-        }
-        if self.inline && op == BinOp::Mul {
-            return self.inline_mul(a, b);
+        if self.bail_var().is_some() {
+            if let Some(r) = self.inline_binary(op, a, b)? {
+                return Ok(r);
+            }
         }
         if matches!(op, BinOp::Min | BinOp::Max) {
             return self.inline_min_max(op, a, b);

@@ -17,29 +17,30 @@
 //! instructions (never fused), `min`/`max` are emulated as IEEE minNum/maxNum the way Rust's
 //! `f32::min`/`max` compile on x86-64 (`a` is returned when `b` is not strictly smaller, `b`
 //! when `a` is NaN), `length`/`normalize` are inlined in f64 in the order `point::` uses,
-//! with [`super::JitOptions::inline_interval_add`] interval `+`/`-` and `*` are inlined when
-//! every bound is finite (TwoSum, as `ival::add`; exact f64 products converted outward, as
-//! `ival::mul`; the infinite cases call the runtime), interval
-//! `min`/`max` and the comparisons are always inlined (a few compares and selects, as
-//! `ival::min`/`max`/`lt`/`le`/`gt`/`ge`/`eq`/`ne`, NaN flags included), and everything else
+//! interval `min`/`max` and the comparisons are always inlined (a few compares and selects, as
+//! `ival::min`/`max`/`lt`/`le`/`gt`/`ge`/`eq`/`ne`, NaN flags included). With
+//! [`super::IntervalCode::Inline`] a bounding variant is two functions: the fast one inlines
+//! the arithmetic of [`inline`] (exact while every bound stays finite) and, when it may have
+//! left that domain, returns what the second, all-calls function computes. Everything else
 //! calls `shadecut_runtime::abi`.
 //!
 //! By job: this module holds the entry point, the input layout and the calls into the runtime;
 //! [`repr`] the value representation and conversions, [`control`] statements and ifs, [`point`]
-//! the point ops and [`interval`] the interval ops.
+//! the point ops, [`interval`] the interval ops and [`inline`] the inline interval arithmetic.
 
 #![allow(clippy::wrong_self_convention, clippy::needless_range_loop)]
 
 mod control;
+mod inline;
 mod interval;
 mod point;
 mod repr;
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::{self, AbiParam, InstBuilder, MemFlagsData, StackSlotData, StackSlotKind, types};
-use cranelift_frontend::FunctionBuilder;
+use cranelift_frontend::{FunctionBuilder, Variable};
 use cranelift_module::{FuncId, Module};
 use shadecut_runtime::abi::{self, AbiTy};
 
@@ -111,6 +112,15 @@ impl Imports {
     }
 }
 
+/// What a fast path does when its inline arithmetic bailed.
+#[derive(Clone, Copy, Debug)]
+pub enum Fallback {
+    /// Returns what this all-calls function of the same variant computes.
+    Call(FuncId),
+    /// Returns NaN bounds: for tests, which then see which evaluations the fast path kept.
+    Nan,
+}
+
 pub struct Gen<'a, 'b, M: Module> {
     pub b: FunctionBuilder<'b>,
     pub module: &'a mut M,
@@ -125,8 +135,12 @@ pub struct Gen<'a, 'b, M: Module> {
     textures: ir::Value,
     slot: ir::StackSlot,
     ptr: ir::Type,
-    /// Inline the hot interval operations (add, sub, mul) instead of calling the runtime.
-    inline: bool,
+    /// The fast path's bail flag (see [`inline`]); `None` in an all-calls function.
+    bail: Option<Variable>,
+    /// Bounds the fast path has checked finite where the code now is (see [`inline`]).
+    finite: HashSet<ir::Value>,
+    /// Bounds made by a guarded inline op, which may well be infinite (see [`inline`]).
+    maybe_infinite: HashSet<ir::Value>,
 }
 
 fn mem() -> MemFlagsData {
@@ -134,8 +148,10 @@ fn mem() -> MemFlagsData {
 }
 
 impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
-    /// Emits the whole function: signature `(inputs, params, textures, out)`.
-    pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: &'a Lifting, options: super::JitOptions) -> Result<(), String> {
+    /// Emits the whole function: signature `(inputs, params, textures, out)`. With `fallback`
+    /// (an all-calls function of the same variant, same signature) it is the fast path,
+    /// which returns what `fallback` computes whenever its inline arithmetic bailed.
+    pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: &'a Lifting, fallback: Option<Fallback>) -> Result<(), String> {
         let mode = lifting.variant;
         let ptr = module.target_config().pointer_type();
         let mut b = b;
@@ -145,10 +161,21 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         b.seal_block(entry);
         let p = b.block_params(entry).to_vec();
         let slot = b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 48, 4));
-        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], slot, ptr, inline: options.inline_interval_add };
+        let bail = fallback.map(|_| {
+            let var = b.declare_var(types::I8);
+            let zero = b.ins().iconst(types::I8, 0);
+            b.def_var(var, zero);
+            var
+        });
+        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], slot, ptr, bail, finite: HashSet::new(), maybe_infinite: HashSet::new() };
         g.body(&program.body)?;
         let result = g.get(program.result)?;
         let out = p[3];
+        if let (Some(var), Some(fallback)) = (bail, fallback) {
+            // No check of the result itself: every inline value was exact where it was made
+            // (see `inline`), and calls, merges and selects keep exactness.
+            g.fall_back_if_bailed(var, fallback, &p)?;
+        }
         match (mode, result) {
             (Variant::S1, CV::F(x)) => g.store_color(out, [x; 3]),
             (Variant::S1, CV::V(v)) => g.store_color(out, v),
@@ -173,6 +200,34 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         g.b.seal_all_blocks();
         let config = g.module.target_config();
         g.b.finalize(config);
+        Ok(())
+    }
+
+    /// When the bail flag is set: call the all-calls function on the same arguments and
+    /// return; otherwise go on to store this function's result.
+    fn fall_back_if_bailed(&mut self, var: Variable, fallback: Fallback, args: &[ir::Value]) -> Result<(), String> {
+        let flag = self.b.use_var(var);
+        let slow = self.b.create_block();
+        let fast = self.b.create_block();
+        self.b.ins().brif(flag, slow, &[], fast, &[]);
+        self.b.set_cold_block(slow);
+        self.b.switch_to_block(slow);
+        self.b.seal_block(slow);
+        match fallback {
+            Fallback::Call(id) => {
+                let f = self.module.declare_func_in_func(id, self.b.func);
+                self.b.ins().call(f, args);
+            }
+            Fallback::Nan => {
+                let nan = self.f32c(f32::NAN);
+                for k in 0..6 {
+                    self.b.ins().store(mem(), nan, args[3], 4 * k);
+                }
+            }
+        }
+        self.b.ins().return_(&[]);
+        self.b.switch_to_block(fast);
+        self.b.seal_block(fast);
         Ok(())
     }
 

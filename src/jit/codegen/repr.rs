@@ -69,6 +69,14 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
 
     /// `Interval::point(x)`: NaN gives `NAN_ONLY` = `[0, 0]` flagged.
     pub(super) fn promote_f(&mut self, x: ir::Value) -> Iv {
+        if let Some(c) = self.const_f32(x).filter(|c| !c.is_nan()) {
+            // A constant is its own interval (and its check is done now, at compile time).
+            if c.is_finite() {
+                self.finite.insert(x);
+            }
+            let nan = self.i8c(0);
+            return Iv { lo: x, hi: x, nan };
+        }
         let nan = self.isnan(x);
         let zero = self.f32c(0.0);
         let lo = self.b.ins().select(nan, zero, x);

@@ -1,0 +1,478 @@
+//! Inline interval arithmetic: `+ - * /`, `sq`, `sqrt`, `abs`, `floor` and `ceil` on registers,
+//! branch-free, each exactly the bits of its `shadecut_runtime::ival` function **when every
+//! bound of its operands and of its result is finite** (the common case).
+//!
+//! Why not a branch per operation to the runtime for the other cases: one check per
+//! operation, a cold block and a merge per operation cost more than they save (measured:
+//! about the runtime's speed). Instead each operation ORs "this might not be exact" into one
+//! bail flag (a Cranelift variable, so it flows through the ifs), and at the end the
+//! function, when the flag is set, calls the whole variant again compiled with runtime calls
+//! (`IntervalCode::Calls`) and returns that. So the result is always the runtime's, bit for
+//! bit: the inline code is used only for evaluations that never left its exact domain.
+//!
+//! Where infinite bounds are common (a division by an interval that may hold 0, and what
+//! such a result feeds), the operations take a second form, exact for infinite bounds too.
+//! (A branch per operation to the runtime instead was measured twice as slow: the calls'
+//! clobbered registers cost spills on the fast side as well.)
+//!
+//! What sets the flag: a non-finite operand or result bound, a divisor holding 0, `sqrt` of a
+//! wholly negative interval, and a quotient corner below the smallest subnormal (there the
+//! runtime's choice between `-0` and `+0` depends on the corner order, which the f64 min/max
+//! here does not keep).
+
+use cranelift_codegen::ir::condcodes::FloatCC;
+use cranelift_codegen::ir::{self, InstBuilder, MemFlagsData, types};
+use cranelift_frontend::Variable;
+use cranelift_module::Module;
+
+use crate::ir::{BinOp, UnOp};
+
+use super::Gen;
+use super::repr::Iv;
+
+/// An operation with an inline form.
+#[derive(Clone, Copy)]
+enum Op {
+    Un(UnOp),
+    Bin(BinOp),
+}
+
+/// f64 quotients of magnitude below this (and not zero) bail: the smallest subnormal f32.
+/// Only such a corner converts outward to a zero it is not (`down` of a positive one is
+/// `+0`, `up` of a negative one `-0`), and only a zero can differ in bits between converting
+/// each corner (the runtime) and converting the f64 min and max (here): `down` and `up` are
+/// monotone, so the values agree, and equal nonzero floats have equal bits.
+const UNDERFLOW: f64 = f32::from_bits(1) as f64;
+
+impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
+    /// The bail flag, when this function has the inline fast path.
+    pub(super) fn bail_var(&self) -> Option<Variable> {
+        self.bail
+    }
+
+    /// ORs `cond` (an `i8` 0/1) into the bail flag.
+    fn bail_if(&mut self, cond: ir::Value) {
+        if let Some(var) = self.bail {
+            let old = self.b.use_var(var);
+            let new = self.b.ins().bor(old, cond);
+            self.b.def_var(var, new);
+        }
+    }
+
+    /// Bails unless both bounds of `x` are finite: `hi - lo < inf` is false for an infinite
+    /// bound (and for a finite pair whose difference overflows, which is merely cautious).
+    /// Bounds already checked on the way here are not checked again.
+    pub(super) fn bail_unless_finite(&mut self, x: Iv) {
+        if self.finite.contains(&x.lo) && self.finite.contains(&x.hi) {
+            return;
+        }
+        let width = self.b.ins().fsub(x.hi, x.lo);
+        let inf = self.f32c(f32::INFINITY);
+        let bad = self.b.ins().fcmp(FloatCC::UnorderedOrGreaterThanOrEqual, width, inf);
+        self.bail_if(bad);
+        self.finite.insert(x.lo);
+        self.finite.insert(x.hi);
+    }
+
+    /// The value of an `f32const`, if `x` is one.
+    pub(super) fn const_f32(&self, x: ir::Value) -> Option<f32> {
+        let ir::ValueDef::Result(inst, _) = self.b.func.dfg.value_def(x) else { return None };
+        match self.b.func.dfg.insts[inst] {
+            ir::InstructionData::UnaryIeee32 { opcode: ir::Opcode::F32const, imm } => Some(f32::from_bits(imm.bits())),
+            _ => None,
+        }
+    }
+
+    /// Emits `body` with the set of checked bounds restored afterwards: a check in one side
+    /// of an if does not cover the other side or what follows.
+    pub(super) fn scoped<T>(&mut self, body: impl FnOnce(&mut Self) -> T) -> T {
+        let saved = self.finite.clone();
+        let r = body(self);
+        self.finite = saved;
+        r
+    }
+
+    /// The inline form of a lifted unary op, when there is one.
+    pub(super) fn inline_unary(&mut self, op: UnOp, x: Iv) -> Result<Option<Iv>, String> {
+        if !matches!(op, UnOp::Abs | UnOp::Sq | UnOp::Sqrt | UnOp::Floor | UnOp::Ceil) {
+            return Ok(None);
+        }
+        Ok(Some(self.inline_op(Op::Un(op), &[x])))
+    }
+
+    /// The inline form of a lifted binary op, when there is one.
+    pub(super) fn inline_binary(&mut self, op: BinOp, a: Iv, b: Iv) -> Result<Option<Iv>, String> {
+        if !matches!(op, BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div) {
+            return Ok(None);
+        }
+        Ok(Some(self.inline_op(Op::Bin(op), &[a, b])))
+    }
+
+    /// Emits `op` inline, in one of two forms. The finite form assumes finite operands
+    /// (checked, once each) and checks its result. The infinity-aware form is exact for
+    /// infinite bounds too, bailing only where a corner is NaN (`inf - inf`, `0 * inf`,
+    /// `inf / inf`: the runtime has special rules there); it is used where infinities are
+    /// common: a division by an interval (which may hold 0) and whatever such a result
+    /// feeds, whose results count as possibly infinite in turn.
+    fn inline_op(&mut self, op: Op, x: &[Iv]) -> Iv {
+        let may_be_infinite = x.iter().any(|i| self.maybe_infinite.contains(&i.lo) || self.maybe_infinite.contains(&i.hi));
+        let lifted_divisor = matches!(op, Op::Bin(BinOp::Div)) && x[1].lo != x[1].hi;
+        if !may_be_infinite && !lifted_divisor {
+            for &i in x {
+                self.bail_unless_finite(i);
+            }
+            if matches!(op, Op::Bin(BinOp::Div)) {
+                let z = self.holds_zero(x[1]);
+                self.bail_if(z);
+            }
+            let r = self.compute(op, x);
+            self.bail_unless_finite(r);
+            return r;
+        }
+        let r = match op {
+            Op::Bin(BinOp::Add) => self.inf_add(x[0], x[1], false),
+            Op::Bin(BinOp::Sub) => self.inf_add(x[0], x[1], true),
+            Op::Bin(BinOp::Mul) => self.inf_mul(x[0], x[1]),
+            Op::Bin(_) => self.inf_div(x[0], x[1]),
+            // The unary forms are exact for infinite bounds as they are.
+            Op::Un(_) => self.compute(op, x),
+        };
+        self.maybe_infinite.insert(r.lo);
+        self.maybe_infinite.insert(r.hi);
+        r
+    }
+
+    /// `lo <= 0 <= hi` (as `Interval::has_zero`).
+    fn holds_zero(&mut self, x: Iv) -> ir::Value {
+        let zero = self.f32c(0.0);
+        let lo_le0 = self.b.ins().fcmp(FloatCC::LessThanOrEqual, x.lo, zero);
+        let hi_ge0 = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, x.hi, zero);
+        self.b.ins().band(lo_le0, hi_ge0)
+    }
+
+    /// The arithmetic of `op` on operands known finite (a divisor known to lack 0).
+    fn compute(&mut self, op: Op, x: &[Iv]) -> Iv {
+        match op {
+            Op::Un(UnOp::Abs) => self.inline_abs(x[0]),
+            Op::Un(UnOp::Sq) => self.inline_sq(x[0]),
+            Op::Un(UnOp::Sqrt) => self.inline_sqrt(x[0]),
+            Op::Un(UnOp::Floor) => Iv { lo: self.b.ins().floor(x[0].lo), hi: self.b.ins().floor(x[0].hi), nan: x[0].nan },
+            Op::Un(_) => Iv { lo: self.b.ins().ceil(x[0].lo), hi: self.b.ins().ceil(x[0].hi), nan: x[0].nan },
+            Op::Bin(BinOp::Add) => self.inline_add(x[0], x[1], false),
+            Op::Bin(BinOp::Sub) => self.inline_add(x[0], x[1], true),
+            Op::Bin(BinOp::Mul) => self.inline_mul(x[0], x[1]),
+            Op::Bin(_) => self.inline_div(x[0], x[1]),
+        }
+    }
+
+    /// The TwoSum error of `a + b` (as `shadecut_runtime::two_sum`, operation for operation).
+    fn two_sum_err(&mut self, a: ir::Value, b: ir::Value, s: ir::Value) -> ir::Value {
+        let bb = self.b.ins().fsub(s, a);
+        let t = self.b.ins().fsub(s, bb);
+        let t = self.b.ins().fsub(a, t);
+        let u = self.b.ins().fsub(b, bb);
+        self.b.ins().fadd(t, u)
+    }
+
+    /// One f32 step away from zero... towards `-inf` for `down`, `+inf` otherwise, in five
+    /// instructions: `bits ∓ (sign | 1)`. Only for values that are not the zero it would step
+    /// across (`+0` down, `-0` up): the rounding that needs the step never yields those (a
+    /// nearest rounding that went up is not `+0`: that rounding keeps the sign of a value
+    /// below it). A NaN or wrapped result from an infinite value is not finite, so it bails.
+    fn step(&mut self, x: ir::Value, down: bool) -> ir::Value {
+        let bits = self.b.ins().bitcast(types::I32, MemFlagsData::new(), x);
+        let sign = self.b.ins().sshr_imm_u(bits, 31);
+        let dir = self.b.ins().bor_imm_u(sign, 1);
+        let r = if down { self.b.ins().isub(bits, dir) } else { self.b.ins().iadd(bits, dir) };
+        self.b.ins().bitcast(types::F32, MemFlagsData::new(), r)
+    }
+
+    /// `down_f64`: the largest f32 `<=` an f64 (round to nearest, one step down if that
+    /// went up).
+    fn down_f64(&mut self, x: ir::Value) -> ir::Value {
+        let r = self.b.ins().fdemote(types::F32, x);
+        let r64 = self.b.ins().fpromote(types::F64, r);
+        let inward = self.b.ins().fcmp(FloatCC::GreaterThan, r64, x);
+        let dn = self.step(r, true);
+        self.b.ins().select(inward, dn, r)
+    }
+
+    /// `up_f64`: the smallest f32 `>=` an f64.
+    fn up_f64(&mut self, x: ir::Value) -> ir::Value {
+        let r = self.b.ins().fdemote(types::F32, x);
+        let r64 = self.b.ins().fpromote(types::F64, r);
+        let inward = self.b.ins().fcmp(FloatCC::LessThan, r64, x);
+        let up = self.step(r, false);
+        self.b.ins().select(inward, up, r)
+    }
+
+    fn to_f64(&mut self, x: ir::Value) -> ir::Value {
+        self.b.ins().fpromote(types::F64, x)
+    }
+
+    /// `a + b` or `a - b` as `ival::add`: round-to-nearest sums, stepped one ulp outward when
+    /// TwoSum says inexact, NaN flag the union.
+    fn inline_add(&mut self, a: Iv, b: Iv, sub: bool) -> Iv {
+        let (blo, bhi) = if sub { (self.b.ins().fneg(b.hi), self.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) };
+        let zero = self.f32c(0.0);
+        let s_lo = self.b.ins().fadd(a.lo, blo);
+        let e_lo = self.two_sum_err(a.lo, blo, s_lo);
+        let keep_lo = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, e_lo, zero);
+        // Inexact sums are never zero (a sum that rounds to 0 is exact), so `step` applies.
+        let down = self.step(s_lo, true);
+        let lo = self.b.ins().select(keep_lo, s_lo, down);
+        let s_hi = self.b.ins().fadd(a.hi, bhi);
+        let e_hi = self.two_sum_err(a.hi, bhi, s_hi);
+        let keep_hi = self.b.ins().fcmp(FloatCC::LessThanOrEqual, e_hi, zero);
+        let up = self.step(s_hi, false);
+        let hi = self.b.ins().select(keep_hi, s_hi, up);
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        Iv { lo, hi, nan }
+    }
+
+    /// The corner pairs in the runtime's order, without the repeats of a point operand (a
+    /// point's bounds are one value): the min/max fold over `[p, q, p, q]` or `[p, p, q, q]`
+    /// picks what it picks over `[p, q]`.
+    fn corners(&self, a: Iv, b: Iv, all: [(ir::Value, ir::Value); 4]) -> Vec<(ir::Value, ir::Value)> {
+        match (a.lo == a.hi, b.lo == b.hi) {
+            (true, true) => vec![all[0]],
+            (true, false) => vec![all[0], all[1]],
+            (false, true) => vec![all[0], all[2]],
+            (false, false) => all.to_vec(),
+        }
+    }
+
+    /// The min (first of equals wins, as `lo = lo.min(p)` from `+inf`) and max of corner
+    /// values, in order.
+    fn fold_min_max(&mut self, corners: &[ir::Value]) -> (ir::Value, ir::Value) {
+        let (mut lo, mut hi) = (corners[0], corners[0]);
+        for &p in &corners[1..] {
+            let lt = self.b.ins().fcmp(FloatCC::LessThan, p, lo);
+            lo = self.b.ins().select(lt, p, lo);
+            let gt = self.b.ins().fcmp(FloatCC::GreaterThan, p, hi);
+            hi = self.b.ins().select(gt, p, hi);
+        }
+        (lo, hi)
+    }
+
+    /// `a * b` as `ival::mul`'s finite path: the four exact f64 products folded in the same
+    /// order, converted outward.
+    fn inline_mul(&mut self, a: Iv, b: Iv) -> Iv {
+        let (al, ah, bl, bh) = (self.to_f64(a.lo), self.to_f64(a.hi), self.to_f64(b.lo), self.to_f64(b.hi));
+        let pairs = self.corners(a, b, [(al, bl), (al, bh), (ah, bl), (ah, bh)]);
+        let corners: Vec<ir::Value> = pairs.into_iter().map(|(x, y)| self.b.ins().fmul(x, y)).collect();
+        let (lo, hi) = self.fold_min_max(&corners);
+        let (lo, hi) = (self.down_f64(lo), self.up_f64(hi));
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        Iv { lo, hi, nan }
+    }
+
+    /// `a / b` as `ival::div` for a divisor without 0: the four f64 quotients, each converted
+    /// outward there; converting only the min and max is the same value, and the same bits
+    /// unless a corner underflows (bailed).
+    fn inline_div(&mut self, a: Iv, b: Iv) -> Iv {
+        let (al, ah, bl, bh) = (self.to_f64(a.lo), self.to_f64(a.hi), self.to_f64(b.lo), self.to_f64(b.hi));
+        let pairs = self.corners(a, b, [(al, bl), (al, bh), (ah, bl), (ah, bh)]);
+        let corners: Vec<ir::Value> = pairs.into_iter().map(|(x, y)| self.b.ins().fdiv(x, y)).collect();
+        let tiny = self.b.ins().f64const(UNDERFLOW);
+        let zero64 = self.b.ins().f64const(0.0);
+        for &q in &corners {
+            let m = self.b.ins().fabs(q);
+            let small = self.b.ins().fcmp(FloatCC::LessThan, m, tiny);
+            let nonzero = self.b.ins().fcmp(FloatCC::NotEqual, m, zero64);
+            let under = self.b.ins().band(small, nonzero);
+            self.bail_if(under);
+        }
+        let (lo, hi) = self.fold_min_max(&corners);
+        let (lo, hi) = (self.down_f64(lo), self.up_f64(hi));
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        Iv { lo, hi, nan }
+    }
+
+    /// `ival::sq`: exact f64 squares of the bounds, `[0, max]` across 0, converted outward.
+    fn inline_sq(&mut self, x: Iv) -> Iv {
+        let (l, h) = (self.to_f64(x.lo), self.to_f64(x.hi));
+        let ll = self.b.ins().fmul(l, l);
+        let hh = self.b.ins().fmul(h, h);
+        let zero = self.f32c(0.0);
+        let nonneg = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, x.lo, zero);
+        let nonpos = self.b.ins().fcmp(FloatCC::LessThanOrEqual, x.hi, zero);
+        let zero64 = self.b.ins().f64const(0.0);
+        let gt = self.b.ins().fcmp(FloatCC::GreaterThan, hh, ll);
+        let top = self.b.ins().select(gt, hh, ll);
+        let lo = self.b.ins().select(nonpos, hh, zero64);
+        let lo = self.b.ins().select(nonneg, ll, lo);
+        let hi = self.b.ins().select(nonpos, ll, top);
+        let hi = self.b.ins().select(nonneg, hh, hi);
+        Iv { lo: self.down_f64(lo), hi: self.up_f64(hi), nan: x.nan }
+    }
+
+    /// `ival::sqrt`: a negative lower bound is clamped to 0 and flags NaN; a wholly negative
+    /// interval bails (the runtime's `NAN_ONLY`).
+    fn inline_sqrt(&mut self, x: Iv) -> Iv {
+        let zero = self.f32c(0.0);
+        let all_neg = self.b.ins().fcmp(FloatCC::LessThan, x.hi, zero);
+        self.bail_if(all_neg);
+        let neg = self.b.ins().fcmp(FloatCC::LessThan, x.lo, zero);
+        let nan = self.b.ins().bor(x.nan, neg);
+        let l = self.b.ins().select(neg, zero, x.lo);
+        let l = self.to_f64(l);
+        let h = self.to_f64(x.hi);
+        let sl = self.b.ins().sqrt(l);
+        let sh = self.b.ins().sqrt(h);
+        Iv { lo: self.down_f64(sl), hi: self.up_f64(sh), nan }
+    }
+
+    /// `ival::abs`: itself, its negation, or `[0, max(-lo, hi)]` across 0.
+    fn inline_abs(&mut self, x: Iv) -> Iv {
+        let zero = self.f32c(0.0);
+        let nonneg = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, x.lo, zero);
+        let nonpos = self.b.ins().fcmp(FloatCC::LessThanOrEqual, x.hi, zero);
+        let (nl, nh) = (self.b.ins().fneg(x.hi), self.b.ins().fneg(x.lo));
+        let gt = self.b.ins().fcmp(FloatCC::GreaterThan, x.hi, nh);
+        let top = self.b.ins().select(gt, x.hi, nh);
+        let lo = self.b.ins().select(nonpos, nl, zero);
+        let lo = self.b.ins().select(nonneg, x.lo, lo);
+        let hi = self.b.ins().select(nonpos, nh, top);
+        let hi = self.b.ins().select(nonneg, x.hi, hi);
+        Iv { lo, hi, nan: x.nan }
+    }
+
+    fn is_inf(&mut self, x: ir::Value) -> ir::Value {
+        let m = self.b.ins().fabs(x);
+        let inf = self.f32c(f32::INFINITY);
+        self.b.ins().fcmp(FloatCC::Equal, m, inf)
+    }
+
+    fn equals(&mut self, x: ir::Value, c: f32) -> ir::Value {
+        let k = self.f32c(c);
+        self.b.ins().fcmp(FloatCC::Equal, x, k)
+    }
+
+    /// One bound of `ival::add` for any bounds: `add_down`/`add_up` (an infinite operand
+    /// makes the sum exact; a finite overflow steps inward from the infinity, as
+    /// `next_down(inf)`, or stays at it), bailing on `inf + -inf` (the runtime's special
+    /// corners).
+    fn inf_sum(&mut self, a: ir::Value, b: ir::Value, down: bool) -> ir::Value {
+        let s = self.b.ins().fadd(a, b);
+        let is_nan = self.isnan(s);
+        self.bail_if(is_nan);
+        let e = self.two_sum_err(a, b, s);
+        let zero = self.f32c(0.0);
+        let exact = self.b.ins().fcmp(if down { FloatCC::GreaterThanOrEqual } else { FloatCC::LessThanOrEqual }, e, zero);
+        let (ai, bi) = (self.is_inf(a), self.is_inf(b));
+        let stays = self.equals(s, if down { f32::NEG_INFINITY } else { f32::INFINITY });
+        let keep = self.b.ins().bor(exact, ai);
+        let keep = self.b.ins().bor(keep, bi);
+        let keep = self.b.ins().bor(keep, stays);
+        let stepped = self.step(s, down);
+        self.b.ins().select(keep, s, stepped)
+    }
+
+    /// `ival::add` / `ival::sub` for any bounds.
+    fn inf_add(&mut self, a: Iv, b: Iv, sub: bool) -> Iv {
+        let (blo, bhi) = if sub { (self.b.ins().fneg(b.hi), self.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) };
+        let lo = self.inf_sum(a.lo, blo, true);
+        let hi = self.inf_sum(a.hi, bhi, false);
+        // A NaN flag where an infinity meets its opposite inside the operands.
+        let t1 = self.equals(a.hi, f32::INFINITY);
+        let t2 = self.equals(blo, f32::NEG_INFINITY);
+        let c1 = self.b.ins().band(t1, t2);
+        let t3 = self.equals(a.lo, f32::NEG_INFINITY);
+        let t4 = self.equals(bhi, f32::INFINITY);
+        let c2 = self.b.ins().band(t3, t4);
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        let nan = self.b.ins().bor(nan, c1);
+        let nan = self.b.ins().bor(nan, c2);
+        Iv { lo, hi, nan }
+    }
+
+    /// Does `x` have an infinite bound?
+    fn has_inf(&mut self, x: Iv) -> ir::Value {
+        let l = self.equals(x.lo, f32::NEG_INFINITY);
+        let h = self.equals(x.hi, f32::INFINITY);
+        self.b.ins().bor(l, h)
+    }
+
+    /// Bails if a corner value is NaN.
+    fn bail_on_nan_corner(&mut self, corners: &[ir::Value]) {
+        for &c in corners {
+            let n = self.b.ins().fcmp(FloatCC::Unordered, c, c);
+            self.bail_if(n);
+        }
+    }
+
+    /// `ival::mul` for any bounds: the corner products (infinite ones exact), bailing on
+    /// `0 * inf` corners; NaN flagged where 0 meets an infinity inside the operands.
+    fn inf_mul(&mut self, a: Iv, b: Iv) -> Iv {
+        let (al, ah, bl, bh) = (self.to_f64(a.lo), self.to_f64(a.hi), self.to_f64(b.lo), self.to_f64(b.hi));
+        let pairs = self.corners(a, b, [(al, bl), (al, bh), (ah, bl), (ah, bh)]);
+        let corners: Vec<ir::Value> = pairs.into_iter().map(|(x, y)| self.b.ins().fmul(x, y)).collect();
+        self.bail_on_nan_corner(&corners);
+        let (lo, hi) = self.fold_min_max(&corners);
+        let (lo, hi) = (self.down_f64(lo), self.up_f64(hi));
+        let (za, zb) = (self.holds_zero(a), self.holds_zero(b));
+        let (ia, ib) = (self.has_inf(a), self.has_inf(b));
+        let c1 = self.b.ins().band(za, ib);
+        let c2 = self.b.ins().band(zb, ia);
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        let nan = self.b.ins().bor(nan, c1);
+        let nan = self.b.ins().bor(nan, c2);
+        Iv { lo, hi, nan }
+    }
+
+    /// `ival::div` for any bounds. A divisor holding 0 gives everything (or `[0, 0]` for a
+    /// zero dividend); otherwise the corner quotients as [`Self::inline_div`], bailing on
+    /// `inf / inf` corners and `0 / 0`.
+    fn inf_div(&mut self, a: Iv, b: Iv) -> Iv {
+        let hz = self.holds_zero(b);
+        let (al, ah, bl, bh) = (self.to_f64(a.lo), self.to_f64(a.hi), self.to_f64(b.lo), self.to_f64(b.hi));
+        let pairs = self.corners(a, b, [(al, bl), (al, bh), (ah, bl), (ah, bh)]);
+        let corners: Vec<ir::Value> = pairs.into_iter().map(|(x, y)| self.b.ins().fdiv(x, y)).collect();
+        let tiny = self.b.ins().f64const(UNDERFLOW);
+        let zero64 = self.b.ins().f64const(0.0);
+        let not_hz = self.b.ins().bxor_imm_u(hz, 1);
+        for &q in &corners {
+            let n = self.b.ins().fcmp(FloatCC::Unordered, q, q);
+            let m = self.b.ins().fabs(q);
+            let small = self.b.ins().fcmp(FloatCC::LessThan, m, tiny);
+            let nonzero = self.b.ins().fcmp(FloatCC::NotEqual, m, zero64);
+            let under = self.b.ins().band(small, nonzero);
+            let bad = self.b.ins().bor(n, under);
+            let bad = self.b.ins().band(bad, not_hz);
+            self.bail_if(bad);
+        }
+        let (qlo, qhi) = self.fold_min_max(&corners);
+        let (qlo, qhi) = (self.down_f64(qlo), self.up_f64(qhi));
+        // Divisor holding 0: `[0, 0]` for a zero dividend (`0 / [0, 0]` bails: NaN only),
+        // else everything.
+        let a_zero = {
+            let l = self.equals(a.lo, 0.0);
+            let h = self.equals(a.hi, 0.0);
+            self.b.ins().band(l, h)
+        };
+        let b_zero = {
+            let l = self.equals(b.lo, 0.0);
+            let h = self.equals(b.hi, 0.0);
+            self.b.ins().band(l, h)
+        };
+        let nan_only = self.b.ins().band(a_zero, b_zero);
+        let nan_only = self.b.ins().band(nan_only, hz);
+        self.bail_if(nan_only);
+        let zero = self.f32c(0.0);
+        let (ninf, inf) = (self.f32c(f32::NEG_INFINITY), self.f32c(f32::INFINITY));
+        let all_lo = self.b.ins().select(a_zero, zero, ninf);
+        let all_hi = self.b.ins().select(a_zero, zero, inf);
+        let lo = self.b.ins().select(hz, all_lo, qlo);
+        let hi = self.b.ins().select(hz, all_hi, qhi);
+        // NaN flag: `x / 0` of a zero dividend, or an infinity by an infinity.
+        let za = self.holds_zero(a);
+        let (ia, ib) = (self.has_inf(a), self.has_inf(b));
+        let both_inf = self.b.ins().band(ia, ib);
+        let extra = self.b.ins().bor(za, both_inf);
+        let extra = self.b.ins().band(extra, hz);
+        let nan = self.b.ins().bor(a.nan, b.nan);
+        let nan = self.b.ins().bor(nan, extra);
+        Iv { lo, hi, nan }
+    }
+}
