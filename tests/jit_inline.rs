@@ -13,7 +13,7 @@ use shadecut::abi::{BoxInputs, PointInputs, Variant};
 use shadecut::compile::Shader;
 use shadecut::interp;
 use shadecut::ir::builder::Builder;
-use shadecut::ir::{BinOp, Inst, Input, Program, Ty, UnOp, Value};
+use shadecut::ir::{BinOp, CmpOp, Inst, Input, Program, Ty, UnOp, Value};
 use shadecut::jit::{IntervalCode, JitOptions, JitShader};
 use shadecut::testkit::diff::same;
 use shadecut::testkit::soundness::{Rng, hard_interval};
@@ -63,6 +63,27 @@ fn programs() -> Vec<Arc<Shader>> {
             (f, g)
         }));
     }
+    // Possibly infinite values through a negation, min/max and a phi (point and tri ifs).
+    out.push(program("through-neg-min-max", |b, [x, y, z], _| {
+        let q = b.push(Inst::Binary(BinOp::Div, x, y), Ty::Float);
+        let n = b.push(Inst::Unary(UnOp::Neg, q), Ty::Float);
+        let m = b.push(Inst::Binary(BinOp::Max, n, z), Ty::Float);
+        let f = b.push(Inst::Binary(BinOp::Mul, m, y), Ty::Float);
+        let k = b.push(Inst::Binary(BinOp::Min, q, z), Ty::Float);
+        let g = b.push(Inst::Binary(BinOp::Sub, k, x), Ty::Float);
+        (f, g)
+    }));
+    out.push(program("through-phis", |b, [x, y, z], [p, ..]| {
+        let q = b.push(Inst::Binary(BinOp::Div, x, y), Ty::Float);
+        let lifted = b.push(Inst::Cmp(CmpOp::Lt, x, z), Ty::Bool);
+        let t = b.push_if(lifted, vec![], vec![], &[(Ty::Float, q, z)])[0];
+        let f = b.push(Inst::Binary(BinOp::Add, t, z), Ty::Float);
+        let zero = b.push(Inst::Const(0.0), Ty::Float);
+        let point = b.push(Inst::Cmp(CmpOp::Lt, p, zero), Ty::Bool);
+        let u = b.push_if(point, vec![], vec![], &[(Ty::Float, q, y)])[0];
+        let g = b.push(Inst::Binary(BinOp::Mul, u, t), Ty::Float);
+        (f, g)
+    }));
     for op in INLINE_UNOPS {
         out.push(program(&format!("{op:?}"), |b, [x, y, z], _| {
             let f = b.push(Inst::Unary(op, x), Ty::Float);

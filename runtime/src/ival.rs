@@ -322,8 +322,7 @@ pub fn mul(a: Interval, b: Interval) -> Interval {
         let mut lo = f64::INFINITY;
         let mut hi = f64::NEG_INFINITY;
         for p in [al * bl, al * bh, ah * bl, ah * bh] {
-            lo = lo.min(p);
-            hi = hi.max(p);
+            fold_corner(&mut lo, &mut hi, p);
         }
         return Interval { lo: down_f64(lo), hi: up_f64(hi), nan: false };
     }
@@ -346,8 +345,7 @@ pub fn mul(a: Interval, b: Interval) -> Interval {
             };
             if let Some(p) = p {
                 any = true;
-                lo = lo.min(p);
-                hi = hi.max(p);
+                fold_corner(&mut lo, &mut hi, p);
             }
         }
     }
@@ -355,6 +353,19 @@ pub fn mul(a: Interval, b: Interval) -> Interval {
         return Interval::NAN_ONLY;
     }
     Interval { lo: down_f64(lo), hi: up_f64(hi), nan }
+}
+
+/// Folds a corner value into a running min and max, the first of equal values kept (so
+/// which zero a `[-0, +0]` tie gives is fixed by the corner order, not by how the compiler
+/// lowers `f64::min`, which may return either; the JIT's inline code folds the same way).
+#[inline]
+fn fold_corner(lo: &mut f64, hi: &mut f64, p: f64) {
+    if p < *lo {
+        *lo = p;
+    }
+    if p > *hi {
+        *hi = p;
+    }
 }
 
 /// `x * x` of one value: tight (never negative).

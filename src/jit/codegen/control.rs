@@ -103,7 +103,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
                 self.b.switch_to_block(join);
                 self.b.seal_block(join);
                 for (phi, cv) in phis.iter().zip(self.unflatten(phis, &params)) {
-                    self.vals[phi.index()] = Some(cv);
+                    self.merged(*phi, cv)?;
                 }
             }
             CV::T(t) => {
@@ -146,11 +146,22 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
                     let h = self.hull(a, bb)?;
                     let one = self.select_cv(only_then, a, bb)?;
                     let m = self.select_cv(both, h, one)?;
-                    self.vals[phi.index()] = Some(m);
+                    self.merged(*phi, m)?;
                 }
             }
             _ => return Err(format!("the condition {} is not a boolean", branch.cond)),
         }
+        Ok(())
+    }
+
+    /// Defines a phi's merged value; possibly infinite if a side is.
+    fn merged(&mut self, phi: Value, cv: CV) -> Result<(), String> {
+        let (t, e) = self.phi_sides(phi)?;
+        let (t, e) = (self.get(t)?, self.get(e)?);
+        if self.may_be_infinite(t) || self.may_be_infinite(e) {
+            self.mark_may_be_infinite(cv);
+        }
+        self.vals[phi.index()] = Some(cv);
         Ok(())
     }
 
@@ -164,7 +175,16 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             _ => {
                 let ops: Result<Vec<CV>, String> = inst.operands().iter().map(|o| self.get(*o)).collect();
                 let ops = ops?;
-                if lifted { self.lifted_inst(&inst, &ops) } else { self.point_inst(&inst, &ops) }
+                if !lifted {
+                    return self.point_inst(&inst, &ops);
+                }
+                let r = self.lifted_inst(&inst, &ops)?;
+                // What a possibly infinite value feeds (a negation, min, max, call) may be
+                // infinite too: later inline ops take their infinity-aware form for it.
+                if ops.iter().any(|&o| self.may_be_infinite(o)) {
+                    self.mark_may_be_infinite(r);
+                }
+                Ok(r)
             }
         }
     }

@@ -15,7 +15,9 @@
 //! (A branch per operation to the runtime instead was measured twice as slow: the calls'
 //! clobbered registers cost spills on the fast side as well.)
 //!
-//! What sets the flag: a non-finite operand or result bound, a divisor holding 0, `sqrt` of a
+//! What sets the flag: in the finite form a non-finite operand or result bound or a divisor
+//! holding 0; in the infinity-aware form `inf - inf` and `inf / inf` corners, `0 * inf`
+//! where the infinite side is a point, and `0 / [0, 0]`; in both `sqrt` of a
 //! wholly negative interval, and a quotient corner below the smallest subnormal (there the
 //! runtime's choice between `-0` and `+0` depends on the corner order, which the f64 min/max
 //! here does not keep).
@@ -28,7 +30,7 @@ use cranelift_module::Module;
 use crate::ir::{BinOp, UnOp};
 
 use super::Gen;
-use super::repr::Iv;
+use super::repr::{CV, Iv};
 
 /// An operation with an inline form.
 #[derive(Clone, Copy)]
@@ -72,6 +74,27 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.bail_if(bad);
         self.finite.insert(x.lo);
         self.finite.insert(x.hi);
+    }
+
+    /// Does `v` hold a bound made where infinities are common (see [`Self::inline_op`])?
+    pub(super) fn may_be_infinite(&self, v: CV) -> bool {
+        match v {
+            CV::I(i) => self.maybe_infinite.contains(&i.lo) || self.maybe_infinite.contains(&i.hi),
+            CV::X(x) => x.iter().any(|i| self.maybe_infinite.contains(&i.lo) || self.maybe_infinite.contains(&i.hi)),
+            _ => false,
+        }
+    }
+
+    pub(super) fn mark_may_be_infinite(&mut self, v: CV) {
+        let ivs: &[Iv] = match &v {
+            CV::I(i) => std::slice::from_ref(i),
+            CV::X(x) => x,
+            _ => &[],
+        };
+        for i in ivs {
+            self.maybe_infinite.insert(i.lo);
+            self.maybe_infinite.insert(i.hi);
+        }
     }
 
     /// The value of an `f32const`, if `x` is one.
@@ -394,21 +417,26 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.b.ins().bor(l, h)
     }
 
-    /// Bails if a corner value is NaN.
-    fn bail_on_nan_corner(&mut self, corners: &[ir::Value]) {
-        for &c in corners {
-            let n = self.b.ins().fcmp(FloatCC::Unordered, c, c);
-            self.bail_if(n);
-        }
-    }
-
-    /// `ival::mul` for any bounds: the corner products (infinite ones exact), bailing on
-    /// `0 * inf` corners; NaN flagged where 0 meets an infinity inside the operands.
+    /// `ival::mul` for any bounds: the corner products (infinite ones exact); a `0 * inf`
+    /// corner counts as `+0` when the infinite side also has finite values (which multiply
+    /// the 0 to 0), and bails otherwise; NaN flagged where 0 meets an infinity inside the
+    /// operands.
     fn inf_mul(&mut self, a: Iv, b: Iv) -> Iv {
         let (al, ah, bl, bh) = (self.to_f64(a.lo), self.to_f64(a.hi), self.to_f64(b.lo), self.to_f64(b.hi));
         let pairs = self.corners(a, b, [(al, bl), (al, bh), (ah, bl), (ah, bh)]);
-        let corners: Vec<ir::Value> = pairs.into_iter().map(|(x, y)| self.b.ins().fmul(x, y)).collect();
-        self.bail_on_nan_corner(&corners);
+        let products: Vec<ir::Value> = pairs.into_iter().map(|(x, y)| self.b.ins().fmul(x, y)).collect();
+        let zero64 = self.b.ins().f64const(0.0);
+        let mut any_nan = self.i8c(0);
+        let mut corners = Vec::with_capacity(products.len());
+        for p in products {
+            let n = self.b.ins().fcmp(FloatCC::Unordered, p, p);
+            any_nan = self.b.ins().bor(any_nan, n);
+            corners.push(self.b.ins().select(n, zero64, p));
+        }
+        let (pa, pb) = (self.infinite_point(a), self.infinite_point(b));
+        let no_finite = self.b.ins().bor(pa, pb);
+        let bad = self.b.ins().band(any_nan, no_finite);
+        self.bail_if(bad);
         let (lo, hi) = self.fold_min_max(&corners);
         let (lo, hi) = (self.down_f64(lo), self.up_f64(hi));
         let (za, zb) = (self.holds_zero(a), self.holds_zero(b));
@@ -419,6 +447,13 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let nan = self.b.ins().bor(nan, c1);
         let nan = self.b.ins().bor(nan, c2);
         Iv { lo, hi, nan }
+    }
+
+    /// Is `x` the point `+inf` or `-inf` (no finite value, as `!has_finite`)?
+    fn infinite_point(&mut self, x: Iv) -> ir::Value {
+        let same = self.b.ins().fcmp(FloatCC::Equal, x.lo, x.hi);
+        let inf = self.is_inf(x.lo);
+        self.b.ins().band(same, inf)
     }
 
     /// `ival::div` for any bounds. A divisor holding 0 gives everything (or `[0, 0]` for a
