@@ -235,3 +235,73 @@ pub(crate) fn from_f64_bounds(lo: f64, hi: f64, nan: bool) -> Interval {
     let hi = up_f64(hi);
     if lo <= hi { Interval { lo, hi, nan } } else { Interval { lo: hi, hi: lo, nan } }
 }
+
+/// `a * b - p` exactly, for `p = fl(a * b)` finite with `|p| >= 1e-270`: what `a.mul_add(b,
+/// -p)` gives, without its library call (there is no fma instruction in a baseline x86-64
+/// build). Dekker's product splits each factor into 26-bit halves whose products are exact;
+/// with `|p| >= 1e-270` even the low halves' product is a normal number, so nothing
+/// underflows. Factors or products near overflow take the fma.
+#[inline]
+pub(crate) fn product_error(a: f64, b: f64, p: f64) -> f64 {
+    const SPLIT_MAX: f64 = 1e290; // 134217729 * a and the half products stay finite
+    if cfg!(target_feature = "fma") || a.abs() > SPLIT_MAX || b.abs() > SPLIT_MAX || p.abs() > SPLIT_MAX {
+        return a.mul_add(b, -p);
+    }
+    let split = |x: f64| {
+        let c = 134_217_729.0 * x; // 2^27 + 1
+        let hi = c - (c - x);
+        (hi, x - hi)
+    };
+    let ((ah, al), (bh, bl)) = (split(a), split(b));
+    (((ah * bh - p) + ah * bl) + al * bh) + al * bl
+}
+
+/// Is the integer-valued `n` odd? (`n.rem_euclid(2.0) != 0.0` without fmod's library call;
+/// doubles of magnitude 2^53 and beyond are all even.)
+#[inline]
+pub(crate) fn is_odd_integer(n: f64) -> bool {
+    n.abs() < 9_007_199_254_740_992.0 && (n as i64) & 1 != 0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{is_odd_integer, product_error};
+
+    /// SplitMix64, for reproducible doubles.
+    fn next(state: &mut u64) -> u64 {
+        *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    #[test]
+    fn the_product_error_is_the_fma_residual() {
+        let mut state = 7;
+        let mut checked = 0;
+        for k in 0..200_000 {
+            // Random bits over the whole range, every fourth pair f32 values (as pow's are).
+            let (a, b) = if k % 4 == 0 {
+                (f32::from_bits(next(&mut state) as u32).abs() as f64, f32::from_bits(next(&mut state) as u32).abs() as f64)
+            } else {
+                (f64::from_bits(next(&mut state) >> 1), f64::from_bits(next(&mut state) >> 1))
+            };
+            let p = a * b;
+            if !p.is_finite() || p < 1e-270 || a.is_nan() || b.is_nan() {
+                continue;
+            }
+            let (got, want) = (product_error(a, b, p), a.mul_add(b, -p));
+            assert!(got.to_bits() == want.to_bits() || (got == 0.0 && want == 0.0), "{a:e} * {b:e}: {got:e}, fma {want:e}");
+            checked += 1;
+        }
+        assert!(checked > 50_000, "only {checked} pairs in range");
+    }
+
+    #[test]
+    fn odd_integers_are_those_rem_euclid_finds() {
+        for n in [0.0, -0.0, 1.0, -1.0, 2.0, -3.0, 16_777_215.0, 16_777_216.0, 9_007_199_254_740_991.0, 9_007_199_254_740_992.0, -9_007_199_254_740_991.0, 1e300, f64::MAX] {
+            assert_eq!(is_odd_integer(n), n.rem_euclid(2.0) != 0.0, "{n}");
+        }
+    }
+}

@@ -5,7 +5,7 @@
 //! for inputs in the input intervals (and of the exact real value), with `nan` set when the
 //! point value may be NaN. See the crate docs for the rounding argument.
 
-use crate::interval::{
+use crate::interval::{is_odd_integer, product_error, 
     Box3, Interval, add_down, add_up, down_f64, from_f64_bounds, libm_hi, libm_lo, rel_down, rel_up, up_f64,
 };
 use crate::noise;
@@ -54,7 +54,7 @@ fn mul_down64(a: f64, b: f64) -> f64 {
     if p < TINY64 {
         return p.next_down().max(0.0);
     }
-    let e = a.mul_add(b, -p);
+    let e = product_error(a, b, p);
     if e >= 0.0 { p } else { p.next_down() }
 }
 
@@ -71,7 +71,7 @@ fn mul_up64(a: f64, b: f64) -> f64 {
     if p < TINY64 {
         return p.next_up();
     }
-    let e = a.mul_add(b, -p);
+    let e = product_error(a, b, p);
     if e <= 0.0 { p } else { p.next_up() }
 }
 
@@ -673,7 +673,7 @@ fn has_odd_int(a: f32, b: f32) -> bool {
         return false;
     }
     let mut k = lo.ceil();
-    if k.rem_euclid(2.0) == 0.0 {
+    if !is_odd_integer(k) {
         k += 1.0;
     }
     k <= hi
@@ -685,7 +685,7 @@ fn has_even_int_or_inf(a: f32, b: f32) -> bool {
         return true;
     }
     let mut k = (a as f64).ceil();
-    if k.rem_euclid(2.0) != 0.0 {
+    if is_odd_integer(k) {
         k += 1.0;
     }
     k <= b as f64
@@ -693,7 +693,8 @@ fn has_even_int_or_inf(a: f32, b: f32) -> bool {
 
 /// Enclosure of `e^n` for an endpoint `e` and a nonzero integer `n`.
 fn pow_int_endpoint(e: f32, n: f64) -> (f32, f32) {
-    let k = n.abs() as u128;
+    // (Through u64 when it fits: the direct u128 conversion is a library call.)
+    let k = if n.abs() < 1.8e19 { n.abs() as u64 as u128 } else { n.abs() as u128 };
     let (ml, mh) = pow_mag_bounds((e as f64).abs(), k);
     let (ml, mh) = if n < 0.0 {
         // 1 / m
@@ -703,7 +704,7 @@ fn pow_int_endpoint(e: f32, n: f64) -> (f32, f32) {
     } else {
         (ml, mh)
     };
-    let odd = n.rem_euclid(2.0) != 0.0;
+    let odd = is_odd_integer(n);
     let (l, h) = (down_f64(ml).max(0.0), up_f64(mh));
     if e < 0.0 && odd { (-h, -l) } else { (l, h) }
 }
@@ -711,7 +712,7 @@ fn pow_int_endpoint(e: f32, n: f64) -> (f32, f32) {
 /// `pow(x, n)` for a point integer exponent `n != 0`: exact monotone pieces.
 fn pow_int(x: Interval, n: f64) -> Interval {
     let nan = x.nan;
-    let odd = n.rem_euclid(2.0) != 0.0;
+    let odd = is_odd_integer(n);
     let pl = pow_int_endpoint(x.lo, n);
     let ph = pow_int_endpoint(x.hi, n);
     if n > 0.0 {
