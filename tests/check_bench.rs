@@ -25,7 +25,9 @@ fn bench_prints_one_json_line_per_variant() {
             let x = v[key].as_f64().unwrap_or(f64::NAN);
             assert!(x > 0.0 && x.is_finite(), "{key} in {v}");
         }
-        assert_eq!(v.as_object().map(|o| o.len()), Some(3), "exactly variant, compile_ms, eval_ns: {v}");
+        // Phong's inline bounds never leave for the interpreter on these inputs (s1 has none).
+        assert_eq!(v["fallbacks"].as_u64(), Some(0), "fallbacks in {v}");
+        assert_eq!(v.as_object().map(|o| o.len()), Some(4), "exactly variant, compile_ms, eval_ns, fallbacks: {v}");
     }
 }
 
@@ -58,4 +60,18 @@ fn bench_inputs_are_lit_shading_points_and_repeat_for_a_seed() {
     let b = BenchInputs::new(7);
     assert_eq!(format!("{:?}", a.points), format!("{:?}", b.points));
     assert_ne!(format!("{:?}", a.points), format!("{:?}", BenchInputs::new(8).points));
+}
+
+/// A product that overflows f32 leaves the inline interval code on every input: `fallbacks`
+/// counts each such evaluation of one pass (and s1 has no interval code).
+#[test]
+fn bench_counts_the_evaluations_that_fell_back_to_the_calls() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let file = dir.path().join("overflow.sl");
+    std::fs::write(&file, "color f() { float d = dot(N, L); return color(d * 1e38 * 1e38); }\n").expect("writes");
+    let out = check_bench(file.to_str().expect("a UTF-8 path"));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let fallbacks: Vec<u64> = stdout.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).expect("JSON")["fallbacks"].as_u64().expect("a count")).collect();
+    assert_eq!(fallbacks, [0, INPUTS as u64, INPUTS as u64], "{stdout}");
 }

@@ -13,6 +13,7 @@ use super::outputs::{Output, refuse_overwrites};
 
 use shadecut::render::film::{Aov, Window};
 use shadecut::render::job::{self, JobOptions};
+use shadecut::jit::{IntervalCode, JitOptions};
 use shadecut::render::scene::{BoundsKind, BsdfSampling, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
 
@@ -31,6 +32,11 @@ pub struct RenderArgs {
     /// the shader's s2 bound); overrides `render.bsdf_sampling`.
     #[arg(long, value_parser = parse_bsdf_sampling)]
     pub bsdf_sampling: Option<BsdfSampling>,
+    /// How the bounding variants' interval arithmetic is generated: `inline` (the default:
+    /// on registers, the runtime only where infinities or NaN corners appear) or `calls` (a
+    /// runtime call per operation, slower; the same bits).
+    #[arg(long, value_parser = parse_interval_code, default_value = "inline")]
+    pub interval_code: IntervalCode,
     /// Eye rays per pixel.
     #[arg(long)]
     pub spp: Option<u32>,
@@ -76,6 +82,14 @@ fn parse_bounds(s: &str) -> Result<BoundsKind, String> {
         "interval" => Ok(BoundsKind::Interval),
         "analytic" => Ok(BoundsKind::Analytic),
         _ => Err(format!("unknown bounds `{s}` (expected interval or analytic)")),
+    }
+}
+
+fn parse_interval_code(s: &str) -> Result<IntervalCode, String> {
+    match s {
+        "inline" => Ok(IntervalCode::Inline),
+        "calls" => Ok(IntervalCode::Calls),
+        _ => Err(format!("`{s}` is not an interval code: use inline or calls")),
     }
 }
 
@@ -191,7 +205,7 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     // Checked twice: against the scene file before it is read, then against every file it reads.
     refuse_overwrites(&outputs(&output, true, args.stats.as_deref())?, std::slice::from_ref(&args.scene))?;
     let mut stats = Stats::default();
-    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator, bsdf_sampling: args.bsdf_sampling };
+    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator, bsdf_sampling: args.bsdf_sampling, jit: JitOptions { interval_code: args.interval_code } };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
     if let Some(e) = args.error {
         if !(e >= 0.0 && e.is_finite()) {

@@ -108,6 +108,9 @@ pub struct VariantCost {
     pub compile_ms: f64,
     /// Nanoseconds per evaluation: the median of [`ROUNDS`] rounds over every input.
     pub eval_ns: f64,
+    /// Of one pass over the inputs, the evaluations that left the inline interval code for
+    /// the all-calls code (see `IntervalCode::Inline`).
+    pub fallbacks: u64,
 }
 
 /// Timed rounds per variant; each runs over the inputs until at least [`ROUND_TIME`] passed.
@@ -137,7 +140,9 @@ pub fn measure(jit: &JitShader, inputs: &BenchInputs, params: &[[f32; 3]]) -> Re
                 }
             }
         };
+        let before = jit.fallbacks(variant);
         pass();
+        let fallbacks = jit.fallbacks(variant) - before;
         let mut rounds: Vec<f64> = (0..ROUNDS)
             .map(|_| {
                 let start = Instant::now();
@@ -150,7 +155,7 @@ pub fn measure(jit: &JitShader, inputs: &BenchInputs, params: &[[f32; 3]]) -> Re
             })
             .collect();
         rounds.sort_by(f64::total_cmp);
-        costs.push(VariantCost { variant, compile_ms, eval_ns: rounds[ROUNDS / 2] });
+        costs.push(VariantCost { variant, compile_ms, eval_ns: rounds[ROUNDS / 2], fallbacks });
     }
     Ok(costs)
 }

@@ -26,7 +26,7 @@ pub mod bench;
 mod codegen;
 pub mod registry;
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -73,6 +73,9 @@ struct Compiled {
     module: Option<JITModule>,
     func: ShaderFn,
     stats: VariantStats,
+    /// How many evaluations bailed to the all-calls function: the code increments it
+    /// (inline variants only).
+    fallbacks: Option<Box<AtomicU64>>,
 }
 
 // The module is touched only at creation and in `Drop`; the code is immutable after
@@ -99,8 +102,9 @@ fn max_depth(body: &[Stmt]) -> usize {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum IntervalCode {
     /// `+ - * /`, `sq`, `sqrt`, `abs`, `floor`, `ceil` inline on registers, exact while every
-    /// bound is finite; an evaluation that leaves that domain is computed again by a second,
-    /// all-calls function (see `codegen::inline`).
+    /// bound is finite (or, where infinities are common, exact for them too); an evaluation
+    /// that leaves that domain is computed again by a second, all-calls function (see
+    /// `codegen::inline`).
     #[default]
     Inline,
     /// Every interval operation but `-`, `min`, `max` and the comparisons calls the runtime.
@@ -133,7 +137,12 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptio
     let err = |message: String| JitError { variant, message };
     let start = Instant::now();
     let mut flags = settings::builder();
-    flags.set("opt_level", "speed").map_err(|e| err(e.to_string()))?;
+    // s2 and s3 without Cranelift's egraph optimizer: on their long straight-line interval
+    // code its value numbering and hoisting lengthen live ranges into spills, so they ran
+    // 0.7-1.0x the time without it and compile about a quarter faster
+    // (`examples/eval_loop.rs`, side by side); s1's short code gains from it.
+    let opt_level = if variant == Variant::S1 { "speed" } else { "none" };
+    flags.set("opt_level", opt_level).map_err(|e| err(e.to_string()))?;
     flags.set("enable_verifier", if cfg!(debug_assertions) { "true" } else { "false" }).map_err(|e| err(e.to_string()))?;
     let isa_builder = cranelift_native::builder().map_err(|e| err(e.to_string()))?;
     let isa = isa_builder.finish(settings::Flags::new(flags)).map_err(|e| err(e.to_string()))?;
@@ -149,6 +158,7 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptio
         for _ in 0..4 {
             sig.params.push(AbiParam::new(ptr));
         }
+        let counter = (variant != Variant::S1 && options.interval_code == IntervalCode::Inline).then(|| Box::new(AtomicU64::new(0)));
         let mut define = |name: &str, fallback: Option<codegen::Fallback>| -> Result<(FuncId, usize, usize), String> {
             let id = module.declare_function(name, Linkage::Local, &sig).map_err(|e| e.to_string())?;
             let mut ctx = module.make_context();
@@ -162,24 +172,27 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptio
             module.clear_context(&mut ctx);
             Ok((id, code_size, clif_insts))
         };
-        let (id, code_size, clif_insts) = match (variant, options.interval_code) {
-            (Variant::S1, _) | (_, IntervalCode::Calls) => define(variant.name(), None)?,
-            (_, IntervalCode::InlineNoFallback) => define(variant.name(), Some(codegen::Fallback::Nan))?,
-            (_, IntervalCode::Inline) => {
+        let (id, code_size, clif_insts) = match (variant, options.interval_code, &counter) {
+            (Variant::S1, ..) | (_, IntervalCode::Calls, _) => define(variant.name(), None)?,
+            (_, _, Some(counter)) => {
+                // The fallback is this variant compiled with calls (not the interpreter: the
+                // oracle stays outside what it checks).
                 let (slow, slow_size, slow_insts) = define(&format!("{}_calls", variant.name()), None)?;
-                let (id, size, insts) = define(variant.name(), Some(codegen::Fallback::Call(slow)))?;
+                let counter = &**counter as *const AtomicU64 as i64;
+                let (id, size, insts) = define(variant.name(), Some(codegen::Fallback::Call { func: slow, counter }))?;
                 (id, size + slow_size, insts + slow_insts)
             }
+            (_, _, None) => define(variant.name(), Some(codegen::Fallback::Nan))?,
         };
         module.finalize_definitions().map_err(|e| e.to_string())?;
         let raw = module.get_finalized_function(id);
         // SAFETY: the function was declared with exactly this signature.
         let func: ShaderFn = unsafe { std::mem::transmute::<*const u8, ShaderFn>(raw) };
-        Ok((func, code_size, clif_insts))
+        Ok((func, code_size, clif_insts, counter))
     })();
     match result {
-        Ok((func, code_size, clif_insts)) => {
-            Ok(Compiled { module: Some(module), func, stats: VariantStats { compile_time: start.elapsed(), code_size, clif_insts } })
+        Ok((func, code_size, clif_insts, fallbacks)) => {
+            Ok(Compiled { module: Some(module), func, stats: VariantStats { compile_time: start.elapsed(), code_size, clif_insts }, fallbacks })
         }
         Err(message) => {
             // SAFETY: nothing from this module was handed out.
@@ -294,6 +307,12 @@ impl JitShader {
             None => Some(self.s1.stats),
             Some(cell) => cell.get().and_then(|r| r.as_ref().ok()).map(|c| c.stats),
         }
+    }
+
+    /// How many evaluations of `variant` so far left the inline code for the all-calls code
+    /// (see [`IntervalCode::Inline`]; 0 for other codes and for variants not yet compiled).
+    pub fn fallbacks(&self, variant: Variant) -> u64 {
+        self.ready(variant).and_then(|c| c.fallbacks.as_ref()).map_or(0, |f| f.load(Ordering::Relaxed))
     }
 
     /// Calls `f` with a pointer to parameter values covering every parameter.

@@ -8,7 +8,8 @@
 //! bail flag (a Cranelift variable, so it flows through the ifs), and at the end the
 //! function, when the flag is set, calls the whole variant again compiled with runtime calls
 //! (`IntervalCode::Calls`) and returns that. So the result is always the runtime's, bit for
-//! bit: the inline code is used only for evaluations that never left its exact domain.
+//! bit: the inline code's results are used only for evaluations that never left its exact
+//! domain.
 //!
 //! Where infinite bounds are common (a division by an interval that may hold 0, and what
 //! such a result feeds), the operations take a second form, exact for infinite bounds too.

@@ -20,9 +20,9 @@
 //! interval `min`/`max` and the comparisons are always inlined (a few compares and selects, as
 //! `ival::min`/`max`/`lt`/`le`/`gt`/`ge`/`eq`/`ne`, NaN flags included). With
 //! [`super::IntervalCode::Inline`] a bounding variant is two functions: the fast one inlines
-//! the arithmetic of [`inline`] (exact while every bound stays finite) and, when it may have
-//! left that domain, returns what the second, all-calls function computes. Everything else
-//! calls `shadecut_runtime::abi`.
+//! the arithmetic of [`inline`] (exact wherever it does not bail) and, when it bailed,
+//! returns what the second, all-calls function computes. Everything else calls
+//! `shadecut_runtime::abi`.
 //!
 //! By job: this module holds the entry point, the input layout and the calls into the runtime;
 //! [`repr`] the value representation and conversions, [`control`] statements and ifs, [`point`]
@@ -115,8 +115,9 @@ impl Imports {
 /// What a fast path does when its inline arithmetic bailed.
 #[derive(Clone, Copy, Debug)]
 pub enum Fallback {
-    /// Returns what this all-calls function of the same variant computes.
-    Call(FuncId),
+    /// Counts the bail at address `counter` (an `AtomicU64`) and returns what `func`, the
+    /// all-calls function of the same variant, computes on the same arguments.
+    Call { func: FuncId, counter: i64 },
     /// Returns NaN bounds: for tests, which then see which evaluations the fast path kept.
     Nan,
 }
@@ -149,8 +150,8 @@ fn mem() -> MemFlagsData {
 
 impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// Emits the whole function: signature `(inputs, params, textures, out)`. With `fallback`
-    /// (an all-calls function of the same variant, same signature) it is the fast path,
-    /// which returns what `fallback` computes whenever its inline arithmetic bailed.
+    /// it is the inline fast path, which returns what `fallback` gives whenever its inline
+    /// arithmetic bailed; without, every interval op but a few calls the runtime.
     pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: &'a Lifting, fallback: Option<Fallback>) -> Result<(), String> {
         let mode = lifting.variant;
         let ptr = module.target_config().pointer_type();
@@ -203,8 +204,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         Ok(())
     }
 
-    /// When the bail flag is set: call the all-calls function on the same arguments and
-    /// return; otherwise go on to store this function's result.
+    /// When the bail flag is set: call the fallback on the same arguments and return;
+    /// otherwise go on to store this function's result.
     fn fall_back_if_bailed(&mut self, var: Variable, fallback: Fallback, args: &[ir::Value]) -> Result<(), String> {
         let flag = self.b.use_var(var);
         let slow = self.b.create_block();
@@ -214,8 +215,11 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.b.switch_to_block(slow);
         self.b.seal_block(slow);
         match fallback {
-            Fallback::Call(id) => {
-                let f = self.module.declare_func_in_func(id, self.b.func);
+            Fallback::Call { func, counter } => {
+                let address = self.b.ins().iconst(self.ptr, counter);
+                let one = self.b.ins().iconst(types::I64, 1);
+                self.b.ins().atomic_rmw(types::I64, MemFlagsData::trusted(), ir::AtomicRmwOp::Add, address, one);
+                let f = self.module.declare_func_in_func(func, self.b.func);
                 self.b.ins().call(f, args);
             }
             Fallback::Nan => {

@@ -22,7 +22,7 @@ use super::light::{EnvMap, Light, Lights};
 use super::material::{AnalyticModel, Material};
 use super::stats::{Stats, add};
 use crate::compile::compile_file;
-use crate::jit::JitShader;
+use crate::jit::{JitOptions, JitShader};
 pub use error::SceneError;
 pub use file::{BoundsKind, BsdfSampling, FilterKind, IntegratorKind, LightKind, LightcutsSection, PhotonSampling, PhotonSection, RenderSection, ShapeKind, VplSection};
 
@@ -51,6 +51,8 @@ pub struct Overrides {
     pub seed: Option<u64>,
     pub integrator: Option<IntegratorKind>,
     pub bsdf_sampling: Option<BsdfSampling>,
+    /// How the materials' shaders are compiled (`--interval-code`).
+    pub jit: JitOptions,
 }
 
 struct Ctx<'a> {
@@ -61,6 +63,7 @@ struct Ctx<'a> {
     set: &'a [(String, String)],
     /// The input files read so far (see [`Scene::inputs`]).
     inputs: std::cell::RefCell<Vec<PathBuf>>,
+    jit: JitOptions,
 }
 
 impl Ctx<'_> {
@@ -105,7 +108,7 @@ impl Scene {
         let text = read_text(path, &name)?;
         let parsed = file::parse_with_overrides(&name, &text, &overrides.set)?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let ctx = Ctx { file: &name, text: &text, dir, set: &overrides.set, inputs: std::cell::RefCell::new(vec![path.to_path_buf()]) };
+        let ctx = Ctx { file: &name, text: &text, dir, set: &overrides.set, inputs: std::cell::RefCell::new(vec![path.to_path_buf()]), jit: overrides.jit };
         stats.phase("parse scene", t0.elapsed());
         let render = render_settings(&name, &parsed, overrides)?;
         let vpl = parsed.vpl.clone();
@@ -286,7 +289,7 @@ fn build_materials(ctx: &Ctx, sections: &std::collections::BTreeMap<String, Span
                     return ctx.err(span, format!("material `{mat_name}`: shader file {} does not exist", shader_path.display()));
                 }
                 let compiled = compile_file(&shader_path).map_err(|e| SceneError::Shader { file: name.to_string(), material: mat_name.clone(), diagnostics: e.render(false) })?;
-                let jit = JitShader::from_arc(Arc::new(compiled)).map_err(|error| SceneError::Jit { file: name.to_string(), material: mat_name.clone(), error })?;
+                let jit = JitShader::with_options(Arc::new(compiled), ctx.jit).map_err(|error| SceneError::Jit { file: name.to_string(), material: mat_name.clone(), error })?;
                 stats.variant_compiled(&shader_path.display().to_string(), "s1");
                 let jit = Arc::new(jit);
                 ctx.inputs.borrow_mut().extend(jit.shader().texture_files.iter().cloned());
