@@ -188,6 +188,12 @@ pub unsafe extern "C" fn rt_smoothstep_iii(al: f32, ah: f32, an: u8, bl: f32, bh
 /// # Safety
 /// `out` is valid for one write.
 #[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn rt_assume_mix_iiii(ml: f32, mh: f32, mn: u8, al: f32, ah: f32, an: u8, bl: f32, bh: f32, bn: u8, tl: f32, th: f32, tn: u8, out: *mut Interval) {
+    unsafe { out.write(ival::assume_mix(iv(ml, mh, mn), iv(al, ah, an), iv(bl, bh, bn), iv(tl, th, tn))) }
+}
+/// # Safety
+/// `out` is valid for one write.
+#[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn rt_length_b(xl: f32, xh: f32, xn: u8, yl: f32, yh: f32, yn: u8, zl: f32, zh: f32, zn: u8, out: *mut Interval) {
     unsafe { out.write(ival::length(bx(xl, xh, xn, yl, yh, yn, zl, zh, zn))) }
 }
@@ -231,6 +237,7 @@ const S_IO: &[AbiTy] = &[F32, F32, U8, Ptr];
 const S_II: &[AbiTy] = &[F32, F32, U8, F32, F32, U8];
 const S_IIO: &[AbiTy] = &[F32, F32, U8, F32, F32, U8, Ptr];
 const S_IIIO: &[AbiTy] = &[F32, F32, U8, F32, F32, U8, F32, F32, U8, Ptr];
+const S_IIIIO: &[AbiTy] = &[F32, F32, U8, F32, F32, U8, F32, F32, U8, F32, F32, U8, Ptr];
 const S_TEX_I: &[AbiTy] = &[Ptr, U32, F32, F32, U8, F32, F32, U8, Ptr];
 
 macro_rules! table {
@@ -258,7 +265,7 @@ table! {
     rt_atan2_ii: S_IIO -> None, rt_step_ii: S_IIO -> None, rt_hull_ii: S_IIO -> None, rt_assume_ii: S_IIO -> None, rt_assume_abs_ii: S_IIO -> None,
     rt_lt_ii: S_II -> Some(U8), rt_le_ii: S_II -> Some(U8), rt_gt_ii: S_II -> Some(U8),
     rt_ge_ii: S_II -> Some(U8), rt_eq_ii: S_II -> Some(U8), rt_ne_ii: S_II -> Some(U8),
-    rt_smoothstep_iii: S_IIIO -> None,
+    rt_smoothstep_iii: S_IIIO -> None, rt_assume_mix_iiii: S_IIIIO -> None,
     rt_length_b: S_IIIO -> None, rt_noise_b: S_IIIO -> None, rt_normalize_b: S_IIIO -> None, rt_vnoise_b: S_IIIO -> None,
     rt_texture_ii: S_TEX_I -> None,
 }

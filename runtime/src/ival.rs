@@ -997,3 +997,45 @@ pub fn assume_abs(x: Interval, bound: Interval) -> Interval {
     }
     assume(x, -bound.hi, bound.hi)
 }
+
+/// Narrows `m`, the binary32 value of `mix(a, b, t)` as s1 computes it (`u = 1 - t`,
+/// `p = a * u`, `q = b * t`, `m = p + q`: four rounded operations), to the range of that
+/// expression over `a × b × t`. Interval arithmetic on those four operations meets `t` twice
+/// and loses their correlation: with `a, b > 0` its lower bound is `a (1 - t.hi) + b t.lo`
+/// instead of `min(a, b)`-ish, so `mix(0.05, 0.5, [0, 1])` reaches down to 0.
+///
+/// Proof. The real value `f = a (1 - t) + b t` is linear in each of `a`, `b`, `t` separately,
+/// so over a box its extremes are at the 8 vertices. The binary32 value differs from `f` by
+/// at most `3.02 · 2^-24 · S + 2^-147` with `S = |a| |1 - t| + |b| |t|`: with
+/// `|fl(x) - x| <= 2^-24 |x| + 2^-150` for each rounding (no overflow), `u` errs relatively by
+/// 2^-24 (it is never subnormal), `p` by `2 · 2^-24 + 2^-48` plus 2^-150, `q` by 2^-24 plus
+/// 2^-150, and the sum adds `2^-24 |p + q| + 2^-150`, `|p + q| <= S (1 + 2^-23)`; so the
+/// error is below `(3 · 2^-24 + 4 · 2^-48) S + 4 · 2^-150`. `S` is largest at the box's
+/// extremes (`max |a| · max |1 - t| + max |b| · max |t|`, `|1 - t|` being convex), and when it
+/// stays below `f32::MAX / 2` none of the four operations overflows. The vertex values and `S`
+/// are computed in f64 on the exact f32 inputs with a relative error below `2^-50 S`, which
+/// the `0.02 · 2^-24 S` of margin covers. The result is outward rounded.
+///
+/// Possibly-NaN or unbounded operands, or a possible overflow, narrow nothing.
+pub fn assume_mix(m: Interval, a: Interval, b: Interval, t: Interval) -> Interval {
+    if a.nan || b.nan || t.nan || !a.is_finite() || !b.is_finite() || !t.is_finite() {
+        return m;
+    }
+    let (a0, a1, b0, b1, t0, t1) = (a.lo as f64, a.hi as f64, b.lo as f64, b.hi as f64, t.lo as f64, t.hi as f64);
+    let s = a0.abs().max(a1.abs()) * (1.0 - t0).abs().max((1.0 - t1).abs()) + b0.abs().max(b1.abs()) * t0.abs().max(t1.abs());
+    if !(s < f32::MAX as f64 * 0.5) {
+        return m;
+    }
+    let err = s * (3.02 * f64::powi(2.0, -24)) + f64::powi(2.0, -147);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for x in [a0, a1] {
+        for y in [b0, b1] {
+            for w in [t0, t1] {
+                let v = x * (1.0 - w) + y * w;
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+    }
+    assume(m, down_f64(lo - err), up_f64(hi + err))
+}

@@ -219,6 +219,7 @@ fn eval_lifted_inst(inst: &Inst, ops: &[LiftedValue], textures: &[Texture]) -> O
         Inst::Splat(_) => L::Box([ops[0].interval()?; 3]),
         Inst::Assume(_, lo, hi) => L::Interval(ival::assume(ops[0].interval()?, *lo, *hi)),
         Inst::AssumeAbs(..) => L::Interval(ival::assume_abs(ops[0].interval()?, ops[1].interval()?)),
+        Inst::AssumeMix(..) => L::Interval(ival::assume_mix(ops[0].interval()?, ops[1].interval()?, ops[2].interval()?, ops[3].interval()?)),
         Inst::Cmp(op, ..) => L::Tri((op.row().interval)(ops[0].interval()?, ops[1].interval()?)),
         Inst::BoolOp(BoolOp::And, ..) => L::Tri(ops[0].tri()?.and(ops[1].tri()?)),
         Inst::BoolOp(BoolOp::Or, ..) => L::Tri(ops[0].tri()?.or(ops[1].tri()?)),

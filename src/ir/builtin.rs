@@ -241,7 +241,11 @@ pub const ASSUME: SpecialRow = SpecialRow { name: "assume", point_symbols: &[], 
 /// `assume |v| <= m`: pass-through in s1, an intersection with `[-m.hi, m.hi]` in s2/s3.
 pub const ASSUME_ABS: SpecialRow = SpecialRow { name: "assume_abs", point_symbols: &[], interval_symbols: &["rt_assume_abs_ii"] };
 
-pub const SPECIAL: &[SpecialRow] = &[SMOOTHSTEP, LENGTH, NORMALIZE, NOISE, VNOISE, TEXTURE, ASSUME, ASSUME_ABS];
+/// `assume m = mix(a, b, t)`: pass-through in s1, an intersection with the range of the mix
+/// expression over the operands' intervals in s2/s3.
+pub const ASSUME_MIX: SpecialRow = SpecialRow { name: "assume_mix", point_symbols: &[], interval_symbols: &["rt_assume_mix_iiii"] };
+
+pub const SPECIAL: &[SpecialRow] = &[SMOOTHSTEP, LENGTH, NORMALIZE, NOISE, VNOISE, TEXTURE, ASSUME, ASSUME_ABS, ASSUME_MIX];
 
 impl UnOp {
     pub fn row(self) -> &'static UnaryRow {

@@ -150,6 +150,12 @@ pub enum Inst {
     /// intersect its interval with `[-bound.hi, bound.hi]` (no change when the bound may be
     /// NaN). Only the compiler emits it, with a proof in a comment.
     AssumeAbs(Value, Value),
+    /// `assume m = mix(a, b, t)`: `m` is the binary32 `a * (1 - t) + b * t` that `mix` lowers
+    /// to (four rounded operations on these operands). s1 passes `m` through; the bounding
+    /// variants intersect its interval with the range of that expression over `a × b × t`
+    /// (`ival::assume_mix`), which interval arithmetic on the four operations (`t` twice)
+    /// loses. Only the `mix` lowering emits it.
+    AssumeMix(Value, Value, Value, Value),
     /// Floats -> bool.
     Cmp(CmpOp, Value, Value),
     BoolOp(BoolOp, Value, Value),
@@ -174,6 +180,7 @@ impl Inst {
             | Inst::Not(a) => vec![a],
             Inst::Binary(_, a, b) | Inst::Cmp(_, a, b) | Inst::BoolOp(_, a, b) | Inst::Texture(_, a, b) | Inst::AssumeAbs(a, b) => vec![a, b],
             Inst::Smoothstep(a, b, c) | Inst::MakeVec(a, b, c) => vec![a, b, c],
+            Inst::AssumeMix(m, a, b, t) => vec![m, a, b, t],
             Inst::Phi { cond, then_value, else_value } => vec![cond, then_value, else_value],
         }
     }

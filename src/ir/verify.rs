@@ -166,6 +166,7 @@ impl State<'_> {
             (Inst::Splat(_), [Ty::Float]) => ty == Ty::Vec3,
             (Inst::Assume(_, lo, hi), [Ty::Float]) => ty == Ty::Float && lo <= hi,
             (Inst::AssumeAbs(..), [Ty::Float, Ty::Float]) => ty == Ty::Float,
+            (Inst::AssumeMix(..), [Ty::Float, Ty::Float, Ty::Float, Ty::Float]) => ty == Ty::Float,
             (Inst::Cmp(..), [Ty::Float, Ty::Float]) => ty == Ty::Bool,
             (Inst::BoolOp(..), [Ty::Bool, Ty::Bool]) => ty == Ty::Bool,
             (Inst::Not(_), [Ty::Bool]) => ty == Ty::Bool,

@@ -154,7 +154,8 @@ impl<'a> Lowerer<'a> {
                 let rest = self.push(Inst::Binary(BinOp::Sub, one, w), ty);
                 let left = self.push(Inst::Binary(BinOp::Mul, a, rest), ty);
                 let right = self.push(Inst::Binary(BinOp::Mul, b, w), ty);
-                (self.push(Inst::Binary(BinOp::Add, left, right), ty), ty)
+                let m = self.push(Inst::Binary(BinOp::Add, left, right), ty);
+                (self.assume_mix(ty, m, a, b, w), ty)
             }
             // smoothstep
             _ => {
@@ -250,6 +251,23 @@ impl<'a> Lowerer<'a> {
             self.error(span.clone(), format!("expected a vector, found {}", ty_word(t)));
             Err(())
         }
+    }
+
+    /// `m`, the lowering of `mix(a, b, t)`, with the fact [`Inst::AssumeMix`] (per component
+    /// for vectors). Nothing to add when `m` or the weight is a constant: a constant `t` meets
+    /// no interval twice.
+    fn assume_mix(&mut self, ty: Ty, m: Value, a: Value, b: Value, t: Value) -> Value {
+        if self.b.constant(m).is_some() || self.b.constant(t).is_some() {
+            return m;
+        }
+        if ty != Ty::Vec3 {
+            return self.push(Inst::AssumeMix(m, a, b, t), Ty::Float);
+        }
+        let [x, y, z] = [0u8, 1, 2].map(|k| {
+            let [mk, ak, bk, tk] = [m, a, b, t].map(|v| self.push(Inst::Extract(v, k), Ty::Float));
+            self.push(Inst::AssumeMix(mk, ak, bk, tk), Ty::Float)
+        });
+        self.push(Inst::MakeVec(x, y, z), Ty::Vec3)
     }
 
     pub(super) fn dot(&mut self, a: Value, b: Value) -> Value {

@@ -272,6 +272,14 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
                 Self::iv_args(bound, &mut args);
                 CV::I(self.call_iv(builtin::ASSUME_ABS.interval_symbols[0], args)?)
             }
+            Inst::AssumeMix(..) => {
+                let mut args = Vec::with_capacity(12);
+                for o in &ops[..4] {
+                    let i = self.to_iv(*o)?;
+                    Self::iv_args(i, &mut args);
+                }
+                CV::I(self.call_iv(builtin::ASSUME_MIX.interval_symbols[0], args)?)
+            }
             Inst::Cmp(op, ..) => self.lifted_cmp(*op, ops)?,
             Inst::BoolOp(op, ..) => self.tri_bool_op(*op, ops)?,
             Inst::Not(_) => self.tri_not(ops)?,
