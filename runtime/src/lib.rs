@@ -58,6 +58,7 @@ pub mod interval;
 pub mod ival;
 pub mod noise;
 pub mod point;
+pub mod settings;
 pub mod texture;
 pub mod tri;
 

@@ -224,7 +224,11 @@ fn noise3_offset(b: &Box3, o: [f64; 3]) -> Interval {
         c[k] = ck + o[k];
         hsum += hk + slack;
     }
-    around(clamp01(noise3_raw(c)), LIPSCHITZ3 * hsum * (1.0 + 1e-12) + 2.0 * EVAL_ERR)
+    let lip = around(clamp01(noise3_raw(c)), LIPSCHITZ3 * hsum * (1.0 + 1e-12) + 2.0 * EVAL_ERR);
+    match noise3_pieces(b, o) {
+        Some(p) => crate::ival::assume(lip, p.lo, p.hi),
+        None => lip,
+    }
 }
 
 /// Interval `noise3`.
@@ -235,4 +239,223 @@ pub fn noise3_ival(b: Box3) -> Interval {
 /// Interval `vnoise`.
 pub fn vnoise_ival(b: Box3) -> Box3 {
     [noise3_offset(&b, VNOISE_OFFSETS[0]), noise3_offset(&b, VNOISE_OFFSETS[1]), noise3_offset(&b, VNOISE_OFFSETS[2])]
+}
+
+// ---------------------------------------------------------------------------------------
+// Piecewise bounds (the `noise_pieces` setting)
+//
+// A box is cut at the lattice cells it covers (at most `noise_pieces` cells, else the
+// Lipschitz bound alone), then pieces are halved along their widest side until there are
+// `noise_pieces` of them. Inside one cell, `n` is the polynomial of `perlin3` in the
+// fractional coordinates, and each piece gets the intersection of three enclosures:
+// - the natural interval extension of that formula (fade is increasing on [0, 1], each
+//   corner's gradient dot product is linear, so both are exact over the piece; the lerps are
+//   interval arithmetic);
+// - the mean-value form `n(c) + Σ_k G_k [-h_k, h_k]`, `G_k` an interval extension of `∂n/∂x_k`
+//   over the piece computed alongside (forward differentiation of the same lerps, with
+//   `fade' (t) = 30 t² (1 - t)²`), valid because `n` is C¹ inside the cell;
+// - the Lipschitz bound of the piece.
+// The arithmetic is f64 rounded to nearest on quantities of size below 8 in at most a few
+// hundred operations, whose error (below 1e-13) and the point evaluation's (EVAL_ERR) are
+// covered by `PIECE_ERR`. The fractional ranges are exact: `x - floor(x)` is exact in f64.
+
+const PIECE_ERR: f64 = 1e-11;
+
+/// An f64 interval, rounded to nearest (errors covered by [`PIECE_ERR`]).
+#[derive(Clone, Copy, Debug)]
+struct R {
+    lo: f64,
+    hi: f64,
+}
+
+impl R {
+    const ZERO: R = R { lo: 0.0, hi: 0.0 };
+    fn pt(x: f64) -> R {
+        R { lo: x, hi: x }
+    }
+    fn add(self, o: R) -> R {
+        R { lo: self.lo + o.lo, hi: self.hi + o.hi }
+    }
+    fn sub(self, o: R) -> R {
+        R { lo: self.lo - o.hi, hi: self.hi - o.lo }
+    }
+    fn neg(self) -> R {
+        R { lo: -self.hi, hi: -self.lo }
+    }
+    fn mul(self, o: R) -> R {
+        let p = [self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi];
+        R { lo: p[0].min(p[1]).min(p[2]).min(p[3]), hi: p[0].max(p[1]).max(p[2]).max(p[3]) }
+    }
+    fn meet(self, o: R) -> R {
+        R { lo: self.lo.max(o.lo), hi: self.hi.min(o.hi) }
+    }
+    fn hull(self, o: R) -> R {
+        R { lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
+    }
+}
+
+/// A value and its three partial derivatives, each an interval over the piece.
+#[derive(Clone, Copy, Debug)]
+struct D {
+    v: R,
+    d: [R; 3],
+}
+
+/// `a + t (b - a)`, with `t` a fade of axis `axis` (derivative `dt` along it only).
+fn lerp_d(t: R, dt: R, axis: usize, a: D, b: D) -> D {
+    let diff = b.v.sub(a.v);
+    let mut d = [R::ZERO; 3];
+    for (k, dk) in d.iter_mut().enumerate() {
+        let mut x = a.d[k].add(t.mul(b.d[k].sub(a.d[k])));
+        if k == axis {
+            x = x.add(dt.mul(diff));
+        }
+        *dk = x;
+    }
+    D { v: a.v.add(t.mul(diff)), d }
+}
+
+/// Fade and its derivative over `[t0, t1] ⊆ [0, 1]`.
+fn fade_r(f: R) -> (R, R) {
+    let g = |t: f64| t * (1.0 - t);
+    let (g0, g1) = (g(f.lo), g(f.hi));
+    let gmax = if f.lo <= 0.5 && 0.5 <= f.hi { 0.25 } else { g0.max(g1) };
+    let gmin = g0.min(g1).max(0.0);
+    (R { lo: fade(f.lo), hi: fade(f.hi) }, R { lo: 30.0 * gmin * gmin, hi: 30.0 * gmax * gmax })
+}
+
+/// The gradient dot product of corner hash `h` with offset ranges `(x, y, z)`: exact, since
+/// each coordinate appears once.
+fn grad_d(h: u8, x: R, y: R, z: R) -> D {
+    let (p, m, o) = (R::pt(1.0), R::pt(-1.0), R::ZERO);
+    let (v, d) = match h & 15 {
+        0 | 12 => (x.add(y), [p, p, o]),
+        1 | 13 => (x.neg().add(y), [m, p, o]),
+        2 => (x.sub(y), [p, m, o]),
+        3 => (x.neg().sub(y), [m, m, o]),
+        4 => (x.add(z), [p, o, p]),
+        5 => (x.neg().add(z), [m, o, p]),
+        6 => (x.sub(z), [p, o, m]),
+        7 => (x.neg().sub(z), [m, o, m]),
+        8 => (y.add(z), [o, p, p]),
+        9 | 14 => (y.neg().add(z), [o, m, p]),
+        10 => (y.sub(z), [o, p, m]),
+        _ => (y.neg().sub(z), [o, m, m]),
+    };
+    D { v, d }
+}
+
+/// Enclosure of raw `perlin3` over one piece: cell corner `cell` (integers), fractional
+/// ranges `f` (inside [0, 1]).
+fn piece_bound(cell: [f64; 3], f: [R; 3]) -> R {
+    let (xi, _) = lattice(cell[0]);
+    let (yi, _) = lattice(cell[1]);
+    let (zi, _) = lattice(cell[2]);
+    let (u, du) = fade_r(f[0]);
+    let (v, dv) = fade_r(f[1]);
+    let (w, dw) = fade_r(f[2]);
+    let g = |i: usize, j: usize, k: usize| {
+        let h = hash3(xi + i, yi + j, zi + k);
+        grad_d(h, f[0].sub(R::pt(i as f64)), f[1].sub(R::pt(j as f64)), f[2].sub(R::pt(k as f64)))
+    };
+    let x00 = lerp_d(u, du, 0, g(0, 0, 0), g(1, 0, 0));
+    let x10 = lerp_d(u, du, 0, g(0, 1, 0), g(1, 1, 0));
+    let x01 = lerp_d(u, du, 0, g(0, 0, 1), g(1, 0, 1));
+    let x11 = lerp_d(u, du, 0, g(0, 1, 1), g(1, 1, 1));
+    let y0 = lerp_d(v, dv, 1, x00, x10);
+    let y1 = lerp_d(v, dv, 1, x01, x11);
+    let n = lerp_d(w, dw, 2, y0, y1);
+    // Mean value form and Lipschitz bound around the piece's centre.
+    let c = [0.5 * (f[0].lo + f[0].hi), 0.5 * (f[1].lo + f[1].hi), 0.5 * (f[2].lo + f[2].hi)];
+    let nc = perlin3(cell[0] + c[0], cell[1] + c[1], cell[2] + c[2]);
+    let mut mv = R::pt(nc);
+    let mut hsum = 0.0;
+    for k in 0..3 {
+        let h = (f[k].hi - c[k]).max(c[k] - f[k].lo);
+        hsum += h;
+        mv = mv.add(n.d[k].mul(R { lo: -h, hi: h }));
+    }
+    let lip = R { lo: nc - 8.5 * hsum, hi: nc + 8.5 * hsum };
+    n.v.meet(mv).meet(lip)
+}
+
+/// Enclosure of raw `perlin3` over the box `[lo, hi]` (finite f64 coordinates) by at most
+/// `cap` pieces, or None when the box covers more than `cap` cells.
+fn pieces_bound(lo: [f64; 3], hi: [f64; 3], cap: usize) -> Option<R> {
+    let (c0, c1) = (lo.map(f64::floor), hi.map(f64::floor));
+    let mut count = 1.0;
+    for k in 0..3 {
+        count *= c1[k] - c0[k] + 1.0;
+    }
+    if !(count <= cap as f64) {
+        return None;
+    }
+    let mut pieces: Vec<([f64; 3], [R; 3])> = Vec::with_capacity(cap);
+    let mut cell = c0;
+    loop {
+        let f = [0, 1, 2].map(|k| R { lo: (lo[k] - cell[k]).max(0.0), hi: (hi[k] - cell[k]).min(1.0) });
+        pieces.push((cell, f));
+        // next cell, x fastest
+        let mut k = 0;
+        loop {
+            if k == 3 {
+                break;
+            }
+            if cell[k] < c1[k] {
+                cell[k] += 1.0;
+                break;
+            }
+            cell[k] = c0[k];
+            k += 1;
+        }
+        if k == 3 {
+            break;
+        }
+    }
+    while pieces.len() < cap {
+        let width = |f: &[R; 3]| (0..3).map(|k| (f[k].hi - f[k].lo, k)).fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
+        let (i, (w, axis)) = pieces.iter().enumerate().map(|(i, p)| (i, width(&p.1))).fold((0, (0.0, 0)), |a, b| if b.1.0 > a.1.0 { b } else { a });
+        if !(w > 1e-9) {
+            break;
+        }
+        let (cell, f) = pieces[i];
+        let m = 0.5 * (f[axis].lo + f[axis].hi);
+        let (mut a, mut b) = (f, f);
+        a[axis].hi = m;
+        b[axis].lo = m;
+        pieces[i] = (cell, a);
+        pieces.push((cell, b));
+    }
+    let mut out: Option<R> = None;
+    for (cell, f) in pieces {
+        let r = piece_bound(cell, f);
+        out = Some(out.map_or(r, |o| o.hull(r)));
+    }
+    out
+}
+
+/// The piecewise enclosure of `noise3` (offset `o` added in f64, as the point does: rounding
+/// is monotone, so the point's coordinates lie between the rounded sums at the box's ends),
+/// or None when the setting is off or the box is not finite or too large.
+fn noise3_pieces(b: &Box3, o: [f64; 3]) -> Option<Interval> {
+    let cap = crate::settings::noise_pieces() as usize;
+    if cap == 0 {
+        return None;
+    }
+    let mut lo = [0.0; 3];
+    let mut hi = [0.0; 3];
+    for k in 0..3 {
+        if b[k].nan || !b[k].is_finite() {
+            return None;
+        }
+        lo[k] = b[k].lo as f64 + o[k];
+        hi[k] = b[k].hi as f64 + o[k];
+    }
+    let r = pieces_bound(lo, hi, cap)?;
+    let lo = clamp01(0.5 + 0.5 * r.lo - PIECE_ERR);
+    let hi = clamp01(0.5 + 0.5 * r.hi + PIECE_ERR);
+    if !(lo <= hi) {
+        return None;
+    }
+    Some(Interval { lo: down_f64(lo), hi: up_f64(hi), nan: false })
 }

@@ -106,3 +106,108 @@ fn assume_mix_hard_cases() {
     assert!(loose.lo <= 0.0 && loose.hi >= 0.55, "{loose:?}");
     assert!(r.lo >= 0.0499999 && r.hi <= 0.5000001, "{r:?}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Noise: the piecewise bounds under every `noise_pieces` setting.
+
+use common::Rng;
+use shadecut_runtime::{Box3, noise, point, settings};
+
+/// Boxes of every kind the piecewise bound must survive: tiny to many cells, on lattice
+/// lines, degenerate, huge coordinates, subnormal extents.
+fn noise_boxes(rng: &mut Rng) -> Vec<Box3> {
+    let mut out = Vec::new();
+    for _ in 0..300 {
+        let h = 10f64.powf(rng.range(-5.0, 0.7));
+        let c = [rng.range(-40.0, 40.0), rng.range(-40.0, 40.0), rng.range(-40.0, 40.0)];
+        out.push(c.map(|x| Interval::new((x - h * rng.next()) as f32, (x + h * rng.next()) as f32)));
+    }
+    for _ in 0..60 {
+        // on lattice lines: integer ends, whole cells, a face of zero width
+        let c = [rng.range(-9.0, 9.0).floor(), rng.range(-9.0, 9.0).floor(), rng.range(-9.0, 9.0).floor()];
+        let n = (rng.next() * 3.0).floor() as f32;
+        out.push(c.map(|x| Interval::new(x as f32, x as f32 + n)));
+        out.push([Interval::point(c[0] as f32), Interval::new(c[1] as f32 - 0.5, c[1] as f32 + 0.5), Interval::new(c[2] as f32, c[2] as f32 + 1.0)]);
+    }
+    let sub = f32::from_bits(3);
+    out.push([Interval::new(-sub, sub), Interval::new(0.0, sub), Interval::new(-0.0, 0.0)]);
+    out.push([Interval::new(16777216.0, 16777220.0), Interval::new(-3.5, -2.5), Interval::new(1e7, 1e7 + 1.0)]);
+    out.push([Interval::new(255.5, 256.5), Interval::new(-256.5, -255.5), Interval::new(511.9, 512.1)]);
+    out.push([Interval::new(-1e30, 1e30), Interval::UNIT, Interval::UNIT]);
+    out
+}
+
+fn noise_inside(rng: &mut Rng, b: &Box3, k: usize) -> [f32; 3] {
+    let pick = |rng: &mut Rng, i: Interval, k: usize| -> f32 {
+        match (k, (rng.next() * 4.0) as u32) {
+            (0, _) => i.lo,
+            (1, _) => i.hi,
+            (_, 0) => if rng.next() < 0.5 { i.lo } else { i.hi },
+            _ => (i.lo as f64 + (i.hi as f64 - i.lo as f64) * rng.next()).clamp(i.lo as f64, i.hi as f64) as f32,
+        }
+    };
+    [pick(rng, b[0], k), pick(rng, b[1], k), pick(rng, b[2], k)]
+}
+
+fn check_noise_box(rng: &mut Rng, b: &Box3, samples: usize) {
+    let r = ival::noise3(b.to_owned());
+    let v = ival::vnoise(b.to_owned());
+    assert!(r.lo <= r.hi && !r.nan && r.lo >= 0.0 && r.hi <= 1.0, "{r:?}");
+    for k in 0..samples {
+        let p = noise_inside(rng, b, k);
+        let x = point::noise3(p);
+        let x64 = noise::noise3_f64(p.map(|c| c as f64));
+        assert!(r.lo <= x && x <= r.hi, "noise3({b:?}) = {r:?} misses noise3({p:?}) = {x}");
+        assert!(r.lo as f64 <= x64 && x64 <= r.hi as f64, "noise3({b:?}) = {r:?} misses the f64 value {x64} at {p:?}");
+        let vx = point::vnoise(p);
+        for c in 0..3 {
+            assert!(v[c].lo <= vx[c] && vx[c] <= v[c].hi, "vnoise({b:?})[{c}] = {:?} misses {} at {p:?}", v[c], vx[c]);
+        }
+    }
+}
+
+/// Median of bound width over sampled range for noise3 on boxes up to a few cells.
+fn noise_tightness(rng: &mut Rng) -> f64 {
+    let mut ratios = Vec::new();
+    for _ in 0..200 {
+        let h = 10f64.powf(rng.range(-3.0, 0.5));
+        let c = [rng.range(-20.0, 20.0), rng.range(-20.0, 20.0), rng.range(-20.0, 20.0)];
+        let b = c.map(|x| Interval::new((x - h) as f32, (x + h) as f32));
+        let r = ival::noise3(b);
+        let (mut lo, mut hi) = (1.0f32, 0.0f32);
+        for k in 0..1000 {
+            let x = point::noise3(noise_inside(rng, &b, k));
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+        if hi - lo > 1e-6 {
+            ratios.push((r.hi - r.lo) as f64 / (hi - lo) as f64);
+        }
+    }
+    ratios.sort_by(f64::total_cmp);
+    ratios[ratios.len() / 2]
+}
+
+/// Every setting is sound, and more pieces are tighter (one test: the setting is global).
+#[test]
+fn noise_pieces_sound_and_tight_under_every_setting() {
+    let saved = settings::get();
+    let mut tightness = Vec::new();
+    for pieces in [0, 1, 2, 8, 64, 1000] {
+        settings::set(settings::Tightening { noise_pieces: pieces, ..saved });
+        let mut rng = Rng(0x5eed_0000 + pieces as u64);
+        for b in noise_boxes(&mut rng) {
+            check_noise_box(&mut rng, &b, 300);
+        }
+        // possibly-NaN or infinite boxes: the whole range, never NaN
+        let nan = Interval { lo: 0.0, hi: 1.0, nan: true };
+        assert_eq!(ival::noise3([nan, Interval::UNIT, Interval::UNIT]), Interval::UNIT);
+        assert_eq!(ival::noise3([Interval::new(0.0, f32::INFINITY), Interval::UNIT, Interval::UNIT]), Interval::UNIT);
+        tightness.push(noise_tightness(&mut Rng(7)));
+    }
+    settings::set(saved);
+    // off (the Lipschitz bound) is about 4x; 64 pieces within 1.5x of the sampled range
+    assert!(tightness[0] > 2.5, "{tightness:?}");
+    assert!(tightness[4] < 1.5, "{tightness:?}");
+    assert!(tightness[5] <= tightness[3] + 1e-9 && tightness[3] < tightness[0], "{tightness:?}");
+}
