@@ -21,7 +21,7 @@
 //! Texels are sanitized when a texture is built: NaN becomes 0 and ±inf becomes ±`f32::MAX`,
 //! so lookups never produce NaN.
 
-use crate::interval::Interval;
+use crate::interval::{Interval, down_f64, up_f64};
 use std::fmt;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
@@ -268,8 +268,9 @@ impl Texture {
     fn rect(&self, x0: usize, x1: usize, y0: usize, y1: usize) -> ([f32; 3], [f32; 3]) {
         let mut lo = [f32::INFINITY; 3];
         let mut hi = [f32::NEG_INFINITY; 3];
+        let nodes = crate::settings::texture_nodes();
         // level 0: the texels, if few enough
-        if (x1 - x0 + 1) * (y1 - y0 + 1) <= 16 {
+        if (x1 - x0 + 1) * (y1 - y0 + 1) <= nodes {
             for j in y0..=y1 {
                 for i in x0..=x1 {
                     let t = self.texels[j * self.width + i];
@@ -283,7 +284,7 @@ impl Texture {
             let sh = li + 1;
             let (a0, a1, b0, b1) = (x0 >> sh, x1 >> sh, y0 >> sh, y1 >> sh);
             let last = li + 1 == self.levels.len();
-            if (a1 - a0 + 1) * (b1 - b0 + 1) <= 16 || last {
+            if (a1 - a0 + 1) * (b1 - b0 + 1) <= nodes || last {
                 for j in b0..=b1.min(level.h - 1) {
                     for i in a0..=a1.min(level.w - 1) {
                         lo = cmin(lo, level.min[j * level.w + i]);
@@ -331,10 +332,115 @@ impl Texture {
                 (lo, hi)
             }
         };
+        let exact = if crate::settings::texture_exact() { self.exact_range(s, t) } else { None };
         let mk = |k: usize| {
-            if lo[k] <= hi[k] { Interval { lo: lo[k], hi: hi[k], nan: false } } else { Interval::ENTIRE }
+            if !(lo[k] <= hi[k]) {
+                return Interval::ENTIRE;
+            }
+            let mut r = Interval { lo: lo[k], hi: hi[k], nan: false };
+            if let Some((elo, ehi)) = exact {
+                // The point's f64 blend errs by less than 8 f64 ulps of its texels' magnitude.
+                let e = (lo[k] as f64).abs().max((hi[k] as f64).abs()) * f64::powi(2.0, -46);
+                r = crate::ival::assume(r, down_f64(elo[k] - e), up_f64(ehi[k] + e));
+            }
+            r
         };
         [mk(0), mk(1), mk(2)]
+    }
+
+    /// The bilinear blend at continuous texel coordinates `(x, y)` in f64, unclamped (the
+    /// point lookup's formula).
+    fn blend(&self, x: f64, y: f64) -> [f64; 3] {
+        let (w, h) = (self.width, self.height);
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (i0, i1) = (wrap(x0, w), wrap(x0 + 1.0, w));
+        let (j0, j1) = (wrap(y0, h), wrap(y0 + 1.0, h));
+        let t = |i: usize, j: usize, k: usize| self.texels[j * w + i][k] as f64;
+        [0, 1, 2].map(|k| {
+            let top = (1.0 - fx) * t(i0, j0, k) + fx * t(i1, j0, k);
+            let bot = (1.0 - fx) * t(i0, j1, k) + fx * t(i1, j1, k);
+            (1.0 - fy) * top + fy * bot
+        })
+    }
+
+    /// Min/max of the texels in columns `a..=b`, rows `c..=d` (integer-valued f64, wrapped;
+    /// every column or row when the range spans the texture); None when a range is empty.
+    fn index_range(&self, a: f64, b: f64, c: f64, d: f64) -> Option<([f32; 3], [f32; 3])> {
+        fn pieces(a: f64, b: f64, n: usize) -> Option<[(usize, usize); 2]> {
+            if !(a <= b) {
+                return None;
+            }
+            if !(b - a + 1.0 < n as f64) {
+                return Some([(0, n - 1), (0, n - 1)]);
+            }
+            let (start, count) = (wrap(a, n), (b - a) as usize + 1);
+            Some(if start + count <= n { [(start, start + count - 1); 2] } else { [(start, n - 1), (0, start + count - 1 - n)] })
+        }
+        let (px, py) = (pieces(a, b, self.width)?, pieces(c, d, self.height)?);
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for &(x0, x1) in &px {
+            for &(y0, y1) in &py {
+                let (l, h) = self.rect(x0, x1, y0, y1);
+                lo = cmin(lo, l);
+                hi = cmax(hi, h);
+            }
+        }
+        Some((lo, hi))
+    }
+
+    /// The exact range (up to f64 rounding) of the bilinear function over the coordinate box
+    /// of `s × t`, or None for a box that is not finite or spans a whole axis.
+    ///
+    /// The blend is bilinear inside each cell between texel centres, so over the box its
+    /// extremes lie at corners of the box's pieces in those cells: the box's corners, its
+    /// edges' crossings with the grid lines, and the texel centres inside it. A crossing of the
+    /// edge `x = x0` with row `j` is `(1 - fx) T[c][j] + fx T[c + 1][j]`, `c = floor(x0)`, which
+    /// lies between `(1 - fx) min_j T[c][j] + fx min_j T[c + 1][j]` and the same with maxima,
+    /// the extremes taken over the rows the edge crosses (and likewise for the other edges).
+    /// The point lookup's coordinates `s·w - 0.5` are monotone in `s`, so every lookup in
+    /// the box is at coordinates inside it.
+    fn exact_range(&self, s: Interval, t: Interval) -> Option<([f64; 3], [f64; 3])> {
+        if Self::pieces(s, self.width).is_none() || Self::pieces(t, self.height).is_none() {
+            return None;
+        }
+        let (x0, x1) = (coord(s.lo, self.width), coord(s.hi, self.width));
+        let (y0, y1) = (coord(t.lo, self.height), coord(t.hi, self.height));
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        let mut take = |l: [f64; 3], h: [f64; 3]| {
+            for k in 0..3 {
+                lo[k] = lo[k].min(l[k]);
+                hi[k] = hi[k].max(h[k]);
+            }
+        };
+        for (x, y) in [(x0, y0), (x0, y1), (x1, y0), (x1, y1)] {
+            let v = self.blend(x, y);
+            take(v, v);
+        }
+        let widen = |r: ([f32; 3], [f32; 3])| (r.0.map(|v| v as f64), r.1.map(|v| v as f64));
+        if let Some(r) = self.index_range(x0.ceil(), x1.floor(), y0.ceil(), y1.floor()) {
+            let (l, h) = widen(r);
+            take(l, h);
+        }
+        // Edges: the two texel lines beside the edge, over the grid lines it crosses.
+        let (rows, cols) = ((y0.ceil(), y1.floor()), (x0.ceil(), x1.floor()));
+        for x in [x0, x1] {
+            let (c, f) = (x.floor(), x - x.floor());
+            if let (Some(a), Some(b)) = (self.index_range(c, c, rows.0, rows.1), self.index_range(c + 1.0, c + 1.0, rows.0, rows.1)) {
+                let ((al, ah), (bl, bh)) = (widen(a), widen(b));
+                take([0, 1, 2].map(|k| (1.0 - f) * al[k] + f * bl[k]), [0, 1, 2].map(|k| (1.0 - f) * ah[k] + f * bh[k]));
+            }
+        }
+        for y in [y0, y1] {
+            let (r, f) = (y.floor(), y - y.floor());
+            if let (Some(a), Some(b)) = (self.index_range(cols.0, cols.1, r, r), self.index_range(cols.0, cols.1, r + 1.0, r + 1.0)) {
+                let ((al, ah), (bl, bh)) = (widen(a), widen(b));
+                take([0, 1, 2].map(|k| (1.0 - f) * al[k] + f * bl[k]), [0, 1, 2].map(|k| (1.0 - f) * ah[k] + f * bh[k]));
+            }
+        }
+        Some((lo, hi))
     }
 
     /// Load a PNG (8/16-bit gray, gray+alpha, RGB, RGBA or palette; sRGB-decoded to linear,

@@ -211,3 +211,141 @@ fn noise_pieces_sound_and_tight_under_every_setting() {
     assert!(tightness[4] < 1.5, "{tightness:?}");
     assert!(tightness[5] <= tightness[3] + 1e-9 && tightness[3] < tightness[0], "{tightness:?}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Textures: the exact bilinear range and the mip level under every setting.
+
+use shadecut_runtime::Texture;
+
+/// An independent bilinear oracle in f64 (integer texel arithmetic), for finite s, t of
+/// moderate size.
+fn bilinear_oracle(tex: &Texture, s: f32, t: f32) -> [f64; 3] {
+    let (w, h) = (tex.width() as i64, tex.height() as i64);
+    let x = s as f64 * w as f64 - 0.5;
+    let y = t as f64 * h as f64 - 0.5;
+    let (xf, yf) = (x.floor(), y.floor());
+    let (ix, iy) = (xf as i64, yf as i64);
+    let (fx, fy) = (x - xf, y - yf);
+    let at = |i: i64, j: i64| tex.texel(i.rem_euclid(w) as usize, j.rem_euclid(h) as usize);
+    let (a, b, c, d) = (at(ix, iy), at(ix + 1, iy), at(ix, iy + 1), at(ix + 1, iy + 1));
+    [0, 1, 2].map(|k| {
+        let (a, b, c, d) = (a[k] as f64, b[k] as f64, c[k] as f64, d[k] as f64);
+        (1.0 - fy) * ((1.0 - fx) * a + fx * b) + fy * ((1.0 - fx) * c + fx * d)
+    })
+}
+
+fn test_textures(rng: &mut Rng) -> Vec<Texture> {
+    let mut out = Vec::new();
+    for &(w, h, kind) in &[(1usize, 1usize, 0u32), (5, 7, 0), (64, 64, 1), (3, 40, 2), (33, 17, 3)] {
+        let texels = (0..w * h)
+            .map(|i| {
+                let r = [rng.next(), rng.next(), rng.next()];
+                match kind {
+                    // sharp features: a grid of lines of 1 on 0.05
+                    1 => { let (x, y) = (i % w, i / w); let v = if x % 16 == 0 || y % 16 == 0 { 1.0 } else { 0.05 + 0.1 * r[0] as f32 }; [v, 1.0 - v, r[1] as f32] }
+                    // huge and negative values
+                    2 => [(r[0] * 2e30 - 1e30) as f32, -(r[1] as f32), (r[2] * 1e6) as f32],
+                    // subnormals and zeros
+                    3 => [f32::from_bits((r[0] * 100.0) as u32), if r[1] < 0.5 { 0.0 } else { -0.0 }, r[2] as f32 * 1e-38],
+                    _ => [r[0] as f32, r[1] as f32, r[2] as f32],
+                }
+            })
+            .collect();
+        out.push(Texture::from_rgb(w, h, texels).expect("valid texture"));
+    }
+    out
+}
+
+fn tex_intervals(rng: &mut Rng, n: usize) -> Interval {
+    let c = rng.range(-2.0, 3.0);
+    match (rng.next() * 8.0) as u32 {
+        // a texel centre or a texel boundary, exactly
+        0 => { let k = (rng.next() * 3.0 * n as f64).floor() - n as f64; Interval::point(((k + 0.5) / n as f64) as f32) }
+        1 => { let k = (rng.next() * 3.0 * n as f64).floor() - n as f64; Interval::new((k / n as f64) as f32, ((k + 1.0 + (rng.next() * 3.0).floor()) / n as f64) as f32) }
+        // across the seam at 0 or 1
+        2 => { let e = (rng.range(-0.3, 0.3) + if rng.next() < 0.5 { 0.0 } else { 1.0 }) as f32; Interval::new(e - rng.next() as f32 * 0.1, e + rng.next() as f32 * 0.1) }
+        3 => Interval::point(c as f32),
+        // far from the unit square
+        4 => { let b = [1e3, 1e6, 16777216.0, 1e20][(rng.next() * 4.0) as usize]; Interval::new(b as f32, (b * (1.0 + 1e-7 * rng.next())) as f32) }
+        _ => { let hw = 10f64.powf(rng.range(-5.0, 0.3)); Interval::new((c - hw * rng.next()) as f32, (c + hw * rng.next()) as f32) }
+    }
+}
+
+fn check_texture_box(rng: &mut Rng, tex: &Texture, s: Interval, t: Interval, samples: usize) -> [Interval; 3] {
+    let r = tex.bound(s, t);
+    for k in 0..samples {
+        let pick = |rng: &mut Rng, i: Interval| match k {
+            0 => i.lo,
+            1 => i.hi,
+            2..6 => if rng.next() < 0.5 { i.lo } else { i.hi },
+            _ => (i.lo as f64 + (i.hi as f64 - i.lo as f64) * rng.next()).clamp(i.lo as f64, i.hi as f64) as f32,
+        };
+        let (ps, pt) = (pick(rng, s), pick(rng, t));
+        let v = tex.sample(ps, pt);
+        let o = bilinear_oracle(tex, ps, pt);
+        for c in 0..3 {
+            assert!(r[c].lo <= v[c] && v[c] <= r[c].hi, "bound({s:?}, {t:?})[{c}] = {:?} misses sample({ps:e}, {pt:e}) = {:e} on {tex:?}", r[c], v[c]);
+            if ps.abs() < 1e6 && pt.abs() < 1e6 {
+                // the oracle's own f64 error is below 1e-12 of the texel magnitude
+                let m = (r[c].lo as f64).abs().max((r[c].hi as f64).abs());
+                assert!(r[c].lo as f64 <= o[c] + 1e-12 * m && o[c] - 1e-12 * m <= r[c].hi as f64, "bound({s:?}, {t:?})[{c}] = {:?} misses the f64 blend {:e} at ({ps:e}, {pt:e})", r[c], o[c]);
+            }
+        }
+    }
+    r
+}
+
+/// Every setting is sound; the exact range is at most as wide as the footprint's texels and
+/// a point box is bounded within a few ulps of its value.
+#[test]
+fn texture_bounds_sound_and_tight_under_every_setting() {
+    let saved = settings::get();
+    let mut rng = Rng(0x7e57_0001);
+    let textures = test_textures(&mut rng);
+    for (exact, nodes) in [(false, 16), (true, 16), (true, 1), (false, 1), (true, 4), (true, 256)] {
+        settings::set(settings::Tightening { texture_exact: exact, texture_nodes: nodes, ..saved });
+        for tex in &textures {
+            for _ in 0..400 {
+                let (s, t) = (tex_intervals(&mut rng, tex.width()), tex_intervals(&mut rng, tex.height()));
+                check_texture_box(&mut rng, tex, s, t, 80);
+            }
+            let nan = Interval { lo: 0.0, hi: 0.5, nan: true };
+            let (lo, hi) = tex.whole_min_max();
+            // possibly-NaN or infinite coordinates: the whole texture's range, never NaN
+            for (s, t) in [(nan, Interval::UNIT), (Interval::UNIT, Interval::new(0.0, f32::INFINITY)), (Interval::new(f32::NEG_INFINITY, 0.0), nan)] {
+                let r = tex.bound(s, t);
+                for c in 0..3 {
+                    assert!(r[c].lo <= lo[c] && r[c].hi >= hi[c] && !r[c].nan && r[c].lo <= r[c].hi, "{r:?}");
+                }
+            }
+            check_texture_box(&mut rng, tex, Interval::new(-1e30, 1e30), Interval::point(0.3), 200);
+        }
+    }
+    // Tightness: exact against the footprint hull on the same boxes.
+    let tex = &textures[2];
+    let mut wider = 0;
+    let mut rng = Rng(5);
+    for _ in 0..500 {
+        let (s, t) = (tex_intervals(&mut rng, 64), tex_intervals(&mut rng, 64));
+        settings::set(settings::Tightening { texture_exact: false, texture_nodes: 16, ..saved });
+        let off = tex.bound(s, t);
+        settings::set(settings::Tightening { texture_exact: true, texture_nodes: 16, ..saved });
+        let on = tex.bound(s, t);
+        for c in 0..3 {
+            assert!(on[c].lo >= off[c].lo && on[c].hi <= off[c].hi, "exact {on:?} wider than {off:?}");
+            wider += (on[c].hi - on[c].lo < off[c].hi - off[c].lo) as u32;
+        }
+        if s.lo == s.hi && t.lo == t.hi && s.lo.abs() < 10.0 && t.lo.abs() < 10.0 {
+            let v = tex.sample(s.lo, t.lo);
+            for c in 0..3 {
+                let ulps = |a: f32, b: f32| (a.to_bits() as i64 - b.to_bits() as i64).abs();
+                // a few ulps, or the slack for the blend's f64 error (2^-46 of the texels' size)
+                let m = (off[c].lo as f64).abs().max((off[c].hi as f64).abs()) * 2e-14;
+                let near = |b: f32| ulps(b, v[c]) <= 2 || (b as f64 - v[c] as f64).abs() <= m;
+                assert!(near(on[c].lo) && near(on[c].hi), "point box ({s:?}, {t:?}): {:?} around {}", on[c], v[c]);
+            }
+        }
+    }
+    settings::set(saved);
+    assert!(wider > 300, "the exact range is narrower on only {wider} of 1500 channels");
+}
