@@ -126,8 +126,29 @@ fn cmax(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 /// Integer `k mod n` for an integer-valued f64 `k` (any magnitude), `n >= 1`.
 #[inline]
 fn wrap(k: f64, n: usize) -> usize {
+    if k >= 0.0 && k < n as f64 {
+        return k as usize;
+    }
     let r = k.rem_euclid(n as f64);
     if r >= 0.0 && r < n as f64 { r as usize } else { 0 }
+}
+
+/// `x.floor()` without a libm call (baseline x86-64 has no rounding instruction); for the
+/// bounds only (the sign of a zero may differ, which no bound depends on).
+#[inline]
+fn floor_fast(x: f64) -> f64 {
+    if x.abs() < 4503599627370496.0 {
+        let t = x as i64 as f64;
+        if t > x { t - 1.0 } else { t }
+    } else {
+        x.floor()
+    }
+}
+
+/// `x.ceil()`, as [`floor_fast`].
+#[inline]
+fn ceil_fast(x: f64) -> f64 {
+    -floor_fast(-x)
 }
 
 /// The f64 continuous texel coordinate used by the lookup (non-finite treated as 0).
@@ -332,7 +353,10 @@ impl Texture {
                 (lo, hi)
             }
         };
-        let exact = if crate::settings::texture_exact() { self.exact_range(s, t) } else { None };
+        let exact = match crate::settings::texture_exact() {
+            0 => None,
+            texels => self.exact_range(s, t, texels),
+        };
         let mk = |k: usize| {
             if !(lo[k] <= hi[k]) {
                 return Interval::ENTIRE;
@@ -340,7 +364,7 @@ impl Texture {
             let mut r = Interval { lo: lo[k], hi: hi[k], nan: false };
             if let Some((elo, ehi)) = exact {
                 // The point's f64 blend errs by less than 8 f64 ulps of its texels' magnitude.
-                let e = (lo[k] as f64).abs().max((hi[k] as f64).abs()) * f64::powi(2.0, -46);
+                let e = (lo[k] as f64).abs().max((hi[k] as f64).abs()) * (1.0 / (1u64 << 46) as f64);
                 r = crate::ival::assume(r, down_f64(elo[k] - e), up_f64(ehi[k] + e));
             }
             r
@@ -352,7 +376,7 @@ impl Texture {
     /// point lookup's formula).
     fn blend(&self, x: f64, y: f64) -> [f64; 3] {
         let (w, h) = (self.width, self.height);
-        let (x0, y0) = (x.floor(), y.floor());
+        let (x0, y0) = (floor_fast(x), floor_fast(y));
         let (fx, fy) = (x - x0, y - y0);
         let (i0, i1) = (wrap(x0, w), wrap(x0 + 1.0, w));
         let (j0, j1) = (wrap(y0, h), wrap(y0 + 1.0, h));
@@ -364,27 +388,64 @@ impl Texture {
         })
     }
 
-    /// Min/max of the texels in columns `a..=b`, rows `c..=d` (integer-valued f64, wrapped;
-    /// every column or row when the range spans the texture); None when a range is empty.
-    fn index_range(&self, a: f64, b: f64, c: f64, d: f64) -> Option<([f32; 3], [f32; 3])> {
-        fn pieces(a: f64, b: f64, n: usize) -> Option<[(usize, usize); 2]> {
-            if !(a <= b) {
-                return None;
-            }
-            if !(b - a + 1.0 < n as f64) {
-                return Some([(0, n - 1), (0, n - 1)]);
-            }
-            let (start, count) = (wrap(a, n), (b - a) as usize + 1);
-            Some(if start + count <= n { [(start, start + count - 1); 2] } else { [(start, n - 1), (0, start + count - 1 - n)] })
+    /// [`Texture::exact_range`]'s texels inside and edge crossings, in one pass over the
+    /// footprint's texels; None for a footprint of more than `texels`.
+    fn lines(&self, x0: f64, x1: f64, y0: f64, y1: f64, texels: usize) -> Option<([f64; 3], [f64; 3])> {
+        let (a, b, c, d) = (floor_fast(x0), floor_fast(x1) + 1.0, floor_fast(y0), floor_fast(y1) + 1.0);
+        if !((b - a + 1.0) * (d - c + 1.0) <= texels as f64) {
+            return None;
         }
-        let (px, py) = (pieces(a, b, self.width)?, pieces(c, d, self.height)?);
-        let mut lo = [f32::INFINITY; 3];
-        let mut hi = [f32::NEG_INFINITY; 3];
-        for &(x0, x1) in &px {
-            for &(y0, y1) in &py {
-                let (l, h) = self.rect(x0, x1, y0, y1);
-                lo = cmin(lo, l);
-                hi = cmax(hi, h);
+        let (cols, rows) = ((ceil_fast(x0), floor_fast(x1)), (ceil_fast(y0), floor_fast(y1)));
+        // accumulators: inner, then the lines beside the edges x0 (a, a + 1), x1 (b - 1, b),
+        // y0 (c, c + 1), y1 (d - 1, d)
+        const E: ([f64; 3], [f64; 3]) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        let mut acc = [E; 9];
+        let add = |acc: &mut ([f64; 3], [f64; 3]), t: [f32; 3]| {
+            for k in 0..3 {
+                acc.0[k] = acc.0[k].min(t[k] as f64);
+                acc.1[k] = acc.1[k].max(t[k] as f64);
+            }
+        };
+        let (nx, ny) = ((b - a) as usize, (d - c) as usize);
+        for jn in 0..=ny {
+            let y = c + jn as f64;
+            let row = wrap(y, self.height) * self.width;
+            let in_rows = rows.0 <= y && y <= rows.1;
+            for ii in 0..=nx {
+                let x = a + ii as f64;
+                let in_cols = cols.0 <= x && x <= cols.1;
+                if !in_rows && !in_cols {
+                    continue;
+                }
+                let t = self.texels[row + wrap(x, self.width)];
+                if in_rows && in_cols {
+                    add(&mut acc[0], t);
+                }
+                if in_rows {
+                    for (slot, line) in [(1, a), (2, a + 1.0), (3, b - 1.0), (4, b)] {
+                        if x == line {
+                            add(&mut acc[slot], t);
+                        }
+                    }
+                }
+                if in_cols {
+                    for (slot, line) in [(5, c), (6, c + 1.0), (7, d - 1.0), (8, d)] {
+                        if y == line {
+                            add(&mut acc[slot], t);
+                        }
+                    }
+                }
+            }
+        }
+        let (mut lo, mut hi) = acc[0];
+        let fr = |v: f64| v - floor_fast(v);
+        for (f, p, q) in [(fr(x0), 1, 2), (fr(x1), 3, 4), (fr(y0), 5, 6), (fr(y1), 7, 8)] {
+            let ((al, ah), (bl, bh)) = (acc[p], acc[q]);
+            if al[0] <= ah[0] && bl[0] <= bh[0] {
+                for k in 0..3 {
+                    lo[k] = lo[k].min((1.0 - f) * al[k] + f * bl[k]);
+                    hi[k] = hi[k].max((1.0 - f) * ah[k] + f * bh[k]);
+                }
             }
         }
         Some((lo, hi))
@@ -399,9 +460,12 @@ impl Texture {
     /// edge `x = x0` with row `j` is `(1 - fx) T[c][j] + fx T[c + 1][j]`, `c = floor(x0)`, which
     /// lies between `(1 - fx) min_j T[c][j] + fx min_j T[c + 1][j]` and the same with maxima,
     /// the extremes taken over the rows the edge crosses (and likewise for the other edges).
+    /// Footprints of more than `texels` texels (the `texture_exact` setting) are left to the
+    /// footprint bound: there the border texels the exact range drops are few among many, and
+    /// reading every texel costs more than it saves.
     /// The point lookup's coordinates `s·w - 0.5` are monotone in `s`, so every lookup in
     /// the box is at coordinates inside it.
-    fn exact_range(&self, s: Interval, t: Interval) -> Option<([f64; 3], [f64; 3])> {
+    fn exact_range(&self, s: Interval, t: Interval, texels: usize) -> Option<([f64; 3], [f64; 3])> {
         if Self::pieces(s, self.width).is_none() || Self::pieces(t, self.height).is_none() {
             return None;
         }
@@ -415,30 +479,11 @@ impl Texture {
                 hi[k] = hi[k].max(h[k]);
             }
         };
+        let (l, h) = self.lines(x0, x1, y0, y1, texels)?;
+        take(l, h);
         for (x, y) in [(x0, y0), (x0, y1), (x1, y0), (x1, y1)] {
             let v = self.blend(x, y);
             take(v, v);
-        }
-        let widen = |r: ([f32; 3], [f32; 3])| (r.0.map(|v| v as f64), r.1.map(|v| v as f64));
-        if let Some(r) = self.index_range(x0.ceil(), x1.floor(), y0.ceil(), y1.floor()) {
-            let (l, h) = widen(r);
-            take(l, h);
-        }
-        // Edges: the two texel lines beside the edge, over the grid lines it crosses.
-        let (rows, cols) = ((y0.ceil(), y1.floor()), (x0.ceil(), x1.floor()));
-        for x in [x0, x1] {
-            let (c, f) = (x.floor(), x - x.floor());
-            if let (Some(a), Some(b)) = (self.index_range(c, c, rows.0, rows.1), self.index_range(c + 1.0, c + 1.0, rows.0, rows.1)) {
-                let ((al, ah), (bl, bh)) = (widen(a), widen(b));
-                take([0, 1, 2].map(|k| (1.0 - f) * al[k] + f * bl[k]), [0, 1, 2].map(|k| (1.0 - f) * ah[k] + f * bh[k]));
-            }
-        }
-        for y in [y0, y1] {
-            let (r, f) = (y.floor(), y - y.floor());
-            if let (Some(a), Some(b)) = (self.index_range(cols.0, cols.1, r, r), self.index_range(cols.0, cols.1, r + 1.0, r + 1.0)) {
-                let ((al, ah), (bl, bh)) = (widen(a), widen(b));
-                take([0, 1, 2].map(|k| (1.0 - f) * al[k] + f * bl[k]), [0, 1, 2].map(|k| (1.0 - f) * ah[k] + f * bh[k]));
-            }
         }
         Some((lo, hi))
     }

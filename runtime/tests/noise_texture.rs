@@ -148,7 +148,7 @@ fn texture_bound_is_tight_for_a_texel_centre() {
         }
     }
     for k in 0..3 {
-        if shadecut_runtime::settings::get().texture_exact {
+        if shadecut_runtime::settings::get().texture_exact >= 4 {
             // the exact range: the texel itself, within an ulp, and never wider than the footprint
             assert!(r[k].lo >= lo[k] && r[k].hi <= hi[k], "{:?} outside the footprint [{}, {}]", r[k], lo[k], hi[k]);
             assert!(r[k].lo >= v[k].next_down() && r[k].hi <= v[k].next_up(), "{:?} around {}", r[k], v[k]);

@@ -302,7 +302,7 @@ fn texture_bounds_sound_and_tight_under_every_setting() {
     let saved = settings::get();
     let mut rng = Rng(0x7e57_0001);
     let textures = test_textures(&mut rng);
-    for (exact, nodes) in [(false, 16), (true, 16), (true, 1), (false, 1), (true, 4), (true, 256)] {
+    for (exact, nodes) in [(0, 16), (4096, 16), (4096, 1), (0, 1), (16, 4), (4096, 256), (4, 256)] {
         settings::set(settings::Tightening { texture_exact: exact, texture_nodes: nodes, ..saved });
         for tex in &textures {
             for _ in 0..400 {
@@ -327,9 +327,9 @@ fn texture_bounds_sound_and_tight_under_every_setting() {
     let mut rng = Rng(5);
     for _ in 0..500 {
         let (s, t) = (tex_intervals(&mut rng, 64), tex_intervals(&mut rng, 64));
-        settings::set(settings::Tightening { texture_exact: false, texture_nodes: 16, ..saved });
+        settings::set(settings::Tightening { texture_exact: 0, texture_nodes: 16, ..saved });
         let off = tex.bound(s, t);
-        settings::set(settings::Tightening { texture_exact: true, texture_nodes: 16, ..saved });
+        settings::set(settings::Tightening { texture_exact: 4096, texture_nodes: 16, ..saved });
         let on = tex.bound(s, t);
         for c in 0..3 {
             assert!(on[c].lo >= off[c].lo && on[c].hi <= off[c].hi, "exact {on:?} wider than {off:?}");
