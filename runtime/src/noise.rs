@@ -119,6 +119,14 @@ pub fn perlin3(x: f64, y: f64, z: f64) -> f64 {
     let (xi, fx) = lattice(x);
     let (yi, fy) = lattice(y);
     let (zi, fz) = lattice(z);
+    perlin3_cell([xi, yi, zi], fx, fy, fz)
+}
+
+/// The polynomial of the lattice cell with (wrapped) corner indices `c` at fractional
+/// coordinates `(fx, fy, fz)`: [`perlin3`] without the lattice step (the same operations).
+#[inline]
+fn perlin3_cell(c: [usize; 3], fx: f64, fy: f64, fz: f64) -> f64 {
+    let [xi, yi, zi] = c;
     let (u, v, w) = (fade(fx), fade(fy), fade(fz));
     let g = |i: usize, j: usize, k: usize| {
         let h = hash3(xi + i, yi + j, zi + k);
@@ -367,7 +375,8 @@ fn piece_bound(cell: [f64; 3], f: [R; 3]) -> R {
     let n = lerp_d(w, dw, 2, y0, y1);
     // Mean value form and Lipschitz bound around the piece's centre.
     let c = [0.5 * (f[0].lo + f[0].hi), 0.5 * (f[1].lo + f[1].hi), 0.5 * (f[2].lo + f[2].hi)];
-    let nc = perlin3(cell[0] + c[0], cell[1] + c[1], cell[2] + c[2]);
+    // This cell's polynomial at the centre (not `perlin3(cell + c)`: that sum may round).
+    let nc = perlin3_cell([xi, yi, zi], c[0], c[1], c[2]);
     let mut mv = R::pt(nc);
     let mut hsum = 0.0;
     for k in 0..3 {

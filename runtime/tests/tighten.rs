@@ -129,6 +129,12 @@ fn noise_boxes(rng: &mut Rng) -> Vec<Box3> {
         out.push(c.map(|x| Interval::new(x as f32, x as f32 + n)));
         out.push([Interval::point(c[0] as f32), Interval::new(c[1] as f32 - 0.5, c[1] as f32 + 0.5), Interval::new(c[2] as f32, c[2] as f32 + 1.0)]);
     }
+    for _ in 0..40 {
+        // far from the origin, where a cell corner plus a fraction rounds in f64
+        let c = [rng.range(3e4, 1e5), rng.range(-1e5, -3e4), rng.range(1e3, 1e4)];
+        let h = 10f64.powf(rng.range(-2.0, 0.5));
+        out.push(c.map(|x| Interval::new((x - h) as f32, (x + h) as f32)));
+    }
     let sub = f32::from_bits(3);
     out.push([Interval::new(-sub, sub), Interval::new(0.0, sub), Interval::new(-0.0, 0.0)]);
     out.push([Interval::new(16777216.0, 16777220.0), Interval::new(-3.5, -2.5), Interval::new(1e7, 1e7 + 1.0)]);
