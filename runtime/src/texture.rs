@@ -21,7 +21,7 @@
 //! Texels are sanitized when a texture is built: NaN becomes 0 and ±inf becomes ±`f32::MAX`,
 //! so lookups never produce NaN.
 
-use crate::interval::Interval;
+use crate::interval::{Interval, down_f64, up_f64};
 use std::fmt;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
@@ -126,8 +126,29 @@ fn cmax(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 /// Integer `k mod n` for an integer-valued f64 `k` (any magnitude), `n >= 1`.
 #[inline]
 fn wrap(k: f64, n: usize) -> usize {
+    if k >= 0.0 && k < n as f64 {
+        return k as usize;
+    }
     let r = k.rem_euclid(n as f64);
     if r >= 0.0 && r < n as f64 { r as usize } else { 0 }
+}
+
+/// `x.floor()` without a libm call (baseline x86-64 has no rounding instruction); for the
+/// bounds only (the sign of a zero may differ, which no bound depends on).
+#[inline]
+fn floor_fast(x: f64) -> f64 {
+    if x.abs() < 4503599627370496.0 {
+        let t = x as i64 as f64;
+        if t > x { t - 1.0 } else { t }
+    } else {
+        x.floor()
+    }
+}
+
+/// `x.ceil()`, as [`floor_fast`].
+#[inline]
+fn ceil_fast(x: f64) -> f64 {
+    -floor_fast(-x)
 }
 
 /// The f64 continuous texel coordinate used by the lookup (non-finite treated as 0).
@@ -268,8 +289,9 @@ impl Texture {
     fn rect(&self, x0: usize, x1: usize, y0: usize, y1: usize) -> ([f32; 3], [f32; 3]) {
         let mut lo = [f32::INFINITY; 3];
         let mut hi = [f32::NEG_INFINITY; 3];
+        let nodes = crate::settings::texture_nodes();
         // level 0: the texels, if few enough
-        if (x1 - x0 + 1) * (y1 - y0 + 1) <= 16 {
+        if (x1 - x0 + 1) * (y1 - y0 + 1) <= nodes {
             for j in y0..=y1 {
                 for i in x0..=x1 {
                     let t = self.texels[j * self.width + i];
@@ -283,7 +305,7 @@ impl Texture {
             let sh = li + 1;
             let (a0, a1, b0, b1) = (x0 >> sh, x1 >> sh, y0 >> sh, y1 >> sh);
             let last = li + 1 == self.levels.len();
-            if (a1 - a0 + 1) * (b1 - b0 + 1) <= 16 || last {
+            if (a1 - a0 + 1) * (b1 - b0 + 1) <= nodes || last {
                 for j in b0..=b1.min(level.h - 1) {
                     for i in a0..=a1.min(level.w - 1) {
                         lo = cmin(lo, level.min[j * level.w + i]);
@@ -331,10 +353,139 @@ impl Texture {
                 (lo, hi)
             }
         };
+        let exact = match crate::settings::texture_exact() {
+            0 => None,
+            texels => self.exact_range(s, t, texels),
+        };
         let mk = |k: usize| {
-            if lo[k] <= hi[k] { Interval { lo: lo[k], hi: hi[k], nan: false } } else { Interval::ENTIRE }
+            if !(lo[k] <= hi[k]) {
+                return Interval::ENTIRE;
+            }
+            let mut r = Interval { lo: lo[k], hi: hi[k], nan: false };
+            if let Some((elo, ehi)) = exact {
+                // The point's f64 blend errs by less than 8 f64 ulps of its texels' magnitude.
+                let e = (lo[k] as f64).abs().max((hi[k] as f64).abs()) * (1.0 / (1u64 << 46) as f64);
+                r = crate::ival::assume(r, down_f64(elo[k] - e), up_f64(ehi[k] + e));
+            }
+            r
         };
         [mk(0), mk(1), mk(2)]
+    }
+
+    /// The bilinear blend at continuous texel coordinates `(x, y)` in f64, unclamped (the
+    /// point lookup's formula).
+    fn blend(&self, x: f64, y: f64) -> [f64; 3] {
+        let (w, h) = (self.width, self.height);
+        let (x0, y0) = (floor_fast(x), floor_fast(y));
+        let (fx, fy) = (x - x0, y - y0);
+        let (i0, i1) = (wrap(x0, w), wrap(x0 + 1.0, w));
+        let (j0, j1) = (wrap(y0, h), wrap(y0 + 1.0, h));
+        let t = |i: usize, j: usize, k: usize| self.texels[j * w + i][k] as f64;
+        [0, 1, 2].map(|k| {
+            let top = (1.0 - fx) * t(i0, j0, k) + fx * t(i1, j0, k);
+            let bot = (1.0 - fx) * t(i0, j1, k) + fx * t(i1, j1, k);
+            (1.0 - fy) * top + fy * bot
+        })
+    }
+
+    /// [`Texture::exact_range`]'s texels inside and edge crossings, in one pass over the
+    /// footprint's texels; None for a footprint of more than `texels`.
+    fn lines(&self, x0: f64, x1: f64, y0: f64, y1: f64, texels: usize) -> Option<([f64; 3], [f64; 3])> {
+        let (a, b, c, d) = (floor_fast(x0), floor_fast(x1) + 1.0, floor_fast(y0), floor_fast(y1) + 1.0);
+        if !((b - a + 1.0) * (d - c + 1.0) <= texels as f64) {
+            return None;
+        }
+        let (cols, rows) = ((ceil_fast(x0), floor_fast(x1)), (ceil_fast(y0), floor_fast(y1)));
+        // accumulators: inner, then the lines beside the edges x0 (a, a + 1), x1 (b - 1, b),
+        // y0 (c, c + 1), y1 (d - 1, d)
+        const E: ([f64; 3], [f64; 3]) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        let mut acc = [E; 9];
+        let add = |acc: &mut ([f64; 3], [f64; 3]), t: [f32; 3]| {
+            for k in 0..3 {
+                acc.0[k] = acc.0[k].min(t[k] as f64);
+                acc.1[k] = acc.1[k].max(t[k] as f64);
+            }
+        };
+        let (nx, ny) = ((b - a) as usize, (d - c) as usize);
+        for jn in 0..=ny {
+            let y = c + jn as f64;
+            let row = wrap(y, self.height) * self.width;
+            let in_rows = rows.0 <= y && y <= rows.1;
+            for ii in 0..=nx {
+                let x = a + ii as f64;
+                let in_cols = cols.0 <= x && x <= cols.1;
+                if !in_rows && !in_cols {
+                    continue;
+                }
+                let t = self.texels[row + wrap(x, self.width)];
+                if in_rows && in_cols {
+                    add(&mut acc[0], t);
+                }
+                if in_rows {
+                    for (slot, line) in [(1, a), (2, a + 1.0), (3, b - 1.0), (4, b)] {
+                        if x == line {
+                            add(&mut acc[slot], t);
+                        }
+                    }
+                }
+                if in_cols {
+                    for (slot, line) in [(5, c), (6, c + 1.0), (7, d - 1.0), (8, d)] {
+                        if y == line {
+                            add(&mut acc[slot], t);
+                        }
+                    }
+                }
+            }
+        }
+        let (mut lo, mut hi) = acc[0];
+        let fr = |v: f64| v - floor_fast(v);
+        for (f, p, q) in [(fr(x0), 1, 2), (fr(x1), 3, 4), (fr(y0), 5, 6), (fr(y1), 7, 8)] {
+            let ((al, ah), (bl, bh)) = (acc[p], acc[q]);
+            if al[0] <= ah[0] && bl[0] <= bh[0] {
+                for k in 0..3 {
+                    lo[k] = lo[k].min((1.0 - f) * al[k] + f * bl[k]);
+                    hi[k] = hi[k].max((1.0 - f) * ah[k] + f * bh[k]);
+                }
+            }
+        }
+        Some((lo, hi))
+    }
+
+    /// The exact range (up to f64 rounding) of the bilinear function over the coordinate box
+    /// of `s × t`, or None for a box that is not finite or spans a whole axis.
+    ///
+    /// The blend is bilinear inside each cell between texel centres, so over the box its
+    /// extremes lie at corners of the box's pieces in those cells: the box's corners, its
+    /// edges' crossings with the grid lines, and the texel centres inside it. A crossing of the
+    /// edge `x = x0` with row `j` is `(1 - fx) T[c][j] + fx T[c + 1][j]`, `c = floor(x0)`, which
+    /// lies between `(1 - fx) min_j T[c][j] + fx min_j T[c + 1][j]` and the same with maxima,
+    /// the extremes taken over the rows the edge crosses (and likewise for the other edges).
+    /// Footprints of more than `texels` texels (the `texture_exact` setting) are left to the
+    /// footprint bound: there the border texels the exact range drops are few among many, and
+    /// reading every texel costs more than it saves.
+    /// The point lookup's coordinates `s·w - 0.5` are monotone in `s`, so every lookup in
+    /// the box is at coordinates inside it.
+    fn exact_range(&self, s: Interval, t: Interval, texels: usize) -> Option<([f64; 3], [f64; 3])> {
+        if Self::pieces(s, self.width).is_none() || Self::pieces(t, self.height).is_none() {
+            return None;
+        }
+        let (x0, x1) = (coord(s.lo, self.width), coord(s.hi, self.width));
+        let (y0, y1) = (coord(t.lo, self.height), coord(t.hi, self.height));
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        let mut take = |l: [f64; 3], h: [f64; 3]| {
+            for k in 0..3 {
+                lo[k] = lo[k].min(l[k]);
+                hi[k] = hi[k].max(h[k]);
+            }
+        };
+        let (l, h) = self.lines(x0, x1, y0, y1, texels)?;
+        take(l, h);
+        for (x, y) in [(x0, y0), (x0, y1), (x1, y0), (x1, y1)] {
+            let v = self.blend(x, y);
+            take(v, v);
+        }
+        Some((lo, hi))
     }
 
     /// Load a PNG (8/16-bit gray, gray+alpha, RGB, RGBA or palette; sRGB-decoded to linear,
