@@ -245,3 +245,86 @@ fn hand_written_pair_bounds_hold_over_gather_clusters() {
     }
     eprintln!("{}", report.join("\n"));
 }
+
+/// Signed relative luminance error of each pixel of `image` against `reference` (pixels
+/// with reference luminance above 1e-3).
+fn signed_errors(image: &Film, reference: &Film) -> Vec<f64> {
+    use shadecut::render::sampling::luminance;
+    image.rgb.iter().zip(&reference.rgb).filter(|(_, r)| luminance(**r) > 1e-3).map(|(a, r)| (luminance(*a) as f64 - luminance(*r) as f64) / luminance(*r) as f64).collect()
+}
+
+/// Diffuse 4x4 crops of tableau-dof at 2%, mdlc against brute over the same VPLs (1500
+/// direct, 4000 light paths, 16 eye rays per pixel). With the tree's one light
+/// representative per node for the whole frame (`representatives = "frame"`), every pixel of
+/// a crop draws the same lights and errs the same way, so the crop's mean shifts with the
+/// draw. With per-pixel draws each pixel errs on its own and the crop means stay put, and
+/// with the spread rule (4) every crop is within the threshold. Measured on these crops:
+/// frame draws, the largest channel shift 5.3% (crop 200,150: -3.2 / -4.2 / -5.3%, mean
+/// relative error 4.2%); pixel draws, the largest shift 0.94% (200,150), crop mean^2 / pixel
+/// mean square 0.027 (independent pixels: 1/16; the frame draws: about 1); with spread 4 the
+/// crops' mean relative errors 0.81%, 1.01%, 1.04%, 0.78% (pixel draws alone: 1.25%, 2.25%,
+/// 1.41%, 2.91%). The limits: no channel shift above 1.5%, the
+/// ratio under 1/3, and with spread 4 every crop under the 2% threshold.
+#[test]
+fn mdlc_crops_keep_their_mean_and_their_pixels_err_apart() {
+    use shadecut::render::scene::Representatives;
+    let set = [("vpl.direct", "1500"), ("vpl.indirect", "4000")].map(|(k, v)| (k.to_string(), v.to_string())).to_vec();
+    let mut scene = load(&common::root().join("scenes/tableau-dof.toml"), set, 16);
+    let crops = [(30u32, 40u32), (200, 150), (160, 120), (60, 140)];
+    let (mut crop_sq, mut pixel_sq, mut pixels) = (0.0, 0.0, 0usize);
+    let mut report = Vec::new();
+    let mut shifts = Vec::new();
+    for &(x0, y0) in &crops {
+        let window = Window { x0, y0, x1: x0 + 4, y1: y0 + 4 };
+        let (brute, _) = common::render_crop(&mut scene, IntegratorKind::Brute, window);
+        let mut mdlc = |scene: &mut Scene, draws: Representatives, spread: f32| {
+            scene.lightcuts.representatives = draws;
+            scene.lightcuts.spread = spread;
+            let (img, st) = common::render_crop(scene, IntegratorKind::Mdlc, window);
+            assert_eq!(st.counts["mdlc_pixels"], 16, "every pixel has several gather points");
+            (common::compare_counted(&img, &brute, 0.02, 1e-3, 1.0), img, st.counts["cut_size_sum"] as f64 / 16.0)
+        };
+        let (ef, _, _) = mdlc(&mut scene, Representatives::Frame, 0.0);
+        let (ep, img, pp) = mdlc(&mut scene, Representatives::Pixel, 0.0);
+        let (es, _, ps) = mdlc(&mut scene, Representatives::Pixel, 4.0);
+        report.push(format!("crop {x0},{y0}: frame draws {ef:?}\n  pixel draws {ep:?}, {pp:.0} pairs/px\n  spread 4 {es:?}, {ps:.0} pairs/px"));
+        shifts.push(ep.mean_difference.iter().fold(0.0f64, |m, d| m.max(d.abs())));
+        assert!(es.mean_relative < 0.02, "spread 4 leaves the crop above the threshold: {}", report.join("\n"));
+        let s = signed_errors(&img, &brute);
+        let mean = s.iter().sum::<f64>() / s.len() as f64;
+        crop_sq += mean * mean;
+        pixel_sq += s.iter().map(|x| x * x).sum::<f64>();
+        pixels += s.len();
+    }
+    let ratio = (crop_sq / crops.len() as f64) / (pixel_sq / pixels as f64);
+    eprintln!("{}\nlargest channel shifts {shifts:?}; crop mean^2 / pixel mean square {ratio:.3}", report.join("\n"));
+    assert!(shifts.iter().all(|&d| d < 0.015), "a crop's mean shifted: {shifts:?}\n{}", report.join("\n"));
+    assert!(ratio < 1.0 / 3.0, "neighbouring pixels err together: crop mean^2 / pixel error^2 = {ratio}");
+}
+
+/// The spread rule is what brings a pixel's error under the threshold when a cut has many
+/// clusters near it: the per-cluster rule alone (`lightcuts.spread = 0`) bounds each
+/// cluster's error by 2% of the pixel, not their sum. On a 12x12 crop around tableau-dof's
+/// diffuse crop 200,150 (1500 direct VPLs, 4000 light paths, 16 eye rays) measured: spread
+/// 0, 2.94% mean relative error with 347 pairs per pixel; spread 4 (the default), 0.75% with
+/// 999. The limits: spread 0 above the 2% threshold, the default below 1.5% (2x room), and
+/// the default's cut larger (the rule only refines further).
+#[test]
+fn the_spread_rule_keeps_a_many_cluster_pixel_within_the_threshold() {
+    let set = [("vpl.direct", "1500"), ("vpl.indirect", "4000")].map(|(k, v)| (k.to_string(), v.to_string())).to_vec();
+    let mut scene = load(&common::root().join("scenes/tableau-dof.toml"), set, 16);
+    let window = Window { x0: 196, y0: 146, x1: 208, y1: 158 };
+    let (brute, _) = common::render_crop(&mut scene, IntegratorKind::Brute, window);
+    scene.lightcuts.representatives = shadecut::render::scene::Representatives::Pixel;
+    let mut run_spread = |spread: f32| {
+        scene.lightcuts.spread = spread;
+        let (img, s) = common::render_crop(&mut scene, IntegratorKind::Mdlc, window);
+        (common::compare_counted(&img, &brute, 0.02, 1e-3, 1.0), s.counts["cut_size_sum"] as f64 / 144.0)
+    };
+    let (e0, p0) = run_spread(0.0);
+    let (e4, p4) = run_spread(4.0);
+    eprintln!("crop 196,146 12x12: spread 0 {e0:?}, {p0:.0} pairs/px; spread 4 {e4:?}, {p4:.0} pairs/px");
+    assert!(p4 > p0, "the spread rule only refines further");
+    assert!(e0.mean_relative > 0.02, "spread 0 is expected above the threshold here: {e0:?}");
+    assert!(e4.mean_relative < 0.015, "spread 4: {e4:?}");
+}

@@ -15,7 +15,7 @@ use super::integrator::lightcuts::tree::{LightTree, Node};
 use super::light::vpl::Vpl;
 use super::integrator::{self, PixelIntegrator, brute::Brute, lightcuts::Lightcuts, mdlc::Mdlc, path::PathTracer};
 use super::material::{Material, VariantError};
-use super::scene::{BoundsKind, BsdfSampling, IntegratorKind, Scene, SceneError};
+use super::scene::{BoundsKind, BsdfSampling, IntegratorKind, Representatives, Scene, SceneError};
 use super::stats::{RenderCounters, Stats, add};
 use crate::abi::Variant;
 
@@ -49,6 +49,8 @@ pub fn cut_settings(scene: &Scene, options: &JobOptions) -> CutSettings {
             BoundsKind::Analytic => BoundMode::Analytic,
         },
         check_bounds: options.check_bounds,
+        spread: scene.lightcuts.spread,
+        pixel_draws: scene.lightcuts.representatives == Representatives::Pixel,
     }
 }
 

@@ -170,11 +170,26 @@ pub struct LightcutsSection {
     pub error: f32,
     pub max_cut: u32,
     pub bounds: BoundsKind,
+    /// The spread rule's budget: a cut also refines until the sum over its clusters of
+    /// bound^2 / 4 (a bound on the variance of its sum over the representatives' draw) is
+    /// within `spread * (error * total)^2` (4: a standard deviation of at most twice the
+    /// threshold); 0, the default, turns it off.
+    pub spread: f32,
+    /// Where the light representatives are drawn: once for the frame in the tree, or per
+    /// cut (per eye ray for lightcuts, per pixel for mdlc).
+    pub representatives: Representatives,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Representatives {
+    Frame,
+    Pixel,
 }
 
 impl Default for LightcutsSection {
     fn default() -> Self {
-        LightcutsSection { error: 0.02, max_cut: 1000, bounds: BoundsKind::Interval }
+        LightcutsSection { error: 0.02, max_cut: 1000, bounds: BoundsKind::Interval, spread: 0.0, representatives: Representatives::Frame }
     }
 }
 

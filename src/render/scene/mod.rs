@@ -24,7 +24,7 @@ use super::stats::{Stats, add};
 use crate::compile::compile_file;
 use crate::jit::JitShader;
 pub use error::SceneError;
-pub use file::{BoundsKind, BsdfSampling, FilterKind, IntegratorKind, LightKind, LightcutsSection, PhotonSampling, PhotonSection, RenderSection, ShapeKind, VplSection};
+pub use file::{BoundsKind, BsdfSampling, FilterKind, IntegratorKind, LightKind, LightcutsSection, PhotonSampling, PhotonSection, RenderSection, Representatives, ShapeKind, VplSection};
 
 #[derive(Debug)]
 pub struct Scene {
@@ -112,6 +112,9 @@ impl Scene {
         let lightcuts = parsed.lightcuts.clone();
         if !(lightcuts.error >= 0.0 && lightcuts.error.is_finite()) || lightcuts.max_cut == 0 {
             return Err(SceneError::whole(&name, "lightcuts.error must be a non-negative number and lightcuts.max_cut at least 1"));
+        }
+        if !(lightcuts.spread >= 0.0 && lightcuts.spread.is_finite()) {
+            return Err(SceneError::whole(&name, "lightcuts.spread must be a non-negative number"));
         }
         if !(vpl.min_distance >= 0.0 && vpl.min_distance.is_finite()) {
             return Err(SceneError::whole(&name, "vpl.min_distance must be a non-negative number"));

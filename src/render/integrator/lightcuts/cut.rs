@@ -1,6 +1,23 @@
 //! The cut at one gather point: start from the tree roots, repeatedly replace the cluster
 //! with the largest error bound `M_ub * G_ub * I` by its children, until every bound is
-//! below `error * total estimate` (luminance on both sides) or the cut reaches `max_cut`.
+//! below `error * total estimate` (luminance on both sides) and the cut's spread (below) is
+//! within the threshold, or the cut reaches `max_cut`. Representatives are drawn per cut
+//! (`LightTree::rep_for`, from the cut's salt).
+//!
+//! The spread rule (`lightcuts.spread`, off by default): a cluster's estimate lies between 0
+//! and its bound `b`, so over the draw of its representative its variance is at most
+//! `b^2 / 4`, and the clusters of a cut draw independently (disjoint subtrees; mdlc's pairs
+//! split on the gather side draw stratified, not independently, so there it is an
+//! approximation). `sqrt(sum b^2 / 4)` then bounds the standard deviation of the cut's sum;
+//! with `spread` > 0, [`Stopping`] also refines until that is within
+//! `sqrt(spread) * error * total` (a pixel averaging `n` independent cuts allows each `n`
+//! times the variance). The per-cluster rule alone does not bound the sum: the 130-500 pairs
+//! of tableau-dof's diffuse pixels at 256 eye rays, each within 2% of the pixel, left two of
+//! its 4x4 crops 2.6-2.8% off on average; spread 4 brings every crop under 1%. The bound is
+//! a worst case (a light either hidden or not), so the cut pays for loose bounds: about 2x
+//! the pairs on the glossy crops, whose s3 bounds are loose, and 2.95x instead of 1.89x the
+//! pairs from 1 to 16 eye rays on the small Cornell box of tests/mdlc.rs, which is why it is
+//! not the default (docs/PERFORMANCE.md).
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -33,11 +50,17 @@ pub struct CutSettings {
     pub bounds: BoundMode,
     /// Debug: check every cluster bound against the exact sum over its lights.
     pub check_bounds: bool,
+    /// The spread rule's variance budget per pixel, in units of `(error * total)^2`
+    /// ([`Stopping`]; 0: the per-cluster rule alone).
+    pub spread: f32,
+    /// Light representatives drawn per cut (per eye ray for lightcuts, per pixel for mdlc)
+    /// with per-channel unbiased weights, rather than the tree's one draw for the frame.
+    pub pixel_draws: bool,
 }
 
 impl Default for CutSettings {
     fn default() -> Self {
-        CutSettings { error: 0.02, max_cut: 1000, bounds: BoundMode::Interval, check_bounds: false }
+        CutSettings { error: 0.02, max_cut: 1000, bounds: BoundMode::Interval, check_bounds: false, spread: 0.0, pixel_draws: false }
     }
 }
 
@@ -55,6 +78,11 @@ pub(crate) struct CutEntry<Id> {
     /// nothing; it is made tight when the entry reaches the top of the heap.
     pub bound: Vec3,
     pub tight: bool,
+    /// The light representative the unit contribution was taken at (an index into the
+    /// tree's VPLs).
+    pub rep: u32,
+    /// The salt that representative was drawn with (mdlc: per pair; lightcuts: the cut's).
+    pub salt: u64,
 }
 
 type Entry = CutEntry<u32>;
@@ -82,6 +110,81 @@ impl<Id: Ord> Ord for CutEntry<Id> {
 pub(crate) fn key_of(bound: Vec3, weight: Vec3) -> f32 {
     let k = luminance(bound * weight);
     if k.is_nan() { f32::INFINITY } else { k }
+}
+
+/// The representative of `node` in a cut with the salt `salt`: the cut's own draw
+/// (`LightTree::rep_for`) with per-pixel draws, else the tree's draw for the frame.
+pub(crate) fn draw(tree: &LightTree, node: u32, salt: u64, s: &CutSettings) -> u32 {
+    if s.pixel_draws { tree.rep_for(node, salt) } else { tree.nodes[node as usize].rep }
+}
+
+/// The weight of `node`'s representative `rep`: per channel unbiased
+/// (`LightTree::rep_weight`) with per-pixel draws, else the node's intensity (as every
+/// public implementation, unbiased only where a cluster's lights share a chromaticity).
+pub(crate) fn rep_weight(tree: &LightTree, node: u32, rep: u32, s: &CutSettings) -> Vec3 {
+    if s.pixel_draws { tree.rep_weight(node, rep) } else { tree.nodes[node as usize].intensity }
+}
+
+/// When a cut stops: the per-cluster rule (the largest key within `error * total`) and the
+/// spread rule (the sum of key^2 / 4 over the cut within `spread * (error * total)^2`;
+/// `spread` 0 turns it off). Keys are luminances of bound x weight. The sum is kept in one
+/// bucket per binary exponent of the key, each emptied to exactly 0 when its last key
+/// leaves: a single running sum kept the rounding residue of the root's huge key and never
+/// fell below the budget (glossy pixels refined to their budget). Infinite keys are counted
+/// apart.
+pub(crate) struct Stopping {
+    error: f64,
+    spread: f64,
+    sums: [f64; 256],
+    counts: [u32; 256],
+    infinite: u32,
+}
+
+impl Stopping {
+    pub fn new(error: f32, spread: f64) -> Stopping {
+        Stopping { error: error as f64, spread, sums: [0.0; 256], counts: [0; 256], infinite: 0 }
+    }
+
+    fn bucket(key: f32) -> usize {
+        ((key.to_bits() >> 23) & 0xff) as usize
+    }
+
+    pub fn add(&mut self, key: f32) {
+        if !key.is_finite() {
+            self.infinite += 1;
+        } else if key > 0.0 {
+            let e = Self::bucket(key);
+            self.sums[e] += 0.25 * (key as f64) * (key as f64);
+            self.counts[e] += 1;
+        }
+    }
+
+    pub fn remove(&mut self, key: f32) {
+        if !key.is_finite() {
+            self.infinite -= 1;
+        } else if key > 0.0 {
+            let e = Self::bucket(key);
+            self.counts[e] -= 1;
+            self.sums[e] = if self.counts[e] == 0 { 0.0 } else { (self.sums[e] - 0.25 * (key as f64) * (key as f64)).max(0.0) };
+        }
+    }
+
+    /// The per-cluster threshold `error * total`.
+    pub fn threshold(&self, total: DVec3) -> f64 {
+        self.error * luminance(total.as_vec3()).max(0.0) as f64
+    }
+
+    /// Whether the cut whose largest key is `top` may stop at the estimate `total`.
+    pub fn done(&self, top: f32, total: DVec3) -> bool {
+        if top == 0.0 {
+            return true;
+        }
+        let t = self.threshold(total);
+        if top as f64 > t {
+            return false;
+        }
+        self.spread <= 0.0 || (self.infinite == 0 && self.sums.iter().sum::<f64>() <= self.spread * t * t)
+    }
 }
 
 /// The geometric half of a cluster bound, for receivers in the box `[rlo, rhi]` (one shading
@@ -181,18 +284,18 @@ pub struct Cut {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn evaluate(scene: &Scene, tree: &LightTree, node_id: u32, unit: Option<Vec3>, parent_bound: Option<Vec3>, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Entry {
+fn evaluate(scene: &Scene, tree: &LightTree, node_id: u32, rep: u32, unit: Option<Vec3>, parent_bound: Option<Vec3>, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Entry {
     let node = &tree.nodes[node_id as usize];
-    let unit = unit.unwrap_or_else(|| unit_contribution(scene, sp, mat, &tree.vpls[node.rep as usize], tree.min_distance, c));
-    let estimate = unit * node.intensity;
+    let unit = unit.unwrap_or_else(|| unit_contribution(scene, sp, mat, &tree.vpls[rep as usize], tree.min_distance, c));
+    let estimate = unit * rep_weight(tree, node_id, rep, s);
     if node.is_leaf() {
-        return Entry { key: 0.0, id: node_id, unit, estimate, bound: Vec3::ZERO, tight: true };
+        return Entry { key: 0.0, id: node_id, unit, estimate, bound: Vec3::ZERO, tight: true, rep, salt: 0 };
     }
     match parent_bound {
-        Some(b) => Entry { key: key_of(b, node.intensity), id: node_id, unit, estimate, bound: b, tight: false },
+        Some(b) => Entry { key: key_of(b, node.intensity), id: node_id, unit, estimate, bound: b, tight: false, rep, salt: 0 },
         None => {
             let b = tight_bound(tree, node_id, sp, mat, s, c);
-            Entry { key: key_of(b, node.intensity), id: node_id, unit, estimate, bound: b, tight: true }
+            Entry { key: key_of(b, node.intensity), id: node_id, unit, estimate, bound: b, tight: true, rep, salt: 0 }
         }
     }
 }
@@ -205,19 +308,23 @@ fn tight_bound(tree: &LightTree, node_id: u32, sp: &ShadingPoint, mat: &Material
     b
 }
 
-/// Lightcuts at one shading point.
-pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Cut {
+/// Lightcuts at one shading point, its representatives drawn from `salt`. The pixel averages
+/// `cuts_per_pixel` independent cuts like it (lightcuts: one per eye ray), so each may have
+/// that many times the pixel's variance budget (`CutSettings::spread`).
+#[allow(clippy::too_many_arguments)]
+pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Material, s: &CutSettings, salt: u64, cuts_per_pixel: u32, c: &mut RenderCounters) -> Cut {
     let mut heap = BinaryHeap::with_capacity((s.max_cut as usize).min(tree.vpls.len()).min(1 << 16) + 4);
     let mut total = DVec3::ZERO;
+    let mut stop = Stopping::new(s.error, s.spread as f64 * cuts_per_pixel.max(1) as f64);
     for &r in &tree.roots {
-        let e = evaluate(scene, tree, r, None, None, sp, mat, s, c);
+        let e = evaluate(scene, tree, r, draw(tree, r, salt, s), None, None, sp, mat, s, c);
         total += e.estimate.as_dvec3();
+        stop.add(e.key);
         heap.push(e);
     }
     let mut size = heap.len() as u32;
     while let Some(top) = heap.peek() {
-        let threshold = s.error as f64 * luminance(total.as_vec3()).max(0.0) as f64;
-        if top.key as f64 <= threshold || top.key == 0.0 {
+        if stop.done(top.key, total) {
             break;
         }
         if size >= s.max_cut {
@@ -229,19 +336,24 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
         if !top.tight {
             // Tighten the inherited bound; refine only if the cluster's own bound still asks.
             let b = tight_bound(tree, top.id, sp, mat, s, c).min(top.bound);
+            stop.remove(top.key);
             top.bound = b;
             top.key = key_of(b, node.intensity);
             top.tight = true;
-            if top.key as f64 <= threshold {
+            stop.add(top.key);
+            if top.key as f64 <= stop.threshold(total) {
                 heap.push(top);
                 continue;
             }
         }
-        let shared = node.children[node.rep_child as usize];
-        let other = node.children[1 - node.rep_child as usize];
-        let a = evaluate(scene, tree, shared, Some(top.unit), Some(top.bound), sp, mat, s, c);
-        let b = evaluate(scene, tree, other, None, Some(top.bound), sp, mat, s, c);
+        let k = tree.child_holding(top.id, top.rep);
+        let (shared, other) = (node.children[k], node.children[1 - k]);
+        let a = evaluate(scene, tree, shared, top.rep, Some(top.unit), Some(top.bound), sp, mat, s, c);
+        let b = evaluate(scene, tree, other, draw(tree, other, salt, s), None, Some(top.bound), sp, mat, s, c);
         total += a.estimate.as_dvec3() + b.estimate.as_dvec3() - top.estimate.as_dvec3();
+        stop.remove(top.key);
+        stop.add(a.key);
+        stop.add(b.key);
         heap.push(a);
         heap.push(b);
         size += 1;

@@ -27,10 +27,13 @@ pub struct Lightcuts<'a> {
 }
 
 impl Integrator for Lightcuts<'_> {
-    fn radiance(&self, scene: &Scene, o: Vec3, d: Vec3, _rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
+    /// The eye ray's cut draws its light representatives from `rng` (one salt per eye ray),
+    /// and its spread may be `spp` times a pixel's: the pixel averages `spp` such cuts.
+    fn radiance(&self, scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
+        let salt = rng.next_u64();
         let (mut l, gather) = first_hit(scene, o, d, c, first);
         if let Some((sp, m)) = gather {
-            let cut = lightcut(scene, self.tree, &sp, &scene.materials[m as usize], &self.settings, c);
+            let cut = lightcut(scene, self.tree, &sp, &scene.materials[m as usize], &self.settings, salt, scene.render.spp, c);
             l += cut.radiance;
             first.cut_size = cut.size as f32;
         }

@@ -6,11 +6,21 @@
 //! near a corner) and leaves clusters whose boxes span both sides; on the Cornell box the
 //! median tree put 40% of a crop's gather points at the maximum cut. Every node holds its box, its orientation cone, its summed intensity and a
 //! representative drawn in proportion to intensity, deterministic for the seed.
+//!
+//! The cuts do not use that build-time representative: each cut draws its own
+//! ([`LightTree::rep_for`]) from a salt of its own (lightcuts: per eye ray; mdlc: per pixel),
+//! by a descent that takes a child with probability in proportion to its luminance, so a
+//! node's light is `j` with probability `lum(I_j) / lum(I_node)` and the child on the path
+//! keeps its parent's light (refinement reuses its contribution). With one draw per node
+//! for the whole frame, neighbouring pixels shared every representative and their errors
+//! did not average out: on tableau-dof's 4x4 crop 30,40 (lightcuts, 16 eye rays, 2%) the
+//! crop's mean was off by -3.6% at seed 0, and by -2.2% to +6.4% over seeds 1 to 8 (the sign
+//! is the draw's).
 
 use glam::Vec3;
 
 use super::bounds::{Aabb, Cone};
-use crate::render::sampling::luminance;
+use crate::render::sampling::{luminance, mix64};
 use crate::render::light::vpl::{Vpl, VplKind};
 use crate::render::sampling::{Rng, stream};
 
@@ -52,6 +62,10 @@ pub struct LightTree {
     pub roots: Vec<u32>,
     pub vpls: Vec<Vpl>,
     pub min_distance: f32,
+    /// The leaf node of each VPL (`NO_CHILD` for a VPL left out of the tree). A subtree's
+    /// nodes are numbered contiguously (depth first): node `n` holds the nodes
+    /// `n .. n + 2 * count - 1`.
+    pub leaf_of: Vec<u32>,
 }
 
 fn kind_of(v: &Vpl) -> ClusterKind {
@@ -73,7 +87,7 @@ fn point_of(v: &Vpl) -> Vec3 {
 impl LightTree {
     /// `scene_diagonal` weighs orientation against position for oriented lights.
     pub fn build(vpls: Vec<Vpl>, min_distance: f32, scene_diagonal: f32, seed: u64) -> LightTree {
-        let mut tree = LightTree { nodes: Vec::with_capacity(2 * vpls.len()), roots: Vec::new(), vpls, min_distance };
+        let mut tree = LightTree { nodes: Vec::with_capacity(2 * vpls.len()), roots: Vec::new(), leaf_of: vec![NO_CHILD; vpls.len()], vpls, min_distance };
         for kind in [ClusterKind::Oriented, ClusterKind::Omni, ClusterKind::Directional] {
             let mut idx: Vec<u32> = (0..tree.vpls.len() as u32).filter(|&i| kind_of(&tree.vpls[i as usize]) == kind && luminance(tree.vpls[i as usize].intensity) > 0.0).collect();
             if idx.is_empty() {
@@ -82,6 +96,11 @@ impl LightTree {
             let c = if kind == ClusterKind::Oriented { scene_diagonal } else { 0.0 };
             let root = tree.build_node(&mut idx, kind, c, seed);
             tree.roots.push(root);
+        }
+        for (id, n) in tree.nodes.iter().enumerate() {
+            if n.is_leaf() {
+                tree.leaf_of[n.rep as usize] = id as u32;
+            }
         }
         tree
     }
@@ -186,6 +205,59 @@ impl LightTree {
         node.rep_child = if take_a { 0 } else { 1 };
     }
 
+    /// Which child of the inner node `node` holds its representative in the draw `salt`:
+    /// the first with probability `lum(I_a) / (lum(I_a) + lum(I_b))`.
+    pub fn rep_child_for(&self, node: u32, salt: u64) -> usize {
+        let n = &self.nodes[node as usize];
+        let (la, lb) = (luminance(self.nodes[n.children[0] as usize].intensity) as f64, luminance(self.nodes[n.children[1] as usize].intensity) as f64);
+        if lb <= 0.0 {
+            return 0;
+        }
+        if la <= 0.0 {
+            return 1;
+        }
+        let h = mix64(salt ^ mix64((node as u64).wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
+        let u = (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        if u < la / (la + lb) { 0 } else { 1 }
+    }
+
+    /// The representative light of `node` in the draw `salt` (an index into `vpls`): a
+    /// descent by [`Self::rep_child_for`], so `P(j) = lum(I_j) / lum(I_node)` and the child
+    /// that the descent passes through has the same representative.
+    pub fn rep_for(&self, mut node: u32, salt: u64) -> u32 {
+        loop {
+            let n = &self.nodes[node as usize];
+            if n.is_leaf() {
+                return n.rep;
+            }
+            node = n.children[self.rep_child_for(node, salt)];
+        }
+    }
+
+    /// Which child of the inner node `node` holds the light `rep` (below `node`): the child
+    /// that keeps it as its representative when the node is refined, whichever way it was
+    /// drawn.
+    pub fn child_holding(&self, node: u32, rep: u32) -> usize {
+        let leaf = self.leaf_of[rep as usize];
+        let a = self.nodes[node as usize].children[0];
+        if leaf >= a && leaf < a + 2 * self.nodes[a as usize].count - 1 { 0 } else { 1 }
+    }
+
+    /// The weight of the representative `rep` of `node` in the cluster estimate
+    /// `contribution(rep) * weight`: `I_rep * lum(I_node) / lum(I_rep)`, which makes the
+    /// estimate unbiased in every channel under the draw by luminance (`I_node`, the
+    /// weight every public implementation uses, is unbiased only where the lights of a
+    /// cluster share one chromaticity: VPLs off the orange table and the bluish sky in
+    /// one cluster are not). A leaf's weight is its intensity.
+    pub fn rep_weight(&self, node: u32, rep: u32) -> Vec3 {
+        let n = &self.nodes[node as usize];
+        let i = self.vpls[rep as usize].intensity;
+        if n.is_leaf() {
+            return i;
+        }
+        i * (luminance(n.intensity) / luminance(i))
+    }
+
     pub fn len(&self) -> usize {
         self.vpls.len()
     }
@@ -255,6 +327,45 @@ mod tests {
             }
         }
         assert_eq!(total, 3001);
+    }
+
+    #[test]
+    fn per_cut_representatives_follow_luminance_and_keep_to_their_child() {
+        let tree = LightTree::build(random_vpls(301), 0.0, 1.7, 3);
+        let root = tree.roots[0];
+        let below = |t: &LightTree, n: u32| -> Vec<u32> {
+            let mut out = Vec::new();
+            let mut stack = vec![n];
+            while let Some(k) = stack.pop() {
+                let node = &t.nodes[k as usize];
+                if node.is_leaf() { out.push(node.rep) } else { stack.extend(node.children) }
+            }
+            out
+        };
+        let lights = below(&tree, root);
+        let draws = 200_000u64;
+        let mut hits = vec![0u64; tree.vpls.len()];
+        for salt in 0..draws {
+            let salt = mix64(salt.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 77);
+            let r = tree.rep_for(root, salt);
+            hits[r as usize] += 1;
+            // The child the descent goes through keeps the representative.
+            let k = tree.rep_child_for(root, salt);
+            assert_eq!(tree.rep_for(tree.nodes[root as usize].children[k], salt), r);
+            assert_eq!(tree.child_holding(root, r), k);
+        }
+        // Each light's share against lum(I_j) / lum(I_root), within 5 standard deviations.
+        let total = luminance(tree.nodes[root as usize].intensity) as f64;
+        for &j in &lights {
+            let p = luminance(tree.vpls[j as usize].intensity) as f64 / total;
+            let sd = (p * (1.0 - p) / draws as f64).sqrt();
+            let f = hits[j as usize] as f64 / draws as f64;
+            assert!((f - p).abs() <= 5.0 * sd + 1e-9, "light {j}: drawn {f}, expected {p}");
+        }
+        // The weight makes the estimate unbiased per channel: sum_j P(j) w_j = I_root.
+        let mean: Vec3 = lights.iter().map(|&j| tree.rep_weight(root, j) * (luminance(tree.vpls[j as usize].intensity) / total as f32)).sum();
+        let want = tree.nodes[root as usize].intensity;
+        assert!((mean - want).abs().max_element() <= 1e-3 * want.max_element(), "{mean} vs {want}");
     }
 
     #[test]

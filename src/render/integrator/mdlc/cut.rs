@@ -1,7 +1,9 @@
 //! The product-graph cut of one pixel: pairs (gather node, light node), refined on the
 //! largest error bound `M_ub * G_ub * S_g * I_l`; a pair is refined on the side with the
 //! larger cluster (never a leaf side), until every bound is below `error * pixel estimate`
-//! (luminance) or the cut has `max_cut` pairs per gather point.
+//! (luminance) and the cut's spread is within it too (`lightcuts::cut::Stopping`: the pixel's
+//! pairs draw their light representatives from the pixel's salt, so the bound on the
+//! variance of the sum holds per pixel), or the cut has `max_cut` pairs per gather point.
 
 use std::collections::BinaryHeap;
 
@@ -9,10 +11,10 @@ use glam::{DVec3, Vec3};
 
 use super::gather::GatherTree;
 use crate::render::integrator::vpl_eval::unit_contribution;
-use crate::render::sampling::luminance;
+use crate::render::sampling::mix64;
 use crate::render::integrator::lightcuts::bounds::normalized_box;
 use crate::render::integrator::lightcuts::analytic::{self, Directions};
-use crate::render::integrator::lightcuts::cut::{BoundMode, CutEntry, CutSettings, check_bound, cluster_bound, key_of, light_geometry, times_geometry};
+use crate::render::integrator::lightcuts::cut::{BoundMode, CutEntry, CutSettings, Stopping, check_bound, cluster_bound, draw, key_of, light_geometry, rep_weight, times_geometry};
 use crate::render::integrator::lightcuts::tree::{ClusterKind, LightTree, Node};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
@@ -70,22 +72,21 @@ fn tight_bound(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32,
 }
 
 #[allow(clippy::too_many_arguments)]
-fn evaluate(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, unit: Option<Vec3>, parent_bound: Option<Vec3>, s: &CutSettings, c: &mut RenderCounters) -> Pair {
+fn evaluate(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, (rep, salt): (u32, u64), unit: Option<Vec3>, parent_bound: Option<Vec3>, s: &CutSettings, c: &mut RenderCounters) -> Pair {
     let gn = &gt.nodes[g as usize];
     let ln = &tree.nodes[l as usize];
-    let gp = &gt.points[gt.rep_for(g, ln.rep) as usize];
+    let gp = &gt.points[gt.rep_for(g, rep) as usize];
     let mat = &scene.materials[gp.material as usize];
-    let unit = unit.unwrap_or_else(|| unit_contribution(scene, &gp.sp, mat, &tree.vpls[ln.rep as usize], tree.min_distance, c));
-    let weight = ln.intensity * gn.strength;
-    let estimate = unit * weight;
+    let unit = unit.unwrap_or_else(|| unit_contribution(scene, &gp.sp, mat, &tree.vpls[rep as usize], tree.min_distance, c));
+    let estimate = unit * (rep_weight(tree, l, rep, s) * gn.strength);
     if gn.is_leaf() && ln.is_leaf() {
-        return Pair { key: 0.0, id: (g, l), unit, estimate, bound: Vec3::ZERO, tight: true };
+        return Pair { key: 0.0, id: (g, l), unit, estimate, bound: Vec3::ZERO, tight: true, rep, salt };
     }
     let (bound, tight) = match parent_bound {
         Some(b) => (b, false),
         None => (tight_bound(scene, gt, g, tree, l, s, c), true),
     };
-    Pair { key: key_of(bound, weight), id: (g, l), unit, estimate, bound, tight }
+    Pair { key: key_of(bound, ln.intensity * gn.strength), id: (g, l), unit, estimate, bound, tight, rep, salt }
 }
 
 /// Which side of a pair to refine: the one with the larger cluster, never a leaf.
@@ -117,15 +118,18 @@ fn refine_light(gt: &GatherTree, g: u32, tree: &LightTree, l: u32) -> bool {
     }
 }
 
-/// The pixel's sum over all (gather point, light) pairs, approximated by the cut. Returns
-/// the radiance and the number of pairs in the cut.
-pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSettings, c: &mut RenderCounters) -> (Vec3, u32) {
+/// The pixel's sum over all (gather point, light) pairs, approximated by the cut, the light
+/// representatives drawn from `salt`. Returns the radiance and the number of pairs in the
+/// cut.
+pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, salt: u64, s: &CutSettings, c: &mut RenderCounters) -> (Vec3, u32) {
     let mut heap = BinaryHeap::new();
     let mut total = DVec3::ZERO;
+    let mut stop = Stopping::new(s.error, s.spread as f64);
     for &g in &gt.roots {
         for &l in &tree.roots {
-            let p = evaluate(scene, gt, g, tree, l, None, None, s, c);
+            let p = evaluate(scene, gt, g, tree, l, (draw(tree, l, salt, s), salt), None, None, s, c);
             total += p.estimate.as_dvec3();
+            stop.add(p.key);
             heap.push(p);
         }
     }
@@ -135,8 +139,7 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSett
     let budget = s.max_cut as u64 * gt.points.len().max(1) as u64;
     let mut size = heap.len() as u32;
     while let Some(top) = heap.peek() {
-        let threshold = s.error as f64 * luminance(total.as_vec3()).max(0.0) as f64;
-        if top.key as f64 <= threshold || top.key == 0.0 {
+        if stop.done(top.key, total) {
             break;
         }
         if size as u64 >= budget {
@@ -144,30 +147,51 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, s: &CutSett
             break;
         }
         let Some(mut top) = heap.pop() else { break };
+        let (g, l) = top.id;
         if !top.tight {
-            let b = tight_bound(scene, gt, top.id.0, tree, top.id.1, s, c).min(top.bound);
-            let weight = tree.nodes[top.id.1 as usize].intensity * gt.nodes[top.id.0 as usize].strength;
+            let b = tight_bound(scene, gt, g, tree, l, s, c).min(top.bound);
+            let weight = tree.nodes[l as usize].intensity * gt.nodes[g as usize].strength;
+            stop.remove(top.key);
             top.bound = b;
             top.key = key_of(b, weight);
             top.tight = true;
-            if top.key as f64 <= threshold {
+            stop.add(top.key);
+            if top.key as f64 <= stop.threshold(total) {
                 heap.push(top);
                 continue;
             }
         }
         let pb = Some(top.bound);
-        let (a, b) = if refine_light(gt, top.id.0, tree, top.id.1) {
-            let ln = &tree.nodes[top.id.1 as usize];
-            let shared = ln.children[ln.rep_child as usize];
-            let other = ln.children[1 - ln.rep_child as usize];
-            (evaluate(scene, gt, top.id.0, tree, shared, Some(top.unit), pb, s, c), evaluate(scene, gt, top.id.0, tree, other, None, pb, s, c))
+        let (a, b) = if refine_light(gt, g, tree, l) {
+            let ln = &tree.nodes[l as usize];
+            let k = tree.child_holding(l, top.rep);
+            let (shared, other) = (ln.children[k], ln.children[1 - k]);
+            let drawn = (draw(tree, other, top.salt, s), top.salt);
+            (evaluate(scene, gt, g, tree, shared, (top.rep, top.salt), Some(top.unit), pb, s, c), evaluate(scene, gt, g, tree, other, drawn, None, pb, s, c))
         } else {
-            let gn = &gt.nodes[top.id.0 as usize];
-            let k = gt.rep_child_for(top.id.0, tree.nodes[top.id.1 as usize].rep);
+            // Per-pixel draws: the gather child without the pair's point draws a light of its
+            // own under a salt of its own. With the parent's light for both (the frame's
+            // draws), their errors go together. Measured on tableau-dof's 12x12 test crop
+            // (16 eye rays, seeds 0-3, mean relative error against brute): shared 2.06%,
+            // independent 1.87%. Drawing the second light stratified against the first (half
+            // a period away in the light node's luminance distribution) measured 1.81% there
+            // but was worse on the glossy 4x4 crops at 256 eye rays (seeds 0-2: 118,88 2.18%
+            // against 1.76%; 100,60 1.58% against 1.33%), so it is not used.
+            let gn = &gt.nodes[g as usize];
+            let k = gt.rep_child_for(g, top.rep);
             let (shared, other) = (gn.children[k], gn.children[1 - k]);
-            (evaluate(scene, gt, shared, tree, top.id.1, Some(top.unit), pb, s, c), evaluate(scene, gt, other, tree, top.id.1, None, pb, s, c))
+            let drawn = if s.pixel_draws {
+                let salt = mix64(top.salt ^ mix64(other as u64 ^ 0x6a09_e667_f3bc_c909));
+                (draw(tree, l, salt, s), salt)
+            } else {
+                (top.rep, top.salt)
+            };
+            (evaluate(scene, gt, shared, tree, l, (top.rep, top.salt), Some(top.unit), pb, s, c), evaluate(scene, gt, other, tree, l, drawn, None, pb, s, c))
         };
         total += a.estimate.as_dvec3() + b.estimate.as_dvec3() - top.estimate.as_dvec3();
+        stop.remove(top.key);
+        stop.add(a.key);
+        stop.add(b.key);
         heap.push(a);
         heap.push(b);
         size += 1;

@@ -25,6 +25,9 @@ pub struct GatherPoint {
     pub material: u32,
     /// Weight of the point in the pixel (1 / eye rays for the box filter).
     pub strength: f32,
+    /// The light-representative salt of the point's eye ray (a pixel with one gather point
+    /// is the lightcut of that eye ray).
+    pub salt: u64,
 }
 
 #[derive(Clone, Copy, Debug)]

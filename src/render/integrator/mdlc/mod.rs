@@ -45,14 +45,16 @@ impl Integrator for Mdlc<'_> {
         let mut first_sum = FirstHit::default();
         let mut hits = 0u32;
         for s in 0..spp {
-            let (o, d, _) = eye_ray(scene, x, y, s);
+            let (o, d, mut eye_rng) = eye_ray(scene, x, y, s);
+            // The salt a lightcut of this eye ray alone would draw (see `Lightcuts`).
+            let salt = eye_rng.next_u64();
             c.camera_rays += 1;
             let mut first = FirstHit { depth: f32::INFINITY, want_albedo: albedo, ..FirstHit::default() };
             let (emitted, gather) = first_hit(scene, o, d, c, &mut first);
             direct += finite_or_count(emitted, c).as_dvec3();
             accumulate_first(&mut first_sum, &mut hits, &first);
             if let Some((sp, material)) = gather {
-                points.push(GatherPoint { sp, material, strength });
+                points.push(GatherPoint { sp, material, strength, salt });
             }
         }
         let mut radiance = direct / spp as f64;
@@ -60,7 +62,8 @@ impl Integrator for Mdlc<'_> {
             0 => 0,
             1 => {
                 let g = &points[0];
-                let cut = lightcut(scene, self.tree, &g.sp, &scene.materials[g.material as usize], &self.settings, c);
+                // The pixel's one cut: its variance budget is the pixel's.
+                let cut = lightcut(scene, self.tree, &g.sp, &scene.materials[g.material as usize], &self.settings, g.salt, 1, c);
                 radiance += (cut.radiance * g.strength).as_dvec3();
                 cut.size
             }
@@ -68,7 +71,8 @@ impl Integrator for Mdlc<'_> {
                 let pixel = y as u64 * scene.render.width as u64 + x as u64;
                 let mut rng = Rng::new(scene.render.seed, stream::GATHER_TREE, pixel);
                 let gt = GatherTree::build(points, scene.accel.diagonal(), &mut rng);
-                let (l, pairs) = product_cut(scene, &gt, self.tree, &self.settings, c);
+                let light_salt = rng.next_u64();
+                let (l, pairs) = product_cut(scene, &gt, self.tree, light_salt, &self.settings, c);
                 c.gather_points += 1;
                 c.cut_size_sum += pairs as u64;
                 c.cut_size_max = c.cut_size_max.max(pairs as u64);
