@@ -306,9 +306,9 @@ fn mdlc_crops_keep_their_mean_and_their_pixels_err_apart() {
 /// clusters near it: the per-cluster rule alone (`lightcuts.spread = 0`) bounds each
 /// cluster's error by 2% of the pixel, not their sum. On a 12x12 crop around tableau-dof's
 /// diffuse crop 200,150 (1500 direct VPLs, 4000 light paths, 16 eye rays) measured: spread
-/// 0, 2.94% mean relative error with 347 pairs per pixel; spread 4 (the default), 0.75% with
-/// 999. The limits: spread 0 above the 2% threshold, the default below 1.5% (2x room), and
-/// the default's cut larger (the rule only refines further).
+/// 0, 2.94% mean relative error with 347 pairs per pixel; spread 4, 0.75% with 999 (both
+/// with per-pixel draws). The limits: spread 0 above the 2% threshold, spread 4 below 1.5%
+/// (2x room), and its cut larger (the rule only refines further).
 #[test]
 fn the_spread_rule_keeps_a_many_cluster_pixel_within_the_threshold() {
     let set = [("vpl.direct", "1500"), ("vpl.indirect", "4000")].map(|(k, v)| (k.to_string(), v.to_string())).to_vec();

@@ -1,7 +1,8 @@
 //! The cut at one gather point: start from the tree roots, repeatedly replace the cluster
 //! with the largest error bound `M_ub * G_ub * I` by its children, until every bound is
 //! below `error * total estimate` (luminance on both sides) and the cut's spread (below) is
-//! within the threshold, or the cut reaches `max_cut`. Representatives are drawn per cut
+//! within the threshold, or the cut reaches `max_cut`. Representatives are the tree's (one
+//! draw for the frame) or, with `lightcuts.representatives = "pixel"`, drawn per cut
 //! (`LightTree::rep_for`, from the cut's salt).
 //!
 //! The spread rule (`lightcuts.spread`, off by default): a cluster's estimate lies between 0

@@ -27,8 +27,9 @@ pub struct Lightcuts<'a> {
 }
 
 impl Integrator for Lightcuts<'_> {
-    /// The eye ray's cut draws its light representatives from `rng` (one salt per eye ray),
-    /// and its spread may be `spp` times a pixel's: the pixel averages `spp` such cuts.
+    /// With per-pixel draws the eye ray's cut draws its light representatives from `rng`
+    /// (one salt per eye ray); its variance budget is `spp` times a pixel's, as the pixel
+    /// averages `spp` such cuts.
     fn radiance(&self, scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
         let salt = rng.next_u64();
         let (mut l, gather) = first_hit(scene, o, d, c, first);

@@ -7,8 +7,9 @@
 //! median tree put 40% of a crop's gather points at the maximum cut. Every node holds its box, its orientation cone, its summed intensity and a
 //! representative drawn in proportion to intensity, deterministic for the seed.
 //!
-//! The cuts do not use that build-time representative: each cut draws its own
-//! ([`LightTree::rep_for`]) from a salt of its own (lightcuts: per eye ray; mdlc: per pixel),
+//! With `lightcuts.representatives = "pixel"` the cuts do not use that build-time
+//! representative: each cut draws its own ([`LightTree::rep_for`]) from a salt of its own
+//! (lightcuts: per eye ray; mdlc: per pixel),
 //! by a descent that takes a child with probability in proportion to its luminance, so a
 //! node's light is `j` with probability `lum(I_j) / lum(I_node)` and the child on the path
 //! keeps its parent's light (refinement reuses its contribution). With one draw per node

@@ -1,9 +1,10 @@
 //! The product-graph cut of one pixel: pairs (gather node, light node), refined on the
 //! largest error bound `M_ub * G_ub * S_g * I_l`; a pair is refined on the side with the
 //! larger cluster (never a leaf side), until every bound is below `error * pixel estimate`
-//! (luminance) and the cut's spread is within it too (`lightcuts::cut::Stopping`: the pixel's
-//! pairs draw their light representatives from the pixel's salt, so the bound on the
-//! variance of the sum holds per pixel), or the cut has `max_cut` pairs per gather point.
+//! (luminance) and, with the spread rule, the bound on the standard deviation of the cut's
+//! sum too (`lightcuts::cut::Stopping`; with per-pixel draws the pairs draw their light
+//! representatives from the pixel's salt, so it holds per pixel), or the cut has `max_cut`
+//! pairs per gather point.
 
 use std::collections::BinaryHeap;
 
