@@ -131,6 +131,16 @@ fn lightcuts_and_mdlc_are_deterministic_across_threads_and_crops() {
 }
 
 #[test]
+fn per_pixel_representatives_and_the_spread_rule_are_deterministic_across_threads_and_crops() {
+    // Lightcuts draws per eye ray (2 eye rays), mdlc per pixel and per gather split.
+    let vpls = ["--set", "vpl.direct=500", "--set", "vpl.indirect=1500", "--set", "lightcuts.representatives=pixel", "--set", "lightcuts.spread=4", "--aov", "cutsize"];
+    let lightcuts: Vec<&str> = ["--integrator", "lightcuts", "--spp", "2"].into_iter().chain(vpls).collect();
+    threads_and_crops("det-lightcuts-pixel", "scenes/cornell.toml", &small(&lightcuts));
+    let mdlc: Vec<&str> = ["--integrator", "mdlc", "--spp", "4"].into_iter().chain(vpls).collect();
+    threads_and_crops("det-mdlc-pixel", "scenes/tableau-dof.toml", &small(&mdlc));
+}
+
+#[test]
 fn depth_of_field_is_deterministic_across_threads() {
     let dir = common::render_temp_dir("det-lens");
     let args = small(&["--spp", "2", "--set", "camera.aperture=0.1", "--set", "render.indirect=false"]);
