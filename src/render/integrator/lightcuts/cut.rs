@@ -7,9 +7,9 @@
 //!
 //! The spread rule (`lightcuts.spread`, off by default): a cluster's estimate lies between 0
 //! and its bound `b`, so over the draw of its representative its variance is at most
-//! `b^2 / 4`, and the clusters of a cut draw independently (disjoint subtrees; mdlc's pairs
-//! split on the gather side draw stratified, not independently, so there it is an
-//! approximation). `sqrt(sum b^2 / 4)` then bounds the standard deviation of the cut's sum;
+//! `b^2 / 4`, and the clusters of a cut draw independently (disjoint subtrees; with per-pixel
+//! draws mdlc's pairs split on the gather side draw again under salts of their own; with the
+//! frame's draws they share one light and it is an approximation). `sqrt(sum b^2 / 4)` then bounds the standard deviation of the cut's sum;
 //! with `spread` > 0, [`Stopping`] also refines until that is within
 //! `sqrt(spread) * error * total` (a pixel averaging `n` independent cuts allows each `n`
 //! times the variance). The per-cluster rule alone does not bound the sum: the 130-500 pairs

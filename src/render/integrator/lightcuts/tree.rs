@@ -248,8 +248,8 @@ impl LightTree {
     /// `contribution(rep) * weight`: `I_rep * lum(I_node) / lum(I_rep)`, which makes the
     /// estimate unbiased in every channel under the draw by luminance (`I_node`, the
     /// weight every public implementation uses, is unbiased only where the lights of a
-    /// cluster share one chromaticity: VPLs off the orange table and the bluish sky in
-    /// one cluster are not). A leaf's weight is its intensity.
+    /// cluster share one chromaticity: the area lights' VPLs and those off the orange
+    /// table, in one oriented cluster, are not). A leaf's weight is its intensity.
     pub fn rep_weight(&self, node: u32, rep: u32) -> Vec3 {
         let n = &self.nodes[node as usize];
         let i = self.vpls[rep as usize].intensity;
