@@ -33,3 +33,20 @@ pub fn check_bounds(jit: &JitShader, variant: Variant, boxes: &BoxInputs, params
         Err(format!("{}: {} on {boxes:?}: interpreter {want:?}, JIT {got:?}", s.file, variant.name()))
     }
 }
+
+/// A JIT compiled `IntervalCode::InlineNoFallback` equals the interpreter on `boxes` wherever
+/// its inline code did not bail (it returns NaN bounds where it did). Returns whether it kept
+/// the evaluation.
+pub fn check_inline(jit: &JitShader, variant: Variant, boxes: &BoxInputs, params: &[[f32; 3]]) -> Result<bool, String> {
+    let s = jit.shader();
+    let got = jit.bounds(variant, boxes, params).map_err(|e| e.to_string())?;
+    if got.0.iter().chain(&got.1).all(|v| v.is_nan()) {
+        return Ok(false);
+    }
+    let want = interp::eval_bounds(&s.program, s.lifting(variant), boxes, params, &s.textures).unwrap_or(([f32::NAN; 3], [f32::NAN; 3]));
+    if same3(want.0, got.0) && same3(want.1, got.1) {
+        Ok(true)
+    } else {
+        Err(format!("{}: {} inline code on {boxes:?}: interpreter {want:?}, JIT {got:?}", s.file, variant.name()))
+    }
+}

@@ -4,7 +4,9 @@
 //!
 //! - [`interval_soundness`]: bytes -> a generated well-typed shader ([`super::testgen`]),
 //!   random boxes and points inside -> JIT s1 values inside the JIT's s2 and s3 bounds, bounds
-//!   never NaN, and the JIT equal to the interpreter.
+//!   never NaN, and the JIT equal to the interpreter, both as compiled by default and as its
+//!   inline interval code computes on its own (`IntervalCode::InlineNoFallback`, wherever
+//!   that did not bail).
 //! - [`front_end`]: bytes as shader source -> the compiler returns (no panic, no hang, no stack
 //!   overflow); whatever compiles also JIT-compiles and runs.
 //! - [`intrinsics`]: every interval intrinsic, called through its C ABI wrapper, against an
@@ -24,7 +26,7 @@ use super::{diff, testgen};
 use crate::compile;
 use crate::ir::builtin;
 use crate::abi::{PointInputs, Variant};
-use crate::jit::JitShader;
+use crate::jit::{IntervalCode, JitOptions, JitShader};
 
 fn seed_of(data: &[u8]) -> u64 {
     // FNV-1a: the boxes and points depend on every byte.
@@ -35,7 +37,10 @@ fn seed_of(data: &[u8]) -> u64 {
 pub fn interval_soundness(data: &[u8], shader_dir: &Path) -> Result<(), String> {
     let source = testgen::shader_from_bytes(data);
     let shader = compile::compile_source("fuzz.sl", &source, Some(shader_dir)).map_err(|e| format!("generated shader does not compile:\n{source}\n{e}"))?;
-    let jit = JitShader::new(shader).map_err(|e| e.to_string())?;
+    let shader = std::sync::Arc::new(shader);
+    let jit = JitShader::from_arc(shader.clone()).map_err(|e| e.to_string())?;
+    // The inline interval code on its own, without the all-calls rerun of its bails.
+    let inline = JitShader::with_options(shader, JitOptions { interval_code: IntervalCode::InlineNoFallback }).map_err(|e| e.to_string())?;
     let params = jit.shader().default_params();
     let mut rng = Rng::new(seed_of(data));
     let x = random_point(&mut rng);
@@ -44,6 +49,7 @@ pub fn interval_soundness(data: &[u8], shader_dir: &Path) -> Result<(), String> 
         for _ in 0..3 {
             let boxes = random_boxes(&mut rng, variant);
             diff::check_bounds(&jit, variant, &boxes, &params).map_err(|e| format!("{e}\n{source}"))?;
+            diff::check_inline(&inline, variant, &boxes, &params).map_err(|e| format!("{e}\n{source}"))?;
             let (lo, hi) = jit.bounds(variant, &boxes, &params).map_err(|e| e.to_string())?;
             if lo.iter().chain(&hi).any(|b| b.is_nan()) {
                 return Err(format!("{} NaN bound {lo:?}..{hi:?} on {boxes:?}\n{source}", variant.name()));
