@@ -191,3 +191,45 @@ fn inline_arithmetic_keeps_most_ordinary_evaluations_and_equals_the_interpreter(
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// An evaluation that bails runs the variant compiled with calls, compiled on the first bail
+/// (also when two threads bail at once): the results are the interpreter's and every bail is
+/// counted.
+#[test]
+fn bailed_evaluations_get_the_calls_code_compiled_on_first_use() {
+    // `x * 1e38` is finite for |x| <= 3.4; its product with 1e38 again overflows: a bail.
+    let shader = program("overflow", |b, [x, y, _], _| {
+        let c = b.push(Inst::Const(1e38), Ty::Float);
+        let f = b.push(Inst::Binary(BinOp::Mul, x, c), Ty::Float);
+        let f = b.push(Inst::Binary(BinOp::Mul, f, c), Ty::Float);
+        let g = b.push(Inst::Binary(BinOp::Add, y, c), Ty::Float);
+        (f, g)
+    });
+    let j = jit(&shader, IntervalCode::Inline);
+    j.prepare(Variant::S2).expect("compiles");
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(2);
+    let per_thread = 200;
+    let failures: Vec<String> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let (j, shader) = (&j, &shader);
+                scope.spawn(move || {
+                    let mut rng = Rng::new(40 + t as u64);
+                    let mut failures = Vec::new();
+                    for _ in 0..per_thread {
+                        let b = boxes(&mut rng, ordinary, ordinary_point);
+                        let want = interp::eval_bounds(&shader.program, shader.lifting(Variant::S2), &b, &[], &[]).expect("evaluates");
+                        let got = j.bounds(Variant::S2, &b, &[]).expect("runs");
+                        if !same6(want, got) {
+                            failures.push(format!("{:?}: interpreter {want:?}, JIT {got:?}", b.l));
+                        }
+                    }
+                    failures
+                })
+            })
+            .collect();
+        handles.into_iter().flat_map(|h| h.join().expect("no panic")).collect()
+    });
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert_eq!(j.fallbacks(Variant::S2), (threads * per_thread) as u64, "every evaluation bailed and was counted");
+}

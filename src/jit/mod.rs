@@ -23,10 +23,11 @@
 //! callers only borrow it, so no call can be running then. Share it with `Arc`.
 
 pub mod bench;
+mod fallback;
 mod codegen;
 pub mod registry;
 
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -34,7 +35,7 @@ use cranelift_codegen::ir::AbiParam;
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 use cranelift_jit::{JITBuilder, JITModule};
-use cranelift_module::{FuncId, Linkage, Module};
+use cranelift_module::{Linkage, Module};
 use shadecut_runtime::Box3;
 use shadecut_runtime::abi::{self, TextureTable};
 
@@ -73,9 +74,8 @@ struct Compiled {
     module: Option<JITModule>,
     func: ShaderFn,
     stats: VariantStats,
-    /// How many evaluations bailed to the all-calls function: the code increments it
-    /// (inline variants only).
-    fallbacks: Option<Box<AtomicU64>>,
+    /// The all-calls fallback the code points to (inline variants only).
+    fallback: Option<Box<fallback::CallsFallback>>,
 }
 
 // The module is touched only at creation and in `Drop`; the code is immutable after
@@ -103,8 +103,8 @@ fn max_depth(body: &[Stmt]) -> usize {
 pub enum IntervalCode {
     /// `+ - * /`, `sq`, `sqrt`, `abs`, `floor`, `ceil` inline on registers, exact while every
     /// bound is finite (or, where infinities are common, exact for them too); an evaluation
-    /// that leaves that domain is computed again by a second, all-calls function (see
-    /// `codegen::inline`).
+    /// that leaves that domain is computed again by the variant compiled with `Calls`, on the
+    /// first such evaluation (see `codegen::inline`, `fallback`).
     #[default]
     Inline,
     /// Every interval operation but `-`, `min`, `max` and the comparisons calls the runtime.
@@ -150,6 +150,7 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptio
     for s in abi::SYMBOLS {
         jb.symbol(s.name, s.addr);
     }
+    jb.symbol(fallback::SYMBOL, fallback::calls_fallback as *const u8);
     let mut module = JITModule::new(jb);
     let result = (|| {
         let imports = codegen::Imports::declare(&mut module)?;
@@ -158,41 +159,39 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptio
         for _ in 0..4 {
             sig.params.push(AbiParam::new(ptr));
         }
-        let counter = (variant != Variant::S1 && options.interval_code == IntervalCode::Inline).then(|| Box::new(AtomicU64::new(0)));
-        let mut define = |name: &str, fallback: Option<codegen::Fallback>| -> Result<(FuncId, usize, usize), String> {
-            let id = module.declare_function(name, Linkage::Local, &sig).map_err(|e| e.to_string())?;
-            let mut ctx = module.make_context();
-            ctx.func.signature = sig.clone();
-            let mut fbc = FunctionBuilderContext::new();
-            let builder = FunctionBuilder::new(&mut ctx.func, &mut fbc);
-            codegen::Gen::emit(builder, &mut module, &imports, program, lifting, fallback)?;
-            let clif_insts = ctx.func.dfg.num_insts();
-            module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
-            let code_size = ctx.compiled_code().map_or(0, |c| c.code_buffer().len());
-            module.clear_context(&mut ctx);
-            Ok((id, code_size, clif_insts))
-        };
-        let (id, code_size, clif_insts) = match (variant, options.interval_code, &counter) {
-            (Variant::S1, ..) | (_, IntervalCode::Calls, _) => define(variant.name(), None)?,
-            (_, _, Some(counter)) => {
-                // The fallback is this variant compiled with calls (not the interpreter: the
-                // oracle stays outside what it checks).
-                let (slow, slow_size, slow_insts) = define(&format!("{}_calls", variant.name()), None)?;
-                let counter = &**counter as *const AtomicU64 as i64;
-                let (id, size, insts) = define(variant.name(), Some(codegen::Fallback::Call { func: slow, counter }))?;
-                (id, size + slow_size, insts + slow_insts)
+        let context = (variant != Variant::S1 && options.interval_code == IntervalCode::Inline).then(|| Box::new(fallback::CallsFallback::new(program, lifting)));
+        let fallback = match (variant, options.interval_code, &context) {
+            (Variant::S1, ..) | (_, IntervalCode::Calls, _) => None,
+            (_, _, Some(context)) => {
+                let mut fsig = module.make_signature();
+                for _ in 0..5 {
+                    fsig.params.push(AbiParam::new(ptr));
+                }
+                let func = module.declare_function(fallback::SYMBOL, Linkage::Import, &fsig).map_err(|e| e.to_string())?;
+                let context = &**context as *const fallback::CallsFallback as i64;
+                Some(codegen::Fallback::Call { func, context })
             }
-            (_, _, None) => define(variant.name(), Some(codegen::Fallback::Nan))?,
+            (_, _, None) => Some(codegen::Fallback::Nan),
         };
+        let id = module.declare_function(variant.name(), Linkage::Local, &sig).map_err(|e| e.to_string())?;
+        let mut ctx = module.make_context();
+        ctx.func.signature = sig;
+        let mut fbc = FunctionBuilderContext::new();
+        let builder = FunctionBuilder::new(&mut ctx.func, &mut fbc);
+        codegen::Gen::emit(builder, &mut module, &imports, program, lifting, fallback)?;
+        let clif_insts = ctx.func.dfg.num_insts();
+        module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
+        let code_size = ctx.compiled_code().map_or(0, |c| c.code_buffer().len());
+        module.clear_context(&mut ctx);
         module.finalize_definitions().map_err(|e| e.to_string())?;
         let raw = module.get_finalized_function(id);
         // SAFETY: the function was declared with exactly this signature.
         let func: ShaderFn = unsafe { std::mem::transmute::<*const u8, ShaderFn>(raw) };
-        Ok((func, code_size, clif_insts, counter))
+        Ok((func, code_size, clif_insts, context))
     })();
     match result {
-        Ok((func, code_size, clif_insts, fallbacks)) => {
-            Ok(Compiled { module: Some(module), func, stats: VariantStats { compile_time: start.elapsed(), code_size, clif_insts }, fallbacks })
+        Ok((func, code_size, clif_insts, fallback)) => {
+            Ok(Compiled { module: Some(module), func, stats: VariantStats { compile_time: start.elapsed(), code_size, clif_insts }, fallback })
         }
         Err(message) => {
             // SAFETY: nothing from this module was handed out.
@@ -312,7 +311,7 @@ impl JitShader {
     /// How many evaluations of `variant` so far left the inline code for the all-calls code
     /// (see [`IntervalCode::Inline`]; 0 for other codes and for variants not yet compiled).
     pub fn fallbacks(&self, variant: Variant) -> u64 {
-        self.ready(variant).and_then(|c| c.fallbacks.as_ref()).map_or(0, |f| f.load(Ordering::Relaxed))
+        self.ready(variant).and_then(|c| c.fallback.as_ref()).map_or(0, |f| f.bails.load(Ordering::Relaxed))
     }
 
     /// Calls `f` with a pointer to parameter values covering every parameter.

@@ -7,7 +7,7 @@
 //! about the runtime's speed). Instead each operation ORs "this might not be exact" into one
 //! bail flag (a Cranelift variable, so it flows through the ifs), and at the end the
 //! function, when the flag is set, calls the whole variant again compiled with runtime calls
-//! (`IntervalCode::Calls`) and returns that. So the result is always the runtime's, bit for
+//! (`IntervalCode::Calls`, compiled on the first bail) and returns that. So the result is always the runtime's, bit for
 //! bit: the inline code's results are used only for evaluations that never left its exact
 //! domain.
 //!

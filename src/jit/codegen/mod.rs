@@ -19,10 +19,10 @@
 //! when `a` is NaN), `length`/`normalize` are inlined in f64 in the order `point::` uses,
 //! interval `min`/`max` and the comparisons are always inlined (a few compares and selects, as
 //! `ival::min`/`max`/`lt`/`le`/`gt`/`ge`/`eq`/`ne`, NaN flags included). With
-//! [`super::IntervalCode::Inline`] a bounding variant is two functions: the fast one inlines
-//! the arithmetic of [`inline`] (exact wherever it does not bail) and, when it bailed,
-//! returns what the second, all-calls function computes. Everything else calls
-//! `shadecut_runtime::abi`.
+//! [`super::IntervalCode::Inline`] a bounding variant inlines the arithmetic of [`inline`]
+//! (exact wherever it does not bail) and, when it bailed, returns what the same variant
+//! compiled with calls computes (compiled on the first bail, `jit::fallback`). Everything
+//! else calls `shadecut_runtime::abi`.
 //!
 //! By job: this module holds the entry point, the input layout and the calls into the runtime;
 //! [`repr`] the value representation and conversions, [`control`] statements and ifs, [`point`]
@@ -115,9 +115,10 @@ impl Imports {
 /// What a fast path does when its inline arithmetic bailed.
 #[derive(Clone, Copy, Debug)]
 pub enum Fallback {
-    /// Counts the bail at address `counter` (an `AtomicU64`) and returns what `func`, the
-    /// all-calls function of the same variant, computes on the same arguments.
-    Call { func: FuncId, counter: i64 },
+    /// Returns what `func` (the imported `jit::fallback` entry) gives when called with
+    /// `context` (its `CallsFallback`'s address) and this function's arguments: the variant
+    /// compiled with calls.
+    Call { func: FuncId, context: i64 },
     /// Returns NaN bounds: for tests, which then see which evaluations the fast path kept.
     Nan,
 }
@@ -215,12 +216,10 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.b.switch_to_block(slow);
         self.b.seal_block(slow);
         match fallback {
-            Fallback::Call { func, counter } => {
-                let address = self.b.ins().iconst(self.ptr, counter);
-                let one = self.b.ins().iconst(types::I64, 1);
-                self.b.ins().atomic_rmw(types::I64, MemFlagsData::trusted(), ir::AtomicRmwOp::Add, address, one);
+            Fallback::Call { func, context } => {
                 let f = self.module.declare_func_in_func(func, self.b.func);
-                self.b.ins().call(f, args);
+                let ctx = self.b.ins().iconst(self.ptr, context);
+                self.b.ins().call(f, &[ctx, args[0], args[1], args[2], args[3]]);
             }
             Fallback::Nan => {
                 let nan = self.f32c(f32::NAN);
