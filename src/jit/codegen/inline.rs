@@ -1,27 +1,25 @@
 //! Inline interval arithmetic: `+ - * /`, `sq`, `sqrt`, `abs`, `floor` and `ceil` on registers,
-//! branch-free, each exactly the bits of its `shadecut_runtime::ival` function **when every
-//! bound of its operands and of its result is finite** (the common case).
+//! branch-free, each exactly the bits of its `shadecut_runtime::ival` function.
 //!
-//! Why not a branch per operation to the runtime for the other cases: one check per
-//! operation, a cold block and a merge per operation cost more than they save (measured:
-//! about the runtime's speed). Instead each operation ORs "this might not be exact" into one
-//! bail flag (a Cranelift variable, so it flows through the ifs), and at the end the
-//! function, when the flag is set, calls the whole variant again compiled with runtime calls
-//! (`IntervalCode::Calls`, compiled on the first bail) and returns that. So the result is always the runtime's, bit for
-//! bit: the inline code's results are used only for evaluations that never left its exact
-//! domain.
+//! Two forms. The finite form, for operands checked finite, is exact when its result is
+//! finite too (the common case). Where infinite bounds are common (a division by an interval,
+//! which may hold 0, and what such a result feeds), the infinity-aware form is exact for
+//! infinite bounds as well.
 //!
-//! Where infinite bounds are common (a division by an interval that may hold 0, and what
-//! such a result feeds), the operations take a second form, exact for infinite bounds too.
-//! (A branch per operation to the runtime instead was measured twice as slow: the calls'
-//! clobbered registers cost spills on the fast side as well.)
+//! Whatever neither form does exactly ORs "not exact" into one bail flag (a Cranelift
+//! variable, so it flows through the ifs); at the end the function, when the flag is set,
+//! calls the whole variant again compiled with runtime calls (`IntervalCode::Calls`, compiled
+//! on the first bail by `jit::fallback`) and returns that. So the result is always the
+//! runtime's, bit for bit: the inline code's results are used only for evaluations that
+//! never left its exact domain. (A branch per operation to the runtime instead was measured
+//! twice as slow: the calls' clobbered registers cost spills on the fast side as well.)
 //!
 //! What sets the flag: in the finite form a non-finite operand or result bound or a divisor
 //! holding 0; in the infinity-aware form `inf - inf` and `inf / inf` corners, `0 * inf`
-//! where the infinite side is a point, and `0 / [0, 0]`; in both `sqrt` of a
-//! wholly negative interval, and a quotient corner below the smallest subnormal (there the
-//! runtime's choice between `-0` and `+0` depends on the corner order, which the f64 min/max
-//! here does not keep).
+//! where the infinite side is a point, and `0 / [0, 0]`; in both `sqrt` of a wholly negative
+//! interval, and a quotient corner below the smallest subnormal (there the runtime's choice
+//! between `-0` and `+0` depends on the corner order, which the f64 min/max here does not
+//! keep).
 
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::{self, InstBuilder, MemFlagsData, types};
