@@ -23,7 +23,6 @@
 
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::{self, InstBuilder, MemFlagsData, types};
-use cranelift_frontend::Variable;
 use cranelift_module::Module;
 
 use crate::ir::{BinOp, UnOp};
@@ -46,11 +45,6 @@ enum Op {
 const UNDERFLOW: f64 = f32::from_bits(1) as f64;
 
 impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
-    /// The bail flag, when this function has the inline fast path.
-    pub(super) fn bail_var(&self) -> Option<Variable> {
-        self.bail
-    }
-
     /// ORs `cond` (an `i8` 0/1) into the bail flag.
     fn bail_if(&mut self, cond: ir::Value) {
         if let Some(var) = self.bail {
@@ -75,22 +69,22 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.finite.insert(x.hi);
     }
 
-    /// Does `v` hold a bound made where infinities are common (see [`Self::inline_op`])?
-    pub(super) fn may_be_infinite(&self, v: CV) -> bool {
+    /// The intervals of a lifted value (none for a point or boolean).
+    fn intervals(v: &CV) -> &[Iv] {
         match v {
-            CV::I(i) => self.maybe_infinite.contains(&i.lo) || self.maybe_infinite.contains(&i.hi),
-            CV::X(x) => x.iter().any(|i| self.maybe_infinite.contains(&i.lo) || self.maybe_infinite.contains(&i.hi)),
-            _ => false,
-        }
-    }
-
-    pub(super) fn mark_may_be_infinite(&mut self, v: CV) {
-        let ivs: &[Iv] = match &v {
             CV::I(i) => std::slice::from_ref(i),
             CV::X(x) => x,
             _ => &[],
-        };
-        for i in ivs {
+        }
+    }
+
+    /// Does `v` hold a bound made where infinities are common (see [`Self::inline_op`])?
+    pub(super) fn may_be_infinite(&self, v: CV) -> bool {
+        Self::intervals(&v).iter().any(|i| self.maybe_infinite.contains(&i.lo) || self.maybe_infinite.contains(&i.hi))
+    }
+
+    pub(super) fn mark_may_be_infinite(&mut self, v: CV) {
+        for i in Self::intervals(&v) {
             self.maybe_infinite.insert(i.lo);
             self.maybe_infinite.insert(i.hi);
         }
@@ -115,19 +109,13 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     }
 
     /// The inline form of a lifted unary op, when there is one.
-    pub(super) fn inline_unary(&mut self, op: UnOp, x: Iv) -> Result<Option<Iv>, String> {
-        if !matches!(op, UnOp::Abs | UnOp::Sq | UnOp::Sqrt | UnOp::Floor | UnOp::Ceil) {
-            return Ok(None);
-        }
-        Ok(Some(self.inline_op(Op::Un(op), &[x])))
+    pub(super) fn inline_unary(&mut self, op: UnOp, x: Iv) -> Option<Iv> {
+        matches!(op, UnOp::Abs | UnOp::Sq | UnOp::Sqrt | UnOp::Floor | UnOp::Ceil).then(|| self.inline_op(Op::Un(op), &[x]))
     }
 
     /// The inline form of a lifted binary op, when there is one.
-    pub(super) fn inline_binary(&mut self, op: BinOp, a: Iv, b: Iv) -> Result<Option<Iv>, String> {
-        if !matches!(op, BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div) {
-            return Ok(None);
-        }
-        Ok(Some(self.inline_op(Op::Bin(op), &[a, b])))
+    pub(super) fn inline_binary(&mut self, op: BinOp, a: Iv, b: Iv) -> Option<Iv> {
+        matches!(op, BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div).then(|| self.inline_op(Op::Bin(op), &[a, b]))
     }
 
     /// Emits `op` inline, in one of two forms. The finite form assumes finite operands
@@ -137,7 +125,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// common: a division by an interval (which may hold 0) and whatever such a result
     /// feeds, whose results count as possibly infinite in turn.
     fn inline_op(&mut self, op: Op, x: &[Iv]) -> Iv {
-        let may_be_infinite = x.iter().any(|i| self.maybe_infinite.contains(&i.lo) || self.maybe_infinite.contains(&i.hi));
+        let may_be_infinite = x.iter().any(|&i| self.may_be_infinite(CV::I(i)));
         let lifted_divisor = matches!(op, Op::Bin(BinOp::Div)) && x[1].lo != x[1].hi;
         if !may_be_infinite && !lifted_divisor {
             for &i in x {
@@ -159,8 +147,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             // The unary forms are exact for infinite bounds as they are.
             Op::Un(_) => self.compute(op, x),
         };
-        self.maybe_infinite.insert(r.lo);
-        self.maybe_infinite.insert(r.hi);
+        self.mark_may_be_infinite(CV::I(r));
         r
     }
 
@@ -209,59 +196,86 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.b.ins().bitcast(types::F32, MemFlagsData::new(), r)
     }
 
-    /// `down_f64`: the largest f32 `<=` an f64 (round to nearest, one step down if that
-    /// went up).
-    fn down_f64(&mut self, x: ir::Value) -> ir::Value {
+    /// `down_f64` (`down`: the largest f32 `<=` an f64) or `up_f64` (the smallest `>=`):
+    /// round to nearest, one step outward if that went inward.
+    fn convert_outward(&mut self, x: ir::Value, down: bool) -> ir::Value {
         let r = self.b.ins().fdemote(types::F32, x);
         let r64 = self.b.ins().fpromote(types::F64, r);
-        let inward = self.b.ins().fcmp(FloatCC::GreaterThan, r64, x);
-        let dn = self.step(r, true);
-        self.b.ins().select(inward, dn, r)
+        let inward = self.b.ins().fcmp(if down { FloatCC::GreaterThan } else { FloatCC::LessThan }, r64, x);
+        let stepped = self.step(r, down);
+        self.b.ins().select(inward, stepped, r)
     }
 
-    /// `up_f64`: the smallest f32 `>=` an f64.
-    fn up_f64(&mut self, x: ir::Value) -> ir::Value {
-        let r = self.b.ins().fdemote(types::F32, x);
-        let r64 = self.b.ins().fpromote(types::F64, r);
-        let inward = self.b.ins().fcmp(FloatCC::LessThan, r64, x);
-        let up = self.step(r, false);
-        self.b.ins().select(inward, up, r)
+    /// f64 bounds `[lo, hi]` converted outward to f32.
+    fn outward(&mut self, lo: ir::Value, hi: ir::Value) -> (ir::Value, ir::Value) {
+        (self.convert_outward(lo, true), self.convert_outward(hi, false))
     }
 
     fn to_f64(&mut self, x: ir::Value) -> ir::Value {
         self.b.ins().fpromote(types::F64, x)
     }
 
-    /// `a + b` or `a - b` as `ival::add`: round-to-nearest sums, stepped one ulp outward when
-    /// TwoSum says inexact, NaN flag the union.
-    fn inline_add(&mut self, a: Iv, b: Iv, sub: bool) -> Iv {
-        let (blo, bhi) = if sub { (self.b.ins().fneg(b.hi), self.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) };
+    /// The bounds of `b` or, for a subtraction, of `-b`.
+    fn addend(&mut self, b: Iv, sub: bool) -> (ir::Value, ir::Value) {
+        if sub { (self.b.ins().fneg(b.hi), self.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) }
+    }
+
+    /// One bound of a sum, `add_down` (`down`) or `add_up`: the round-to-nearest sum,
+    /// stepped one ulp outward when TwoSum says inexact (inexact sums are never zero, so
+    /// `step` applies). With `any_bounds`, for infinite operands too: an infinite operand
+    /// makes the sum exact, a finite overflow steps inward from the infinity (as
+    /// `next_down(inf)`) or stays at it, and `inf + -inf` (the runtime's special corners)
+    /// bails.
+    fn directed_sum(&mut self, a: ir::Value, b: ir::Value, down: bool, any_bounds: bool) -> ir::Value {
+        let s = self.b.ins().fadd(a, b);
+        let e = self.two_sum_err(a, b, s);
         let zero = self.f32c(0.0);
-        let s_lo = self.b.ins().fadd(a.lo, blo);
-        let e_lo = self.two_sum_err(a.lo, blo, s_lo);
-        let keep_lo = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, e_lo, zero);
-        // Inexact sums are never zero (a sum that rounds to 0 is exact), so `step` applies.
-        let down = self.step(s_lo, true);
-        let lo = self.b.ins().select(keep_lo, s_lo, down);
-        let s_hi = self.b.ins().fadd(a.hi, bhi);
-        let e_hi = self.two_sum_err(a.hi, bhi, s_hi);
-        let keep_hi = self.b.ins().fcmp(FloatCC::LessThanOrEqual, e_hi, zero);
-        let up = self.step(s_hi, false);
-        let hi = self.b.ins().select(keep_hi, s_hi, up);
+        let mut keep = self.b.ins().fcmp(if down { FloatCC::GreaterThanOrEqual } else { FloatCC::LessThanOrEqual }, e, zero);
+        if any_bounds {
+            let is_nan = self.isnan(s);
+            self.bail_if(is_nan);
+            let stays = self.equals(s, if down { f32::NEG_INFINITY } else { f32::INFINITY });
+            for c in [self.is_inf(a), self.is_inf(b), stays] {
+                keep = self.b.ins().bor(keep, c);
+            }
+        }
+        let stepped = self.step(s, down);
+        self.b.ins().select(keep, s, stepped)
+    }
+
+    /// `a + b` or `a - b` as `ival::add` for finite bounds: directed sums, NaN flag the union.
+    fn inline_add(&mut self, a: Iv, b: Iv, sub: bool) -> Iv {
+        let (blo, bhi) = self.addend(b, sub);
+        let lo = self.directed_sum(a.lo, blo, true, false);
+        let hi = self.directed_sum(a.hi, bhi, false, false);
         let nan = self.b.ins().bor(a.nan, b.nan);
         Iv { lo, hi, nan }
     }
 
-    /// The corner pairs in the runtime's order, without the repeats of a point operand (a
-    /// point's bounds are one value): the min/max fold over `[p, q, p, q]` or `[p, p, q, q]`
-    /// picks what it picks over `[p, q]`.
-    fn corners(&self, a: Iv, b: Iv, all: [(ir::Value, ir::Value); 4]) -> Vec<(ir::Value, ir::Value)> {
-        match (a.lo == a.hi, b.lo == b.hi) {
+    /// The f64 products (or, `quotients`, quotients) of the corners in the runtime's order,
+    /// without the repeats of a point operand (a point's bounds are one value): the min/max
+    /// fold over `[p, q, p, q]` or `[p, p, q, q]` picks what it picks over `[p, q]`.
+    fn corner_values(&mut self, a: Iv, b: Iv, quotients: bool) -> Vec<ir::Value> {
+        let (al, ah, bl, bh) = (self.to_f64(a.lo), self.to_f64(a.hi), self.to_f64(b.lo), self.to_f64(b.hi));
+        let all = [(al, bl), (al, bh), (ah, bl), (ah, bh)];
+        let pairs = match (a.lo == a.hi, b.lo == b.hi) {
             (true, true) => vec![all[0]],
             (true, false) => vec![all[0], all[1]],
             (false, true) => vec![all[0], all[2]],
             (false, false) => all.to_vec(),
-        }
+        };
+        pairs.into_iter().map(|(x, y)| if quotients { self.b.ins().fdiv(x, y) } else { self.b.ins().fmul(x, y) }).collect()
+    }
+
+    /// Is the f64 quotient `q` below the smallest subnormal f32 without being zero (see
+    /// [`UNDERFLOW`])?
+    fn underflows(&mut self, q: ir::Value) -> ir::Value {
+        let tiny = self.b.ins().f64const(UNDERFLOW);
+        let zero64 = self.b.ins().f64const(0.0);
+        let m = self.b.ins().fabs(q);
+        let small = self.b.ins().fcmp(FloatCC::LessThan, m, tiny);
+        let nonzero = self.b.ins().fcmp(FloatCC::NotEqual, m, zero64);
+        self.b.ins().band(small, nonzero)
     }
 
     /// The min (first of equals wins, as `lo = lo.min(p)` from `+inf`) and max of corner
@@ -280,11 +294,9 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// `a * b` as `ival::mul`'s finite path: the four exact f64 products folded in the same
     /// order, converted outward.
     fn inline_mul(&mut self, a: Iv, b: Iv) -> Iv {
-        let (al, ah, bl, bh) = (self.to_f64(a.lo), self.to_f64(a.hi), self.to_f64(b.lo), self.to_f64(b.hi));
-        let pairs = self.corners(a, b, [(al, bl), (al, bh), (ah, bl), (ah, bh)]);
-        let corners: Vec<ir::Value> = pairs.into_iter().map(|(x, y)| self.b.ins().fmul(x, y)).collect();
+        let corners = self.corner_values(a, b, false);
         let (lo, hi) = self.fold_min_max(&corners);
-        let (lo, hi) = (self.down_f64(lo), self.up_f64(hi));
+        let (lo, hi) = self.outward(lo, hi);
         let nan = self.b.ins().bor(a.nan, b.nan);
         Iv { lo, hi, nan }
     }
@@ -293,20 +305,13 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// outward there; converting only the min and max is the same value, and the same bits
     /// unless a corner underflows (bailed).
     fn inline_div(&mut self, a: Iv, b: Iv) -> Iv {
-        let (al, ah, bl, bh) = (self.to_f64(a.lo), self.to_f64(a.hi), self.to_f64(b.lo), self.to_f64(b.hi));
-        let pairs = self.corners(a, b, [(al, bl), (al, bh), (ah, bl), (ah, bh)]);
-        let corners: Vec<ir::Value> = pairs.into_iter().map(|(x, y)| self.b.ins().fdiv(x, y)).collect();
-        let tiny = self.b.ins().f64const(UNDERFLOW);
-        let zero64 = self.b.ins().f64const(0.0);
+        let corners = self.corner_values(a, b, true);
         for &q in &corners {
-            let m = self.b.ins().fabs(q);
-            let small = self.b.ins().fcmp(FloatCC::LessThan, m, tiny);
-            let nonzero = self.b.ins().fcmp(FloatCC::NotEqual, m, zero64);
-            let under = self.b.ins().band(small, nonzero);
+            let under = self.underflows(q);
             self.bail_if(under);
         }
         let (lo, hi) = self.fold_min_max(&corners);
-        let (lo, hi) = (self.down_f64(lo), self.up_f64(hi));
+        let (lo, hi) = self.outward(lo, hi);
         let nan = self.b.ins().bor(a.nan, b.nan);
         Iv { lo, hi, nan }
     }
@@ -326,7 +331,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let lo = self.b.ins().select(nonneg, ll, lo);
         let hi = self.b.ins().select(nonpos, ll, top);
         let hi = self.b.ins().select(nonneg, hh, hi);
-        Iv { lo: self.down_f64(lo), hi: self.up_f64(hi), nan: x.nan }
+        let (lo, hi) = self.outward(lo, hi);
+        Iv { lo, hi, nan: x.nan }
     }
 
     /// `ival::sqrt`: a negative lower bound is clamped to 0 and flags NaN; a wholly negative
@@ -342,7 +348,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let h = self.to_f64(x.hi);
         let sl = self.b.ins().sqrt(l);
         let sh = self.b.ins().sqrt(h);
-        Iv { lo: self.down_f64(sl), hi: self.up_f64(sh), nan }
+        let (lo, hi) = self.outward(sl, sh);
+        Iv { lo, hi, nan }
     }
 
     /// `ival::abs`: itself, its negation, or `[0, max(-lo, hi)]` across 0.
@@ -371,31 +378,11 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.b.ins().fcmp(FloatCC::Equal, x, k)
     }
 
-    /// One bound of `ival::add` for any bounds: `add_down`/`add_up` (an infinite operand
-    /// makes the sum exact; a finite overflow steps inward from the infinity, as
-    /// `next_down(inf)`, or stays at it), bailing on `inf + -inf` (the runtime's special
-    /// corners).
-    fn inf_sum(&mut self, a: ir::Value, b: ir::Value, down: bool) -> ir::Value {
-        let s = self.b.ins().fadd(a, b);
-        let is_nan = self.isnan(s);
-        self.bail_if(is_nan);
-        let e = self.two_sum_err(a, b, s);
-        let zero = self.f32c(0.0);
-        let exact = self.b.ins().fcmp(if down { FloatCC::GreaterThanOrEqual } else { FloatCC::LessThanOrEqual }, e, zero);
-        let (ai, bi) = (self.is_inf(a), self.is_inf(b));
-        let stays = self.equals(s, if down { f32::NEG_INFINITY } else { f32::INFINITY });
-        let keep = self.b.ins().bor(exact, ai);
-        let keep = self.b.ins().bor(keep, bi);
-        let keep = self.b.ins().bor(keep, stays);
-        let stepped = self.step(s, down);
-        self.b.ins().select(keep, s, stepped)
-    }
-
     /// `ival::add` / `ival::sub` for any bounds.
     fn inf_add(&mut self, a: Iv, b: Iv, sub: bool) -> Iv {
-        let (blo, bhi) = if sub { (self.b.ins().fneg(b.hi), self.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) };
-        let lo = self.inf_sum(a.lo, blo, true);
-        let hi = self.inf_sum(a.hi, bhi, false);
+        let (blo, bhi) = self.addend(b, sub);
+        let lo = self.directed_sum(a.lo, blo, true, true);
+        let hi = self.directed_sum(a.hi, bhi, false, true);
         // A NaN flag where an infinity meets its opposite inside the operands.
         let t1 = self.equals(a.hi, f32::INFINITY);
         let t2 = self.equals(blo, f32::NEG_INFINITY);
@@ -421,9 +408,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// the 0 to 0), and bails otherwise; NaN flagged where 0 meets an infinity inside the
     /// operands.
     fn inf_mul(&mut self, a: Iv, b: Iv) -> Iv {
-        let (al, ah, bl, bh) = (self.to_f64(a.lo), self.to_f64(a.hi), self.to_f64(b.lo), self.to_f64(b.hi));
-        let pairs = self.corners(a, b, [(al, bl), (al, bh), (ah, bl), (ah, bh)]);
-        let products: Vec<ir::Value> = pairs.into_iter().map(|(x, y)| self.b.ins().fmul(x, y)).collect();
+        let products = self.corner_values(a, b, false);
         let zero64 = self.b.ins().f64const(0.0);
         let mut any_nan = self.i8c(0);
         let mut corners = Vec::with_capacity(products.len());
@@ -437,7 +422,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let bad = self.b.ins().band(any_nan, no_finite);
         self.bail_if(bad);
         let (lo, hi) = self.fold_min_max(&corners);
-        let (lo, hi) = (self.down_f64(lo), self.up_f64(hi));
+        let (lo, hi) = self.outward(lo, hi);
         let (za, zb) = (self.holds_zero(a), self.holds_zero(b));
         let (ia, ib) = (self.has_inf(a), self.has_inf(b));
         let c1 = self.b.ins().band(za, ib);
@@ -446,6 +431,13 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let nan = self.b.ins().bor(nan, c1);
         let nan = self.b.ins().bor(nan, c2);
         Iv { lo, hi, nan }
+    }
+
+    /// Is `x` the point 0 (either sign at either end)?
+    fn zero_point(&mut self, x: Iv) -> ir::Value {
+        let l = self.equals(x.lo, 0.0);
+        let h = self.equals(x.hi, 0.0);
+        self.b.ins().band(l, h)
     }
 
     /// Is `x` the point `+inf` or `-inf` (no finite value, as `!has_finite`)?
@@ -460,36 +452,20 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// `inf / inf` corners and `0 / 0`.
     fn inf_div(&mut self, a: Iv, b: Iv) -> Iv {
         let hz = self.holds_zero(b);
-        let (al, ah, bl, bh) = (self.to_f64(a.lo), self.to_f64(a.hi), self.to_f64(b.lo), self.to_f64(b.hi));
-        let pairs = self.corners(a, b, [(al, bl), (al, bh), (ah, bl), (ah, bh)]);
-        let corners: Vec<ir::Value> = pairs.into_iter().map(|(x, y)| self.b.ins().fdiv(x, y)).collect();
-        let tiny = self.b.ins().f64const(UNDERFLOW);
-        let zero64 = self.b.ins().f64const(0.0);
+        let corners = self.corner_values(a, b, true);
         let not_hz = self.b.ins().bxor_imm_u(hz, 1);
         for &q in &corners {
             let n = self.b.ins().fcmp(FloatCC::Unordered, q, q);
-            let m = self.b.ins().fabs(q);
-            let small = self.b.ins().fcmp(FloatCC::LessThan, m, tiny);
-            let nonzero = self.b.ins().fcmp(FloatCC::NotEqual, m, zero64);
-            let under = self.b.ins().band(small, nonzero);
+            let under = self.underflows(q);
             let bad = self.b.ins().bor(n, under);
             let bad = self.b.ins().band(bad, not_hz);
             self.bail_if(bad);
         }
         let (qlo, qhi) = self.fold_min_max(&corners);
-        let (qlo, qhi) = (self.down_f64(qlo), self.up_f64(qhi));
+        let (qlo, qhi) = self.outward(qlo, qhi);
         // Divisor holding 0: `[0, 0]` for a zero dividend (`0 / [0, 0]` bails: NaN only),
         // else everything.
-        let a_zero = {
-            let l = self.equals(a.lo, 0.0);
-            let h = self.equals(a.hi, 0.0);
-            self.b.ins().band(l, h)
-        };
-        let b_zero = {
-            let l = self.equals(b.lo, 0.0);
-            let h = self.equals(b.hi, 0.0);
-            self.b.ins().band(l, h)
-        };
+        let (a_zero, b_zero) = (self.zero_point(a), self.zero_point(b));
         let nan_only = self.b.ins().band(a_zero, b_zero);
         let nan_only = self.b.ins().band(nan_only, hz);
         self.bail_if(nan_only);

@@ -21,8 +21,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             // Exact and tiny: -hi, -lo.
             return Ok(Iv { lo: self.b.ins().fneg(x.hi), hi: self.b.ins().fneg(x.lo), nan: x.nan });
         }
-        if self.bail_var().is_some() {
-            if let Some(r) = self.inline_unary(op, x)? {
+        if self.bail.is_some() {
+            if let Some(r) = self.inline_unary(op, x) {
                 return Ok(r);
             }
         }
@@ -80,8 +80,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     }
 
     fn ival_binary(&mut self, op: BinOp, a: Iv, b: Iv) -> Result<Iv, String> {
-        if self.bail_var().is_some() {
-            if let Some(r) = self.inline_binary(op, a, b)? {
+        if self.bail.is_some() {
+            if let Some(r) = self.inline_binary(op, a, b) {
                 return Ok(r);
             }
         }
