@@ -248,7 +248,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let (blo, bhi) = self.addend(b, sub);
         let lo = self.directed_sum(a.lo, blo, true, false);
         let hi = self.directed_sum(a.hi, bhi, false, false);
-        let nan = self.b.ins().bor(a.nan, b.nan);
+        let nan = self.union_nan(a, b, &[]);
         Iv { lo, hi, nan }
     }
 
@@ -297,7 +297,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let corners = self.corner_values(a, b, false);
         let (lo, hi) = self.fold_min_max(&corners);
         let (lo, hi) = self.outward(lo, hi);
-        let nan = self.b.ins().bor(a.nan, b.nan);
+        let nan = self.union_nan(a, b, &[]);
         Iv { lo, hi, nan }
     }
 
@@ -312,7 +312,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         }
         let (lo, hi) = self.fold_min_max(&corners);
         let (lo, hi) = self.outward(lo, hi);
-        let nan = self.b.ins().bor(a.nan, b.nan);
+        let nan = self.union_nan(a, b, &[]);
         Iv { lo, hi, nan }
     }
 
@@ -390,10 +390,18 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let t3 = self.equals(a.lo, f32::NEG_INFINITY);
         let t4 = self.equals(bhi, f32::INFINITY);
         let c2 = self.b.ins().band(t3, t4);
-        let nan = self.b.ins().bor(a.nan, b.nan);
-        let nan = self.b.ins().bor(nan, c1);
-        let nan = self.b.ins().bor(nan, c2);
+        let nan = self.union_nan(a, b, &[c1, c2]);
         Iv { lo, hi, nan }
+    }
+
+    /// The NaN flag of a binary op: either operand's, or any of `extra` (the op's own
+    /// sources of NaN inside the operands).
+    fn union_nan(&mut self, a: Iv, b: Iv, extra: &[ir::Value]) -> ir::Value {
+        let mut nan = self.b.ins().bor(a.nan, b.nan);
+        for &c in extra {
+            nan = self.b.ins().bor(nan, c);
+        }
+        nan
     }
 
     /// Does `x` have an infinite bound?
@@ -427,9 +435,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let (ia, ib) = (self.has_inf(a), self.has_inf(b));
         let c1 = self.b.ins().band(za, ib);
         let c2 = self.b.ins().band(zb, ia);
-        let nan = self.b.ins().bor(a.nan, b.nan);
-        let nan = self.b.ins().bor(nan, c1);
-        let nan = self.b.ins().bor(nan, c2);
+        let nan = self.union_nan(a, b, &[c1, c2]);
         Iv { lo, hi, nan }
     }
 
@@ -481,8 +487,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let both_inf = self.b.ins().band(ia, ib);
         let extra = self.b.ins().bor(za, both_inf);
         let extra = self.b.ins().band(extra, hz);
-        let nan = self.b.ins().bor(a.nan, b.nan);
-        let nan = self.b.ins().bor(nan, extra);
+        let nan = self.union_nan(a, b, &[extra]);
         Iv { lo, hi, nan }
     }
 }
