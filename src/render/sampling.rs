@@ -20,6 +20,20 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// A hashed choice between two children by weight: 0 with probability `wa / (wa + wb)`
+/// (always when `wb` is not positive, never when only `wa` is not), from the top 53 bits of
+/// the hash `h` as a uniform number.
+pub fn choose_by_weight(h: u64, wa: f64, wb: f64) -> usize {
+    if wb <= 0.0 {
+        return 0;
+    }
+    if wa <= 0.0 {
+        return 1;
+    }
+    let u = (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+    if u < wa / (wa + wb) { 0 } else { 1 }
+}
+
 /// Stream tags keep the random sequences of different phases apart.
 pub mod stream {
     pub const CAMERA: u64 = 1;

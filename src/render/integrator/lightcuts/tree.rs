@@ -21,9 +21,8 @@
 use glam::Vec3;
 
 use super::bounds::{Aabb, Cone};
-use crate::render::sampling::{luminance, mix64};
 use crate::render::light::vpl::{Vpl, VplKind};
-use crate::render::sampling::{Rng, stream};
+use crate::render::sampling::{Rng, choose_by_weight, luminance, mix64, stream};
 
 pub const NO_CHILD: u32 = u32::MAX;
 
@@ -211,15 +210,7 @@ impl LightTree {
     pub fn rep_child_for(&self, node: u32, salt: u64) -> usize {
         let n = &self.nodes[node as usize];
         let (la, lb) = (luminance(self.nodes[n.children[0] as usize].intensity) as f64, luminance(self.nodes[n.children[1] as usize].intensity) as f64);
-        if lb <= 0.0 {
-            return 0;
-        }
-        if la <= 0.0 {
-            return 1;
-        }
-        let h = mix64(salt ^ mix64((node as u64).wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
-        let u = (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-        if u < la / (la + lb) { 0 } else { 1 }
+        choose_by_weight(mix64(salt ^ mix64((node as u64).wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15))), la, lb)
     }
 
     /// The representative light of `node` in the draw `salt` (an index into `vpls`): a

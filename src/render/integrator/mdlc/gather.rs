@@ -15,7 +15,7 @@ use crate::abi::BoxInputs;
 use crate::render::integrator::lightcuts::analytic::Receivers;
 use crate::render::integrator::lightcuts::bounds::{Aabb, Cone};
 use crate::render::material::ShadingPoint;
-use crate::render::sampling::Rng;
+use crate::render::sampling::{Rng, choose_by_weight};
 
 pub const NO_CHILD: u32 = u32::MAX;
 
@@ -140,15 +140,7 @@ impl GatherTree {
     pub fn rep_child_for(&self, node: u32, light: u32) -> usize {
         let n = &self.nodes[node as usize];
         let (sa, sb) = (self.nodes[n.children[0] as usize].strength as f64, self.nodes[n.children[1] as usize].strength as f64);
-        if sb <= 0.0 {
-            return 0;
-        }
-        if sa <= 0.0 {
-            return 1;
-        }
-        let h = mix64(self.salt ^ ((node as u64) << 32 | light as u64));
-        let u = (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-        if u < sa / (sa + sb) { 0 } else { 1 }
+        choose_by_weight(mix64(self.salt ^ ((node as u64) << 32 | light as u64)), sa, sb)
     }
 
     /// The node's representative gather point for the light representative `light`: a
