@@ -141,7 +141,7 @@ pub struct Gen<'a, 'b, M: Module> {
     bail: Option<Variable>,
     /// Bounds the fast path has checked finite where the code now is (see [`inline`]).
     finite: HashSet<ir::Value>,
-    /// Bounds made by a guarded inline op, which may well be infinite (see [`inline`]).
+    /// Bounds made by an infinity-aware inline op, which may well be infinite (see [`inline`]).
     maybe_infinite: HashSet<ir::Value>,
 }
 
@@ -176,7 +176,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         if let (Some(var), Some(fallback)) = (bail, fallback) {
             // No check of the result itself: every inline value was exact where it was made
             // (see `inline`), and calls, merges and selects keep exactness.
-            g.fall_back_if_bailed(var, fallback, &p)?;
+            g.fall_back_if_bailed(var, fallback, &p);
         }
         match (mode, result) {
             (Variant::S1, CV::F(x)) => g.store_color(out, [x; 3]),
@@ -207,7 +207,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
 
     /// When the bail flag is set: call the fallback on the same arguments and return;
     /// otherwise go on to store this function's result.
-    fn fall_back_if_bailed(&mut self, var: Variable, fallback: Fallback, args: &[ir::Value]) -> Result<(), String> {
+    fn fall_back_if_bailed(&mut self, var: Variable, fallback: Fallback, args: &[ir::Value]) {
         let flag = self.b.use_var(var);
         let slow = self.b.create_block();
         let fast = self.b.create_block();
@@ -231,7 +231,6 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.b.ins().return_(&[]);
         self.b.switch_to_block(fast);
         self.b.seal_block(fast);
-        Ok(())
     }
 
     /// s1's colour as one 16-byte store (lanes r, g, b, 0): a caller reading the colour back
