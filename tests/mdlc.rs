@@ -277,7 +277,7 @@ fn mdlc_crops_keep_their_mean_and_their_pixels_err_apart() {
     for &(x0, y0) in &crops {
         let window = Window { x0, y0, x1: x0 + 4, y1: y0 + 4 };
         let (brute, _) = common::render_crop(&mut scene, IntegratorKind::Brute, window);
-        let mut mdlc = |scene: &mut Scene, draws: Representatives, spread: f32| {
+        let mdlc = |scene: &mut Scene, draws: Representatives, spread: f32| {
             scene.lightcuts.representatives = draws;
             scene.lightcuts.spread = spread;
             let (img, st) = common::render_crop(scene, IntegratorKind::Mdlc, window);
