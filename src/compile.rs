@@ -10,6 +10,7 @@ use shadecut_runtime::Texture;
 use crate::abi::Variant;
 use crate::ir::{self, verify::VerifiedProgram};
 use crate::lang::{ast, diagnostic, diagnostic::Diagnostic, parser, source};
+use crate::lift::cluster::ClusterSplit;
 use crate::lift::{self, Lifting};
 use crate::stack::with_big_stack;
 
@@ -66,11 +67,18 @@ pub struct Shader {
     pub texture_files: Vec<PathBuf>,
     /// The lifting of each variant (s1's lifts nothing), made when first asked for.
     liftings: [OnceLock<Lifting>; 3],
+    /// The split for bounds over clusters of points, made when first asked for.
+    cluster: OnceLock<ClusterSplit>,
 }
 
 impl Shader {
     pub fn lifting(&self, variant: Variant) -> &Lifting {
         self.liftings[variant as usize].get_or_init(|| lift::lift(&self.program, variant))
+    }
+
+    /// The split for bounds over clusters of shading points (`lift::cluster`).
+    pub fn cluster_split(&self) -> &ClusterSplit {
+        self.cluster.get_or_init(|| lift::cluster::split(&self.program))
     }
 
     /// Which bounding variants have been lifted so far (for stats).
@@ -80,7 +88,7 @@ impl Shader {
 
     /// A shader from a verified program (tests and tools that build SSA directly).
     pub fn from_program(file: &str, program: VerifiedProgram, textures: Vec<Texture>) -> Shader {
-        Shader { file: file.to_string(), program, textures, texture_files: Vec::new(), liftings: Default::default() }
+        Shader { file: file.to_string(), program, textures, texture_files: Vec::new(), liftings: Default::default(), cluster: OnceLock::new() }
     }
 
     pub fn param_index(&self, name: &str) -> Option<usize> {

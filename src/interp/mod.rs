@@ -11,6 +11,7 @@ pub use crate::ir::fold::PointValue;
 use crate::ir::verify::VerifiedProgram;
 use crate::ir::{BoolOp, Inst, Program, Stmt, Ty, Value};
 use crate::lift::Lifting;
+use crate::lift::cluster::{ClusterSplit, Kind, Slot};
 
 /// A point input's value.
 fn point_input(x: &PointInputs, input: Input) -> PointValue {
@@ -235,7 +236,7 @@ pub fn eval_bounds(program: &VerifiedProgram, lifting: &Lifting, inputs: &BoxInp
     let program: &Program = program;
     let corner = inputs.lower_corner();
     let mut values: Vec<Option<LiftedValue>> = vec![None; program.values.len()];
-    let mut run = LiftedRun { program, lifting, inputs, corner: &corner, params, textures, values: &mut values };
+    let mut run = LiftedRun { program, lifting, inputs, corner: &corner, params, textures, values: &mut values, cluster: None };
     run.body(&program.body);
     values[program.result.index()]?.bounds()
 }
@@ -249,18 +250,40 @@ struct LiftedRun<'a> {
     params: &'a ParamValues,
     textures: &'a [Texture],
     values: &'a mut Vec<Option<LiftedValue>>,
+    /// For the cluster bound: the split and the frontier's hulls (see `lift::cluster`).
+    cluster: Option<(&'a ClusterSplit, &'a [f32])>,
 }
 
 impl LiftedRun<'_> {
+    /// In the cluster bound, a frontier value's hull (`Some(Some(..))`) or a surface value
+    /// it never needs (`Some(None)`); `None` elsewhere.
+    fn from_cluster(&self, v: Value) -> Option<Option<LiftedValue>> {
+        let (split, hulls) = self.cluster?;
+        if let Some(slot) = split.slot(v) {
+            return Some(Some(read_hull(slot, hulls)));
+        }
+        (!split.in_bound(v)).then_some(None)
+    }
+
     fn body(&mut self, body: &[Stmt]) {
         for stmt in body {
             match stmt {
                 Stmt::Def(v) => {
-                    let value = self.def(*v);
+                    let value = match self.from_cluster(*v) {
+                        Some(value) => value,
+                        None => self.def(*v),
+                    };
                     self.values[v.index()] = value;
                 }
                 Stmt::If(branch) => {
                     let cond = self.values[branch.cond.index()].and_then(LiftedValue::tri);
+                    if cond.is_none() && self.cluster.is_some() {
+                        // A surface condition the cluster bound does not need: so is the branch.
+                        for phi in &branch.phis {
+                            self.values[phi.index()] = self.from_cluster(*phi).flatten();
+                        }
+                        continue;
+                    }
                     let (run_then, run_else) = match cond {
                         Some(Tri::True) => (true, false),
                         Some(Tri::False) => (false, true),
@@ -273,6 +296,10 @@ impl LiftedRun<'_> {
                         self.body(&branch.else_body);
                     }
                     for phi in &branch.phis {
+                        if let Some(value) = self.from_cluster(*phi) {
+                            self.values[phi.index()] = value;
+                            continue;
+                        }
                         let Inst::Phi { then_value, else_value, .. } = *self.program.inst(*phi) else { continue };
                         let (a, b) = (self.values[then_value.index()], self.values[else_value.index()]);
                         let merged = match (run_then, run_else) {
@@ -315,4 +342,80 @@ fn promote(v: LiftedValue) -> LiftedValue {
         LiftedValue::Bool(b) => LiftedValue::Tri(Tri::from_bool(b)),
         other => other,
     }
+}
+
+/// A frontier value's hull in the hulls layout of `lift::cluster`.
+fn read_hull(slot: &Slot, hulls: &[f32]) -> LiftedValue {
+    let iv = |c: usize| {
+        let h = &hulls[slot.hull_offset + 3 * c..];
+        Interval { lo: h[0], hi: h[1], nan: h[2] != 0.0 }
+    };
+    match slot.ty {
+        Ty::Bool => LiftedValue::Tri(match hulls[slot.hull_offset] as u8 {
+            0 => Tri::False,
+            1 => Tri::True,
+            _ => Tri::Both,
+        }),
+        Ty::Float => LiftedValue::Interval(iv(0)),
+        Ty::Vec3 => LiftedValue::Box([iv(0), iv(1), iv(2)]),
+    }
+}
+
+/// The cluster split's values function at one point: every uniform and surface value, both
+/// sides of every branch (values are pure), and the frontier's point components in the values
+/// layout of `lift::cluster`.
+pub fn eval_cluster_values(program: &VerifiedProgram, split: &ClusterSplit, inputs: &PointInputs, params: &ParamValues, textures: &[Texture]) -> Vec<f32> {
+    assert!(split.is_for(program), "a cluster split used with another program");
+    fn run(program: &Program, split: &ClusterSplit, body: &[Stmt], inputs: &PointInputs, params: &ParamValues, textures: &[Texture], values: &mut [Option<PointValue>]) {
+        for stmt in body {
+            match stmt {
+                Stmt::Def(v) if split.kind(*v) != Kind::Light => {
+                    let inst = program.inst(*v);
+                    values[v.index()] = match inst {
+                        Inst::Input(input) => Some(point_input(inputs, *input)),
+                        Inst::Param(index) => Some(param_point(program, params, *index)),
+                        _ => inst.operands().iter().map(|o| values[o.index()]).collect::<Option<Vec<_>>>().and_then(|ops| eval_point_inst(inst, &ops, textures)),
+                    };
+                }
+                Stmt::Def(_) => {}
+                Stmt::If(branch) => {
+                    run(program, split, &branch.then_body, inputs, params, textures, values);
+                    run(program, split, &branch.else_body, inputs, params, textures, values);
+                    for phi in branch.phis.iter().filter(|p| split.kind(**p) != Kind::Light) {
+                        if let Inst::Phi { cond, then_value, else_value } = *program.inst(*phi) {
+                            let taken = matches!(values[cond.index()], Some(PointValue::Bool(true)));
+                            values[phi.index()] = values[if taken { then_value } else { else_value }.index()];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut values = vec![None; program.values.len()];
+    run(program, split, &program.body, inputs, params, textures, &mut values);
+    let mut out = vec![f32::NAN; split.values_len];
+    for slot in &split.slots {
+        let v = &mut out[slot.point_offset..slot.point_offset + slot.components()];
+        match values[slot.value.index()] {
+            Some(PointValue::Float(x)) => v[0] = x,
+            Some(PointValue::Bool(b)) => v[0] = if b { 1.0 } else { 0.0 },
+            Some(PointValue::Vec3(x)) => v.copy_from_slice(&x),
+            None => {}
+        }
+    }
+    out
+}
+
+/// The cluster split's bound function: s1's bound over the points whose frontier hulls are
+/// `hulls` (hulls layout of `lift::cluster`) and the light directions in `l`.
+pub fn eval_cluster_bounds(program: &VerifiedProgram, split: &ClusterSplit, hulls: &[f32], l: &Box3, params: &ParamValues, textures: &[Texture]) -> Option<([f32; 3], [f32; 3])> {
+    assert!(split.is_for(program), "a cluster split used with another program");
+    let program: &Program = program;
+    let mut inputs = BoxInputs::from_point(&PointInputs::default());
+    inputs.l = *l;
+    let corner = inputs.lower_corner();
+    let mut values: Vec<Option<LiftedValue>> = vec![None; program.values.len()];
+    let mut run = LiftedRun { program, lifting: &split.lifting, inputs: &inputs, corner: &corner, params, textures, values: &mut values, cluster: Some((split, hulls)) };
+    run.body(&program.body);
+    values[program.result.index()]?.bounds()
 }

@@ -10,7 +10,9 @@ use shadecut_runtime::abi::TextureTable;
 
 use super::{Compiled, IntervalCode, JitOptions, compile_variant};
 use crate::ir::verify::VerifiedProgram;
+use super::codegen::{Cluster, ClusterRole};
 use crate::lift::Lifting;
+use crate::lift::cluster::ClusterSplit;
 
 /// The symbol the inline code calls on a bail.
 pub const SYMBOL: &str = "shadecut_calls_fallback";
@@ -20,6 +22,8 @@ pub const SYMBOL: &str = "shadecut_calls_fallback";
 pub struct CallsFallback {
     program: *const VerifiedProgram,
     lifting: *const Lifting,
+    /// The cluster split and role when the variant is the split's bound function.
+    cluster: Option<(*const ClusterSplit, ClusterRole)>,
     compiled: OnceLock<Option<Compiled>>,
     pub bails: AtomicU64,
 }
@@ -29,8 +33,9 @@ unsafe impl Send for CallsFallback {}
 unsafe impl Sync for CallsFallback {}
 
 impl CallsFallback {
-    pub fn new(program: &VerifiedProgram, lifting: &Lifting) -> CallsFallback {
-        CallsFallback { program, lifting, compiled: OnceLock::new(), bails: AtomicU64::new(0) }
+    pub fn new(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<Cluster>) -> CallsFallback {
+        let cluster = cluster.map(|c| (c.split as *const ClusterSplit, c.role));
+        CallsFallback { program, lifting, cluster, compiled: OnceLock::new(), bails: AtomicU64::new(0) }
     }
 }
 
@@ -44,7 +49,9 @@ pub unsafe extern "C" fn calls_fallback(ctx: *const CallsFallback, inputs: *cons
     let compiled = ctx.compiled.get_or_init(|| {
         // SAFETY: the program and lifting outlive the code that calls this.
         let (program, lifting) = unsafe { (&*ctx.program, &*ctx.lifting) };
-        std::panic::catch_unwind(|| compile_variant(program, lifting, JitOptions { interval_code: IntervalCode::Calls }).ok()).ok().flatten()
+        // SAFETY: so does the split.
+        let cluster = ctx.cluster.map(|(split, role)| Cluster { split: unsafe { &*split }, role });
+        std::panic::catch_unwind(|| compile_variant(program, lifting, cluster, JitOptions { interval_code: IntervalCode::Calls }).ok()).ok().flatten()
     });
     match compiled {
         // SAFETY: the same variant's layout and arguments, which the caller passed on.

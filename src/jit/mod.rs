@@ -46,6 +46,7 @@ use crate::ir::verify::VerifiedProgram;
 use crate::lift::Lifting;
 
 pub use codegen::POINT_INPUTS;
+use codegen::{Cluster, ClusterRole};
 
 /// The signature of every compiled variant (see the module docs for the layout).
 pub type ShaderFn = unsafe extern "C" fn(inputs: *const f32, params: *const f32, textures: *const TextureTable, out: *mut f32);
@@ -120,19 +121,20 @@ pub struct JitOptions {
     pub interval_code: IntervalCode,
 }
 
-fn compile_variant(program: &VerifiedProgram, lifting: &Lifting, options: JitOptions) -> Result<Compiled, JitError> {
+/// Compiles `lifting`'s variant of `program`, or with `cluster` one of its split's functions.
+fn compile_variant(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<Cluster>, options: JitOptions) -> Result<Compiled, JitError> {
     if !lifting.is_for(program) {
         return Err(JitError { variant: lifting.variant, message: "the lifting belongs to another program".into() });
     }
     // The generator recurses once per nested if: give deeply nested shaders a big stack.
     if max_depth(&program.body) > 64 {
-        crate::stack::with_big_stack(|| compile_inner(program, lifting, options))
+        crate::stack::with_big_stack(|| compile_inner(program, lifting, cluster, options))
     } else {
-        compile_inner(program, lifting, options)
+        compile_inner(program, lifting, cluster, options)
     }
 }
 
-fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptions) -> Result<Compiled, JitError> {
+fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<Cluster>, options: JitOptions) -> Result<Compiled, JitError> {
     let variant = lifting.variant;
     let err = |message: String| JitError { variant, message };
     let start = Instant::now();
@@ -159,7 +161,7 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptio
         for _ in 0..4 {
             sig.params.push(AbiParam::new(ptr));
         }
-        let context = (variant != Variant::S1 && options.interval_code == IntervalCode::Inline).then(|| Box::new(fallback::CallsFallback::new(program, lifting)));
+        let context = (variant != Variant::S1 && options.interval_code == IntervalCode::Inline).then(|| Box::new(fallback::CallsFallback::new(program, lifting, cluster)));
         let fallback = match (variant, options.interval_code, &context) {
             (Variant::S1, ..) | (_, IntervalCode::Calls, _) => None,
             (_, _, Some(context)) => {
@@ -173,12 +175,17 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptio
             }
             (_, _, None) => Some(codegen::Fallback::Nan),
         };
-        let id = module.declare_function(variant.name(), Linkage::Local, &sig).map_err(|e| e.to_string())?;
+        let name = match cluster.map(|c| c.role) {
+            Some(ClusterRole::Values) => "cluster_values",
+            Some(ClusterRole::Bound) => "cluster_bound",
+            None => variant.name(),
+        };
+        let id = module.declare_function(name, Linkage::Local, &sig).map_err(|e| e.to_string())?;
         let mut ctx = module.make_context();
         ctx.func.signature = sig;
         let mut fbc = FunctionBuilderContext::new();
         let builder = FunctionBuilder::new(&mut ctx.func, &mut fbc);
-        codegen::Gen::emit(builder, &mut module, &imports, program, lifting, fallback)?;
+        codegen::Gen::emit(builder, &mut module, &imports, program, lifting, fallback, cluster)?;
         let clif_insts = ctx.func.dfg.num_insts();
         module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
         let code_size = ctx.compiled_code().map_or(0, |c| c.code_buffer().len());
@@ -203,7 +210,7 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, options: JitOptio
 
 /// Compiles one variant of `shader` and frees it again: what it costs (for benchmarks).
 pub fn compile_only(shader: &Shader, variant: Variant, options: JitOptions) -> Result<VariantStats, JitError> {
-    let compiled = compile_variant(&shader.program, shader.lifting(variant), options)?;
+    let compiled = compile_variant(&shader.program, shader.lifting(variant), None, options)?;
     Ok(compiled.stats)
 }
 
@@ -216,6 +223,8 @@ pub struct JitShader {
     s1: Compiled,
     s2: OnceLock<Result<Compiled, JitError>>,
     s3: OnceLock<Result<Compiled, JitError>>,
+    /// The cluster split's values and bound functions (`lift::cluster`), on first use.
+    cluster: OnceLock<Result<[Compiled; 2], JitError>>,
     /// How many times s2 and s3 were compiled (each should be at most once).
     compiles: [AtomicUsize; 2],
 }
@@ -256,8 +265,8 @@ impl JitShader {
     }
 
     pub fn with_options(shader: Arc<Shader>, options: JitOptions) -> Result<JitShader, JitError> {
-        let s1 = compile_variant(&shader.program, shader.lifting(Variant::S1), options)?;
-        Ok(JitShader { shader, options, s1, s2: OnceLock::new(), s3: OnceLock::new(), compiles: [AtomicUsize::new(0), AtomicUsize::new(0)] })
+        let s1 = compile_variant(&shader.program, shader.lifting(Variant::S1), None, options)?;
+        Ok(JitShader { shader, options, s1, s2: OnceLock::new(), s3: OnceLock::new(), cluster: OnceLock::new(), compiles: [AtomicUsize::new(0), AtomicUsize::new(0)] })
     }
 
     pub fn shader(&self) -> &Shader {
@@ -279,7 +288,7 @@ impl JitShader {
             Some(cell) => cell
                 .get_or_init(|| {
                     self.compiles[(variant == Variant::S3) as usize].fetch_add(1, Ordering::Relaxed);
-                    compile_variant(&self.shader.program, self.shader.lifting(variant), self.options)
+                    compile_variant(&self.shader.program, self.shader.lifting(variant), None, self.options)
                 })
                 .as_ref()
                 .map_err(Clone::clone),
@@ -414,6 +423,72 @@ impl JitShader {
         let mut out = [0.0f32; 6];
         self.call(c.func, &inputs, params, &mut out);
         split(out)
+    }
+
+    fn cluster(&self) -> Result<&[Compiled; 2], JitError> {
+        self.cluster
+            .get_or_init(|| {
+                let (program, split) = (&self.shader.program, self.shader.cluster_split());
+                let values = compile_variant(program, self.shader.lifting(Variant::S1), Some(Cluster { split, role: ClusterRole::Values }), self.options)?;
+                let bound = compile_variant(program, &split.lifting, Some(Cluster { split, role: ClusterRole::Bound }), self.options)?;
+                Ok([values, bound])
+            })
+            .as_ref()
+            .map_err(Clone::clone)
+    }
+
+    /// Compiles the cluster split's functions now (otherwise the first call does).
+    pub fn prepare_cluster(&self) -> Result<(), JitError> {
+        self.cluster().map(|_| ())
+    }
+
+    /// The cluster split's values function at one point (`out` in the split's values layout,
+    /// `values_len` long; `x.l` is not read). Compiles the split on first use.
+    pub fn cluster_values(&self, x: &PointInputs, params: &[[f32; 3]], out: &mut [f32]) -> Result<(), JitError> {
+        let c = self.cluster()?;
+        assert!(out.len() >= self.shader.cluster_split().values_len, "cluster_values: out is shorter than the values layout");
+        let table = TextureTable::new(&self.shader.textures);
+        let func = c[0].func;
+        self.with_params(params, |p| {
+            // SAFETY: the values function reads a `PointInputs` in place and writes
+            // `values_len` f32 (checked above); the table borrows live textures.
+            unsafe { func((x as *const PointInputs).cast(), p, &table, out.as_mut_ptr()) }
+        });
+        Ok(())
+    }
+
+    /// The cluster split's bound over the points whose frontier hulls are `hulls` (the
+    /// split's hulls layout) and the light directions in `l`: `(lo, hi)` per channel.
+    /// Compiles the split on first use.
+    pub fn bound_cluster(&self, hulls: &[f32], l: &Box3, params: &[[f32; 3]]) -> Result<([f32; 3], [f32; 3]), JitError> {
+        let c = self.cluster()?;
+        Ok(self.run_cluster(&c[1], hulls, l, params))
+    }
+
+    /// [`JitShader::bound_cluster`] if the split has been compiled, else `None`.
+    #[inline]
+    pub fn bound_cluster_prepared(&self, hulls: &[f32], l: &Box3, params: &[[f32; 3]]) -> Option<([f32; 3], [f32; 3])> {
+        let c = self.cluster.get()?.as_ref().ok()?;
+        Some(self.run_cluster(&c[1], hulls, l, params))
+    }
+
+    fn run_cluster(&self, c: &Compiled, hulls: &[f32], l: &Box3, params: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
+        thread_local! {
+            static INPUTS: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        let n = self.shader.cluster_split().hulls_len;
+        assert!(hulls.len() >= n, "bound_cluster: hulls are shorter than the hulls layout");
+        INPUTS.with_borrow_mut(|inputs| {
+            inputs.clear();
+            inputs.resize(codegen::HULLS_BASE, 0.0);
+            for k in 0..3 {
+                put_iv(&mut inputs[POINT_INPUTS + 3 * k..], l[k]);
+            }
+            inputs.extend_from_slice(&hulls[..n]);
+            let mut out = [0.0f32; 6];
+            self.call(c.func, inputs, params, &mut out);
+            split(out)
+        })
     }
 
     /// Any variant on boxes, with the interpreter's convention: inputs a variant does not lift

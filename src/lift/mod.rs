@@ -12,6 +12,8 @@
 //! bound could miss values: so when in doubt, lift. Over-lifting only costs speed and never
 //! soundness, since a point is the degenerate interval.
 
+pub mod cluster;
+
 pub use crate::abi::Variant;
 use crate::ir::verify::{ProgramId, VerifiedProgram};
 use crate::ir::{Inst, Program, Stmt, Ty, Value, print};

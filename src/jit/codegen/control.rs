@@ -15,8 +15,14 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         for stmt in body {
             match stmt {
                 Stmt::Def(v) => {
-                    let cv = self.def(*v)?;
-                    self.vals[v.index()] = Some(cv);
+                    let cv = match self.cluster_def(*v) {
+                        Some(cv) => cv,
+                        None => Some(self.def(*v)?),
+                    };
+                    self.vals[v.index()] = cv;
+                    if let Some(cv) = cv {
+                        self.store_frontier(*v, cv);
+                    }
                 }
                 Stmt::If(branch) => self.branch(branch)?,
             }
@@ -81,8 +87,11 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     }
 
     fn branch(&mut self, branch: &IfStmt) -> Result<(), String> {
+        if self.cluster_branch(branch)? {
+            return Ok(());
+        }
         let cond = self.get(branch.cond)?;
-        let phis = &branch.phis;
+        let phis = &self.merged_phis(branch);
         match cond {
             CV::B(c) => {
                 let then_block = self.b.create_block();
@@ -151,6 +160,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             }
             _ => return Err(format!("the condition {} is not a boolean", branch.cond)),
         }
+        self.load_frontier_phis(branch);
         Ok(())
     }
 

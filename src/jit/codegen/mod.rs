@@ -30,6 +30,7 @@
 
 #![allow(clippy::wrong_self_convention, clippy::needless_range_loop)]
 
+mod cluster;
 mod control;
 mod inline;
 mod interval;
@@ -49,6 +50,8 @@ use crate::ir::{Input, Program, Ty, Value};
 use crate::lift::Lifting;
 
 use repr::{CV, Iv};
+
+pub use cluster::{Cluster, ClusterRole, HULLS_BASE};
 
 
 /// Number of f32 of the point inputs `P N Ng I L dPdu S T`.
@@ -135,6 +138,9 @@ pub struct Gen<'a, 'b, M: Module> {
     inputs: ir::Value,
     params: ir::Value,
     textures: ir::Value,
+    out: ir::Value,
+    /// When emitting one of the cluster split's functions.
+    cluster: Option<Cluster<'a>>,
     slot: ir::StackSlot,
     ptr: ir::Type,
     /// The fast path's bail flag (see [`inline`]); `None` in an all-calls function.
@@ -153,7 +159,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// Emits the whole function: signature `(inputs, params, textures, out)`. With `fallback`
     /// it is the inline fast path, which returns what `fallback` gives whenever its inline
     /// arithmetic bailed; without, every interval op but a few calls the runtime.
-    pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: &'a Lifting, fallback: Option<Fallback>) -> Result<(), String> {
+    /// With `cluster`, one of the cluster split's functions instead (`cluster`).
+    pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: &'a Lifting, fallback: Option<Fallback>, cluster: Option<Cluster<'a>>) -> Result<(), String> {
         let mode = lifting.variant;
         let ptr = module.target_config().pointer_type();
         let mut b = b;
@@ -169,8 +176,16 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             b.def_var(var, zero);
             var
         });
-        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], slot, ptr, bail, finite: HashSet::new(), maybe_infinite: HashSet::new() };
+        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], out: p[3], cluster, slot, ptr, bail, finite: HashSet::new(), maybe_infinite: HashSet::new() };
         g.body(&program.body)?;
+        if cluster.is_some_and(|c| c.role == ClusterRole::Values) {
+            // The frontier is stored where it is defined.
+            g.b.ins().return_(&[]);
+            g.b.seal_all_blocks();
+            let config = g.module.target_config();
+            g.b.finalize(config);
+            return Ok(());
+        }
         let result = g.get(program.result)?;
         let out = p[3];
         if let (Some(var), Some(fallback)) = (bail, fallback) {

@@ -147,6 +147,9 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             (CV::I(x), CV::I(y)) => CV::I(self.sel_iv(c, x, y)),
             (CV::X(x), CV::X(y)) => CV::X([0, 1, 2].map(|k| self.sel_iv(c, x[k], y[k]))),
             (CV::T(x), CV::T(y)) => CV::T(self.b.ins().select(c, x, y)),
+            (CV::B(x), CV::B(y)) => CV::B(self.b.ins().select(c, x, y)),
+            (CV::F(x), CV::F(y)) => CV::F(self.b.ins().select(c, x, y)),
+            (CV::V(x), CV::V(y)) => CV::V([0, 1, 2].map(|k| self.b.ins().select(c, x[k], y[k]))),
             _ => return Err("mismatched phi sides".into()),
         })
     }
