@@ -446,15 +446,27 @@ impl JitShader {
     /// `values_len` long; `x.l` is not read). Compiles the split on first use.
     pub fn cluster_values(&self, x: &PointInputs, params: &[[f32; 3]], out: &mut [f32]) -> Result<(), JitError> {
         let c = self.cluster()?;
+        self.run_cluster_values(&c[0], x, params, out);
+        Ok(())
+    }
+
+    /// [`JitShader::cluster_values`] if the split has been compiled, else `None`.
+    #[inline]
+    pub fn cluster_values_prepared(&self, x: &PointInputs, params: &[[f32; 3]], out: &mut [f32]) -> Option<()> {
+        let c = self.cluster.get()?.as_ref().ok()?;
+        self.run_cluster_values(&c[0], x, params, out);
+        Some(())
+    }
+
+    fn run_cluster_values(&self, c: &Compiled, x: &PointInputs, params: &[[f32; 3]], out: &mut [f32]) {
         assert!(out.len() >= self.shader.cluster_split().values_len, "cluster_values: out is shorter than the values layout");
         let table = TextureTable::new(&self.shader.textures);
-        let func = c[0].func;
+        let func = c.func;
         self.with_params(params, |p| {
             // SAFETY: the values function reads a `PointInputs` in place and writes
             // `values_len` f32 (checked above); the table borrows live textures.
             unsafe { func((x as *const PointInputs).cast(), p, &table, out.as_mut_ptr()) }
         });
-        Ok(())
     }
 
     /// The cluster split's bound over the points whose frontier hulls are `hulls` (the

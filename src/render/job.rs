@@ -15,7 +15,7 @@ use super::integrator::lightcuts::tree::{LightTree, Node};
 use super::light::vpl::Vpl;
 use super::integrator::{self, PixelIntegrator, brute::Brute, lightcuts::Lightcuts, mdlc::Mdlc, path::PathTracer};
 use super::material::{Material, VariantError};
-use super::scene::{BoundsKind, BsdfSampling, IntegratorKind, Representatives, Scene, SceneError};
+use super::scene::{BoundsKind, BsdfSampling, GatherBounds, IntegratorKind, Representatives, Scene, SceneError};
 use super::stats::{RenderCounters, Stats, add};
 use crate::abi::Variant;
 
@@ -51,6 +51,7 @@ pub fn cut_settings(scene: &Scene, options: &JobOptions) -> CutSettings {
         check_bounds: options.check_bounds,
         spread: scene.lightcuts.spread,
         pixel_draws: scene.lightcuts.representatives == Representatives::Pixel,
+        gather_hulls: scene.lightcuts.gather_bounds == GatherBounds::Hulls,
     }
 }
 
@@ -73,6 +74,18 @@ fn prepare(scene: &Scene, mode: BoundMode, variant: Variant, stats: &mut Stats) 
     Ok(())
 }
 
+/// [`prepare`] for the cluster split's functions (mdlc's gather bounds from hulls).
+fn prepare_cluster(scene: &Scene, mode: BoundMode, stats: &mut Stats) -> Result<(), VariantError> {
+    let mut seen = HashSet::new();
+    for m in &scene.materials {
+        if bounds_with_shader(m, mode) && seen.insert(Arc::as_ptr(&m.shader)) {
+            m.prepare_cluster()?;
+            stats.variant_compiled(&m.shader.shader().file, "cluster");
+        }
+    }
+    Ok(())
+}
+
 /// The bounding variants the cut integrators call: s2 (lightcuts, and mdlc's pixels and
 /// gather leaves with one point) and, for mdlc with several eye rays per pixel, s3 (its
 /// gather clusters). With one eye ray per pixel mdlc is lightcuts and never calls s3.
@@ -80,7 +93,11 @@ fn prepare_bounds(scene: &Scene, kind: IntegratorKind, mode: BoundMode, stats: &
     let t = Instant::now();
     prepare(scene, mode, Variant::S2, stats)?;
     if kind == IntegratorKind::Mdlc && scene.render.spp > 1 {
-        prepare(scene, mode, Variant::S3, stats)?;
+        if scene.lightcuts.gather_bounds == GatherBounds::Hulls {
+            prepare_cluster(scene, mode, stats)?;
+        } else {
+            prepare(scene, mode, Variant::S3, stats)?;
+        }
     }
     stats.phase("compile bounds", t.elapsed());
     Ok(())

@@ -149,6 +149,49 @@ impl Material {
         }
     }
 
+    /// Compiles the cluster split's functions of the material's shader (`lift::cluster`), for
+    /// mdlc's gather-cluster bounds, if they are not compiled yet.
+    pub fn prepare_cluster(&self) -> Result<(), VariantError> {
+        self.shader.prepare_cluster().map_err(|error| VariantError { file: self.shader.shader().file.clone(), error })
+    }
+
+    /// f32 in the hulls of the shader's cluster split.
+    pub fn cluster_hulls_len(&self) -> usize {
+        self.shader.shader().cluster_split().hulls_len
+    }
+
+    /// Writes the hulls of one shading point (its surface values, exact) to `hulls`. Needs
+    /// [`Material::prepare_cluster`] first (see [`Material::bound_s2`]).
+    pub fn cluster_hulls_at(&self, sp: &ShadingPoint, hulls: &mut [f32]) {
+        let split = self.shader.shader().cluster_split();
+        let mut values = vec![0.0; split.values_len];
+        if self.shader.cluster_values_prepared(&sp.inputs, &self.params, &mut values).is_none() {
+            self.unprepared_cluster();
+        }
+        split.hull_of_values(&values, hulls);
+    }
+
+    /// `into` becomes the hull of both clusters' hulls.
+    pub fn merge_cluster_hulls(&self, into: &mut [f32], other: &[f32]) {
+        self.shader.shader().cluster_split().merge_hulls(into, other);
+    }
+
+    /// The upper bound per channel over the cluster whose hulls are `hulls` and the
+    /// light-direction box `l`. Needs [`Material::prepare_cluster`] first.
+    #[inline]
+    pub fn bound_cluster(&self, hulls: &[f32], l: &Box3) -> Vec3 {
+        match self.shader.bound_cluster_prepared(hulls, l, &self.params) {
+            Some((_, hi)) => Vec3::from_array(hi),
+            None => self.unprepared_cluster(),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn unprepared_cluster(&self) -> ! {
+        panic!("material `{}` ({}): the cluster bound used without Material::prepare_cluster", self.name, self.shader.shader().file)
+    }
+
     #[cold]
     #[inline(never)]
     fn unprepared(&self, variant: Variant) -> ! {

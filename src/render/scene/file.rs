@@ -178,6 +178,17 @@ pub struct LightcutsSection {
     /// Where the light representatives are drawn: once for the frame in the tree, or per
     /// cut (per eye ray for lightcuts, per pixel for mdlc).
     pub representatives: Representatives,
+    /// What mdlc's shader bound over a gather cluster reads: `hulls` of the values that do
+    /// not depend on the light direction, exact at the cluster's points (`lift::cluster`),
+    /// or `boxes`, s3 over the boxes of the points' inputs.
+    pub gather_bounds: GatherBounds,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GatherBounds {
+    Hulls,
+    Boxes,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -189,7 +200,7 @@ pub enum Representatives {
 
 impl Default for LightcutsSection {
     fn default() -> Self {
-        LightcutsSection { error: 0.02, max_cut: 1000, bounds: BoundsKind::Interval, spread: 0.0, representatives: Representatives::Frame }
+        LightcutsSection { error: 0.02, max_cut: 1000, bounds: BoundsKind::Interval, spread: 0.0, representatives: Representatives::Frame, gather_bounds: GatherBounds::Hulls }
     }
 }
 

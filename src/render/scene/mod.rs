@@ -24,7 +24,7 @@ use super::stats::{Stats, add};
 use crate::compile::compile_file;
 use crate::jit::{JitOptions, JitShader};
 pub use error::SceneError;
-pub use file::{BoundsKind, BsdfSampling, FilterKind, IntegratorKind, LightKind, LightcutsSection, PhotonSampling, PhotonSection, RenderSection, Representatives, ShapeKind, VplSection};
+pub use file::{BoundsKind, BsdfSampling, FilterKind, GatherBounds, IntegratorKind, LightKind, LightcutsSection, PhotonSampling, PhotonSection, RenderSection, Representatives, ShapeKind, VplSection};
 
 #[derive(Debug)]
 pub struct Scene {

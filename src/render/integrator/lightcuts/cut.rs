@@ -57,11 +57,14 @@ pub struct CutSettings {
     /// Light representatives drawn per cut (per eye ray for lightcuts, per pixel for mdlc)
     /// with per-channel unbiased weights, rather than the tree's one draw for the frame.
     pub pixel_draws: bool,
+    /// mdlc's gather clusters are bounded from their points' hulls (`lift::cluster`), not
+    /// by s3 over their input boxes.
+    pub gather_hulls: bool,
 }
 
 impl Default for CutSettings {
     fn default() -> Self {
-        CutSettings { error: 0.02, max_cut: 1000, bounds: BoundMode::Interval, check_bounds: false, spread: 0.0, pixel_draws: false }
+        CutSettings { error: 0.02, max_cut: 1000, bounds: BoundMode::Interval, check_bounds: false, spread: 0.0, pixel_draws: false, gather_hulls: true }
     }
 }
 

@@ -10,7 +10,7 @@ use std::collections::BinaryHeap;
 
 use glam::{DVec3, Vec3};
 
-use super::gather::GatherTree;
+use super::gather::{GatherTree, NO_HULLS};
 use crate::render::integrator::vpl_eval::unit_contribution;
 use crate::render::sampling::mix64;
 use crate::render::integrator::lightcuts::bounds::normalized_box;
@@ -24,9 +24,9 @@ use crate::render::stats::RenderCounters;
 type Pair = CutEntry<(u32, u32)>;
 
 /// The bound per unit strength and intensity of a pair whose gather side has several
-/// points: s3 over the gather node's input boxes and the box of directions between the
-/// gather box and the light box (or the hand-written bound over the node's cones), times
-/// the box-to-box geometric bound.
+/// points: the shader's bound over the box of directions between the gather box and the
+/// light box, from the gather node's hulls (`lift::cluster`) or by s3 over its input boxes
+/// (or the hand-written bound over the node's cones), times the box-to-box geometric bound.
 fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &LightTree, mode: BoundMode, c: &mut RenderCounters) -> Vec3 {
     let gn = &gt.nodes[g as usize];
     let Some((dlo, dhi, geo)) = light_geometry(lnode, tree, gn.p.lo.as_dvec3(), gn.p.hi.as_dvec3()) else { return Vec3::ZERO };
@@ -38,6 +38,10 @@ fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &Light
     let mat = &scene.materials[gn.material as usize];
     let m = match (mode, &mat.analytic) {
         (BoundMode::Analytic, Some(model)) => analytic::bound(model, &gn.receivers, &Directions { lo: dlo, hi: dhi, unit }),
+        _ if gn.hulls != NO_HULLS => {
+            c.bound_evals += 1;
+            mat.bound_cluster(gt.hulls_of(gn, mat), &unit).max(Vec3::ZERO)
+        }
         _ => {
             let mut inputs = gn.inputs;
             inputs.l = unit;

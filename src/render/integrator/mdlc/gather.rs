@@ -14,10 +14,11 @@ use shadecut_runtime::{Box3, Interval};
 use crate::abi::BoxInputs;
 use crate::render::integrator::lightcuts::analytic::Receivers;
 use crate::render::integrator::lightcuts::bounds::{Aabb, Cone};
-use crate::render::material::ShadingPoint;
+use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::{Rng, choose_by_weight};
 
 pub const NO_CHILD: u32 = u32::MAX;
+pub const NO_HULLS: u32 = u32::MAX;
 
 #[derive(Clone, Copy, Debug)]
 pub struct GatherPoint {
@@ -45,6 +46,8 @@ pub struct GatherNode {
     pub children: [u32; 2],
     pub material: u32,
     pub count: u32,
+    /// Where the node's hulls start in [`GatherTree::hulls`] (`NO_HULLS` without).
+    pub hulls: u32,
 }
 
 impl GatherNode {
@@ -60,6 +63,9 @@ pub struct GatherTree {
     pub roots: Vec<u32>,
     /// Seeds the per-light representative draws (from the pixel's random stream).
     pub salt: u64,
+    /// Each node's hulls of its points' surface values (`lift::cluster`), in its material's
+    /// layout, for the materials the cut bounds from hulls.
+    pub hulls: Vec<f32>,
 }
 
 fn point_box(v: [f32; 3]) -> Box3 {
@@ -75,28 +81,38 @@ fn hull_inputs(a: &BoxInputs, b: &BoxInputs) -> BoxInputs {
 }
 
 impl GatherTree {
-    /// `rng` draws the representatives (deterministic per pixel).
-    pub fn build(points: Vec<GatherPoint>, scene_diagonal: f32, rng: &mut Rng) -> GatherTree {
+    /// `rng` draws the representatives (deterministic per pixel). `hulls_of(material)` is the
+    /// material whose hulls the nodes of that material's root hold, if any.
+    pub fn build<'m>(points: Vec<GatherPoint>, scene_diagonal: f32, rng: &mut Rng, hulls_of: &dyn Fn(u32) -> Option<&'m Material>) -> GatherTree {
         let salt = ((rng.uniform().to_bits() as u64) << 32) | rng.uniform().to_bits() as u64;
-        let mut tree = GatherTree { points, nodes: Vec::new(), roots: Vec::new(), salt };
+        let mut tree = GatherTree { points, nodes: Vec::new(), roots: Vec::new(), salt, hulls: Vec::new() };
         let mut materials: Vec<u32> = tree.points.iter().map(|g| g.material).collect();
         materials.sort_unstable();
         materials.dedup();
         let c = scene_diagonal / 8.0;
         for m in materials {
             let mut idx: Vec<u32> = (0..tree.points.len() as u32).filter(|&i| tree.points[i as usize].material == m).collect();
-            let root = tree.build_node(&mut idx, c);
+            let root = tree.build_node(&mut idx, c, hulls_of(m));
             tree.roots.push(root);
         }
         tree
     }
 
-    fn build_node(&mut self, idx: &mut [u32], c: f32) -> u32 {
+    fn build_node(&mut self, idx: &mut [u32], c: f32, mat: Option<&Material>) -> u32 {
         if idx.len() == 1 {
+            let hulls = match mat {
+                Some(m) => {
+                    let at = self.hulls.len();
+                    self.hulls.resize(at + m.cluster_hulls_len(), 0.0);
+                    m.cluster_hulls_at(&self.points[idx[0] as usize].sp, &mut self.hulls[at..]);
+                    at as u32
+                }
+                None => NO_HULLS,
+            };
             let g = &self.points[idx[0] as usize];
             let x = &g.sp.inputs;
             let inputs = BoxInputs { p: point_box(x.p), n: point_box(x.n), ng: point_box(x.ng), i: point_box(x.i), l: point_box(x.l), dpdu: point_box(x.dpdu), s: Interval::point(x.s), t: Interval::point(x.t) };
-            self.nodes.push(GatherNode { p: Aabb::point(g.sp.p), inputs, ng: Cone::of(g.sp.ng), receivers: Receivers::at(&g.sp), strength: g.strength, point: idx[0], children: [NO_CHILD; 2], material: g.material, count: 1 });
+            self.nodes.push(GatherNode { p: Aabb::point(g.sp.p), inputs, ng: Cone::of(g.sp.ng), receivers: Receivers::at(&g.sp), strength: g.strength, point: idx[0], children: [NO_CHILD; 2], material: g.material, count: 1, hulls });
             return self.nodes.len() as u32 - 1;
         }
         // A pixel holds at most a few thousand points: recursion depth is log2 of that.
@@ -118,9 +134,19 @@ impl GatherTree {
         let pts = &self.points;
         idx.select_nth_unstable_by(mid, |&a, &b| coords(&pts[a as usize])[axis].total_cmp(&coords(&pts[b as usize])[axis]).then(a.cmp(&b)));
         let (left, right) = idx.split_at_mut(mid);
-        let a = self.build_node(left, c);
-        let b = self.build_node(right, c);
+        let a = self.build_node(left, c, mat);
+        let b = self.build_node(right, c, mat);
         let (na, nb) = (self.nodes[a as usize], self.nodes[b as usize]);
+        let hulls = match mat {
+            Some(m) => {
+                let (at, n) = (self.hulls.len(), m.cluster_hulls_len());
+                self.hulls.extend_from_within(na.hulls as usize..na.hulls as usize + n);
+                let (head, tail) = self.hulls.split_at_mut(at);
+                m.merge_cluster_hulls(tail, &head[nb.hulls as usize..nb.hulls as usize + n]);
+                at as u32
+            }
+            None => NO_HULLS,
+        };
         self.nodes.push(GatherNode {
             p: na.p.union(&nb.p),
             inputs: hull_inputs(&na.inputs, &nb.inputs),
@@ -131,6 +157,7 @@ impl GatherTree {
             children: [a, b],
             material: na.material,
             count: na.count + nb.count,
+            hulls,
         });
         self.nodes.len() as u32 - 1
     }
@@ -153,6 +180,11 @@ impl GatherTree {
             }
             node = n.children[self.rep_child_for(node, light)];
         }
+    }
+
+    /// A node's hulls (`mat` is its material; empty without hulls).
+    pub fn hulls_of(&self, node: &GatherNode, mat: &Material) -> &[f32] {
+        if node.hulls == NO_HULLS { &[] } else { &self.hulls[node.hulls as usize..node.hulls as usize + mat.cluster_hulls_len()] }
     }
 
     /// Indices of the gather points below a node.
