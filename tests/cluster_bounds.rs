@@ -1,30 +1,32 @@
 //! The cluster split (`lift::cluster`): bounds over a cluster of shading points read the
 //! hulls of the surface values at the points instead of recomputing them from input boxes.
-//! For every library shader and for generated programs: the JIT's values and bound functions
-//! equal the interpreter's bit for bit, and s1 at every point of the cluster, with L over the
-//! light box, lies inside the bound; on ordinary clusters the bound lies inside s3's over
-//! the cluster's boxes, and is narrower on shaders that rebuild directions from several inputs.
+//! For every library shader and for generated programs, on clusters of points with unit
+//! direction inputs and unit light directions (what the contract promises, and what the
+//! bound's `AssumeAbsUnit` facts need): the JIT's values and bound functions equal the
+//! interpreter's bit for bit, and s1 at every point of the cluster, at every light direction,
+//! lies inside the bound. The bound lies inside s3's over the cluster's boxes, and is far
+//! narrower on glossy shaders.
 
 mod common;
 
-use shadecut::abi::{BoxInputs, PointInputs, Variant};
+use shadecut::abi::{BoxInputs, PointInputs};
 use shadecut::compile::compile_source;
 use shadecut::jit::JitShader;
-use shadecut::testkit::cluster::check_cluster;
-use shadecut::testkit::soundness::{Rng, hard_boxes, random_boxes, sample_inside};
+use shadecut::testkit::cluster::{check_cluster, random_cluster};
+use shadecut::testkit::soundness::Rng;
+use shadecut_runtime::Box3;
 use shadecut::testkit::testgen;
 
-/// `n` points inside `b` (corners first), and the hull of their inputs as boxes.
-fn cluster_in(rng: &mut Rng, b: &BoxInputs, n: usize) -> (Vec<PointInputs>, BoxInputs) {
-    let points: Vec<PointInputs> = (0..n).map(|k| sample_inside(rng, b, k)).collect();
+/// The boxes of the points' inputs (what s3 over the cluster is given), L the light box.
+fn boxes_of(points: &[PointInputs], l: Box3) -> BoxInputs {
+    let h = |a: Box3, b: Box3| [a[0].hull(b[0]), a[1].hull(b[1]), a[2].hull(b[2])];
     let mut boxes = BoxInputs::from_point(&points[0]);
     for x in &points[1..] {
         let p = BoxInputs::from_point(x);
-        let h = |a: [shadecut_runtime::Interval; 3], b: [shadecut_runtime::Interval; 3]| [a[0].hull(b[0]), a[1].hull(b[1]), a[2].hull(b[2])];
-        boxes = BoxInputs { p: h(boxes.p, p.p), n: h(boxes.n, p.n), ng: h(boxes.ng, p.ng), i: h(boxes.i, p.i), l: b.l, dpdu: h(boxes.dpdu, p.dpdu), s: boxes.s.hull(p.s), t: boxes.t.hull(p.t) };
+        boxes = BoxInputs { p: h(boxes.p, p.p), n: h(boxes.n, p.n), ng: h(boxes.ng, p.ng), i: h(boxes.i, p.i), l, dpdu: h(boxes.dpdu, p.dpdu), s: boxes.s.hull(p.s), t: boxes.t.hull(p.t) };
     }
-    boxes.l = b.l;
-    (points, boxes)
+    boxes.l = l;
+    boxes
 }
 
 #[test]
@@ -35,13 +37,13 @@ fn cluster_bounds_agree_and_contain_point_values_for_every_library_shader() {
         let jit = JitShader::new(shader).unwrap_or_else(|e| panic!("{e}"));
         let mut rng = Rng::new(41);
         let mut ratios = Vec::new();
-        for k in 0..300 {
+        for k in 0..400 {
             let hard = k % 3 == 2;
-            let b = if hard { hard_boxes(&mut rng, Variant::S3) } else { random_boxes(&mut rng, Variant::S3) };
             let params = if hard { common::extreme_params(jit.shader(), &mut rng) } else { common::random_params(jit.shader(), &mut rng, k) };
-            let n = 2 + (rng.next_u64() % 7) as usize;
-            let (points, boxes) = cluster_in(&mut rng, &b, n);
-            match check_cluster(&jit, &points, &b.l, &params, 16, &mut rng) {
+            let n = 1 + (rng.next_u64() % 8) as usize;
+            let (points, l, dirs) = random_cluster(&mut rng, n);
+            let boxes = boxes_of(&points, l);
+            match check_cluster(&jit, &points, &l, &dirs, &params) {
                 Ok(r) if !hard => {
                     // The hull of a surface value at the points lies in the box s3 computes
                     // for it, and interval operations are inclusion-isotone: the cluster bound
@@ -69,13 +71,15 @@ fn cluster_bounds_agree_and_contain_point_values_for_every_library_shader() {
         narrower.push((jit.shader().file.clone(), ratios.get(ratios.len() / 2).copied().unwrap_or(1.0)));
     }
     assert!(failures.is_empty(), "{} failure(s):\n{}", failures.len(), failures.join("\n\n"));
-    // Shaders that rebuild a value from several inputs (a mirror direction, a perturbed
-    // normal, a textured roughness) gain most: the hull keeps what correlates the inputs at
-    // the points (measured medians: phong 0.74, glossy_normalmap 0.65, textured_ward 0.21).
-    for g in ["/phong.sl", "/glossy_normalmap.sl", "/textured_ward.sl"] {
-        let (file, ratio) = narrower.iter().find(|(f, _)| f.ends_with(g)).unwrap_or_else(|| panic!("{g} missing from {narrower:?}"));
-        assert!(*ratio < 0.9, "{file}: median cluster bound width only {ratio:.3}x s3's ({narrower:?})");
+    // The hulls keep what correlates the inputs at the points (a mirror direction, a
+    // perturbed normal), and the unit-input facts keep dot products of directions within 1
+    // (measured medians of width over s3's: phong 0.17, marble 0.36, glossy_normalmap 0.64,
+    // blinn_phong 0.67, the others 0.72-0.84).
+    for (file, ratio) in &narrower {
+        assert!(*ratio < 0.9, "{file}: median cluster bound width {ratio:.3}x s3's ({narrower:?})");
     }
+    let (_, phong) = narrower.iter().find(|(f, _)| f.ends_with("/phong.sl")).unwrap_or_else(|| panic!("phong.sl missing from {narrower:?}"));
+    assert!(*phong < 0.3, "phong: median cluster bound width {phong:.3}x s3's");
 }
 
 #[test]
@@ -89,9 +93,8 @@ fn cluster_bounds_agree_and_hold_on_generated_programs() {
         let params = jit.shader().default_params();
         let mut rng = Rng::new(seed);
         for k in 0..12 {
-            let b = if k % 2 == 0 { random_boxes(&mut rng, Variant::S3) } else { hard_boxes(&mut rng, Variant::S3) };
-            let (points, _) = cluster_in(&mut rng, &b, 1 + k % 5);
-            if let Err(e) = check_cluster(&jit, &points, &b.l, &params, 8, &mut rng) {
+            let (points, l, dirs) = random_cluster(&mut rng, 1 + k % 5);
+            if let Err(e) = check_cluster(&jit, &points, &l, &dirs, &params) {
                 failures.push(format!("seed {seed}:\n{source}\n{e}"));
                 break;
             }

@@ -1,5 +1,6 @@
 //! Multidimensional lightcuts: plain lightcuts when each pixel has one eye ray, the exact
-//! pair sum in the limit of a zero threshold, sound s3 pair bounds on every library shader,
+//! pair sum in the limit of a zero threshold, sound pair bounds on every library shader (from
+//! the gather nodes' hulls, the default, and by s3 over their boxes),
 //! and cut sizes that grow far slower than the number of eye rays.
 
 mod common;
@@ -8,7 +9,7 @@ use std::path::Path;
 
 use shadecut::render::film::{Aov, Film, Window};
 use shadecut::render::job::{JobOptions, render};
-use shadecut::render::scene::{BoundsKind, IntegratorKind, Overrides, Scene};
+use shadecut::render::scene::{BoundsKind, GatherBounds, IntegratorKind, Overrides, Scene};
 use shadecut::render::stats::Stats;
 
 fn no_progress(_: usize, _: usize) {}
@@ -60,7 +61,8 @@ fn mdlc_converges_to_the_pair_sum() {
     let (exact, es) = run(&mut scene, IntegratorKind::Mdlc, 0.0, u32::MAX, false);
     eprintln!("small cornell: {} VPLs, {} mdlc pixels", es.counts["vpls"], es.counts["mdlc_pixels"]);
     assert!(es.counts["mdlc_pixels"] > 100, "most pixels are cut over several gather points");
-    assert!(es.variants.iter().any(|(_, v)| v == "s3"));
+    // Gather clusters are bounded from their hulls by default (`lightcuts.gather_bounds`).
+    assert!(es.variants.iter().any(|(_, v)| v == "cluster") && !es.variants.iter().any(|(_, v)| v == "s3"), "{:?}", es.variants);
     // A zero threshold refines every pair down to single (gather point, light) pairs.
     let e0 = common::compare_counted(&exact, &brute, 1e-4, 1e-3, 1.0);
     assert!(e0.mean_relative < 1e-5 && e0.fraction_above == 0.0, "{e0:?}");
@@ -187,22 +189,26 @@ focus_distance = 3.5
 }
 
 #[test]
-fn s3_pair_bounds_hold_on_every_library_shader() {
+fn shader_pair_bounds_hold_on_every_library_shader() {
     let dir = common::render_temp_dir("mdlc-check");
     let mut report = Vec::new();
     for shader in common::shader_files(&common::root().join("shaders")) {
         let scene_text = depth_of_field_header() + &common::sphere_floor_and_light(&shader);
         let path = dir.join(format!("{}.toml", shader.file_stem().unwrap().to_string_lossy()));
         std::fs::write(&path, scene_text).unwrap();
-        let mut scene = load(&path, vec![], 4);
-        let (_, s) = run(&mut scene, IntegratorKind::Mdlc, 0.02, 1000, true);
-        let (checks, violations) = (s.counts.get("bound_checks").copied().unwrap_or(0), s.counts.get("bound_violations").copied().unwrap_or(0));
-        report.push(format!("{}: {violations} violations in {checks} checks, {} mdlc pixels", shader.display(), s.counts.get("mdlc_pixels").copied().unwrap_or(0)));
-        assert!(s.counts.get("mdlc_pixels").copied().unwrap_or(0) > 0, "{}", report.last().unwrap());
-        // As in tests/lightcuts.rs: a real check for at least a quarter of all (gather point,
-        // light) pairs; 6x6 pixels at 4 spp.
-        assert!(4 * checks >= 144 * s.counts["vpls"], "{}", report.last().unwrap());
-        assert_eq!(violations, 0, "{}", report.last().unwrap());
+        for (gather, variant) in [(GatherBounds::Hulls, "cluster"), (GatherBounds::Boxes, "s3")] {
+            let mut scene = load(&path, vec![], 4);
+            scene.lightcuts.gather_bounds = gather;
+            let (_, s) = run(&mut scene, IntegratorKind::Mdlc, 0.02, 1000, true);
+            let (checks, violations) = (s.counts.get("bound_checks").copied().unwrap_or(0), s.counts.get("bound_violations").copied().unwrap_or(0));
+            report.push(format!("{} ({variant}): {violations} violations in {checks} checks, {} mdlc pixels", shader.display(), s.counts.get("mdlc_pixels").copied().unwrap_or(0)));
+            assert!(s.counts.get("mdlc_pixels").copied().unwrap_or(0) > 0, "{}", report.last().unwrap());
+            assert!(s.variants.iter().any(|(_, v)| v == variant), "{}: {:?}", report.last().unwrap(), s.variants);
+            // As in tests/lightcuts.rs: a real check for at least a quarter of all (gather
+            // point, light) pairs; 6x6 pixels at 4 spp.
+            assert!(4 * checks >= 144 * s.counts["vpls"], "{}", report.last().unwrap());
+            assert_eq!(violations, 0, "{}", report.last().unwrap());
+        }
     }
     eprintln!("{}", report.join("\n"));
 }

@@ -38,7 +38,7 @@ pub fn eval_point_inst(inst: &Inst, ops: &[PointValue], textures: &[Texture]) ->
         (Inst::Extract(_, k), [Vec3(v)]) => Float(v[*k as usize]),
         (Inst::Splat(_), [Float(x)]) => Vec3([*x; 3]),
         (Inst::Assume(..), [Float(x)]) => Float(*x),
-        (Inst::AssumeAbs(..), [Float(x), _]) => Float(*x),
+        (Inst::AssumeAbs(..) | Inst::AssumeAbsUnit(..), [Float(x), _]) => Float(*x),
         (Inst::AssumeMix(..), [Float(x), _, _, _]) => Float(*x),
         (Inst::Cmp(op, ..), [Float(a), Float(b)]) => Bool((op.row().point)(*a, *b)),
         (Inst::BoolOp(BoolOp::And, ..), [Bool(a), Bool(b)]) => Bool(*a && *b),

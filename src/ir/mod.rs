@@ -150,6 +150,11 @@ pub enum Inst {
     /// intersect its interval with `[-bound.hi, bound.hi]` (no change when the bound may be
     /// NaN). Only the compiler emits it, with a proof in a comment.
     AssumeAbs(Value, Value),
+    /// [`Inst::AssumeAbs`] proven only for inputs the language contract calls normalized: the
+    /// direction inputs `N Ng I L dPdu` of length at most 1 + 2^-21. s1, s2 and s3 pass the
+    /// value through (they bound every box member, unit or not); a bound used only on such
+    /// inputs, the cluster bound of `lift::cluster`, intersects as `AssumeAbs` does.
+    AssumeAbsUnit(Value, Value),
     /// `assume m = mix(a, b, t)`: `m` is the binary32 `a * (1 - t) + b * t` that `mix` lowers
     /// to (four rounded operations on these operands). s1 passes `m` through; the bounding
     /// variants intersect its interval with the range of that expression over `a × b × t`
@@ -178,7 +183,7 @@ impl Inst {
             | Inst::Splat(a)
             | Inst::Assume(a, ..)
             | Inst::Not(a) => vec![a],
-            Inst::Binary(_, a, b) | Inst::Cmp(_, a, b) | Inst::BoolOp(_, a, b) | Inst::Texture(_, a, b) | Inst::AssumeAbs(a, b) => vec![a, b],
+            Inst::Binary(_, a, b) | Inst::Cmp(_, a, b) | Inst::BoolOp(_, a, b) | Inst::Texture(_, a, b) | Inst::AssumeAbs(a, b) | Inst::AssumeAbsUnit(a, b) => vec![a, b],
             Inst::Smoothstep(a, b, c) | Inst::MakeVec(a, b, c) => vec![a, b, c],
             Inst::AssumeMix(m, a, b, t) => vec![m, a, b, t],
             Inst::Phi { cond, then_value, else_value } => vec![cond, then_value, else_value],

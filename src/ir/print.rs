@@ -43,6 +43,7 @@ fn inst_text(program: &Program, inst: &Inst) -> String {
         Inst::Splat(a) => format!("splat {a}"),
         Inst::Assume(a, lo, hi) => format!("assume {a} in [{}, {}]", number(*lo), number(*hi)),
         Inst::AssumeAbs(a, m) => format!("assume |{a}| <= {m}"),
+        Inst::AssumeAbsUnit(a, m) => format!("assume |{a}| <= {m} for unit inputs"),
         Inst::AssumeMix(m, a, b, t) => format!("assume {m} = mix({a}, {b}, {t})"),
         Inst::Cmp(op, a, b) => format!("{} {a}, {b}", op.row().name),
         Inst::BoolOp(BoolOp::And, a, b) => format!("and {a}, {b}"),

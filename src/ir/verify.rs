@@ -165,7 +165,7 @@ impl State<'_> {
             (Inst::Extract(_, k), [Ty::Vec3]) => ty == Ty::Float && *k < 3,
             (Inst::Splat(_), [Ty::Float]) => ty == Ty::Vec3,
             (Inst::Assume(_, lo, hi), [Ty::Float]) => ty == Ty::Float && lo <= hi,
-            (Inst::AssumeAbs(..), [Ty::Float, Ty::Float]) => ty == Ty::Float,
+            (Inst::AssumeAbs(..) | Inst::AssumeAbsUnit(..), [Ty::Float, Ty::Float]) => ty == Ty::Float,
             (Inst::AssumeMix(..), [Ty::Float, Ty::Float, Ty::Float, Ty::Float]) => ty == Ty::Float,
             (Inst::Cmp(..), [Ty::Float, Ty::Float]) => ty == Ty::Bool,
             (Inst::BoolOp(..), [Ty::Bool, Ty::Bool]) => ty == Ty::Bool,

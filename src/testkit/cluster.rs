@@ -1,14 +1,65 @@
 //! Checks of the cluster split (`lift::cluster`): the JIT's two functions against the
-//! interpreter's, bit for bit, and the bound against s1 at the cluster's points.
+//! interpreter's, bit for bit, and the bound against s1 at the cluster's points, on
+//! clusters as a renderer makes them ([`random_cluster`]).
 
-use shadecut_runtime::Box3;
+use shadecut_runtime::{Box3, Interval, point};
 
 use crate::abi::PointInputs;
 use crate::interp;
 use crate::jit::JitShader;
 
 use super::diff::same;
-use super::soundness::Rng;
+use super::soundness::{Rng, random_point};
+
+/// A cluster of shading points as a renderer makes them, with the light directions a pair
+/// covers: the inputs the contract calls normalized are unit vectors (`AssumeAbsUnit`), so
+/// are the directions. Around a random point, each direction input turned by up to `spread`
+/// (0.001 to 1, log-uniform) per point; P, S and T moved by as much; and unit light
+/// directions around a random one, or around the first point's mirror direction or normal,
+/// or all over the sphere. Returns the points, the box of the light directions (as the
+/// renderer's normalized box of them) and the directions.
+pub fn random_cluster(rng: &mut Rng, n: usize) -> (Vec<PointInputs>, Box3, Vec<[f32; 3]>) {
+    let base = random_point(rng);
+    let spread = 10f32.powf(rng.range(-3.0, 0.0));
+    let turn = |rng: &mut Rng, v: [f32; 3], s: f32| {
+        let d = rng.direction();
+        let u = rng.unit() * s;
+        point::normalize([v[0] + u * d[0], v[1] + u * d[1], v[2] + u * d[2]])
+    };
+    let points: Vec<PointInputs> = (0..n)
+        .map(|k| {
+            if k == 0 {
+                return base;
+            }
+            let n = turn(rng, base.n, spread);
+            let mut i = turn(rng, base.i, spread);
+            if i[0] * n[0] + i[1] * n[1] + i[2] * n[2] > 0.0 && rng.unit() < 0.8 {
+                i = i.map(|c| -c);
+            }
+            let p = [0, 1, 2].map(|c| base.p[c] + rng.range(-spread, spread));
+            PointInputs { p, n, ng: turn(rng, n, spread * 0.1), i, l: base.l, dpdu: turn(rng, base.dpdu, spread), s: base.s + rng.range(0.0, spread), t: base.t + rng.range(0.0, spread) }
+        })
+        .collect();
+    let (x, nn) = (base.i, base.n);
+    let mirror = {
+        let d = nn[0] * x[0] + nn[1] * x[1] + nn[2] * x[2];
+        point::normalize([x[0] - 2.0 * d * nn[0], x[1] - 2.0 * d * nn[1], x[2] - 2.0 * d * nn[2]])
+    };
+    let (centre, l_spread) = match rng.next_u64() % 4 {
+        0 => (mirror, 10f32.powf(rng.range(-3.0, 0.0))),
+        1 => (nn, 10f32.powf(rng.range(-3.0, 0.0))),
+        2 => (rng.direction(), 10f32.powf(rng.range(-3.0, 0.3))),
+        _ => (rng.direction(), 100.0),
+    };
+    let dirs: Vec<[f32; 3]> = (0..12).map(|k| if k == 0 { centre } else { turn(rng, centre, l_spread) }).collect();
+    let mut l = dirs[0].map(Interval::point);
+    for d in &dirs[1..] {
+        for c in 0..3 {
+            l[c] = l[c].hull(Interval::point(d[c]));
+        }
+    }
+    (points, l, dirs)
+}
 
 /// What one cluster taught us: the bound and the range of the values sampled under it.
 #[derive(Clone, Debug)]
@@ -42,10 +93,10 @@ pub fn cluster_hulls(jit: &JitShader, points: &[PointInputs], params: &[[f32; 3]
 }
 
 /// The cluster bound over `points` and the light box `l`: the JIT's equals the interpreter's
-/// (values and bound, bit for bit), and s1 at every point with `l` at the box's corners and
-/// at `samples` random directions inside lies in it (NaN values excepted, a NaN bound never).
-/// `Err` describes the first failure.
-pub fn check_cluster(jit: &JitShader, points: &[PointInputs], l: &Box3, params: &[[f32; 3]], samples: usize, rng: &mut Rng) -> Result<ClusterReport, String> {
+/// (values and bound, bit for bit), and s1 at every point with `L` each of `dirs` (unit
+/// directions inside `l`, as the bound's contract asks) lies in it (NaN values excepted, a
+/// NaN bound never). `Err` describes the first failure.
+pub fn check_cluster(jit: &JitShader, points: &[PointInputs], l: &Box3, dirs: &[[f32; 3]], params: &[[f32; 3]]) -> Result<ClusterReport, String> {
     let s = jit.shader();
     let split = s.cluster_split();
     let hulls = cluster_hulls(jit, points, params)?;
@@ -56,14 +107,10 @@ pub fn check_cluster(jit: &JitShader, points: &[PointInputs], l: &Box3, params: 
     }
     let mut report = ClusterReport { lo, hi, sampled_min: [f32::INFINITY; 3], sampled_max: [f32::NEG_INFINITY; 3] };
     for x in points {
-        for k in 0..8 + samples {
-            let pick = |c: usize, rng: &mut Rng| {
-                let i = l[c];
-                let u = if k < 8 { ((k >> c) & 1) as f32 } else { rng.unit() };
-                (i.lo + (i.hi - i.lo) * u).clamp(i.lo, i.hi)
-            };
+        for d in dirs {
+            assert!((0..3).all(|c| l[c].contains(d[c])), "a light direction outside the box");
             let mut y = *x;
-            y.l = [pick(0, rng), pick(1, rng), pick(2, rng)];
+            y.l = *d;
             let value = interp::eval_point(&s.program, &y, params, &s.textures);
             for c in 0..3 {
                 if lo[c].is_nan() || hi[c].is_nan() || (!value[c].is_nan() && (value[c] < lo[c] || value[c] > hi[c])) {

@@ -6,7 +6,8 @@
 //!   random boxes and points inside -> JIT s1 values inside the JIT's s2 and s3 bounds, bounds
 //!   never NaN, and the JIT equal to the interpreter, both as compiled by default and as its
 //!   inline interval code computes on its own (`IntervalCode::InlineNoFallback`, wherever
-//!   that did not bail).
+//!   that did not bail); and the cluster bound (`lift::cluster`) on clusters of unit-direction
+//!   points, equal to the interpreter's and holding s1 at every point and light direction.
 //! - [`front_end`]: bytes as shader source -> the compiler returns (no panic, no hang, no stack
 //!   overflow); whatever compiles also JIT-compiles and runs.
 //! - [`intrinsics`]: every interval intrinsic, called through its C ABI wrapper, against an
@@ -22,7 +23,7 @@ use shadecut_runtime::abi;
 use shadecut_runtime::{Box3, Interval, Tri, point};
 
 use super::soundness::{Rng, random_boxes, random_point, sample_inside};
-use super::{diff, testgen};
+use super::{cluster, diff, testgen};
 use crate::compile;
 use crate::ir::builtin;
 use crate::abi::{PointInputs, Variant};
@@ -61,6 +62,14 @@ pub fn interval_soundness(data: &[u8], shader_dir: &Path) -> Result<(), String> 
                     return Err(format!("{} unsound: s1({x:?}) = {v:?} not in {lo:?}..{hi:?} on {boxes:?}\n{source}", variant.name()));
                 }
             }
+        }
+    }
+    // The cluster bound (`lift::cluster`), on a cluster of unit-direction points.
+    for n in [1, 4] {
+        let (points, l, dirs) = cluster::random_cluster(&mut rng, n);
+        let r = cluster::check_cluster(&jit, &points, &l, &dirs, &params).map_err(|e| format!("{e}\n{source}"))?;
+        if r.lo.iter().chain(&r.hi).any(|b| b.is_nan()) {
+            return Err(format!("NaN cluster bound {:?}..{:?}\n{source}", r.lo, r.hi));
         }
     }
     Ok(())

@@ -9,7 +9,7 @@ use super::{Lowerer, Typed};
 use crate::ir::builder::Builder;
 use crate::ir::fold::PointValue;
 use crate::ir::builtin::{self, Lowering, Special};
-use crate::ir::{BinOp, CmpOp, Inst, TextureRef, Ty, UnOp, Value};
+use crate::ir::{BinOp, CmpOp, Input, Inst, TextureRef, Ty, UnOp, Value};
 use crate::lang::ast::{self, ExprKind, Span};
 
 /// A built-in call whose arguments all lowered: its name, the argument expressions (for their
@@ -274,8 +274,9 @@ impl<'a> Lowerer<'a> {
         let m = self.push(Inst::Binary(BinOp::Mul, a, b), Ty::Vec3);
         let [x, y, z] = [0u8, 1, 2].map(|k| self.push(Inst::Extract(m, k), Ty::Float));
         let xy = self.push(Inst::Binary(BinOp::Add, x, y), Ty::Float);
-        let d = self.push(Inst::Binary(BinOp::Add, xy, z), Ty::Float);
-        if self.is_unit_bounded(a) && self.is_unit_bounded(b) {
+        let mut d = self.push(Inst::Binary(BinOp::Add, xy, z), Ty::Float);
+        let (unit_a, unit_b) = (self.is_unit_bounded(a), self.is_unit_bounded(b));
+        if unit_a && unit_b {
             // Interval arithmetic loses that both are unit vectors (their box dot product can
             // reach 3), which a glossy exponent then amplifies. The binary32 fact: each
             // normalized component is a correct rounding of an f64 value with relative error
@@ -286,11 +287,7 @@ impl<'a> Lowerer<'a> {
             let bound = 1.0 + f32::powi(2.0, -20);
             return self.push(Inst::Assume(d, -bound, bound), Ty::Float);
         }
-        if let Some(other) = match (self.is_unit_bounded(a), self.is_unit_bounded(b)) {
-            (true, false) => Some(b),
-            (false, true) => Some(a),
-            _ => None,
-        } {
+        if unit_a != unit_b {
             // One unit vector u (|u| <= 1 + 2^-24 + 2^-50, as above) and any vector v, e.g.
             // dot(N, normalize(L + V)): the box of the normalized vector reaches past the
             // sphere, so the interval dot product can exceed |v|, where a microfacet
@@ -301,14 +298,50 @@ impl<'a> Lowerer<'a> {
             // 2^-150 below the normal range); the bound |v| (1 + 2^-19) + 2^-140 computed in
             // f32 (or outward in the bounding variants) then exceeds |dot| with 27 * 2^-24 of
             // relative and 2^-141 of absolute margin. An infinite or NaN length bounds nothing.
-            let length = self.push(Inst::Length(other), Ty::Float);
-            let scale = self.constant(PointValue::Float(1.0 + f32::powi(2.0, -19)));
-            let slack = self.constant(PointValue::Float(f32::powi(2.0, -140)));
-            let scaled = self.push(Inst::Binary(BinOp::Mul, length, scale), Ty::Float);
-            let bound = self.push(Inst::Binary(BinOp::Add, scaled, slack), Ty::Float);
-            return self.push(Inst::AssumeAbs(d, bound), Ty::Float);
+            let bound = self.length_bound(if unit_a { b } else { a });
+            d = self.push(Inst::AssumeAbs(d, bound), Ty::Float);
+        }
+        // The contract's unit inputs (`AssumeAbsUnit`: |u| <= 1 + 2^-21 for N, Ng, I, L, dPdu),
+        // which only a bound used on such inputs applies. With both unit, |dot| <=
+        // (1 + 2^-21)^2 (1 + 3.0000002 * 2^-24) + 3 * 2^-150 < 1 + 19.1 * 2^-24 < 1 + 2^-19.
+        // With one, |dot| <= |v| (1 + 2^-21)(1 + 3.0000002 * 2^-24) + 2^-148.4 <= |v| (1 +
+        // 11.01 * 2^-24) + 2^-148.4, which the bound above exceeds with 18 * 2^-24 of margin.
+        let (contract_a, contract_b) = (unit_a || self.is_contract_unit(a), unit_b || self.is_contract_unit(b));
+        if contract_a && contract_b {
+            let bound = self.constant(PointValue::Float(1.0 + f32::powi(2.0, -19)));
+            return self.push(Inst::AssumeAbsUnit(d, bound), Ty::Float);
+        }
+        if contract_a != contract_b && !(unit_a || unit_b) {
+            let bound = self.length_bound(if contract_a { b } else { a });
+            d = self.push(Inst::AssumeAbsUnit(d, bound), Ty::Float);
         }
         d
+    }
+
+    /// `length(v) * (1 + 2^-19) + 2^-140`: what a dot product of `v` with a unit vector is
+    /// bounded by (see `dot`).
+    fn length_bound(&mut self, v: Value) -> Value {
+        let length = self.push(Inst::Length(v), Ty::Float);
+        let scale = self.constant(PointValue::Float(1.0 + f32::powi(2.0, -19)));
+        let slack = self.constant(PointValue::Float(f32::powi(2.0, -140)));
+        let scaled = self.push(Inst::Binary(BinOp::Mul, length, scale), Ty::Float);
+        self.push(Inst::Binary(BinOp::Add, scaled, slack), Ty::Float)
+    }
+
+    /// Whether `v` is a direction input the language contract calls normalized (`N`, `Ng`,
+    /// `I`, `L`, `dPdu`), its negation, or a phi of such, or [`Self::is_unit_bounded`].
+    fn is_contract_unit(&self, v: Value) -> bool {
+        fn check(b: &Builder, v: Value, depth: u32) -> bool {
+            depth < 8
+                && match *b.inst(v) {
+                    Inst::Input(input) => !matches!(input, Input::P | Input::S | Input::T),
+                    Inst::Normalize(_) => true,
+                    Inst::Unary(UnOp::Neg, a) => check(b, a, depth + 1),
+                    Inst::Phi { then_value, else_value, .. } => check(b, then_value, depth + 1) && check(b, else_value, depth + 1),
+                    _ => false,
+                }
+        }
+        check(&self.b, v, 0)
     }
 
     /// Whether `v`'s binary32 value is known to have length at most 1 + 2^-24: a normalize

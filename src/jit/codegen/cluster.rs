@@ -6,7 +6,7 @@
 use cranelift_codegen::ir::{self, InstBuilder, types};
 use cranelift_module::Module;
 
-use crate::ir::{IfStmt, Inst, Ty, Value};
+use crate::ir::{IfStmt, Inst, Program, Stmt, Ty, Value};
 use crate::lift::cluster::{ClusterSplit, Kind, Slot};
 
 use super::repr::CV;
@@ -29,6 +29,46 @@ pub struct Cluster<'a> {
 /// box, which it reads where s2 does (its point inputs are never read).
 pub const HULLS_BASE: usize = POINT_INPUTS + 9;
 
+/// Which values the function uses (`needed[v]`): what flows into its result (the values
+/// function: into the frontier), except an `AssumeAbsUnit`'s bound where the function does
+/// not apply it, and in the bound function the operands of what it reads from hulls.
+pub(super) fn needed_values(program: &Program, cluster: Option<Cluster>) -> Vec<bool> {
+    let mut needed = vec![false; program.values.len()];
+    match cluster {
+        Some(c) if c.role == ClusterRole::Values => c.split.slots.iter().for_each(|s| needed[s.value.index()] = true),
+        _ => needed[program.result.index()] = true,
+    }
+    let applies_unit = cluster.is_some_and(|c| c.role == ClusterRole::Bound);
+    let mark = |v: Value, needed: &mut [bool]| {
+        if !needed[v.index()] || cluster.is_some_and(|c| c.role == ClusterRole::Bound && c.split.slot(v).is_some()) {
+            return;
+        }
+        let inst = program.inst(v);
+        let ops = inst.operands();
+        let used = if matches!(inst, Inst::AssumeAbsUnit(..)) && !applies_unit { &ops[..1] } else { &ops[..] };
+        for o in used {
+            needed[o.index()] = true;
+        }
+    };
+    fn walk(body: &[Stmt], needed: &mut [bool], mark: &dyn Fn(Value, &mut [bool])) {
+        for stmt in body.iter().rev() {
+            match stmt {
+                Stmt::Def(v) => mark(*v, needed),
+                Stmt::If(branch) => {
+                    for phi in branch.phis.iter().rev() {
+                        mark(*phi, needed);
+                    }
+                    walk(&branch.else_body, needed, mark);
+                    walk(&branch.then_body, needed, mark);
+                    needed[branch.cond.index()] = true;
+                }
+            }
+        }
+    }
+    walk(&program.body, &mut needed, &mark);
+    needed
+}
+
 impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// What the split makes of `v` before it is defined: `Some(Some(hull))` for a frontier
     /// value in the bound, `Some(None)` for a value this function leaves out, `None` for one
@@ -42,6 +82,21 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             },
             ClusterRole::Values => (c.split.kind(v) == Kind::Light).then_some(None),
         }
+    }
+
+    /// `Some(None)` for a value the function does not use (see [`needed_values`]), else what
+    /// [`Self::cluster_def`] makes of it.
+    pub(super) fn skipped_or_read(&mut self, v: Value) -> Option<Option<CV>> {
+        if !self.needed[v.index()] {
+            return Some(None);
+        }
+        self.cluster_def(v)
+    }
+
+    /// Whether this function bounds only inputs the contract calls normalized (it applies
+    /// `AssumeAbsUnit`): the cluster bound.
+    pub(super) fn bounds_unit_inputs(&self) -> bool {
+        self.cluster.is_some_and(|c| c.role == ClusterRole::Bound)
     }
 
     /// In the values function: stores `v` if it is a frontier value.
@@ -78,13 +133,11 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         }
     }
 
-    /// The phis of `branch` the code merges: in the bound function, its light and uniform
-    /// ones (the frontier's are read, the other surface ones not needed).
+    /// The phis of `branch` the code merges: the needed ones, and in the bound function only
+    /// its light and uniform ones (the frontier's are read, the other surface ones not needed).
     pub(super) fn merged_phis(&self, branch: &IfStmt) -> Vec<Value> {
-        match self.cluster {
-            Some(c) if c.role == ClusterRole::Bound => branch.phis.iter().copied().filter(|p| c.split.kind(*p) != Kind::Surface).collect(),
-            _ => branch.phis.clone(),
-        }
+        let bound = self.cluster.filter(|c| c.role == ClusterRole::Bound);
+        branch.phis.iter().copied().filter(|p| self.needed[p.index()] && bound.is_none_or(|c| c.split.kind(*p) != Kind::Surface)).collect()
     }
 
     /// In the bound function: defines the branch's frontier phis from their hulls.
@@ -113,7 +166,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             ClusterRole::Values => {
                 self.body(&branch.then_body)?;
                 self.body(&branch.else_body)?;
-                for &phi in branch.phis.iter().filter(|p| c.split.kind(**p) != Kind::Light) {
+                let phis: Vec<Value> = branch.phis.iter().copied().filter(|p| c.split.kind(*p) != Kind::Light && self.needed[p.index()]).collect();
+                for phi in phis {
                     let Inst::Phi { cond, then_value, else_value } = *self.program.inst(phi) else { return Err(format!("{phi} is not a phi")) };
                     let (CV::B(k), a, e) = (self.get(cond)?, self.get(then_value)?, self.get(else_value)?) else { return Err(format!("{phi}: a point phi on a lifted condition")) };
                     let cv = self.select_cv(k, a, e)?;

@@ -15,7 +15,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         for stmt in body {
             match stmt {
                 Stmt::Def(v) => {
-                    let cv = match self.cluster_def(*v) {
+                    let cv = match self.skipped_or_read(*v) {
                         Some(cv) => cv,
                         None => Some(self.def(*v)?),
                     };
@@ -182,6 +182,11 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             Inst::Input(input) => Ok(self.input(input, lifted)),
             Inst::Param(index) => Ok(self.param(index)),
             Inst::Phi { .. } => Err(format!("{v}: a phi outside an if's phis")),
+            // Passed through where not applied; its bound is then not computed at all.
+            Inst::AssumeAbsUnit(x, _) if !self.bounds_unit_inputs() => {
+                let x = self.get(x)?;
+                if lifted { Ok(CV::I(self.to_iv(x)?)) } else { Ok(x) }
+            }
             _ => {
                 let ops: Result<Vec<CV>, String> = inst.operands().iter().map(|o| self.get(*o)).collect();
                 let ops = ops?;

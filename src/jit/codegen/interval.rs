@@ -130,7 +130,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             Inst::Extract(_, k) => CV::I(self.to_box(ops[0])?[(*k as usize).min(2)]),
             Inst::Splat(_) => CV::X([self.to_iv(ops[0])?; 3]),
             Inst::Assume(_, lo, hi) => self.lifted_assume(*lo, *hi, ops)?,
-            Inst::AssumeAbs(..) => {
+            Inst::AssumeAbs(..) | Inst::AssumeAbsUnit(..) => {
                 let (x, bound) = (self.to_iv(ops[0])?, self.to_iv(ops[1])?);
                 let mut args = Vec::with_capacity(6);
                 Self::iv_args(x, &mut args);

@@ -141,6 +141,8 @@ pub struct Gen<'a, 'b, M: Module> {
     out: ir::Value,
     /// When emitting one of the cluster split's functions.
     cluster: Option<Cluster<'a>>,
+    /// The values the function uses (`cluster::needed_values`); the others are not emitted.
+    needed: Vec<bool>,
     slot: ir::StackSlot,
     ptr: ir::Type,
     /// The fast path's bail flag (see [`inline`]); `None` in an all-calls function.
@@ -176,7 +178,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             b.def_var(var, zero);
             var
         });
-        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], out: p[3], cluster, slot, ptr, bail, finite: HashSet::new(), maybe_infinite: HashSet::new() };
+        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], out: p[3], cluster, needed: cluster::needed_values(program, cluster), slot, ptr, bail, finite: HashSet::new(), maybe_infinite: HashSet::new() };
         g.body(&program.body)?;
         if cluster.is_some_and(|c| c.role == ClusterRole::Values) {
             // The frontier is stored where it is defined.

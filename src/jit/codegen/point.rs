@@ -131,7 +131,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             (Inst::Extract(_, k), [V(v)]) => F(v[(*k as usize).min(2)]),
             (Inst::Splat(_), [F(x)]) => V([*x; 3]),
             (Inst::Assume(..), [F(x)]) => F(*x),
-            (Inst::AssumeAbs(..), [F(x), F(_)]) => F(*x),
+            (Inst::AssumeAbs(..) | Inst::AssumeAbsUnit(..), [F(x), F(_)]) => F(*x),
             (Inst::AssumeMix(..), [F(x), ..]) => F(*x),
             (Inst::Cmp(op, ..), [F(a), F(b)]) => {
                 let cc = match op {
