@@ -27,7 +27,7 @@ type Pair = CutEntry<(u32, u32)>;
 /// points: the shader's bound over the box of directions between the gather box and the
 /// light box, from the gather node's hulls (`lift::cluster`) or by s3 over its input boxes
 /// (or the hand-written bound over the node's cones), times the box-to-box geometric bound.
-fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &LightTree, mode: BoundMode, c: &mut RenderCounters) -> Vec3 {
+fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &LightTree, s: &CutSettings, c: &mut RenderCounters) -> Vec3 {
     let gn = &gt.nodes[g as usize];
     let Some((dlo, dhi, geo)) = light_geometry(lnode, tree, gn.p.lo.as_dvec3(), gn.p.hi.as_dvec3()) else { return Vec3::ZERO };
     // One-sided receivers: directions below every point's geometric surface give nothing.
@@ -36,11 +36,19 @@ fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &Light
     }
     let unit = normalized_box(dlo, dhi);
     let mat = &scene.materials[gn.material as usize];
-    let m = match (mode, &mat.analytic) {
+    let m = match (s.bounds, &mat.analytic) {
         (BoundMode::Analytic, Some(model)) => analytic::bound(model, &gn.receivers, &Directions { lo: dlo, hi: dhi, unit }),
         _ if gn.hulls != NO_HULLS => {
             c.bound_evals += 1;
             mat.bound_cluster(gt.hulls_of(gn, mat), &unit).max(Vec3::ZERO)
+        }
+        // A point whose directions are not unit (see `gather::has_unit_directions`): s2 at
+        // each point, which holds for any inputs.
+        _ if s.gather_hulls => {
+            let mut points = Vec::new();
+            gt.points_below(g, &mut points);
+            c.bound_evals += points.len() as u64;
+            points.iter().fold(Vec3::ZERO, |m, &i| m.max(mat.bound_s2(&gt.points[i as usize].sp, &unit)))
         }
         _ => {
             let mut inputs = gn.inputs;
@@ -68,7 +76,7 @@ fn tight_bound(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32,
         let gp = &gt.points[gn.point as usize];
         cluster_bound(ln, tree, &gp.sp, &scene.materials[gp.material as usize], s.bounds, c)
     } else {
-        pair_bound(scene, gt, g, ln, tree, s.bounds, c)
+        pair_bound(scene, gt, g, ln, tree, s, c)
     };
     if s.check_bounds {
         check_pair(gt, g, tree, l, b, scene, c);

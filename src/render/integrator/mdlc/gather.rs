@@ -101,6 +101,9 @@ impl GatherTree {
     fn build_node(&mut self, idx: &mut [u32], c: f32, mat: Option<&Material>) -> u32 {
         if idx.len() == 1 {
             let hulls = match mat {
+                // The cluster bound holds for direction inputs of length at most 1 + 2^-21
+                // (`ir::Inst::AssumeAbsUnit`); a point without them is bounded by s2 instead.
+                Some(_) if !has_unit_directions(&self.points[idx[0] as usize].sp) => NO_HULLS,
                 Some(m) => {
                     let at = self.hulls.len();
                     self.hulls.resize(at + m.cluster_hulls_len(), 0.0);
@@ -138,6 +141,7 @@ impl GatherTree {
         let b = self.build_node(right, c, mat);
         let (na, nb) = (self.nodes[a as usize], self.nodes[b as usize]);
         let hulls = match mat {
+            Some(_) if na.hulls == NO_HULLS || nb.hulls == NO_HULLS => NO_HULLS,
             Some(m) => {
                 let (at, n) = (self.hulls.len(), m.cluster_hulls_len());
                 self.hulls.extend_from_within(na.hulls as usize..na.hulls as usize + n);
@@ -199,6 +203,13 @@ impl GatherTree {
     }
 }
 
+/// Whether the shading point's direction inputs (N, Ng, I, dPdu) have length at most
+/// 1 + 2^-21, as the cluster bound's unit-input facts need (the renderer normalizes them).
+pub fn has_unit_directions(sp: &ShadingPoint) -> bool {
+    let x = &sp.inputs;
+    [x.n, x.ng, x.i, x.dpdu].iter().all(|v| (v[0] as f64).mul_add(v[0] as f64, (v[1] as f64).mul_add(v[1] as f64, v[2] as f64 * v[2] as f64)) <= (1.0 + f64::powi(2.0, -21)).powi(2))
+}
+
 /// SplitMix64's finalizer: a well-mixed 64-bit hash.
 fn mix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
@@ -212,3 +223,28 @@ pub fn total_strength(points: &[GatherPoint]) -> f32 {
     points.iter().map(|g| g.strength).sum()
 }
 
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::abi::PointInputs;
+
+    fn point_with(n: [f32; 3]) -> ShadingPoint {
+        let inputs = PointInputs { n, ng: n, ..PointInputs::default() };
+        ShadingPoint { inputs, p: Vec3::ZERO, n: Vec3::from_array(n), ng: Vec3::from_array(n) }
+    }
+
+    #[test]
+    fn unit_directions_are_told_from_longer_ones() {
+        let mut r = Rng::new(3, 0, 0);
+        for _ in 0..1000 {
+            let v = (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0).normalize_or_zero();
+            assert!(has_unit_directions(&point_with(v.to_array())), "{v:?}");
+        }
+        assert!(has_unit_directions(&point_with([0.0; 3])), "the zero vector (a degenerate triangle's normal) is short enough");
+        assert!(!has_unit_directions(&point_with([1.0 + 2e-6, 0.0, 0.0])));
+        assert!(!has_unit_directions(&point_with([f32::NAN, 0.0, 0.0])));
+    }
+}
