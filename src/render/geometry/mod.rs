@@ -3,6 +3,7 @@
 
 pub mod accel;
 pub mod fur;
+pub mod generated;
 pub mod mesh;
 
 use glam::{Mat4, Vec2, Vec3};

@@ -323,6 +323,8 @@ kind_enum! {
         Sphere = "sphere",
         /// Strands grown on an OBJ mesh.
         Fur = "fur",
+        /// A closed mesh made from `object`, `detail` and `seed` (geometry::generated).
+        Generated = "generated",
     }
 }
 
@@ -338,7 +340,7 @@ kind_enum! {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShapeSection {
-    /// `obj`, `quad`, `rectangle`, `box`, `sphere` or `fur`.
+    /// `obj`, `quad`, `rectangle`, `box`, `sphere`, `fur` or `generated`.
     #[serde(rename = "type")]
     pub kind: ShapeKind,
     pub name: Option<String>,
@@ -362,6 +364,11 @@ pub struct ShapeSection {
     pub width: Option<f32>,
     pub segments: Option<u32>,
     pub droop: Option<f32>,
+    /// generated: the kind of object (`sphere`, `blob`, `vase`, `torus`), its grid's rows
+    /// and the seed of its random shape.
+    pub object: Option<String>,
+    pub detail: Option<u32>,
+    pub seed: Option<u64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -16,7 +16,7 @@ use toml::Spanned;
 use super::budget::MemoryBudget;
 use super::camera::{Camera, CameraError};
 use super::geometry::accel::Accel;
-use super::geometry::{Geometry, MAX_COORDINATE, Mesh, Shape, Sphere, fur, mesh};
+use super::geometry::{Geometry, MAX_COORDINATE, Mesh, Shape, Sphere, fur, generated, mesh};
 use super::light::vpl::{self, VplSet, VplSettings};
 use super::light::{EnvMap, Light, Lights};
 use super::material::{AnalyticModel, Material};
@@ -410,6 +410,13 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
             }
         }
     }
+    if s.kind != ShapeKind::Generated {
+        for (key, present) in [("object", s.object.is_some()), ("detail", s.detail.is_some()), ("seed", s.seed.is_some())] {
+            if present {
+                return ctx.err(span.clone(), format!("{name}: key `{key}` applies only to a shape of type `generated`"));
+            }
+        }
+    }
     let has_transform = s.translate.is_some() || s.rotate.is_some() || s.scale.is_some() || s.matrix.is_some();
     let geometry = match &s.kind {
         ShapeKind::Obj => {
@@ -442,6 +449,12 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
             MemoryBudget::of_machine().check(format!("{name}: {} fur strands of {} segments", params.strands, params.segments), params.strands as u128, per_strand).or_else(|e| ctx.err(span.clone(), e))?;
             Geometry::Mesh(fur::grow(&base, &params))
         }
+        ShapeKind::Generated => {
+            not_for(&[("file", s.file.is_some()), ("corners", s.corners.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
+            let mut m = build_generated(ctx, span.clone(), &name, s)?;
+            m.transform(&transform_of(ctx, span.clone(), s)?);
+            Geometry::Mesh(m)
+        }
         ShapeKind::Quad => {
             not_for(&[("file", s.file.is_some()), ("center", s.center.is_some()), ("radius", s.radius.is_some())])?;
             let Some(c) = s.corners else { return ctx.err(span, format!("{name}: a `quad` needs `corners` (or use type `rectangle` with a transform)")) };
@@ -469,7 +482,7 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
             }
             Geometry::Sphere(Sphere { center: c, radius: r })
         }
-        ShapeKind::Unknown(other) => return ctx.err(span, format!("{name}: unknown shape type `{other}` (expected obj, quad, rectangle, box, sphere or fur)")),
+        ShapeKind::Unknown(other) => return ctx.err(span, format!("{name}: unknown shape type `{other}` (expected obj, quad, rectangle, box, sphere, fur or generated)")),
     };
     let reach = geometry.max_abs_coordinate();
     if !(reach <= MAX_COORDINATE) {
@@ -477,6 +490,25 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
         return ctx.err(span, format!("{name}: the geometry{from} reaches coordinate {reach:e}, outside the supported range of ±{MAX_COORDINATE:e}"));
     }
     Ok(Shape { name, geometry, material, emission: s.emission.map(Vec3::from_array) })
+}
+
+/// A `generated` shape's mesh in object space, its keys checked (`object` required, `detail`
+/// in range, the triangles within the memory budget) before anything is made.
+fn build_generated(ctx: &Ctx, span: std::ops::Range<usize>, name: &str, s: &file::ShapeSection) -> Result<Mesh, SceneError> {
+    let kinds = generated::Object::NAMES.join(", ");
+    let object = match s.object.as_deref() {
+        Some(o) => generated::Object::parse(o).map_or_else(|| ctx.err(span.clone(), format!("{name}: unknown generated `object` `{o}` (expected one of {kinds})")), Ok)?,
+        None => return ctx.err(span, format!("{name}: a `generated` shape needs an `object` ({kinds})")),
+    };
+    let detail = s.detail.unwrap_or(64);
+    let range = generated::DETAIL_RANGE;
+    if !range.contains(&detail) {
+        return ctx.err(span, format!("{name}: `detail` = {detail}: must be between {} and {}", range.start(), range.end()));
+    }
+    // Per triangle: its indices and about 64 bytes of BVH; per vertex: position, normal, uv.
+    let bytes = generated::triangle_count(object, detail) as u128 * (12 + 64) + generated::vertex_count(detail) as u128 * 32;
+    MemoryBudget::of_machine().check(format!("{name}: a generated {} of detail {detail}", object.name()), 1, bytes).or_else(|e| ctx.err(span.clone(), e))?;
+    Ok(generated::generate(&generated::GeneratedParams { object, detail, seed: s.seed.unwrap_or(0) }))
 }
 
 fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light, SceneError> {
