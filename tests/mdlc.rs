@@ -9,7 +9,7 @@ use std::path::Path;
 
 use shadecut::render::film::{Aov, Film, Window};
 use shadecut::render::job::{JobOptions, render};
-use shadecut::render::scene::{BoundsKind, GatherBounds, IntegratorKind, Overrides, Scene};
+use shadecut::render::scene::{BoundsKind, GatherBounds, IntegratorKind, Overrides, Representatives, Scene};
 use shadecut::render::stats::Stats;
 
 fn no_progress(_: usize, _: usize) {}
@@ -87,10 +87,10 @@ fn mdlc_converges_to_the_pair_sum() {
 /// it to: each pair draws its gather point per light representative (with one
 /// representative per gather node every unrefined pair sampled the same point and the
 /// errors added up past the threshold). Measured on this 12x12 crop x 16 spp (1500 direct
-/// VPLs, 4000 light paths): mdlc 1.90% mean relative error with 195 pairs per pixel,
-/// lightcuts 0.81% with 1893 clusters per pixel (16 cuts). The 2% limit is the threshold
-/// and the margin is thin (5%); the pairs limit (4x fewer than lightcuts' clusters) has
-/// 2.4x room (measured 9.7x fewer).
+/// VPLs, 4000 light paths) with the defaults (gather bounds from hulls, per-pixel draws,
+/// spread 8): mdlc 1.30% mean relative error with 285 pairs per pixel, lightcuts 0.41% with
+/// 1894 clusters per pixel (16 cuts). The 2% limit is the threshold (35% margin); the pairs
+/// limit (4x fewer than lightcuts' clusters) has 1.7x room (measured 6.6x fewer).
 #[test]
 fn defocused_mdlc_error_stays_below_the_threshold() {
     let set = [("vpl.direct", "1500"), ("vpl.indirect", "4000")].map(|(k, v)| (k.to_string(), v.to_string())).to_vec();
@@ -145,19 +145,31 @@ fn fur_under_the_sky_needs_fewer_pairs_than_per_eye_ray_cuts() {
 
 #[test]
 fn pairs_per_pixel_grow_far_slower_than_eye_rays() {
-    let mut pairs = Vec::new();
-    for spp in [1u32, 4, 16] {
-        let mut scene = small_cornell(spp, 12);
-        let (_, s) = run(&mut scene, IntegratorKind::Mdlc, 0.02, 1000, false);
-        pairs.push(s.counts["cut_size_sum"] as f64 / s.counts["pixels"] as f64);
-    }
-    eprintln!("pairs per pixel at 1, 4, 16 eye rays: {pairs:?}, ratio 16 / 1: {:.3}", pairs[2] / pairs[0]);
-    // 16x the eye rays for under 2x the pairs (16 per-eye-ray cuts would be 16x). Measured
-    // on this 12x12 box (7,736 VPLs): 157.6 -> 234.3 -> 296.5 pairs per pixel at 1, 4, 16 eye
-    // rays, 1.88x: the margin to the limit is 6%. At 12x12 a pixel's eye rays spread over a
-    // larger part of the scene, so its gather clusters are wider and need more refinement:
-    // the same box at 32x32 measured 154.3 -> 202.3 -> 231.9, 1.50x.
+    let pairs_at = |spread: f32, draws: Representatives| {
+        let mut pairs = Vec::new();
+        for spp in [1u32, 4, 16] {
+            let mut scene = small_cornell(spp, 12);
+            scene.lightcuts.spread = spread;
+            scene.lightcuts.representatives = draws;
+            let (_, s) = run(&mut scene, IntegratorKind::Mdlc, 0.02, 1000, false);
+            pairs.push(s.counts["cut_size_sum"] as f64 / s.counts["pixels"] as f64);
+        }
+        eprintln!("spread {spread}, {draws:?} draws: pairs per pixel at 1, 4, 16 eye rays: {pairs:?}, ratio 16 / 1: {:.3}", pairs[2] / pairs[0]);
+        pairs
+    };
+    // The per-cluster rule alone (the papers' mdlc): 16x the eye rays for under 2x the pairs
+    // (16 per-eye-ray cuts would be 16x). Measured on this 12x12 box (7,736 VPLs): 157.6 ->
+    // 232.0 -> 292.8 pairs per pixel at 1, 4, 16 eye rays, 1.86x: the margin to the limit is
+    // 7%. At 12x12 a pixel's eye rays spread over a larger part of the scene, so its gather
+    // clusters are wider and need more refinement: the same box at 32x32 measured 154.3 ->
+    // 202.3 -> 231.9, 1.50x.
+    let pairs = pairs_at(0.0, Representatives::Frame);
     assert!(pairs[2] < 2.0 * pairs[0], "{pairs:?}");
+    // The defaults (per-pixel draws, the spread rule at 8) also bound the variance of the
+    // cut's sum, which takes more pairs where the gather points spread: measured 229.0 ->
+    // 438.1 -> 646.2, 2.82x; still under a quarter of the eye rays' growth.
+    let pairs = pairs_at(8.0, Representatives::Pixel);
+    assert!(pairs[2] < 4.0 * pairs[0], "{pairs:?}");
 }
 
 /// A sphere on a floor under an area light and a sun with indirect VPLs, seen through a

@@ -200,7 +200,7 @@ pub enum Representatives {
 
 impl Default for LightcutsSection {
     fn default() -> Self {
-        LightcutsSection { error: 0.02, max_cut: 1000, bounds: BoundsKind::Interval, spread: 0.0, representatives: Representatives::Frame, gather_bounds: GatherBounds::Hulls }
+        LightcutsSection { error: 0.02, max_cut: 1000, bounds: BoundsKind::Interval, spread: 8.0, representatives: Representatives::Pixel, gather_bounds: GatherBounds::Hulls }
     }
 }
 

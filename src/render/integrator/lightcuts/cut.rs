@@ -64,7 +64,7 @@ pub struct CutSettings {
 
 impl Default for CutSettings {
     fn default() -> Self {
-        CutSettings { error: 0.02, max_cut: 1000, bounds: BoundMode::Interval, check_bounds: false, spread: 0.0, pixel_draws: false, gather_hulls: true }
+        CutSettings { error: 0.02, max_cut: 1000, bounds: BoundMode::Interval, check_bounds: false, spread: 8.0, pixel_draws: true, gather_hulls: true }
     }
 }
 
