@@ -3,10 +3,12 @@
 //! `vpl.indirect = 50000` (15,278 VPLs), the 2% threshold, one thread. Per crop: brute force
 //! over every (gather point, VPL) pair, and mdlc with the shader's gather bounds from hulls
 //! (`lightcuts.gather_bounds = "hulls"`, the default), with s3 over boxes (`"boxes"`) and
-//! with the hand-written bounds (`lightcuts.bounds = "analytic"`): render seconds, pairs per
-//! pixel, speed-up over brute force and mean relative error against it. One run each (the
-//! renders are deterministic; brute force takes 2-11 s a crop). `SHADECUT_MDLC_CROPS=k` runs
-//! the first k crops only.
+//! with the hand-written bounds (`lightcuts.bounds = "analytic"`), these three with the
+//! issue's frame representatives and no spread rule; then hulls with the defaults
+//! (`representatives = "pixel"`, `spread = 8`). Render seconds, pairs per pixel, speed-up
+//! over brute force and mean relative error against it. One run each (the renders are
+//! deterministic; brute force takes 2-11 s a crop). `SHADECUT_MDLC_CROPS=k` runs the first k
+//! crops only.
 
 use std::time::Instant;
 
@@ -14,7 +16,7 @@ use common::{loadavg, no_progress, one_thread, root};
 use shadecut::render::film::metrics::compare;
 use shadecut::render::film::{Film, Window};
 use shadecut::render::job::{JobOptions, render};
-use shadecut::render::scene::{BoundsKind, GatherBounds, IntegratorKind, Overrides, Scene};
+use shadecut::render::scene::{BoundsKind, GatherBounds, IntegratorKind, Overrides, Representatives, Scene};
 use shadecut::render::stats::Stats;
 
 mod common;
@@ -42,8 +44,8 @@ fn main() {
     let pool = one_thread();
     let n = std::env::var("SHADECUT_MDLC_CROPS").ok().and_then(|v| v.parse().ok()).unwrap_or(CROPS.len()).min(CROPS.len());
     println!("mdlc_crops: tableau-dof 4x4 crops, 256 eye rays, vpl.indirect 50000, one thread, load {}", loadavg());
-    println!("| crop | what | brute | mdlc hulls: s, x, pairs, err | mdlc boxes: s, x, pairs, err | mdlc hand-written: s, x, pairs, err | pairs hulls / hand-written |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| crop | what | brute | frame draws, spread 0: mdlc hulls: s, x, pairs, err | boxes | hand-written | pairs hulls / hand-written | defaults: mdlc hulls |");
+    println!("|---|---|---|---|---|---|---|---|");
     for &(x0, y0, what) in &CROPS[..n] {
         let w = Window { x0, y0, x1: x0 + 4, y1: y0 + 4 };
         let mut s = scene();
@@ -51,15 +53,17 @@ fn main() {
         let (brute, tb, _) = run(&pool, &s, w);
         let mut cells = Vec::new();
         let mut pairs = Vec::new();
-        for (gather, bounds) in [(GatherBounds::Hulls, BoundsKind::Interval), (GatherBounds::Boxes, BoundsKind::Interval), (GatherBounds::Hulls, BoundsKind::Analytic)] {
+        let defaults = (s.lightcuts.representatives, s.lightcuts.spread);
+        for (gather, bounds, draws) in [(GatherBounds::Hulls, BoundsKind::Interval, None), (GatherBounds::Boxes, BoundsKind::Interval, None), (GatherBounds::Hulls, BoundsKind::Analytic, None), (GatherBounds::Hulls, BoundsKind::Interval, Some(defaults))] {
             s.render.integrator = IntegratorKind::Mdlc;
             s.lightcuts.gather_bounds = gather;
             s.lightcuts.bounds = bounds;
+            (s.lightcuts.representatives, s.lightcuts.spread) = draws.unwrap_or((Representatives::Frame, 0.0));
             let (img, t, p) = run(&pool, &s, w);
             let e = compare(&img.rgb, &brute.rgb, 0.02, 1e-3);
             cells.push(format!("{t:.3} s, {:.0}x, {p:.0}, {:.2}%", tb / t, 100.0 * e.mean_relative));
             pairs.push(p);
         }
-        println!("| {x0},{y0},{},{} | {what} | {tb:.2} s | {} | {:.2}x |", x0 + 4, y0 + 4, cells.join(" | "), pairs[0] / pairs[2]);
+        println!("| {x0},{y0},{},{} | {what} | {tb:.2} s | {} | {:.2}x | {} |", x0 + 4, y0 + 4, cells[..3].join(" | "), pairs[0] / pairs[2], cells[3]);
     }
 }
