@@ -2,7 +2,7 @@
 # scripts/table1.sh: the paper's Table 1 (multidimensional lightcuts, Tableau) beside ours,
 # written to docs/TABLE1.md. Every figure comes from a shadecut command run here:
 #
-#   1. `render` of the whole frame with mdlc, once with s3 (shader) bounds and once with
+#   1. `render` of the whole frame with mdlc, once with the shader bounds and once with
 #      `--set lightcuts.bounds=analytic` (hand-written ones where a material has a model),
 #      under /usr/bin/time -v: triangles, eye rays, VPLs, average cut, VPL / light tree /
 #      bounds-compilation / render times (from `--stats`), peak RSS.
@@ -84,7 +84,7 @@ calc() { awk "BEGIN { printf \"$1\", $2 }"; }
 
 echo "table1.sh: ${WIDTH}x${HEIGHT}, whole-frame renders on $THREADS threads, $SAMPLES brute sample pixels" >&2
 
-# 1. The whole frame, s3 and hand-written bounds.
+# 1. The whole frame, shader and hand-written bounds.
 for b in interval analytic; do
     echo "table1.sh: mdlc, $b bounds, the whole frame" >&2
     /usr/bin/time -v -o "$WORK/mdlc-$b.time" "$BIN" render "$SCENE" "${ARGS[@]}" -q --threads "$THREADS" --set lightcuts.bounds=$b \
@@ -180,17 +180,17 @@ MEM=$(awk '/^MemTotal/ { printf "%.1f GiB", $2 / 1048576 }' /proc/meminfo)
     echo "| paper, hand-written bounds | 630,843 | 256 | 5,000 | 50,000 | 850.1 | 0.5 s | | 174.5 s | 175.8 s | 1475x | | |"
     echo "| paper, shader bounds | 630,843 | 256 | 5,000 | 50,000 | 2,376.6 | 20.3 s | | 438.9 s | 459.2 s | 601x | | |"
     row "ours, hand-written bounds" mdlc-analytic 8
-    row "ours, s3 bounds" mdlc-interval 5
+    row "ours, shader bounds" mdlc-interval 5
     echo
-    echo "Cut with s3 bounds over the cut with hand-written ones: **$(calc "%.2fx" "$(value mdlc-interval cut_size_mean) / $(value mdlc-analytic cut_size_mean)")** (the paper: 2.80x); total time $(calc "%.2fx" "$(mdlc_total mdlc-interval) / $(mdlc_total mdlc-analytic)") (the paper: 2.61x)."
+    echo "Cut with shader bounds over the cut with hand-written ones: **$(calc "%.2fx" "$(value mdlc-interval cut_size_mean) / $(value mdlc-analytic cut_size_mean)")** (the paper: 2.80x); total time $(calc "%.2fx" "$(mdlc_total mdlc-interval) / $(mdlc_total mdlc-analytic)") (the paper: 2.61x)."
     echo
     echo "The paper's hardware: dual quad-core Xeon E5440 at 2.83 GHz, 16 GB, Java 1.6 (ray intersection in C++)."
     echo "Ours: $(nproc) cores ($CPU), $MEM; the whole-frame renders with \`--threads $THREADS\`."
     echo
     echo "- **Triangles** are the scene's primitives (\`counts.primitives\`), all generated but the table and the floor (\`type = \"generated\"\`, the same bits for the same seed: tests/scene_generator.rs)."
     echo "- **Indirect VPLs** are those \`vpl.indirect = $(awk '/^\[vpl\]/{r=1} r && $1=="indirect" {print $3; exit}' "$SCENE")\` light paths left (\`counts.vpls_indirect\`): the key counts paths, not VPLs (scenes/tableau-paper.toml says how they map)."
-    echo "- **Avg cut** is pairs per pixel (\`values.cut_size_mean\`). \"Hand-written\" is \`--set lightcuts.bounds=analytic\`: hand-written bounds where a material has a model (diffuse, Phong, Ward), s3 on the marble and über materials, which have none."
-    echo "- **Total** is VPLs + light tree + bounds compilation ($(secs "$(phase mdlc-interval "compile bounds")") s3, $(secs "$(phase mdlc-analytic "compile bounds")") hand-written) + render; scene loading and the BVH ($(secs "$(phase mdlc-interval "build bvh")")) are left out, as in the paper."
+    echo "- **Avg cut** is pairs per pixel (\`values.cut_size_mean\`). \"Hand-written\" is \`--set lightcuts.bounds=analytic\`: hand-written bounds where a material has a model (diffuse, Phong, Ward), shader bounds on the marble and über materials, which have none. Shader bounds are s2 at single points and, over gather clusters, the cluster bound of \`lightcuts.gather_bounds = \"hulls\"\` (the default; \`boxes\` is s3 over the points' boxes)."
+    echo "- **Total** is VPLs + light tree + bounds compilation ($(secs "$(phase mdlc-interval "compile bounds")") shader bounds, $(secs "$(phase mdlc-analytic "compile bounds")") hand-written) + render; scene loading and the BVH ($(secs "$(phase mdlc-interval "build bvh")")) are left out, as in the paper."
     echo "- **Speed-up** is the estimated brute-force render time of the whole frame over the total."
     echo "- **Error vs brute** is \`shadecut compare\` of each sample pixel rendered by mdlc against the same pixel by brute force (mean relative error of the luminance over pixels above the 1e-3 floor; the mean shift is the mean of the signed R, G, B differences)."
     echo "- **Peak RSS** is /usr/bin/time -v's maximum resident set size of the whole-frame render."
@@ -202,11 +202,11 @@ MEM=$(awk '/^MemTotal/ { printf "%.1f GiB", $2 / 1048576 }' /proc/meminfo)
     echo "The whole frame, $(fmt_int "$PIXELS") pixels, on $THREADS thread(s) (perfect scaling assumed): **$(secs "$BRUTE_EST")**, 95% CI $(secs "$BRUTE_LO") to $(secs "$BRUTE_HI")."
     echo
     echo "**Check against an exact crop.** The crop $EXACT_CROP ($EXACT_N pixels) by brute force in one process: $(secs "$EXACT_S"); its pixels rendered alone add up to $(secs "$SUM_S") (ratio $(calc "%.3f" "$SUM_S / $EXACT_S"); 1 would mean a pixel rendered alone costs exactly what it costs inside a larger render, which is what the extrapolation assumes)."
-    echo "On the same crop, \`shadecut compare\` of mdlc against brute: s3 bounds $(rel_of "$WORK/exact-cmp-interval.txt") mean relative error (mean difference $(shift_of "$WORK/exact-cmp-interval.txt")), hand-written $(rel_of "$WORK/exact-cmp-analytic.txt") ($(shift_of "$WORK/exact-cmp-analytic.txt"))."
+    echo "On the same crop, \`shadecut compare\` of mdlc against brute: shader bounds $(rel_of "$WORK/exact-cmp-interval.txt") mean relative error (mean difference $(shift_of "$WORK/exact-cmp-interval.txt")), hand-written $(rel_of "$WORK/exact-cmp-analytic.txt") ($(shift_of "$WORK/exact-cmp-analytic.txt"))."
     echo
     echo "## The sample"
     echo
-    echo "| # | pixel | brute | rel. error s3 | rel. error hand-written |"
+    echo "| # | pixel | brute | rel. error shader bounds | rel. error hand-written |"
     echo "|---|---|---|---|---|"
     awk -F'\t' '{ printf "| %d | %d, %d | %.4g s | %s | %s |\n", $1 + 1, $2, $3, $4, ($7 > 0 ? sprintf("%.2f%%", 100 * $5) : "below floor"), ($10 > 0 ? sprintf("%.2f%%", 100 * $8) : "below floor") }' "$WORK/sample.tsv"
 } >"$OUT.tmp"
