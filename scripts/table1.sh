@@ -163,7 +163,7 @@ row() { # label, stats name, the sample's error column
 }
 SMOKE=""
 if [ -n "$SET$SPP" ]; then
-    SMOKE="**Smoke run at a reduced size** (\`SET=\"$SET\"\`, \`SPP=$SPP\`): it checks the script end to end; its figures say nothing about the paper's setting. The full run is \`cargo build --release && scripts/table1.sh\` (hours on 2 cores)."
+    SMOKE="**A reduced run** (\`SET=\"$SET\"\`, \`SPP=$SPP\`): the paper's scene and settings except what these change (a smaller frame has wider pixels, so more pairs per pixel; a few eye rays per pixel say nothing about the paper's setting). The full run is \`cargo build --release && scripts/table1.sh\` (hours on 2 cores)."
 fi
 CPU=$(awk -F': ' '/^model name/ { print $2; exit }' /proc/cpuinfo)
 MEM=$(awk '/^MemTotal/ { printf "%.1f GiB", $2 / 1048576 }' /proc/meminfo)
