@@ -68,21 +68,23 @@ pub fn eval_point(program: &VerifiedProgram, inputs: &PointInputs, params: &Para
     }
 }
 
+/// The point value of the definition `v` from its operands' values (`None` if one is missing).
+fn point_def(program: &Program, v: Value, inputs: &PointInputs, params: &ParamValues, textures: &[Texture], values: &[Option<PointValue>]) -> Option<PointValue> {
+    let inst = program.inst(v);
+    match inst {
+        Inst::Input(input) => Some(point_input(inputs, *input)),
+        Inst::Param(index) => Some(param_point(program, params, *index)),
+        _ => {
+            let ops: Option<Vec<PointValue>> = inst.operands().iter().map(|o| values[o.index()]).collect();
+            ops.and_then(|ops| eval_point_inst(inst, &ops, textures))
+        }
+    }
+}
+
 fn run_point(program: &Program, body: &[Stmt], inputs: &PointInputs, params: &ParamValues, textures: &[Texture], values: &mut [Option<PointValue>]) {
     for stmt in body {
         match stmt {
-            Stmt::Def(v) => {
-                let inst = program.inst(*v);
-                let result = match inst {
-                    Inst::Input(input) => Some(point_input(inputs, *input)),
-                    Inst::Param(index) => Some(param_point(program, params, *index)),
-                    _ => {
-                        let ops: Option<Vec<PointValue>> = inst.operands().iter().map(|o| values[o.index()]).collect();
-                        ops.and_then(|ops| eval_point_inst(inst, &ops, textures))
-                    }
-                };
-                values[v.index()] = result;
-            }
+            Stmt::Def(v) => values[v.index()] = point_def(program, *v, inputs, params, textures, values),
             Stmt::If(branch) => {
                 let taken = matches!(values[branch.cond.index()], Some(PointValue::Bool(true)));
                 run_point(program, if taken { &branch.then_body } else { &branch.else_body }, inputs, params, textures, values);
@@ -374,14 +376,7 @@ pub fn eval_cluster_values(program: &VerifiedProgram, split: &ClusterSplit, inpu
     fn run(program: &Program, split: &ClusterSplit, body: &[Stmt], inputs: &PointInputs, params: &ParamValues, textures: &[Texture], values: &mut [Option<PointValue>]) {
         for stmt in body {
             match stmt {
-                Stmt::Def(v) if split.kind(*v) != Kind::Light => {
-                    let inst = program.inst(*v);
-                    values[v.index()] = match inst {
-                        Inst::Input(input) => Some(point_input(inputs, *input)),
-                        Inst::Param(index) => Some(param_point(program, params, *index)),
-                        _ => inst.operands().iter().map(|o| values[o.index()]).collect::<Option<Vec<_>>>().and_then(|ops| eval_point_inst(inst, &ops, textures)),
-                    };
-                }
+                Stmt::Def(v) if split.kind(*v) != Kind::Light => values[v.index()] = point_def(program, *v, inputs, params, textures, values),
                 Stmt::Def(_) => {}
                 Stmt::If(branch) => {
                     run(program, split, &branch.then_body, inputs, params, textures, values);

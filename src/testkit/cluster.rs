@@ -9,7 +9,7 @@ use crate::interp;
 use crate::jit::JitShader;
 
 use super::diff::same;
-use super::soundness::{Rng, random_point};
+use super::soundness::{BoxReport, Rng, random_point};
 
 /// A cluster of shading points as a renderer makes them, with the light directions a pair
 /// covers: the inputs the contract calls normalized are unit vectors (`AssumeAbsUnit`), so
@@ -61,15 +61,6 @@ pub fn random_cluster(rng: &mut Rng, n: usize) -> (Vec<PointInputs>, Box3, Vec<[
     (points, l, dirs)
 }
 
-/// What one cluster taught us: the bound and the range of the values sampled under it.
-#[derive(Clone, Debug)]
-pub struct ClusterReport {
-    pub lo: [f32; 3],
-    pub hi: [f32; 3],
-    pub sampled_min: [f32; 3],
-    pub sampled_max: [f32; 3],
-}
-
 /// The hulls of the frontier over `points` by the JIT's values function, after checking it
 /// against the interpreter's at every point.
 pub fn cluster_hulls(jit: &JitShader, points: &[PointInputs], params: &[[f32; 3]]) -> Result<Vec<f32>, String> {
@@ -96,7 +87,7 @@ pub fn cluster_hulls(jit: &JitShader, points: &[PointInputs], params: &[[f32; 3]
 /// (values and bound, bit for bit), and s1 at every point with `L` each of `dirs` (unit
 /// directions inside `l`, as the bound's contract asks) lies in it (NaN values excepted, a
 /// NaN bound never). `Err` describes the first failure.
-pub fn check_cluster(jit: &JitShader, points: &[PointInputs], l: &Box3, dirs: &[[f32; 3]], params: &[[f32; 3]]) -> Result<ClusterReport, String> {
+pub fn check_cluster(jit: &JitShader, points: &[PointInputs], l: &Box3, dirs: &[[f32; 3]], params: &[[f32; 3]]) -> Result<BoxReport, String> {
     let s = jit.shader();
     let split = s.cluster_split();
     let hulls = cluster_hulls(jit, points, params)?;
@@ -105,21 +96,15 @@ pub fn check_cluster(jit: &JitShader, points: &[PointInputs], l: &Box3, dirs: &[
     if !(0..3).all(|c| same(want.0[c], lo[c]) && same(want.1[c], hi[c])) {
         return Err(format!("{}: cluster bound on hulls {hulls:?}, L {l:?}: interpreter {want:?}, JIT {:?}", s.file, (lo, hi)));
     }
-    let mut report = ClusterReport { lo, hi, sampled_min: [f32::INFINITY; 3], sampled_max: [f32::NEG_INFINITY; 3] };
+    let mut report = BoxReport::new(lo, hi);
     for x in points {
         for d in dirs {
             assert!((0..3).all(|c| l[c].contains(d[c])), "a light direction outside the box");
             let mut y = *x;
             y.l = *d;
             let value = interp::eval_point(&s.program, &y, params, &s.textures);
-            for c in 0..3 {
-                if lo[c].is_nan() || hi[c].is_nan() || (!value[c].is_nan() && (value[c] < lo[c] || value[c] > hi[c])) {
-                    return Err(format!("{}: s1 {value:?} at {y:?} outside the cluster bound {:?} (hulls {hulls:?}, L {l:?})", s.file, (lo, hi)));
-                }
-                if !value[c].is_nan() {
-                    report.sampled_min[c] = report.sampled_min[c].min(value[c]);
-                    report.sampled_max[c] = report.sampled_max[c].max(value[c]);
-                }
+            if !report.record(value) {
+                return Err(format!("{}: s1 {value:?} at {y:?} outside the cluster bound {:?} (hulls {hulls:?}, L {l:?})", s.file, (lo, hi)));
             }
         }
     }

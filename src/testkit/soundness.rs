@@ -316,6 +316,29 @@ pub struct BoxReport {
     pub sampled_max: [f32; 3],
 }
 
+impl BoxReport {
+    /// A report of the bound `(lo, hi)` with nothing sampled yet.
+    pub fn new(lo: [f32; 3], hi: [f32; 3]) -> BoxReport {
+        BoxReport { lo, hi, sampled_min: [f32::INFINITY; 3], sampled_max: [f32::NEG_INFINITY; 3] }
+    }
+
+    /// Records a point value; `false` if the bound misses it (a NaN bound misses every value,
+    /// a NaN value is contained).
+    pub fn record(&mut self, value: [f32; 3]) -> bool {
+        let (lo, hi) = (self.lo, self.hi);
+        if (0..3).any(|c| lo[c].is_nan() || hi[c].is_nan() || (!value[c].is_nan() && (value[c] < lo[c] || value[c] > hi[c]))) {
+            return false;
+        }
+        for (c, &v) in value.iter().enumerate() {
+            if !v.is_nan() {
+                self.sampled_min[c] = self.sampled_min[c].min(v);
+                self.sampled_max[c] = self.sampled_max[c].max(v);
+            }
+        }
+        true
+    }
+}
+
 /// Evaluates the bound over `boxes` and `samples` points inside; returns the report or the first
 /// violation (a NaN bound counts as one).
 pub fn check_box(shader: &Shader, variant: Variant, boxes: &BoxInputs, params: &[[f32; 3]], samples: usize, rng: &mut Rng) -> Result<BoxReport, Box<Violation>> {
@@ -328,18 +351,11 @@ pub fn check_points(shader: &Shader, variant: Variant, boxes: &BoxInputs, params
     let lifting = shader.lifting(variant);
     let bounds = interp::eval_bounds(&shader.program, lifting, boxes, params, &shader.textures);
     let (lo, hi) = bounds.unwrap_or(([f32::NAN; 3], [f32::NAN; 3]));
-    let mut report = BoxReport { lo, hi, sampled_min: [f32::INFINITY; 3], sampled_max: [f32::NEG_INFINITY; 3] };
+    let mut report = BoxReport::new(lo, hi);
     for &point in points {
         let value = interp::eval_point(&shader.program, &point, params, &shader.textures);
-        let bad = (0..3).any(|c| lo[c].is_nan() || hi[c].is_nan() || (!value[c].is_nan() && (value[c] < lo[c] || value[c] > hi[c])));
-        if bad {
+        if !report.record(value) {
             return Err(Box::new(Violation { variant, boxes: *boxes, point, value, lo, hi }));
-        }
-        for (c, &v) in value.iter().enumerate() {
-            if !v.is_nan() {
-                report.sampled_min[c] = report.sampled_min[c].min(v);
-                report.sampled_max[c] = report.sampled_max[c].max(v);
-            }
         }
     }
     Ok(report)
