@@ -55,48 +55,31 @@ pub fn cut_settings(scene: &Scene, options: &JobOptions) -> CutSettings {
     }
 }
 
-/// Whether the cut integrators bound `m` with its shader (s2, and s3 for mdlc) rather than
-/// a hand-written bound.
-fn bounds_with_shader(m: &Material, mode: BoundMode) -> bool {
-    mode == BoundMode::Interval || m.analytic.is_none()
-}
-
-/// Compiles `variant` for every shader that some material bounds with its shader, once per
-/// shader, and lists each in the stats.
-fn prepare(scene: &Scene, mode: BoundMode, variant: Variant, stats: &mut Stats) -> Result<(), VariantError> {
+/// Runs `compile` (named `name` in the stats) for every shader that some material bounds
+/// with its shader, once per shader, and lists each in the stats.
+fn prepare(scene: &Scene, mode: BoundMode, name: &str, compile: impl Fn(&Material) -> Result<(), VariantError>, stats: &mut Stats) -> Result<(), VariantError> {
     let mut seen = HashSet::new();
     for m in &scene.materials {
-        if bounds_with_shader(m, mode) && seen.insert(Arc::as_ptr(&m.shader)) {
-            m.prepare(variant)?;
-            stats.variant_compiled(&m.shader.shader().file, variant.name());
-        }
-    }
-    Ok(())
-}
-
-/// [`prepare`] for the cluster split's functions (mdlc's gather bounds from hulls).
-fn prepare_cluster(scene: &Scene, mode: BoundMode, stats: &mut Stats) -> Result<(), VariantError> {
-    let mut seen = HashSet::new();
-    for m in &scene.materials {
-        if bounds_with_shader(m, mode) && seen.insert(Arc::as_ptr(&m.shader)) {
-            m.prepare_cluster()?;
-            stats.variant_compiled(&m.shader.shader().file, "cluster");
+        if mode.bounds_with_shader(m) && seen.insert(Arc::as_ptr(&m.shader)) {
+            compile(m)?;
+            stats.variant_compiled(&m.shader.shader().file, name);
         }
     }
     Ok(())
 }
 
 /// The bounding variants the cut integrators call: s2 (lightcuts, and mdlc's pixels and
-/// gather leaves with one point) and, for mdlc with several eye rays per pixel, s3 (its
-/// gather clusters). With one eye ray per pixel mdlc is lightcuts and never calls s3.
+/// gather leaves with one point) and, for mdlc with several eye rays per pixel, the cluster
+/// split's functions (or s3 with `gather_bounds = "boxes"`) for its gather clusters. With one
+/// eye ray per pixel mdlc is lightcuts and calls neither.
 fn prepare_bounds(scene: &Scene, kind: IntegratorKind, mode: BoundMode, stats: &mut Stats) -> Result<(), VariantError> {
     let t = Instant::now();
-    prepare(scene, mode, Variant::S2, stats)?;
+    prepare(scene, mode, Variant::S2.name(), |m| m.prepare(Variant::S2), stats)?;
     if kind == IntegratorKind::Mdlc && scene.render.spp > 1 {
         if scene.lightcuts.gather_bounds == GatherBounds::Hulls {
-            prepare_cluster(scene, mode, stats)?;
+            prepare(scene, mode, "cluster", Material::prepare_cluster, stats)?;
         } else {
-            prepare(scene, mode, Variant::S3, stats)?;
+            prepare(scene, mode, Variant::S3.name(), |m| m.prepare(Variant::S3), stats)?;
         }
     }
     stats.phase("compile bounds", t.elapsed());

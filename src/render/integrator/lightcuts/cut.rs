@@ -43,6 +43,14 @@ pub enum BoundMode {
     Analytic,
 }
 
+impl BoundMode {
+    /// Whether the cut integrators bound `m` with its shader (s2, and over mdlc's gather
+    /// clusters the cluster bound or s3) rather than a hand-written bound.
+    pub fn bounds_with_shader(self, m: &Material) -> bool {
+        self == BoundMode::Interval || m.analytic.is_none()
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 pub struct CutSettings {
     /// Relative error threshold (0.02: 2% of the total, Weber's law).

@@ -223,7 +223,6 @@ pub fn total_strength(points: &[GatherPoint]) -> f32 {
     points.iter().map(|g| g.strength).sum()
 }
 
-
 #[cfg(test)]
 mod tests {
     use glam::Vec3;

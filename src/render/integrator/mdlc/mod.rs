@@ -17,7 +17,7 @@ use super::vpl_eval::first_hit;
 use super::{Integrator, accumulate_first, average_first, eye_ray, finite_or_count};
 use super::lightcuts::Lightcuts;
 use crate::render::film::FirstHit;
-use crate::render::integrator::lightcuts::cut::{BoundMode, CutSettings, lightcut};
+use crate::render::integrator::lightcuts::cut::{CutSettings, lightcut};
 use crate::render::integrator::lightcuts::tree::LightTree;
 use crate::render::integrator::mdlc::cut::product_cut;
 use crate::render::integrator::mdlc::gather::{GatherPoint, GatherTree};
@@ -73,7 +73,7 @@ impl Integrator for Mdlc<'_> {
                 let s = &self.settings;
                 let hulls_of = |m: u32| {
                     let mat = &scene.materials[m as usize];
-                    (s.gather_hulls && (s.bounds == BoundMode::Interval || mat.analytic.is_none())).then_some(mat)
+                    (s.gather_hulls && s.bounds.bounds_with_shader(mat)).then_some(mat)
                 };
                 let gt = GatherTree::build(points, scene.accel.diagonal(), &mut rng, &hulls_of);
                 let light_salt = rng.next_u64();
