@@ -103,13 +103,19 @@ impl Shader {
 
 /// Reads and compiles a shader file. Textures are found relative to the file.
 pub fn compile_file(path: &Path) -> Result<Shader, CompileError> {
+    let bytes = read_shader_file(path).map_err(|message| CompileError::single(&path.display().to_string(), "", Diagnostic::new(0..0, message)))?;
+    compile_bytes(path, &bytes)
+}
+
+/// Compiles `bytes` as the contents of the shader file `path` (diagnostics name it; textures
+/// resolve beside it), for a caller that has read the file already.
+pub fn compile_bytes(path: &Path, bytes: &[u8]) -> Result<Shader, CompileError> {
     let file = path.display().to_string();
-    let bytes = read_shader_file(path).map_err(|message| CompileError::single(&file, "", Diagnostic::new(0..0, message)))?;
-    let text = match source::decode(&bytes) {
+    let text = match source::decode(bytes) {
         Ok(text) => text,
         Err(d) => {
             // Show the valid prefix, so the caret lands on the bad byte's line and column.
-            let valid = String::from_utf8_lossy(&source::without_byte_order_mark(&bytes)[..d.span.start]).into_owned();
+            let valid = String::from_utf8_lossy(&source::without_byte_order_mark(bytes)[..d.span.start]).into_owned();
             return Err(CompileError::single(&file, &valid, d));
         }
     };

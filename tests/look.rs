@@ -200,6 +200,36 @@ fn a_shader_save_changes_the_image_a_broken_one_keeps_it_and_a_parameter_compile
     assert!(lines.contains("param: m.gain (compiled 0;"), "{lines}");
 }
 
+/// The session under the loop, driven directly: a batch of file events compiles a shader only
+/// if its text differs from what was last compiled here (a save whose events arrive in two
+/// batches, or a rescan, compiles once), and an unchanged broken shader stays broken.
+#[test]
+fn events_that_leave_a_shader_as_it_was_compile_nothing() {
+    use shadecut::look::Session;
+    let dir = scene_dir("look-session", 1);
+    let shader = dir.join("look.sl");
+    let mut session = Session::open(&dir.join("scene.toml"), Default::default()).expect("the scene loads");
+    assert_eq!(session.compiles, 1);
+    save(&shader, SHADER_DARKER.as_bytes());
+    let first = session.reload(Some(std::slice::from_ref(&shader)));
+    assert_eq!((first.compiled, first.restarted), (1, true), "{:?}", first.what);
+    let again = session.reload(Some(std::slice::from_ref(&shader)));
+    assert_eq!((again.compiled, again.restarted, again.what.len()), (0, false, 0), "{:?}", again.what);
+    let rescan = session.reload(None);
+    assert_eq!(rescan.compiled, 0, "a rescan with no shader changed: {:?}", rescan.what);
+
+    save(&shader, SHADER_BROKEN.as_bytes());
+    assert_eq!(session.reload(Some(std::slice::from_ref(&shader))).compiled, 1);
+    assert_eq!(session.problems().len(), 1);
+    assert_eq!(session.reload(Some(std::slice::from_ref(&shader))).compiled, 0);
+    assert_eq!(session.problems().len(), 1, "still broken");
+    save(&shader, SHADER.as_bytes());
+    let fixed = session.reload(Some(std::slice::from_ref(&shader)));
+    assert_eq!((fixed.compiled, fixed.restarted), (1, true));
+    assert!(session.problems().is_empty());
+    assert_eq!(session.compiles, 4);
+}
+
 #[test]
 fn requests_outside_the_routes_or_with_bad_values_are_refused() {
     let dir = scene_dir("look-refuse", 1);

@@ -116,6 +116,16 @@ impl ShaderRegistry {
     /// Recompiles `path` from disk and swaps it in for new callers. On failure the previous
     /// version stays and the error (with the compiler's diagnostics) is returned.
     pub fn reload(&self, path: &Path) -> Result<Arc<JitShader>, RegistryError> {
+        self.swap_in(path, build)
+    }
+
+    /// [`reload`](Self::reload) from `bytes`, the file's contents as the caller read them (so
+    /// what it compiles is what the caller compared).
+    pub fn reload_bytes(&self, path: &Path, bytes: &[u8]) -> Result<Arc<JitShader>, RegistryError> {
+        self.swap_in(path, |p| Ok(Arc::new(JitShader::new(compile::compile_bytes(p, bytes).map_err(RegistryError::Compile)?)?)))
+    }
+
+    fn swap_in(&self, path: &Path, build: impl FnOnce(&Path) -> Result<Arc<JitShader>, RegistryError>) -> Result<Arc<JitShader>, RegistryError> {
         let k = key(path);
         let slot = self.slot(&k).ok_or_else(|| RegistryError::NotLoaded(path.to_path_buf()))?;
         let new = build(path)?;

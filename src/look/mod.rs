@@ -26,6 +26,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use crate::compile;
 use crate::jit::registry::ShaderRegistry;
 use crate::jit::registry::RegistryError;
 use crate::render::film::Window;
@@ -68,6 +69,10 @@ pub struct Session {
     broken: BTreeMap<PathBuf, Vec<Problem>>,
     /// Why the last scene load failed, if it did.
     scene_problem: Option<Problem>,
+    /// The bytes each shader (by canonical path) was last compiled from here: a batch of file
+    /// events that leaves a shader's text as it was (a save split across batches, a rescan)
+    /// compiles nothing.
+    compiled_bytes: BTreeMap<PathBuf, Vec<u8>>,
     /// Shaders compiled since the start, the first load included.
     pub compiles: u64,
     pub progression: Progression,
@@ -91,7 +96,7 @@ impl Session {
     pub fn open(path: &Path, overrides: Overrides) -> Result<Session, String> {
         let registry = ShaderRegistry::new();
         let scene = Scene::load(path, &overrides, &mut Stats::default()).map_err(|e| e.to_string())?;
-        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), scene, edits: BTreeMap::new(), broken: BTreeMap::new(), scene_problem: None, compiles: 0 };
+        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0 };
         session.compiles += session.register_new_shaders() as u64;
         Ok(session)
     }
@@ -128,28 +133,43 @@ impl Session {
         let changed: Option<BTreeSet<PathBuf>> = changed.map(|c| c.iter().map(|p| canonical(p)).collect());
         let touched = |p: &Path| changed.as_ref().is_none_or(|c| c.contains(&canonical(p)));
         let mut reload = Reload::default();
-        let mut shaders: BTreeSet<PathBuf> = BTreeSet::new();
+        // The shaders to compile, each with the bytes read for it (`None`: unreadable).
+        let mut shaders: BTreeMap<PathBuf, Option<Vec<u8>>> = BTreeMap::new();
         for path in self.registry.paths() {
             let Some(current) = self.registry.get(&path) else { continue };
-            if touched(&path) || current.shader().texture_files.iter().any(|t| touched(t)) {
-                shaders.insert(path);
+            let texture_touched = current.shader().texture_files.iter().any(|t| touched(t));
+            if !touched(&path) && !texture_touched {
+                continue;
             }
+            let bytes = compile::read_shader_file(&path).ok();
+            if !texture_touched && bytes.is_some() && bytes.as_ref() == self.compiled_bytes.get(&path) {
+                continue;
+            }
+            shaders.insert(path, bytes);
         }
         let scene_touched = touched(&self.path);
-        let other_input = self.scene.inputs.iter().any(|p| touched(p) && !shaders.contains(&canonical(p)) && canonical(p) != canonical(&self.path) && !self.is_texture(p));
+        let other_input = self.scene.inputs.iter().any(|p| touched(p) && self.registry.get(p).is_none() && canonical(p) != canonical(&self.path) && !self.is_texture(p));
         let mut swapped = false;
         // Compiled under the name the scene gives it (diagnostics name the file as the scene does).
         let given: BTreeMap<PathBuf, PathBuf> = self.scene.materials.iter().map(|m| (canonical(Path::new(&m.shader.shader().file)), PathBuf::from(&m.shader.shader().file))).collect();
-        for path in &shaders {
-            reload.what.push(format!("shader {}", short(path)));
+        for (path, bytes) in shaders {
+            reload.what.push(format!("shader {}", short(&path)));
             let t = Instant::now();
-            let result = self.registry.reload(given.get(path).unwrap_or(path));
+            let name = given.get(&path).unwrap_or(&path);
+            let result = match bytes {
+                Some(bytes) => {
+                    let result = self.registry.reload_bytes(name, &bytes);
+                    self.compiled_bytes.insert(path.clone(), bytes);
+                    result
+                }
+                None => self.registry.reload(name),
+            };
             reload.compile_time += t.elapsed();
             reload.compiled += 1;
             self.compiles += 1;
             match result {
                 Ok(_) => {
-                    self.broken.remove(path);
+                    self.broken.remove(&path);
                     swapped = true;
                 }
                 Err(RegistryError::Compile(e)) => {
