@@ -5,7 +5,7 @@
 //! draw for the frame) or, with `lightcuts.representatives = "pixel"`, drawn per cut
 //! (`LightTree::rep_for`, from the cut's salt).
 //!
-//! The spread rule (`lightcuts.spread`, off by default): a cluster's estimate lies between 0
+//! The spread rule (`lightcuts.spread`, 0 turns it off): a cluster's estimate lies between 0
 //! and its bound `b`, so over the draw of its representative its variance is at most
 //! `b^2 / 4`, and the clusters of a cut draw independently (disjoint subtrees; with per-pixel
 //! draws mdlc's pairs split on the gather side draw again under salts of their own; with the
@@ -15,19 +15,17 @@
 //! times the variance). The per-cluster rule alone does not bound the sum: the 130-500 pairs
 //! of tableau-dof's diffuse pixels at 256 eye rays, each within 2% of the pixel, left two of
 //! its 4x4 crops 2.6-2.8% off on average; spread 4 brings every crop under 1%. The bound is
-//! a worst case (a light either hidden or not), so the cut pays for loose bounds: about 2x
-//! the pairs on the glossy crops, whose s3 bounds are loose, and 2.95x instead of 1.89x the
-//! pairs from 1 to 16 eye rays on the small Cornell box of tests/mdlc.rs, which is why it is
-//! not the default (docs/PERFORMANCE.md).
-
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
+//! a worst case (a light either hidden or not), so the cut pays for loose bounds: with s3
+//! over gather boxes it took about 2x the pairs on the glossy crops. With the cluster bound
+//! the gather bounds are tight, and spread 8 with per-pixel draws is the default: every
+//! tableau-dof crop within 1.2% (docs/PERFORMANCE.md).
 
 use glam::{DVec3, Vec3};
 use shadecut_runtime::Box3;
 
 use super::analytic::{self, Directions, Receivers};
 use super::bounds::{INFLATE, cos_ub, normalized_box};
+use super::heap::{CutHeap, Keyed};
 use super::tree::{ClusterKind, LightTree, Node};
 use crate::render::integrator::vpl_eval::unit_contribution;
 use crate::render::sampling::luminance;
@@ -99,21 +97,13 @@ pub(crate) struct CutEntry<Id> {
 
 type Entry = CutEntry<u32>;
 
-impl<Id: Ord> PartialEq for CutEntry<Id> {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == Ordering::Equal
+impl<Id: Ord + Copy> Keyed for CutEntry<Id> {
+    type Id = Id;
+    fn key(&self) -> f32 {
+        self.key
     }
-}
-impl<Id: Ord> Eq for CutEntry<Id> {}
-impl<Id: Ord> PartialOrd for CutEntry<Id> {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl<Id: Ord> Ord for CutEntry<Id> {
-    /// Largest bound first; ties by the smaller id, so refinement order is deterministic.
-    fn cmp(&self, o: &Self) -> Ordering {
-        self.key.total_cmp(&o.key).then(o.id.cmp(&self.id))
+    fn id(&self) -> Id {
+        self.id
     }
 }
 
@@ -325,7 +315,7 @@ fn tight_bound(tree: &LightTree, node_id: u32, sp: &ShadingPoint, mat: &Material
 /// that many times the pixel's variance budget (`CutSettings::spread`).
 #[allow(clippy::too_many_arguments)]
 pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Material, s: &CutSettings, salt: u64, cuts_per_pixel: u32, c: &mut RenderCounters) -> Cut {
-    let mut heap = BinaryHeap::with_capacity((s.max_cut as usize).min(tree.vpls.len()).min(1 << 16) + 4);
+    let mut heap = CutHeap::with_capacity((s.max_cut as usize).min(tree.vpls.len()).min(1 << 16) + 4);
     let mut total = DVec3::ZERO;
     let mut stop = Stopping::new(s.error, s.spread as f64 * cuts_per_pixel.max(1) as f64);
     for &r in &tree.roots {
@@ -335,8 +325,8 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
         heap.push(e);
     }
     let mut size = heap.len() as u32;
-    while let Some(top) = heap.peek() {
-        if stop.done(top.key, total) {
+    while let Some(top_key) = heap.peek_key() {
+        if stop.done(top_key, total) {
             break;
         }
         if size >= s.max_cut {

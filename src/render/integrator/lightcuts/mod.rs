@@ -8,6 +8,7 @@
 pub mod analytic;
 pub mod bounds;
 pub mod cut;
+pub(crate) mod heap;
 pub mod tree;
 
 use glam::Vec3;

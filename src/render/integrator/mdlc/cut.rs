@@ -6,8 +6,6 @@
 //! representatives from the pixel's salt, so it holds per pixel), or the cut has `max_cut`
 //! pairs per gather point.
 
-use std::collections::BinaryHeap;
-
 use glam::{DVec3, Vec3};
 
 use super::gather::{GatherTree, NO_HULLS};
@@ -15,6 +13,7 @@ use crate::render::integrator::vpl_eval::unit_contribution;
 use crate::render::sampling::mix64;
 use crate::render::integrator::lightcuts::bounds::normalized_box;
 use crate::render::integrator::lightcuts::analytic::{self, Directions};
+use crate::render::integrator::lightcuts::heap::CutHeap;
 use crate::render::integrator::lightcuts::cut::{BoundMode, CutEntry, CutSettings, Stopping, check_bound, cluster_bound, draw, key_of, light_geometry, rep_weight, times_geometry};
 use crate::render::integrator::lightcuts::tree::{ClusterKind, LightTree, Node};
 use crate::render::scene::Scene;
@@ -135,7 +134,7 @@ fn refine_light(gt: &GatherTree, g: u32, tree: &LightTree, l: u32) -> bool {
 /// representatives drawn from `salt`. Returns the radiance and the number of pairs in the
 /// cut.
 pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, salt: u64, s: &CutSettings, c: &mut RenderCounters) -> (Vec3, u32) {
-    let mut heap = BinaryHeap::new();
+    let mut heap = CutHeap::with_capacity(gt.roots.len() * tree.roots.len() * 64);
     let mut total = DVec3::ZERO;
     let mut stop = Stopping::new(s.error, s.spread as f64);
     for &g in &gt.roots {
@@ -151,8 +150,8 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, salt: u64, 
     // loosely) and left them dark: 8.8% of a tableau-dof frame at max cut, RMSE 5x lightcuts'.
     let budget = s.max_cut as u64 * gt.points.len().max(1) as u64;
     let mut size = heap.len() as u32;
-    while let Some(top) = heap.peek() {
-        if stop.done(top.key, total) {
+    while let Some(top_key) = heap.peek_key() {
+        if stop.done(top_key, total) {
             break;
         }
         if size as u64 >= budget {
