@@ -64,8 +64,11 @@ fn key(path: &Path) -> PathBuf {
 }
 
 fn build(path: &Path) -> Result<Arc<JitShader>, RegistryError> {
-    let shader = compile::compile_file(path).map_err(RegistryError::Compile)?;
-    Ok(Arc::new(JitShader::new(shader)?))
+    jit(compile::compile_file(path))
+}
+
+fn jit(compiled: Result<compile::Shader, CompileError>) -> Result<Arc<JitShader>, RegistryError> {
+    Ok(Arc::new(JitShader::new(compiled.map_err(RegistryError::Compile)?)?))
 }
 
 impl ShaderRegistry {
@@ -122,7 +125,7 @@ impl ShaderRegistry {
     /// [`reload`](Self::reload) from `bytes`, the file's contents as the caller read them (so
     /// what it compiles is what the caller compared).
     pub fn reload_bytes(&self, path: &Path, bytes: &[u8]) -> Result<Arc<JitShader>, RegistryError> {
-        self.swap_in(path, |p| Ok(Arc::new(JitShader::new(compile::compile_bytes(p, bytes).map_err(RegistryError::Compile)?)?)))
+        self.swap_in(path, |p| jit(compile::compile_bytes(p, bytes)))
     }
 
     fn swap_in(&self, path: &Path, build: impl FnOnce(&Path) -> Result<Arc<JitShader>, RegistryError>) -> Result<Arc<JitShader>, RegistryError> {

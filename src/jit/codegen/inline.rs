@@ -287,16 +287,12 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     }
 
     /// The min (first of equals wins, as `lo = lo.min(p)` from `+inf`) and max of corner
-    /// values, in order. Both selects have the shape x64 lowers to one `minsd` / `maxsd`
-    /// (`select(x < y, x, y)`, `select(y < x, x, y)`), which is exactly this choice; any other
-    /// float select becomes a branch.
+    /// values, in order.
     fn fold_min_max(&mut self, corners: &[ir::Value]) -> (ir::Value, ir::Value) {
         let (mut lo, mut hi) = (corners[0], corners[0]);
         for &p in &corners[1..] {
-            let lt = self.b.ins().fcmp(FloatCC::LessThan, p, lo);
-            lo = self.b.ins().select(lt, p, lo);
-            let gt = self.b.ins().fcmp(FloatCC::LessThan, hi, p);
-            hi = self.b.ins().select(gt, p, hi);
+            lo = self.min_of(p, lo);
+            hi = self.max_of(p, hi);
         }
         (lo, hi)
     }
@@ -328,24 +324,32 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
 
     /// `ival::sq`: exact f64 squares of the bounds, `[0, max]` across 0, converted outward.
     fn inline_sq(&mut self, x: Iv) -> Iv {
-        // Branch-free, in `maxsd`s (see `fold_min_max`): the smallest square is that of
+        // Branch-free, in `maxsd`s (see `max_of`): the smallest square is that of
         // max(lo, -hi, 0) (lo on or above 0, -hi on or below, 0 across), the largest the
         // larger square. Squares are never -0, so these are the runtime's bits.
         let (l, h) = (self.to_f64(x.lo), self.to_f64(x.hi));
         let ll = self.b.ins().fmul(l, l);
         let hh = self.b.ins().fmul(h, h);
-        let hi = self.max_f64(hh, ll);
+        let hi = self.max_of(hh, ll);
         let nh = self.b.ins().fneg(h);
         let zero64 = self.b.ins().f64const(0.0);
-        let m = self.max_f64(l, nh);
-        let m = self.max_f64(m, zero64);
+        let m = self.max_of(l, nh);
+        let m = self.max_of(m, zero64);
         let lo = self.b.ins().fmul(m, m);
         let (lo, hi) = self.outward(lo, hi);
         Iv { lo, hi, nan: x.nan }
     }
 
-    /// `x > y ? x : y`, one `maxsd`.
-    fn max_f64(&mut self, x: ir::Value, y: ir::Value) -> ir::Value {
+    /// `x < y ? x : y` (f32 or f64): the select shape x64 lowers to one `minss` / `minsd`,
+    /// which makes exactly this choice (`y` for equals and NaN). Any other float select
+    /// becomes a branch there.
+    pub(super) fn min_of(&mut self, x: ir::Value, y: ir::Value) -> ir::Value {
+        let lt = self.b.ins().fcmp(FloatCC::LessThan, x, y);
+        self.b.ins().select(lt, x, y)
+    }
+
+    /// `x > y ? x : y` (f32 or f64), one `maxss` / `maxsd` (as [`Self::min_of`]).
+    pub(super) fn max_of(&mut self, x: ir::Value, y: ir::Value) -> ir::Value {
         let gt = self.b.ins().fcmp(FloatCC::LessThan, y, x);
         self.b.ins().select(gt, x, y)
     }

@@ -117,11 +117,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     }
 
     pub(super) fn hull_iv(&mut self, a: Iv, b: Iv) -> Iv {
-        let lt = self.b.ins().fcmp(FloatCC::LessThan, b.lo, a.lo);
-        let lo = self.b.ins().select(lt, b.lo, a.lo);
-        // `select(y < x, x, y)`: one `maxss` (see `inline::fold_min_max`).
-        let gt = self.b.ins().fcmp(FloatCC::LessThan, a.hi, b.hi);
-        let hi = self.b.ins().select(gt, b.hi, a.hi);
+        let lo = self.min_of(b.lo, a.lo);
+        let hi = self.max_of(b.hi, a.hi);
         let nan = self.b.ins().bor(a.nan, b.nan);
         Iv { lo, hi, nan }
     }

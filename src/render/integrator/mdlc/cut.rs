@@ -134,7 +134,7 @@ fn refine_light(gt: &GatherTree, g: u32, tree: &LightTree, l: u32) -> bool {
 /// representatives drawn from `salt`. Returns the radiance and the number of pairs in the
 /// cut.
 pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, salt: u64, s: &CutSettings, c: &mut RenderCounters) -> (Vec3, u32) {
-    let mut heap = CutHeap::with_capacity(gt.roots.len() * tree.roots.len() * 64);
+    let mut heap = CutHeap::with_capacity(gt.roots.len() * tree.roots.len());
     let mut total = DVec3::ZERO;
     let mut stop = Stopping::new(s.error, s.spread as f64);
     for &g in &gt.roots {
