@@ -11,8 +11,8 @@
 //! ```
 //!
 //! `--set KEY=VALUE` changes the scene as `shadecut render --set` does (the reference must
-//! be rendered with the same), `--settings D:K,...` adds build settings to compare,
-//! `--first-vertex` a `bounds` row that builds at the camera's hit only.
+//! be rendered with the same), `--settings D:K,...` adds build settings to compare (the
+//! builds are per pixel and material, at the camera's hits).
 //!
 //! Every configuration is rendered twice, with seeds 0 and 1: MSE is the first render's
 //! against the reference (whose own error is in it too), "variance" half the mean squared
@@ -36,6 +36,7 @@ use shadecut::render::importance::BuildSettings;
 use shadecut::render::integrator::bsdf::choose_materials;
 use shadecut::render::integrator::path::{PATH_IMPORTANCE, PathTracer};
 use shadecut::render::integrator::render;
+use shadecut::render::light::NextEvent;
 use shadecut::render::scene::{Overrides, Scene};
 use shadecut::render::stats::Stats;
 
@@ -47,13 +48,13 @@ struct Args {
     settings: Vec<BuildSettings>,
     /// `--set KEY=VALUE`, as for `shadecut render`.
     set: Vec<(String, String)>,
-    /// Also `bounds` at the camera's hit only (deeper vertices by cosine).
-    first_vertex: bool,
+    /// Also rows whose next-event estimation picks one light by power.
+    one_light: bool,
 }
 
 fn args() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let mut a = Args { reference: PathBuf::new(), scene: common::root().join("scenes/glossy.toml"), cosine_spp: 64, bounds_spp: 8, settings: Vec::new(), set: Vec::new(), first_vertex: false };
+    let mut a = Args { reference: PathBuf::new(), scene: common::root().join("scenes/glossy.toml"), cosine_spp: 64, bounds_spp: 8, settings: Vec::new(), set: Vec::new(), one_light: false };
     let mut reference = None;
     while let Some(x) = it.next() {
         let mut value = || it.next().ok_or(format!("{x} needs a value"));
@@ -61,7 +62,7 @@ fn args() -> Result<Args, String> {
             "--scene" => a.scene = PathBuf::from(value()?),
             "--cosine-spp" => a.cosine_spp = value()?.parse().map_err(|e| format!("--cosine-spp: {e}"))?,
             "--bounds-spp" => a.bounds_spp = value()?.parse().map_err(|e| format!("--bounds-spp: {e}"))?,
-            "--first-vertex" => a.first_vertex = true,
+            "--one-light" => a.one_light = true,
             "--set" => {
                 let v = value()?;
                 let (k, val) = v.split_once('=').ok_or(format!("--set {v}: expected KEY=VALUE"))?;
@@ -79,7 +80,7 @@ fn args() -> Result<Args, String> {
             _ => return Err(format!("unexpected argument {x}")),
         }
     }
-    a.reference = reference.ok_or("usage: bsdf_sampling REFERENCE.exr [--scene S] [--cosine-spp N] [--bounds-spp N] [--settings D:K,...] [--set KEY=VALUE] [--first-vertex]")?;
+    a.reference = reference.ok_or("usage: bsdf_sampling REFERENCE.exr [--scene S] [--cosine-spp N] [--bounds-spp N] [--settings D:K,...] [--set KEY=VALUE] [--one-light]")?;
     Ok(a)
 }
 
@@ -118,6 +119,7 @@ fn main() {
         let scene = Scene::load(&a.scene, &Overrides { set: a.set.clone(), spp: Some(spp), seed: Some(seed), ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
         for m in &scene.materials {
             m.prepare(Variant::S2).unwrap_or_else(|e| panic!("{e}"));
+            m.prepare_cluster().unwrap_or_else(|e| panic!("{e}"));
         }
         scene
     };
@@ -133,17 +135,19 @@ fn main() {
 
     let n = cosine_scene.materials.len();
     let mut configs: Vec<(String, &Scene, PathTracer)> = vec![("cosine".into(), &cosine_scene, PathTracer { bounds_sampled: vec![false; n], ..PathTracer::for_scene(&cosine_scene) })];
+    if a.one_light {
+        configs.push(("cosine, one light by power".into(), &cosine_scene, PathTracer { bounds_sampled: vec![false; n], next_event: NextEvent::OneByPower, ..PathTracer::for_scene(&cosine_scene) }));
+    }
     let mut settings = vec![PATH_IMPORTANCE];
     settings.extend(a.settings.iter().copied());
     for s in settings {
         let label = format!("d{} K{}", s.initial_depth, s.refinements);
         let chosen = choose_materials(&bounds_scene.materials, &s);
-        configs.push((format!("bounds {label}, probe"), &bounds_scene, PathTracer { importance: s, bounds_sampled: chosen, ..PathTracer::for_scene(&bounds_scene) }));
-        configs.push((format!("bounds {label}, all"), &bounds_scene, PathTracer { importance: s, bounds_sampled: vec![true; n], ..PathTracer::for_scene(&bounds_scene) }));
-        if a.first_vertex {
-            let chosen = choose_materials(&bounds_scene.materials, &s);
-            configs.push((format!("bounds {label}, probe, first vertex"), &bounds_scene, PathTracer { importance: s, bounds_sampled: chosen, bounds_depth: 1, ..PathTracer::for_scene(&bounds_scene) }));
+        configs.push((format!("bounds {label}, probe"), &bounds_scene, PathTracer { importance: s, bounds_sampled: chosen.clone(), ..PathTracer::for_scene(&bounds_scene) }));
+        if a.one_light {
+            configs.push((format!("bounds {label}, probe, one light by power"), &bounds_scene, PathTracer { importance: s, bounds_sampled: chosen, next_event: NextEvent::OneByPower, ..PathTracer::for_scene(&bounds_scene) }));
         }
+        configs.push((format!("bounds {label}, all"), &bounds_scene, PathTracer { importance: s, bounds_sampled: vec![true; n], ..PathTracer::for_scene(&bounds_scene) }));
     }
     let probe: Vec<&str> = bounds_scene.materials.iter().zip(&choose_materials(&bounds_scene.materials, &PATH_IMPORTANCE)).filter(|(_, b)| **b).map(|(m, _)| m.name.as_str()).collect();
     println!("scene {} {:?}, reference {}, load {}", a.scene.display(), a.set, a.reference.display(), common::loadavg());

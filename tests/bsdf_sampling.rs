@@ -14,12 +14,14 @@
 mod common;
 
 use glam::{DVec3, Vec2, Vec3};
-use shadecut::render::importance::BuildSettings;
+use shadecut::render::importance::{BuildSettings, ImportanceFunction};
 use shadecut::render::film::{Aov, FirstHit, Film, Window};
+use shadecut::render::geometry::accel::Hit;
 use shadecut::render::integrator::bsdf::{MIN_VARIANCE_RATIO, VertexSampling, choose_materials, variance_ratio};
 use shadecut::render::integrator::path::{PATH_IMPORTANCE, PathTracer};
 use shadecut::render::integrator::Integrator;
 use shadecut::render::job::{JobOptions, render as render_job};
+use shadecut::render::light::NextEvent;
 use shadecut::render::material::ShadingPoint;
 use shadecut::render::sampling::{Rng, power_heuristic};
 use shadecut::render::scene::{BsdfSampling, Overrides, Scene};
@@ -65,6 +67,7 @@ fn glossy(name: &str, set: &[(&str, &str)], bsdf: BsdfSampling) -> Scene {
     let scene = Scene::load(&strips_scene(name), &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
     for m in &scene.materials {
         m.prepare(Variant::S2).unwrap_or_else(|e| panic!("{e}"));
+        m.prepare_cluster().unwrap_or_else(|e| panic!("{e}"));
     }
     scene
 }
@@ -86,15 +89,22 @@ struct Estimate {
 }
 
 fn estimate(scene: &Scene, paths: u32, stream: u64, radiance: &dyn Fn(Vec3, Vec3, &mut Rng) -> Vec3) -> Estimate {
+    let rays: Vec<(Vec3, Vec3, Option<u32>)> = (0..W * H).map(|i| centre_ray(scene, i)).collect();
+    estimate_rays(scene, &rays, paths, stream, &|_, o, d, rng| radiance(o, d, rng))
+}
+
+/// [`estimate`] over any eye rays `(origin, direction, shape hit)`; `radiance` also gets the
+/// ray's index.
+fn estimate_rays(scene: &Scene, rays: &[(Vec3, Vec3, Option<u32>)], paths: u32, stream: u64, radiance: &dyn Fn(usize, Vec3, Vec3, &mut Rng) -> Vec3) -> Estimate {
     let shapes = scene.accel.shapes.len();
     let mut e = Estimate { mean: vec![DVec3::ZERO; shapes], var: vec![DVec3::ZERO; shapes], pixels: vec![0; shapes] };
-    for i in 0..W * H {
-        let (o, d, Some(shape)) = centre_ray(scene, i) else { continue };
+    for (i, &(o, d, shape)) in rays.iter().enumerate() {
+        let Some(shape) = shape else { continue };
         let (mut sum, mut sq) = (DVec3::ZERO, DVec3::ZERO);
         for k in 0..paths {
             let mut rng = Rng::new(99, stream, ((i as u64) << 32) | k as u64);
-            let l = radiance(o, d, &mut rng).as_dvec3();
-            assert!(l.is_finite(), "pixel {i}: {l}");
+            let l = radiance(i, o, d, &mut rng).as_dvec3();
+            assert!(l.is_finite(), "ray {i}: {l}");
             sum += l;
             sq += l * l;
         }
@@ -115,9 +125,14 @@ fn estimate(scene: &Scene, paths: u32, stream: u64, radiance: &dyn Fn(Vec3, Vec3
 
 /// The largest |z| over the objects seen by at least 4 pixels and the channels, with where.
 fn max_z(scene: &Scene, a: &Estimate, b: &Estimate) -> (f64, String) {
+    max_z_over(scene, a, b, &|_| true)
+}
+
+/// [`max_z`] over the shapes `check` accepts.
+fn max_z_over(scene: &Scene, a: &Estimate, b: &Estimate, check: &dyn Fn(usize) -> bool) -> (f64, String) {
     let mut worst = (0.0, String::new());
     for s in 0..a.mean.len() {
-        if a.pixels[s] < 4 {
+        if a.pixels[s] < 4 || !check(s) {
             continue;
         }
         for c in 0..3 {
@@ -166,6 +181,68 @@ fn bounds_and_cosine_sampling_agree_with_global_illumination() {
     agree("gi", &[]);
 }
 
+/// The path tracer's renders build one importance function per pixel and material, over
+/// the cluster of the pixel's hits, and use it at each of them: on four fixed eye rays per
+/// pixel (one per quarter), the cluster function of each pixel's four hits gives each ray
+/// the expectation that cosine sampling gives it.
+#[test]
+fn one_build_over_a_pixels_hits_agrees_with_cosine_sampling_at_each_hit() {
+    let scene = glossy("cluster", &[], BsdfSampling::Bounds);
+    let cosine = PathTracer { bounds_sampled: vec![false; scene.materials.len()], ..PathTracer::for_scene(&scene) };
+    let bounds = PathTracer::for_scene(&scene);
+    const QUARTERS: [(f32, f32); 4] = [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)];
+    let mut rays = Vec::new();
+    let mut builds = Vec::new();
+    let mut shared = 0;
+    for i in 0..W * H {
+        let (x, y) = ((i % W) as f32, (i / W) as f32);
+        let pixel: Vec<(Vec3, Vec3, Option<Hit>)> = QUARTERS
+            .iter()
+            .map(|(dx, dy)| {
+                let (o, d) = scene.camera.ray(Vec2::new((x + dx) / W as f32, (y + dy) / H as f32), Vec2::ZERO);
+                (o, d, scene.accel.closest(o, d, f32::INFINITY))
+            })
+            .collect();
+        let fv = bounds.first_vertex(&scene, &pixel, &mut RenderCounters::default());
+        // How many pixels share one function between two or more different hit points.
+        if fv.evaluations() > 0 && pixel.iter().filter(|r| r.2.is_some()).count() > 1 {
+            shared += 1;
+        }
+        for &(o, d, hit) in &pixel {
+            rays.push((o, d, hit.map(|h| scene.accel.surface(o, d, h).shape)));
+        }
+        builds.push((pixel, fv));
+    }
+    assert!(shared > 50, "only {shared} pixels build over several hits");
+    let first = || FirstHit { depth: f32::INFINITY, ..FirstHit::default() };
+    let c = estimate_rays(&scene, &rays, COSINE_PATHS / 4, 1, &|_, o, d, rng| cosine.radiance(&scene, o, d, rng, &mut RenderCounters::default(), &mut first()));
+    let b = estimate_rays(&scene, &rays, BOUNDS_PATHS / 4, 2, &|k, o, d, rng| {
+        let (pixel, fv) = &builds[k / 4];
+        bounds.trace(&scene, o, d, pixel[k % 4].2, fv, rng, &mut RenderCounters::default(), &mut first())
+    });
+    // Only the first vertices on the sampled materials differ between the two (the lights'
+    // pixels, say, are the same estimator, whose heavy-tailed glints would only add noise).
+    let sampled = |s: usize| bounds.bounds_sampled[scene.accel.shapes[s].material as usize];
+    let (z, at) = max_z_over(&scene, &b, &c, &sampled);
+    eprintln!("cluster builds against cosine: max |z| {z:.2} at {at}");
+    assert!(z < Z_MAX, "one build per pixel and cosine disagree: {at}");
+}
+
+/// Next-event estimation of every light at each vertex (the default with 2 to 8 lights) and
+/// of one light drawn by power are the same expectation.
+#[test]
+fn sampling_every_light_agrees_with_one_light_by_power() {
+    let scene = glossy("every-light", &[("render.indirect", "false")], BsdfSampling::Cosine);
+    assert_eq!(scene.lights.next_event_strategy(), NextEvent::EveryLight, "{} lights", scene.lights.lights.len());
+    let every = PathTracer::for_scene(&scene);
+    let one = PathTracer { next_event: NextEvent::OneByPower, ..PathTracer::for_scene(&scene) };
+    let a = estimate(&scene, COSINE_PATHS / 4, 5, &path_radiance(&scene, &every));
+    let b = estimate(&scene, COSINE_PATHS, 6, &path_radiance(&scene, &one));
+    let (z, at) = max_z(&scene, &a, &b);
+    eprintln!("every light against one by power: max |z| {z:.2} at {at}");
+    assert!(z < Z_MAX, "every light and one light by power disagree: {at}");
+}
+
 /// Direct light with importance-sampled BSDF samples but the *cosine* density in the light
 /// sample's MIS weight (the mistake the path tracer must not make): its weights no longer
 /// add up to one where the lobe is sharp, so it is biased, and the check above sees it.
@@ -177,7 +254,8 @@ fn direct_with_cosine_mis_weight(scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng)
     let Some(sp) = ShadingPoint::new(&s, d, mat.two_sided) else { return Vec3::ZERO };
     let mut l = if s.front { shape.emission.unwrap_or(Vec3::ZERO) } else { Vec3::ZERO };
     // A finer function than the path tracer's, whose density differs more from the cosine's.
-    let (sampling, _) = VertexSampling::at(mat, &sp, Some(&BuildSettings { initial_depth: 1, refinements: 64, max_depth: 20 }));
+    let f = ImportanceFunction::build(mat, &sp, &BuildSettings { initial_depth: 1, refinements: 64, max_depth: 20 });
+    let sampling = VertexSampling::Bounds(&f);
     if let Some(ls) = scene.lights.sample(sp.p, rng.uniform(), rng.uniform2()) {
         let visible = |from: Vec3| match ls.point {
             Some(q) => scene.accel.visible(from, q),
@@ -194,7 +272,7 @@ fn direct_with_cosine_mis_weight(scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng)
         if let Some(h) = scene.accel.closest(sp.spawn(wi), wi, f32::INFINITY) {
             let q = scene.accel.surface(sp.spawn(wi), wi, h);
             if let (Some(le), true, Some(light)) = (scene.accel.shapes[q.shape as usize].emission, q.front, scene.lights.light_of_shape(q.shape)) {
-                l += mat.eval(&sp, wi) / pdf * le * power_heuristic(pdf, scene.lights.pdf_area(light, sp.p, q.p, q.ng));
+                l += mat.eval(&sp, wi) / pdf * le * power_heuristic(pdf, scene.lights.pdf_area(light, sp.p, q.p, q.ng, NextEvent::OneByPower));
             }
         }
     }

@@ -403,3 +403,79 @@ fn samples_stay_in_their_cell_at_every_depth_and_the_pdf_of_nothing_is_zero() {
     assert_eq!(f.pdf(Vec3::new(f32::INFINITY, 0.0, 0.0)), 0.0);
     assert_eq!(f.pdf(Vec3::new(0.0, 3.0, 4.0)), f.pdf(Vec3::new(0.0, 0.6, 0.8)), "pdf takes any length");
 }
+
+/// `count` shading points near `base`: normals and views turned by up to `spread` radians,
+/// positions and texture coordinates moved a little (a pixel's hits on one surface).
+fn cluster_near(base: &ShadingPoint, r: &mut Rng, count: usize, spread: f32) -> Vec<ShadingPoint> {
+    let jitter = |v: Vec3, r: &mut Rng| (v + unit(r) * spread).normalize();
+    (0..count)
+        .map(|_| {
+            let n = jitter(base.n, r);
+            let mut i = jitter(Vec3::from_array(base.inputs.i), r);
+            if i.dot(n) > 0.0 {
+                i = (i - 2.0 * i.dot(n) * n).normalize();
+            }
+            let t = Vec3::from_array(base.inputs.dpdu);
+            let t = (t - n * t.dot(n)).normalize();
+            let p = base.p + unit(r) * 0.01;
+            let inputs = PointInputs { p: p.to_array(), n: n.to_array(), ng: n.to_array(), i: i.to_array(), l: n.to_array(), dpdu: t.to_array(), s: base.inputs.s + 0.01 * r.uniform(), t: base.inputs.t + 0.01 * r.uniform() };
+            ShadingPoint { inputs, p, n, ng: n }
+        })
+        .collect()
+}
+
+/// The hulls of a cluster of shading points, as the path tracer merges them per pixel.
+fn hulls_of(m: &Material, points: &[ShadingPoint]) -> Vec<f32> {
+    let mut hulls = vec![0.0; m.cluster_hulls_len()];
+    let mut one = hulls.clone();
+    m.cluster_hulls_at(&points[0], &mut hulls);
+    for sp in &points[1..] {
+        m.cluster_hulls_at(sp, &mut one);
+        m.merge_cluster_hulls(&mut hulls, &one);
+    }
+    hulls
+}
+
+/// Over directions drawn from `f`, the largest `s1 / U` at any of `points`
+/// (at most 1 when `f` bounds s1 at each of them).
+fn worst_ratio(m: &Material, f: &ImportanceFunction, points: &[ShadingPoint], r: &mut Rng, draws: usize) -> f32 {
+    let mut worst = 0.0f32;
+    for sp in points {
+        for _ in 0..draws {
+            let (wi, _) = f.sample([r.uniform(), r.uniform()]);
+            let Some(leaf) = f.locate(wi) else { continue };
+            let s1 = max_channel(m.eval(sp, wi));
+            let u = f.leaf(leaf).value;
+            if s1 > 0.0 {
+                worst = worst.max(if u > 0.0 { s1 / u } else { f32::INFINITY });
+            }
+        }
+    }
+    worst
+}
+
+/// The path tracer's per-pixel build (`ImportanceFunction::build_cluster` over the hulls of
+/// a pixel's hits): its cell values bound s1 at *every* point of the cluster, on every
+/// library shader, at clusters a few degrees wide. The same check on the function of the
+/// cluster's first point alone finds points it does not bound on the sharp lobes (the check
+/// has the power to fail).
+#[test]
+fn a_cluster_function_bounds_s1_at_every_point_of_its_cluster() {
+    let mut r = Rng::new(41, 1, 0);
+    let mut one_point_exceeded = 0;
+    for m in materials() {
+        m.prepare_cluster().unwrap_or_else(|e| panic!("{e}"));
+        for k in 0..6 {
+            let base = point(&mut r, k);
+            let points = cluster_near(&base, &mut r, 8, 0.03);
+            let f = ImportanceFunction::build_cluster(&m, &hulls_of(&m, &points), &settings(64));
+            let worst = worst_ratio(&m, &f, &points, &mut r, 300);
+            assert!(worst <= 1.0, "{} cluster {k}: s1 / U = {worst} at a point of the cluster", m.name);
+            let lone = ImportanceFunction::build_cluster(&m, &hulls_of(&m, &points[..1]), &settings(64));
+            if worst_ratio(&m, &lone, &points, &mut r, 300) > 1.0 {
+                one_point_exceeded += 1;
+            }
+        }
+    }
+    assert!(one_point_exceeded >= 5, "the one-point functions bound the whole cluster almost everywhere ({one_point_exceeded} clusters exceeded)");
+}

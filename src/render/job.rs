@@ -68,13 +68,18 @@ fn prepare(scene: &Scene, mode: BoundMode, name: &str, compile: impl Fn(&Materia
     Ok(())
 }
 
-/// The bounding variants the cut integrators call: s2 (lightcuts, and mdlc's pixels and
-/// gather leaves with one point) and, for mdlc with several eye rays per pixel, the cluster
-/// split's functions (or s3 with `gather_bounds = "boxes"`) for its gather clusters. With one
-/// eye ray per pixel mdlc is lightcuts and calls neither.
+/// The bounding variants the integrators call: s2 (lightcuts, mdlc's pixels and gather
+/// leaves with one point, the photon mapper's importance functions, the path tracer's probe)
+/// and, for mdlc with several eye rays per pixel, the cluster split's functions (or s3 with
+/// `gather_bounds = "boxes"`) for its gather clusters. With one eye ray per pixel mdlc is
+/// lightcuts and calls neither. The path tracer's bounds sampling builds over the cluster of
+/// each pixel's hits.
 fn prepare_bounds(scene: &Scene, kind: IntegratorKind, mode: BoundMode, stats: &mut Stats) -> Result<(), VariantError> {
     let t = Instant::now();
     prepare(scene, mode, Variant::S2.name(), |m| m.prepare(Variant::S2), stats)?;
+    if kind == IntegratorKind::Path {
+        prepare(scene, mode, "cluster", Material::prepare_cluster, stats)?;
+    }
     if kind == IntegratorKind::Mdlc && scene.render.spp > 1 {
         if scene.lightcuts.gather_bounds == GatherBounds::Hulls {
             prepare(scene, mode, "cluster", Material::prepare_cluster, stats)?;

@@ -153,10 +153,23 @@ impl ImportanceFunction {
     /// Builds the importance function of `material` at `sp`. Needs
     /// [`Material::prepare`]`(Variant::S2)` first (else [`Material::bound_s2`] panics).
     pub fn build(material: &Material, sp: &ShadingPoint, settings: &BuildSettings) -> ImportanceFunction {
+        ImportanceFunction::build_with(settings, |l| material.bound_s2(sp, l))
+    }
+
+    /// The importance function of `material` over every shading point of a cluster whose
+    /// hulls are `hulls` ([`Material::cluster_hulls_at`], merged): one upper bound, and so
+    /// one valid density, for all of them. Needs [`Material::prepare_cluster`] first.
+    pub fn build_cluster(material: &Material, hulls: &[f32], settings: &BuildSettings) -> ImportanceFunction {
+        ImportanceFunction::build_with(settings, |l| material.bound_cluster(hulls, l))
+    }
+
+    /// The construction of the module docs, with `bound(l)` the per-channel upper bound of
+    /// s1 over the light-direction box `l` (one bound call per cell bounded).
+    pub fn build_with(settings: &BuildSettings, mut bound: impl FnMut(&Box3) -> Vec3) -> ImportanceFunction {
         let mut nodes: Vec<Node> = (0..6).map(|f| node(Cell::face(f), 0)).collect();
         let mut evaluations = 0u32;
         let mut eval = |n: &mut Node| {
-            n.value = cell_value(material.bound_s2(sp, &n.cell.direction_box()));
+            n.value = cell_value(bound(&n.cell.direction_box()));
             evaluations += 1;
         };
         let mut frontier: Vec<u32> = (0..6).collect();

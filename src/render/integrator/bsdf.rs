@@ -1,14 +1,24 @@
 //! The path tracer's BSDF-side sampling at one vertex: cosine-weighted about the shading
-//! normal, or from the importance function of the shader's s2 bound
-//! ([`crate::render::importance`]), built once per vertex and used both for the BSDF sample
-//! and for the density the next-event MIS weight needs.
+//! normal, or from the importance function of the shader's bound
+//! ([`crate::render::importance`]), used both for the BSDF sample and for the density the
+//! next-event MIS weight needs.
+//!
+//! **One build per pixel and material.** A build costs tens to hundreds of bound calls, each
+//! tens of s1 calls, while a whole cosine path costs a few: built at every vertex it costs
+//! more than its lower variance saves (docs/PERFORMANCE.md, "Importance sampling in the path
+//! tracer"). So the importance function is built only for the camera's hits, once per pixel
+//! and material, over the cluster of that pixel's hit points on that material
+//! ([`FirstVertex`]): the cluster bound of their hulls is above s1 at every one of them,
+//! so the function is a valid density for each (positive wherever its s1 is), and the
+//! pixel's samples share its cost. Deeper vertices sample by cosine. Given the pixel's eye
+//! rays, each sample's directions are drawn independently from a fixed density, so each
+//! estimate stays unbiased.
 //!
 //! Which materials get the importance function is decided once per render
 //! ([`choose_materials`]): where the bound says cosine sampling is already about as good
-//! (a diffuse-like material), the build would cost hundreds of s2 calls per vertex for
-//! nothing, so those materials keep cosine sampling. The choice is per material, fixed
-//! before the first pixel and independent of the random numbers, so each vertex's estimator
-//! is one fixed strategy (with its own density in the MIS weights) and stays unbiased.
+//! (a diffuse-like material), the build would cost bound calls for nothing, so those
+//! materials keep cosine sampling. The choice is per material, fixed before the first pixel
+//! and independent of the random numbers.
 //!
 //! Densities are in solid angle over the whole sphere. Cosine sampling has density 0 below
 //! the shading normal; the importance function has a positive density wherever its bound is
@@ -24,25 +34,13 @@ use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::{Rng, cosine_hemisphere};
 
 /// The sampling strategy at one vertex.
-pub enum VertexSampling {
+#[derive(Clone, Copy)]
+pub enum VertexSampling<'a> {
     Cosine,
-    Bounds(ImportanceFunction),
+    Bounds(&'a ImportanceFunction),
 }
 
-impl VertexSampling {
-    /// Builds the importance function when `bounds`; returns the strategy and the s2 calls
-    /// the build made.
-    pub fn at(material: &Material, sp: &ShadingPoint, bounds: Option<&BuildSettings>) -> (VertexSampling, u32) {
-        match bounds {
-            Some(settings) => {
-                let f = ImportanceFunction::build(material, sp, settings);
-                let n = f.evaluations();
-                (VertexSampling::Bounds(f), n)
-            }
-            None => (VertexSampling::Cosine, 0),
-        }
-    }
-
+impl VertexSampling<'_> {
     /// The density in solid angle of sampling `wi` (unit) at `sp`.
     pub fn pdf(&self, sp: &ShadingPoint, wi: Vec3) -> f32 {
         match self {
@@ -60,6 +58,52 @@ impl VertexSampling {
             }
             VertexSampling::Bounds(f) => f.sample(u.to_array()),
         }
+    }
+}
+
+/// The importance functions of one pixel's first vertices: for each material sampled with
+/// bounds that the pixel's eye rays hit, one function over the cluster of its hit points.
+#[derive(Default)]
+pub struct FirstVertex {
+    functions: Vec<(u32, ImportanceFunction)>,
+    evaluations: u32,
+}
+
+impl FirstVertex {
+    /// Builds the functions for `points`, the (material index, shading point) of the
+    /// pixel's camera hits; points of materials not in `sampled` are skipped. Needs
+    /// [`Material::prepare_cluster`] on the sampled materials.
+    pub fn build(materials: &[Material], sampled: &[bool], points: &[(u32, ShadingPoint)], settings: &BuildSettings) -> FirstVertex {
+        let mut clusters: Vec<(u32, Vec<f32>)> = Vec::new();
+        let mut scratch = Vec::new();
+        for (m, sp) in points.iter().filter(|(m, _)| sampled[*m as usize]) {
+            let material = &materials[*m as usize];
+            match clusters.iter_mut().find(|(k, _)| k == m) {
+                Some((_, hulls)) => {
+                    scratch.resize(hulls.len(), 0.0);
+                    material.cluster_hulls_at(sp, &mut scratch);
+                    material.merge_cluster_hulls(hulls, &scratch);
+                }
+                None => {
+                    let mut hulls = vec![0.0; material.cluster_hulls_len()];
+                    material.cluster_hulls_at(sp, &mut hulls);
+                    clusters.push((*m, hulls));
+                }
+            }
+        }
+        let functions: Vec<(u32, ImportanceFunction)> = clusters.iter().map(|(m, hulls)| (*m, ImportanceFunction::build_cluster(&materials[*m as usize], hulls, settings))).collect();
+        let evaluations = functions.iter().map(|(_, f)| f.evaluations()).sum();
+        FirstVertex { functions, evaluations }
+    }
+
+    /// How a first vertex on `material` samples.
+    pub fn sampling(&self, material: u32) -> VertexSampling<'_> {
+        self.functions.iter().find(|(m, _)| *m == material).map_or(VertexSampling::Cosine, |(_, f)| VertexSampling::Bounds(f))
+    }
+
+    /// The bound calls the builds made.
+    pub fn evaluations(&self) -> u32 {
+        self.evaluations
     }
 }
 

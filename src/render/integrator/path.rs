@@ -1,17 +1,19 @@
 //! The reference path tracer: unbiased, next-event estimation towards area lights, sun and
 //! environment combined with BSDF-side sampling by multiple importance sampling (power
 //! heuristic), Russian roulette; s1 is the BRDF times the cosine. The BSDF side is sampled
-//! by cosine or, with `render.bsdf_sampling = "bounds"`, from the importance function of
-//! the shader's s2 bound on the materials where it pays ([`super::bsdf`]); every MIS weight
-//! uses the density of the strategy the vertex used.
+//! by cosine or, with `render.bsdf_sampling = "bounds"`, at the camera's hits on the
+//! materials where it pays, from the importance function built once per pixel and material
+//! ([`super::bsdf`]); every MIS weight uses the density of the strategy the vertex used.
 
 use glam::Vec3;
 
-use super::bsdf::{VertexSampling, choose_materials};
-use super::{Integrator, record_first};
+use super::bsdf::{FirstVertex, VertexSampling, choose_materials};
+use super::{Integrator, eye_ray, record_first, render_pixel, render_pixel_with};
 use crate::render::film::FirstHit;
+use crate::render::geometry::accel::Hit;
 use crate::render::importance::BuildSettings;
-use crate::render::material::ShadingPoint;
+use crate::render::light::{LightSample, NextEvent};
+use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::{Rng, power_heuristic};
 use crate::render::scene::{BsdfSampling, Scene};
 use crate::render::stats::RenderCounters;
@@ -19,19 +21,22 @@ use crate::render::stats::RenderCounters;
 pub struct PathTracer {
     /// Bounces of light: 1 = direct light only.
     pub max_bounces: u32,
-    /// How the importance function is built (bounds sampling).
+    /// How the importance function of a pixel's hits is built (bounds sampling).
     pub importance: BuildSettings,
-    /// Per material: sampled with the importance function (else by cosine).
+    /// Per material: sampled with the importance function at the camera's hits (else by
+    /// cosine).
     pub bounds_sampled: Vec<bool>,
-    /// Vertices at this depth and deeper sample by cosine (1: only the camera's hit builds;
-    /// `for_scene` sets no limit). For measurements (examples/bsdf_sampling.rs).
-    pub bounds_depth: u32,
+    /// Which lights next-event estimation samples at a vertex.
+    pub next_event: NextEvent,
 }
 
 /// The importance function's settings in the path tracer: the six faces and 4 refinements,
 /// 22 s2 calls per vertex, which gave the lowest MSE × time of the settings measured on
 /// scenes/glossy.toml (docs/PERFORMANCE.md, "Importance sampling in the path tracer").
 pub const PATH_IMPORTANCE: BuildSettings = BuildSettings { initial_depth: 0, refinements: 4, max_depth: 20 };
+
+/// Rounds below this start Russian roulette.
+const RR_START: u32 = 3;
 
 impl PathTracer {
     /// The path tracer the scene asks for. With `bounds` sampling every material's s2 must
@@ -43,15 +48,58 @@ impl PathTracer {
             BsdfSampling::Cosine => vec![false; scene.materials.len()],
             BsdfSampling::Bounds => choose_materials(&scene.materials, &importance),
         };
-        PathTracer { max_bounces, importance, bounds_sampled, bounds_depth: u32::MAX }
+        PathTracer { max_bounces, importance, bounds_sampled, next_event: scene.lights.next_event_strategy() }
     }
-}
 
-/// Rounds below this start Russian roulette.
-const RR_START: u32 = 3;
+    /// The importance functions of the first vertices of eye rays `(origin, direction,
+    /// first hit)`.
+    pub fn first_vertex(&self, scene: &Scene, rays: &[(Vec3, Vec3, Option<Hit>)], c: &mut RenderCounters) -> FirstVertex {
+        let points: Vec<(u32, ShadingPoint)> = rays
+            .iter()
+            .filter_map(|&(o, d, hit)| {
+                let s = scene.accel.surface(o, d, hit?);
+                let m = scene.accel.shapes[s.shape as usize].material;
+                let sampled = self.bounds_sampled[m as usize];
+                sampled.then(|| ShadingPoint::new(&s, d, scene.materials[m as usize].two_sided).map(|sp| (m, sp))).flatten()
+            })
+            .collect();
+        let fv = FirstVertex::build(&scene.materials, &self.bounds_sampled, &points, &self.importance);
+        c.bound_evals += fv.evaluations() as u64;
+        fv
+    }
 
-impl Integrator for PathTracer {
-    fn radiance(&self, scene: &Scene, mut o: Vec3, mut d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
+    /// The MIS-weighted contribution of light sample `ls` at `sp` (before the path
+    /// throughput).
+    fn light_sample(&self, scene: &Scene, mat: &Material, sp: &ShadingPoint, sampling: VertexSampling, ls: &LightSample, c: &mut RenderCounters) -> Vec3 {
+        if ls.wi.dot(sp.ng) <= 0.0 {
+            return Vec3::ZERO;
+        }
+        c.shader_evals += 1;
+        let f = mat.eval(sp, ls.wi);
+        if !f.is_finite() {
+            c.nan_samples += 1;
+            return Vec3::ZERO;
+        }
+        if f.max_element() <= 0.0 {
+            return Vec3::ZERO;
+        }
+        c.shadow_rays += 1;
+        let from = sp.spawn(ls.wi);
+        let visible = match ls.point {
+            Some(q) => scene.accel.visible(from, q),
+            None => !scene.accel.occluded(from, ls.wi, f32::INFINITY),
+        };
+        if !visible {
+            return Vec3::ZERO;
+        }
+        let w = if ls.pdf > 0.0 { power_heuristic(ls.pdf, sampling.pdf(sp, ls.wi)) } else { 1.0 };
+        f * ls.weight * w
+    }
+
+    /// Radiance along the eye ray from `o` along `d`, whose first hit is `first_hit`; the
+    /// camera's hit samples as `fv` says (built over a cluster of hits that holds this one).
+    #[allow(clippy::too_many_arguments)]
+    pub fn trace(&self, scene: &Scene, mut o: Vec3, mut d: Vec3, first_hit: Option<Hit>, fv: &FirstVertex, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
         let lights = &scene.lights;
         let mut l = Vec3::ZERO;
         let mut beta = Vec3::ONE;
@@ -59,9 +107,10 @@ impl Integrator for PathTracer {
         let mut prev: Option<(Vec3, f32)> = None;
         for depth in 0..=self.max_bounces {
             c.closest_rays += 1;
-            let Some(hit) = scene.accel.closest(o, d, f32::INFINITY) else {
+            let hit = if depth == 0 { first_hit } else { scene.accel.closest(o, d, f32::INFINITY) };
+            let Some(hit) = hit else {
                 if let Some(env) = lights.env() {
-                    let w = prev.map_or(1.0, |(_, pdf_b)| power_heuristic(pdf_b, lights.pdf_env(d)));
+                    let w = prev.map_or(1.0, |(_, pdf_b)| power_heuristic(pdf_b, lights.pdf_env(d, self.next_event)));
                     l += beta * env.radiance(d) * w;
                 }
                 break;
@@ -71,7 +120,7 @@ impl Integrator for PathTracer {
             if let (Some(le), true) = (shape.emission, s.front) {
                 let w = match (prev, lights.light_of_shape(s.shape)) {
                     (None, _) | (_, None) => 1.0,
-                    (Some((pp, pdf_b)), Some(light)) => power_heuristic(pdf_b, lights.pdf_area(light, pp, s.p, s.ng)),
+                    (Some((pp, pdf_b)), Some(light)) => power_heuristic(pdf_b, lights.pdf_area(light, pp, s.p, s.ng, self.next_event)),
                 };
                 l += beta * le * w;
             }
@@ -84,26 +133,18 @@ impl Integrator for PathTracer {
             if depth == self.max_bounces {
                 break;
             }
-            let bounds = (depth < self.bounds_depth && self.bounds_sampled[shape.material as usize]).then_some(&self.importance);
-            let (sampling, s2_calls) = VertexSampling::at(mat, &sp, bounds);
-            c.bound_evals += s2_calls as u64;
+            let sampling = if depth == 0 { fv.sampling(shape.material) } else { VertexSampling::Cosine };
             // Next-event estimation.
-            if let Some(ls) = lights.sample(sp.p, rng.uniform(), rng.uniform2()) {
-                if ls.wi.dot(sp.ng) > 0.0 {
-                    c.shader_evals += 1;
-                    let f = mat.eval(&sp, ls.wi);
-                    if !f.is_finite() {
-                        c.nan_samples += 1;
-                    } else if f.max_element() > 0.0 {
-                        c.shadow_rays += 1;
-                        let from = sp.spawn(ls.wi);
-                        let visible = match ls.point {
-                            Some(q) => scene.accel.visible(from, q),
-                            None => !scene.accel.occluded(from, ls.wi, f32::INFINITY),
-                        };
-                        if visible {
-                            let w = if ls.pdf > 0.0 { power_heuristic(ls.pdf, sampling.pdf(&sp, ls.wi)) } else { 1.0 };
-                            l += beta * f * ls.weight * w;
+            match self.next_event {
+                NextEvent::OneByPower => {
+                    if let Some(ls) = lights.sample(sp.p, rng.uniform(), rng.uniform2()) {
+                        l += beta * self.light_sample(scene, mat, &sp, sampling, &ls, c);
+                    }
+                }
+                NextEvent::EveryLight => {
+                    for light in &lights.lights {
+                        if let Some(ls) = light.sample(sp.p, rng.uniform2()) {
+                            l += beta * self.light_sample(scene, mat, &sp, sampling, &ls, c);
                         }
                     }
                 }
@@ -135,5 +176,30 @@ impl Integrator for PathTracer {
             prev = Some((sp.p, pdf));
         }
         l
+    }
+}
+
+impl Integrator for PathTracer {
+    /// A lone eye ray: its first vertex is a cluster of one point.
+    fn radiance(&self, scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
+        let hit = scene.accel.closest(o, d, f32::INFINITY);
+        let fv = if self.bounds_sampled.contains(&true) { self.first_vertex(scene, &[(o, d, hit)], c) } else { FirstVertex::default() };
+        self.trace(scene, o, d, hit, &fv, rng, c, first)
+    }
+
+    /// With bounds sampling, the pixel's eye rays are traced to their first hits first, so
+    /// that one importance function per material serves all of them.
+    fn pixel(&self, scene: &Scene, x: u32, y: u32, albedo: bool, counters: &mut RenderCounters) -> (Vec3, FirstHit, u32) {
+        if !self.bounds_sampled.contains(&true) {
+            return render_pixel(scene, self, x, y, albedo, counters);
+        }
+        let rays: Vec<(Vec3, Vec3, Option<Hit>)> = (0..scene.render.spp)
+            .map(|s| {
+                let (o, d, _) = eye_ray(scene, x, y, s);
+                (o, d, scene.accel.closest(o, d, f32::INFINITY))
+            })
+            .collect();
+        let fv = self.first_vertex(scene, &rays, counters);
+        render_pixel_with(scene, x, y, albedo, counters, |s, o, d, rng, c, first| self.trace(scene, o, d, rays[s as usize].2, &fv, rng, c, first))
     }
 }

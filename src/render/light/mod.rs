@@ -151,9 +151,27 @@ impl Lights {
         Some(s)
     }
 
-    /// Density (solid angle, including the selection probability) with which [`Lights::sample`]
-    /// would pick direction `wi` from `p` reaching `q` on area light `light` (for MIS).
-    pub fn pdf_area(&self, light: u32, p: Vec3, q: Vec3, nq: Vec3) -> f32 {
+    /// Next-event estimation's choice of lights for a scene: every light when there are 2 to
+    /// [`EVERY_LIGHT_MAX`], which takes out the variance of the choice (on scenes/glossy.toml,
+    /// a bright sun and a small light reflected in the same glossy lobes, most of the
+    /// image's variance: docs/PERFORMANCE.md); else one by power (with one light the two are
+    /// the same estimator, and this one keeps the images of one-light scenes as they were).
+    pub fn next_event_strategy(&self) -> NextEvent {
+        if (2..=EVERY_LIGHT_MAX).contains(&self.lights.len()) { NextEvent::EveryLight } else { NextEvent::OneByPower }
+    }
+
+    /// The probability that next-event estimation under `strategy` samples light `light`.
+    fn inclusion(&self, light: u32, strategy: NextEvent) -> f32 {
+        match strategy {
+            NextEvent::EveryLight => 1.0,
+            NextEvent::OneByPower => self.select_pmf(light),
+        }
+    }
+
+    /// Density (solid angle, times the probability that `strategy` samples this light) with
+    /// which next-event estimation would pick direction `wi` from `p` reaching `q` on area
+    /// light `light` (for MIS).
+    pub fn pdf_area(&self, light: u32, p: Vec3, q: Vec3, nq: Vec3, strategy: NextEvent) -> f32 {
         let Light::Area { area, .. } = &self.lights[light as usize] else { return 0.0 };
         let d = q - p;
         let dist2 = d.length_squared();
@@ -161,16 +179,28 @@ impl Lights {
         if cos <= 0.0 {
             return 0.0;
         }
-        self.select_pmf(light) * dist2 / (cos * area)
+        self.inclusion(light, strategy) * dist2 / (cos * area)
     }
 
-    /// Density of sampling the environment in direction `wi`.
-    pub fn pdf_env(&self, wi: Vec3) -> f32 {
+    /// Density of sampling the environment in direction `wi` under `strategy`.
+    pub fn pdf_env(&self, wi: Vec3, strategy: NextEvent) -> f32 {
         match (self.environment, self.env()) {
-            (Some(i), Some(e)) => self.select_pmf(i) * e.pdf(wi),
+            (Some(i), Some(e)) => self.inclusion(i, strategy) * e.pdf(wi),
             _ => 0.0,
         }
     }
+}
+
+/// Scenes with at most this many lights sample each of them at every vertex.
+pub const EVERY_LIGHT_MAX: usize = 8;
+
+/// How next-event estimation chooses the lights it samples at a vertex.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NextEvent {
+    /// One light, drawn in proportion to estimated power ([`Lights::sample`]).
+    OneByPower,
+    /// Every light, one sample each ([`Light::sample`]).
+    EveryLight,
 }
 
 impl Light {
@@ -204,7 +234,7 @@ impl Light {
         Some((t.v0 + t.e1 * b.x + t.e2 * b.y, t.n, 1.0 / area))
     }
 
-    fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
+    pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
         match self {
             Light::Area { radiance, .. } => {
                 let (q, nq, pdf_area) = self.sample_point(u)?;
