@@ -14,10 +14,21 @@
 //! be rendered with the same), `--settings D:K,...` adds build settings to compare (the
 //! builds are per pixel and material, at the camera's hits).
 //!
-//! Every configuration is rendered twice, with seeds 0 and 1: MSE is the first render's
-//! against the reference (whose own error is in it too), "variance" half the mean squared
-//! difference of the two (the variance of one render, free of the reference: the
-//! estimators are unbiased), time the mean of the two.
+//! Every configuration is rendered with seeds 0, 1, ... (`--seeds N`, default 2): MSE is the
+//! first render's against the reference (whose own error is in it too), "variance" the
+//! per-pixel sample variance over the renders (the variance of one render, free of the
+//! reference: the estimators are unbiased), "median pixel variance" its median over the
+//! pixels (robust to the rare bright caustic paths that dominate the mean on
+//! scenes/glossy.toml), time the mean over the renders; each gain is cosine's product with
+//! the time over the row's. The configurations are rendered in turn, seed by seed, so that
+//! a drift in the machine's speed falls on all of them alike. `--probe-only`
+//! leaves out the rows with the importance function on every material; `--per-sample D:K`
+//! adds rows that build one importance function per eye sample (not per pixel), and
+//! `--shares` prints where the image's variance is (per object, and in its 1% noisiest
+//! pixels); `--crops NAME,...` renders only those crops (`image` or objects' names).
+//! `--one-light`
+//! adds rows whose next-event estimation picks one light by power (the default samples
+//! every light of a scene with 2 to 8).
 //!
 //! Time is the rendering thread's CPU time (`/proc/thread-self/schedstat`), which another
 //! process's load inflates much less than wall time. MSE is over pixels and channels.
@@ -35,7 +46,10 @@ use shadecut::render::film::Window;
 use shadecut::render::importance::BuildSettings;
 use shadecut::render::integrator::bsdf::choose_materials;
 use shadecut::render::integrator::path::{PATH_IMPORTANCE, PathTracer};
-use shadecut::render::integrator::render;
+use shadecut::render::film::FirstHit;
+use shadecut::render::integrator::{Integrator, PixelIntegrator, render};
+use shadecut::render::sampling::Rng;
+use shadecut::render::stats::RenderCounters;
 use shadecut::render::light::NextEvent;
 use shadecut::render::scene::{Overrides, Scene};
 use shadecut::render::stats::Stats;
@@ -50,11 +64,21 @@ struct Args {
     set: Vec<(String, String)>,
     /// Also rows whose next-event estimation picks one light by power.
     one_light: bool,
+    /// Renders per configuration, with seeds 0, 1, ... (at least 2).
+    seeds: u64,
+    /// No rows with the importance function on every material.
+    probe_only: bool,
+    /// Rows that build per eye sample instead of per pixel (`--per-sample D:K,...`).
+    per_sample: Vec<BuildSettings>,
+    /// Print where the image's variance is, per configuration.
+    shares: bool,
+    /// Only these crops (`--crops image,phong-sharp,...`; all when empty).
+    crops: Vec<String>,
 }
 
 fn args() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let mut a = Args { reference: PathBuf::new(), scene: common::root().join("scenes/glossy.toml"), cosine_spp: 64, bounds_spp: 8, settings: Vec::new(), set: Vec::new(), one_light: false };
+    let mut a = Args { reference: PathBuf::new(), scene: common::root().join("scenes/glossy.toml"), cosine_spp: 64, bounds_spp: 8, settings: Vec::new(), set: Vec::new(), one_light: false, seeds: 2, probe_only: false, per_sample: Vec::new(), shares: false, crops: Vec::new() };
     let mut reference = None;
     while let Some(x) = it.next() {
         let mut value = || it.next().ok_or(format!("{x} needs a value"));
@@ -63,25 +87,35 @@ fn args() -> Result<Args, String> {
             "--cosine-spp" => a.cosine_spp = value()?.parse().map_err(|e| format!("--cosine-spp: {e}"))?,
             "--bounds-spp" => a.bounds_spp = value()?.parse().map_err(|e| format!("--bounds-spp: {e}"))?,
             "--one-light" => a.one_light = true,
+            "--probe-only" => a.probe_only = true,
+            "--shares" => a.shares = true,
+            "--crops" => a.crops = value()?.split(',').map(str::to_string).collect(),
+            "--per-sample" => a.per_sample.extend(build_settings(&value()?)?),
+            "--seeds" => a.seeds = value()?.parse::<u64>().map_err(|e| format!("--seeds: {e}"))?.max(2),
             "--set" => {
                 let v = value()?;
                 let (k, val) = v.split_once('=').ok_or(format!("--set {v}: expected KEY=VALUE"))?;
                 a.set.push((k.to_string(), val.to_string()));
             }
             // DEPTH:K[,DEPTH:K...]
-            "--settings" => {
-                for s in value()?.split(',') {
-                    let (d, k) = s.split_once(':').ok_or(format!("--settings {s}: expected DEPTH:K"))?;
-                    let (d, k) = (d.parse().map_err(|e| format!("{s}: {e}"))?, k.parse().map_err(|e| format!("{s}: {e}"))?);
-                    a.settings.push(BuildSettings { initial_depth: d, refinements: k, ..PATH_IMPORTANCE });
-                }
-            }
+            "--settings" => a.settings.extend(build_settings(&value()?)?),
             _ if reference.is_none() => reference = Some(PathBuf::from(&x)),
             _ => return Err(format!("unexpected argument {x}")),
         }
     }
-    a.reference = reference.ok_or("usage: bsdf_sampling REFERENCE.exr [--scene S] [--cosine-spp N] [--bounds-spp N] [--settings D:K,...] [--set KEY=VALUE] [--one-light]")?;
+    a.reference = reference.ok_or("usage: bsdf_sampling REFERENCE.exr [--scene S] [--cosine-spp N] [--bounds-spp N] [--settings D:K,...] [--set KEY=VALUE] [--one-light] [--seeds N] [--probe-only] [--per-sample D:K,...] [--shares] [--crops NAME,...]")?;
     Ok(a)
+}
+
+/// `DEPTH:K[,DEPTH:K...]` as build settings.
+fn build_settings(list: &str) -> Result<Vec<BuildSettings>, String> {
+    list.split(',')
+        .map(|s| {
+            let (d, k) = s.split_once(':').ok_or(format!("{s}: expected DEPTH:K"))?;
+            let (d, k) = (d.parse().map_err(|e| format!("{s}: {e}"))?, k.parse().map_err(|e| format!("{s}: {e}"))?);
+            Ok(BuildSettings { initial_depth: d, refinements: k, ..PATH_IMPORTANCE })
+        })
+        .collect()
 }
 
 /// The crop of each object: the bounding box of the pixels whose centre ray hits it first.
@@ -99,6 +133,57 @@ fn object_crops(scene: &Scene) -> Vec<(String, Window)> {
     }
     // Floor and wall cover the whole image: only the objects.
     scene.accel.shapes.iter().zip(boxes).filter_map(|(s, b)| b.filter(|b| b.pixels() < (w * h / 4) as usize).map(|b| (s.name.clone(), b))).collect()
+}
+
+/// The variance of one render, from renders with independent seeds: the per-pixel,
+/// per-channel sample variance, averaged; and the median over the pixels of the per-pixel
+/// variance (mean over the channels), which single rare bright paths do not move.
+fn variance_of_one(films: &[&[Vec3]]) -> (f64, f64, Vec<f64>) {
+    let n = films.len() as f64;
+    let mut per_pixel = Vec::with_capacity(films[0].len());
+    for i in 0..films[0].len() {
+        let mut v_sum = 0.0;
+        for c in 0..3 {
+            let v: Vec<f64> = films.iter().map(|f| f[i][c] as f64).collect();
+            let mean = v.iter().sum::<f64>() / n;
+            v_sum += v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+        }
+        per_pixel.push(v_sum / 3.0);
+    }
+    let mean = per_pixel.iter().sum::<f64>() / per_pixel.len() as f64;
+    let mut sorted = per_pixel.clone();
+    sorted.sort_by(f64::total_cmp);
+    (mean, sorted[sorted.len() / 2], per_pixel)
+}
+
+/// Where a full image's variance is (`per_pixel`, the variance of each pixel): the share of
+/// the pixels whose centre ray hits each object first, and of the 1% of pixels with the
+/// largest variance.
+fn variance_shares(scene: &Scene, per_pixel: &[f64]) -> String {
+    let (w, h) = (scene.render.width, scene.render.height);
+    let total: f64 = per_pixel.iter().sum();
+    let mut by_shape = vec![0.0; scene.accel.shapes.len() + 1];
+    for (i, v) in per_pixel.iter().enumerate() {
+        let (x, y) = ((i as u32 % w) as f32, (i as u32 / w) as f32);
+        let (o, d) = scene.camera.ray(Vec2::new((x + 0.5) / w as f32, (y + 0.5) / h as f32), Vec2::ZERO);
+        let shape = scene.accel.closest(o, d, f32::INFINITY).map_or(scene.accel.shapes.len(), |hit| scene.accel.surface(o, d, hit).shape as usize);
+        by_shape[shape] += v;
+    }
+    let mut sorted = per_pixel.to_vec();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    let top: f64 = sorted[..sorted.len().div_ceil(100)].iter().sum();
+    let objects: Vec<String> = by_shape.iter().enumerate().filter(|(_, v)| **v > 0.001 * total).map(|(s, v)| format!("{} {:.1}%", scene.accel.shapes.get(s).map_or("(background)", |x| x.name.as_str()), 100.0 * v / total)).collect();
+    format!("{}; the top 1% of pixels {:.1}%", objects.join(", "), 100.0 * top / total)
+}
+
+/// The path tracer with one importance function per eye sample (its lone camera hit, as
+/// `Integrator::radiance` builds), not per pixel: what a build per sample would gain.
+struct PerSample(PathTracer);
+
+impl Integrator for PerSample {
+    fn radiance(&self, scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
+        self.0.radiance(scene, o, d, rng, c, first)
+    }
 }
 
 fn crop_of(reference: &[Vec3], width: u32, c: Window) -> Vec<Vec3> {
@@ -123,60 +208,80 @@ fn main() {
         }
         scene
     };
-    let load = |spp| load_seed(spp, 0);
-    let (cosine_scene, bounds_scene) = (load(a.cosine_spp), load(a.bounds_spp));
-    // The same with another seed: half the mean squared difference of two independent
-    // renders is the variance of one, with no reference in it.
-    let (cosine_other, bounds_other) = (load_seed(a.cosine_spp, 1), load_seed(a.bounds_spp, 1));
+    // Each configuration is rendered with seeds 0..seeds: the sample variance of the renders
+    // per pixel is the variance of one render, with no reference in it.
+    let cosine_seeds: Vec<Scene> = (0..a.seeds).map(|seed| load_seed(a.cosine_spp, seed)).collect();
+    let bounds_seeds: Vec<Scene> = (0..a.seeds).map(|seed| load_seed(a.bounds_spp, seed)).collect();
+    let (cosine_scene, bounds_scene) = (&cosine_seeds[0], &bounds_seeds[0]);
     let (w, h) = (cosine_scene.render.width, cosine_scene.render.height);
     assert_eq!((reference.width, reference.height, reference.window), (w, h, Window::full(w, h)), "the reference is not a full render of the scene");
     let mut crops = vec![("image".to_string(), Window::full(w, h))];
-    crops.extend(object_crops(&cosine_scene));
+    crops.extend(object_crops(cosine_scene));
+    crops.retain(|(name, _)| a.crops.is_empty() || a.crops.contains(name));
 
     let n = cosine_scene.materials.len();
-    let mut configs: Vec<(String, &Scene, PathTracer)> = vec![("cosine".into(), &cosine_scene, PathTracer { bounds_sampled: vec![false; n], ..PathTracer::for_scene(&cosine_scene) })];
+    let mut configs: Vec<(String, &Scene, Box<dyn PixelIntegrator>)> = vec![("cosine".into(), cosine_scene, Box::new(PathTracer { bounds_sampled: vec![false; n], ..PathTracer::for_scene(cosine_scene) }))];
     if a.one_light {
-        configs.push(("cosine, one light by power".into(), &cosine_scene, PathTracer { bounds_sampled: vec![false; n], next_event: NextEvent::OneByPower, ..PathTracer::for_scene(&cosine_scene) }));
+        configs.push(("cosine, one light by power".into(), cosine_scene, Box::new(PathTracer { bounds_sampled: vec![false; n], next_event: NextEvent::OneByPower, ..PathTracer::for_scene(cosine_scene) })));
     }
     let mut settings = vec![PATH_IMPORTANCE];
     settings.extend(a.settings.iter().copied());
     for s in settings {
         let label = format!("d{} K{}", s.initial_depth, s.refinements);
         let chosen = choose_materials(&bounds_scene.materials, &s);
-        configs.push((format!("bounds {label}, probe"), &bounds_scene, PathTracer { importance: s, bounds_sampled: chosen.clone(), ..PathTracer::for_scene(&bounds_scene) }));
+        configs.push((format!("bounds {label}, probe"), bounds_scene, Box::new(PathTracer { importance: s, bounds_sampled: chosen.clone(), ..PathTracer::for_scene(bounds_scene) })));
         if a.one_light {
-            configs.push((format!("bounds {label}, probe, one light by power"), &bounds_scene, PathTracer { importance: s, bounds_sampled: chosen, next_event: NextEvent::OneByPower, ..PathTracer::for_scene(&bounds_scene) }));
+            configs.push((format!("bounds {label}, probe, one light by power"), bounds_scene, Box::new(PathTracer { importance: s, bounds_sampled: chosen.clone(), next_event: NextEvent::OneByPower, ..PathTracer::for_scene(bounds_scene) })));
         }
-        configs.push((format!("bounds {label}, all"), &bounds_scene, PathTracer { importance: s, bounds_sampled: vec![true; n], ..PathTracer::for_scene(&bounds_scene) }));
+        if !a.probe_only {
+            configs.push((format!("bounds {label}, all"), bounds_scene, Box::new(PathTracer { importance: s, bounds_sampled: vec![true; n], ..PathTracer::for_scene(bounds_scene) })));
+        }
+    }
+    for &s in &a.per_sample {
+        let chosen = choose_materials(&bounds_scene.materials, &s);
+        let label = format!("bounds d{} K{}, probe, one build per sample", s.initial_depth, s.refinements);
+        configs.push((label, bounds_scene, Box::new(PerSample(PathTracer { importance: s, bounds_sampled: chosen, ..PathTracer::for_scene(bounds_scene) }))));
     }
     let probe: Vec<&str> = bounds_scene.materials.iter().zip(&choose_materials(&bounds_scene.materials, &PATH_IMPORTANCE)).filter(|(_, b)| **b).map(|(m, _)| m.name.as_str()).collect();
     println!("scene {} {:?}, reference {}, load {}", a.scene.display(), a.set, a.reference.display(), common::loadavg());
     println!("cosine {} spp, bounds {} spp; the probe samples {probe:?} with bounds (path settings)", a.cosine_spp, a.bounds_spp);
-    println!("| crop | sampling | spp | MSE | CPU s | MSE x s | gain over cosine | variance (2 seeds) | var x s | gain | s2 per pixel |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| crop | sampling | spp | MSE | CPU s | MSE x s | gain over cosine | variance ({} seeds) | var x s | gain | median pixel variance | its gain | s2 per pixel |", a.seeds);
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let pool = common::one_thread();
+    let mut shares = Vec::new();
     for (name, window) in &crops {
         let reference_crop = crop_of(&ref_rgb, w, *window);
-        let (mut cosine_cost, mut cosine_var_cost) = (f64::NAN, f64::NAN);
-        for (label, scene, pt) in &configs {
-            let run = |scene: &Scene| {
-                pool.install(|| {
+        let (mut cosine_cost, mut cosine_var_cost, mut cosine_median_cost) = (f64::NAN, f64::NAN, f64::NAN);
+        // Seed by seed, every configuration in turn: the machine's drift in speed over the
+        // run then falls on all of them alike.
+        let mut all_runs: Vec<Vec<_>> = configs.iter().map(|_| Vec::new()).collect();
+        for seed in 0..a.seeds as usize {
+            for ((_, scene, pt), runs) in configs.iter().zip(&mut all_runs) {
+                let family = if std::ptr::eq(*scene, cosine_scene) { &cosine_seeds } else { &bounds_seeds };
+                runs.push(pool.install(|| {
                     let t0 = common::thread_cpu().0;
-                    let (film, counters) = render(scene, pt, *window, &[], &common::no_progress);
+                    let (film, counters) = render(&family[seed], pt.as_ref(), *window, &[], &common::no_progress);
                     (film, counters, common::thread_cpu().0 - t0)
-                })
-            };
-            let (film, counters, seconds) = run(scene);
-            let other = if std::ptr::eq(*scene, &cosine_scene) { &cosine_other } else { &bounds_other };
-            let (film2, _, seconds2) = run(other);
-            let mse = compare(&film.rgb, &reference_crop, 0.02, 1e-3).rmse.powi(2);
-            let var = 0.5 * compare(&film.rgb, &film2.rgb, 0.02, 1e-3).rmse.powi(2);
-            let seconds = 0.5 * (seconds + seconds2);
-            let (cost, var_cost) = (mse * seconds, var * seconds);
-            if label == "cosine" {
-                (cosine_cost, cosine_var_cost) = (cost, var_cost);
+                }));
             }
-            println!("| {name} | {label} | {} | {mse:.3e} | {seconds:.2} | {cost:.3e} | {:.2} | {var:.3e} | {var_cost:.3e} | {:.2} | {:.0} |", scene.render.spp, cosine_cost / cost, cosine_var_cost / var_cost, counters.bound_evals as f64 / window.pixels() as f64);
         }
+        for ((label, scene, _), runs) in configs.iter().zip(&all_runs) {
+            let (film, counters, _) = &runs[0];
+            let mse = compare(&film.rgb, &reference_crop, 0.02, 1e-3).rmse.powi(2);
+            let films: Vec<&[Vec3]> = runs.iter().map(|r| r.0.rgb.as_slice()).collect();
+            let (var, median, per_pixel) = variance_of_one(&films);
+            if name == "image" && a.shares {
+                shares.push(format!("{label}: {}", variance_shares(scene, &per_pixel)));
+            }
+            let seconds = runs.iter().map(|r| r.2).sum::<f64>() / runs.len() as f64;
+            let (cost, var_cost, median_cost) = (mse * seconds, var * seconds, median * seconds);
+            if label == "cosine" {
+                (cosine_cost, cosine_var_cost, cosine_median_cost) = (cost, var_cost, median_cost);
+            }
+            println!("| {name} | {label} | {} | {mse:.3e} | {seconds:.2} | {cost:.3e} | {:.2} | {var:.3e} | {var_cost:.3e} | {:.2} | {median:.3e} | {:.2} | {:.0} |", scene.render.spp, cosine_cost / cost, cosine_var_cost / var_cost, cosine_median_cost / median_cost, counters.bound_evals as f64 / window.pixels() as f64);
+        }
+    }
+    for line in &shares {
+        println!("variance of the image: {line}");
     }
 }

@@ -28,8 +28,9 @@ pub struct RenderArgs {
     /// Overrides the scene's integrator.
     #[arg(long, value_parser = parse_integrator)]
     pub integrator: Option<IntegratorKind>,
-    /// Path tracer: BSDF-side sampling, `cosine` or `bounds` (the importance function of
-    /// the shader's s2 bound); overrides `render.bsdf_sampling`.
+    /// Path tracer: BSDF-side sampling, `cosine` or `bounds` (at the camera's hits, the
+    /// importance function of the shader's bound over each pixel's hits); overrides
+    /// `render.bsdf_sampling`.
     #[arg(long, value_parser = parse_bsdf_sampling)]
     pub bsdf_sampling: Option<BsdfSampling>,
     /// How the bounding variants' interval arithmetic is generated: `inline` (the default:

@@ -31,8 +31,9 @@ pub struct PathTracer {
 }
 
 /// The importance function's settings in the path tracer: the six faces and 4 refinements,
-/// 22 s2 calls per vertex, which gave the lowest MSE × time of the settings measured on
-/// scenes/glossy.toml (docs/PERFORMANCE.md, "Importance sampling in the path tracer").
+/// 22 bound calls per pixel and material, which gave the lowest MSE × time of the settings
+/// measured on scenes/glossy.toml (4, 16 and 32 refinements; docs/PERFORMANCE.md,
+/// "Importance sampling in the path tracer").
 pub const PATH_IMPORTANCE: BuildSettings = BuildSettings { initial_depth: 0, refinements: 4, max_depth: 20 };
 
 /// Rounds below this start Russian roulette.
