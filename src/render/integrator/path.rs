@@ -85,12 +85,7 @@ impl PathTracer {
             return Vec3::ZERO;
         }
         c.shadow_rays += 1;
-        let from = sp.spawn(ls.wi);
-        let visible = match ls.point {
-            Some(q) => scene.accel.visible(from, q),
-            None => !scene.accel.occluded(from, ls.wi, f32::INFINITY),
-        };
-        if !visible {
+        if !ls.unoccluded(&scene.accel, sp.spawn(ls.wi)) {
             return Vec3::ZERO;
         }
         let w = if ls.pdf > 0.0 { power_heuristic(ls.pdf, sampling.pdf(sp, ls.wi)) } else { 1.0 };

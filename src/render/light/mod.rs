@@ -51,6 +51,17 @@ pub struct LightSample {
     pub point: Option<Vec3>,
 }
 
+impl LightSample {
+    /// Whether nothing blocks the shadow ray from `from` (just off the shading point) to the
+    /// sampled light: to its point (area lights) or along `wi` to infinity.
+    pub fn unoccluded(&self, accel: &Accel, from: Vec3) -> bool {
+        match self.point {
+            Some(q) => accel.visible(from, q),
+            None => !accel.occluded(from, self.wi, f32::INFINITY),
+        }
+    }
+}
+
 #[derive(Debug, Default)]
 pub struct Lights {
     pub lights: Vec<Light>,

@@ -150,12 +150,7 @@ pub fn direct(scene: &Scene, mat: &Material, sp: &ShadingPoint, rng: &mut Rng, c
         return Vec3::ZERO;
     }
     c.shadow_rays += 1;
-    let from = sp.spawn(ls.wi);
-    let visible = match ls.point {
-        Some(q) => scene.accel.visible(from, q),
-        None => !scene.accel.occluded(from, ls.wi, f32::INFINITY),
-    };
-    if visible { f * ls.weight } else { Vec3::ZERO }
+    if ls.unoccluded(&scene.accel, sp.spawn(ls.wi)) { f * ls.weight } else { Vec3::ZERO }
 }
 
 /// The indirect light at the visible point from `n` gather rays drawn from its importance
