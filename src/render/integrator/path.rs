@@ -69,27 +69,28 @@ impl PathTracer {
         fv
     }
 
-    /// The MIS-weighted contribution of light sample `ls` at `sp` (before the path
-    /// throughput).
-    fn light_sample(&self, scene: &Scene, mat: &Material, sp: &ShadingPoint, sampling: VertexSampling, ls: &LightSample, c: &mut RenderCounters) -> Vec3 {
+    /// Light sample `ls` at `sp`, if it contributes: s1 towards it and its MIS weight
+    /// (the caller multiplies `beta * f * ls.weight * w`, in that order, as before this was
+    /// a function: one-light images keep their bits).
+    fn light_sample(&self, scene: &Scene, mat: &Material, sp: &ShadingPoint, sampling: VertexSampling, ls: &LightSample, c: &mut RenderCounters) -> Option<(Vec3, f32)> {
         if ls.wi.dot(sp.ng) <= 0.0 {
-            return Vec3::ZERO;
+            return None;
         }
         c.shader_evals += 1;
         let f = mat.eval(sp, ls.wi);
         if !f.is_finite() {
             c.nan_samples += 1;
-            return Vec3::ZERO;
+            return None;
         }
         if f.max_element() <= 0.0 {
-            return Vec3::ZERO;
+            return None;
         }
         c.shadow_rays += 1;
         if !ls.unoccluded(&scene.accel, sp.spawn(ls.wi)) {
-            return Vec3::ZERO;
+            return None;
         }
         let w = if ls.pdf > 0.0 { power_heuristic(ls.pdf, sampling.pdf(sp, ls.wi)) } else { 1.0 };
-        f * ls.weight * w
+        Some((f, w))
     }
 
     /// Radiance along the eye ray from `o` along `d`, whose first hit is `first_hit`; the
@@ -134,13 +135,17 @@ impl PathTracer {
             match self.next_event {
                 NextEvent::OneByPower => {
                     if let Some(ls) = lights.sample(sp.p, rng.uniform(), rng.uniform2()) {
-                        l += beta * self.light_sample(scene, mat, &sp, sampling, &ls, c);
+                        if let Some((f, w)) = self.light_sample(scene, mat, &sp, sampling, &ls, c) {
+                            l += beta * f * ls.weight * w;
+                        }
                     }
                 }
                 NextEvent::EveryLight => {
                     for light in &lights.lights {
                         if let Some(ls) = light.sample(sp.p, rng.uniform2()) {
-                            l += beta * self.light_sample(scene, mat, &sp, sampling, &ls, c);
+                            if let Some((f, w)) = self.light_sample(scene, mat, &sp, sampling, &ls, c) {
+                                l += beta * f * ls.weight * w;
+                            }
                         }
                     }
                 }
