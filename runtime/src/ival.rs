@@ -837,7 +837,7 @@ fn sq_range64(x: Interval) -> (f64, f64) {
 /// `length` of a box: square root of the sum of the tight squares, directed f64 rounding.
 pub fn length(b: Box3) -> Interval {
     let nan = b.iter().any(|c| c.nan);
-    let s: Vec<(f64, f64)> = b.iter().map(|&c| sq_range64(c)).collect();
+    let s: [(f64, f64); 3] = b.map(sq_range64);
     let slo = add_down64(add_down64(s[0].0, s[1].0), s[2].0);
     let shi = add_up64(add_up64(s[0].1, s[1].1), s[2].1);
     Interval { lo: down_f64(sqrt_down64(slo)), hi: up_f64(sqrt_up64(shi)), nan }
@@ -888,7 +888,7 @@ pub fn normalize(b: Box3) -> Box3 {
     if !b.iter().all(|c| c.is_finite()) {
         return [Interval { lo: -1.0, hi: 1.0, nan: true }; 3];
     }
-    let s: Vec<(f64, f64)> = b.iter().map(|&c| sq_range64(c)).collect();
+    let s: [(f64, f64); 3] = b.map(sq_range64);
     let mut out = [Interval::ZERO; 3];
     for k in 0..3 {
         let (i, j) = ((k + 1) % 3, (k + 2) % 3);

@@ -1,5 +1,6 @@
 //! Inline interval arithmetic: `+ - * /`, `sq`, `sqrt`, `abs`, `floor` and `ceil` on registers,
-//! branch-free, each exactly the bits of its `shadecut_runtime::ival` function.
+//! branch-free, each exactly the bits of its `shadecut_runtime::ival` function. The finite
+//! form's sums and every outward conversion work on both bounds at once ([`super::lanes`]).
 //!
 //! Two forms. The finite form, for operands checked finite, is exact when its result is
 //! finite too (the common case). Where infinite bounds are common (a division by an interval,
@@ -14,7 +15,8 @@
 //! never left its exact domain. (A branch per operation to the runtime instead was measured
 //! twice as slow: the calls' clobbered registers cost spills on the fast side as well.)
 //!
-//! What sets the flag: in the finite form a non-finite operand or result bound or a divisor
+//! What sets the flag: in the finite form a non-finite operand or result bound (those are
+//! summed as widths, and the sum checked with the flag: `bail_unless_finite`) or a divisor
 //! holding 0; in the infinity-aware form `inf - inf` and `inf / inf` corners, `0 * inf`
 //! where the infinite side is a point, and `0 / [0, 0]`; in both `sqrt` of a wholly negative
 //! interval, and a quotient corner below the smallest subnormal (there the runtime's choice
@@ -54,17 +56,24 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         }
     }
 
-    /// Bails unless both bounds of `x` are finite: `hi - lo < inf` is false for an infinite
-    /// bound (and for a finite pair whose difference overflows, which is merely cautious).
+    /// Bails unless both bounds of `x` are finite: `hi - lo` is not finite for an infinite
+    /// bound (nor for a finite pair whose difference overflows, which is merely cautious).
+    /// The widths are summed, and the sum is checked once, before the result is returned
+    /// (`Gen::fall_back_if_bailed`): a sum of widths is finite exactly when they all are
+    /// (short of an overflow, cautious again; no width is `-inf` without a NaN or `+inf`
+    /// beside it). That is two instructions a check instead of six (compare, flag, or), and
+    /// measured 2-8% faster on ggx, uber and ward (`examples/eval_loop.rs`, alternating runs).
     /// Bounds already checked on the way here are not checked again.
     pub(super) fn bail_unless_finite(&mut self, x: Iv) {
         if self.finite.contains(&x.lo) && self.finite.contains(&x.hi) {
             return;
         }
-        let width = self.b.ins().fsub(x.hi, x.lo);
-        let inf = self.f32c(f32::INFINITY);
-        let bad = self.b.ins().fcmp(FloatCC::UnorderedOrGreaterThanOrEqual, width, inf);
-        self.bail_if(bad);
+        if let Some(var) = self.widths {
+            let width = self.b.ins().fsub(x.hi, x.lo);
+            let sum = self.b.use_var(var);
+            let sum = self.b.ins().fadd(sum, width);
+            self.b.def_var(var, sum);
+        }
         self.finite.insert(x.lo);
         self.finite.insert(x.hi);
     }
@@ -205,18 +214,10 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.b.ins().bitcast(types::F32, MemFlagsData::new(), r)
     }
 
-    /// `down_f64` (`down`: the largest f32 `<=` an f64) or `up_f64` (the smallest `>=`):
-    /// round to nearest, one step outward if that went inward.
-    fn convert_outward(&mut self, x: ir::Value, down: bool) -> ir::Value {
-        let r = self.b.ins().fdemote(types::F32, x);
-        let r64 = self.b.ins().fpromote(types::F64, r);
-        let inward = self.b.ins().fcmp(if down { FloatCC::GreaterThan } else { FloatCC::LessThan }, r64, x);
-        self.step_if(r, down, inward)
-    }
-
-    /// f64 bounds `[lo, hi]` converted outward to f32.
+    /// f64 bounds `[lo, hi]` converted outward to f32 (`down_f64`, `up_f64`), both in one
+    /// register ([`super::lanes`]).
     fn outward(&mut self, lo: ir::Value, hi: ir::Value) -> (ir::Value, ir::Value) {
-        (self.convert_outward(lo, true), self.convert_outward(hi, false))
+        self.outward_pair(lo, hi)
     }
 
     fn to_f64(&mut self, x: ir::Value) -> ir::Value {
@@ -254,8 +255,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// `a + b` or `a - b` as `ival::add` for finite bounds: directed sums, NaN flag the union.
     fn inline_add(&mut self, a: Iv, b: Iv, sub: bool) -> Iv {
         let (blo, bhi) = self.addend(b, sub);
-        let lo = self.directed_sum(a.lo, blo, true, false);
-        let hi = self.directed_sum(a.hi, bhi, false, false);
+        let (lo, hi) = self.directed_sum_pair((a.lo, a.hi), (blo, bhi));
         let nan = self.union_nan(a, b, &[]);
         Iv { lo, hi, nan }
     }

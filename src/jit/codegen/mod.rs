@@ -34,6 +34,7 @@ mod cluster;
 mod control;
 mod inline;
 mod interval;
+mod lanes;
 mod point;
 mod repr;
 
@@ -147,6 +148,9 @@ pub struct Gen<'a, 'b, M: Module> {
     ptr: ir::Type,
     /// The fast path's bail flag (see [`inline`]); `None` in an all-calls function.
     bail: Option<Variable>,
+    /// The sum of the widths of the bounds checked finite (see [`inline`]); with the bail
+    /// flag, `None` in an all-calls function.
+    widths: Option<Variable>,
     /// Bounds the fast path has checked finite where the code now is (see [`inline`]).
     finite: HashSet<ir::Value>,
     /// Bounds made by an infinity-aware inline op, which may well be infinite (see [`inline`]).
@@ -178,7 +182,13 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             b.def_var(var, zero);
             var
         });
-        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], out: p[3], cluster, needed: cluster::needed_values(program, cluster), slot, ptr, bail, finite: HashSet::new(), maybe_infinite: HashSet::new() };
+        let widths = fallback.map(|_| {
+            let var = b.declare_var(types::F32);
+            let zero = b.ins().f32const(0.0);
+            b.def_var(var, zero);
+            var
+        });
+        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], out: p[3], cluster, needed: cluster::needed_values(program, cluster), slot, ptr, bail, widths, finite: HashSet::new(), maybe_infinite: HashSet::new() };
         g.body(&program.body)?;
         if cluster.is_some_and(|c| c.role == ClusterRole::Values) {
             // The frontier is stored where it is defined.
@@ -225,7 +235,14 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// When the bail flag is set: call the fallback on the same arguments and return;
     /// otherwise go on to store this function's result.
     fn fall_back_if_bailed(&mut self, var: Variable, fallback: Fallback, args: &[ir::Value]) {
-        let flag = self.b.use_var(var);
+        let mut flag = self.b.use_var(var);
+        if let Some(widths) = self.widths {
+            // A bound checked finite was not (see `bail_unless_finite`).
+            let sum = self.b.use_var(widths);
+            let inf = self.f32c(f32::INFINITY);
+            let bad = self.b.ins().fcmp(FloatCC::UnorderedOrGreaterThanOrEqual, sum, inf);
+            flag = self.b.ins().bor(flag, bad);
+        }
         let slow = self.b.create_block();
         let fast = self.b.create_block();
         self.b.ins().brif(flag, slow, &[], fast, &[]);
