@@ -97,3 +97,29 @@ fn parameters_are_run_time_inputs() {
     // Missing parameters take their defaults, as in the interpreter.
     assert_eq!(jit.eval(&x, &[]), jit.eval(&x, &jit.shader().default_params()));
 }
+
+/// A shader of `n` chained ternaries (an unrolled loop).
+fn ternary_chain(n: usize) -> shadecut::compile::Shader {
+    let source = format!(
+        "color chain() {{\n    point x = P;\n    for (float i = 0; i < {n}; i += 1) {{\n        x = x * 2 + (S < 0.5 ? x : P);\n    }}\n    return x;\n}}\n"
+    );
+    shadecut::compile::compile_source("chain.sl", &source, None).unwrap()
+}
+
+/// Cranelift's optimizer grows the code of a chain of ifs with the square of its length (a
+/// fuzzer's shader: 938 KB of s1 from 2,918 IR instructions, 773 ms to compile); s1 of a long
+/// chain must stay near the size of its IR, as the library's shaders are (3-13 bytes each).
+#[test]
+fn s1_code_of_a_long_chain_of_ifs_stays_proportional_to_its_ir() {
+    use shadecut::jit::{JitOptions, compile_only};
+    for n in [16, 64] {
+        let stats = compile_only(&ternary_chain(n), Variant::S1, JitOptions::default()).unwrap();
+        let per_inst = stats.code_size as f64 / stats.clif_insts as f64;
+        assert!(per_inst < 20.0, "{n} ifs: {} bytes of code from {} IR instructions ({per_inst:.1} each)", stats.code_size, stats.clif_insts);
+    }
+    for name in ["uber", "ggx"] {
+        let shader = compile_file(&common::root().join(format!("shaders/{name}.sl"))).unwrap();
+        let stats = compile_only(&shader, Variant::S1, JitOptions::default()).unwrap();
+        assert!((stats.code_size as f64 / stats.clif_insts as f64) < 20.0, "{name}: {stats:?}");
+    }
+}

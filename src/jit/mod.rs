@@ -94,6 +94,16 @@ impl Drop for Compiled {
     }
 }
 
+/// The most ifs (unrolled loops included) for which s1 is compiled with the optimizer: the
+/// über-shader has 11, and its code does not grow; 15 in a chain grew 8x (see
+/// `compile_inner`).
+const MAX_IFS_OPTIMIZED: usize = 12;
+
+/// The number of ifs in `body`, nested ones included.
+fn count_ifs(body: &[Stmt]) -> usize {
+    body.iter().map(|s| if let Stmt::If(i) = s { 1 + count_ifs(&i.then_body) + count_ifs(&i.else_body) } else { 0 }).sum()
+}
+
 fn max_depth(body: &[Stmt]) -> usize {
     body.iter().map(|s| if let Stmt::If(i) = s { 1 + max_depth(&i.then_body).max(max_depth(&i.else_body)) } else { 0 }).max().unwrap_or(0)
 }
@@ -143,7 +153,11 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<C
     // code its value numbering and hoisting lengthen live ranges into spills, so they ran
     // 0.7-1.0x the time without it and compile about a quarter faster
     // (`examples/eval_loop.rs`, side by side); s1's short code gains from it.
-    let opt_level = if variant == Variant::S1 { "speed" } else { "none" };
+    // s1 with many ifs is not optimized either: the egraph's code grows with the square of a
+    // chain of ifs. A fuzzer's shader with 64 unrolled `c ? 0.5 * x : x` in a chain compiled
+    // to 938 KB in 773 ms, against 17 KB in 9.6 ms unoptimized; 15 of them to 61 KB in 22 ms,
+    // against 4.5 KB in 1.9 ms; 15 of `x = 2 * x + (c ? x : P)` to 8x the unoptimized code.
+    let opt_level = if variant == Variant::S1 && count_ifs(&program.body) <= MAX_IFS_OPTIMIZED { "speed" } else { "none" };
     flags.set("opt_level", opt_level).map_err(|e| err(e.to_string()))?;
     flags.set("enable_verifier", if cfg!(debug_assertions) { "true" } else { "false" }).map_err(|e| err(e.to_string()))?;
     let isa_builder = cranelift_native::builder().map_err(|e| err(e.to_string()))?;
