@@ -12,7 +12,12 @@ fn replay(target: &str, check: impl Fn(&[u8]) -> Result<(), String>) {
     let failures: Vec<String> = files
         .iter()
         .filter_map(|f| {
-            let data = std::fs::read(f).unwrap();
+            // A fuzzer running in this checkout deletes inputs as it reduces its corpus: one
+            // gone since the listing is skipped.
+            let data = match std::fs::read(f) {
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => return None,
+                r => r.unwrap_or_else(|e| panic!("{}: {e}", f.display())),
+            };
             check(&data).err().map(|e| format!("{}: {e}", f.display()))
         })
         .collect();
