@@ -49,10 +49,10 @@ const UNDERFLOW: f64 = f32::from_bits(1) as f64;
 impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// ORs `cond` (an `i8` 0/1) into the bail flag.
     fn bail_if(&mut self, cond: ir::Value) {
-        if let Some(var) = self.bail {
-            let old = self.b.use_var(var);
+        if let Some(bail) = self.bail {
+            let old = self.b.use_var(bail.flag);
             let new = self.b.ins().bor(old, cond);
-            self.b.def_var(var, new);
+            self.b.def_var(bail.flag, new);
         }
     }
 
@@ -68,11 +68,11 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         if self.finite.contains(&x.lo) && self.finite.contains(&x.hi) {
             return;
         }
-        if let Some(var) = self.widths {
+        if let Some(bail) = self.bail {
             let width = self.b.ins().fsub(x.hi, x.lo);
-            let sum = self.b.use_var(var);
+            let sum = self.b.use_var(bail.widths);
             let sum = self.b.ins().fadd(sum, width);
-            self.b.def_var(var, sum);
+            self.b.def_var(bail.widths, sum);
         }
         self.finite.insert(x.lo);
         self.finite.insert(x.hi);
@@ -214,12 +214,6 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.b.ins().bitcast(types::F32, MemFlagsData::new(), r)
     }
 
-    /// f64 bounds `[lo, hi]` converted outward to f32 (`down_f64`, `up_f64`), both in one
-    /// register ([`super::lanes`]).
-    fn outward(&mut self, lo: ir::Value, hi: ir::Value) -> (ir::Value, ir::Value) {
-        self.outward_pair(lo, hi)
-    }
-
     fn to_f64(&mut self, x: ir::Value) -> ir::Value {
         self.b.ins().fpromote(types::F64, x)
     }
@@ -229,24 +223,22 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         if sub { (self.b.ins().fneg(b.hi), self.b.ins().fneg(b.lo)) } else { (b.lo, b.hi) }
     }
 
-    /// One bound of a sum, `add_down` (`down`) or `add_up`: the round-to-nearest sum,
-    /// stepped one ulp outward when TwoSum says inexact (inexact sums are never zero, so
-    /// `step` applies). With `any_bounds`, for infinite operands too: an infinite operand
-    /// makes the sum exact, a finite overflow steps inward from the infinity (as
-    /// `next_down(inf)`) or stays at it, and `inf + -inf` (the runtime's special corners)
-    /// bails.
-    fn directed_sum(&mut self, a: ir::Value, b: ir::Value, down: bool, any_bounds: bool) -> ir::Value {
+    /// One bound of a sum for any bounds, `add_down` (`down`) or `add_up`: the
+    /// round-to-nearest sum, stepped one ulp outward when TwoSum says inexact (inexact sums
+    /// are never zero, so `step` applies); an infinite operand makes the sum exact, a finite
+    /// overflow steps inward from the infinity (as `next_down(inf)`) or stays at it, and
+    /// `inf + -inf` (the runtime's special corners) bails. (The finite form's sums are
+    /// [`Self::directed_sum_pair`].)
+    fn directed_sum(&mut self, a: ir::Value, b: ir::Value, down: bool) -> ir::Value {
         let s = self.b.ins().fadd(a, b);
         let e = self.two_sum_err(a, b, s);
         let zero = self.f32c(0.0);
         let mut keep = self.b.ins().fcmp(if down { FloatCC::GreaterThanOrEqual } else { FloatCC::LessThanOrEqual }, e, zero);
-        if any_bounds {
-            let is_nan = self.isnan(s);
-            self.bail_if(is_nan);
-            let stays = self.equals(s, if down { f32::NEG_INFINITY } else { f32::INFINITY });
-            for c in [self.is_inf(a), self.is_inf(b), stays] {
-                keep = self.b.ins().bor(keep, c);
-            }
+        let is_nan = self.isnan(s);
+        self.bail_if(is_nan);
+        let stays = self.equals(s, if down { f32::NEG_INFINITY } else { f32::INFINITY });
+        for c in [self.is_inf(a), self.is_inf(b), stays] {
+            keep = self.b.ins().bor(keep, c);
         }
         let step = self.b.ins().bxor_imm_u(keep, 1);
         self.step_if(s, down, step)
@@ -400,8 +392,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// `ival::add` / `ival::sub` for any bounds.
     fn inf_add(&mut self, a: Iv, b: Iv, sub: bool) -> Iv {
         let (blo, bhi) = self.addend(b, sub);
-        let lo = self.directed_sum(a.lo, blo, true, true);
-        let hi = self.directed_sum(a.hi, bhi, false, true);
+        let lo = self.directed_sum(a.lo, blo, true);
+        let hi = self.directed_sum(a.hi, bhi, false);
         // A NaN flag where an infinity meets its opposite inside the operands.
         let t1 = self.equals(a.hi, f32::INFINITY);
         let t2 = self.equals(blo, f32::NEG_INFINITY);

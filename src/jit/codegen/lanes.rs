@@ -54,7 +54,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// f64 bounds `[lo, hi]` converted outward to f32: `down_f64(lo)` and `up_f64(hi)`, each
     /// the nearest f32 stepped one ulp outward if it went inward (as the runtime's
     /// `down_f64` / `up_f64` and `step_if`). Lane 0 carries `-lo`, so both lanes round up.
-    pub(super) fn outward_pair(&mut self, lo: ir::Value, hi: ir::Value) -> (ir::Value, ir::Value) {
+    pub(super) fn outward(&mut self, lo: ir::Value, hi: ir::Value) -> (ir::Value, ir::Value) {
         let v = self.b.ins().scalar_to_vector(types::F64X2, lo);
         let v = self.b.ins().insertlane(v, hi, 1);
         let neg = self.vconst(types::F64X2, bytes_f64(F64_NEG_LANE0));

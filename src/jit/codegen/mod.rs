@@ -127,6 +127,15 @@ pub enum Fallback {
     Nan,
 }
 
+/// The inline fast path's record of whether it left its exact domain (see [`inline`]).
+#[derive(Clone, Copy)]
+struct Bail {
+    /// Set (`i8` 1) where an operation was not exact.
+    flag: Variable,
+    /// The sum of the widths of the bounds checked finite: not finite if one was not.
+    widths: Variable,
+}
+
 pub struct Gen<'a, 'b, M: Module> {
     pub b: FunctionBuilder<'b>,
     pub module: &'a mut M,
@@ -146,11 +155,8 @@ pub struct Gen<'a, 'b, M: Module> {
     needed: Vec<bool>,
     slot: ir::StackSlot,
     ptr: ir::Type,
-    /// The fast path's bail flag (see [`inline`]); `None` in an all-calls function.
-    bail: Option<Variable>,
-    /// The sum of the widths of the bounds checked finite (see [`inline`]); with the bail
-    /// flag, `None` in an all-calls function.
-    widths: Option<Variable>,
+    /// The fast path's bail state (see [`inline`]); `None` in an all-calls function.
+    bail: Option<Bail>,
     /// Bounds the fast path has checked finite where the code now is (see [`inline`]).
     finite: HashSet<ir::Value>,
     /// Bounds made by an infinity-aware inline op, which may well be infinite (see [`inline`]).
@@ -177,18 +183,15 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let p = b.block_params(entry).to_vec();
         let slot = b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 48, 4));
         let bail = fallback.map(|_| {
-            let var = b.declare_var(types::I8);
+            let flag = b.declare_var(types::I8);
             let zero = b.ins().iconst(types::I8, 0);
-            b.def_var(var, zero);
-            var
-        });
-        let widths = fallback.map(|_| {
-            let var = b.declare_var(types::F32);
+            b.def_var(flag, zero);
+            let widths = b.declare_var(types::F32);
             let zero = b.ins().f32const(0.0);
-            b.def_var(var, zero);
-            var
+            b.def_var(widths, zero);
+            Bail { flag, widths }
         });
-        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], out: p[3], cluster, needed: cluster::needed_values(program, cluster), slot, ptr, bail, widths, finite: HashSet::new(), maybe_infinite: HashSet::new() };
+        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], out: p[3], cluster, needed: cluster::needed_values(program, cluster), slot, ptr, bail, finite: HashSet::new(), maybe_infinite: HashSet::new() };
         g.body(&program.body)?;
         if cluster.is_some_and(|c| c.role == ClusterRole::Values) {
             // The frontier is stored where it is defined.
@@ -200,10 +203,10 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         }
         let result = g.get(program.result)?;
         let out = p[3];
-        if let (Some(var), Some(fallback)) = (bail, fallback) {
+        if let (Some(bail), Some(fallback)) = (bail, fallback) {
             // No check of the result itself: every inline value was exact where it was made
             // (see `inline`), and calls, merges and selects keep exactness.
-            g.fall_back_if_bailed(var, fallback, &p);
+            g.fall_back_if_bailed(bail, fallback, &p);
         }
         match (mode, result) {
             (Variant::S1, CV::F(x)) => g.store_color(out, [x; 3]),
@@ -234,15 +237,13 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
 
     /// When the bail flag is set: call the fallback on the same arguments and return;
     /// otherwise go on to store this function's result.
-    fn fall_back_if_bailed(&mut self, var: Variable, fallback: Fallback, args: &[ir::Value]) {
-        let mut flag = self.b.use_var(var);
-        if let Some(widths) = self.widths {
-            // A bound checked finite was not (see `bail_unless_finite`).
-            let sum = self.b.use_var(widths);
-            let inf = self.f32c(f32::INFINITY);
-            let bad = self.b.ins().fcmp(FloatCC::UnorderedOrGreaterThanOrEqual, sum, inf);
-            flag = self.b.ins().bor(flag, bad);
-        }
+    fn fall_back_if_bailed(&mut self, bail: Bail, fallback: Fallback, args: &[ir::Value]) {
+        let flag = self.b.use_var(bail.flag);
+        // A bound checked finite was not (see `bail_unless_finite`).
+        let sum = self.b.use_var(bail.widths);
+        let inf = self.f32c(f32::INFINITY);
+        let bad = self.b.ins().fcmp(FloatCC::UnorderedOrGreaterThanOrEqual, sum, inf);
+        let flag = self.b.ins().bor(flag, bad);
         let slow = self.b.create_block();
         let fast = self.b.create_block();
         self.b.ins().brif(flag, slow, &[], fast, &[]);
