@@ -276,46 +276,63 @@ fn signed_errors(image: &Film, reference: &Film) -> Vec<f64> {
 /// representative per node for the whole frame (`representatives = "frame"`), every pixel of
 /// a crop draws the same lights and errs the same way, so the crop's mean shifts with the
 /// draw. With per-pixel draws each pixel errs on its own and the crop means stay put, and
-/// with the spread rule (4) every crop is within the threshold. Measured on these crops:
-/// frame draws, the largest channel shift 5.3% (crop 200,150: -3.2 / -4.2 / -5.3%, mean
-/// relative error 4.2%); pixel draws, the largest shift 0.94% (200,150), crop mean^2 / pixel
-/// mean square 0.027 (independent pixels: 1/16; the frame draws: about 1); with spread 4 the
-/// crops' mean relative errors 0.81%, 1.01%, 1.04%, 0.78% (pixel draws alone: 1.25%, 2.25%,
-/// 1.41%, 2.91%). The limits: no channel shift above 1.5%, the
-/// ratio under 1/3, and with spread 4 every crop under the 2% threshold.
+/// with the spread rule (4) every crop is within the threshold. A crop's shift with
+/// per-pixel draws is the mean over four seeds (each its own VPLs and draws): one seed's
+/// shift of crop 200,150 has a spread of 0.74% over seeds (measured over 60 seeds, both
+/// with the descent draws and with the prefix-sum draws that replaced them; 13% of seeds
+/// above 1.5%), so one seed cannot tell a shift from the draw's noise. Measured on these
+/// crops at seed 0: frame draws, the largest channel shift 4.6% (crop 200,150: -2.5 / -3.6
+/// / -4.6%, mean relative error 3.5%); the four seeds' mean with per-pixel draws, at most
+/// 0.81%, crop mean^2 / pixel mean square 0.054 (independent pixels: 1/16); with spread 4 the crops' mean relative errors
+/// 0.6-1.0% (pixel draws alone: 1.3-3.3%). The limits: no channel shift of the four seeds'
+/// mean above 1.5%, the ratio under 1/3, and with spread 4 every crop under the 2%
+/// threshold.
 #[test]
 fn mdlc_crops_keep_their_mean_and_their_pixels_err_apart() {
     use shadecut::render::scene::Representatives;
     let set = [("vpl.direct", "1500"), ("vpl.indirect", "4000")].map(|(k, v)| (k.to_string(), v.to_string())).to_vec();
     let mut scene = load(&common::root().join("scenes/tableau-dof.toml"), set, 16);
     let crops = [(30u32, 40u32), (200, 150), (160, 120), (60, 140)];
-    let (mut crop_sq, mut pixel_sq, mut pixels) = (0.0, 0.0, 0usize);
+    let seeds = [0u64, 1, 2, 3];
+    let (mut crop_sq, mut pixel_sq, mut pixels, mut crop_means) = (0.0, 0.0, 0usize, 0usize);
     let mut report = Vec::new();
     let mut shifts = Vec::new();
     for &(x0, y0) in &crops {
         let window = Window { x0, y0, x1: x0 + 4, y1: y0 + 4 };
-        let (brute, _) = common::render_crop(&mut scene, IntegratorKind::Brute, window);
-        let mdlc = |scene: &mut Scene, draws: Representatives, spread: f32| {
+        let mdlc = |scene: &mut Scene, brute: &Film, draws: Representatives, spread: f32| {
             scene.lightcuts.representatives = draws;
             scene.lightcuts.spread = spread;
             let (img, st) = common::render_crop(scene, IntegratorKind::Mdlc, window);
             assert_eq!(st.counts["mdlc_pixels"], 16, "every pixel has several gather points");
-            (common::compare_counted(&img, &brute, 0.02, 1e-3, 1.0), img, st.counts["cut_size_sum"] as f64 / 16.0)
+            (common::compare_counted(&img, brute, 0.02, 1e-3, 1.0), img, st.counts["cut_size_sum"] as f64 / 16.0)
         };
-        let (ef, _, _) = mdlc(&mut scene, Representatives::Frame, 0.0);
-        let (ep, img, pp) = mdlc(&mut scene, Representatives::Pixel, 0.0);
-        let (es, _, ps) = mdlc(&mut scene, Representatives::Pixel, 4.0);
-        report.push(format!("crop {x0},{y0}: frame draws {ef:?}\n  pixel draws {ep:?}, {pp:.0} pairs/px\n  spread 4 {es:?}, {ps:.0} pairs/px"));
-        shifts.push(ep.mean_difference.iter().fold(0.0f64, |m, d| m.max(d.abs())));
-        assert!(es.mean_relative < 0.02, "spread 4 leaves the crop above the threshold: {}", report.join("\n"));
-        let s = signed_errors(&img, &brute);
-        let mean = s.iter().sum::<f64>() / s.len() as f64;
-        crop_sq += mean * mean;
-        pixel_sq += s.iter().map(|x| x * x).sum::<f64>();
-        pixels += s.len();
+        let mut shift = [0.0f64; 3];
+        for &seed in &seeds {
+            scene.render.seed = seed;
+            let (brute, _) = common::render_crop(&mut scene, IntegratorKind::Brute, window);
+            let (ep, img, pp) = mdlc(&mut scene, &brute, Representatives::Pixel, 0.0);
+            for (k, d) in ep.mean_difference.iter().enumerate() {
+                shift[k] += d / seeds.len() as f64;
+            }
+            let s = signed_errors(&img, &brute);
+            let mean = s.iter().sum::<f64>() / s.len() as f64;
+            crop_sq += mean * mean;
+            crop_means += 1;
+            pixel_sq += s.iter().map(|x| x * x).sum::<f64>();
+            pixels += s.len();
+            if seed != seeds[0] {
+                report.push(format!("  seed {seed}: pixel draws {ep:?}, {pp:.0} pairs/px"));
+                continue;
+            }
+            let (ef, _, _) = mdlc(&mut scene, &brute, Representatives::Frame, 0.0);
+            let (es, _, ps) = mdlc(&mut scene, &brute, Representatives::Pixel, 4.0);
+            report.push(format!("crop {x0},{y0}: frame draws {ef:?}\n  spread 4 {es:?}, {ps:.0} pairs/px\n  seed {seed}: pixel draws {ep:?}, {pp:.0} pairs/px"));
+            assert!(es.mean_relative < 0.02, "spread 4 leaves the crop above the threshold: {}", report.join("\n"));
+        }
+        shifts.push(shift.iter().fold(0.0f64, |m, d| m.max(d.abs())));
     }
-    let ratio = (crop_sq / crops.len() as f64) / (pixel_sq / pixels as f64);
-    eprintln!("{}\nlargest channel shifts {shifts:?}; crop mean^2 / pixel mean square {ratio:.3}", report.join("\n"));
+    let ratio = (crop_sq / crop_means as f64) / (pixel_sq / pixels as f64);
+    eprintln!("{}\nlargest channel shifts of the seeds' mean {shifts:?}; crop mean^2 / pixel mean square {ratio:.3}", report.join("\n"));
     assert!(shifts.iter().all(|&d| d < 0.015), "a crop's mean shifted: {shifts:?}\n{}", report.join("\n"));
     assert!(ratio < 1.0 / 3.0, "neighbouring pixels err together: crop mean^2 / pixel error^2 = {ratio}");
 }

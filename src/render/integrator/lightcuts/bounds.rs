@@ -55,41 +55,59 @@ pub fn cos_ub_z(lo: DVec3, hi: DVec3) -> f64 {
     if r2 > 0.0 { (z / r2.sqrt()).clamp(-1.0, 1.0) } else { 1.0 }
 }
 
+/// `z / |v|` at its largest over vectors with z component `z` and a lateral squared length
+/// of `lateral`: the cosine primitive once its lateral term is chosen (1 at the origin).
+fn cos_at(z: f64, lateral: f64) -> f64 {
+    let r2 = lateral + z * z;
+    if r2 > 0.0 { (z / r2.sqrt()).clamp(-1.0, 1.0) } else { 1.0 }
+}
+
 /// The tight box of `{v / |v| : v in [lo, hi]}`, per component (max of `v_k/|v|` by the
 /// cosine primitive with axis k; min by the negated box), inflated by [`INFLATE`] to cover
 /// f32 normalization, within [-1, 1]. The whole cube when the box contains the origin.
+/// Computes what `cos_ub_z` on the six permuted and negated boxes computes, bit for bit, with
+/// each component's smallest and largest square found once.
 pub fn normalized_box(lo: DVec3, hi: DVec3) -> Box3 {
-    let mut out = [Interval::point(0.0); 3];
-    for k in 0..3 {
-        // Permute so that component k is z.
-        let perm = |v: DVec3| match k {
-            0 => DVec3::new(v.y, v.z, v.x),
-            1 => DVec3::new(v.z, v.x, v.y),
-            _ => v,
-        };
-        let max = cos_ub_z(perm(lo), perm(hi));
-        let min = -cos_ub_z(perm(-hi), perm(-lo));
-        let slack = INFLATE * 0.1 + 1e-7;
-        out[k] = Interval::new(down_f64((min - slack).max(-1.0)).max(-1.0), up_f64((max + slack).min(1.0)).min(1.0));
+    let slack = INFLATE * 0.1 + 1e-7;
+    let outward = |min: f64, max: f64| Interval::new(down_f64((min - slack).max(-1.0)).max(-1.0), up_f64((max + slack).min(1.0)).min(1.0));
+    if lo.cmple(DVec3::ZERO).all() && hi.cmpge(DVec3::ZERO).all() {
+        return [outward(-1.0, 1.0); 3];
     }
-    out
+    let (lo, hi) = (lo.to_array(), hi.to_array());
+    let near: [f64; 3] = std::array::from_fn(|k| minsq(lo[k], hi[k]));
+    let far: [f64; 3] = std::array::from_fn(|k| maxsq(lo[k], hi[k]));
+    std::array::from_fn(|k| {
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        // The largest v_k / |v| leans towards the axis when hi_k > 0, away from it otherwise;
+        // the smallest is the largest of the negated box, whose top end is -lo_k.
+        let max = cos_at(hi[k], if hi[k] > 0.0 { near[i] + near[j] } else { far[i] + far[j] });
+        let min = -cos_at(-lo[k], if -lo[k] > 0.0 { near[i] + near[j] } else { far[i] + far[j] });
+        outward(min, max)
+    })
 }
 
 /// Express the box `[lo, hi]` in an orthonormal frame whose z axis is `axis`, as the AABB of
-/// its transformed corners.
+/// its transformed corners: the image of the centre plus or minus the absolute rotation of
+/// the half extent (the same box as the eight corners' AABB, in a third of the work).
 pub fn box_in_frame(lo: DVec3, hi: DVec3, axis: DVec3) -> (DVec3, DVec3) {
     let (t, b) = basis64(axis);
-    let mut l = DVec3::splat(f64::INFINITY);
-    let mut h = DVec3::splat(f64::NEG_INFINITY);
-    for c in 0..8 {
-        let v = DVec3::new(if c & 1 == 0 { lo.x } else { hi.x }, if c & 2 == 0 { lo.y } else { hi.y }, if c & 4 == 0 { lo.z } else { hi.z });
-        let w = DVec3::new(v.dot(t), v.dot(b), v.dot(axis));
-        l = l.min(w);
-        h = h.max(w);
-    }
+    let (c, e) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    let centre = DVec3::new(c.dot(t), c.dot(b), c.dot(axis));
+    let extent = DVec3::new(e.dot(t.abs()), e.dot(b.abs()), e.dot(axis.abs()));
+    let (l, h) = (centre - extent, centre + extent);
     // The rotation's own rounding: widen by a relative ulp-scale margin.
     let m = (l.abs().max(h.abs())).max_element() * 1e-12;
     (l - DVec3::splat(m), h + DVec3::splat(m))
+}
+
+/// Whether every vector of the box `[lo, hi]` lies below the plane through the origin with
+/// normal `n` by a cosine of at least `margin` (`n . v <= -margin |n| |v|`): the exact
+/// largest `n . v` over the box (its support function) against `margin` times the largest
+/// `|n| |v|`.
+pub fn below_plane(n: DVec3, lo: DVec3, hi: DVec3, margin: f64) -> bool {
+    let support = (n * lo).max(n * hi);
+    let longest = lo.abs().max(hi.abs()).length();
+    support.x + support.y + support.z <= -margin * n.length() * longest
 }
 
 /// An orthonormal basis around a unit vector (Duff et al.), in f64.
@@ -243,6 +261,30 @@ mod tests {
         }
         // Sampling with corners and faces gets within a small distance of the exact maximum.
         assert!(slack_sum / (n_boxes as f64) < 0.01, "mean gap {}", slack_sum / n_boxes as f64);
+    }
+
+    /// A box said to lie below a plane does, for every sampled vector (by the f32 test the
+    /// per-light code makes), and the test is exact up to its margin: a box whose support
+    /// reaches above the plane is never said to lie below it.
+    #[test]
+    fn below_plane_holds_for_every_vector_of_the_box() {
+        let mut r = Rng::new(15, 0, 0);
+        let mut below = 0;
+        for _ in 0..4000 {
+            let (lo, hi) = rand_box(&mut r);
+            let n = (DVec3::new(r.uniform() as f64, r.uniform() as f64, r.uniform() as f64) * 2.0 - 1.0).normalize();
+            let corner_max = (0..8).map(|c| DVec3::new(if c & 1 == 0 { lo.x } else { hi.x }, if c & 2 == 0 { lo.y } else { hi.y }, if c & 4 == 0 { lo.z } else { hi.z })).map(|v| n.dot(v)).fold(f64::NEG_INFINITY, f64::max);
+            if !below_plane(n, lo, hi, 1e-6) {
+                continue;
+            }
+            below += 1;
+            assert!(corner_max < 0.0, "a corner of {lo:?} {hi:?} lies above the plane of {n:?}");
+            for _ in 0..100 {
+                let v = sample(&mut r, lo, hi);
+                assert!(v.as_vec3().dot(n.as_vec3()) <= 0.0, "{v:?} of {lo:?} {hi:?} above the plane of {n:?}");
+            }
+        }
+        assert!(below > 500, "only {below} of 4000 boxes were below their plane");
     }
 
     #[test]

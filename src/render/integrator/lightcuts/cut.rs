@@ -24,7 +24,7 @@ use glam::{DVec3, Vec3};
 use shadecut_runtime::Box3;
 
 use super::analytic::{self, Directions, Receivers};
-use super::bounds::{INFLATE, cos_ub, normalized_box};
+use super::bounds::{INFLATE, below_plane, normalized_box};
 use super::heap::{CutHeap, Keyed};
 use super::tree::{ClusterKind, LightTree, Node};
 use crate::render::integrator::vpl_eval::unit_contribution;
@@ -133,18 +133,23 @@ pub(crate) fn rep_weight(tree: &LightTree, node: u32, rep: u32, s: &CutSettings)
 /// bucket per binary exponent of the key, each emptied to exactly 0 when its last key
 /// leaves: a single running sum kept the rounding residue of the root's huge key and never
 /// fell below the budget (glossy pixels refined to their budget). Infinite keys are counted
-/// apart.
+/// apart. The sum runs over the buckets from the lowest to the highest that may be non-empty
+/// (the others hold exactly 0, which adds nothing): summing all 256 at every step was 8% of
+/// a Cornell lightcuts render.
 pub(crate) struct Stopping {
     error: f64,
     spread: f64,
     sums: [f64; 256],
     counts: [u32; 256],
     infinite: u32,
+    /// Every non-empty bucket lies in `lowest ..= highest` (empty: `lowest > highest`).
+    lowest: usize,
+    highest: usize,
 }
 
 impl Stopping {
     pub fn new(error: f32, spread: f64) -> Stopping {
-        Stopping { error: error as f64, spread, sums: [0.0; 256], counts: [0; 256], infinite: 0 }
+        Stopping { error: error as f64, spread, sums: [0.0; 256], counts: [0; 256], infinite: 0, lowest: 255, highest: 0 }
     }
 
     fn bucket(key: f32) -> usize {
@@ -158,6 +163,8 @@ impl Stopping {
             let e = Self::bucket(key);
             self.sums[e] += 0.25 * (key as f64) * (key as f64);
             self.counts[e] += 1;
+            self.lowest = self.lowest.min(e);
+            self.highest = self.highest.max(e);
         }
     }
 
@@ -168,6 +175,12 @@ impl Stopping {
             let e = Self::bucket(key);
             self.counts[e] -= 1;
             self.sums[e] = if self.counts[e] == 0 { 0.0 } else { (self.sums[e] - 0.25 * (key as f64) * (key as f64)).max(0.0) };
+            while self.highest > self.lowest && self.counts[self.highest] == 0 {
+                self.highest -= 1;
+            }
+            while self.lowest < self.highest && self.counts[self.lowest] == 0 {
+                self.lowest += 1;
+            }
         }
     }
 
@@ -185,7 +198,12 @@ impl Stopping {
         if top as f64 > t {
             return false;
         }
-        self.spread <= 0.0 || (self.infinite == 0 && self.sums.iter().sum::<f64>() <= self.spread * t * t)
+        self.spread <= 0.0 || (self.infinite == 0 && self.variance_bound() <= self.spread * t * t)
+    }
+
+    /// The sum of key^2 / 4 over the cut's finite keys.
+    fn variance_bound(&self) -> f64 {
+        if self.lowest > self.highest { 0.0 } else { self.sums[self.lowest..=self.highest].iter().sum() }
     }
 }
 
@@ -225,7 +243,7 @@ pub fn cluster_bound(node: &Node, tree: &LightTree, sp: &ShadingPoint, mat: &Mat
     let x = sp.p.as_dvec3();
     let Some((dlo, dhi, g)) = light_geometry(node, tree, x, x) else { return Vec3::ZERO };
     // One-sided receiver: directions below the geometric surface contribute nothing.
-    if cos_ub(Vec3::from_array(sp.inputs.ng).as_dvec3(), dlo, dhi) <= -1e-6 {
+    if below_plane(Vec3::from_array(sp.inputs.ng).as_dvec3(), dlo, dhi, 1e-6) {
         return Vec3::ZERO;
     }
     // Directional clusters hold unit vectors, which normalizing leaves as they are, so the

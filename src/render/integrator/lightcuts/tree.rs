@@ -9,20 +9,24 @@
 //!
 //! With `lightcuts.representatives = "pixel"` the cuts do not use that build-time
 //! representative: each cut draws its own ([`LightTree::rep_for`]) from a salt of its own
-//! (lightcuts: per eye ray; mdlc: per pixel),
-//! by a descent that takes a child with probability in proportion to its luminance, so a
-//! node's light is `j` with probability `lum(I_j) / lum(I_node)` and the child on the path
-//! keeps its parent's light (refinement reuses its contribution). With one draw per node
-//! for the whole frame, neighbouring pixels shared every representative and their errors
-//! did not average out: on tableau-dof's 4x4 crop 30,40 (lightcuts, 16 eye rays, 2%) the
-//! crop's mean was off by -3.6% at seed 0, and by -2.2% to +6.4% over seeds 1 to 8 (the sign
-//! is the draw's).
+//! (lightcuts: per eye ray; mdlc: per pixel), so a node's light is `j` with probability
+//! `lum(I_j) / lum(I_node)`; the child holding a refined node's light keeps it (the cut
+//! reuses its contribution) and only the other child draws. With one draw per node for the
+//! whole frame, neighbouring pixels shared every representative and their errors did not
+//! average out: on tableau-dof's 4x4 crop 30,40 (lightcuts, 16 eye rays, 2%) the crop's mean
+//! was off by -3.6% at seed 0, and by -2.2% to +6.4% over seeds 1 to 8 (the sign is the
+//! draw's).
+//!
+//! A draw is one hashed uniform number and a binary search of the node's range of a prefix
+//! sum of luminance over the leaves in depth-first order (a subtree's leaves are contiguous
+//! there): a few reads of one compact array. It replaced a descent that hashed a choice at
+//! every level and read three 72-byte nodes per level, 38% of a Cornell lightcuts render.
 
 use glam::Vec3;
 
 use super::bounds::{Aabb, Cone};
 use crate::render::light::vpl::{Vpl, VplKind};
-use crate::render::sampling::{Rng, choose_by_weight, luminance, mix64, stream};
+use crate::render::sampling::{Rng, luminance, mix64, stream};
 
 pub const NO_CHILD: u32 = u32::MAX;
 
@@ -48,6 +52,9 @@ pub struct Node {
     pub kind: ClusterKind,
     /// Number of lights below.
     pub count: u32,
+    /// The index in [`LightTree::vpls`] of the first light below: the tree's lights are
+    /// stored in depth-first leaf order, so the lights below are `first .. first + count`.
+    pub first: u32,
 }
 
 impl Node {
@@ -62,10 +69,58 @@ pub struct LightTree {
     pub roots: Vec<u32>,
     pub vpls: Vec<Vpl>,
     pub min_distance: f32,
-    /// The leaf node of each VPL (`NO_CHILD` for a VPL left out of the tree). A subtree's
-    /// nodes are numbered contiguously (depth first): node `n` holds the nodes
-    /// `n .. n + 2 * count - 1`.
-    pub leaf_of: Vec<u32>,
+    /// The per-cut draws' tables ([`RepDraws`]).
+    pub draws: RepDraws,
+}
+
+/// What a per-cut draw reads: the prefix sums of the luminances of the tree's lights in
+/// their (depth-first leaf) order, `cum[k]` the sum over the first `k`, and a guide table
+/// over the whole sum: `guide[g]` is the light whose prefix interval holds
+/// `g * total / (guide.len() - 1)` (Chen's indexed search), so a draw searches only the few
+/// lights between two guide entries.
+#[derive(Clone, Debug, Default)]
+pub struct RepDraws {
+    cum: Vec<f64>,
+    guide: Vec<u32>,
+}
+
+impl RepDraws {
+    fn build(lights: &[Vpl]) -> RepDraws {
+        let mut cum = Vec::with_capacity(lights.len() + 1);
+        cum.push(0.0);
+        for v in lights {
+            cum.push(cum[cum.len() - 1] + luminance(v.intensity) as f64);
+        }
+        let n = lights.len();
+        let total = cum[n];
+        let mut guide = Vec::with_capacity(n + 1);
+        let mut k = 0;
+        for g in 0..=n {
+            let x = g as f64 * total / n.max(1) as f64;
+            while k + 1 < n && cum[k + 1] <= x {
+                k += 1;
+            }
+            guide.push(k as u32);
+        }
+        RepDraws { cum, guide }
+    }
+
+    /// The light `k` in `a .. b` with `cum[k] <= t < cum[k + 1]`, for
+    /// `t = cum[a] + u * (cum[b] - cum[a])` and `u` uniform in `[0, 1)`: light `k` with
+    /// probability proportional to its luminance (one of zero luminance is never drawn).
+    /// The guide table narrows the search; where its rounding would leave `k` outside the
+    /// narrowed range, the whole range is searched.
+    fn pick(&self, a: usize, b: usize, u: f64) -> u32 {
+        let t = self.cum[a] + u * (self.cum[b] - self.cum[a]);
+        let slots = self.guide.len() - 1;
+        let total = self.cum[self.cum.len() - 1];
+        let g = ((t / total * slots as f64) as usize).min(slots - 1);
+        let lo = (self.guide[g] as usize).max(a);
+        let hi = (self.guide[g + 1] as usize).min(b - 1);
+        let (lo, hi) = if lo <= hi && self.cum[lo] <= t && t < self.cum[hi + 1] { (lo, hi) } else { (a, b - 1) };
+        let k = lo + self.cum[lo + 1..=hi].partition_point(|&c| c <= t);
+        k.min(b - 1) as u32
+    }
 }
 
 fn kind_of(v: &Vpl) -> ClusterKind {
@@ -87,7 +142,7 @@ fn point_of(v: &Vpl) -> Vec3 {
 impl LightTree {
     /// `scene_diagonal` weighs orientation against position for oriented lights.
     pub fn build(vpls: Vec<Vpl>, min_distance: f32, scene_diagonal: f32, seed: u64) -> LightTree {
-        let mut tree = LightTree { nodes: Vec::with_capacity(2 * vpls.len()), roots: Vec::new(), leaf_of: vec![NO_CHILD; vpls.len()], vpls, min_distance };
+        let mut tree = LightTree { nodes: Vec::with_capacity(2 * vpls.len()), roots: Vec::new(), vpls, min_distance, draws: RepDraws::default() };
         for kind in [ClusterKind::Oriented, ClusterKind::Omni, ClusterKind::Directional] {
             let mut idx: Vec<u32> = (0..tree.vpls.len() as u32).filter(|&i| kind_of(&tree.vpls[i as usize]) == kind && luminance(tree.vpls[i as usize].intensity) > 0.0).collect();
             if idx.is_empty() {
@@ -97,12 +152,35 @@ impl LightTree {
             let root = tree.build_node(&mut idx, kind, c, seed);
             tree.roots.push(root);
         }
-        for (id, n) in tree.nodes.iter().enumerate() {
-            if n.is_leaf() {
-                tree.leaf_of[n.rep as usize] = id as u32;
+        tree.store_in_leaf_order();
+        tree.draws = RepDraws::build(&tree.vpls);
+        tree
+    }
+
+    /// Reorders the lights into depth-first leaf order (the nodes are numbered depth first),
+    /// so that a subtree's lights are one run of [`Self::vpls`], then those left out of the
+    /// tree (no luminance), and renumbers every node's representative.
+    fn store_in_leaf_order(&mut self) {
+        let mut order: Vec<u32> = self.nodes.iter().filter(|n| n.is_leaf()).map(|n| n.rep).collect();
+        let mut new_index = vec![u32::MAX; self.vpls.len()];
+        for (k, &i) in order.iter().enumerate() {
+            new_index[i as usize] = k as u32;
+        }
+        for i in 0..self.vpls.len() as u32 {
+            if new_index[i as usize] == u32::MAX {
+                new_index[i as usize] = order.len() as u32;
+                order.push(i);
             }
         }
-        tree
+        self.vpls = order.iter().map(|&i| self.vpls[i as usize]).collect();
+        let mut next = 0;
+        for n in &mut self.nodes {
+            n.rep = new_index[n.rep as usize];
+            n.first = next;
+            if n.is_leaf() {
+                next += 1;
+            }
+        }
     }
 
     fn leaf(&self, i: u32, kind: ClusterKind) -> Node {
@@ -111,7 +189,7 @@ impl LightTree {
             VplKind::Oriented { normal } => Cone::of(normal),
             _ => Cone::SPHERE,
         };
-        Node { bounds: Aabb::point(point_of(v)), cone, intensity: v.intensity, rep: i, children: [NO_CHILD; 2], rep_child: 0, kind, count: 1 }
+        Node { bounds: Aabb::point(point_of(v)), cone, intensity: v.intensity, rep: i, children: [NO_CHILD; 2], rep_child: 0, kind, count: 1, first: 0 }
     }
 
     /// Builds the subtree over `idx` and returns its node index. Iterative over an explicit
@@ -133,7 +211,7 @@ impl LightTree {
                         self.nodes.push(n);
                     } else {
                         let mid = self.split(&mut idx[start..end], kind, c) + start;
-                        let placeholder = Node { bounds: Aabb::EMPTY, cone: Cone::SPHERE, intensity: Vec3::ZERO, rep: 0, children: [NO_CHILD; 2], rep_child: 0, kind, count: (end - start) as u32 };
+                        let placeholder = Node { bounds: Aabb::EMPTY, cone: Cone::SPHERE, intensity: Vec3::ZERO, rep: 0, children: [NO_CHILD; 2], rep_child: 0, kind, count: (end - start) as u32, first: 0 };
                         self.nodes.push(placeholder);
                         stack.push(Task::Finish { node: id });
                         stack.push(Task::Split { start: mid, end, slot: Some((id, 1)) });
@@ -205,42 +283,33 @@ impl LightTree {
         node.rep_child = if take_a { 0 } else { 1 };
     }
 
-    /// Which child of the inner node `node` holds its representative in the draw `salt`:
-    /// the first with probability `lum(I_a) / (lum(I_a) + lum(I_b))`.
-    pub fn rep_child_for(&self, node: u32, salt: u64) -> usize {
+    /// The representative light of `node` in the draw `salt` (an index into `vpls`): light
+    /// `j` with probability `lum(I_j) / lum(I_node)`, from one hash of `(salt, node)`.
+    pub fn rep_for(&self, node: u32, salt: u64) -> u32 {
         let n = &self.nodes[node as usize];
-        let (la, lb) = (luminance(self.nodes[n.children[0] as usize].intensity) as f64, luminance(self.nodes[n.children[1] as usize].intensity) as f64);
-        choose_by_weight(mix64(salt ^ mix64((node as u64).wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15))), la, lb)
-    }
-
-    /// The representative light of `node` in the draw `salt` (an index into `vpls`): a
-    /// descent by [`Self::rep_child_for`], so `P(j) = lum(I_j) / lum(I_node)` and the child
-    /// that the descent passes through has the same representative.
-    pub fn rep_for(&self, mut node: u32, salt: u64) -> u32 {
-        loop {
-            let n = &self.nodes[node as usize];
-            if n.is_leaf() {
-                return n.rep;
-            }
-            node = n.children[self.rep_child_for(node, salt)];
+        if n.is_leaf() {
+            return n.rep;
         }
+        let h = mix64(salt ^ mix64((node as u64).wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
+        let u = (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        self.draws.pick(n.first as usize, (n.first + n.count) as usize, u)
     }
 
     /// Which child of the inner node `node` holds the light `rep` (below `node`): the child
     /// that keeps it as its representative when the node is refined, whichever way it was
     /// drawn.
     pub fn child_holding(&self, node: u32, rep: u32) -> usize {
-        let leaf = self.leaf_of[rep as usize];
-        let a = self.nodes[node as usize].children[0];
-        if leaf >= a && leaf < a + 2 * self.nodes[a as usize].count - 1 { 0 } else { 1 }
+        let a = &self.nodes[self.nodes[node as usize].children[0] as usize];
+        if rep < a.first + a.count { 0 } else { 1 }
     }
 
     /// The weight of the representative `rep` of `node` in the cluster estimate
     /// `contribution(rep) * weight`: `I_rep * lum(I_node) / lum(I_rep)`, which makes the
-    /// estimate unbiased in every channel under the draw by luminance (`I_node`, the
-    /// weight every public implementation uses, is unbiased only where the lights of a
-    /// cluster share one chromaticity: the area lights' VPLs and those off the orange
-    /// table, in one oriented cluster, are not). A leaf's weight is its intensity.
+    /// estimate unbiased in every channel under [`Self::rep_for`] (up to the f32 rounding
+    /// of the node's summed intensity; `I_node`, the weight every public implementation
+    /// uses, is unbiased only where the lights of a cluster share one chromaticity: the area
+    /// lights' VPLs and those off the orange table, in one oriented cluster, are not). A
+    /// leaf's weight is its intensity.
     pub fn rep_weight(&self, node: u32, rep: u32) -> Vec3 {
         let n = &self.nodes[node as usize];
         let i = self.vpls[rep as usize].intensity;
@@ -299,6 +368,9 @@ mod tests {
             let mut ls = Vec::new();
             lights(&tree, id, &mut ls);
             assert_eq!(ls.len() as u32, node.count);
+            let mut run = ls.clone();
+            run.sort();
+            assert_eq!(run, (node.first..node.first + node.count).collect::<Vec<_>>(), "a node's lights are one run of the tree's lights");
             assert!(ls.contains(&node.rep), "the representative is one of the node's lights");
             let sum: Vec3 = ls.iter().map(|&i| tree.vpls[i as usize].intensity).sum();
             assert!((sum - node.intensity).abs().max_element() <= 1e-3 * sum.max_element());
@@ -321,43 +393,64 @@ mod tests {
         assert_eq!(total, 3001);
     }
 
+    fn lights_below(t: &LightTree, n: u32) -> Vec<u32> {
+        let mut out = Vec::new();
+        let mut stack = vec![n];
+        while let Some(k) = stack.pop() {
+            let node = &t.nodes[k as usize];
+            if node.is_leaf() { out.push(node.rep) } else { stack.extend(node.children) }
+        }
+        out
+    }
+
+    /// At every inner node of a small tree of lights of many colours: each light is drawn in
+    /// proportion to its luminance, the child said to hold it does, and the weighted
+    /// estimate of an arbitrary per-light contribution matches the exhaustive sum in every
+    /// channel (within 5 standard errors of the draws' own spread).
     #[test]
-    fn per_cut_representatives_follow_luminance_and_keep_to_their_child() {
-        let tree = LightTree::build(random_vpls(301), 0.0, 1.7, 3);
-        let root = tree.roots[0];
-        let below = |t: &LightTree, n: u32| -> Vec<u32> {
-            let mut out = Vec::new();
-            let mut stack = vec![n];
-            while let Some(k) = stack.pop() {
-                let node = &t.nodes[k as usize];
-                if node.is_leaf() { out.push(node.rep) } else { stack.extend(node.children) }
-            }
-            out
+    fn per_cut_draws_follow_luminance_and_their_estimate_is_unbiased_per_channel() {
+        let tree = LightTree::build(random_vpls(181), 0.0, 1.7, 3);
+        let contribution = |j: u32| {
+            let mut r = Rng::new(17, 4, j as u64);
+            Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 3.0
         };
-        let lights = below(&tree, root);
-        let draws = 200_000u64;
-        let mut hits = vec![0u64; tree.vpls.len()];
-        for salt in 0..draws {
-            let salt = mix64(salt.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 77);
-            let r = tree.rep_for(root, salt);
-            hits[r as usize] += 1;
-            // The child the descent goes through keeps the representative.
-            let k = tree.rep_child_for(root, salt);
-            assert_eq!(tree.rep_for(tree.nodes[root as usize].children[k], salt), r);
-            assert_eq!(tree.child_holding(root, r), k);
+        let draws = 40_000u64;
+        let mut checked = 0;
+        for node in 0..tree.nodes.len() as u32 {
+            let n = tree.nodes[node as usize];
+            if n.is_leaf() {
+                continue;
+            }
+            let lights = lights_below(&tree, node);
+            let mut hits = vec![0u64; tree.vpls.len()];
+            let (mut sum, mut sum_sq) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
+            for salt in 0..draws {
+                let salt = mix64(salt.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ 77);
+                let r = tree.rep_for(node, salt);
+                assert!(lights.contains(&r), "node {node} drew light {r}, not one of its own");
+                let k = tree.child_holding(node, r);
+                assert!(lights_below(&tree, n.children[k]).contains(&r), "child {k} of node {node} does not hold light {r}");
+                hits[r as usize] += 1;
+                let e = (tree.rep_weight(node, r) * contribution(r)).as_dvec3();
+                sum += e;
+                sum_sq += e * e;
+            }
+            let total: f64 = lights.iter().map(|&j| luminance(tree.vpls[j as usize].intensity) as f64).sum();
+            for &j in &lights {
+                let p = luminance(tree.vpls[j as usize].intensity) as f64 / total;
+                let sd = (p * (1.0 - p) / draws as f64).sqrt();
+                let f = hits[j as usize] as f64 / draws as f64;
+                assert!((f - p).abs() <= 5.0 * sd + 1e-9, "node {node}, light {j}: drawn {f}, expected {p}");
+            }
+            let want: glam::DVec3 = lights.iter().map(|&j| (tree.vpls[j as usize].intensity * contribution(j)).as_dvec3()).sum();
+            let mean = sum / draws as f64;
+            let se = ((sum_sq / draws as f64 - mean * mean).max(glam::DVec3::ZERO) / draws as f64).powf(0.5);
+            for c in 0..3 {
+                assert!((mean[c] - want[c]).abs() <= 5.0 * se[c] + 1e-6 * want[c], "node {node}, channel {c}: mean {} against the exhaustive sum {}", mean[c], want[c]);
+            }
+            checked += 1;
         }
-        // Each light's share against lum(I_j) / lum(I_root), within 5 standard deviations.
-        let total = luminance(tree.nodes[root as usize].intensity) as f64;
-        for &j in &lights {
-            let p = luminance(tree.vpls[j as usize].intensity) as f64 / total;
-            let sd = (p * (1.0 - p) / draws as f64).sqrt();
-            let f = hits[j as usize] as f64 / draws as f64;
-            assert!((f - p).abs() <= 5.0 * sd + 1e-9, "light {j}: drawn {f}, expected {p}");
-        }
-        // The weight makes the estimate unbiased per channel: sum_j P(j) w_j = I_root.
-        let mean: Vec3 = lights.iter().map(|&j| tree.rep_weight(root, j) * (luminance(tree.vpls[j as usize].intensity) / total as f32)).sum();
-        let want = tree.nodes[root as usize].intensity;
-        assert!((mean - want).abs().max_element() <= 1e-3 * want.max_element(), "{mean} vs {want}");
+        assert_eq!(checked, 180 - 2, "every inner node of the three roots was checked");
     }
 
     #[test]
