@@ -1,8 +1,10 @@
 //! `shadecut look` end to end, on temporary copies of a small scene: the page's HTTP API
 //! (image, status, parameters, save) while shader, texture and scene files are saved the way
 //! editors save them (a new file renamed over the old); `--no-web`; the refusals (a bind
-//! beyond localhost, paths outside the fixed routes, bad parameter values); and the page itself
-//! in headless Chromium, driven over the DevTools protocol.
+//! beyond localhost, paths outside the fixed routes, bad parameter values); the server's
+//! limits (heads and bodies over their caps, slow and malformed requests, connections and
+//! event streams over their caps); and the page itself in headless Chromium, driven over the
+//! DevTools protocol.
 
 mod common;
 
@@ -73,9 +75,15 @@ impl Drop for Look {
 impl Look {
     /// Starts `look` in `dir` with `args` after the scene and waits for its first line.
     fn start(dir: &Path, args: &[&str]) -> Look {
+        Look::start_with(dir, args, &[])
+    }
+
+    /// [`Look::start`] with environment variables (the server's limits).
+    fn start_with(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> Look {
         let mut child = Command::new(env!("CARGO_BIN_EXE_shadecut"))
             .args(["look", "scene.toml", "--threads", "1"])
             .args(args)
+            .envs(env.iter().copied())
             .current_dir(dir)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -267,6 +275,148 @@ fn a_bind_beyond_localhost_is_refused_unless_asked() {
     let dir = scene_dir("look-bind", 1);
     let (code, _, err) = common::run_shadecut_in(&dir, &["look", "scene.toml", "--bind", "0.0.0.0", "--port", "0", "--threads", "1"]);
     assert!(code == 1 && err.contains("--allow-remote"), "{code}: {err}");
+}
+
+/// How long a refusal may take to arrive: it is immediate, but the machine may be loaded.
+const REPLY_WITHIN: Duration = Duration::from_secs(10);
+
+fn connect(addr: &str) -> TcpStream {
+    let stream = TcpStream::connect(addr).unwrap_or_else(|e| panic!("connect to {addr}: {e}"));
+    stream.set_read_timeout(Some(REPLY_WITHIN)).expect("timeout");
+    stream
+}
+
+/// Reads the reply on `stream` to its end: the status code and the whole text, or `None` when
+/// the connection ended or timed out without one.
+fn reply_of(mut stream: TcpStream) -> Option<(u16, String)> {
+    let mut response = Vec::new();
+    // What arrived before an error (a reset after the reply, a timeout) is kept.
+    let _ = stream.read_to_end(&mut response);
+    let text = String::from_utf8_lossy(&response).into_owned();
+    let code = text.strip_prefix("HTTP/1.")?.split_whitespace().nth(1)?.parse().ok()?;
+    Some((code, text))
+}
+
+/// Sends `request` (sending errors ignored: the server may refuse before the end) and reads
+/// the reply.
+fn exchange(addr: &str, request: &[u8]) -> Option<(u16, String)> {
+    let mut stream = connect(addr);
+    let _ = stream.write_all(request);
+    reply_of(stream)
+}
+
+/// Opens `GET /events` and reads the reply's head: the stream (still open) when it is a 200,
+/// else the refusal.
+fn open_events(addr: &str) -> Result<TcpStream, Option<(u16, String)>> {
+    let mut stream = connect(addr);
+    stream.write_all(format!("GET /events HTTP/1.1\r\nHost: {addr}\r\n\r\n").as_bytes()).expect("send");
+    let mut head = Vec::new();
+    let mut byte = [0u8];
+    while !head.ends_with(b"\r\n\r\n") {
+        match stream.read(&mut byte) {
+            Ok(1) => head.push(byte[0]),
+            _ => break,
+        }
+    }
+    if head.starts_with(b"HTTP/1.1 200 ") {
+        return Ok(stream);
+    }
+    let mut rest = Vec::new();
+    let _ = stream.read_to_end(&mut rest);
+    head.extend(rest);
+    let text = String::from_utf8_lossy(&head).into_owned();
+    Err(text.split_whitespace().nth(1).and_then(|c| c.parse().ok()).map(|c| (c, text)))
+}
+
+#[test]
+fn a_request_head_or_body_over_its_cap_is_refused_without_reading_on() {
+    let dir = scene_dir("look-caps", 1);
+    let look = Look::start(&dir, &["--port", "0"]);
+    let addr = &look.addr;
+    // A header line that never ends (80 KiB so far, and still open): answered past the cap.
+    let mut long = format!("GET /status HTTP/1.1\r\nHost: {addr}\r\nX-Long: ").into_bytes();
+    long.extend(std::iter::repeat_n(b'a', 80 << 10));
+    let reply = exchange(addr, &long);
+    assert_eq!(reply.as_ref().map(|r| r.0), Some(431), "{reply:?}");
+    // The same for a request line.
+    let mut line = b"GET /".to_vec();
+    line.extend(std::iter::repeat_n(b'a', 80 << 10));
+    let reply = exchange(addr, &line);
+    assert_eq!(reply.as_ref().map(|r| r.0), Some(431), "{reply:?}");
+    // A body announced beyond the cap is refused before any of it is read.
+    let reply = exchange(addr, format!("POST /param HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 100000000\r\n\r\n").as_bytes());
+    assert_eq!(reply.as_ref().map(|r| r.0), Some(413), "{reply:?}");
+    assert_eq!(look.status()["compiles"], 1, "the server still answers");
+}
+
+#[test]
+fn connections_and_event_streams_are_capped_and_a_closed_one_frees_its_place() {
+    let dir = scene_dir("look-connections", 1);
+    // Four connections, so at most two event streams; clients get a minute for a request, so
+    // that none of the idle ones below times out during the test.
+    let look = Look::start_with(&dir, &["--port", "0"], &[("SHADECUT_LOOK_MAX_CONNECTIONS", "4"), ("SHADECUT_LOOK_CLIENT_TIMEOUT_MS", "60000")]);
+    let addr = &look.addr;
+    // Connections are accepted in order, so once `first` has its reply the idle ones are in.
+    let idle = [connect(addr), connect(addr)];
+    let first = open_events(addr).expect("an event stream");
+    let _second = open_events(addr).expect("a second event stream");
+    let reply = reply_of(connect(addr));
+    assert!(reply.as_ref().is_some_and(|(code, text)| *code == 503 && text.contains("connections")), "a fifth connection: {reply:?}");
+    // Once an idle connection is closed (the server sees it at its own pace), a third event
+    // stream is a connection allowed but one stream too many.
+    drop(idle);
+    let refused = poll("a third event stream refused as such", || match open_events(addr) {
+        Ok(_) => panic!("a third event stream was served"),
+        // Still one connection too many (a refusal at the door may reach us as a reset).
+        Err(None) => None,
+        Err(Some((503, text))) if text.contains("connections") => None,
+        Err(other) => Some(other),
+    });
+    assert!(refused.as_ref().is_some_and(|(code, text)| *code == 503 && text.contains("event streams")), "{refused:?}");
+    // A page that goes away frees its stream for the next.
+    drop(first);
+    poll("an event stream once one closed", || open_events(addr).ok());
+}
+
+#[test]
+fn a_client_that_sends_its_request_slowly_is_timed_out() {
+    let dir = scene_dir("look-slow", 1);
+    let look = Look::start_with(&dir, &["--port", "0"], &[("SHADECUT_LOOK_CLIENT_TIMEOUT_MS", "300")]);
+    let mut stream = connect(&look.addr);
+    stream.write_all(b"GET /status HTTP/1.1\r\n").expect("send");
+    stream.set_read_timeout(Some(Duration::from_millis(50))).expect("timeout");
+    // One header line every 50 ms, each within any read timeout: only a deadline on the whole
+    // request ends it.
+    let start = Instant::now();
+    let mut reply = [0u8; 256];
+    let got = loop {
+        assert!(start.elapsed() < REPLY_WITHIN, "a request sent slowly was held for {} s", REPLY_WITHIN.as_secs());
+        let _ = stream.write_all(b"X-Slow: 1\r\n");
+        match stream.read(&mut reply) {
+            Ok(0) => panic!("closed without a reply"),
+            Ok(n) => break n,
+            Err(_) => continue,
+        }
+    };
+    let mut all = reply[..got].to_vec();
+    stream.set_read_timeout(Some(REPLY_WITHIN)).expect("timeout");
+    let _ = stream.read_to_end(&mut all);
+    let text = String::from_utf8_lossy(&all);
+    assert!(text.starts_with("HTTP/1.1 408 "), "{text}");
+}
+
+#[test]
+fn a_non_ascii_path_or_a_body_shorter_than_its_length_is_answered_400() {
+    let dir = scene_dir("look-malformed", 1);
+    let look = Look::start(&dir, &["--port", "0"]);
+    let addr = &look.addr;
+    let reply = exchange(addr, format!("GET /caf\u{e9} HTTP/1.1\r\nHost: {addr}\r\n\r\n").as_bytes());
+    assert_eq!(reply.as_ref().map(|r| r.0), Some(400), "{reply:?}");
+    let mut stream = connect(addr);
+    stream.write_all(format!("POST /param HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 100\r\n\r\n{{\"material\"").as_bytes()).expect("send");
+    stream.shutdown(std::net::Shutdown::Write).expect("half-close");
+    let reply = reply_of(stream);
+    assert!(reply.as_ref().is_some_and(|(code, text)| *code == 400 && text.contains("100")), "{reply:?}");
 }
 
 #[test]

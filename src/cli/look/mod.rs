@@ -4,6 +4,7 @@
 //! preview after every pass instead. One terminal line per reload. Ctrl-C ends it between
 //! passes; every file is written atomically, so none is left partial.
 
+mod http;
 mod server;
 
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
@@ -106,8 +107,8 @@ fn look(args: &LookArgs) -> Result<(), String> {
     watcher.watch(session.inputs())?;
 
     let shared = Arc::new(Shared::default());
-    let web = if args.no_web { None } else { Some(server::bind(SocketAddr::new(args.bind, args.port), args.allow_remote)?) };
-    let serving = web.as_ref().map(|w| w.start(shared.clone(), send.clone()));
+    let web = if args.no_web { None } else { Some(server::bind(SocketAddr::new(args.bind, args.port), args.allow_remote, server::Limits::from_env()?)?) };
+    let serving = web.as_ref().map(|w| w.start(shared.clone(), send.clone())).transpose()?;
     drop(send);
     if let Some(w) = &web {
         let url = format!("http://{}/", w.addr);

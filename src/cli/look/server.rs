@@ -1,165 +1,269 @@
-//! The look page's HTTP server (tiny_http, one thread per request). It serves a fixed set of
-//! routes and nothing from disk: the page (embedded in the binary), the image, the status
-//! JSON, server-sent events, and two actions (set a parameter, save the EXR) handed to the
-//! look loop. Every request is checked: a known route and method, a Host header naming this
-//! server (so another site's page cannot reach it through DNS rebinding), for a post an Origin
-//! header, if any, naming this server (so another site's page cannot post to it), a small JSON body
-//! with known fields; anything else is refused with its reason.
+//! The look page's HTTP server. It serves a fixed set of routes and nothing from disk: the
+//! page (embedded in the binary), the image, the status JSON, server-sent events, and two
+//! actions (set a parameter, save the EXR) handed to the look loop. Every request is checked:
+//! its size and time ([`http`]), a known route and method, a Host header naming this server
+//! (so another site's page cannot reach it through DNS rebinding), for a post an Origin
+//! header, if any, naming this server (so another site's page cannot post to it), a small JSON
+//! body with known fields; anything else is refused with its reason.
+//!
+//! A connection has a thread of its own and carries one request. Connections are capped
+//! ([`Limits`]; one more is answered 503 at once), and at most half of them may be event
+//! streams, so that open pages cannot take every place from the API.
 
-use std::io::{Read, Write};
-use std::net::SocketAddr;
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Sender};
-use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 use shadecut::look::driver::{Request, Shared};
-use tiny_http::{Header, Method, Response, Server};
+
+use super::http::{self, Refusal, Unread};
 
 const PAGE: &str = include_str!("page.html");
 
-/// The largest request body read (a parameter edit is a few dozen bytes).
-const MAX_BODY: u64 = 16 << 10;
+/// How long an idle event stream waits between checks that its page is still there.
+const STREAM_CHECK: Duration = Duration::from_secs(1);
+
+/// How often an idle event stream sends a comment, which keeps proxies from closing it.
+const KEEP_ALIVE: Duration = Duration::from_secs(15);
+
+/// The most a refused or answered client's remaining bytes are waited for before closing.
+const DRAIN_TIME: Duration = Duration::from_secs(1);
 
 /// How long an action waits for the loop (it answers between passes, which are short).
 const LOOP_REPLY: Duration = Duration::from_secs(30);
 
+/// The server's caps and timeouts.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// Open connections at most (event streams included, at most half of them).
+    pub max_connections: usize,
+    /// The time a client has to send its whole request, and to take each write of a reply.
+    pub client_timeout: Duration,
+}
+
+impl Limits {
+    /// The defaults (32 connections, 10 s for a client), each overridden by its environment
+    /// variable; tests shorten them.
+    pub fn from_env() -> Result<Limits, String> {
+        let max_connections = from_env("SHADECUT_LOOK_MAX_CONNECTIONS", 32, 2..=100_000)? as usize;
+        let day = 86_400_000;
+        let client_timeout = Duration::from_millis(from_env("SHADECUT_LOOK_CLIENT_TIMEOUT_MS", 10_000, 1..=day)?);
+        Ok(Limits { max_connections, client_timeout })
+    }
+}
+
+fn from_env(name: &str, default: u64, range: std::ops::RangeInclusive<u64>) -> Result<u64, String> {
+    let Some(text) = std::env::var_os(name) else { return Ok(default) };
+    let text = text.to_string_lossy();
+    text.trim().parse().ok().filter(|n| range.contains(n)).ok_or_else(|| format!("{name}={text}: expected a whole number from {} to {}", range.start(), range.end()))
+}
+
+/// Open places with a cap; a [`Place`] gives its place back when dropped.
+struct Gate {
+    open: Arc<AtomicUsize>,
+    cap: usize,
+}
+
+struct Place(Arc<AtomicUsize>);
+
+impl Gate {
+    fn new(cap: usize) -> Gate {
+        Gate { open: Arc::new(AtomicUsize::new(0)), cap }
+    }
+
+    fn enter(&self) -> Option<Place> {
+        self.open.fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| (n < self.cap).then_some(n + 1)).ok().map(|_| Place(self.open.clone()))
+    }
+}
+
+impl Drop for Place {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
 pub struct WebServer {
-    server: Arc<Server>,
+    listener: TcpListener,
     pub addr: SocketAddr,
     allow_remote: bool,
+    limits: Limits,
+    stopping: Arc<AtomicBool>,
 }
 
 /// Binds `addr`. An address other than a loopback one is refused unless `allow_remote`: the
 /// page can change what the process renders and writes.
-pub fn bind(addr: SocketAddr, allow_remote: bool) -> Result<WebServer, String> {
+pub fn bind(addr: SocketAddr, allow_remote: bool, limits: Limits) -> Result<WebServer, String> {
     if !addr.ip().is_loopback() && !allow_remote {
         return Err(format!("--bind {}: not a loopback address; the page controls this process, so it is served to this machine only unless --allow-remote is given", addr.ip()));
     }
-    let server = Server::http(addr).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
-    let addr = server.server_addr().to_ip().ok_or_else(|| format!("cannot listen on {addr}: no IP address"))?;
-    Ok(WebServer { server: Arc::new(server), addr, allow_remote })
+    let listener = TcpListener::bind(addr).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+    let addr = listener.local_addr().map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+    Ok(WebServer { listener, addr, allow_remote, limits, stopping: Arc::new(AtomicBool::new(false)) })
+}
+
+/// What every connection's thread shares.
+struct Context {
+    shared: Arc<Shared>,
+    requests: Sender<Request>,
+    port: u16,
+    /// Any Host header is taken (served beyond localhost).
+    any_host: bool,
+    limits: Limits,
+    connections: Gate,
+    streams: Gate,
 }
 
 impl WebServer {
     /// Serves requests on a thread of its own until [`WebServer::stop`].
-    pub fn start(&self, shared: Arc<Shared>, loop_requests: Sender<Request>) -> std::thread::JoinHandle<()> {
-        let server = self.server.clone();
-        let (port, any_host) = (self.addr.port(), self.allow_remote);
-        let requests = Arc::new(Mutex::new(loop_requests));
-        std::thread::spawn(move || {
-            for request in server.incoming_requests() {
-                let (shared, requests) = (shared.clone(), requests.clone());
-                std::thread::spawn(move || handle(request, port, any_host, &shared, &requests));
-            }
-        })
+    pub fn start(&self, shared: Arc<Shared>, loop_requests: Sender<Request>) -> Result<std::thread::JoinHandle<()>, String> {
+        let listener = self.listener.try_clone().map_err(|e| format!("cannot serve {}: {e}", self.addr))?;
+        let limits = self.limits;
+        let cx = Arc::new(Context {
+            shared,
+            requests: loop_requests,
+            port: self.addr.port(),
+            any_host: self.allow_remote,
+            limits,
+            connections: Gate::new(limits.max_connections),
+            streams: Gate::new(limits.max_connections / 2),
+        });
+        let stopping = self.stopping.clone();
+        Ok(std::thread::spawn(move || accept(&listener, &cx, &stopping)))
     }
 
+    /// Ends the accepting thread (waking it with a connection of our own); streams and
+    /// requests under way end with the process.
     pub fn stop(&self) {
-        self.server.unblock();
+        self.stopping.store(true, Ordering::SeqCst);
+        let mut wake = self.addr;
+        if wake.ip().is_unspecified() {
+            wake.set_ip(if wake.is_ipv4() { std::net::Ipv4Addr::LOCALHOST.into() } else { std::net::Ipv6Addr::LOCALHOST.into() });
+        }
+        let _ = TcpStream::connect_timeout(&wake, Duration::from_secs(1));
     }
 }
 
-fn header(name: &str, value: &str) -> Header {
-    Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("ASCII header")
+fn accept(listener: &TcpListener, cx: &Arc<Context>, stopping: &AtomicBool) {
+    for stream in listener.incoming() {
+        if stopping.load(Ordering::SeqCst) {
+            return;
+        }
+        let Ok(stream) = stream else {
+            // Out of descriptors, say: wait for some to close rather than spin.
+            std::thread::sleep(Duration::from_millis(10));
+            continue;
+        };
+        let Some(place) = cx.connections.enter() else {
+            // The send buffer of a new connection is empty: this write does not wait.
+            let _ = stream.set_write_timeout(Some(Duration::from_millis(100)));
+            refuse_and_close(stream, &Refusal::new(503, format!("too many connections ({} open); try again later", cx.limits.max_connections)), Duration::ZERO);
+            continue;
+        };
+        let cx = cx.clone();
+        let _ = std::thread::Builder::new().name("look-http".into()).spawn(move || {
+            let _place = place;
+            serve(stream, &cx);
+        });
+    }
 }
 
-fn json_response(code: u16, value: &Value) -> Response<std::io::Cursor<Vec<u8>>> {
-    Response::from_string(value.to_string()).with_status_code(code).with_header(header("Content-Type", "application/json")).with_header(header("Cache-Control", "no-store"))
+fn refuse_and_close(mut stream: TcpStream, refusal: &Refusal, drain: Duration) {
+    let _ = http::reply(&mut stream, refusal.code, "application/json", json!({ "error": refusal.why }).to_string().as_bytes());
+    http::close(stream, drain);
 }
 
-fn refuse(request: tiny_http::Request, code: u16, why: &str) {
-    let _ = request.respond(json_response(code, &json!({ "error": why })));
+/// A route's answer.
+enum Reply {
+    Page,
+    Png(Arc<Vec<u8>>),
+    Json(u16, Value),
+    Events(Place),
 }
 
-/// Whether the Host header names this server: `127.0.0.1:PORT`, `localhost:PORT` or `[::1]:PORT`
-/// (any host is accepted when serving beyond localhost was asked for).
-fn host_is_ours(request: &tiny_http::Request, port: u16) -> bool {
-    let Some(host) = request.headers().iter().find(|h| h.field.equiv("Host")).map(|h| h.value.as_str().to_ascii_lowercase()) else { return false };
+fn serve(mut stream: TcpStream, cx: &Context) {
+    let drain = DRAIN_TIME.min(cx.limits.client_timeout);
+    if stream.set_write_timeout(Some(cx.limits.client_timeout)).is_err() {
+        return;
+    }
+    let deadline = Instant::now() + cx.limits.client_timeout;
+    let request = match http::read_request(&mut stream, deadline) {
+        Ok(r) => r,
+        Err(Unread::Gone) => return,
+        Err(Unread::Refused(r)) => return refuse_and_close(stream, &r, drain),
+    };
+    let written = match route(&request, cx) {
+        Err(r) => return refuse_and_close(stream, &r, drain),
+        Ok(Reply::Events(place)) => return events(stream, &cx.shared, place),
+        Ok(Reply::Page) => http::reply(&mut stream, 200, "text/html; charset=utf-8", PAGE.as_bytes()),
+        Ok(Reply::Png(png)) => http::reply(&mut stream, 200, "image/png", &png),
+        Ok(Reply::Json(code, value)) => http::reply(&mut stream, code, "application/json", value.to_string().as_bytes()),
+    };
+    if written.is_ok() {
+        http::close(stream, drain);
+    }
+}
+
+fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
+    let path = request.path();
+    if path.contains("..") || path.contains('\\') || path.contains('%') {
+        return Err(Refusal::new(400, "the path may not contain `..`, `\\` or escapes: nothing on disk is served"));
+    }
+    if !cx.any_host && !host_is_ours(request.header("host")?, cx.port) {
+        return Err(Refusal::new(403, "the Host header does not name this server"));
+    }
+    // A page from another site may post to us (a "simple" request needs no permission): its
+    // Origin header gives it away. Tools that send none are not browsers.
+    if request.method == "POST" && !cx.any_host && !origin_is_ours(request.header("origin")?, cx.port) {
+        return Err(Refusal::new(403, "the Origin header does not name this server"));
+    }
+    let loop_refusal = |why: String, code: u16| Reply::Json(code, json!({ "error": why }));
+    Ok(match (request.method.as_str(), path) {
+        ("GET", "/") => Reply::Page,
+        ("GET", "/image.png") => Reply::Png(cx.shared.png()),
+        ("GET", "/status") => Reply::Json(200, serde_json::to_value(cx.shared.status()).unwrap_or(Value::Null)),
+        ("GET", "/events") => {
+            let streams = cx.streams.cap;
+            Reply::Events(cx.streams.enter().ok_or_else(|| Refusal::new(503, format!("too many event streams ({streams} open); close a page of this server")))?)
+        }
+        ("POST", "/param") => {
+            let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
+            let (material, param, value) = parse_param(body).map_err(|why| Refusal::new(400, why))?;
+            match ask(cx, |reply| Request::SetParam { material, param, value, reply })? {
+                Ok(()) => Reply::Json(200, json!({ "ok": true })),
+                Err(why) => loop_refusal(why, 400),
+            }
+        }
+        ("POST", "/save") => match ask(cx, |reply| Request::SaveExr { reply })? {
+            Ok(path) => Reply::Json(200, json!({ "saved": path.display().to_string() })),
+            Err(why) => loop_refusal(why, 409),
+        },
+        (_, "/" | "/image.png" | "/status" | "/events" | "/param" | "/save") => return Err(Refusal::new(405, "method not allowed")),
+        _ => return Err(Refusal::new(404, "no such page")),
+    })
+}
+
+/// Whether the Host header names this server: `127.0.0.1:PORT`, `localhost:PORT` or `[::1]:PORT`.
+fn host_is_ours(host: Option<&str>, port: u16) -> bool {
+    let Some(host) = host.map(str::to_ascii_lowercase) else { return false };
     ["127.0.0.1", "localhost", "[::1]"].iter().any(|name| host == format!("{name}:{port}"))
 }
 
 /// Whether a request's Origin header, if it has one, is this server's page.
-fn origin_is_ours(request: &tiny_http::Request, port: u16) -> bool {
-    match request.headers().iter().find(|h| h.field.equiv("Origin")) {
+fn origin_is_ours(origin: Option<&str>, port: u16) -> bool {
+    match origin {
         None => true,
-        Some(h) => ["127.0.0.1", "localhost", "[::1]"].iter().any(|name| h.value.as_str().eq_ignore_ascii_case(&format!("http://{name}:{port}"))),
+        Some(o) => ["127.0.0.1", "localhost", "[::1]"].iter().any(|name| o.eq_ignore_ascii_case(&format!("http://{name}:{port}"))),
     }
 }
 
-fn handle(mut request: tiny_http::Request, port: u16, any_host: bool, shared: &Shared, requests: &Mutex<Sender<Request>>) {
-    let url = request.url().to_string();
-    let (path, _query) = url.split_once('?').unwrap_or((&url, ""));
-    if path.contains("..") || path.contains('\\') || path.contains("%") {
-        return refuse(request, 400, "the path may not contain `..`, `\\` or escapes: nothing on disk is served");
-    }
-    if !any_host && !host_is_ours(&request, port) {
-        return refuse(request, 403, "the Host header does not name this server");
-    }
-    let method = request.method().clone();
-    // A page from another site may post to us (a "simple" request needs no permission): its
-    // Origin header gives it away. Tools that send none are not browsers.
-    if method == Method::Post && !any_host && !origin_is_ours(&request, port) {
-        return refuse(request, 403, "the Origin header does not name this server");
-    }
-    match (&method, path) {
-        (Method::Get, "/") => {
-            let _ = request.respond(Response::from_string(PAGE).with_header(header("Content-Type", "text/html; charset=utf-8")));
-        }
-        (Method::Get, "/image.png") => {
-            let png = shared.png();
-            let response = Response::from_data(png.as_slice().to_vec()).with_header(header("Content-Type", "image/png")).with_header(header("Cache-Control", "no-store"));
-            let _ = request.respond(response);
-        }
-        (Method::Get, "/status") => {
-            let status = serde_json::to_value(shared.status()).unwrap_or(Value::Null);
-            let _ = request.respond(json_response(200, &status));
-        }
-        (Method::Get, "/events") => events(request, shared),
-        (Method::Post, "/param") => {
-            let body = match read_body(&mut request) {
-                Ok(b) => b,
-                Err(why) => return refuse(request, 400, &why),
-            };
-            let (material, param, value) = match parse_param(&body) {
-                Ok(p) => p,
-                Err(why) => return refuse(request, 400, &why),
-            };
-            let (reply, answer) = mpsc::channel();
-            let answer = ask(requests, Request::SetParam { material, param, value, reply }, &answer);
-            let _ = match answer {
-                Ok(()) => request.respond(json_response(200, &json!({ "ok": true }))),
-                Err(why) => request.respond(json_response(400, &json!({ "error": why }))),
-            };
-        }
-        (Method::Post, "/save") => {
-            let (reply, answer) = mpsc::channel();
-            let _ = match ask(requests, Request::SaveExr { reply }, &answer) {
-                Ok(path) => request.respond(json_response(200, &json!({ "saved": path.display().to_string() }))),
-                Err(why) => request.respond(json_response(409, &json!({ "error": why }))),
-            };
-        }
-        (_, "/" | "/image.png" | "/status" | "/events" | "/param" | "/save") => refuse(request, 405, "method not allowed"),
-        _ => refuse(request, 404, "no such page"),
-    }
-}
-
-/// Sends `request` to the loop and waits for its answer.
-fn ask<T>(requests: &Mutex<Sender<Request>>, request: Request, answer: &mpsc::Receiver<Result<T, String>>) -> Result<T, String> {
-    requests.lock().unwrap_or_else(|e| e.into_inner()).send(request).map_err(|_| "the look loop has stopped".to_string())?;
-    answer.recv_timeout(LOOP_REPLY).map_err(|_| "the look loop did not answer".to_string())?
-}
-
-fn read_body(request: &mut tiny_http::Request) -> Result<String, String> {
-    if request.body_length().is_some_and(|n| n as u64 > MAX_BODY) {
-        return Err(format!("the body is larger than {MAX_BODY} bytes"));
-    }
-    let mut body = String::new();
-    request.as_reader().take(MAX_BODY + 1).read_to_string(&mut body).map_err(|e| format!("cannot read the body: {e}"))?;
-    if body.len() as u64 > MAX_BODY {
-        return Err(format!("the body is larger than {MAX_BODY} bytes"));
-    }
-    Ok(body)
+/// Sends the loop a request and waits for its answer.
+fn ask<T>(cx: &Context, make: impl FnOnce(Sender<Result<T, String>>) -> Request) -> Result<Result<T, String>, Refusal> {
+    let (reply, answer) = mpsc::channel();
+    cx.requests.send(make(reply)).map_err(|_| Refusal::new(503, "the look loop has stopped"))?;
+    Ok(answer.recv_timeout(LOOP_REPLY).unwrap_or_else(|_| Err("the look loop did not answer".to_string())))
 }
 
 /// `{"material": NAME, "param": NAME, "value": NUMBER or [NUMBERS]}`, numbers finite in f32.
@@ -179,23 +283,52 @@ fn parse_param(body: &str) -> Result<(String, String, Vec<f32>), String> {
     Ok((text("material")?, text("param")?, value))
 }
 
-/// Server-sent events: one `data: VERSION` line per new status, a comment every 15 s to keep
-/// the connection open; ends when the page closes it.
-fn events(request: tiny_http::Request, shared: &Shared) {
-    let mut out = request.into_writer();
-    let head = "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\nConnection: keep-alive\r\n\r\n";
-    if out.write_all(head.as_bytes()).and_then(|_| out.flush()).is_err() {
+/// Server-sent events: one `data: VERSION` line per new status, a comment when idle for
+/// [`KEEP_ALIVE`]; ends when the page closes it (seen within [`STREAM_CHECK`], so that its
+/// place is soon free) or stops taking what is written (the write timeout).
+fn events(mut stream: TcpStream, shared: &Shared, _place: Place) {
+    if !send(&mut stream, &http::head(200, "text/event-stream", None)) {
         return;
     }
-    let mut version = 0;
+    let (mut version, mut last_sent) = (0, Instant::now());
     loop {
-        let status = shared.wait_newer(version, Duration::from_secs(15));
-        let message = if status.version > version { format!("data: {}\n\n", status.version) } else { ": keep-alive\n\n".to_string() };
+        let status = shared.wait_newer(version, STREAM_CHECK);
+        let message = if status.version > version {
+            format!("data: {}\n\n", status.version)
+        } else if last_sent.elapsed() >= KEEP_ALIVE {
+            ": keep-alive\n\n".to_string()
+        } else {
+            String::new()
+        };
         version = status.version;
-        if out.write_all(message.as_bytes()).and_then(|_| out.flush()).is_err() {
+        if !message.is_empty() {
+            if !send(&mut stream, &message) {
+                return;
+            }
+            last_sent = Instant::now();
+        }
+        if peer_closed(&stream) {
             return;
         }
     }
+}
+
+fn send(stream: &mut TcpStream, text: &str) -> bool {
+    use std::io::Write;
+    stream.write_all(text.as_bytes()).and_then(|_| stream.flush()).is_ok()
+}
+
+/// Whether the client has closed its side (a read would end); what it sent is left unread.
+fn peer_closed(stream: &TcpStream) -> bool {
+    if stream.set_nonblocking(true).is_err() {
+        return true;
+    }
+    let closed = match stream.peek(&mut [0u8; 1]) {
+        Ok(0) => true,
+        Ok(_) => false,
+        Err(e) => e.kind() != std::io::ErrorKind::WouldBlock,
+    };
+    closed || stream.set_nonblocking(false).is_err()
 }
 
 #[cfg(test)]
@@ -214,7 +347,17 @@ mod tests {
 
     #[test]
     fn a_bind_beyond_localhost_is_refused_unless_asked() {
-        let e = bind("0.0.0.0:0".parse().expect("address"), false).err().expect("refused");
+        let limits = Limits { max_connections: 2, client_timeout: Duration::from_secs(1) };
+        let e = bind("0.0.0.0:0".parse().expect("address"), false, limits).err().expect("refused");
         assert!(e.contains("--allow-remote"), "{e}");
+    }
+
+    #[test]
+    fn a_gate_gives_its_places_back() {
+        let gate = Gate::new(2);
+        let (a, _b) = (gate.enter().expect("a place"), gate.enter().expect("a second"));
+        assert!(gate.enter().is_none(), "full");
+        drop(a);
+        assert!(gate.enter().is_some(), "one given back");
     }
 }
