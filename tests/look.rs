@@ -1,10 +1,10 @@
 //! `shadecut look` end to end, on temporary copies of a small scene: the page's HTTP API
 //! (image, status, parameters, save) while shader, texture and scene files are saved the way
 //! editors save them (a new file renamed over the old); `--no-web`; the refusals (a bind
-//! beyond localhost, paths outside the fixed routes, bad parameter values); the server's
-//! limits (heads and bodies over their caps, slow and malformed requests, connections and
-//! event streams over their caps); and the page itself in headless Chromium, driven over the
-//! DevTools protocol.
+//! beyond localhost, paths outside the fixed routes, bad parameter values, another site's
+//! page, with --allow-remote too); the server's limits (heads and bodies over their caps, slow
+//! and malformed requests, connections and event streams over their caps); and the page
+//! itself in headless Chromium, driven over the DevTools protocol.
 
 mod common;
 
@@ -347,6 +347,24 @@ fn a_request_head_or_body_over_its_cap_is_refused_without_reading_on() {
     let reply = exchange(addr, format!("POST /param HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 100000000\r\n\r\n").as_bytes());
     assert_eq!(reply.as_ref().map(|r| r.0), Some(413), "{reply:?}");
     assert_eq!(look.status()["compiles"], 1, "the server still answers");
+}
+
+#[test]
+fn a_foreign_origin_is_refused_with_allow_remote_too_and_a_duplicated_host_is_400() {
+    let dir = scene_dir("look-origin", 1);
+    let look = Look::start(&dir, &["--port", "0", "--bind", "127.0.0.1", "--allow-remote"]);
+    let addr = &look.addr;
+    let port = addr.rsplit(':').next().expect("a port");
+    let body = r#"{"material":"m","param":"gain","value":2}"#;
+    let post = |host: &str, origin: &str| exchange(addr, format!("POST /param HTTP/1.1\r\nHost: {host}\r\nOrigin: {origin}\r\nContent-Type: text/plain\r\nContent-Length: {}\r\n\r\n{body}", body.len()).as_bytes()).map(|r| r.0);
+    assert_eq!(post(addr, "http://attacker.example"), Some(403), "another site's page, served beyond localhost");
+    assert_eq!(post(&format!("studio.example:{port}"), "http://attacker.example"), Some(403));
+    assert_eq!(post(&format!("studio.example:{port}"), &format!("http://studio.example:{port}")), Some(200), "the page under the name it was reached by");
+    assert_eq!(look.status()["materials"][0]["params"][1]["value"][0], 2.0);
+    for heads in [format!("Host: {addr}\r\nHost: {addr}"), format!("Host: {addr}\r\nHost: attacker.example")] {
+        let reply = exchange(addr, format!("GET /status HTTP/1.1\r\n{heads}\r\n\r\n").as_bytes());
+        assert_eq!(reply.as_ref().map(|r| r.0), Some(400), "{heads}: {reply:?}");
+    }
 }
 
 #[test]

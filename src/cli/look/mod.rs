@@ -4,6 +4,7 @@
 //! preview after every pass instead. One terminal line per reload. Ctrl-C ends it between
 //! passes; every file is written atomically, so none is left partial.
 
+mod guard;
 mod http;
 mod server;
 

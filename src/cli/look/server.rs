@@ -1,10 +1,8 @@
 //! The look page's HTTP server. It serves a fixed set of routes and nothing from disk: the
 //! page (embedded in the binary), the image, the status JSON, server-sent events, and two
 //! actions (set a parameter, save the EXR) handed to the look loop. Every request is checked:
-//! its size and time ([`http`]), a known route and method, a Host header naming this server
-//! (so another site's page cannot reach it through DNS rebinding), for a post an Origin
-//! header, if any, naming this server (so another site's page cannot post to it), a small JSON
-//! body with known fields; anything else is refused with its reason.
+//! its size and time ([`http`]), its Host and Origin ([`guard`]), a known route and method, a
+//! small JSON body with known fields; anything else is refused with its reason.
 //!
 //! A connection has a thread of its own and carries one request. Connections are capped
 //! ([`Limits`]; one more is answered 503 at once), and at most half of them may be event
@@ -19,6 +17,7 @@ use std::time::{Duration, Instant};
 use serde_json::{Value, json};
 use shadecut::look::driver::{Request, Shared};
 
+use super::guard::Guard;
 use super::http::{self, Refusal, Unread};
 
 const PAGE: &str = include_str!("page.html");
@@ -108,9 +107,7 @@ pub fn bind(addr: SocketAddr, allow_remote: bool, limits: Limits) -> Result<WebS
 struct Context {
     shared: Arc<Shared>,
     requests: Sender<Request>,
-    port: u16,
-    /// Any Host header is taken (served beyond localhost).
-    any_host: bool,
+    guard: Guard,
     limits: Limits,
     connections: Gate,
     streams: Gate,
@@ -124,8 +121,7 @@ impl WebServer {
         let cx = Arc::new(Context {
             shared,
             requests: loop_requests,
-            port: self.addr.port(),
-            any_host: self.allow_remote,
+            guard: Guard { port: self.addr.port(), any_host: self.allow_remote },
             limits,
             connections: Gate::new(limits.max_connections),
             streams: Gate::new(limits.max_connections / 2),
@@ -211,14 +207,7 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
     if path.contains("..") || path.contains('\\') || path.contains('%') {
         return Err(Refusal::new(400, "the path may not contain `..`, `\\` or escapes: nothing on disk is served"));
     }
-    if !cx.any_host && !host_is_ours(request.header("host")?, cx.port) {
-        return Err(Refusal::new(403, "the Host header does not name this server"));
-    }
-    // A page from another site may post to us (a "simple" request needs no permission): its
-    // Origin header gives it away. Tools that send none are not browsers.
-    if request.method == "POST" && !cx.any_host && !origin_is_ours(request.header("origin")?, cx.port) {
-        return Err(Refusal::new(403, "the Origin header does not name this server"));
-    }
+    cx.guard.check(request)?;
     let loop_refusal = |why: String, code: u16| Reply::Json(code, json!({ "error": why }));
     Ok(match (request.method.as_str(), path) {
         ("GET", "/") => Reply::Page,
@@ -243,20 +232,6 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
         (_, "/" | "/image.png" | "/status" | "/events" | "/param" | "/save") => return Err(Refusal::new(405, "method not allowed")),
         _ => return Err(Refusal::new(404, "no such page")),
     })
-}
-
-/// Whether the Host header names this server: `127.0.0.1:PORT`, `localhost:PORT` or `[::1]:PORT`.
-fn host_is_ours(host: Option<&str>, port: u16) -> bool {
-    let Some(host) = host.map(str::to_ascii_lowercase) else { return false };
-    ["127.0.0.1", "localhost", "[::1]"].iter().any(|name| host == format!("{name}:{port}"))
-}
-
-/// Whether a request's Origin header, if it has one, is this server's page.
-fn origin_is_ours(origin: Option<&str>, port: u16) -> bool {
-    match origin {
-        None => true,
-        Some(o) => ["127.0.0.1", "localhost", "[::1]"].iter().any(|name| o.eq_ignore_ascii_case(&format!("http://{name}:{port}"))),
-    }
 }
 
 /// Sends the loop a request and waits for its answer.
