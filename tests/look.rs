@@ -3,8 +3,9 @@
 //! editors save them (a new file renamed over the old); `--no-web`; the refusals (a bind
 //! beyond localhost, paths outside the fixed routes, bad parameter values, another site's
 //! page, with --allow-remote too); the server's limits (heads and bodies over their caps, slow
-//! and malformed requests, connections and event streams over their caps); and the page
-//! itself in headless Chromium, driven over the DevTools protocol.
+//! and malformed requests, connections and event streams over their caps, an edit whose
+//! answer timed out); and the page itself in headless Chromium, driven over the DevTools
+//! protocol.
 
 mod common;
 
@@ -50,9 +51,14 @@ fn save(path: &Path, text: &[u8]) {
 
 /// A scene dir with `look.sl` and `scene.toml` (32x32, `spp` samples, path tracer).
 fn scene_dir(name: &str, spp: u32) -> PathBuf {
+    scene_dir_sized(name, 32, spp)
+}
+
+/// [`scene_dir`] with a `size` x `size` image.
+fn scene_dir_sized(name: &str, size: u32, spp: u32) -> PathBuf {
     let dir = common::render_temp_dir(name);
     std::fs::write(dir.join("look.sl"), SHADER).expect("shader");
-    let scene = format!("[render]\nwidth = 32\nheight = 32\nspp = {spp}\nseed = 1\nintegrator = \"path\"\n\n[camera]\nposition = [0, 1, 4]\nlook_at = [0, 0.5, 0]\nup = [0, 1, 0]\nfov = 45\n{}", common::sphere_floor_and_light(Path::new("look.sl")));
+    let scene = format!("[render]\nwidth = {size}\nheight = {size}\nspp = {spp}\nseed = 1\nintegrator = \"path\"\n\n[camera]\nposition = [0, 1, 4]\nlook_at = [0, 0.5, 0]\nup = [0, 1, 0]\nfov = 45\n{}", common::sphere_floor_and_light(Path::new("look.sl")));
     std::fs::write(dir.join("scene.toml"), scene).expect("scene");
     dir
 }
@@ -435,6 +441,36 @@ fn a_non_ascii_path_or_a_body_shorter_than_its_length_is_answered_400() {
     stream.shutdown(std::net::Shutdown::Write).expect("half-close");
     let reply = reply_of(stream);
     assert!(reply.as_ref().is_some_and(|(code, text)| *code == 400 && text.contains("100")), "{reply:?}");
+}
+
+#[test]
+fn a_parameter_edit_whose_reply_timed_out_is_not_applied() {
+    // Passes long against the loop's 10 ms (512x512 on one thread, each at least 1 spp): most
+    // edits arrive during one and time out.
+    let dir = scene_dir_sized("look-late", 512, 1024);
+    let look = Look::start_with(&dir, &["--port", "0"], &[("SHADECUT_LOOK_LOOP_TIMEOUT_MS", "10")]);
+    let gain = || look.status()["materials"][0]["params"][1]["value"][0].as_f64();
+    let mut late = None;
+    for value in 2..40 {
+        let body = format!(r#"{{"material":"m","param":"gain","value":{value}}}"#);
+        let (code, reply) = http(&look.addr, "POST", "/param", Some(&body));
+        let reply = String::from_utf8_lossy(&reply).into_owned();
+        match code {
+            // Taken between passes: applied before the answer.
+            200 => assert_eq!(gain(), Some(value as f64)),
+            503 => {
+                assert!(reply.contains("not applied"), "{reply}");
+                late = Some(value as f64);
+                break;
+            }
+            _ => panic!("{code} {reply}"),
+        }
+    }
+    let late = late.expect("no edit timed out: every pass was shorter than 10 ms");
+    // The loop has read its requests twice since then: the withdrawn edit was dropped.
+    let pass = look.status()["pass"].as_u64().expect("a pass");
+    poll("two more passes", || (look.status()["pass"].as_u64() >= Some(pass + 2)).then_some(()));
+    assert_ne!(gain(), Some(late), "a timed-out edit was applied later");
 }
 
 #[test]

@@ -18,12 +18,26 @@ use super::watch::Change;
 use super::{Pass, Problem, Reload, Session};
 use crate::render::film::{Film, Window, exr, png};
 
-/// What the loop is asked to do.
+/// What the loop is asked to do. A page's request is acted on only if the loop takes its
+/// [`Claim`].
 pub enum Request {
     Files(Change),
-    SetParam { material: String, param: String, value: Vec<f32>, reply: Sender<Result<(), String>> },
+    SetParam { material: String, param: String, value: Vec<f32>, claim: Claim, reply: Sender<Result<(), String>> },
     /// Writes the current image to the EXR output; the reply names it.
-    SaveExr { reply: Sender<Result<PathBuf, String>> },
+    SaveExr { claim: Claim, reply: Sender<Result<PathBuf, String>> },
+}
+
+/// Decides a page's request once: the loop takes it to act on it, the asker takes it to
+/// withdraw it when it stops waiting for the answer, and the first wins. So a request whose
+/// answer timed out changes nothing later.
+#[derive(Clone, Debug, Default)]
+pub struct Claim(Arc<AtomicBool>);
+
+impl Claim {
+    /// True for the first caller only.
+    pub fn take(&self) -> bool {
+        !self.0.swap(true, Ordering::SeqCst)
+    }
 }
 
 /// What the loop did, for the terminal.
@@ -127,7 +141,9 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
         for request in first.into_iter().chain(std::iter::from_fn(|| requests.try_recv().ok())) {
             match request {
                 Request::Files(c) => changes.push(c),
-                Request::SetParam { material, param, value, reply } => {
+                // Withdrawn: the asker was told that nothing was done.
+                Request::SetParam { claim, .. } | Request::SaveExr { claim, .. } if !claim.take() => {}
+                Request::SetParam { material, param, value, reply, .. } => {
                     let result = session.set_param(&material, &param, &value);
                     if result.is_ok() {
                         pending = Some((Instant::now(), PendingKind::Param { material, param }));
@@ -135,7 +151,7 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
                     }
                     let _ = reply.send(result);
                 }
-                Request::SaveExr { reply } => {
+                Request::SaveExr { reply, .. } => {
                     let result = save_exr(session, outputs);
                     if let Ok(p) = &result {
                         on_event(Event::Saved(p.clone()));

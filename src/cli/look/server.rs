@@ -6,16 +6,17 @@
 //!
 //! A connection has a thread of its own and carries one request. Connections are capped
 //! ([`Limits`]; one more is answered 503 at once), and at most half of them may be event
-//! streams, so that open pages cannot take every place from the API.
+//! streams, so that open pages cannot take every place from the API. An action the loop does
+//! not take within the loop timeout is withdrawn (503), never applied later.
 
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc::{self, Sender};
+use std::sync::mpsc::{self, RecvTimeoutError, Sender};
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
-use shadecut::look::driver::{Request, Shared};
+use shadecut::look::driver::{Claim, Request, Shared};
 
 use super::guard::Guard;
 use super::http::{self, Refusal, Unread};
@@ -31,9 +32,6 @@ const KEEP_ALIVE: Duration = Duration::from_secs(15);
 /// The most a refused or answered client's remaining bytes are waited for before closing.
 const DRAIN_TIME: Duration = Duration::from_secs(1);
 
-/// How long an action waits for the loop (it answers between passes, which are short).
-const LOOP_REPLY: Duration = Duration::from_secs(30);
-
 /// The server's caps and timeouts.
 #[derive(Clone, Copy, Debug)]
 pub struct Limits {
@@ -41,16 +39,20 @@ pub struct Limits {
     pub max_connections: usize,
     /// The time a client has to send its whole request, and to take each write of a reply.
     pub client_timeout: Duration,
+    /// How long an action waits for the loop (which answers between passes) before it is
+    /// withdrawn.
+    pub loop_timeout: Duration,
 }
 
 impl Limits {
-    /// The defaults (32 connections, 10 s for a client), each overridden by its environment
-    /// variable; tests shorten them.
+    /// The defaults (32 connections, 10 s for a client, 30 s for the loop), each overridden
+    /// by its environment variable; tests shorten them.
     pub fn from_env() -> Result<Limits, String> {
         let max_connections = from_env("SHADECUT_LOOK_MAX_CONNECTIONS", 32, 2..=100_000)? as usize;
         let day = 86_400_000;
         let client_timeout = Duration::from_millis(from_env("SHADECUT_LOOK_CLIENT_TIMEOUT_MS", 10_000, 1..=day)?);
-        Ok(Limits { max_connections, client_timeout })
+        let loop_timeout = Duration::from_millis(from_env("SHADECUT_LOOK_LOOP_TIMEOUT_MS", 30_000, 1..=day)?);
+        Ok(Limits { max_connections, client_timeout, loop_timeout })
     }
 }
 
@@ -220,12 +222,12 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
         ("POST", "/param") => {
             let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
             let (material, param, value) = parse_param(body).map_err(|why| Refusal::new(400, why))?;
-            match ask(cx, |reply| Request::SetParam { material, param, value, reply })? {
+            match ask(cx, |claim, reply| Request::SetParam { material, param, value, claim, reply })? {
                 Ok(()) => Reply::Json(200, json!({ "ok": true })),
                 Err(why) => loop_refusal(why, 400),
             }
         }
-        ("POST", "/save") => match ask(cx, |reply| Request::SaveExr { reply })? {
+        ("POST", "/save") => match ask(cx, |claim, reply| Request::SaveExr { claim, reply })? {
             Ok(path) => Reply::Json(200, json!({ "saved": path.display().to_string() })),
             Err(why) => loop_refusal(why, 409),
         },
@@ -234,11 +236,22 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
     })
 }
 
-/// Sends the loop a request and waits for its answer.
-fn ask<T>(cx: &Context, make: impl FnOnce(Sender<Result<T, String>>) -> Request) -> Result<Result<T, String>, Refusal> {
+/// Sends the loop a request and waits up to the loop timeout for its answer. A request the
+/// loop has not taken by then is withdrawn: the loop drops it, so the client's refusal is the
+/// whole story. One the loop took as the wait ended has its answer on the way.
+fn ask<T>(cx: &Context, make: impl FnOnce(Claim, Sender<Result<T, String>>) -> Request) -> Result<Result<T, String>, Refusal> {
+    let stopped = || Refusal::new(503, "the look loop has stopped");
+    let claim = Claim::default();
     let (reply, answer) = mpsc::channel();
-    cx.requests.send(make(reply)).map_err(|_| Refusal::new(503, "the look loop has stopped"))?;
-    Ok(answer.recv_timeout(LOOP_REPLY).unwrap_or_else(|_| Err("the look loop did not answer".to_string())))
+    cx.requests.send(make(claim.clone(), reply)).map_err(|_| stopped())?;
+    match answer.recv_timeout(cx.limits.loop_timeout) {
+        Ok(result) => Ok(result),
+        Err(RecvTimeoutError::Timeout) if claim.take() => {
+            Err(Refusal::new(503, format!("the look loop did not take the request within {} ms (a pass or a reload is under way), so it was withdrawn and not applied; send it again", cx.limits.loop_timeout.as_millis())))
+        }
+        Err(RecvTimeoutError::Timeout) => answer.recv().map_err(|_| stopped()),
+        Err(RecvTimeoutError::Disconnected) => Err(stopped()),
+    }
 }
 
 /// `{"material": NAME, "param": NAME, "value": NUMBER or [NUMBERS]}`, numbers finite in f32.
@@ -322,7 +335,7 @@ mod tests {
 
     #[test]
     fn a_bind_beyond_localhost_is_refused_unless_asked() {
-        let limits = Limits { max_connections: 2, client_timeout: Duration::from_secs(1) };
+        let limits = Limits { max_connections: 2, client_timeout: Duration::from_secs(1), loop_timeout: Duration::from_secs(1) };
         let e = bind("0.0.0.0:0".parse().expect("address"), false, limits).err().expect("refused");
         assert!(e.contains("--allow-remote"), "{e}");
     }
