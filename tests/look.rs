@@ -31,13 +31,18 @@ const SHADER_DARKER: &str = "color look(color Kd = color(0.6), float gain = 1)\n
 const SHADER_BROKEN: &str = "color look(color Kd = color(0.6), float gain = 1)\n{\n    return Kd * * gain;\n}\n";
 
 /// Waits until `f` gives a value, polling; panics naming `what` at the deadline.
-fn poll<T>(what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+fn poll<T>(what: &str, f: impl FnMut() -> Option<T>) -> T {
+    poll_within(DEADLINE, what, f)
+}
+
+/// [`poll`] with a deadline of its own.
+fn poll_within<T>(deadline: Duration, what: &str, mut f: impl FnMut() -> Option<T>) -> T {
     let start = Instant::now();
     loop {
         if let Some(v) = f() {
             return v;
         }
-        assert!(start.elapsed() < DEADLINE, "{what}: not within {} s", DEADLINE.as_secs());
+        assert!(start.elapsed() < deadline, "{what}: not within {} s", deadline.as_secs());
         std::thread::sleep(Duration::from_millis(20));
     }
 }
@@ -367,6 +372,9 @@ fn a_foreign_origin_is_refused_with_allow_remote_too_and_a_duplicated_host_is_40
     assert_eq!(post(&format!("studio.example:{port}"), "http://attacker.example"), Some(403));
     assert_eq!(post(&format!("studio.example:{port}"), &format!("http://studio.example:{port}")), Some(200), "the page under the name it was reached by");
     assert_eq!(look.status()["materials"][0]["params"][1]["value"][0], 2.0);
+    // Another site's page holding an event stream open (browsers send an Origin with it).
+    let reply = exchange(addr, format!("GET /events HTTP/1.1\r\nHost: {addr}\r\nOrigin: http://attacker.example\r\n\r\n").as_bytes());
+    assert_eq!(reply.as_ref().map(|r| r.0), Some(403), "{reply:?}");
     for heads in [format!("Host: {addr}\r\nHost: {addr}"), format!("Host: {addr}\r\nHost: attacker.example")] {
         let reply = exchange(addr, format!("GET /status HTTP/1.1\r\n{heads}\r\n\r\n").as_bytes());
         assert_eq!(reply.as_ref().map(|r| r.0), Some(400), "{heads}: {reply:?}");
@@ -397,9 +405,10 @@ fn connections_and_event_streams_are_capped_and_a_closed_one_frees_its_place() {
         Err(other) => Some(other),
     });
     assert!(refused.as_ref().is_some_and(|(code, text)| *code == 503 && text.contains("event streams")), "{refused:?}");
-    // A page that goes away frees its stream for the next.
+    // A page that goes away frees its stream for the next, soon (the server looks every
+    // second), not at its next write (a keep-alive comment comes every 15 s).
     drop(first);
-    poll("an event stream once one closed", || open_events(addr).ok());
+    poll_within(REPLY_WITHIN, "an event stream once one closed", || open_events(addr).ok());
 }
 
 #[test]
