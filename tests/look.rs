@@ -1,8 +1,11 @@
 //! `shadecut look` end to end, on temporary copies of a small scene: the page's HTTP API
 //! (image, status, parameters, save) while shader, texture and scene files are saved the way
 //! editors save them (a new file renamed over the old); `--no-web`; the refusals (a bind
-//! beyond localhost, paths outside the fixed routes, bad parameter values); and the page itself
-//! in headless Chromium, driven over the DevTools protocol.
+//! beyond localhost, paths outside the fixed routes, bad parameter values, another site's
+//! page, with --allow-remote too); the server's limits (heads and bodies over their caps, slow
+//! and malformed requests, connections and event streams over their caps, an edit whose
+//! answer timed out); and the page itself in headless Chromium, driven over the DevTools
+//! protocol.
 
 mod common;
 
@@ -28,13 +31,18 @@ const SHADER_DARKER: &str = "color look(color Kd = color(0.6), float gain = 1)\n
 const SHADER_BROKEN: &str = "color look(color Kd = color(0.6), float gain = 1)\n{\n    return Kd * * gain;\n}\n";
 
 /// Waits until `f` gives a value, polling; panics naming `what` at the deadline.
-fn poll<T>(what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+fn poll<T>(what: &str, f: impl FnMut() -> Option<T>) -> T {
+    poll_within(DEADLINE, what, f)
+}
+
+/// [`poll`] with a deadline of its own.
+fn poll_within<T>(deadline: Duration, what: &str, mut f: impl FnMut() -> Option<T>) -> T {
     let start = Instant::now();
     loop {
         if let Some(v) = f() {
             return v;
         }
-        assert!(start.elapsed() < DEADLINE, "{what}: not within {} s", DEADLINE.as_secs());
+        assert!(start.elapsed() < deadline, "{what}: not within {} s", deadline.as_secs());
         std::thread::sleep(Duration::from_millis(20));
     }
 }
@@ -48,9 +56,14 @@ fn save(path: &Path, text: &[u8]) {
 
 /// A scene dir with `look.sl` and `scene.toml` (32x32, `spp` samples, path tracer).
 fn scene_dir(name: &str, spp: u32) -> PathBuf {
+    scene_dir_sized(name, 32, spp)
+}
+
+/// [`scene_dir`] with a `size` x `size` image.
+fn scene_dir_sized(name: &str, size: u32, spp: u32) -> PathBuf {
     let dir = common::render_temp_dir(name);
     std::fs::write(dir.join("look.sl"), SHADER).expect("shader");
-    let scene = format!("[render]\nwidth = 32\nheight = 32\nspp = {spp}\nseed = 1\nintegrator = \"path\"\n\n[camera]\nposition = [0, 1, 4]\nlook_at = [0, 0.5, 0]\nup = [0, 1, 0]\nfov = 45\n{}", common::sphere_floor_and_light(Path::new("look.sl")));
+    let scene = format!("[render]\nwidth = {size}\nheight = {size}\nspp = {spp}\nseed = 1\nintegrator = \"path\"\n\n[camera]\nposition = [0, 1, 4]\nlook_at = [0, 0.5, 0]\nup = [0, 1, 0]\nfov = 45\n{}", common::sphere_floor_and_light(Path::new("look.sl")));
     std::fs::write(dir.join("scene.toml"), scene).expect("scene");
     dir
 }
@@ -73,9 +86,15 @@ impl Drop for Look {
 impl Look {
     /// Starts `look` in `dir` with `args` after the scene and waits for its first line.
     fn start(dir: &Path, args: &[&str]) -> Look {
+        Look::start_with(dir, args, &[])
+    }
+
+    /// [`Look::start`] with environment variables (the server's limits).
+    fn start_with(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> Look {
         let mut child = Command::new(env!("CARGO_BIN_EXE_shadecut"))
             .args(["look", "scene.toml", "--threads", "1"])
             .args(args)
+            .envs(env.iter().copied())
             .current_dir(dir)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -267,6 +286,200 @@ fn a_bind_beyond_localhost_is_refused_unless_asked() {
     let dir = scene_dir("look-bind", 1);
     let (code, _, err) = common::run_shadecut_in(&dir, &["look", "scene.toml", "--bind", "0.0.0.0", "--port", "0", "--threads", "1"]);
     assert!(code == 1 && err.contains("--allow-remote"), "{code}: {err}");
+}
+
+/// How long a refusal may take to arrive: it is immediate, but the machine may be loaded.
+const REPLY_WITHIN: Duration = Duration::from_secs(10);
+
+fn connect(addr: &str) -> TcpStream {
+    let stream = TcpStream::connect(addr).unwrap_or_else(|e| panic!("connect to {addr}: {e}"));
+    stream.set_read_timeout(Some(REPLY_WITHIN)).expect("timeout");
+    stream
+}
+
+/// Reads the reply on `stream` to its end: the status code and the whole text, or `None` when
+/// the connection ended or timed out without one.
+fn reply_of(mut stream: TcpStream) -> Option<(u16, String)> {
+    let mut response = Vec::new();
+    // What arrived before an error (a reset after the reply, a timeout) is kept.
+    let _ = stream.read_to_end(&mut response);
+    let text = String::from_utf8_lossy(&response).into_owned();
+    let code = text.strip_prefix("HTTP/1.")?.split_whitespace().nth(1)?.parse().ok()?;
+    Some((code, text))
+}
+
+/// Sends `request` (sending errors ignored: the server may refuse before the end) and reads
+/// the reply.
+fn exchange(addr: &str, request: &[u8]) -> Option<(u16, String)> {
+    let mut stream = connect(addr);
+    let _ = stream.write_all(request);
+    reply_of(stream)
+}
+
+/// Opens `GET /events` and reads the reply's head: the stream (still open) when it is a 200,
+/// else the refusal.
+fn open_events(addr: &str) -> Result<TcpStream, Option<(u16, String)>> {
+    let mut stream = connect(addr);
+    stream.write_all(format!("GET /events HTTP/1.1\r\nHost: {addr}\r\n\r\n").as_bytes()).expect("send");
+    let mut head = Vec::new();
+    let mut byte = [0u8];
+    while !head.ends_with(b"\r\n\r\n") {
+        match stream.read(&mut byte) {
+            Ok(1) => head.push(byte[0]),
+            _ => break,
+        }
+    }
+    if head.starts_with(b"HTTP/1.1 200 ") {
+        return Ok(stream);
+    }
+    let mut rest = Vec::new();
+    let _ = stream.read_to_end(&mut rest);
+    head.extend(rest);
+    let text = String::from_utf8_lossy(&head).into_owned();
+    Err(text.split_whitespace().nth(1).and_then(|c| c.parse().ok()).map(|c| (c, text)))
+}
+
+#[test]
+fn a_request_head_or_body_over_its_cap_is_refused_without_reading_on() {
+    let dir = scene_dir("look-caps", 1);
+    let look = Look::start(&dir, &["--port", "0"]);
+    let addr = &look.addr;
+    // A header line that never ends (80 KiB so far, and still open): answered past the cap.
+    let mut long = format!("GET /status HTTP/1.1\r\nHost: {addr}\r\nX-Long: ").into_bytes();
+    long.extend(std::iter::repeat_n(b'a', 80 << 10));
+    let reply = exchange(addr, &long);
+    assert_eq!(reply.as_ref().map(|r| r.0), Some(431), "{reply:?}");
+    // The same for a request line.
+    let mut line = b"GET /".to_vec();
+    line.extend(std::iter::repeat_n(b'a', 80 << 10));
+    let reply = exchange(addr, &line);
+    assert_eq!(reply.as_ref().map(|r| r.0), Some(431), "{reply:?}");
+    // A body announced beyond the cap is refused before any of it is read.
+    let reply = exchange(addr, format!("POST /param HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 100000000\r\n\r\n").as_bytes());
+    assert_eq!(reply.as_ref().map(|r| r.0), Some(413), "{reply:?}");
+    assert_eq!(look.status()["compiles"], 1, "the server still answers");
+}
+
+#[test]
+fn a_foreign_origin_is_refused_with_allow_remote_too_and_a_duplicated_host_is_400() {
+    let dir = scene_dir("look-origin", 1);
+    let look = Look::start(&dir, &["--port", "0", "--bind", "127.0.0.1", "--allow-remote"]);
+    let addr = &look.addr;
+    let port = addr.rsplit(':').next().expect("a port");
+    let body = r#"{"material":"m","param":"gain","value":2}"#;
+    let post = |host: &str, origin: &str| exchange(addr, format!("POST /param HTTP/1.1\r\nHost: {host}\r\nOrigin: {origin}\r\nContent-Type: text/plain\r\nContent-Length: {}\r\n\r\n{body}", body.len()).as_bytes()).map(|r| r.0);
+    assert_eq!(post(addr, "http://attacker.example"), Some(403), "another site's page, served beyond localhost");
+    assert_eq!(post(&format!("studio.example:{port}"), "http://attacker.example"), Some(403));
+    assert_eq!(post(&format!("studio.example:{port}"), &format!("http://studio.example:{port}")), Some(200), "the page under the name it was reached by");
+    assert_eq!(look.status()["materials"][0]["params"][1]["value"][0], 2.0);
+    // Another site's page holding an event stream open (browsers send an Origin with it).
+    let reply = exchange(addr, format!("GET /events HTTP/1.1\r\nHost: {addr}\r\nOrigin: http://attacker.example\r\n\r\n").as_bytes());
+    assert_eq!(reply.as_ref().map(|r| r.0), Some(403), "{reply:?}");
+    for heads in [format!("Host: {addr}\r\nHost: {addr}"), format!("Host: {addr}\r\nHost: attacker.example")] {
+        let reply = exchange(addr, format!("GET /status HTTP/1.1\r\n{heads}\r\n\r\n").as_bytes());
+        assert_eq!(reply.as_ref().map(|r| r.0), Some(400), "{heads}: {reply:?}");
+    }
+}
+
+#[test]
+fn connections_and_event_streams_are_capped_and_a_closed_one_frees_its_place() {
+    let dir = scene_dir("look-connections", 1);
+    // Four connections, so at most two event streams; clients get a minute for a request, so
+    // that none of the idle ones below times out during the test.
+    let look = Look::start_with(&dir, &["--port", "0"], &[("SHADECUT_LOOK_MAX_CONNECTIONS", "4"), ("SHADECUT_LOOK_CLIENT_TIMEOUT_MS", "60000")]);
+    let addr = &look.addr;
+    // Connections are accepted in order, so once `first` has its reply the idle ones are in.
+    let idle = [connect(addr), connect(addr)];
+    let first = open_events(addr).expect("an event stream");
+    let _second = open_events(addr).expect("a second event stream");
+    let reply = reply_of(connect(addr));
+    assert!(reply.as_ref().is_some_and(|(code, text)| *code == 503 && text.contains("connections")), "a fifth connection: {reply:?}");
+    // Once an idle connection is closed (the server sees it at its own pace), a third event
+    // stream is a connection allowed but one stream too many.
+    drop(idle);
+    let refused = poll("a third event stream refused as such", || match open_events(addr) {
+        Ok(_) => panic!("a third event stream was served"),
+        // Still one connection too many (a refusal at the door may reach us as a reset).
+        Err(None) => None,
+        Err(Some((503, text))) if text.contains("connections") => None,
+        Err(other) => Some(other),
+    });
+    assert!(refused.as_ref().is_some_and(|(code, text)| *code == 503 && text.contains("event streams")), "{refused:?}");
+    // A page that goes away frees its stream for the next, soon (the server looks every
+    // second), not at its next write (a keep-alive comment comes every 15 s).
+    drop(first);
+    poll_within(REPLY_WITHIN, "an event stream once one closed", || open_events(addr).ok());
+}
+
+#[test]
+fn a_client_that_sends_its_request_slowly_is_timed_out() {
+    let dir = scene_dir("look-slow", 1);
+    let look = Look::start_with(&dir, &["--port", "0"], &[("SHADECUT_LOOK_CLIENT_TIMEOUT_MS", "300")]);
+    let mut stream = connect(&look.addr);
+    stream.write_all(b"GET /status HTTP/1.1\r\n").expect("send");
+    stream.set_read_timeout(Some(Duration::from_millis(50))).expect("timeout");
+    // One header line every 50 ms, each within any read timeout: only a deadline on the whole
+    // request ends it.
+    let start = Instant::now();
+    let mut reply = [0u8; 256];
+    let got = loop {
+        assert!(start.elapsed() < REPLY_WITHIN, "a request sent slowly was held for {} s", REPLY_WITHIN.as_secs());
+        let _ = stream.write_all(b"X-Slow: 1\r\n");
+        match stream.read(&mut reply) {
+            Ok(0) => panic!("closed without a reply"),
+            Ok(n) => break n,
+            Err(_) => continue,
+        }
+    };
+    let mut all = reply[..got].to_vec();
+    stream.set_read_timeout(Some(REPLY_WITHIN)).expect("timeout");
+    let _ = stream.read_to_end(&mut all);
+    let text = String::from_utf8_lossy(&all);
+    assert!(text.starts_with("HTTP/1.1 408 "), "{text}");
+}
+
+#[test]
+fn a_non_ascii_path_or_a_body_shorter_than_its_length_is_answered_400() {
+    let dir = scene_dir("look-malformed", 1);
+    let look = Look::start(&dir, &["--port", "0"]);
+    let addr = &look.addr;
+    let reply = exchange(addr, format!("GET /caf\u{e9} HTTP/1.1\r\nHost: {addr}\r\n\r\n").as_bytes());
+    assert_eq!(reply.as_ref().map(|r| r.0), Some(400), "{reply:?}");
+    let mut stream = connect(addr);
+    stream.write_all(format!("POST /param HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 100\r\n\r\n{{\"material\"").as_bytes()).expect("send");
+    stream.shutdown(std::net::Shutdown::Write).expect("half-close");
+    let reply = reply_of(stream);
+    assert!(reply.as_ref().is_some_and(|(code, text)| *code == 400 && text.contains("100")), "{reply:?}");
+}
+
+#[test]
+fn a_parameter_edit_whose_reply_timed_out_is_not_applied() {
+    // Passes long against the loop's 10 ms (512x512 on one thread, each at least 1 spp): most
+    // edits arrive during one and time out.
+    let dir = scene_dir_sized("look-late", 512, 1024);
+    let look = Look::start_with(&dir, &["--port", "0"], &[("SHADECUT_LOOK_LOOP_TIMEOUT_MS", "10")]);
+    let gain = || look.status()["materials"][0]["params"][1]["value"][0].as_f64();
+    let mut late = None;
+    for value in 2..40 {
+        let body = format!(r#"{{"material":"m","param":"gain","value":{value}}}"#);
+        let (code, reply) = http(&look.addr, "POST", "/param", Some(&body));
+        let reply = String::from_utf8_lossy(&reply).into_owned();
+        match code {
+            // Taken between passes: applied before the answer.
+            200 => assert_eq!(gain(), Some(value as f64)),
+            503 => {
+                assert!(reply.contains("not applied"), "{reply}");
+                late = Some(value as f64);
+                break;
+            }
+            _ => panic!("{code} {reply}"),
+        }
+    }
+    let late = late.expect("no edit timed out: every pass was shorter than 10 ms");
+    // The loop has read its requests twice since then: the withdrawn edit was dropped.
+    let pass = look.status()["pass"].as_u64().expect("a pass");
+    poll("two more passes", || (look.status()["pass"].as_u64() >= Some(pass + 2)).then_some(()));
+    assert_ne!(gain(), Some(late), "a timed-out edit was applied later");
 }
 
 #[test]
