@@ -76,12 +76,21 @@ pub struct LightTree {
 /// What a per-cut draw reads: the prefix sums of the luminances of the tree's lights in
 /// their (depth-first leaf) order, `cum[k]` the sum over the first `k`, and a guide table
 /// over the whole sum: `guide[g]` is the light whose prefix interval holds
-/// `g * total / (guide.len() - 1)` (Chen's indexed search), so a draw searches only the few
-/// lights between two guide entries.
+/// `g * total / (guide.len() - 1)` (Chen's indexed search), with that interval, so a draw
+/// whose point falls in it (most do: there are as many guide entries as lights) reads one
+/// entry, and the others search only the lights between two guide entries.
 #[derive(Clone, Debug, Default)]
 pub struct RepDraws {
     cum: Vec<f64>,
-    guide: Vec<u32>,
+    guide: Vec<Guide>,
+}
+
+/// A guide entry: the light `k` and its prefix interval `[cum[k], cum[k + 1])`.
+#[derive(Clone, Copy, Debug)]
+struct Guide {
+    k: u32,
+    lo: f64,
+    hi: f64,
 }
 
 impl RepDraws {
@@ -100,9 +109,15 @@ impl RepDraws {
             while k + 1 < n && cum[k + 1] <= x {
                 k += 1;
             }
-            guide.push(k as u32);
+            guide.push(Guide { k: k as u32, lo: cum[k], hi: cum[(k + 1).min(n)] });
         }
         RepDraws { cum, guide }
+    }
+
+    /// The guide entry a draw at `t` starts from.
+    fn guide_at(&self, t: f64) -> usize {
+        let slots = self.guide.len() - 1;
+        ((t / self.cum[self.cum.len() - 1] * slots as f64) as usize).min(slots - 1)
     }
 
     /// The light `k` in `a .. b` with `cum[k] <= t < cum[k + 1]`, for
@@ -112,15 +127,35 @@ impl RepDraws {
     /// narrowed range, the whole range is searched.
     fn pick(&self, a: usize, b: usize, u: f64) -> u32 {
         let t = self.cum[a] + u * (self.cum[b] - self.cum[a]);
-        let slots = self.guide.len() - 1;
-        let total = self.cum[self.cum.len() - 1];
-        let g = ((t / total * slots as f64) as usize).min(slots - 1);
-        let lo = (self.guide[g] as usize).max(a);
-        let hi = (self.guide[g + 1] as usize).min(b - 1);
+        let g = self.guide_at(t);
+        let first = self.guide[g];
+        let k = first.k as usize;
+        if first.lo <= t && t < first.hi && a <= k && k < b {
+            return first.k;
+        }
+        self.search(a, b, t, g)
+    }
+
+    /// [`Self::pick`] when the guide entry's own light is not the answer.
+    fn search(&self, a: usize, b: usize, t: f64, g: usize) -> u32 {
+        let lo = (self.guide[g].k as usize).max(a);
+        let hi = (self.guide[g + 1].k as usize).min(b - 1);
         let (lo, hi) = if lo <= hi && self.cum[lo] <= t && t < self.cum[hi + 1] { (lo, hi) } else { (a, b - 1) };
         let k = lo + self.cum[lo + 1..=hi].partition_point(|&c| c <= t);
         k.min(b - 1) as u32
     }
+}
+
+/// A hint to load `x`'s cache line (nothing elsewhere than x86-64).
+#[inline]
+fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing the program sees, and `x` is a live reference.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>((x as *const T).cast())
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
 }
 
 fn kind_of(v: &Vpl) -> ClusterKind {
@@ -295,6 +330,16 @@ impl LightTree {
         self.draws.pick(n.first as usize, (n.first + n.count) as usize, u)
     }
 
+    /// Starts loading light `i` into the cache: a cut draws a representative, then does the
+    /// arithmetic of a bound, then reads the light, and the load would stall it otherwise
+    /// (the light is a random one of the whole set).
+    #[inline]
+    pub fn prefetch_light(&self, i: u32) {
+        if let Some(v) = self.vpls.get(i as usize) {
+            prefetch(v);
+        }
+    }
+
     /// Which child of the inner node `node` holds the light `rep` (below `node`): the child
     /// that keeps it as its representative when the node is refined, whichever way it was
     /// drawn.
@@ -451,6 +496,39 @@ mod tests {
             checked += 1;
         }
         assert_eq!(checked, 180 - 2, "every inner node of the three roots was checked");
+    }
+
+    /// The guide table only narrows the search: every draw, on every node of a tree whose
+    /// luminances span eight decades (so that guide entries hold many dim lights), picks the
+    /// light a binary search of the node's whole range picks.
+    #[test]
+    fn guided_draws_pick_what_a_whole_range_search_picks() {
+        let mut vpls = random_vpls(700);
+        for (k, v) in vpls.iter_mut().enumerate() {
+            v.intensity *= 10f32.powi((k % 9) as i32 - 4);
+        }
+        let tree = LightTree::build(vpls, 0.0, 1.7, 5);
+        let d = &tree.draws;
+        let mut searched = 0;
+        for n in &tree.nodes {
+            let (a, b) = (n.first as usize, (n.first + n.count) as usize);
+            for j in 0..300u64 {
+                let u = match j {
+                    0 => 0.0,
+                    1 => 1.0 - f64::EPSILON / 2.0,
+                    _ => (mix64(j ^ (a as u64) << 20) >> 11) as f64 * (1.0 / (1u64 << 53) as f64),
+                };
+                let t = d.cum[a] + u * (d.cum[b] - d.cum[a]);
+                let whole = (a + d.cum[a + 1..b].partition_point(|&c| c <= t)).min(b - 1) as u32;
+                assert_eq!(d.pick(a, b, u), whole, "node over {a}..{b}, u = {u}");
+                let g = d.guide_at(t);
+                let k = d.guide[g].k as usize;
+                if !(d.guide[g].lo <= t && t < d.guide[g].hi && a <= k && k < b) {
+                    searched += 1;
+                }
+            }
+        }
+        assert!(searched > 1000, "only {searched} draws left the guide entry's own light: the search was hardly tried");
     }
 
     #[test]
