@@ -390,3 +390,37 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
     c.cut_size_max = c.cut_size_max.max(size as u64);
     Cut { radiance: radiance.as_vec3(), size }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Stopping;
+    use crate::render::sampling::Rng;
+
+    /// The spread rule's sum over the buckets that may be non-empty is the sum over all 256,
+    /// bit for bit, through random adds and removes of keys over many binary exponents
+    /// (zeros and infinities among them), down to an empty cut.
+    #[test]
+    fn the_spread_sum_over_the_live_buckets_is_the_sum_over_all() {
+        let mut r = Rng::new(21, 0, 0);
+        let mut stop = Stopping::new(0.02, 8.0);
+        let mut keys: Vec<f32> = Vec::new();
+        for step in 0..20_000 {
+            let remove = !keys.is_empty() && (step >= 15_000 || r.uniform() < 0.45);
+            if step >= 15_000 && keys.is_empty() {
+                break;
+            }
+            if remove {
+                let k = keys.swap_remove((r.uniform() * keys.len() as f32) as usize % keys.len());
+                stop.remove(k);
+            } else {
+                let u = r.uniform();
+                let k = if u < 0.02 { 0.0 } else if u < 0.03 { f32::INFINITY } else { 2f32.powf(r.uniform() * 120.0 - 60.0) * (1.0 + r.uniform()) };
+                keys.push(k);
+                stop.add(k);
+            }
+            let all: f64 = stop.sums.iter().sum();
+            assert_eq!(stop.variance_bound().to_bits(), all.to_bits(), "step {step}: {} against {all}", stop.variance_bound());
+        }
+        assert!(keys.is_empty() && stop.variance_bound() == 0.0);
+    }
+}
