@@ -25,7 +25,7 @@ use shadecut_runtime::Box3;
 
 use super::analytic::{self, Directions, Receivers};
 use super::bounds::{INFLATE, below_plane, normalized_box};
-use super::heap::{CutHeap, Keyed};
+use super::heap::{CutHeap, HeapId, Keyed};
 use super::tree::{ClusterKind, LightTree, Node};
 use crate::render::integrator::vpl_eval::unit_contribution;
 use crate::render::sampling::luminance;
@@ -97,7 +97,7 @@ pub(crate) struct CutEntry<Id> {
 
 type Entry = CutEntry<u32>;
 
-impl<Id: Ord + Copy> Keyed for CutEntry<Id> {
+impl<Id: HeapId> Keyed for CutEntry<Id> {
     type Id = Id;
     fn key(&self) -> f32 {
         self.key

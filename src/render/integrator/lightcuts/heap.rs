@@ -4,43 +4,71 @@
 //! mdlc's cuts hold 10^4 to 10^5 pairs, and popping whole entries (72 bytes) was 11% of a
 //! tableau-paper render.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-/// What the heap orders: an entry's key and id, and where the entry is.
-#[derive(Clone, Copy, Debug)]
-struct Ranked<Id> {
-    key: f32,
-    id: Id,
+/// What the heap orders: an entry's key and id as two integers whose order is the entries'
+/// (key by `f32::total_cmp`, larger first; then id, smaller first), and where the entry is.
+/// Integer compares replace a float total order and a tuple compare at every sift step (the
+/// same order, so the same pops and the same bits).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+struct Ranked {
+    /// The key's order bits, then the complement of the id's first part.
+    high: u64,
+    /// The complement of the id's second part.
+    low: u32,
     slot: u32,
 }
 
-impl<Id: Ord> PartialEq for Ranked<Id> {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == Ordering::Equal
+/// `f32::total_cmp`'s order as an unsigned integer (an involution on the bits below the
+/// sign, as there).
+fn order_bits(key: f32) -> u32 {
+    let b = key.to_bits() as i32;
+    ((b ^ (((b >> 31) as u32) >> 1) as i32) as u32) ^ 0x8000_0000
+}
+
+fn key_of_order(o: u32) -> f32 {
+    let b = (o ^ 0x8000_0000) as i32;
+    f32::from_bits((b ^ (((b >> 31) as u32) >> 1) as i32) as u32)
+}
+
+/// An id of a heap entry as one or two integers, ordered as the id is.
+pub(crate) trait HeapId: Ord + Copy {
+    fn parts(self) -> (u32, u32);
+}
+
+impl HeapId for u32 {
+    fn parts(self) -> (u32, u32) {
+        (self, 0)
     }
 }
-impl<Id: Ord> Eq for Ranked<Id> {}
-impl<Id: Ord> PartialOrd for Ranked<Id> {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
+
+impl HeapId for (u32, u32) {
+    fn parts(self) -> (u32, u32) {
+        self
     }
 }
-impl<Id: Ord> Ord for Ranked<Id> {
-    fn cmp(&self, o: &Self) -> Ordering {
-        self.key.total_cmp(&o.key).then(o.id.cmp(&self.id))
+
+impl Ranked {
+    fn new(key: f32, id: impl HeapId, slot: u32) -> Ranked {
+        let (a, b) = id.parts();
+        // Ordered with the slot last: ids are unique among the entries, so it never decides.
+        Ranked { high: (order_bits(key) as u64) << 32 | (!a) as u64, low: !b, slot }
+    }
+
+    fn key(&self) -> f32 {
+        key_of_order((self.high >> 32) as u32)
     }
 }
 
 /// An entry the heap can order: its key and its id (unique among the entries at once).
 pub(crate) trait Keyed {
-    type Id: Ord + Copy;
+    type Id: HeapId;
     fn key(&self) -> f32;
     fn id(&self) -> Self::Id;
 }
 
 pub(crate) struct CutHeap<E: Keyed> {
-    order: BinaryHeap<Ranked<E::Id>>,
+    order: BinaryHeap<Ranked>,
     entries: Vec<E>,
     /// Slots whose entry was popped, to be filled again.
     free: Vec<u32>,
@@ -62,12 +90,12 @@ impl<E: Keyed + Copy> CutHeap<E> {
                 (self.entries.len() - 1) as u32
             }
         };
-        self.order.push(Ranked { key: e.key(), id: e.id(), slot });
+        self.order.push(Ranked::new(e.key(), e.id(), slot));
     }
 
     /// The largest key.
     pub fn peek_key(&self) -> Option<f32> {
-        self.order.peek().map(|r| r.key)
+        self.order.peek().map(|r| r.key())
     }
 
     pub fn pop(&mut self) -> Option<E> {
@@ -100,6 +128,26 @@ mod tests {
         }
         fn id(&self) -> u32 {
             self.1
+        }
+    }
+
+    /// The integer order is the float total order then the id's, over keys of every kind
+    /// (signed zeros, subnormals, infinities, NaNs of both signs) and ids of two parts.
+    #[test]
+    fn the_rank_orders_as_the_key_then_the_id() {
+        let keys = [f32::NEG_INFINITY, -3.5, -1e-40, -0.0, 0.0, 1e-40, 1e-30, 1.0, 1.0000001, 3e38, f32::INFINITY, f32::NAN, -f32::NAN, f32::from_bits(0x7fc0_0001)];
+        let ids = [(0u32, 0u32), (0, 1), (1, 0), (7, u32::MAX), (u32::MAX, 0), (u32::MAX, u32::MAX)];
+        for &k in &keys {
+            assert_eq!(key_of_order(order_bits(k)).to_bits(), k.to_bits(), "{k} round trip");
+            for &k2 in &keys {
+                for &i in &ids {
+                    for &i2 in &ids {
+                        let want = k.total_cmp(&k2).then(i2.cmp(&i));
+                        let got = Ranked::new(k, i, 3).cmp(&Ranked::new(k2, i2, 3));
+                        assert_eq!(got, want, "({k}, {i:?}) against ({k2}, {i2:?})");
+                    }
+                }
+            }
         }
     }
 
