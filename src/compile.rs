@@ -123,16 +123,32 @@ pub fn compile_bytes(path: &Path, bytes: &[u8]) -> Result<Shader, CompileError> 
 }
 
 /// The bytes of a shader file, read no further than one byte past the size limit (so a device
-/// such as /dev/zero or an endless pipe cannot exhaust memory; `source::decode` then refuses
-/// the size). A directory is named as such.
+/// such as /dev/zero cannot exhaust memory; `source::decode` then refuses the size). Only a
+/// regular file is read: opening a FIFO waits for a writer, forever. A directory is named as
+/// such.
 pub fn read_shader_file(path: &Path) -> Result<Vec<u8>, String> {
     use std::io::Read;
     let cannot = |e: std::io::Error| format!("cannot read shader file: {e}");
-    if std::fs::metadata(path).map_err(cannot)?.is_dir() {
-        return Err("cannot read shader file: it is a directory".into());
-    }
+    let kind = |meta: &std::fs::Metadata| -> Result<(), String> {
+        if meta.is_dir() {
+            Err("cannot read shader file: it is a directory".into())
+        } else if !meta.is_file() {
+            Err("cannot read shader file: not a regular file (a pipe, socket or device)".into())
+        } else {
+            Ok(())
+        }
+    };
+    kind(&std::fs::metadata(path).map_err(cannot)?)?;
+    // Non-blocking, and checked again once open: the path may have been replaced by a FIFO
+    // since the first look.
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NONBLOCK);
+    let file = options.open(path).map_err(cannot)?;
+    kind(&file.metadata().map_err(cannot)?)?;
     let mut bytes = Vec::new();
-    std::fs::File::open(path).map_err(cannot)?.take(source::MAX_SOURCE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(cannot)?;
+    file.take(source::MAX_SOURCE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(cannot)?;
     Ok(bytes)
 }
 

@@ -305,8 +305,10 @@ fn a_flat_sum_of_max_chain_terms_compiles_and_evaluates_exactly() {
 }
 
 #[test]
-fn check_stops_reading_a_device_at_the_size_limit() {
-    // `check /dev/zero` used to read until memory ran out; a directory is named as one.
+fn check_refuses_a_device_without_reading_it() {
+    // `check /dev/zero` used to read until memory ran out, then up to the size limit; a device
+    // is not a regular file and is refused unread, as a FIFO (issue 28, row 8). A directory is
+    // named as one.
     if !std::path::Path::new("/dev/zero").exists() {
         return;
     }
@@ -314,7 +316,7 @@ fn check_stops_reading_a_device_at_the_size_limit() {
     let out = common::wait_within(child, 30, "check /dev/zero");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("shader source is over the limit of 1048576 bytes"), "{err}");
+    assert!(err.contains("/dev/zero") && err.contains("not a regular file"), "{err}");
     let (code, _, err) = shadecut(&["check", "shaders"], "");
     assert_eq!(code, 1);
     assert!(err.contains("it is a directory"), "{err}");

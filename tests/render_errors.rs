@@ -350,3 +350,22 @@ fn compare_refuses_crops_of_different_data_windows() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("rmse 0.000000"), "the same crop twice: {out}");
 }
+
+#[test]
+fn a_fifo_in_place_of_a_shader_is_refused_not_read_forever() {
+    // `check`, `eval` and `render` opened the pipe and waited for a writer forever.
+    let dir = common::render_temp_dir("err-fifo");
+    let fifo = dir.join("pipe.sl");
+    let c_path = std::ffi::CString::new(fifo.display().to_string()).unwrap();
+    // SAFETY: a valid NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(c_path.as_ptr(), 0o644) }, 0, "mkfifo");
+    let scene = std::fs::read_to_string(bad_dir().join("good.toml")).unwrap().replace("../../../shaders/diffuse.sl", "pipe.sl");
+    std::fs::write(dir.join("fifo.toml"), scene).unwrap();
+    for args in [&["check", "pipe.sl"][..], &["eval", "pipe.sl"], &["render", "fifo.toml", "-o", "o.exr", "-q"]] {
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_shadecut")).args(args).current_dir(&dir).stdin(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().expect("runs");
+        let out = common::wait_within(child, 20, &format!("shadecut {args:?} on a FIFO"));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        has(&err, &["pipe.sl", "not a regular file"]);
+    }
+}
