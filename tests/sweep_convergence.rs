@@ -107,3 +107,23 @@ fn bad_convergence_sweeps_are_refused_before_rendering() {
     let out = shadecut(&[&["sweep", "scenes/cornell-direct.toml", "--no-equal-time", "-q"][..], &SMALL].concat(), &["-o".as_ref(), dir.as_os_str()]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--no-equal-time belongs to the convergence sweep"));
 }
+
+#[test]
+fn keys_that_change_the_image_size_or_that_the_sweep_sets_are_refused() {
+    // `--vary render.width=8,16` panicked comparing images of two sizes; `render.integrator`
+    // under `--integrator photon` rendered photon at every value, labelled otherwise.
+    let dir = fresh_dir("convergence-keys");
+    let cases: [(&[&str], &str); 4] = [
+        (&["--integrator", "brute", "--vary", "render.width=8,16"], "`render.width` changes the image size"),
+        (&["--integrator", "brute", "--vary", "render.height=8,16"], "`render.height` changes the image size"),
+        (&["--integrator", "photon", "--vary", "render.integrator=path,brute"], "`render.integrator` is set by the sweep"),
+        (&["--integrator", "brute", "--spp", "2", "--vary", "render.spp=1,4"], "`render.spp` is set by --spp"),
+    ];
+    for (args, expected) in cases {
+        let out = shadecut(&[&["sweep", "scenes/cornell-direct.toml", "-q", "--reference-spp", "2", "--no-equal-time"][..], args, &SMALL].concat(), &["-o".as_ref(), dir.as_os_str()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: expected `{expected}` in:\n{stderr}");
+        assert!(!dir.join("sweep.csv").exists(), "{args:?} wrote a report");
+    }
+}

@@ -153,6 +153,11 @@ pub fn validate(options: &ConvergenceOptions) -> Result<(), SweepError> {
     if let Some(bad) = std::iter::once(&options.key).chain(&options.values).find(|t| !plain(t)) {
         return Err(SweepError::NotPlain(bad.clone()));
     }
+    match options.key.as_str() {
+        "render.width" | "render.height" => return Err(SweepError::ImageSize(options.key.clone())),
+        "render.integrator" => return Err(SweepError::SetBySweep(options.key.clone())),
+        _ => {}
+    }
     if options.integrator == IntegratorKind::Path && options.equal_time_path {
         return Err(SweepError::PathBesidePath);
     }
@@ -162,10 +167,21 @@ pub fn validate(options: &ConvergenceOptions) -> Result<(), SweepError> {
     Ok(())
 }
 
+/// Refuses to sweep a key that a command-line flag in `base` overrides in every render (the
+/// rows would all be the flag's value under different labels).
+pub fn refuse_key_set_by_flag(key: &str, base: &Overrides) -> Result<(), SweepError> {
+    let flags = [("render.spp", base.spp.is_some(), "--spp"), ("render.seed", base.seed.is_some(), "--seed"), ("render.bsdf_sampling", base.bsdf_sampling.is_some(), "--bsdf-sampling")];
+    match flags.iter().find(|(k, given, _)| *k == key && *given) {
+        Some((_, _, flag)) => Err(SweepError::SetByFlag { key: key.to_string(), flag }),
+        None => Ok(()),
+    }
+}
+
 /// Renders the sweep. `base` are the command line's overrides (`--set`, `--spp`, `--seed`);
 /// the integrator is set here. `log` gets one line per render.
 pub fn run_convergence(path: &Path, base: &Overrides, options: &ConvergenceOptions, log: &dyn Fn(&str), progress: &(dyn Fn(usize, usize) + Sync)) -> Result<ConvergenceResult, SweepError> {
     validate(options)?;
+    refuse_key_set_by_flag(&options.key, base)?;
     let swept_overrides = Overrides { integrator: Some(options.integrator), ..base.clone() };
     let path_overrides = Overrides { integrator: Some(IntegratorKind::Path), ..base.clone() };
     // Every swept value must load before anything renders: a bad value fails at once.

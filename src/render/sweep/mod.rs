@@ -43,6 +43,12 @@ pub enum SweepError {
     PathBesidePath,
     #[error("`{0}`: a swept key or value may hold only letters, digits and `._+-` (it names the EXR files), and may not start with `.`")]
     NotPlain(String),
+    #[error("`{0}` changes the image size, and every render of a sweep is compared with one reference: set it with --set")]
+    ImageSize(String),
+    #[error("`{0}` is set by the sweep (the swept integrator is --integrator, the path renders are its own): sweep another key")]
+    SetBySweep(String),
+    #[error("`{key}` is set by {flag} for every render: drop {flag} to sweep it")]
+    SetByFlag { key: String, flag: &'static str },
     #[error("the reference needs at least 1 sample per pixel")]
     ReferenceSpp,
     #[error("no error thresholds to sweep")]
