@@ -369,3 +369,13 @@ fn a_fifo_in_place_of_a_shader_is_refused_not_read_forever() {
         has(&err, &["pipe.sl", "not a regular file"]);
     }
 }
+
+#[test]
+fn an_array_for_a_table_is_refused_not_read_as_positional_fields() {
+    // `--set photon=[1]` set photon.photons = 1; `camera=[1,2,3,4]` said "expected 6 elements".
+    for (set, key) in [("photon=[1]", "photon"), ("vpl=[1,0,0]", "vpl"), ("camera=[1,2,3,4]", "camera"), ("render=[8,8]", "render")] {
+        let err = fails(&format!("set-array-{key}"), &["good.toml", "--set", set], 1);
+        has(&err, &[key, "a table", "not an array"]);
+        assert!(!err.contains("elements"), "{err}");
+    }
+}

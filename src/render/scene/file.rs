@@ -31,6 +31,32 @@ pub struct SceneFile {
     pub lights: Vec<Spanned<LightSection>>,
 }
 
+/// Deserializes each section from a table only. Serde's derive also reads a struct from an
+/// array, field by field in order, so `--set photon=[1]` set `photon.photons` and
+/// `camera = [1, 2, 3, 4]` said "expected 6 elements"; with `remote = "Self"` the derived code
+/// is this impl's inner step, reached only through a map.
+macro_rules! tables_only {
+    ($($section:ident),*) => {$(
+        impl<'de> Deserialize<'de> for $section {
+            fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+                struct Table;
+                impl<'de> serde::de::Visitor<'de> for Table {
+                    type Value = $section;
+                    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                        f.write_str("a table (`[section]` or `{ key = value }`), not an array")
+                    }
+                    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<$section, A::Error> {
+                        $section::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    }
+                }
+                deserializer.deserialize_map(Table)
+            }
+        }
+    )*};
+}
+
+tables_only!(RenderSection, CameraSection, VplSection, LightcutsSection, PhotonSection, MaterialSection, Rotation, ShapeSection, LightSection);
+
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Hash)]
 #[serde(rename_all = "lowercase")]
 pub enum IntegratorKind {
@@ -97,7 +123,7 @@ impl BsdfSampling {
 }
 
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(remote = "Self", deny_unknown_fields, default)]
 pub struct RenderSection {
     pub width: u32,
     pub height: u32,
@@ -122,7 +148,7 @@ impl Default for RenderSection {
 }
 
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct CameraSection {
     pub position: [f32; 3],
     pub look_at: [f32; 3],
@@ -140,7 +166,7 @@ fn default_up() -> [f32; 3] {
 }
 
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(remote = "Self", deny_unknown_fields, default)]
 pub struct VplSection {
     /// VPLs sampled on the area lights (and directional VPLs for sun and environment).
     pub direct: u32,
@@ -164,7 +190,7 @@ pub enum BoundsKind {
 }
 
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(remote = "Self", deny_unknown_fields, default)]
 pub struct LightcutsSection {
     /// Relative error threshold per cluster (of the total estimate).
     pub error: f32,
@@ -206,7 +232,7 @@ impl Default for LightcutsSection {
 
 /// `[photon]`: the photon integrator's settings (checked by the scene loader).
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(remote = "Self", deny_unknown_fields, default)]
 pub struct PhotonSection {
     /// Photons shot for the global map (per pass).
     pub photons: u32,
@@ -245,7 +271,7 @@ pub enum PhotonSampling {
 }
 
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct MaterialSection {
     pub shader: String,
     #[serde(default)]
@@ -264,7 +290,7 @@ pub enum Scale {
 }
 
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct Rotation {
     pub axis: [f32; 3],
     /// Degrees, counter-clockwise looking down the axis (right-handed).
@@ -349,7 +375,7 @@ kind_enum! {
 }
 
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct ShapeSection {
     /// `obj`, `quad`, `rectangle`, `box`, `sphere`, `fur` or `generated`.
     #[serde(rename = "type")]
@@ -383,7 +409,7 @@ pub struct ShapeSection {
 }
 
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct LightSection {
     /// `point`, `sun` or `environment`.
     #[serde(rename = "type")]
