@@ -32,7 +32,11 @@ pub fn write_atomically<E: From<io::Error>>(path: &Path, fill: impl FnOnce(&mut 
             builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
         }
     }
-    let temp = builder.tempfile_in(dir)?;
+    // tempfile's error names the temporary `.NAME.XXXXXX.partial`, which the user never named.
+    let temp = builder.tempfile_in(dir).map_err(|e| {
+        let why = if dir.is_dir() { io::Error::from(e.kind()).to_string() } else { "the folder does not exist".into() };
+        io::Error::new(e.kind(), format!("cannot create a file in {}: {why}", dir.display()))
+    })?;
     {
         let mut writer = BufWriter::new(temp.as_file());
         fill(&mut writer)?;
@@ -88,6 +92,14 @@ mod tests {
         assert!(result.is_err());
         assert_eq!(std::fs::read(&path).unwrap(), b"old");
         assert_eq!(entries(&dir), ["out.txt"]);
+    }
+
+    #[test]
+    fn a_missing_folder_is_named_not_the_temporary() {
+        let dir = scratch("missing");
+        let e = write_bytes_atomically(&dir.join("no-such/out.txt"), b"x").unwrap_err();
+        let message = e.to_string();
+        assert!(message.contains("no-such") && message.contains("does not exist") && !message.contains(".partial"), "{message}");
     }
 
     #[test]

@@ -371,6 +371,25 @@ fn a_fifo_in_place_of_a_shader_is_refused_not_read_forever() {
 }
 
 #[test]
+fn an_output_in_a_missing_folder_is_refused_before_rendering() {
+    // The render ran, wrote the EXR and PNG, and only then failed on the stats file, naming
+    // its temporary `.partial` file.
+    let dir = common::render_temp_dir("err-missing-folder");
+    let out = dir.join("out.exr").display().to_string();
+    let stats = dir.join("no-such-folder/stats.json").display().to_string();
+    let (code, _, err) = common::run_shadecut_in(&bad_dir(), &["render", "good.toml", "-o", &out, "--stats", &stats, "-q"]);
+    assert_eq!(code, 1, "{err}");
+    has(&err, &["--stats", &stats, "no-such-folder", "does not exist"]);
+    assert!(!err.contains(".partial"), "{err}");
+    assert!(!dir.join("out.exr").exists() && !dir.join("out.png").exists(), "the render ran: {err}");
+    let exr = dir.join("missing/out.exr").display().to_string();
+    let (code, _, err) = common::run_shadecut_in(&bad_dir(), &["render", "good.toml", "-o", &exr, "-q"]);
+    assert_eq!(code, 1, "{err}");
+    has(&err, &["-o", &exr, "does not exist"]);
+    assert!(!err.contains(".partial"), "{err}");
+}
+
+#[test]
 fn an_array_for_a_table_is_refused_not_read_as_positional_fields() {
     // `--set photon=[1]` set photon.photons = 1; `camera=[1,2,3,4]` said "expected 6 elements".
     for (set, key) in [("photon=[1]", "photon"), ("vpl=[1,0,0]", "vpl"), ("camera=[1,2,3,4]", "camera"), ("render=[8,8]", "render")] {

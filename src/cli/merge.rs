@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::Args;
 
-use super::outputs::{Output, refuse_overwrites};
+use super::outputs::{Output, refuse_missing_folders, refuse_overwrites};
 
 #[derive(Args)]
 pub struct MergeArgs {
@@ -24,7 +24,7 @@ pub fn run(args: MergeArgs) -> ExitCode {
         eprintln!("-o {}: the merged image is an OpenEXR image and its name must end in .exr", args.output.display());
         return ExitCode::FAILURE;
     }
-    if let Err(message) = refuse_overwrites(&outputs, &args.inputs) {
+    if let Err(message) = refuse_missing_folders(&outputs).and_then(|()| refuse_overwrites(&outputs, &args.inputs)) {
         eprintln!("{message}");
         return ExitCode::FAILURE;
     }

@@ -34,6 +34,22 @@ pub fn refuse_overwrites(outputs: &[Output], inputs: &[PathBuf]) -> Result<(), S
     Ok(())
 }
 
+/// Refuses an output whose folder does not exist (or is not a folder), before the work: the
+/// write would fail only at the end, after the render.
+pub fn refuse_missing_folders(outputs: &[Output]) -> Result<(), String> {
+    for out in outputs {
+        let folder = match out.path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        if !folder.is_dir() {
+            let why = if folder.exists() { "is not a folder" } else { "does not exist" };
+            return Err(format!("{} {}: the folder {} {why}", out.what, out.path.display(), folder.display()));
+        }
+    }
+    Ok(())
+}
+
 /// Whether two paths name one file (links resolved where the files exist; a missing file's
 /// folder resolved, so `a/../x` and `x` match).
 pub fn same_file(a: &Path, b: &Path) -> bool {

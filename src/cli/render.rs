@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::outputs::{Output, refuse_overwrites};
+use super::outputs::{Output, refuse_missing_folders, refuse_overwrites};
 
 use shadecut::render::film::{Aov, Window};
 use shadecut::render::job::{self, JobOptions};
@@ -204,7 +204,9 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     let started = Instant::now();
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from(args.scene.file_stem().map_or("render".into(), |s| s.to_os_string())).with_extension("exr"));
     // Checked twice: against the scene file before it is read, then against every file it reads.
-    refuse_overwrites(&outputs(&output, true, args.stats.as_deref())?, std::slice::from_ref(&args.scene))?;
+    let planned = outputs(&output, true, args.stats.as_deref())?;
+    refuse_missing_folders(&planned)?;
+    refuse_overwrites(&planned, std::slice::from_ref(&args.scene))?;
     let mut stats = Stats::default();
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator, bsdf_sampling: args.bsdf_sampling, jit: JitOptions { interval_code: args.interval_code } };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;

@@ -18,7 +18,7 @@ use std::time::Duration;
 
 use clap::Args;
 
-use super::outputs::{Output, refuse_overwrites};
+use super::outputs::{Output, refuse_missing_folders, refuse_overwrites};
 use shadecut::look::driver::{self, Event, Outputs, Request, Shared};
 use shadecut::look::watch::{self, Watcher};
 use shadecut::look::{Problem, Session};
@@ -90,6 +90,7 @@ fn look(args: &LookArgs) -> Result<(), String> {
         return Err(format!("-o {}: the output is an OpenEXR image and its name must end in .exr", exr.display()));
     }
     let outputs = outputs_of(&exr, args.no_web);
+    refuse_missing_folders(&outputs)?;
     refuse_overwrites(&outputs, std::slice::from_ref(&args.scene))?;
     let overrides = Overrides { spp: args.spp, integrator: args.integrator, ..Overrides::default() };
     let mut session = Session::open(&args.scene, overrides)?;
