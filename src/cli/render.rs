@@ -14,7 +14,7 @@ use super::outputs::{Output, refuse_missing_folders, refuse_overwrites};
 use shadecut::render::film::{Aov, Window};
 use shadecut::render::job::{self, JobOptions};
 use shadecut::jit::{IntervalCode, JitOptions};
-use shadecut::render::scene::{BoundsKind, BsdfSampling, IntegratorKind, Overrides, Scene};
+use shadecut::render::scene::{BoundsKind, BsdfSampling, IntegratorKind, Overrides, ProgressHook, Scene};
 use shadecut::render::stats::Stats;
 
 #[derive(Args)]
@@ -186,6 +186,27 @@ impl Progress {
     }
 }
 
+/// A BVH build that has run this long reports its progress.
+const LONG_BUILD: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// `building the BVH: NN% of N primitives` on stderr, each tenth, once the build has run
+/// [`LONG_BUILD`]: a short build says nothing.
+fn bvh_progress() -> ProgressHook {
+    let state = Mutex::new((Instant::now(), 0usize));
+    ProgressHook(Some(std::sync::Arc::new(move |done: usize, total: usize| {
+        let mut s = state.lock().unwrap_or_else(|e| e.into_inner());
+        if done == 0 {
+            *s = (Instant::now(), 0);
+            return;
+        }
+        let tenth = 10 * done / total.max(1);
+        if s.0.elapsed() >= LONG_BUILD && tenth > s.1 {
+            s.1 = tenth;
+            eprintln!("building the BVH: {}% of {total} primitives", 10 * tenth);
+        }
+    })))
+}
+
 /// Camera rays above which a render is warned of: about 20 minutes at ten million a second.
 const LONG_RENDER_CAMERA_RAYS: f64 = 1e10;
 
@@ -208,7 +229,8 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     refuse_missing_folders(&planned)?;
     refuse_overwrites(&planned, std::slice::from_ref(&args.scene))?;
     let mut stats = Stats::default();
-    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator, bsdf_sampling: args.bsdf_sampling, jit: JitOptions { interval_code: args.interval_code } };
+    let build_progress = if args.quiet { ProgressHook::default() } else { bvh_progress() };
+    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator, bsdf_sampling: args.bsdf_sampling, jit: JitOptions { interval_code: args.interval_code }, build_progress };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
     if let Some(e) = args.error {
         if !(e >= 0.0 && e.is_finite()) {

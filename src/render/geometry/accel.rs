@@ -1,15 +1,19 @@
-//! Ray tracing against all shapes of a scene: one obvhs `CwBvh` over triangles and spheres.
-
-use std::time::Duration;
+//! Ray tracing against all shapes of a scene: one obvhs `CwBvh` over triangles and spheres,
+//! made from the binary BVH of [`super::bvh_build`].
 
 use glam::{Vec2, Vec3, Vec3A};
+use obvhs::Boundable;
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
-use obvhs::{BvhBuildParams, Boundable};
 
+use super::bvh_build::build_bvh2;
 use super::{Geometry, Shape, SurfaceHit, orthogonal_tangent};
+
+/// Primitives per `CwBvh` leaf (obvhs's own builders use at most 3).
+const MAX_PRIMS_PER_LEAF: u32 = 3;
 
 /// A primitive as the BVH sees it.
 #[derive(Clone, Copy, Debug)]
@@ -69,6 +73,12 @@ fn make_ray(o: Vec3, d: Vec3, tmax: f32) -> Ray {
 
 impl Accel {
     pub fn build(shapes: Vec<Shape>) -> Accel {
+        Accel::build_reporting(shapes, &|_, _| {})
+    }
+
+    /// [`Accel::build`], calling `progress(done, total)` as primitives are placed in the tree
+    /// (`(0, total)` first).
+    pub fn build_reporting(shapes: Vec<Shape>, progress: &dyn Fn(usize, usize)) -> Accel {
         let mut prims = Vec::new();
         let mut refs = Vec::new();
         for (s, shape) in shapes.iter().enumerate() {
@@ -95,7 +105,10 @@ impl Accel {
         if prims.is_empty() {
             (lo, hi) = (Vec3::ZERO, Vec3::ZERO);
         }
-        let bvh = obvhs::cwbvh::builder::build_cwbvh(&prims, BvhBuildParams::medium_build(), &mut Duration::default());
+        progress(0, prims.len());
+        let boxes: Vec<Aabb> = prims.iter().map(Boundable::aabb).collect();
+        let (bvh2, _) = build_bvh2(&boxes, progress);
+        let bvh = bvh2_to_cwbvh(&bvh2, MAX_PRIMS_PER_LEAF, true, false);
         let order: Vec<usize> = bvh.primitive_indices.iter().map(|&i| i as usize).collect();
         let prims = order.iter().map(|&i| prims[i]).collect();
         let refs = order.iter().map(|&i| refs[i]).collect();

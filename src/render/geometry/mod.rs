@@ -2,6 +2,7 @@
 //! BVH ([`accel`]) that traces rays against them.
 
 pub mod accel;
+pub mod bvh_build;
 pub mod fur;
 pub mod generated;
 pub mod mesh;

@@ -53,6 +53,18 @@ pub struct Overrides {
     pub bsdf_sampling: Option<BsdfSampling>,
     /// How the materials' shaders are compiled (`--interval-code`).
     pub jit: JitOptions,
+    /// Told how far the BVH build is.
+    pub build_progress: ProgressHook,
+}
+
+/// A callback for a long phase, `(done, total)`, `(0, total)` first; none by default.
+#[derive(Clone, Default)]
+pub struct ProgressHook(pub Option<Arc<dyn Fn(usize, usize) + Send + Sync>>);
+
+impl std::fmt::Debug for ProgressHook {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() { "ProgressHook(set)" } else { "ProgressHook(none)" })
+    }
 }
 
 struct Ctx<'a> {
@@ -152,7 +164,11 @@ impl Scene {
             others.push(light);
         }
         let t3 = Instant::now();
-        let accel = Accel::build(shapes);
+        let accel = Accel::build_reporting(shapes, &|done, total| {
+            if let Some(hook) = &overrides.build_progress.0 {
+                hook(done, total);
+            }
+        });
         stats.phase("build bvh", t3.elapsed());
         add(&mut stats.counts.primitives, accel.primitive_count() as u64);
         add(&mut stats.counts.geometry_bytes, accel.memory_bytes() as u64);

@@ -1,0 +1,193 @@
+//! The binary BVH under the scene's `CwBvh`: top-down binned SAH splits, with a bound on the
+//! work whatever the input.
+//!
+//! obvhs's own builder (PLOC) merges only pairs of neighbours that choose each other; on
+//! identical boxes every choice ties, and on boxes nested in Morton order every node chooses
+//! its smaller neighbour, so one pair merged per pass and a build was quadratic (40,000
+//! identical triangles took 42.6 s). Here every level of splits costs O(n): at most
+//! [`MAX_SAH_DEPTH`] levels split by SAH, and a range that SAH cannot split (all centroids at
+//! one point) or that is that deep is split at its median, so the build is
+//! O(n (MAX_SAH_DEPTH + log n)). obvhs then improves the tree (reinsertion) and makes the
+//! 8-wide `CwBvh` from it.
+
+use glam::Vec3A;
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::node::Bvh2Node;
+use obvhs::bvh2::{Bvh2, DEFAULT_MAX_STACK_DEPTH};
+
+/// SAH levels before a range is split at its median: as deep as a balanced tree over 2^32
+/// primitives, so only a run of lopsided splits reaches it. It also bounds the depth, which
+/// obvhs's 8-wide traversal needs below 32 levels of its own (its stack drops entries past that).
+pub const MAX_SAH_DEPTH: usize = 32;
+const BINS: usize = 16;
+/// Primitives between two progress reports.
+const PROGRESS_STEP: usize = 1 << 16;
+
+/// Work done by a build, to check its bound.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BuildWork {
+    /// Primitives visited summed over every split range (the build's cost, O(n log n)).
+    pub primitive_visits: u64,
+    /// The deepest leaf.
+    pub depth: usize,
+}
+
+/// A range of primitives waiting to become the subtree at `node`.
+struct Task {
+    node: usize,
+    start: usize,
+    end: usize,
+    depth: usize,
+}
+
+/// Builds a BVH2 with one primitive per leaf over `boxes`; `progress(done, total)` is called
+/// every [`PROGRESS_STEP`] primitives placed in leaves.
+pub fn build_bvh2(boxes: &[Aabb], progress: &dyn Fn(usize, usize)) -> (Bvh2, BuildWork) {
+    let n = boxes.len();
+    let mut bvh = Bvh2 { primitive_indices: (0..n as u32).collect(), ..Bvh2::default() };
+    let mut work = BuildWork::default();
+    if n == 0 {
+        return (bvh, work);
+    }
+    let centroids: Vec<Vec3A> = boxes.iter().map(|b| b.center()).collect();
+    bvh.nodes.reserve(2 * n - 1);
+    bvh.nodes.push(Bvh2Node::default());
+    let mut tasks = vec![Task { node: 0, start: 0, end: n, depth: 0 }];
+    let (mut placed, mut reported) = (0, 0);
+    while let Some(task) = tasks.pop() {
+        let indices = &mut bvh.primitive_indices[task.start..task.end];
+        let bounds = indices.iter().fold(Aabb::empty(), |b, &i| b.union(&boxes[i as usize]));
+        work.primitive_visits += indices.len() as u64;
+        work.depth = work.depth.max(task.depth);
+        if indices.len() == 1 {
+            bvh.nodes[task.node] = Bvh2Node::new(bounds, 1, task.start as u32);
+            placed += 1;
+            if placed - reported >= PROGRESS_STEP || placed == n {
+                reported = placed;
+                progress(placed, n);
+            }
+            continue;
+        }
+        let split = if task.depth < MAX_SAH_DEPTH { sah_split(indices, boxes, &centroids) } else { None };
+        let mid = split.unwrap_or_else(|| median_split(indices, &centroids));
+        // Children are a pair at an odd index, left first, as obvhs's Bvh2 requires.
+        let left = bvh.nodes.len();
+        bvh.nodes.push(Bvh2Node::default());
+        bvh.nodes.push(Bvh2Node::default());
+        bvh.nodes[task.node] = Bvh2Node::new(bounds, 0, left as u32);
+        let depth = task.depth + 1;
+        tasks.push(Task { node: left + 1, start: task.start + mid, end: task.end, depth });
+        tasks.push(Task { node: left, start: task.start, end: task.start + mid, depth });
+    }
+    bvh.max_depth = DEFAULT_MAX_STACK_DEPTH.max(work.depth + 1);
+    bvh.children_are_ordered_after_parents = true;
+    (bvh, work)
+}
+
+/// The SAH's best of [`BINS`] - 1 planes across the widest axis of the centroids, with the
+/// indices partitioned at it; `None` when the centroids coincide on that axis.
+fn sah_split(indices: &mut [u32], boxes: &[Aabb], centroids: &[Vec3A]) -> Option<usize> {
+    let cb = indices.iter().fold(Aabb::empty(), |mut b, &i| *b.extend(centroids[i as usize]));
+    let axis = cb.largest_axis();
+    let (lo, extent) = (cb.min[axis], cb.max[axis] - cb.min[axis]);
+    if !(extent > 0.0) {
+        return None;
+    }
+    let scale = BINS as f32 / extent;
+    let bin_of = |i: u32| (((centroids[i as usize][axis] - lo) * scale) as usize).min(BINS - 1);
+    let mut bins = [(Aabb::empty(), 0usize); BINS];
+    for &i in indices.iter() {
+        let bin = &mut bins[bin_of(i)];
+        bin.0 = bin.0.union(&boxes[i as usize]);
+        bin.1 += 1;
+    }
+    // Cost of a plane after bin k: area times count on each side (the constant terms drop).
+    let mut right_cost = [0.0f32; BINS];
+    let (mut b, mut count) = (Aabb::empty(), 0);
+    for k in (1..BINS).rev() {
+        b = b.union(&bins[k].0);
+        count += bins[k].1;
+        right_cost[k] = if count == 0 { f32::INFINITY } else { b.half_area() * count as f32 };
+    }
+    let (mut b, mut count) = (Aabb::empty(), 0);
+    let mut best = (f32::INFINITY, 0);
+    for k in 0..BINS - 1 {
+        b = b.union(&bins[k].0);
+        count += bins[k].1;
+        let cost = if count == 0 { f32::INFINITY } else { b.half_area() * count as f32 + right_cost[k + 1] };
+        if cost < best.0 {
+            best = (cost, k);
+        }
+    }
+    if !best.0.is_finite() {
+        return None;
+    }
+    let mut mid = 0;
+    for j in 0..indices.len() {
+        if bin_of(indices[j]) <= best.1 {
+            indices.swap(j, mid);
+            mid += 1;
+        }
+    }
+    Some(mid)
+}
+
+/// Halves the range by count at the median centroid on the widest axis (in place, O(n)).
+fn median_split(indices: &mut [u32], centroids: &[Vec3A]) -> usize {
+    let cb = indices.iter().fold(Aabb::empty(), |mut b, &i| *b.extend(centroids[i as usize]));
+    let axis = cb.largest_axis();
+    let mid = indices.len() / 2;
+    indices.select_nth_unstable_by(mid, |&a, &b| centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis]));
+    mid
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
+
+    /// Boxes on which PLOC merged one pair per pass: identical ones, ones nested in order of
+    /// size, and ones spaced exponentially (SAH's most lopsided splits).
+    fn degenerate(n: usize) -> Vec<(&'static str, Vec<Aabb>)> {
+        let unit = |lo: Vec3A, size: f32| Aabb::new(lo, lo + Vec3A::splat(size));
+        vec![
+            ("identical", (0..n).map(|_| unit(Vec3A::ZERO, 1.0)).collect()),
+            ("nested", (0..n).map(|i| unit(Vec3A::ZERO, 1.0 + i as f32 * 1e-3)).collect()),
+            ("exponential", (0..n).map(|i| unit(Vec3A::new(1.0002f32.powi(i as i32), 0.0, 0.0), 0.01)).collect()),
+        ]
+    }
+
+    #[test]
+    fn the_work_is_n_log_n_on_degenerate_boxes() {
+        let n = 50_000;
+        let levels = MAX_SAH_DEPTH + (n as f64).log2().ceil() as usize + 1;
+        for (name, boxes) in degenerate(n) {
+            let (bvh, work) = build_bvh2(&boxes, &|_, _| {});
+            assert!(work.depth <= levels, "{name}: depth {}", work.depth);
+            assert!(work.primitive_visits <= (n * levels) as u64, "{name}: {} visits", work.primitive_visits);
+            assert_eq!(bvh.nodes.len(), 2 * n - 1, "{name}");
+            let mut seen: Vec<u32> = bvh.primitive_indices.clone();
+            seen.sort_unstable();
+            assert!(seen.iter().copied().eq(0..n as u32), "{name}: every primitive once");
+        }
+    }
+
+    #[test]
+    fn the_8_wide_tree_fits_its_traversal_stack() {
+        // obvhs's traversal stack holds 32 entries and silently overwrites its top beyond
+        // that (lost hits); `validate` asserts the depth is below it.
+        for (_, boxes) in degenerate(20_000) {
+            let (bvh, _) = build_bvh2(&boxes, &|_, _| {});
+            bvh.validate(&boxes, false, false);
+            bvh2_to_cwbvh(&bvh, 3, true, false).validate(&boxes, false);
+        }
+    }
+
+    #[test]
+    fn progress_reaches_the_total() {
+        let boxes: Vec<Aabb> = (0..3 * PROGRESS_STEP / 2).map(|i| Aabb::new(Vec3A::splat(i as f32), Vec3A::splat(i as f32 + 0.5))).collect();
+        let calls = std::sync::Mutex::new(Vec::new());
+        build_bvh2(&boxes, &|done, total| calls.lock().unwrap().push((done, total)));
+        assert_eq!(calls.into_inner().unwrap(), [(PROGRESS_STEP, boxes.len()), (boxes.len(), boxes.len())]);
+    }
+}
