@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use shadecut_runtime::Texture;
+use shadecut_runtime::texture::{TextureError, TextureErrorKind};
 
 use crate::abi::Variant;
+use crate::budget::{BudgetError, MemoryBudget};
 use crate::ir::{self, verify::VerifiedProgram};
 use crate::lang::{ast, diagnostic, diagnostic::Diagnostic, parser, source};
 use crate::lift::cluster::ClusterSplit;
@@ -152,6 +154,18 @@ pub fn read_shader_file(path: &Path) -> Result<Vec<u8>, String> {
     Ok(bytes)
 }
 
+/// A texture error's text. An image over its limit, which was what `budget` had left, is
+/// stated as the budget states a plan: with what was held before it, against the whole budget.
+pub fn texture_error_message(e: &TextureError, budget: &MemoryBudget) -> String {
+    match e.kind {
+        TextureErrorKind::OverBudget { width, height, need, limit } => {
+            let held = budget.bytes.saturating_sub(limit) as u128;
+            BudgetError { what: format!("{}: a {width} x {height} image", e.path.display()), need: need as u128 + held, budget: *budget }.to_string()
+        }
+        _ => e.to_string(),
+    }
+}
+
 /// Parses only (for `--emit ast`).
 pub fn parse_source(file: &str, text: &str) -> Result<ast::File, CompileError> {
     let text_owned = text.to_string();
@@ -187,14 +201,18 @@ pub fn compile_source(file: &str, text: &str, base_dir: Option<&Path>) -> Result
     let mut textures = Vec::with_capacity(program.textures.len());
     let mut texture_files = Vec::with_capacity(program.textures.len());
     let mut texture_errors = Vec::new();
+    // The shader's textures together within the memory budget, each checked before decoding.
+    let budget = MemoryBudget::of_machine();
+    let mut held: u64 = 0;
     for r in &program.textures {
         let path: PathBuf = base_dir.map_or_else(|| PathBuf::from(&r.name), |d| d.join(&r.name));
-        match Texture::load(&path) {
+        match Texture::load_within(&path, budget.bytes.saturating_sub(held), 0) {
             Ok(t) => {
+                held += t.memory_bytes() as u64;
                 textures.push(t);
                 texture_files.push(path);
             }
-            Err(e) => texture_errors.push(Diagnostic::new(r.span.clone(), format!("cannot load texture: {e}")).with_label("this texture")),
+            Err(e) => texture_errors.push(Diagnostic::new(r.span.clone(), format!("cannot load texture: {}", texture_error_message(&e, &budget))).with_label("this texture")),
         }
     }
     if !texture_errors.is_empty() {

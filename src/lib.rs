@@ -7,6 +7,7 @@
 
 pub mod abi;
 pub mod stack;
+pub mod budget;
 pub mod output;
 pub mod lang;
 pub mod ir;

@@ -4,6 +4,11 @@
 
 const COMPILER_STACK_BYTES: usize = 256 << 20;
 
+/// The panic payload of a resource the system refused (memory for a thread's stack): not a
+/// bug, and the command line says so (`cli::guarded`).
+#[derive(Debug)]
+pub struct OutOfResources(pub String);
+
 /// Runs `f` on a thread with a large stack.
 pub fn with_big_stack<T: Send>(f: impl FnOnce() -> T + Send) -> T {
     std::thread::scope(|scope| {
@@ -13,7 +18,7 @@ pub fn with_big_stack<T: Send>(f: impl FnOnce() -> T + Send) -> T {
                 Ok(v) => v,
                 Err(panic) => std::panic::resume_unwind(panic),
             },
-            Err(_) => panic!("cannot start the compiler thread"),
+            Err(e) => std::panic::panic_any(OutOfResources(format!("cannot start the compiler's thread with its {} MiB stack: {e}", COMPILER_STACK_BYTES >> 20))),
         }
     })
 }

@@ -13,7 +13,7 @@ use std::path::Path;
 /// states the same order. A module with `inner` rows orders its own submodules the same way.
 /// The crate roots (lib.rs, main.rs) sit above every layer.
 const LAYERS: &[&[Module]] = &[
-    &[Module::leaf("abi"), Module::leaf("stack"), Module::leaf("output")],
+    &[Module::leaf("abi"), Module::leaf("stack"), Module::leaf("budget"), Module::leaf("output")],
     &[Module::leaf("lang")],
     &[Module::leaf("ir")],
     &[Module::leaf("lift")],
@@ -22,7 +22,7 @@ const LAYERS: &[&[Module]] = &[
     &[Module::leaf("jit")],
     &[Module {
         name: "render",
-        inner: &[&["sampling", "budget", "camera", "geometry", "film", "stats"], &["material"], &["importance"], &["light"], &["scene"], &["integrator"], &["job", "sweep"]],
+        inner: &[&["sampling", "camera", "geometry", "film", "stats"], &["material"], &["importance"], &["light"], &["scene"], &["integrator"], &["job", "sweep"]],
     }],
     &[Module::leaf("report")],
     &[Module::leaf("look")],

@@ -50,6 +50,9 @@ pub enum TextureErrorKind {
     NotAFile,
     /// A file larger than [`MAX_TEXTURE_FILE_BYTES`].
     FileTooBig,
+    /// Decoding and keeping the image would need `need` bytes, more than the `limit` given to
+    /// [`Texture::load_within`]; found from the header, before anything is decoded.
+    OverBudget { width: u64, height: u64, need: u64, limit: u64 },
 }
 
 /// A texture loading error, naming the file.
@@ -74,6 +77,9 @@ impl fmt::Display for TextureError {
             TextureErrorKind::BadData(e) => write!(f, "{p}: {e}"),
             TextureErrorKind::NotAFile => write!(f, "{p}: not a regular file"),
             TextureErrorKind::FileTooBig => write!(f, "{p}: the file is larger than {} bytes", MAX_TEXTURE_FILE_BYTES),
+            TextureErrorKind::OverBudget { width, height, need, limit } => {
+                write!(f, "{p}: a {width} x {height} image would need about {need} bytes of memory, more than the limit of {limit} bytes")
+            }
         }
     }
 }
@@ -212,6 +218,12 @@ impl Texture {
             ph = h;
         }
         Ok(Texture { width, height, texels, levels })
+    }
+
+    /// Bytes held: the texels and the min/max pyramids.
+    pub fn memory_bytes(&self) -> usize {
+        let texel = std::mem::size_of::<[f32; 3]>();
+        self.texels.len() * texel + self.levels.iter().map(|l| (l.min.len() + l.max.len()) * texel).sum::<usize>()
     }
 
     /// Width in texels.
@@ -492,12 +504,20 @@ impl Texture {
     /// alpha ignored) or OpenEXR file (R, G, B of the first layer, a missing channel is 0;
     /// an image without R/G/B uses its Y channel, or else its first channel, as grey).
     pub fn load(path: &Path) -> Result<Texture, TextureError> {
+        Self::load_within(path, u64::MAX, 0)
+    }
+
+    /// [`Texture::load`], refusing (from the image's header, before decoding) an image whose
+    /// decoding and texture, plus `extra_per_texel` bytes per texel that the caller will
+    /// make from it, would need more than `limit` bytes.
+    pub fn load_within(path: &Path, limit: u64, extra_per_texel: u64) -> Result<Texture, TextureError> {
+        let limit = Limit { bytes: limit, extra_per_texel };
         let err = |kind| TextureError { path: path.to_path_buf(), kind };
         let bytes = read_bounded(path).map_err(err)?;
         let decoded = if bytes.starts_with(&[0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a]) {
-            guarded(|| decode_png(&bytes))
+            guarded(|| decode_png(&bytes, limit))
         } else if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
-            guarded(|| decode_exr(&bytes))
+            guarded(|| decode_exr(&bytes, limit))
         } else {
             return Err(err(TextureErrorKind::NotAnImage));
         };
@@ -543,6 +563,23 @@ where
     }
 }
 
+/// Bytes per texel of a texture once built: the texel and its share of the min/max pyramids
+/// (a third of the texels, twice, rounded up).
+const TEXTURE_BYTES_PER_TEXEL: u64 = 12 + 9;
+
+/// Refuses an image whose texture plus `decode_bytes` of decoder buffers exceed `limit`.
+fn check_memory(w: u64, h: u64, decode_bytes: u64, limit: Limit) -> Result<(), TextureErrorKind> {
+    let need = w.saturating_mul(h).saturating_mul(TEXTURE_BYTES_PER_TEXEL + limit.extra_per_texel).saturating_add(decode_bytes);
+    if need > limit.bytes { Err(TextureErrorKind::OverBudget { width: w, height: h, need, limit: limit.bytes }) } else { Ok(()) }
+}
+
+/// The memory an image may take ([`Texture::load_within`]).
+#[derive(Clone, Copy)]
+struct Limit {
+    bytes: u64,
+    extra_per_texel: u64,
+}
+
 fn check_size(w: u64, h: u64) -> Result<(), TextureErrorKind> {
     if w == 0 || h == 0 {
         Err(TextureErrorKind::ZeroSize)
@@ -558,7 +595,7 @@ pub fn srgb_to_linear(c: f64) -> f64 {
     if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
 
-fn decode_png(bytes: &[u8]) -> Result<(usize, usize, Vec<[f32; 3]>), TextureErrorKind> {
+fn decode_png(bytes: &[u8], limit: Limit) -> Result<(usize, usize, Vec<[f32; 3]>), TextureErrorKind> {
     let corrupt = |e: png::DecodingError| TextureErrorKind::Corrupt(e.to_string());
     let mut dec = png::Decoder::new(Cursor::new(bytes));
     dec.set_transformations(png::Transformations::EXPAND);
@@ -566,6 +603,7 @@ fn decode_png(bytes: &[u8]) -> Result<(usize, usize, Vec<[f32; 3]>), TextureErro
     let mut reader = dec.read_info().map_err(corrupt)?;
     let (w, h) = (reader.info().width as u64, reader.info().height as u64);
     check_size(w, h)?;
+    check_memory(w, h, reader.output_buffer_size() as u64, limit)?;
     let mut buf = vec![0u8; reader.output_buffer_size()];
     let frame = reader.next_frame(&mut buf).map_err(corrupt)?;
     let (w, h) = (frame.width as usize, frame.height as usize);
@@ -609,12 +647,17 @@ fn decode_png(bytes: &[u8]) -> Result<(usize, usize, Vec<[f32; 3]>), TextureErro
     Ok((w, h, texels))
 }
 
-fn decode_exr(bytes: &[u8]) -> Result<(usize, usize, Vec<[f32; 3]>), TextureErrorKind> {
+fn decode_exr(bytes: &[u8], limit: Limit) -> Result<(usize, usize, Vec<[f32; 3]>), TextureErrorKind> {
     use exr::prelude::*;
     let corrupt = |e: exr::error::Error| TextureErrorKind::Corrupt(e.to_string());
     let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), false).map_err(corrupt)?;
     let first = meta.headers.first().ok_or_else(|| TextureErrorKind::Corrupt("no layers".into()))?;
-    check_size(first.layer_size.0 as u64, first.layer_size.1 as u64)?;
+    let (w, h) = (first.layer_size.0 as u64, first.layer_size.1 as u64);
+    check_size(w, h)?;
+    // Every channel decoded (f16 samples are read as f32 by `values_as_f32`), then R, G, B
+    // copied out one at a time.
+    let samples = 4 * first.channels.list.len() as u64 + 3 * 4;
+    check_memory(w, h, w.saturating_mul(h).saturating_mul(samples), limit)?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()

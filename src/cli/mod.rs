@@ -69,9 +69,13 @@ pub fn main() -> ExitCode {
     let command_line = std::env::args().collect::<Vec<_>>().join(" ");
     match guarded(&command_line, || run(cli.command)) {
         Ok(code) => code,
-        Err(message) => {
+        Err(Escaped::Bug(message)) => {
             eprintln!("{message}");
             ExitCode::from(INTERNAL_ERROR)
+        }
+        Err(Escaped::OutOfMemory(message)) => {
+            eprintln!("{message}");
+            ExitCode::FAILURE
         }
     }
 }
@@ -79,17 +83,34 @@ pub fn main() -> ExitCode {
 /// The exit code of an internal error (sysexits' EX_SOFTWARE), apart from bad input's 1.
 const INTERNAL_ERROR: u8 = 70;
 
+/// A panic that escaped a command, as its message.
+#[derive(Debug, PartialEq)]
+enum Escaped {
+    /// A bug here or in a dependency.
+    Bug(String),
+    /// The system refused memory (a thread's stack, under a memory limit): the input is too
+    /// big for this machine or limit, and nothing is wrong with the program.
+    OutOfMemory(String),
+}
+
+/// Whether a panic's text is the system refusing memory or threads, as dependencies report it
+/// (rayon starting its pool, `std::thread::spawn`): ENOMEM, or EAGAIN from `clone`.
+fn is_out_of_memory(text: &str) -> bool {
+    ["os error 12", "OutOfMemory", "out of memory", "Cannot allocate memory", "failed to spawn thread"].iter().any(|t| text.contains(t))
+}
+
 /// Runs `f`; a panic that escapes it (a bug here or in a dependency, such as the BVH builder)
-/// becomes one message naming the command line, and so its input files, instead of a backtrace.
-/// With RUST_BACKTRACE set the standard report is printed as well, for debugging.
-fn guarded(command_line: &str, f: impl FnOnce() -> ExitCode) -> Result<ExitCode, String> {
+/// becomes one message naming the command line, and so its input files, instead of a backtrace;
+/// one that is the system refusing memory says so. With RUST_BACKTRACE set the standard report
+/// is printed as well, for debugging.
+fn guarded(command_line: &str, f: impl FnOnce() -> ExitCode) -> Result<ExitCode, Escaped> {
     let last = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
     let record = last.clone();
     let standard = std::panic::take_hook();
     let verbose = std::env::var_os("RUST_BACKTRACE").is_some();
     std::panic::set_hook(Box::new(move |info| {
         let payload = info.payload();
-        let text = payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_else(|| "no message".into());
+        let text = payload.downcast_ref::<shadecut::stack::OutOfResources>().map(|r| r.0.clone()).or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string())).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_else(|| "no message".into());
         let place = info.location().map_or(String::new(), |l| format!(" ({}:{})", l.file(), l.line()));
         // The last one: panics caught on purpose (a texture decoder's) come before.
         *record.lock().unwrap_or_else(|e| e.into_inner()) = format!("{text}{place}");
@@ -99,9 +120,12 @@ fn guarded(command_line: &str, f: impl FnOnce() -> ExitCode) -> Result<ExitCode,
     }));
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
     let _ = std::panic::take_hook();
-    result.map_err(|_| {
+    result.map_err(|payload| {
         let what = last.lock().unwrap_or_else(|e| e.into_inner()).clone();
-        format!("internal error while running `{command_line}`: {what}\nThis is a bug in shadecut or a library it uses, not a problem with the input as such; please report it with the files named above.")
+        if payload.is::<shadecut::stack::OutOfResources>() || is_out_of_memory(&what) {
+            return Escaped::OutOfMemory(format!("out of memory while running `{command_line}`: {what}\nThe system refused memory: free some, raise the process's limit (ulimit -v), or give a smaller input."));
+        }
+        Escaped::Bug(format!("internal error while running `{command_line}`: {what}\nThis is a bug in shadecut or a library it uses, not a problem with the input as such; please report it with the files named above."))
     })
 }
 
@@ -141,10 +165,19 @@ mod tests {
     #[test]
     fn an_escaping_panic_becomes_one_message_naming_the_command_line() {
         let result = guarded("shadecut render bad.toml", || panic!("index out of bounds: the len is 175 but the index is {}", 262));
-        let message = result.expect_err("the panic is caught");
+        let Err(Escaped::Bug(message)) = result else { panic!("the panic is caught as a bug: {result:?}") };
         assert!(message.starts_with("internal error while running `shadecut render bad.toml`: index out of bounds: the len is 175 but the index is 262 (src/cli/mod.rs:"), "{message}");
         assert!(!message.contains("panicked"), "{message}");
         // A run that does not panic passes its exit code through.
         assert_eq!(guarded("shadecut check x.sl", || ExitCode::from(3)), Ok(ExitCode::from(3)));
+    }
+
+    #[test]
+    fn memory_the_system_refused_is_not_called_a_bug() {
+        let refused = guarded("shadecut check x.sl", || std::panic::panic_any(shadecut::stack::OutOfResources("cannot start a thread".into())));
+        let Err(Escaped::OutOfMemory(message)) = refused else { panic!("{refused:?}") };
+        assert!(message.starts_with("out of memory while running `shadecut check x.sl`: cannot start a thread") && !message.contains("bug"), "{message}");
+        let pool = guarded("shadecut render a.toml", || panic!("The global thread pool has not been initialized.: ThreadPoolBuildError {{ kind: IOError(Os {{ code: 12, kind: OutOfMemory, message: \"Cannot allocate memory\" }}) }}"));
+        assert!(matches!(pool, Err(Escaped::OutOfMemory(_))), "{pool:?}");
     }
 }

@@ -8,7 +8,7 @@ use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::budget::{BudgetError, MemoryBudget};
+use crate::budget::{BudgetError, MemoryBudget};
 use super::film::{Aov, Film, FilmError, Window};
 use super::integrator::lightcuts::cut::{BoundMode, CutSettings};
 use super::integrator::lightcuts::tree::{LightTree, Node};

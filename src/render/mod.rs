@@ -1,7 +1,7 @@
 //! The renderer: scenes, geometry, lights, integrators and film. It calls shaders only
 //! through their compiled variants ([`crate::jit::JitShader`]).
 
-pub mod budget;
+pub use crate::budget;
 pub mod camera;
 pub mod film;
 pub mod geometry;

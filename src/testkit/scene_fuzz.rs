@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
-use crate::render::budget::limit_process_budget;
+use crate::budget::limit_process_budget;
 use crate::render::film::{Aov, Window};
 use crate::render::job::{self, JobOptions};
 use crate::render::scene::{IntegratorKind, Overrides, Scene};

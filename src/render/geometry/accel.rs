@@ -71,6 +71,17 @@ fn make_ray(o: Vec3, d: Vec3, tmax: f32) -> Ray {
     Ray::new(o.into(), d, 0.0, tmax)
 }
 
+/// Bytes per primitive at the peak of [`Accel::build`]: the primitive and its reference (in
+/// input and in BVH order), its box and centroid, its index, two BVH2 nodes, and its share of
+/// the 8-wide nodes (one per two primitives or more) and their index.
+pub const BUILD_BYTES_PER_PRIMITIVE: usize = 2 * (std::mem::size_of::<Prim>() + std::mem::size_of::<PrimRef>())
+    + std::mem::size_of::<Aabb>()
+    + std::mem::size_of::<Vec3A>()
+    + 4
+    + 2 * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
+    + std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>() / 2
+    + 4;
+
 impl Accel {
     pub fn build(shapes: Vec<Shape>) -> Accel {
         Accel::build_reporting(shapes, &|_, _| {})
@@ -123,14 +134,7 @@ impl Accel {
     /// order with their references, and the shapes' vertex and index arrays.
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of_val;
-        let meshes: usize = self
-            .shapes
-            .iter()
-            .map(|s| match &s.geometry {
-                Geometry::Mesh(m) => size_of_val(m.positions.as_slice()) + size_of_val(m.normals.as_slice()) + size_of_val(m.uvs.as_slice()) + size_of_val(m.indices.as_slice()),
-                Geometry::Sphere(_) => 0,
-            })
-            .sum();
+        let meshes: usize = self.shapes.iter().map(|s| s.geometry.memory_bytes()).sum();
         size_of_val(self.bvh.nodes.as_slice()) + size_of_val(self.bvh.primitive_indices.as_slice()) + size_of_val(self.prims.as_slice()) + size_of_val(self.refs.as_slice()) + meshes
     }
 

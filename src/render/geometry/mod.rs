@@ -110,6 +110,23 @@ impl Geometry {
             Geometry::Sphere(s) => s.center.abs().max_element() + s.radius,
         }
     }
+
+    /// Primitives the BVH holds for it: triangles, or one sphere.
+    pub fn primitive_count(&self) -> usize {
+        match self {
+            Geometry::Mesh(m) => m.indices.len(),
+            Geometry::Sphere(_) => 1,
+        }
+    }
+
+    /// Bytes of its vertex and index arrays.
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of_val;
+        match self {
+            Geometry::Mesh(m) => size_of_val(m.positions.as_slice()) + size_of_val(m.normals.as_slice()) + size_of_val(m.uvs.as_slice()) + size_of_val(m.indices.as_slice()),
+            Geometry::Sphere(_) => 0,
+        }
+    }
 }
 
 /// One shape of the scene: its geometry, its material and (for an area light) its emitted

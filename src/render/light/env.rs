@@ -13,6 +13,10 @@ use shadecut_runtime::texture::{Texture, TextureError};
 
 use crate::render::sampling::{Distribution1D, luminance};
 
+/// Bytes per texel of the map beside its image: the scaled texel (12) and its entry in a
+/// row's f64 CDF (8), plus the row's f32 weights while the CDF is built (4).
+const BYTES_PER_TEXEL: usize = 12 + 8 + 4;
+
 pub struct EnvMap {
     width: usize,
     height: usize,
@@ -31,10 +35,21 @@ impl std::fmt::Debug for EnvMap {
 
 impl EnvMap {
     pub fn load(path: &Path, scale: f32) -> Result<EnvMap, TextureError> {
-        let tex = Texture::load(path)?;
+        EnvMap::load_within(path, scale, u64::MAX)
+    }
+
+    /// [`EnvMap::load`], refusing (before decoding) a map that would need more than `limit`
+    /// bytes with its image.
+    pub fn load_within(path: &Path, scale: f32, limit: u64) -> Result<EnvMap, TextureError> {
+        let tex = Texture::load_within(path, limit, BYTES_PER_TEXEL as u64)?;
         let (w, h) = (tex.width(), tex.height());
         let texels = (0..h).flat_map(|j| (0..w).map(move |i| (i, j))).map(|(i, j)| Vec3::from_array(tex.texel(i, j)) * scale).collect();
         Ok(EnvMap::from_texels(w, h, texels, scale))
+    }
+
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        self.width * self.height * BYTES_PER_TEXEL
     }
 
     /// `texels` already multiplied by `scale`.

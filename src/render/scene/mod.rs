@@ -13,15 +13,15 @@ use std::time::Instant;
 use glam::{Mat4, Quat, Vec3};
 use toml::Spanned;
 
-use super::budget::MemoryBudget;
+use crate::budget::{Bytes, MemoryBudget};
 use super::camera::{Camera, CameraError};
-use super::geometry::accel::Accel;
+use super::geometry::accel::{Accel, BUILD_BYTES_PER_PRIMITIVE};
 use super::geometry::{Geometry, MAX_COORDINATE, Mesh, Shape, Sphere, fur, generated, mesh};
 use super::light::vpl::{self, VplSet, VplSettings};
 use super::light::{EnvMap, Light, Lights};
 use super::material::{AnalyticModel, Material};
 use super::stats::{Stats, add};
-use crate::compile::compile_file;
+use crate::compile::{compile_file, texture_error_message};
 use crate::jit::{JitOptions, JitShader};
 pub use error::SceneError;
 pub use file::{BoundsKind, BsdfSampling, FilterKind, GatherBounds, IntegratorKind, LightKind, LightcutsSection, PhotonSampling, PhotonSection, RenderSection, Representatives, ShapeKind, VplSection};
@@ -76,6 +76,10 @@ struct Ctx<'a> {
     /// The input files read so far (see [`Scene::inputs`]).
     inputs: std::cell::RefCell<Vec<PathBuf>>,
     jit: JitOptions,
+    budget: MemoryBudget,
+    /// Bytes the scene holds so far by [`Ctx::hold`]: textures, environment map, meshes and
+    /// the BVH build's share of their primitives.
+    held: std::cell::Cell<u128>,
 }
 
 impl Ctx<'_> {
@@ -90,6 +94,26 @@ impl Ctx<'_> {
     fn resolve(&self, p: &str) -> PathBuf {
         let path = Path::new(p);
         if path.is_absolute() { path.to_path_buf() } else { self.dir.join(path) }
+    }
+
+    /// Refuses `bytes` more on top of what the scene holds, if that is over the budget.
+    fn fits(&self, span: std::ops::Range<usize>, what: String, bytes: u128) -> Result<(), SceneError> {
+        // Stated alone when it is over the budget alone, else with what it is added to.
+        self.budget.check(&what, 1, bytes).or_else(|e| self.err(span.clone(), e))?;
+        let held = self.held.get();
+        self.budget.check(format!("{what} and the {} the scene holds before it", Bytes(held)), 1, held.saturating_add(bytes)).or_else(|e| self.err(span, e))
+    }
+
+    /// [`Ctx::fits`], then counts the bytes as held.
+    fn hold(&self, span: std::ops::Range<usize>, what: String, bytes: u128) -> Result<(), SceneError> {
+        self.fits(span, what, bytes)?;
+        self.held.set(self.held.get() + bytes);
+        Ok(())
+    }
+
+    /// What the budget has left after what the scene holds.
+    fn remaining(&self) -> u64 {
+        (self.budget.bytes as u128).saturating_sub(self.held.get()) as u64
     }
 
     /// [`Ctx::resolve`] for a file the scene reads, which is recorded as an input.
@@ -120,7 +144,7 @@ impl Scene {
         let text = read_text(path, &name)?;
         let parsed = file::parse_with_overrides(&name, &text, &overrides.set)?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let ctx = Ctx { file: &name, text: &text, dir, set: &overrides.set, inputs: std::cell::RefCell::new(vec![path.to_path_buf()]), jit: overrides.jit };
+        let ctx = Ctx { file: &name, text: &text, dir, set: &overrides.set, inputs: std::cell::RefCell::new(vec![path.to_path_buf()]), jit: overrides.jit, budget: MemoryBudget::of_machine(), held: Default::default() };
         stats.phase("parse scene", t0.elapsed());
         let render = render_settings(&name, &parsed, overrides)?;
         let vpl = parsed.vpl.clone();
@@ -144,7 +168,9 @@ impl Scene {
         let t2 = Instant::now();
         let mut shapes = Vec::new();
         for (k, section) in parsed.shapes.iter().enumerate() {
-            shapes.push(build_shape(&ctx, k, section, &material_index)?);
+            let shape = build_shape(&ctx, k, section, &material_index)?;
+            ctx.hold(section.span(), format!("{}: its mesh and BVH", shape.name), geometry_bytes(&shape.geometry))?;
+            shapes.push(shape);
         }
         if shapes.is_empty() {
             return Err(SceneError::whole(&name, "the scene has no [[shape]]"));
@@ -297,6 +323,7 @@ fn build_materials(ctx: &Ctx, sections: &std::collections::BTreeMap<String, Span
             Some(s) => {
                 if shaders.insert(key, s.clone()).is_none() {
                     ctx.inputs.borrow_mut().extend(s.shader().texture_files.iter().cloned());
+                    hold_textures(ctx, span.clone(), mat_name, &s)?;
                 }
                 s
             }
@@ -312,6 +339,7 @@ fn build_materials(ctx: &Ctx, sections: &std::collections::BTreeMap<String, Span
                 stats.variant_compiled(&shader_path.display().to_string(), "s1");
                 let jit = Arc::new(jit);
                 ctx.inputs.borrow_mut().extend(jit.shader().texture_files.iter().cloned());
+                hold_textures(ctx, span.clone(), mat_name, &jit)?;
                 shaders.insert(key, jit.clone());
                 jit
             }
@@ -460,9 +488,9 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
                 return ctx.err(span, format!("{name}: fur needs 1..=20,000,000 `strands`, positive `length` and `width`, 1..=64 `segments` and a finite `droop`"));
             }
             // Each strand is a ribbon: 2 (segments + 1) vertices (position, normal) and
-            // 2 segments triangles (indices, and about 64 bytes of BVH each).
-            let per_strand = 2 * (params.segments as u128 + 1) * 24 + 2 * params.segments as u128 * (12 + 64);
-            MemoryBudget::of_machine().check(format!("{name}: {} fur strands of {} segments", params.strands, params.segments), params.strands as u128, per_strand).or_else(|e| ctx.err(span.clone(), e))?;
+            // 2 segments triangles (indices, and the BVH build's bytes each).
+            let per_strand = 2 * (params.segments as u128 + 1) * 24 + 2 * params.segments as u128 * (12 + BUILD_BYTES_PER_PRIMITIVE as u128);
+            ctx.fits(span.clone(), format!("{name}: {} fur strands of {} segments", params.strands, params.segments), params.strands as u128 * per_strand)?;
             Geometry::Mesh(fur::grow(&base, &params))
         }
         ShapeKind::Generated => {
@@ -508,6 +536,21 @@ fn build_shape(ctx: &Ctx, k: usize, section: &Spanned<file::ShapeSection>, mater
     Ok(Shape { name, geometry, material, emission: s.emission.map(Vec3::from_array) })
 }
 
+/// Counts a shader's textures as held by the scene (each was checked against the budget before
+/// it was decoded).
+fn hold_textures(ctx: &Ctx, span: std::ops::Range<usize>, material: &str, shader: &JitShader) -> Result<(), SceneError> {
+    let bytes: usize = shader.shader().textures.iter().map(|t| t.memory_bytes()).sum();
+    if bytes == 0 {
+        return Ok(());
+    }
+    ctx.hold(span, format!("material `{material}`: the textures of {}", shader.shader().file), bytes as u128)
+}
+
+/// What a shape's geometry holds, and its primitives at the BVH build's peak.
+fn geometry_bytes(geometry: &Geometry) -> u128 {
+    geometry.memory_bytes() as u128 + geometry.primitive_count() as u128 * BUILD_BYTES_PER_PRIMITIVE as u128
+}
+
 /// A `generated` shape's mesh in object space, its keys checked (`object` required, `detail`
 /// in range, the triangles within the memory budget) before anything is made.
 fn build_generated(ctx: &Ctx, span: std::ops::Range<usize>, name: &str, s: &file::ShapeSection) -> Result<Mesh, SceneError> {
@@ -521,9 +564,9 @@ fn build_generated(ctx: &Ctx, span: std::ops::Range<usize>, name: &str, s: &file
     if !range.contains(&detail) {
         return ctx.err(span, format!("{name}: `detail` = {detail}: must be between {} and {}", range.start(), range.end()));
     }
-    // Per triangle: its indices and about 64 bytes of BVH; per vertex: position, normal, uv.
-    let bytes = generated::triangle_count(object, detail) as u128 * (12 + 64) + generated::vertex_count(detail) as u128 * 32;
-    MemoryBudget::of_machine().check(format!("{name}: a generated {} of detail {detail}", object.name()), 1, bytes).or_else(|e| ctx.err(span.clone(), e))?;
+    // Per triangle: its indices and the BVH build's bytes; per vertex: position, normal, uv.
+    let bytes = generated::triangle_count(object, detail) as u128 * (12 + BUILD_BYTES_PER_PRIMITIVE as u128) + generated::vertex_count(detail) as u128 * 32;
+    ctx.fits(span.clone(), format!("{name}: a generated {} of detail {detail}", object.name()), bytes)?;
     Ok(generated::generate(&generated::GeneratedParams { object, detail, seed: s.seed.unwrap_or(0) }))
 }
 
@@ -573,7 +616,9 @@ fn build_light(ctx: &Ctx, section: &Spanned<file::LightSection>) -> Result<Light
             if !(scale >= 0.0 && scale.is_finite()) {
                 return ctx.err(span, "light `environment`: `scale` must be a non-negative number");
             }
-            Ok(Light::Environment(EnvMap::load(&ctx.input(f), scale).or_else(|e| ctx.err(span.clone(), e))?))
+            let env = EnvMap::load_within(&ctx.input(f), scale, ctx.remaining()).or_else(|e| ctx.err(span.clone(), texture_error_message(&e, &ctx.budget)))?;
+            ctx.hold(span, format!("the environment map {}", f), env.memory_bytes() as u128)?;
+            Ok(Light::Environment(env))
         }
         LightKind::Unknown(other) => ctx.err(span, format!("unknown light type `{other}` (expected point, sun or environment; area lights are shapes with `emission`)")),
     }

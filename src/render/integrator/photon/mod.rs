@@ -32,7 +32,7 @@ use self::map::{BYTES_PER_PHOTON, PhotonMap};
 use self::trace::{MapKind, TraceCounts, TraceSettings};
 use super::{PixelIntegrator, render_pixel_with};
 use crate::abi::PointInputs;
-use crate::render::budget::{BudgetError, MemoryBudget};
+use crate::budget::{BudgetError, MemoryBudget};
 use crate::render::film::{Aov, Film, FirstHit, Window};
 use crate::render::importance::{BuildSettings, ImportanceFunction};
 use crate::render::material::{Material, ShadingPoint};

@@ -1,7 +1,7 @@
 //! The memory budget: counts that multiply into memory (VPLs and their light tree, fur strands,
-//! pixels times AOV channels) are checked against it before anything is allocated, so that a
-//! scene asking for 4,000,000,000 VPLs gets an error stating the estimate instead of an abort
-//! on a failed 12 GB allocation.
+//! pixels times AOV channels, the texels of a texture, a scene's meshes and their BVH) are
+//! checked against it before anything is allocated, so that a scene asking for 4,000,000,000
+//! VPLs gets an error stating the estimate instead of an abort on a failed 12 GB allocation.
 
 use std::fmt;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -63,7 +63,7 @@ fn parse_mem_total(meminfo: &str) -> Option<u64> {
 }
 
 /// A byte count in binary units, three significant digits.
-struct Bytes(u128);
+pub struct Bytes(pub u128);
 
 impl fmt::Display for Bytes {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
