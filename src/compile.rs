@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use shadecut_runtime::Texture;
+use shadecut_runtime::texture::{TextureError, TextureErrorKind};
 
 use crate::abi::Variant;
+use crate::budget::{BudgetError, MemoryBudget};
 use crate::ir::{self, verify::VerifiedProgram};
 use crate::lang::{ast, diagnostic, diagnostic::Diagnostic, parser, source};
 use crate::lift::cluster::ClusterSplit;
@@ -123,17 +125,45 @@ pub fn compile_bytes(path: &Path, bytes: &[u8]) -> Result<Shader, CompileError> 
 }
 
 /// The bytes of a shader file, read no further than one byte past the size limit (so a device
-/// such as /dev/zero or an endless pipe cannot exhaust memory; `source::decode` then refuses
-/// the size). A directory is named as such.
+/// such as /dev/zero cannot exhaust memory; `source::decode` then refuses the size). Only a
+/// regular file is read: opening a FIFO waits for a writer, forever. A directory is named as
+/// such.
 pub fn read_shader_file(path: &Path) -> Result<Vec<u8>, String> {
     use std::io::Read;
     let cannot = |e: std::io::Error| format!("cannot read shader file: {e}");
-    if std::fs::metadata(path).map_err(cannot)?.is_dir() {
-        return Err("cannot read shader file: it is a directory".into());
-    }
+    let kind = |meta: &std::fs::Metadata| -> Result<(), String> {
+        if meta.is_dir() {
+            Err("cannot read shader file: it is a directory".into())
+        } else if !meta.is_file() {
+            Err("cannot read shader file: not a regular file (a pipe, socket or device)".into())
+        } else {
+            Ok(())
+        }
+    };
+    kind(&std::fs::metadata(path).map_err(cannot)?)?;
+    // Non-blocking, and checked again once open: the path may have been replaced by a FIFO
+    // since the first look.
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NONBLOCK);
+    let file = options.open(path).map_err(cannot)?;
+    kind(&file.metadata().map_err(cannot)?)?;
     let mut bytes = Vec::new();
-    std::fs::File::open(path).map_err(cannot)?.take(source::MAX_SOURCE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(cannot)?;
+    file.take(source::MAX_SOURCE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(cannot)?;
     Ok(bytes)
+}
+
+/// A texture error's text. An image over its limit, which was what `budget` had left, is
+/// stated as the budget states a plan: with what was held before it, against the whole budget.
+pub fn texture_error_message(e: &TextureError, budget: &MemoryBudget) -> String {
+    match e.kind {
+        TextureErrorKind::OverBudget { width, height, need, limit } => {
+            let held = budget.bytes.saturating_sub(limit) as u128;
+            BudgetError { what: format!("{}: a {width} x {height} image", e.path.display()), need: need as u128 + held, budget: *budget }.to_string()
+        }
+        _ => e.to_string(),
+    }
 }
 
 /// Parses only (for `--emit ast`).
@@ -171,14 +201,18 @@ pub fn compile_source(file: &str, text: &str, base_dir: Option<&Path>) -> Result
     let mut textures = Vec::with_capacity(program.textures.len());
     let mut texture_files = Vec::with_capacity(program.textures.len());
     let mut texture_errors = Vec::new();
+    // The shader's textures together within the memory budget, each checked before decoding.
+    let budget = MemoryBudget::of_machine();
+    let mut held: u64 = 0;
     for r in &program.textures {
         let path: PathBuf = base_dir.map_or_else(|| PathBuf::from(&r.name), |d| d.join(&r.name));
-        match Texture::load(&path) {
+        match Texture::load_within(&path, budget.bytes.saturating_sub(held), 0) {
             Ok(t) => {
+                held += t.memory_bytes() as u64;
                 textures.push(t);
                 texture_files.push(path);
             }
-            Err(e) => texture_errors.push(Diagnostic::new(r.span.clone(), format!("cannot load texture: {e}")).with_label("this texture")),
+            Err(e) => texture_errors.push(Diagnostic::new(r.span.clone(), format!("cannot load texture: {}", texture_error_message(&e, &budget))).with_label("this texture")),
         }
     }
     if !texture_errors.is_empty() {

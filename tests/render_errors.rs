@@ -350,3 +350,51 @@ fn compare_refuses_crops_of_different_data_windows() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("rmse 0.000000"), "the same crop twice: {out}");
 }
+
+#[test]
+fn a_fifo_in_place_of_a_shader_is_refused_not_read_forever() {
+    // `check`, `eval` and `render` opened the pipe and waited for a writer forever.
+    let dir = common::render_temp_dir("err-fifo");
+    let fifo = dir.join("pipe.sl");
+    let c_path = std::ffi::CString::new(fifo.display().to_string()).unwrap();
+    // SAFETY: a valid NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(c_path.as_ptr(), 0o644) }, 0, "mkfifo");
+    let scene = std::fs::read_to_string(bad_dir().join("good.toml")).unwrap().replace("../../../shaders/diffuse.sl", "pipe.sl");
+    std::fs::write(dir.join("fifo.toml"), scene).unwrap();
+    for args in [&["check", "pipe.sl"][..], &["eval", "pipe.sl"], &["render", "fifo.toml", "-o", "o.exr", "-q"]] {
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_shadecut")).args(args).current_dir(&dir).stdin(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().expect("runs");
+        let out = common::wait_within(child, 20, &format!("shadecut {args:?} on a FIFO"));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        has(&err, &["pipe.sl", "not a regular file"]);
+    }
+}
+
+#[test]
+fn an_output_in_a_missing_folder_is_refused_before_rendering() {
+    // The render ran, wrote the EXR and PNG, and only then failed on the stats file, naming
+    // its temporary `.partial` file.
+    let dir = common::render_temp_dir("err-missing-folder");
+    let out = dir.join("out.exr").display().to_string();
+    let stats = dir.join("no-such-folder/stats.json").display().to_string();
+    let (code, _, err) = common::run_shadecut_in(&bad_dir(), &["render", "good.toml", "-o", &out, "--stats", &stats, "-q"]);
+    assert_eq!(code, 1, "{err}");
+    has(&err, &["--stats", &stats, "no-such-folder", "does not exist"]);
+    assert!(!err.contains(".partial"), "{err}");
+    assert!(!dir.join("out.exr").exists() && !dir.join("out.png").exists(), "the render ran: {err}");
+    let exr = dir.join("missing/out.exr").display().to_string();
+    let (code, _, err) = common::run_shadecut_in(&bad_dir(), &["render", "good.toml", "-o", &exr, "-q"]);
+    assert_eq!(code, 1, "{err}");
+    has(&err, &["-o", &exr, "does not exist"]);
+    assert!(!err.contains(".partial"), "{err}");
+}
+
+#[test]
+fn an_array_for_a_table_is_refused_not_read_as_positional_fields() {
+    // `--set photon=[1]` set photon.photons = 1; `camera=[1,2,3,4]` said "expected 6 elements".
+    for (set, key) in [("photon=[1]", "photon"), ("vpl=[1,0,0]", "vpl"), ("camera=[1,2,3,4]", "camera"), ("render=[8,8]", "render")] {
+        let err = fails(&format!("set-array-{key}"), &["good.toml", "--set", set], 1);
+        has(&err, &[key, "a table", "not an array"]);
+        assert!(!err.contains("elements"), "{err}");
+    }
+}

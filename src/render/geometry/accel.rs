@@ -1,15 +1,19 @@
-//! Ray tracing against all shapes of a scene: one obvhs `CwBvh` over triangles and spheres.
-
-use std::time::Duration;
+//! Ray tracing against all shapes of a scene: one obvhs `CwBvh` over triangles and spheres,
+//! made from the binary BVH of [`super::bvh_build`].
 
 use glam::{Vec2, Vec3, Vec3A};
+use obvhs::Boundable;
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
-use obvhs::{BvhBuildParams, Boundable};
 
+use super::bvh_build::build_bvh2;
 use super::{Geometry, Shape, SurfaceHit, orthogonal_tangent};
+
+/// Primitives per `CwBvh` leaf (obvhs's own builders use at most 3).
+const MAX_PRIMS_PER_LEAF: u32 = 3;
 
 /// A primitive as the BVH sees it.
 #[derive(Clone, Copy, Debug)]
@@ -67,8 +71,25 @@ fn make_ray(o: Vec3, d: Vec3, tmax: f32) -> Ray {
     Ray::new(o.into(), d, 0.0, tmax)
 }
 
+/// Bytes per primitive at the peak of [`Accel::build`]: the primitive and its reference (in
+/// input and in BVH order), its box and centroid, its index, two BVH2 nodes, and its share of
+/// the 8-wide nodes (one per two primitives or more) and their index.
+pub const BUILD_BYTES_PER_PRIMITIVE: usize = 2 * (std::mem::size_of::<Prim>() + std::mem::size_of::<PrimRef>())
+    + std::mem::size_of::<Aabb>()
+    + std::mem::size_of::<Vec3A>()
+    + 4
+    + 2 * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
+    + std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>() / 2
+    + 4;
+
 impl Accel {
     pub fn build(shapes: Vec<Shape>) -> Accel {
+        Accel::build_reporting(shapes, &|_, _| {})
+    }
+
+    /// [`Accel::build`], calling `progress(done, total)` as primitives are placed in the tree
+    /// (`(0, total)` first).
+    pub fn build_reporting(shapes: Vec<Shape>, progress: &dyn Fn(usize, usize)) -> Accel {
         let mut prims = Vec::new();
         let mut refs = Vec::new();
         for (s, shape) in shapes.iter().enumerate() {
@@ -95,7 +116,10 @@ impl Accel {
         if prims.is_empty() {
             (lo, hi) = (Vec3::ZERO, Vec3::ZERO);
         }
-        let bvh = obvhs::cwbvh::builder::build_cwbvh(&prims, BvhBuildParams::medium_build(), &mut Duration::default());
+        progress(0, prims.len());
+        let boxes: Vec<Aabb> = prims.iter().map(Boundable::aabb).collect();
+        let (bvh2, _) = build_bvh2(&boxes, progress);
+        let bvh = bvh2_to_cwbvh(&bvh2, MAX_PRIMS_PER_LEAF, true, false);
         let order: Vec<usize> = bvh.primitive_indices.iter().map(|&i| i as usize).collect();
         let prims = order.iter().map(|&i| prims[i]).collect();
         let refs = order.iter().map(|&i| refs[i]).collect();
@@ -110,14 +134,7 @@ impl Accel {
     /// order with their references, and the shapes' vertex and index arrays.
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of_val;
-        let meshes: usize = self
-            .shapes
-            .iter()
-            .map(|s| match &s.geometry {
-                Geometry::Mesh(m) => size_of_val(m.positions.as_slice()) + size_of_val(m.normals.as_slice()) + size_of_val(m.uvs.as_slice()) + size_of_val(m.indices.as_slice()),
-                Geometry::Sphere(_) => 0,
-            })
-            .sum();
+        let meshes: usize = self.shapes.iter().map(|s| s.geometry.memory_bytes()).sum();
         size_of_val(self.bvh.nodes.as_slice()) + size_of_val(self.bvh.primitive_indices.as_slice()) + size_of_val(self.prims.as_slice()) + size_of_val(self.refs.as_slice()) + meshes
     }
 
