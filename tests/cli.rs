@@ -1,5 +1,5 @@
 //! The `check`, `eval` and `compare` command-line contract that other tools rely on, and the
-//! `progress NN%` lines `render` prints for farm managers.
+//! `progress NN%` lines `render` prints and the `render --list-inputs` listing, for farms.
 
 mod common;
 
@@ -413,4 +413,41 @@ fn render_prints_progress_lines_up_to_100_percent() {
     // -q prints none.
     let (quiet, _) = render_progress(&dir, &["-q"]);
     assert!(quiet.is_empty(), "{quiet:?}");
+}
+
+/// `render --list-inputs`: the image size and the files a farm driver ships to its nodes
+/// (farm/ray_render.py), the files canonical.
+fn listed_inputs(args: &[&str]) -> ((u64, u64), Vec<std::path::PathBuf>) {
+    let (code, out, err) = shadecut(args, "");
+    assert_eq!(code, 0, "{err}");
+    let listing: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    let inputs = listing["inputs"].as_array().unwrap_or_else(|| panic!("{out}"));
+    let files = inputs.iter().map(|l| l.as_str().unwrap()).map(|l| std::fs::canonicalize(common::root().join(l)).unwrap_or_else(|e| panic!("{l}: {e}"))).collect();
+    ((listing["width"].as_u64().unwrap(), listing["height"].as_u64().unwrap()), files)
+}
+
+#[test]
+fn render_list_inputs_names_every_file_the_scene_reads_once_and_renders_nothing() {
+    let dir = temp_dir("list-inputs");
+    let output = dir.join("never.exr");
+    let (size, listed) = listed_inputs(&["render", "scenes/textured-dof.toml", "--list-inputs", "-o", output.to_str().unwrap()]);
+    let expected: Vec<_> = ["scenes/textured-dof.toml", "shaders/diffuse.sl", "shaders/textured_ward.sl", "shaders/textures/albedo.png", "shaders/textures/aniso.png", "shaders/marble.sl", "shaders/wood.sl", "scenes/env/sky.exr"]
+        .iter()
+        .map(|p| std::fs::canonicalize(common::root().join(p)).unwrap())
+        .collect();
+    assert_eq!(listed[0], expected[0], "the scene comes first: {listed:?}");
+    let mut sorted = listed.clone();
+    sorted.sort();
+    sorted.dedup();
+    assert_eq!(sorted.len(), listed.len(), "each file once: {listed:?}");
+    let mut want = expected.clone();
+    want.sort();
+    assert_eq!(sorted, want);
+    assert!(!output.exists() && !output.with_extension("png").exists(), "nothing is rendered");
+    assert_eq!(size, (160, 120));
+    // The listing is of the scene as `--set` changes it: a mesh scene with a shader swapped.
+    let (size, listed) = listed_inputs(&["render", "scenes/bunny.toml", "--list-inputs", "--set", "materials.wall.shader=\"../shaders/phong.sl\"", "--set", "render.width=40"]);
+    assert_eq!(size.0, 40);
+    assert!(listed.contains(&std::fs::canonicalize(common::root().join("scenes/meshes/bunny.obj")).unwrap()), "{listed:?}");
+    assert!(listed.contains(&std::fs::canonicalize(common::root().join("shaders/phong.sl")).unwrap()), "{listed:?}");
 }

@@ -76,6 +76,12 @@ pub struct RenderArgs {
     /// Lightcuts: check every cluster bound against its lights and count violations.
     #[arg(long)]
     pub check_bounds: bool,
+    /// Prints, as one JSON object, the image size and the files the scene reads (with the
+    /// `--set` keys applied: the scene first, shaders, textures, meshes, environment map, each
+    /// once), and renders nothing: what a farm driver needs to split the frame and ship it,
+    /// `{"width": 256, "height": 256, "inputs": ["scenes/cornell.toml", ...]}`.
+    #[arg(long)]
+    pub list_inputs: bool,
 }
 
 fn parse_bounds(s: &str) -> Result<BoundsKind, String> {
@@ -199,15 +205,30 @@ pub fn run(args: RenderArgs) -> ExitCode {
     }
 }
 
+fn overrides(args: &RenderArgs) -> Overrides {
+    Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator, bsdf_sampling: args.bsdf_sampling, jit: JitOptions { interval_code: args.interval_code } }
+}
+
+fn list_inputs(args: &RenderArgs) -> Result<(), String> {
+    let scene = Scene::load(&args.scene, &overrides(args), &mut Stats::default()).map_err(|e| e.to_string())?;
+    let mut seen = std::collections::HashSet::new();
+    let inputs: Vec<String> = scene.inputs.iter().filter(|p| seen.insert(shadecut::look::canonical(p))).map(|p| p.display().to_string()).collect();
+    let listing = serde_json::json!({ "width": scene.render.width, "height": scene.render.height, "inputs": inputs });
+    println!("{listing}");
+    Ok(())
+}
+
 fn render(args: &RenderArgs) -> Result<(), String> {
+    if args.list_inputs {
+        return list_inputs(args);
+    }
     super::start_threads(args.threads)?;
     let started = Instant::now();
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from(args.scene.file_stem().map_or("render".into(), |s| s.to_os_string())).with_extension("exr"));
     // Checked twice: against the scene file before it is read, then against every file it reads.
     refuse_overwrites(&outputs(&output, true, args.stats.as_deref())?, std::slice::from_ref(&args.scene))?;
     let mut stats = Stats::default();
-    let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator, bsdf_sampling: args.bsdf_sampling, jit: JitOptions { interval_code: args.interval_code } };
-    let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
+    let mut scene = Scene::load(&args.scene, &overrides(args), &mut stats).map_err(|e| e.to_string())?;
     if let Some(e) = args.error {
         if !(e >= 0.0 && e.is_finite()) {
             return Err("--error must be a non-negative number".into());
