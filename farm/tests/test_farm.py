@@ -1,0 +1,141 @@
+"""The farm bridges on real engines: farm/ray_render.py on a two-node local Ray cluster, and
+farm/openjd/render-tiles.yaml under `openjd run`. Each merged frame must have the bits of one
+whole-frame `shadecut render`."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import DRIVER, REPO, SMALL_FRAME, Pixels, exr_pixels, is_loopback, listening_addresses, processes_naming
+
+CORNELL = REPO / "scenes" / "cornell.toml"
+TEMPLATE = REPO / "farm" / "openjd" / "render-tiles.yaml"
+
+
+def run_driver(address: str, env: dict[str, str], *args: str, timeout: float = 240) -> subprocess.CompletedProcess[str]:
+    command = [sys.executable, str(DRIVER), str(CORNELL), "--address", address, *args]
+    return subprocess.run(command, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def test_pixel_comparison_tells_renders_apart(shadecut: Path, small_reference: Pixels, tmp_path: Path) -> None:
+    # The comparison the other tests rely on sees one sample per pixel less.
+    out = tmp_path / "fewer.exr"
+    frame = [a if a != "192" else "191" for a in SMALL_FRAME]
+    subprocess.run([str(shadecut), "render", str(CORNELL), *frame, "--quiet", "-o", str(out)], check=True)
+    fewer = exr_pixels(out)
+    assert fewer[:2] == small_reference[:2]
+    assert fewer != small_reference
+
+
+def test_six_tiles_on_two_nodes_have_the_pixels_of_one_render(ray_cluster: str, node_env: dict[str, str], small_reference: Pixels, tmp_path: Path) -> None:
+    out = tmp_path / "farm.exr"
+    run = run_driver(ray_cluster, node_env, "-o", str(out), "--tiles", "6", *SMALL_FRAME)
+    assert run.returncode == 0, run.stderr
+    assert "6/6" in run.stderr, run.stderr  # tqdm's tiles done of total
+    assert exr_pixels(out) == small_reference
+
+
+def test_a_killed_worker_is_retried_and_the_pixels_stay_the_same(ray_cluster: str, node_env: dict[str, str], small_reference: Pixels, tmp_path: Path) -> None:
+    out = tmp_path / "farm.exr"
+    killed: list[tuple[int, int]] = []
+
+    def kill_one_worker() -> None:
+        # The Ray worker that runs a tile is the parent of its `shadecut render --crop`.
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not killed:
+            for render in processes_naming("shadecut-tile-"):
+                try:
+                    status = Path(f"/proc/{render}/status").read_text()
+                except OSError:
+                    continue
+                worker = int(next(line.split()[1] for line in status.splitlines() if line.startswith("PPid:")))
+                os.kill(worker, signal.SIGKILL)
+                killed.append((worker, render))
+                return
+            time.sleep(0.01)
+
+    killer = threading.Thread(target=kill_one_worker)
+    killer.start()
+    run = run_driver(ray_cluster, node_env, "-o", str(out), "--tiles", "6", *SMALL_FRAME)
+    killer.join()
+    assert killed, "no tile was found running"
+    assert run.returncode == 0, run.stderr
+    assert exr_pixels(out) == small_reference
+    # The killed worker's render died with it instead of running on as an orphan.
+    assert has_ended(killed[0][1])
+
+
+def has_ended(pid: int) -> bool:
+    try:
+        return "(zombie)" in Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return True
+
+
+def test_a_tile_that_fails_stops_the_job_naming_it_and_writes_nothing(ray_cluster: str, node_env: dict[str, str], shadecut: Path, tmp_path: Path) -> None:
+    # A shadecut that fails the second tile's crop (columns 21..42 of the top row) every time;
+    # shipped to the nodes with --ship-binary.
+    failing = tmp_path / "failing-shadecut"
+    failing.write_text(f'#!/bin/sh\ncase " $* " in *" --crop 21,0,42,32 "*) echo "error: no memory for tile" >&2; exit 1;; esac\nexec "{shadecut}" "$@"\n')
+    failing.chmod(0o755)
+    out = tmp_path / "farm.exr"
+    run = run_driver(ray_cluster, node_env, "-o", str(out), "--tiles", "6", "--shadecut", str(failing), "--ship-binary", *SMALL_FRAME)
+    assert run.returncode != 0
+    assert "error: tile 1 (crop 21,0,42,32) failed: shadecut render exited with 1: error: no memory for tile" in run.stderr, run.stderr
+    assert not out.exists() and not out.with_suffix(".png").exists()
+    assert list(tmp_path.iterdir()) == [failing]
+
+
+def test_frames_render_one_output_each_by_a_set_key(ray_cluster: str, node_env: dict[str, str], shadecut: Path, tmp_path: Path) -> None:
+    frame = ["--set", "render.width=24", "--set", "render.height=16", "--spp", "4"]
+    run = run_driver(ray_cluster, node_env, "-o", str(tmp_path / "seed.{frame:02d}.exr"), "--tiles", "2", "--frames", "3-5x2", "--set", "render.seed={frame}", *frame)
+    assert run.returncode == 0, run.stderr
+    assert sorted(p.name for p in tmp_path.glob("*.exr")) == ["seed.03.exr", "seed.05.exr"]
+    for number in (3, 5):
+        one = tmp_path / f"one.{number}.exr"
+        subprocess.run([str(shadecut), "render", str(CORNELL), *frame, "--seed", str(number), "--quiet", "-o", str(one)], check=True)
+        assert exr_pixels(tmp_path / f"seed.{number:02d}.exr") == exr_pixels(one)
+
+
+def openjd(node_env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(Path(sys.executable).parent / "openjd"), "run", str(TEMPLATE), *args], env=node_env, capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def openjd_job(shadecut: Path, node_env: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[str]]:
+    """The template run whole by `openjd run` on the small frame, in 3 x 2 tiles."""
+    work = tmp_path_factory.mktemp("openjd")
+    params = [f"Scene={CORNELL}", f"SceneDir={REPO}", f"Output={work / 'cornell.exr'}", f"TileDir={work / 'tiles'}", "Columns=3", "Rows=2", f"RenderArgs={' '.join(SMALL_FRAME)} --threads 1 --quiet", f"Shadecut={shadecut}"]
+    run = openjd(node_env, *(a for p in params for a in ("-p", p)))
+    assert run.returncode == 0, run.stdout + run.stderr
+    return work, params
+
+
+def test_openjd_run_of_the_template_has_the_pixels_of_one_render(openjd_job: tuple[Path, list[str]], small_reference: Pixels) -> None:
+    work, _ = openjd_job
+    assert len(list((work / "tiles").glob("tile-*.exr"))) == 6
+    assert exr_pixels(work / "cornell.exr") == small_reference
+
+
+def test_the_assemble_step_fails_on_a_missing_tile(openjd_job: tuple[Path, list[str]], node_env: dict[str, str]) -> None:
+    work, params = openjd_job
+    (work / "tiles" / "tile-c2-r1.exr").unlink()
+    params = [p if not p.startswith("Output=") else f"Output={work / 'again.exr'}" for p in params]
+    run = openjd(node_env, "--step", "Assemble", "--no-run-dependencies", *(a for p in params for a in ("-p", p)))
+    assert run.returncode != 0
+    assert "error: missing tile: column 2 row 1" in run.stdout + run.stderr
+    assert not (work / "again.exr").exists()
+
+
+def test_the_cluster_listens_on_loopback_only(ray_cluster: str) -> None:
+    listening = listening_addresses()
+    assert len(listening) >= 3, listening  # the GCS and both raylets at least
+    assert [a for a in listening if not is_loopback(a)] == []
