@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# The Ray driver's overhead on this machine (docs/PERFORMANCE.md, "Rendering on a farm"): one
+# `shadecut render --threads 2` of a scene against farm/ray_render.py on two Ray nodes of one
+# CPU each, the two alternating, RUNS times each, wall times in seconds.
+#
+#   farm/measure-overhead.sh [SCENE] [DRIVER FLAGS...]      # default: scenes/cornell.toml
+#   RUNS=5 TILES=8 farm/measure-overhead.sh
+#
+# The cluster runs in a network namespace with only loopback (root, or unprivileged user
+# namespaces), where Ray's servers listen on 127.0.0.1 alone (see farm/tests/conftest.py).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ "${FARM_MEASURE_INSIDE:-}" != 1 ]; then
+    if [ "$(id -u)" = 0 ]; then as_root=(); else as_root=(--map-root-user); fi
+    FARM_MEASURE_INSIDE=1 exec unshare --net "${as_root[@]}" "$0" "$@"
+fi
+ip link set lo up
+
+venv=${VENV:-target/farm-venv}
+shadecut=${SHADECUT:-$PWD/target/release/shadecut}
+runs=${RUNS:-3}
+tiles=${TILES:-8}
+scene=${1:-scenes/cornell.toml}
+shift || true
+work=$(mktemp -d /tmp/farm-measure-XXXX)
+export PATH="$(dirname "$shadecut"):$PATH" TMPDIR="$work" RAY_USAGE_STATS_ENABLED=0
+port=6379
+node=(--node-ip-address=127.0.0.1 --num-cpus=1 --object-store-memory=100000000 --disable-usage-stats --block)
+groups=()
+stop() {
+    # Only this cluster's processes: the nodes' process groups and whatever names $work.
+    for g in "${groups[@]}"; do kill -TERM -- "-$g" 2>/dev/null || true; done
+    sleep 2
+    for g in "${groups[@]}"; do kill -KILL -- "-$g" 2>/dev/null || true; done
+    for p in /proc/[0-9]*; do
+        if grep -qaF "$work" "$p/cmdline" 2>/dev/null; then kill -KILL "${p#/proc/}" 2>/dev/null || true; fi
+    done
+    rm -rf "$work"
+}
+trap stop EXIT
+setsid "$venv/bin/ray" start --head --port=$port --temp-dir="$work" --include-dashboard=false "${node[@]}" >"$work/head.log" 2>&1 &
+groups+=($!)
+disown
+until grep -q "Ray runtime started" "$work/head.log"; do sleep 0.5; done
+setsid "$venv/bin/ray" start --address=127.0.0.1:$port "${node[@]}" >"$work/node.log" 2>&1 &
+groups+=($!)
+disown
+until grep -q "Ray runtime started" "$work/node.log"; do sleep 0.5; done
+sleep 5  # the nodes' first workers start
+
+seconds() {
+    local t0 t1
+    t0=$(date +%s.%N)
+    "$@" >"$work/last.log" 2>&1 || { cat "$work/last.log"; exit 1; }
+    t1=$(date +%s.%N)
+    awk "BEGIN { printf \"%.2f\", $t1 - $t0 }"
+}
+echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
+for run in $(seq "$runs"); do
+    one=$(seconds "$shadecut" render "$scene" --threads 2 --quiet -o "$work/one.exr" "$@")
+    farm=$(seconds "$venv/bin/python" farm/ray_render.py "$scene" --address 127.0.0.1:$port --tiles "$tiles" -o "$work/farm.exr" "$@")
+    same=$("$venv/bin/python" -c "import sys; sys.path.insert(0, 'farm/tests'); from conftest import exr_pixels as p; print('the same pixel bits' if p(sys.argv[1]) == p(sys.argv[2]) else 'DIFFERENT PIXELS')" "$work/one.exr" "$work/farm.exr")
+    echo "run $run: one render --threads 2 $one s, farm (2 nodes x 1 CPU, $tiles tiles) $farm s, ratio $(awk "BEGIN { printf \"%.2f\", $farm / $one }") ($same; driver: $(tail -1 "$work/last.log"))"
+done
+echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)"
