@@ -4,7 +4,7 @@
 # CPU each, the two alternating, RUNS times each, wall times in seconds.
 #
 #   farm/measure-overhead.sh [SCENE] [DRIVER FLAGS...]      # default: scenes/cornell.toml
-#   RUNS=5 TILES=8 farm/measure-overhead.sh
+#   RUNS=5 TILES="4 8 16" farm/measure-overhead.sh        # tile counts, each in every run
 #
 # The cluster runs in a network namespace with only loopback (root, or unprivileged user
 # namespaces), where Ray's servers listen on 127.0.0.1 alone (see farm/tests/conftest.py).
@@ -23,7 +23,9 @@ tiles=${TILES:-8}
 scene=${1:-scenes/cornell.toml}
 shift || true
 work=$(mktemp -d /tmp/farm-measure-XXXX)
-export PATH="$(dirname "$shadecut"):$PATH" TMPDIR="$work" RAY_USAGE_STATS_ENABLED=0
+# HOME too: a ~/.ray/auth_token left by a local cluster (ray.init) would turn on token
+# authentication in the head and not in the rest.
+export PATH="$(dirname "$shadecut"):$PATH" TMPDIR="$work" HOME="$work" RAY_USAGE_STATS_ENABLED=0
 port=6379
 node=(--node-ip-address=127.0.0.1 --num-cpus=1 --object-store-memory=100000000 --disable-usage-stats --block)
 groups=()
@@ -38,15 +40,21 @@ stop() {
     rm -rf "$work"
 }
 trap stop EXIT
+cpus() {  # waits until the cluster has $1 CPUs
+    until "$venv/bin/python" -c "import ray, time; ray.init(address='127.0.0.1:$port', logging_level='ERROR', log_to_driver=False)
+while ray.cluster_resources().get('CPU', 0) < $1: time.sleep(0.5)" 2>/dev/null; do
+        sleep 1
+    done
+}
 setsid "$venv/bin/ray" start --head --port=$port --temp-dir="$work" --include-dashboard=false "${node[@]}" >"$work/head.log" 2>&1 &
 groups+=($!)
 disown
-until grep -q "Ray runtime started" "$work/head.log"; do sleep 0.5; done
+cpus 1
 setsid "$venv/bin/ray" start --address=127.0.0.1:$port "${node[@]}" >"$work/node.log" 2>&1 &
 groups+=($!)
 disown
-until grep -q "Ray runtime started" "$work/node.log"; do sleep 0.5; done
-sleep 5  # the nodes' first workers start
+cpus 2
+sleep 3  # the second node's first worker starts
 
 seconds() {
     local t0 t1
@@ -58,8 +66,11 @@ seconds() {
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
 for run in $(seq "$runs"); do
     one=$(seconds "$shadecut" render "$scene" --threads 2 --quiet -o "$work/one.exr" "$@")
-    farm=$(seconds "$venv/bin/python" farm/ray_render.py "$scene" --address 127.0.0.1:$port --tiles "$tiles" -o "$work/farm.exr" "$@")
-    same=$("$venv/bin/python" -c "import sys; sys.path.insert(0, 'farm/tests'); from conftest import exr_pixels as p; print('the same pixel bits' if p(sys.argv[1]) == p(sys.argv[2]) else 'DIFFERENT PIXELS')" "$work/one.exr" "$work/farm.exr")
-    echo "run $run: one render --threads 2 $one s, farm (2 nodes x 1 CPU, $tiles tiles) $farm s, ratio $(awk "BEGIN { printf \"%.2f\", $farm / $one }") ($same; driver: $(tail -1 "$work/last.log"))"
+    echo "run $run: one render --threads 2: $one s"
+    for count in $tiles; do
+        farm=$(seconds "$venv/bin/python" farm/ray_render.py "$scene" --address 127.0.0.1:$port --tiles "$count" -o "$work/farm.exr" "$@")
+        same=$("$venv/bin/python" -c "import sys; sys.path.insert(0, 'farm/tests'); from conftest import exr_pixels as p; print('the same pixel bits' if p(sys.argv[1]) == p(sys.argv[2]) else 'DIFFERENT PIXELS')" "$work/one.exr" "$work/farm.exr")
+        echo "run $run: farm, 2 nodes x 1 CPU, $count tiles: $farm s, $(awk "BEGIN { printf \"%.2f\", $farm / $one }")x ($same; driver: $(tail -1 "$work/last.log"))"
+    done
 done
 echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)"

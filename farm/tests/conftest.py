@@ -62,10 +62,13 @@ def cluster_dir() -> Iterator[Path]:
 @pytest.fixture(scope="session")
 def node_env(shadecut: Path, cluster_dir: Path) -> dict[str, str]:
     """The environment of the Ray nodes and the driver: shadecut on the PATH, as on a farm
-    node, and TMPDIR in the cluster's folder, so that the folder a killed worker's tile leaves
-    goes with the cluster."""
+    node, and TMPDIR and HOME in the cluster's folder, so that the folder a killed worker's
+    tile leaves goes with the cluster."""
     env = dict(os.environ)
     env["TMPDIR"] = str(cluster_dir)
+    # A ~/.ray/auth_token left by a local cluster (ray.init) would turn on token
+    # authentication in the head and not in the rest.
+    env["HOME"] = str(cluster_dir)
     env["PATH"] = f"{shadecut.parent}{os.pathsep}{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
     env.pop("RAY_ADDRESS", None)
     env["RAY_USAGE_STATS_ENABLED"] = "0"
