@@ -11,7 +11,7 @@ use std::time::Instant;
 use crate::budget::{BudgetError, MemoryBudget};
 use super::film::{Aov, Film, FilmError, Window};
 use super::integrator::lightcuts::cut::{BoundMode, CutSettings};
-use super::integrator::lightcuts::tree::{LightTree, Node};
+use super::integrator::lightcuts::tree::{LightTree, Node, RepDraws};
 use super::light::vpl::Vpl;
 use super::integrator::{self, PixelIntegrator, brute::Brute, lightcuts::Lightcuts, mdlc::Mdlc, path::PathTracer};
 use super::material::{Material, VariantError};
@@ -103,7 +103,7 @@ fn check_memory(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudg
     if matches!(kind, IntegratorKind::Brute | IntegratorKind::Lightcuts | IntegratorKind::Mdlc) {
         let v = scene.vpl_settings();
         let count = v.direct as u128 + scene.lights.lights.len() as u128 + v.indirect_paths as u128 * v.max_depth.saturating_sub(1) as u128;
-        let tree = if kind == IntegratorKind::Brute { 0 } else { 2 * std::mem::size_of::<Node>() };
+        let tree = if kind == IntegratorKind::Brute { 0 } else { 2 * std::mem::size_of::<Node>() + RepDraws::BYTES_PER_LIGHT };
         budget.check(format!("{}: {count} VPLs (vpl.direct {}, {} lights, vpl.indirect {} paths of up to {} VPLs each){}", scene.path.display(), v.direct, scene.lights.lights.len(), v.indirect_paths, v.max_depth.saturating_sub(1), if tree > 0 { " and their light tree" } else { "" }), count, (std::mem::size_of::<Vpl>() + tree) as u128)?;
     }
     Ok(())

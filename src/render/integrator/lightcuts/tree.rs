@@ -94,6 +94,10 @@ struct Guide {
 }
 
 impl RepDraws {
+    /// What the tables take per light (a prefix sum and a guide entry; the memory budget
+    /// counts it with the light tree).
+    pub const BYTES_PER_LIGHT: usize = std::mem::size_of::<f64>() + std::mem::size_of::<Guide>();
+
     fn build(lights: &[Vpl]) -> RepDraws {
         let mut cum = Vec::with_capacity(lights.len() + 1);
         cum.push(0.0);
