@@ -162,8 +162,14 @@ pub fn parse_set(text: &str) -> Result<(String, Vec<f32>), String> {
 mod tests {
     use super::*;
 
+    /// `guarded` sets the process's one panic hook (the command line calls it once per
+    /// process); tests that call it on two threads at once would swap each other's hooks and
+    /// messages, so they take turns.
+    static ONE_HOOK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
     #[test]
     fn an_escaping_panic_becomes_one_message_naming_the_command_line() {
+        let _turn = ONE_HOOK.lock().unwrap_or_else(|e| e.into_inner());
         let result = guarded("shadecut render bad.toml", || panic!("index out of bounds: the len is 175 but the index is {}", 262));
         let Err(Escaped::Bug(message)) = result else { panic!("the panic is caught as a bug: {result:?}") };
         assert!(message.starts_with("internal error while running `shadecut render bad.toml`: index out of bounds: the len is 175 but the index is 262 (src/cli/mod.rs:"), "{message}");
@@ -174,6 +180,7 @@ mod tests {
 
     #[test]
     fn memory_the_system_refused_is_not_called_a_bug() {
+        let _turn = ONE_HOOK.lock().unwrap_or_else(|e| e.into_inner());
         let refused = guarded("shadecut check x.sl", || std::panic::panic_any(shadecut::stack::OutOfResources("cannot start a thread".into())));
         let Err(Escaped::OutOfMemory(message)) = refused else { panic!("{refused:?}") };
         assert!(message.starts_with("out of memory while running `shadecut check x.sl`: cannot start a thread") && !message.contains("bug"), "{message}");
