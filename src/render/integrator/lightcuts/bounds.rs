@@ -51,8 +51,7 @@ pub fn cos_ub_z(lo: DVec3, hi: DVec3) -> f64 {
     }
     let z = hi.z;
     let lateral = if z > 0.0 { minsq(lo.x, hi.x) + minsq(lo.y, hi.y) } else { maxsq(lo.x, hi.x) + maxsq(lo.y, hi.y) };
-    let r2 = lateral + z * z;
-    if r2 > 0.0 { (z / r2.sqrt()).clamp(-1.0, 1.0) } else { 1.0 }
+    cos_at(z, lateral)
 }
 
 /// `z / |v|` at its largest over vectors with z component `z` and a lateral squared length

@@ -19,16 +19,19 @@ struct Ranked {
     slot: u32,
 }
 
-/// `f32::total_cmp`'s order as an unsigned integer (an involution on the bits below the
-/// sign, as there).
+/// `f32::total_cmp`'s step: the bits below the sign flipped where the sign is set (its own
+/// inverse), so that the bits compare as an `i32` in the floats' total order.
+fn flip_negatives(b: i32) -> i32 {
+    b ^ (((b >> 31) as u32) >> 1) as i32
+}
+
+/// `f32::total_cmp`'s order as an unsigned integer.
 fn order_bits(key: f32) -> u32 {
-    let b = key.to_bits() as i32;
-    ((b ^ (((b >> 31) as u32) >> 1) as i32) as u32) ^ 0x8000_0000
+    (flip_negatives(key.to_bits() as i32) as u32) ^ 0x8000_0000
 }
 
 fn key_of_order(o: u32) -> f32 {
-    let b = (o ^ 0x8000_0000) as i32;
-    f32::from_bits((b ^ (((b >> 31) as u32) >> 1) as i32) as u32)
+    f32::from_bits(flip_negatives((o ^ 0x8000_0000) as i32) as u32)
 }
 
 /// An id of a heap entry as one or two integers, ordered as the id is.
