@@ -1,41 +1,59 @@
 //! Ray tracing against all shapes of a scene: one obvhs `CwBvh` over triangles and spheres,
 //! made from the binary BVH of [`super::bvh_build`].
-
+//!
+//! Two layouts, chosen by the scene's size:
+//! - **Inline**, for scenes of up to [`INLINE_PRIMITIVES_UP_TO`] triangles and spheres: a copy
+//!   of each primitive in BVH order (64 bytes: a triangle's three vertices), which a ray reads
+//!   in one cache line.
+//! - **Compact**, for larger ones: a primitive is a reference into its shape (12 bytes), and a
+//!   ray reads the triangle's vertices from the shape's mesh, where a fur strand's or a mesh's
+//!   shared vertices are stored once. A mesh whose triangles come in pairs that share an edge
+//!   ([`Mesh::paired`]: a fur ribbon's segments) gives one primitive per pair, which halves the
+//!   BVH and its build's peak (obvhs's 8-wide conversion holds 7 decisions per binary node).
+//!
+//! The inline copy made path tracing the bunny 5-8% faster than references (docs/PERFORMANCE.md,
+//! "Geometry memory"); it is worth its 64 bytes a triangle only while the scene is small.
 use glam::{Vec2, Vec3, Vec3A};
-use obvhs::Boundable;
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
+use rayon::prelude::*;
 
 use super::bvh_build::build_bvh2;
-use super::{Geometry, Shape, SurfaceHit, orthogonal_tangent};
+use super::{Geometry, Mesh, Shape, SurfaceHit, orthogonal_tangent};
 
 /// Primitives per `CwBvh` leaf (obvhs's own builders use at most 3).
 const MAX_PRIMS_PER_LEAF: u32 = 3;
 
-/// A primitive as the BVH sees it.
+/// Scenes with at most this many primitives hold a copy of each in BVH order (at most 256 MiB).
+pub const INLINE_PRIMITIVES_UP_TO: usize = 1 << 22;
+
+/// A primitive as a ray reads it in the inline layout.
 #[derive(Clone, Copy, Debug)]
 enum Prim {
     Tri(Triangle),
     Sphere { center: Vec3A, radius: f32 },
 }
 
-impl Boundable for Prim {
-    fn aabb(&self) -> Aabb {
+impl Prim {
+    #[inline]
+    fn intersect(&self, ray: &Ray) -> f32 {
         match self {
-            Prim::Tri(t) => t.aabb(),
-            Prim::Sphere { center, radius } => Aabb::new(*center - Vec3A::splat(*radius), *center + Vec3A::splat(*radius)),
+            Prim::Tri(t) => t.intersect(ray),
+            Prim::Sphere { center, radius } => intersect_sphere(ray, *center, *radius),
         }
     }
 }
 
-/// Which shape, and which triangle of it, a primitive is.
+/// A primitive as the shape's triangle `first` (and `first + 1` when `pair`), or the shape's
+/// sphere.
 #[derive(Clone, Copy, Debug)]
 struct PrimRef {
     shape: u32,
-    index: u32,
+    first: u32,
+    pair: bool,
 }
 
 /// Where a ray hit, before the surface is worked out.
@@ -47,9 +65,10 @@ pub struct Hit {
 
 pub struct Accel {
     bvh: CwBvh,
-    /// Primitives in BVH order, so a leaf's ids index them directly.
-    prims: Vec<Prim>,
+    /// The primitives in BVH order, so that a leaf's ids index them directly.
     refs: Vec<PrimRef>,
+    /// Their copies, in the same order, in the inline layout.
+    inline: Option<Vec<Prim>>,
     pub shapes: Vec<Shape>,
     bounds_min: Vec3,
     bounds_max: Vec3,
@@ -57,7 +76,7 @@ pub struct Accel {
 
 impl std::fmt::Debug for Accel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Accel").field("primitives", &self.prims.len()).finish_non_exhaustive()
+        f.debug_struct("Accel").field("primitives", &self.refs.len()).finish_non_exhaustive()
     }
 }
 
@@ -71,16 +90,24 @@ fn make_ray(o: Vec3, d: Vec3, tmax: f32) -> Ray {
     Ray::new(o.into(), d, 0.0, tmax)
 }
 
-/// Bytes per primitive at the peak of [`Accel::build`]: the primitive and its reference (in
-/// input and in BVH order), its box and centroid, its index, two BVH2 nodes, and its share of
-/// the 8-wide nodes (one per two primitives or more) and their index.
-pub const BUILD_BYTES_PER_PRIMITIVE: usize = 2 * (std::mem::size_of::<Prim>() + std::mem::size_of::<PrimRef>())
-    + std::mem::size_of::<Aabb>()
-    + std::mem::size_of::<Vec3A>()
-    + 4
-    + 2 * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
-    + std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>() / 2
-    + 4;
+/// Bytes per primitive at the peak of [`Accel::build`], beside the meshes: the phase that holds
+/// the most of
+/// - the BVH2 build: each primitive's reference, box, centroid and index and two BVH2 nodes;
+/// - obvhs's conversion to 8 wide: the BVH2, 7 decisions per BVH2 node, and the 8-wide nodes
+///   (one per two primitives or more) with their index;
+/// - the reordering: the references in both orders, the 8-wide nodes and the inline copies.
+pub const BUILD_BYTES_PER_PRIMITIVE: usize = {
+    use std::mem::size_of;
+    let reference = size_of::<PrimRef>();
+    let bvh2_node = size_of::<obvhs::bvh2::node::Bvh2Node>();
+    let bvh2 = 2 * bvh2_node + 4;
+    let cwbvh = size_of::<obvhs::cwbvh::node::CwBvhNode>() / 2 + 4;
+    let build = reference + size_of::<Aabb>() + size_of::<Vec3A>() + bvh2;
+    let convert = reference + bvh2 + 2 * 7 * size_of::<obvhs::cwbvh::bvh2_to_cwbvh::Decision>() + cwbvh;
+    let reorder = 2 * reference + cwbvh + size_of::<Prim>();
+    let peak = if build > convert { build } else { convert };
+    if peak > reorder { peak } else { reorder }
+};
 
 impl Accel {
     pub fn build(shapes: Vec<Shape>) -> Accel {
@@ -90,52 +117,52 @@ impl Accel {
     /// [`Accel::build`], calling `progress(done, total)` as primitives are placed in the tree
     /// (`(0, total)` first).
     pub fn build_reporting(shapes: Vec<Shape>, progress: &dyn Fn(usize, usize)) -> Accel {
-        let mut prims = Vec::new();
+        Accel::build_laid_out(shapes, progress, INLINE_PRIMITIVES_UP_TO)
+    }
+
+    /// [`Accel::build_reporting`], in the inline layout when there are at most `inline_up_to`
+    /// primitives (each triangle of a paired mesh counted).
+    fn build_laid_out(shapes: Vec<Shape>, progress: &dyn Fn(usize, usize), inline_up_to: usize) -> Accel {
+        let triangles_and_spheres: usize = shapes.iter().map(|s| s.geometry.primitive_count()).sum();
+        let compact = triangles_and_spheres > inline_up_to;
         let mut refs = Vec::new();
-        for (s, shape) in shapes.iter().enumerate() {
-            match &shape.geometry {
-                Geometry::Mesh(m) => {
-                    for (i, t) in m.indices.iter().enumerate() {
-                        let [v0, v1, v2] = t.map(|k| Vec3A::from(m.positions[k as usize]));
-                        prims.push(Prim::Tri(Triangle { v0, v1, v2 }));
-                        refs.push(PrimRef { shape: s as u32, index: i as u32 });
-                    }
+        for (s, geometry) in shapes.iter().map(|s| &s.geometry).enumerate() {
+            let shape = s as u32;
+            match geometry {
+                Geometry::Mesh(m) if compact && m.paired => {
+                    let n = m.indices.len() as u32;
+                    refs.extend((0..n).step_by(2).map(|first| PrimRef { shape, first, pair: first + 1 < n }));
                 }
-                Geometry::Sphere(sp) => {
-                    prims.push(Prim::Sphere { center: sp.center.into(), radius: sp.radius });
-                    refs.push(PrimRef { shape: s as u32, index: 0 });
-                }
+                Geometry::Mesh(m) => refs.extend((0..m.indices.len() as u32).map(|first| PrimRef { shape, first, pair: false })),
+                Geometry::Sphere(_) => refs.push(PrimRef { shape, first: 0, pair: false }),
             }
         }
-        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-        for p in &prims {
-            let b = p.aabb();
-            lo = lo.min(b.min.into());
-            hi = hi.max(b.max.into());
-        }
-        if prims.is_empty() {
-            (lo, hi) = (Vec3::ZERO, Vec3::ZERO);
-        }
-        progress(0, prims.len());
-        let boxes: Vec<Aabb> = prims.iter().map(Boundable::aabb).collect();
+        let boxes: Vec<Aabb> = refs.par_iter().map(|&r| primitive_box(&shapes, r)).collect();
+        let (lo, hi) = boxes.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), b| (lo.min(b.min.into()), hi.max(b.max.into())));
+        let (lo, hi) = if refs.is_empty() { (Vec3::ZERO, Vec3::ZERO) } else { (lo, hi) };
+        progress(0, refs.len());
         let (bvh2, _) = build_bvh2(&boxes, progress);
-        let bvh = bvh2_to_cwbvh(&bvh2, MAX_PRIMS_PER_LEAF, true, false);
-        let order: Vec<usize> = bvh.primitive_indices.iter().map(|&i| i as usize).collect();
-        let prims = order.iter().map(|&i| prims[i]).collect();
-        let refs = order.iter().map(|&i| refs[i]).collect();
-        Accel { bvh, prims, refs, shapes, bounds_min: lo, bounds_max: hi }
+        drop(boxes);
+        let mut bvh = bvh2_to_cwbvh(&bvh2, MAX_PRIMS_PER_LEAF, true, false);
+        drop(bvh2);
+        let refs: Vec<PrimRef> = bvh.primitive_indices.iter().map(|&i| refs[i as usize]).collect();
+        // The references are in BVH order now: a leaf's ids index them, and nothing reads the
+        // permutation again.
+        bvh.primitive_indices = Vec::new();
+        let inline = (!compact).then(|| refs.iter().map(|&r| inline_prim(&shapes, r)).collect());
+        Accel { bvh, refs, inline, shapes, bounds_min: lo, bounds_max: hi }
     }
 
     pub fn primitive_count(&self) -> usize {
-        self.prims.len()
+        self.refs.len()
     }
 
-    /// Bytes held for tracing and shading: BVH nodes and indices, the primitives in BVH
-    /// order with their references, and the shapes' vertex and index arrays.
+    /// Bytes held for tracing and shading: BVH nodes, the primitives' references in BVH order
+    /// (and their inline copies), and the shapes' vertex and index arrays.
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of_val;
         let meshes: usize = self.shapes.iter().map(|s| s.geometry.memory_bytes()).sum();
-        size_of_val(self.bvh.nodes.as_slice()) + size_of_val(self.bvh.primitive_indices.as_slice()) + size_of_val(self.prims.as_slice()) + size_of_val(self.refs.as_slice()) + meshes
+        size_of_val(self.bvh.nodes.as_slice()) + size_of_val(self.bvh.primitive_indices.as_slice()) + size_of_val(self.refs.as_slice()) + self.inline.as_ref().map_or(0, |p| size_of_val(p.as_slice())) + meshes
     }
 
     /// The bounding box of the whole scene.
@@ -148,31 +175,44 @@ impl Accel {
         (self.bounds_max - self.bounds_min).length()
     }
 
+    /// The ray's distance to primitive `id` (in BVH order), read from its shape.
     #[inline]
-    fn intersect_prim(&self, ray: &Ray, id: usize) -> f32 {
-        match &self.prims[id] {
-            Prim::Tri(t) => t.intersect(ray),
-            Prim::Sphere { center, radius } => intersect_sphere(ray, *center, *radius),
+    fn intersect_shared(&self, ray: &Ray, id: usize) -> f32 {
+        let r = self.refs[id];
+        match &self.shapes[r.shape as usize].geometry {
+            Geometry::Mesh(m) => {
+                let t = triangle(m, r.first).intersect(ray);
+                if r.pair { t.min(triangle(m, r.first + 1).intersect(ray)) } else { t }
+            }
+            Geometry::Sphere(s) => intersect_sphere(ray, s.center.into(), s.radius),
         }
     }
 
     /// The closest hit along `o + t d` for t in (0, tmax).
     pub fn closest(&self, o: Vec3, d: Vec3, tmax: f32) -> Option<Hit> {
-        if self.prims.is_empty() {
+        if self.refs.is_empty() {
             return None;
         }
         let ray = make_ray(o, d, tmax);
         let mut hit = RayHit::none();
-        if self.bvh.ray_traverse(ray, &mut hit, |r, id| self.intersect_prim(r, id)) { Some(Hit { t: hit.t, prim: hit.primitive_id }) } else { None }
+        let found = match &self.inline {
+            Some(prims) => self.bvh.ray_traverse(ray, &mut hit, |r, id| prims[id].intersect(r)),
+            None => self.bvh.ray_traverse(ray, &mut hit, |r, id| self.intersect_shared(r, id)),
+        };
+        found.then_some(Hit { t: hit.t, prim: hit.primitive_id })
     }
 
     /// Whether anything blocks `o + t d` for t in (0, tmax).
     pub fn occluded(&self, o: Vec3, d: Vec3, tmax: f32) -> bool {
-        if self.prims.is_empty() {
+        if self.refs.is_empty() {
             return false;
         }
         let ray = make_ray(o, d, tmax);
-        !self.bvh.ray_traverse_miss(ray, |r, id| self.intersect_prim(r, id))
+        let missed = match &self.inline {
+            Some(prims) => self.bvh.ray_traverse_miss(ray, |r, id| prims[id].intersect(r)),
+            None => self.bvh.ray_traverse_miss(ray, |r, id| self.intersect_shared(r, id)),
+        };
+        !missed
     }
 
     /// Whether the segment between two points (already offset off their surfaces) is clear.
@@ -202,8 +242,15 @@ impl Accel {
                 SurfaceHit { t: hit.t, p, ng, n: ng, dpdu, uv: Vec2::new(u, v), shape: r.shape, front: d.dot(ng) < 0.0 }
             }
             Geometry::Mesh(m) => {
-                let tri = m.indices[r.index as usize];
-                let [i0, i1, i2] = tri.map(|k| k as usize);
+                let mut index = r.first;
+                if r.pair {
+                    // The hit is on whichever of the two triangles gives its distance.
+                    let ray = make_ray(o, d, f32::INFINITY);
+                    if triangle(m, r.first + 1).intersect(&ray).to_bits() == hit.t.to_bits() {
+                        index += 1;
+                    }
+                }
+                let [i0, i1, i2] = m.indices[index as usize].map(|k| k as usize);
                 let (v0, v1, v2) = (m.positions[i0], m.positions[i1], m.positions[i2]);
                 let (b1, b2) = barycentric(o, d, v0, v1, v2);
                 let b0 = 1.0 - b1 - b2;
@@ -236,6 +283,33 @@ impl Accel {
     /// Closest hit and its surface.
     pub fn trace(&self, o: Vec3, d: Vec3) -> Option<SurfaceHit> {
         self.closest(o, d, f32::INFINITY).map(|h| self.surface(o, d, h))
+    }
+}
+
+/// Triangle `index` of `m`, as obvhs intersects it.
+#[inline]
+fn triangle(m: &Mesh, index: u32) -> Triangle {
+    let [v0, v1, v2] = m.indices[index as usize].map(|k| Vec3A::from(m.positions[k as usize]));
+    Triangle { v0, v1, v2 }
+}
+
+/// The box around one primitive.
+fn primitive_box(shapes: &[Shape], r: PrimRef) -> Aabb {
+    match &shapes[r.shape as usize].geometry {
+        Geometry::Mesh(m) if r.pair => obvhs::Boundable::aabb(&triangle(m, r.first)).union(&obvhs::Boundable::aabb(&triangle(m, r.first + 1))),
+        Geometry::Mesh(m) => obvhs::Boundable::aabb(&triangle(m, r.first)),
+        Geometry::Sphere(s) => {
+            let (c, radius) = (Vec3A::from(s.center), Vec3A::splat(s.radius));
+            Aabb::new(c - radius, c + radius)
+        }
+    }
+}
+
+/// The inline copy of one primitive.
+fn inline_prim(shapes: &[Shape], r: PrimRef) -> Prim {
+    match &shapes[r.shape as usize].geometry {
+        Geometry::Mesh(m) => Prim::Tri(triangle(m, r.first)),
+        Geometry::Sphere(s) => Prim::Sphere { center: s.center.into(), radius: s.radius },
     }
 }
 
@@ -288,7 +362,7 @@ fn intersect_sphere(ray: &Ray, center: Vec3A, radius: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::geometry::{Mesh, Sphere};
+    use crate::render::geometry::Sphere;
     use crate::render::sampling::Rng;
 
     fn shape(geometry: Geometry) -> Shape {
@@ -296,34 +370,55 @@ mod tests {
     }
 
     #[test]
-    fn closest_hit_matches_brute_force() {
+    fn both_layouts_find_the_brute_force_hit() {
         let mut rng = Rng::new(1, 0, 0);
         let mut shapes = Vec::new();
-        for _ in 0..60 {
+        for k in 0..60 {
             let c = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 4.0 - 2.0;
             let mut m = Mesh::cube();
             m.transform(&glam::Mat4::from_scale_rotation_translation(Vec3::splat(0.1 + 0.2 * rng.uniform()), glam::Quat::from_rotation_y(rng.uniform() * 6.0), c));
+            // A cube's faces are consecutive pairs of triangles; half of them are held as pairs.
+            m.paired = k % 2 == 0;
             shapes.push(shape(Geometry::Mesh(m)));
         }
+        let mut base = Mesh::rectangle();
+        base.transform(&glam::Mat4::from_scale(Vec3::splat(2.0)));
+        let fur = crate::render::geometry::fur::grow(&base, &crate::render::geometry::fur::FurParams { strands: 3000, length: 1.0, width: 0.05, segments: 4, droop: 0.3, seed: 1 });
+        assert!(fur.paired);
+        shapes.push(shape(Geometry::Mesh(fur)));
         shapes.push(shape(Geometry::Sphere(Sphere { center: Vec3::new(0.5, 0.2, -0.3), radius: 0.4 })));
-        let accel = Accel::build(shapes.clone());
-        for k in 0..2000 {
+        let inline = Accel::build_laid_out(shapes.clone(), &|_, _| {}, usize::MAX);
+        let compact = Accel::build_laid_out(shapes, &|_, _| {}, 0);
+        assert!(inline.inline.is_some() && compact.inline.is_none());
+        assert!(compact.primitive_count() < inline.primitive_count(), "pairs are one primitive each");
+        let (mut hits, mut ties) = (0, 0);
+        for k in 0..4000 {
             let mut r = Rng::new(2, 0, k);
             let o = Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 6.0 - 3.0;
             let d = (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0).normalize();
-            let got = accel.closest(o, d, f32::INFINITY).map(|h| h.t);
             let ray = Ray::new_inf(o.into(), d.into());
             let mut best = f32::INFINITY;
-            for (i, p) in accel.prims.iter().enumerate() {
-                let _ = p;
-                best = best.min(accel.intersect_prim(&ray, i));
+            for i in 0..compact.primitive_count() {
+                best = best.min(compact.intersect_shared(&ray, i));
             }
-            match got {
-                Some(t) => assert!((t - best).abs() <= 1e-5 * (1.0 + best), "ray {k}: {t} vs {best}"),
-                None => assert!(best.is_infinite(), "ray {k}: missed, brute force hit at {best}"),
+            for accel in [&inline, &compact] {
+                match accel.closest(o, d, f32::INFINITY) {
+                    Some(h) => assert_eq!(h.t.to_bits(), best.to_bits(), "ray {k}: {} vs {best}", h.t),
+                    None => assert!(best.is_infinite(), "ray {k}: missed, brute force hit at {best}"),
+                }
+                assert_eq!(accel.occluded(o, d, f32::INFINITY), best.is_finite());
             }
-            assert_eq!(accel.occluded(o, d, f32::INFINITY), best.is_finite());
+            // The same surface, unless the ray met two triangles at one distance (an edge).
+            if let (Some(a), Some(b)) = (inline.trace(o, d), compact.trace(o, d)) {
+                hits += 1;
+                if a.ng == b.ng {
+                    assert_eq!((a.p, a.n, a.uv, a.shape, a.front), (b.p, b.n, b.uv, b.shape, b.front), "ray {k}");
+                } else {
+                    ties += 1;
+                }
+            }
         }
+        assert!(hits > 1000 && ties * 100 <= hits, "{hits} hits, {ties} on edges");
     }
 
     #[test]

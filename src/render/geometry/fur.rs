@@ -24,7 +24,7 @@ pub fn grow(base: &Mesh, p: &FurParams) -> Mesh {
     let areas: Vec<f32> = base.indices.iter().map(|t| base.triangle_area(t)).collect();
     let pick = Distribution1D::new(&areas);
     let segs = p.segments.max(1);
-    let mut out = Mesh::default();
+    let mut out = Mesh { paired: true, ..Mesh::default() };
     out.positions.reserve((p.strands * (2 * segs + 2)) as usize);
     out.indices.reserve((p.strands * 2 * segs) as usize);
     for k in 0..p.strands as u64 {

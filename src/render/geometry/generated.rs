@@ -122,6 +122,9 @@ pub fn generate(p: &GeneratedParams) -> Mesh {
             }
         }
     }
+    // A cell's two triangles are consecutive (a pole cell has one, which pairs it with a
+    // neighbour's: still correct).
+    mesh.paired = true;
     mesh.normals = welded_normals(&mesh, nu, nv, p.object.has_poles());
     stand_on_floor(&mut mesh);
     mesh

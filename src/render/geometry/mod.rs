@@ -16,6 +16,10 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     pub uvs: Vec<Vec2>,
     pub indices: Vec<[u32; 3]>,
+    /// Triangles `2k` and `2k + 1` are the two halves of one quad (a fur ribbon's segment, a
+    /// grid's cell), so a large scene's BVH may hold them as one primitive (`accel`). Any
+    /// pairing is correct; this one keeps the pair's box tight.
+    pub paired: bool,
 }
 
 impl Mesh {
@@ -39,12 +43,12 @@ impl Mesh {
     /// The canonical rectangle [-1,1]^2 in the z = 0 plane, normal +z, uv (0,0) at (-1,-1).
     pub fn rectangle() -> Mesh {
         let positions = vec![Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)];
-        Mesh { positions, normals: vec![], uvs: vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)], indices: vec![[0, 1, 2], [0, 2, 3]] }
+        Mesh { positions, normals: vec![], uvs: vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)], indices: vec![[0, 1, 2], [0, 2, 3]], paired: false }
     }
 
     /// A planar quad from four corners given counter-clockwise around its front normal.
     pub fn quad(corners: [Vec3; 4]) -> Mesh {
-        Mesh { positions: corners.to_vec(), normals: vec![], uvs: vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)], indices: vec![[0, 1, 2], [0, 2, 3]] }
+        Mesh { positions: corners.to_vec(), normals: vec![], uvs: vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)], indices: vec![[0, 1, 2], [0, 2, 3]], paired: false }
     }
 
     /// The canonical cube [-1,1]^3 with outward normals, four vertices per face.
