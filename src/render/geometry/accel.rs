@@ -92,7 +92,7 @@ fn make_ray(o: Vec3, d: Vec3, tmax: f32) -> Ray {
 
 /// Bytes per primitive at the peak of [`Accel::build`], beside the meshes: the phase that holds
 /// the most of
-/// - the BVH2 build: each primitive's reference, box, centroid and index and two BVH2 nodes;
+/// - the BVH2 build: each primitive's box, centroid and index and two BVH2 nodes;
 /// - obvhs's conversion to 8 wide: the BVH2, 7 decisions per BVH2 node, and the 8-wide nodes
 ///   (one per two primitives or more) with their index;
 /// - the reordering: the references in both orders, the 8-wide nodes and the inline copies.
@@ -102,8 +102,8 @@ pub const BUILD_BYTES_PER_PRIMITIVE: usize = {
     let bvh2_node = size_of::<obvhs::bvh2::node::Bvh2Node>();
     let bvh2 = 2 * bvh2_node + 4;
     let cwbvh = size_of::<obvhs::cwbvh::node::CwBvhNode>() / 2 + 4;
-    let build = reference + size_of::<Aabb>() + size_of::<Vec3A>() + bvh2;
-    let convert = reference + bvh2 + 2 * 7 * size_of::<obvhs::cwbvh::bvh2_to_cwbvh::Decision>() + cwbvh;
+    let build = size_of::<Aabb>() + size_of::<Vec3A>() + bvh2;
+    let convert = bvh2 + 2 * 7 * size_of::<obvhs::cwbvh::bvh2_to_cwbvh::Decision>() + cwbvh;
     let reorder = 2 * reference + cwbvh + size_of::<Prim>();
     let peak = if build > convert { build } else { convert };
     if peak > reorder { peak } else { reorder }
@@ -120,32 +120,33 @@ impl Accel {
         Accel::build_laid_out(shapes, progress, INLINE_PRIMITIVES_UP_TO)
     }
 
+    /// [`Accel::build`] in the compact layout whatever the size: the layout of a scene above
+    /// [`INLINE_PRIMITIVES_UP_TO`], for tests and measurements at a small scale.
+    pub fn build_compact(shapes: Vec<Shape>) -> Accel {
+        Accel::build_laid_out(shapes, &|_, _| {}, 0)
+    }
+
     /// [`Accel::build_reporting`], in the inline layout when there are at most `inline_up_to`
     /// primitives (each triangle of a paired mesh counted).
     fn build_laid_out(shapes: Vec<Shape>, progress: &dyn Fn(usize, usize), inline_up_to: usize) -> Accel {
         let triangles_and_spheres: usize = shapes.iter().map(|s| s.geometry.primitive_count()).sum();
         let compact = triangles_and_spheres > inline_up_to;
-        let mut refs = Vec::new();
-        for (s, geometry) in shapes.iter().map(|s| &s.geometry).enumerate() {
-            let shape = s as u32;
-            match geometry {
-                Geometry::Mesh(m) if compact && m.paired => {
-                    let n = m.indices.len() as u32;
-                    refs.extend((0..n).step_by(2).map(|first| PrimRef { shape, first, pair: first + 1 < n }));
-                }
-                Geometry::Mesh(m) => refs.extend((0..m.indices.len() as u32).map(|first| PrimRef { shape, first, pair: false })),
-                Geometry::Sphere(_) => refs.push(PrimRef { shape, first: 0, pair: false }),
-            }
-        }
+        let refs = primitive_refs(&shapes, compact);
         let boxes: Vec<Aabb> = refs.par_iter().map(|&r| primitive_box(&shapes, r)).collect();
         let (lo, hi) = boxes.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), b| (lo.min(b.min.into()), hi.max(b.max.into())));
         let (lo, hi) = if refs.is_empty() { (Vec3::ZERO, Vec3::ZERO) } else { (lo, hi) };
         progress(0, refs.len());
+        // Made again after the conversion, whose peak is the build's: not held through it.
+        drop(refs);
         let (bvh2, _) = build_bvh2(&boxes, progress);
         drop(boxes);
         let mut bvh = bvh2_to_cwbvh(&bvh2, MAX_PRIMS_PER_LEAF, true, false);
         drop(bvh2);
-        let refs: Vec<PrimRef> = bvh.primitive_indices.iter().map(|&i| refs[i as usize]).collect();
+        // obvhs reserves a node per primitive; a tree uses about one per five.
+        bvh.nodes.shrink_to_fit();
+        let input_order = primitive_refs(&shapes, compact);
+        let refs: Vec<PrimRef> = bvh.primitive_indices.iter().map(|&i| input_order[i as usize]).collect();
+        drop(input_order);
         // The references are in BVH order now: a leaf's ids index them, and nothing reads the
         // permutation again.
         bvh.primitive_indices = Vec::new();
@@ -303,6 +304,24 @@ fn primitive_box(shapes: &[Shape], r: PrimRef) -> Aabb {
             Aabb::new(c - radius, c + radius)
         }
     }
+}
+
+/// The primitives of `shapes` in input order: a paired mesh's quads as one each in the compact
+/// layout.
+fn primitive_refs(shapes: &[Shape], compact: bool) -> Vec<PrimRef> {
+    let mut refs = Vec::new();
+    for (s, geometry) in shapes.iter().map(|s| &s.geometry).enumerate() {
+        let shape = s as u32;
+        match geometry {
+            Geometry::Mesh(m) if compact && m.paired => {
+                let n = m.indices.len() as u32;
+                refs.extend((0..n).step_by(2).map(|first| PrimRef { shape, first, pair: first + 1 < n }));
+            }
+            Geometry::Mesh(m) => refs.extend((0..m.indices.len() as u32).map(|first| PrimRef { shape, first, pair: false })),
+            Geometry::Sphere(_) => refs.push(PrimRef { shape, first: 0, pair: false }),
+        }
+    }
+    refs
 }
 
 /// The inline copy of one primitive.

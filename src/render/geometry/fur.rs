@@ -26,6 +26,7 @@ pub fn grow(base: &Mesh, p: &FurParams) -> Mesh {
     let segs = p.segments.max(1);
     let mut out = Mesh { paired: true, ..Mesh::default() };
     out.positions.reserve((p.strands * (2 * segs + 2)) as usize);
+    out.uvs.reserve((p.strands * (2 * segs + 2)) as usize);
     out.indices.reserve((p.strands * 2 * segs) as usize);
     for k in 0..p.strands as u64 {
         let mut rng = Rng::new(p.seed, mix64(0xf0f0), k);
