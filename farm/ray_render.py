@@ -214,15 +214,29 @@ def main(argv: list[str]) -> int:
     args, render_args = parse_args(argv)
     ray.init(address=args.address, logging_level="ERROR", log_to_driver=False)
     try:
-        return run_job(args, render_args)
-    finally:
+        code = run_job(args, render_args)
+    except BaseException:
         ray.shutdown()
+        raise
+    if code == 0 and (args.address or os.environ.get("RAY_ADDRESS")):
+        # Every output is written: leave an existing cluster without Ray's graceful
+        # disconnect, which costs about 0.3 s a job (docs/PERFORMANCE.md). The raylet ends the
+        # job and its workers when the driver's connection closes, as it does when a driver
+        # dies. A cluster this driver started itself is stopped by `ray.shutdown` below.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(0)
+    ray.shutdown()
+    return code
 
 
 def run_job(args: argparse.Namespace, render_args: list[str]) -> int:
     tiles_default = max(1, int(ray.cluster_resources().get("CPU", 1)) // args.cpus_per_tile)
     binary = ray.put(Path(args.shadecut).read_bytes()) if args.ship_binary else None
-    task = render_tile.options(num_cpus=args.cpus_per_tile, max_retries=args.retries)
+    # SPREAD starts tiles on every node at once. The default fills the driver's node first and
+    # sends a tile to another only once it is full, after which that node starts its worker:
+    # the second node began 1.1 s after the first in a two-tile job (docs/PERFORMANCE.md).
+    task = render_tile.options(num_cpus=args.cpus_per_tile, max_retries=args.retries, scheduling_strategy="SPREAD")
     # Every frame's tiles are submitted at once, so that the cluster never waits on a merge.
     pending: dict[ray.ObjectRef, tuple[int, Tile]] = {}
     frames: list[tuple[Path, list[Tile], dict[int, bytes]]] = []
