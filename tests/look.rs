@@ -483,6 +483,26 @@ fn a_parameter_edit_whose_reply_timed_out_is_not_applied() {
 }
 
 #[test]
+fn a_scene_that_fails_at_start_is_shown_and_waited_for_until_it_loads() {
+    let dir = scene_dir("look-failing-start", 1);
+    let scene = std::fs::read_to_string(dir.join("scene.toml")).expect("scene");
+    std::fs::write(dir.join("scene.toml"), scene.replace("fov = 45", "fov = [")).expect("broken scene");
+    let look = Look::start(&dir, &["--port", "0"]);
+    assert!(!look.addr.is_empty(), "no URL printed: the page serves while the scene does not load");
+    let p = poll("the scene's error on the page", || look.status()["problems"].as_array().and_then(|p| p.first().cloned()));
+    assert!(p["file"].as_str().is_some_and(|f| f.ends_with("scene.toml")) && p["line"].as_u64().is_some(), "{p}");
+    assert_eq!(look.status()["pass"], 0, "no image without a scene");
+    let (code, body) = http(&look.addr, "POST", "/param", Some(r#"{"material":"m","param":"gain","value":2}"#));
+    assert_ne!(code, 200, "a parameter edit before the scene loads: {}", String::from_utf8_lossy(&body));
+    assert!(String::from_utf8_lossy(&body).contains("not loaded"), "{}", String::from_utf8_lossy(&body));
+    save(&dir.join("scene.toml"), scene.as_bytes());
+    let (_, status) = look.finished_image("the image once the scene is fixed");
+    assert!(status["problems"].as_array().is_some_and(|p| p.is_empty()), "{status}");
+    let lines = look.lines().join("\n");
+    assert!(lines.contains("does not load; waiting for a fix") && lines.contains("scene.toml loaded"), "{lines}");
+}
+
+#[test]
 fn a_broken_scene_keeps_the_previous_one_and_a_half_written_texture_is_retried() {
     let dir = scene_dir("look-scene", 1);
     let texture = "color look(float gain = 1)\n{\n    return texture(\"t.png\", S, T) * gain * max(dot(N, L), 0);\n}\n";

@@ -101,6 +101,11 @@ impl Shared {
         guard.0.clone()
     }
 
+    /// Shows `problems` alone: the scene has not loaded, so there is no image or material.
+    pub fn show_unloaded(&self, problems: Vec<Problem>) {
+        self.publish(|s, _| s.problems = problems);
+    }
+
     fn publish(&self, update: impl FnOnce(&mut Status, &mut Arc<Vec<u8>>)) {
         let mut guard = self.state.lock().unwrap_or_else(|e| e.into_inner());
         let (status, png) = &mut *guard;

@@ -93,9 +93,7 @@ fn look(args: &LookArgs) -> Result<(), String> {
     refuse_missing_folders(&outputs)?;
     refuse_overwrites(&outputs, std::slice::from_ref(&args.scene))?;
     let overrides = Overrides { spp: args.spp, integrator: args.integrator, ..Overrides::default() };
-    let mut session = Session::open(&args.scene, overrides)?;
     let check = |inputs: &[PathBuf]| refuse_overwrites(&outputs, inputs);
-    check(session.inputs())?;
 
     let (send, requests) = mpsc::channel();
     let watch_send = send.clone();
@@ -106,12 +104,18 @@ fn look(args: &LookArgs) -> Result<(), String> {
         }
         Err(e) => eprintln!("warning: {e}"),
     })?;
-    watcher.watch(session.inputs())?;
+    watcher.watch(std::slice::from_ref(&args.scene))?;
 
     let shared = Arc::new(Shared::default());
     let web = if args.no_web { None } else { Some(server::bind(SocketAddr::new(args.bind, args.port), args.allow_remote, server::Limits::from_env()?)?) };
     let serving = web.as_ref().map(|w| w.start(shared.clone(), send.clone())).transpose()?;
     drop(send);
+    let stop_web = || {
+        if let (Some(w), Some(t)) = (&web, serving) {
+            w.stop();
+            let _ = t.join();
+        }
+    };
     if let Some(w) = &web {
         let url = format!("http://{}/", w.addr);
         println!("look: serving {url} (Ctrl-C to stop)");
@@ -129,15 +133,79 @@ fn look(args: &LookArgs) -> Result<(), String> {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
         libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
     }
+    let Some(mut session) = open_when_it_loads(&args.scene, &overrides, &requests, &shared)? else {
+        stop_web();
+        println!("look: stopped");
+        return Ok(());
+    };
+    check(session.inputs())?;
+    watcher.watch(session.inputs())?;
     let driver_outputs = Outputs { exr: exr.clone(), png_each_pass: args.no_web.then(|| exr.with_extension("png")), check: &check };
     let mut on_event = |event: Event| print_event(&event, &mut watcher);
     driver::run(&mut session, &requests, &shared, &driver_outputs, &STOP, &mut on_event);
-    if let (Some(w), Some(t)) = (&web, serving) {
-        w.stop();
-        let _ = t.join();
-    }
+    stop_web();
     println!("look: stopped");
     Ok(())
+}
+
+/// How often a scene that does not load is tried again when nothing in its folder changed
+/// (what it names may be elsewhere, e.g. a shader in another folder).
+const RETRY: Duration = Duration::from_secs(1);
+
+/// Opens the scene. While it does not load (a scene, shader or mesh error), shows why on the
+/// terminal and the page and tries again at each change in the scene's folder and every
+/// [`RETRY`], until it loads (`Some`) or the user stops (`None`). A path that is not a file is
+/// an error at once: no edit fixes it.
+fn open_when_it_loads(scene: &Path, overrides: &Overrides, requests: &mpsc::Receiver<Request>, shared: &Shared) -> Result<Option<Session>, String> {
+    let mut shown: Option<String> = None;
+    loop {
+        match Session::open(scene, overrides.clone()) {
+            Ok(session) => {
+                if shown.is_some() {
+                    println!("look: {} loaded", scene.display());
+                    flush();
+                }
+                return Ok(Some(session));
+            }
+            Err(message) if !scene.is_file() => return Err(message),
+            Err(message) => {
+                if shown.as_ref() != Some(&message) {
+                    eprintln!("{message}");
+                    println!("look: {} does not load; waiting for a fix (Ctrl-C to stop)", scene.display());
+                    flush();
+                    shared.show_unloaded(vec![Problem::whole(&scene.display().to_string(), message.clone())]);
+                    shown = Some(message);
+                }
+            }
+        }
+        let retry_at = std::time::Instant::now() + RETRY;
+        loop {
+            if STOP.load(Ordering::SeqCst) {
+                return Ok(None);
+            }
+            let refuse = |claim: &driver::Claim| claim.take().then(|| "the scene has not loaded yet (see its error)".to_string());
+            match requests.recv_timeout(Duration::from_millis(100)) {
+                Ok(Request::Files(_)) => break,
+                Ok(Request::SetParam { claim, reply, .. }) => {
+                    if let Some(why) = refuse(&claim) {
+                        let _ = reply.send(Err(why));
+                    }
+                }
+                Ok(Request::SaveExr { claim, reply }) => {
+                    if let Some(why) = refuse(&claim) {
+                        let _ = reply.send(Err(why));
+                    }
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) if std::time::Instant::now() < retry_at => {}
+                Err(mpsc::RecvTimeoutError::Timeout) => break,
+                // No page and no watcher: only the timer is left.
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    std::thread::sleep(retry_at.saturating_duration_since(std::time::Instant::now()));
+                    break;
+                }
+            }
+        }
+    }
 }
 
 fn flush() {
