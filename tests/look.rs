@@ -730,6 +730,34 @@ fn the_page_in_headless_chromium_moves_a_parameter_and_shows_a_broken_shader() {
         text.as_str().filter(|t| t.contains("look.sl:3:17: error") && t.contains("return Kd * * gain;")).map(str::to_string)
     });
     assert!(shown.contains("expected"), "{shown}");
+    // The source view marks the broken line, with a caret at its column.
+    let marked = poll("the broken line marked in the source view", || {
+        let bad = browser.eval("Array.from(document.querySelectorAll('#sources .line.bad')).map((l) => [l.dataset.line, l.textContent]).concat(Array.from(document.querySelectorAll('#sources .caret')).map((c) => c.textContent))");
+        bad.as_array().filter(|b| !b.is_empty()).cloned()
+    });
+    assert_eq!(marked[0][0], "3", "{marked:?}");
+    assert!(marked[0][1].as_str().is_some_and(|t| t.contains("return Kd * * gain;")), "{marked:?}");
+    assert!(marked.last().and_then(|c| c.as_str()).is_some_and(|c| c.trim_start().starts_with('^') && c.find('^') == Some(3 + 16)), "the caret at column 17: {marked:?}");
+
+    // Back to a good shader, then the slider's revert button: the declared default again, the
+    // first image again (the same samples), and no compile.
+    save(&dir.join("look.sl"), SHADER.as_bytes());
+    poll("the error gone from the page", || browser.eval("document.querySelectorAll('#problems pre').length").as_u64().filter(|&n| n == 0));
+    let compiles = look.status()["compiles"].clone();
+    browser.eval("document.querySelector('button.revert[data-param=gain]').click()");
+    let reverted = poll("the gain back at its default, its image complete", || {
+        let image = browser.eval(IMAGE_IN_PAGE);
+        let s = look.status();
+        let complete = s["spp"] == s["target_spp"] && image["version"].as_str() == Some(&s["version"].to_string());
+        (complete && s["materials"][0]["params"][1]["value"][0] == s["materials"][0]["params"][1]["default"][0]).then_some(image)
+    });
+    assert_eq!(reverted["sum"], before["sum"], "the default's image is the first image");
+    assert_eq!(look.status()["compiles"], compiles, "a revert compiles nothing");
+    save(&dir.join("look.sl"), SHADER_BROKEN.as_bytes());
+    poll("the error text in the page again, for the screenshot", || {
+        let text = browser.eval("Array.from(document.querySelectorAll('#problems pre')).map((p) => p.textContent).join('\\n')");
+        text.as_str().filter(|t| t.contains("look.sl:3:17: error")).map(str::to_string)
+    });
     let shot = browser.call("Page.captureScreenshot", serde_json::json!({ "format": "png" }));
     let png = decode_base64(shot["data"].as_str().expect("a screenshot"));
     assert!(png.starts_with(b"\x89PNG"), "a PNG screenshot");

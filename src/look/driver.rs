@@ -78,11 +78,21 @@ pub struct Status {
     pub materials: Vec<MaterialInfo>,
 }
 
-/// The status and the image's PNG bytes, with a condition variable signalled on each update.
+/// A shader file as the page's source view shows it: named as the scene names it (as its
+/// problems are), with its text as it is on disk now (the broken text, when it is broken).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SourceFile {
+    pub file: String,
+    pub text: String,
+}
+
+/// The status and the image's PNG bytes, with a condition variable signalled on each update,
+/// and the shaders' sources.
 #[derive(Default)]
 pub struct Shared {
     state: Mutex<(Status, Arc<Vec<u8>>)>,
     updated: Condvar,
+    sources: Mutex<Arc<Vec<SourceFile>>>,
 }
 
 impl Shared {
@@ -92,6 +102,11 @@ impl Shared {
 
     pub fn png(&self) -> Arc<Vec<u8>> {
         self.state.lock().unwrap_or_else(|e| e.into_inner()).1.clone()
+    }
+
+    /// The scene's shader files, read when the scene or a shader last reloaded.
+    pub fn sources(&self) -> Arc<Vec<SourceFile>> {
+        self.sources.lock().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
     /// Waits up to `timeout` for a status newer than `version`; returns the current one.
@@ -213,6 +228,8 @@ enum PendingKind {
 /// Publishes what a reload or parameter edit changed (problems, parameters, counters) without
 /// a new image.
 fn publish_state(session: &Session, shared: &Shared, reload: Option<&Reload>) {
+    // Before the status, so that a page told of a reload finds the sources it shows.
+    *shared.sources.lock().unwrap_or_else(|e| e.into_inner()) = Arc::new(sources_of(session));
     shared.publish(|s, _| {
         s.problems = session.problems();
         s.materials = params::materials(&session.scene.materials);
@@ -225,6 +242,25 @@ fn publish_state(session: &Session, shared: &Shared, reload: Option<&Reload>) {
             s.last_change = r.what.join(", ");
         }
     });
+}
+
+/// Each shader file the scene's materials use, once, in material order. A file that cannot be
+/// read now shows why instead of its text.
+fn sources_of(session: &Session) -> Vec<SourceFile> {
+    let mut seen = std::collections::BTreeSet::new();
+    let mut files = Vec::new();
+    for m in &session.scene.materials {
+        let file = m.shader.shader().file.clone();
+        if !seen.insert(file.clone()) {
+            continue;
+        }
+        let text = match crate::compile::read_shader_file(std::path::Path::new(&file)) {
+            Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
+            Err(e) => format!("({e})"),
+        };
+        files.push(SourceFile { file, text });
+    }
+    files
 }
 
 fn publish_pass(session: &Session, shared: &Shared, pass: &Pass, change: Option<Instant>) {

@@ -1,5 +1,6 @@
 //! The look page's HTTP server. It serves a fixed set of routes and nothing from disk: the
-//! page (embedded in the binary), the image, the status JSON, server-sent events, and two
+//! page (embedded in the binary), the image, the status JSON, the scene's shader sources (as
+//! the look loop read them: no path comes from the request), server-sent events, and two
 //! actions (set a parameter, save the EXR) handed to the look loop. Every request is checked:
 //! its size and time ([`http`]), its Host and Origin ([`guard`]), a known route and method, a
 //! small JSON body with known fields; anything else is refused with its reason.
@@ -215,6 +216,7 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
         ("GET", "/") => Reply::Page,
         ("GET", "/image.png") => Reply::Png(cx.shared.png()),
         ("GET", "/status") => Reply::Json(200, serde_json::to_value(cx.shared.status()).unwrap_or(Value::Null)),
+        ("GET", "/sources") => Reply::Json(200, json!({ "files": serde_json::to_value(&*cx.shared.sources()).unwrap_or(Value::Null) })),
         ("GET", "/events") => {
             let streams = cx.streams.cap;
             Reply::Events(cx.streams.enter().ok_or_else(|| Refusal::new(503, format!("too many event streams ({streams} open); close a page of this server")))?)
@@ -231,7 +233,7 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
             Ok(path) => Reply::Json(200, json!({ "saved": path.display().to_string() })),
             Err(why) => loop_refusal(why, 409),
         },
-        (_, "/" | "/image.png" | "/status" | "/events" | "/param" | "/save") => return Err(Refusal::new(405, "method not allowed")),
+        (_, "/" | "/image.png" | "/status" | "/sources" | "/events" | "/param" | "/save") => return Err(Refusal::new(405, "method not allowed")),
         _ => return Err(Refusal::new(404, "no such page")),
     })
 }
