@@ -483,6 +483,57 @@ fn a_parameter_edit_whose_reply_timed_out_is_not_applied() {
 }
 
 #[test]
+fn the_camera_moves_and_the_integrator_changes_from_the_page_without_a_compile() {
+    let dir = scene_dir("look-view", 1);
+    let look = Look::start(&dir, &["--port", "0"]);
+    let (first, status) = look.finished_image("the first image");
+    let compiles = status["compiles"].clone();
+    let camera = status["camera"].clone();
+    assert_eq!(camera["from_page"], false, "{camera}");
+    assert_eq!(camera["position"], serde_json::json!([0.0, 1.0, 4.0]), "the scene's camera: {camera}");
+
+    let (code, body) = http(&look.addr, "POST", "/view", Some(r#"{"position":[1.5,1.2,3.5],"look_at":[0,0.5,0],"up":[0,1,0]}"#));
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+    let (moved, status) = poll("the moved camera's image", || {
+        let (png, s) = look.finished_image("the moved image");
+        (png != first).then_some((png, s))
+    });
+    assert_eq!(status["camera"]["position"], serde_json::json!([1.5, 1.2, 3.5]), "{}", status["camera"]);
+    assert_eq!(status["camera"]["from_page"], true);
+    assert_eq!(status["compiles"], compiles, "a camera move compiles nothing");
+
+    for (body, why) in [
+        (r#"{"position":[0,0.5,0],"look_at":[0,0.5,0],"up":[0,1,0]}"#, "apart from its position"),
+        (r#"{"position":[0,2,0],"look_at":[0,0,0],"up":[0,1,0]}"#, "not along the view"),
+        (r#"{"position":[1,2],"look_at":[0,0,0],"up":[0,1,0]}"#, "three numbers"),
+        (r#"{"position":[1,2,1e39],"look_at":[0,0,0],"up":[0,1,0]}"#, "finite"),
+        (r#"{"position":[1,2,3],"look_at":[0,0,0],"up":[0,1,0],"fov":10}"#, "unknown field `fov`"),
+        (r#"{"integrator":"path"}"#, "unknown field `integrator`"),
+    ] {
+        let (code, reply) = http(&look.addr, "POST", "/view", Some(body));
+        let reply = String::from_utf8_lossy(&reply);
+        assert!(code == 400 && reply.contains(why), "{body}: {code} {reply}");
+    }
+    assert_eq!(look.status()["camera"]["position"], serde_json::json!([1.5, 1.2, 3.5]), "a refused view changes nothing");
+
+    let (code, body) = http(&look.addr, "POST", "/integrator", Some(r#"{"integrator":"brute"}"#));
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+    let status = poll("the brute-force image", || {
+        let (png, s) = look.finished_image("the brute image");
+        (s["integrator"] == "brute" && png != moved).then_some(s)
+    });
+    assert_eq!(status["camera"]["position"], serde_json::json!([1.5, 1.2, 3.5]), "the page's view stays across the rebuild");
+    assert_eq!(status["compiles"], compiles, "another integrator compiles no shader");
+    let (code, body) = http(&look.addr, "POST", "/integrator", Some(r#"{"integrator":"raytrace"}"#));
+    assert!(code == 400 && String::from_utf8_lossy(&body).contains("unknown integrator `raytrace`"), "{code}");
+
+    let (code, body) = http(&look.addr, "POST", "/view", Some(r#"{"reset":true}"#));
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+    let status = poll("the scene file's camera again", || Some(look.status()).filter(|s| s["camera"]["from_page"] == false));
+    assert_eq!(status["camera"]["position"], serde_json::json!([0.0, 1.0, 4.0]));
+}
+
+#[test]
 fn a_scene_that_fails_at_start_is_shown_and_waited_for_until_it_loads() {
     let dir = scene_dir("look-failing-start", 1);
     let scene = std::fs::read_to_string(dir.join("scene.toml")).expect("scene");
@@ -645,6 +696,17 @@ impl Browser {
             self.call("Input.dispatchMouseEvent", serde_json::json!({ "type": kind, "x": x, "y": y, "button": "left", "clickCount": 1 }));
         }
     }
+
+    /// Presses the left button at `from`, moves to `to` in steps, and releases it there.
+    fn drag(&mut self, from: (f64, f64), to: (f64, f64)) {
+        self.call("Input.dispatchMouseEvent", serde_json::json!({ "type": "mousePressed", "x": from.0, "y": from.1, "button": "left", "clickCount": 1 }));
+        for k in 1..=5 {
+            let t = k as f64 / 5.0;
+            let (x, y) = (from.0 + t * (to.0 - from.0), from.1 + t * (to.1 - from.1));
+            self.call("Input.dispatchMouseEvent", serde_json::json!({ "type": "mouseMoved", "x": x, "y": y, "button": "left", "buttons": 1 }));
+        }
+        self.call("Input.dispatchMouseEvent", serde_json::json!({ "type": "mouseReleased", "x": to.0, "y": to.1, "button": "left", "clickCount": 1 }));
+    }
 }
 
 /// The page's image as the browser decoded it: its version and a checksum of its pixels
@@ -753,6 +815,19 @@ fn the_page_in_headless_chromium_moves_a_parameter_and_shows_a_broken_shader() {
     });
     assert_eq!(reverted["sum"], before["sum"], "the default's image is the first image");
     assert_eq!(look.status()["compiles"], compiles, "a revert compiles nothing");
+    // Dragging across the image orbits the camera: another image, and nothing compiled.
+    let rect = browser.eval("(() => { const r = document.getElementById('image').getBoundingClientRect(); return [r.x, r.y, r.width, r.height]; })()");
+    let r: Vec<f64> = rect.as_array().expect("a rectangle").iter().map(|v| v.as_f64().expect("a number")).collect();
+    let (cx, cy) = (r[0] + r[2] / 2.0, r[1] + r[3] / 2.0);
+    browser.drag((cx, cy), (cx + 60.0, cy));
+    let orbited = poll("the orbited view's complete image", || {
+        let image = browser.eval(IMAGE_IN_PAGE);
+        let s = look.status();
+        let complete = s["spp"] == s["target_spp"] && image["version"].as_str() == Some(&s["version"].to_string());
+        (complete && s["camera"]["from_page"] == true && image["sum"] != reverted["sum"]).then_some(s)
+    });
+    assert_eq!(orbited["compiles"], compiles, "an orbit compiles nothing");
+
     save(&dir.join("look.sl"), SHADER_BROKEN.as_bytes());
     poll("the error text in the page again, for the screenshot", || {
         let text = browser.eval("Array.from(document.querySelectorAll('#problems pre')).map((p) => p.textContent).join('\\n')");

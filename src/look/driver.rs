@@ -15,7 +15,8 @@ use serde::Serialize;
 
 use super::params::{self, MaterialInfo};
 use super::watch::Change;
-use super::{Pass, Problem, Reload, Session};
+use super::{Pass, Problem, Reload, Session, View};
+use crate::render::scene::IntegratorKind;
 use crate::render::film::{Film, Window, exr, png};
 
 /// What the loop is asked to do. A page's request is acted on only if the loop takes its
@@ -25,6 +26,37 @@ pub enum Request {
     SetParam { material: String, param: String, value: Vec<f32>, claim: Claim, reply: Sender<Result<(), String>> },
     /// Writes the current image to the EXR output; the reply names it.
     SaveExr { claim: Claim, reply: Sender<Result<PathBuf, String>> },
+    /// Moves the camera (`None`: back to the scene file's).
+    SetView { view: Option<View>, claim: Claim, reply: Sender<Result<(), String>> },
+    /// Renders with another integrator from now on.
+    SetIntegrator { kind: IntegratorKind, claim: Claim, reply: Sender<Result<(), String>> },
+}
+
+impl Request {
+    /// Answers a page's request with `why` and does nothing (if the asker still waits).
+    pub fn refuse(self, why: &str) {
+        if !self.claim().is_some_and(Claim::take) {
+            return;
+        }
+        let why = why.to_string();
+        match self {
+            Request::Files(_) => {}
+            Request::SetParam { reply, .. } | Request::SetView { reply, .. } | Request::SetIntegrator { reply, .. } => {
+                let _ = reply.send(Err(why));
+            }
+            Request::SaveExr { reply, .. } => {
+                let _ = reply.send(Err(why));
+            }
+        }
+    }
+
+    /// The claim of a page's request (`None` for file changes).
+    fn claim(&self) -> Option<&Claim> {
+        match self {
+            Request::Files(_) => None,
+            Request::SetParam { claim, .. } | Request::SaveExr { claim, .. } | Request::SetView { claim, .. } | Request::SetIntegrator { claim, .. } => Some(claim),
+        }
+    }
 }
 
 /// Decides a page's request once: the loop takes it to act on it, the asker takes it to
@@ -47,6 +79,8 @@ pub enum Event {
     /// `inputs`: the scene's input files after it (new folders to watch).
     Reloaded { reload: Reload, first_pass: Option<Duration>, problems: Vec<Problem>, inputs: Vec<PathBuf> },
     Param { material: String, param: String, first_pass: Duration },
+    /// The camera moved from the page.
+    View { first_pass: Duration },
     Pass(Pass),
     /// A pass that could not render, or a file that could not be written.
     Failed(String),
@@ -76,6 +110,20 @@ pub struct Status {
     pub last_change: String,
     pub problems: Vec<Problem>,
     pub materials: Vec<MaterialInfo>,
+    pub camera: CameraInfo,
+}
+
+/// The camera as the page moves it: where it is, its frame, and the distance to the point it
+/// orbits (the plane in focus).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct CameraInfo {
+    pub position: [f32; 3],
+    pub forward: [f32; 3],
+    pub up: [f32; 3],
+    pub right: [f32; 3],
+    pub focus_distance: f32,
+    /// Set from the page rather than the scene file.
+    pub from_page: bool,
 }
 
 /// A shader file as the page's source view shows it: named as the scene names it (as its
@@ -162,7 +210,7 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
             match request {
                 Request::Files(c) => changes.push(c),
                 // Withdrawn: the asker was told that nothing was done.
-                Request::SetParam { claim, .. } | Request::SaveExr { claim, .. } if !claim.take() => {}
+                r if r.claim().is_some_and(|c| !c.take()) => {}
                 Request::SetParam { material, param, value, reply, .. } => {
                     let result = session.set_param(&material, &param, &value);
                     if result.is_ok() {
@@ -178,6 +226,24 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
                     }
                     let _ = reply.send(result);
                 }
+                Request::SetView { view, reply, .. } => {
+                    let result = session.set_view(view);
+                    if result.is_ok() {
+                        pending = Some((Instant::now(), PendingKind::View));
+                        publish_state(session, shared, None);
+                    }
+                    let _ = reply.send(result);
+                }
+                Request::SetIntegrator { kind, reply, .. } => match session.set_integrator(kind) {
+                    Ok(reload) => {
+                        publish_state(session, shared, Some(&reload));
+                        pending = Some((Instant::now(), PendingKind::Reload(reload)));
+                        let _ = reply.send(Ok(()));
+                    }
+                    Err(e) => {
+                        let _ = reply.send(Err(e));
+                    }
+                },
             }
         }
         if !changes.is_empty() {
@@ -209,6 +275,7 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
                     on_event(match kind {
                         PendingKind::Reload(reload) => Event::Reloaded { reload, first_pass: Some(first_pass), problems: session.problems(), inputs: session.inputs().to_vec() },
                         PendingKind::Param { material, param } => Event::Param { material, param, first_pass },
+                        PendingKind::View => Event::View { first_pass },
                     });
                 }
             }
@@ -223,6 +290,7 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
 enum PendingKind {
     Reload(Reload),
     Param { material: String, param: String },
+    View,
 }
 
 /// Publishes what a reload or parameter edit changed (problems, parameters, counters) without
@@ -235,6 +303,8 @@ fn publish_state(session: &Session, shared: &Shared, reload: Option<&Reload>) {
         s.materials = params::materials(&session.scene.materials);
         s.compiles = session.compiles;
         s.integrator = session.scene.render.integrator.name().to_string();
+        let c = &session.scene.camera;
+        s.camera = CameraInfo { position: c.position.to_array(), forward: c.forward.to_array(), up: c.up.to_array(), right: c.right.to_array(), focus_distance: c.focus_distance, from_page: session.view_is_set() };
         s.target_spp = session.progression.target;
         if let Some(r) = reload {
             s.reloads += 1;

@@ -13,8 +13,12 @@
 //! - the scene file, a mesh or the environment map: the scene is read and built again, reusing
 //!   every compiled shader (only a shader the scene did not use before is compiled); if it
 //!   does not load, the previous scene stays;
-//! - a parameter set from the page: the material's run-time values; nothing is compiled.
-//! Every change that swaps something restarts the progression.
+//! - a parameter set from the page: the material's run-time values; nothing is compiled;
+//! - the view (orbit, pan, zoom from the page): the camera alone, nothing else is rebuilt;
+//! - the integrator chosen on the page: the scene is built again with it, reusing every
+//!   compiled shader.
+//! Every change that swaps something restarts the progression. The page's parameter values
+//! and view stay across reloads of the scene file (the page's "reset view" drops the view).
 
 pub mod driver;
 pub mod params;
@@ -29,9 +33,12 @@ use std::time::{Duration, Instant};
 use crate::compile;
 use crate::jit::registry::ShaderRegistry;
 use crate::jit::registry::RegistryError;
+use glam::Vec3;
+
+use crate::render::camera::Camera;
 use crate::render::film::Window;
 use crate::render::job::{self, JobOptions};
-use crate::render::scene::{Overrides, Scene};
+use crate::render::scene::{IntegratorKind, Overrides, Scene};
 use crate::render::stats::Stats;
 pub use problem::Problem;
 use progress::Progression;
@@ -57,6 +64,31 @@ pub struct Pass {
     pub took: Duration,
 }
 
+/// A view set from the page: the camera at `position` looking at `look_at`, with `up` as the
+/// up direction, and the plane through `look_at` in focus.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    pub position: Vec3,
+    pub look_at: Vec3,
+    pub up: Vec3,
+}
+
+impl View {
+    /// `camera` moved to this view: its field of view, aspect and aperture kept.
+    fn apply(&self, camera: &Camera) -> Result<Camera, String> {
+        if !(self.position.is_finite() && self.look_at.is_finite() && self.up.is_finite()) {
+            return Err("the view must be finite".into());
+        }
+        let to = self.look_at - self.position;
+        let forward = to.normalize_or_zero();
+        let right = forward.cross(self.up).normalize_or_zero();
+        if forward == Vec3::ZERO || right == Vec3::ZERO || !forward.is_finite() || !right.is_finite() {
+            return Err("the view needs a look_at apart from its position and an up not along the view".into());
+        }
+        Ok(Camera { position: self.position, right, up: right.cross(forward), forward, focus_distance: to.length(), ..*camera })
+    }
+}
+
 /// The open scene and everything reloading it needs.
 pub struct Session {
     path: PathBuf,
@@ -75,6 +107,8 @@ pub struct Session {
     compiled_bytes: BTreeMap<PathBuf, Vec<u8>>,
     /// Shaders compiled since the start, the first load included.
     pub compiles: u64,
+    /// The view set from the page, if any; re-applied after a scene reload.
+    view: Option<View>,
     pub progression: Progression,
 }
 
@@ -96,7 +130,7 @@ impl Session {
     pub fn open(path: &Path, overrides: Overrides) -> Result<Session, String> {
         let registry = ShaderRegistry::new();
         let scene = Scene::load(path, &overrides, &mut Stats::default()).map_err(|e| e.to_string())?;
-        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0 };
+        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0, view: None };
         session.compiles += session.register_new_shaders() as u64;
         Ok(session)
     }
@@ -214,7 +248,13 @@ impl Session {
                 let new = self.register_new_shaders();
                 reload.compiled += new;
                 self.compiles += new as u64;
-                // Values set on the page stay while their material and parameter exist.
+                // The page's view and values stay while they apply.
+                if let Some(view) = self.view {
+                    match view.apply(&self.scene.camera) {
+                        Ok(camera) => self.scene.camera = camera,
+                        Err(_) => self.view = None,
+                    }
+                }
                 let edits = std::mem::take(&mut self.edits);
                 for ((material, param), value) in edits {
                     if params::set(&mut self.scene.materials, &material, &param, &value).is_ok() {
@@ -236,6 +276,49 @@ impl Session {
         self.edits.insert((material.to_string(), param.to_string()), value.to_vec());
         self.progression = progression_of(&self.scene);
         Ok(())
+    }
+
+    /// Moves the camera to `view` (`None`: back to the scene file's camera, which reloads the
+    /// scene) and restarts the progression; nothing else is rebuilt.
+    pub fn set_view(&mut self, view: Option<View>) -> Result<(), String> {
+        match view {
+            Some(v) => {
+                self.scene.camera = v.apply(&self.scene.camera)?;
+                self.view = Some(v);
+            }
+            None => {
+                self.view = None;
+                let mut reload = Reload::default();
+                if !self.reload_scene(&mut reload) {
+                    return Err(self.scene_problem.as_ref().map_or_else(|| "the scene did not load".to_string(), |p| p.message.clone()));
+                }
+            }
+        }
+        self.progression = progression_of(&self.scene);
+        Ok(())
+    }
+
+    /// Whether the camera is the page's rather than the scene file's.
+    pub fn view_is_set(&self) -> bool {
+        self.view.is_some()
+    }
+
+    /// Renders with `kind` from now on: the scene is built again with it (what an integrator
+    /// prepares, such as bounding variants, is made then), reusing the compiled shaders.
+    pub fn set_integrator(&mut self, kind: IntegratorKind) -> Result<Reload, String> {
+        let before = self.overrides.integrator;
+        self.overrides.integrator = Some(kind);
+        let mut reload = Reload { what: vec![format!("integrator {}", kind.name())], ..Reload::default() };
+        let t = Instant::now();
+        if !self.reload_scene(&mut reload) {
+            self.overrides.integrator = before;
+            let why = self.scene_problem.take().map_or_else(|| "the scene did not load".to_string(), |p| p.message);
+            return Err(format!("integrator {}: {why}", kind.name()));
+        }
+        reload.compile_time = t.elapsed();
+        reload.restarted = true;
+        self.progression = progression_of(&self.scene);
+        Ok(reload)
     }
 
     /// Renders the next pass and folds it in; `None` once the scene's samples are reached.

@@ -183,19 +183,9 @@ fn open_when_it_loads(scene: &Path, overrides: &Overrides, requests: &mpsc::Rece
             if STOP.load(Ordering::SeqCst) {
                 return Ok(None);
             }
-            let refuse = |claim: &driver::Claim| claim.take().then(|| "the scene has not loaded yet (see its error)".to_string());
             match requests.recv_timeout(Duration::from_millis(100)) {
                 Ok(Request::Files(_)) => break,
-                Ok(Request::SetParam { claim, reply, .. }) => {
-                    if let Some(why) = refuse(&claim) {
-                        let _ = reply.send(Err(why));
-                    }
-                }
-                Ok(Request::SaveExr { claim, reply }) => {
-                    if let Some(why) = refuse(&claim) {
-                        let _ = reply.send(Err(why));
-                    }
-                }
+                Ok(page) => page.refuse("the scene has not loaded yet (see its error)"),
                 Err(mpsc::RecvTimeoutError::Timeout) if std::time::Instant::now() < retry_at => {}
                 Err(mpsc::RecvTimeoutError::Timeout) => break,
                 // No page and no watcher: only the timer is left.
@@ -240,7 +230,8 @@ fn print_event(event: &Event, watcher: &mut Watcher) {
             print_problems(problems);
         }
         Event::Param { material, param, first_pass } => println!("param: {material}.{param} (compiled 0; first pass {:.1} ms)", ms(*first_pass)),
-        Event::Pass(_) => {}
+        // A drag moves the camera many times a second: not one line each.
+        Event::Pass(_) | Event::View { .. } => {}
         Event::Failed(message) => eprintln!("error: {message}"),
         Event::Saved(path) => println!("wrote {}", path.display()),
     }

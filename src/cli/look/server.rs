@@ -1,7 +1,8 @@
 //! The look page's HTTP server. It serves a fixed set of routes and nothing from disk: the
 //! page (embedded in the binary), the image, the status JSON, the scene's shader sources (as
-//! the look loop read them: no path comes from the request), server-sent events, and two
-//! actions (set a parameter, save the EXR) handed to the look loop. Every request is checked:
+//! the look loop read them: no path comes from the request), server-sent events, and four
+//! actions (set a parameter, move the camera, choose the integrator, save the EXR) handed to
+//! the look loop. Every request is checked:
 //! its size and time ([`http`]), its Host and Origin ([`guard`]), a known route and method, a
 //! small JSON body with known fields; anything else is refused with its reason.
 //!
@@ -17,7 +18,9 @@ use std::sync::mpsc::{self, RecvTimeoutError, Sender};
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
+use shadecut::look::View;
 use shadecut::look::driver::{Claim, Request, Shared};
+use shadecut::render::scene::IntegratorKind;
 
 use super::guard::Guard;
 use super::http::{self, Refusal, Unread};
@@ -229,11 +232,27 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
                 Err(why) => loop_refusal(why, 400),
             }
         }
+        ("POST", "/view") => {
+            let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
+            let view = parse_view(body).map_err(|why| Refusal::new(400, why))?;
+            match ask(cx, |claim, reply| Request::SetView { view, claim, reply })? {
+                Ok(()) => Reply::Json(200, json!({ "ok": true })),
+                Err(why) => loop_refusal(why, 400),
+            }
+        }
+        ("POST", "/integrator") => {
+            let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
+            let kind = parse_integrator(body).map_err(|why| Refusal::new(400, why))?;
+            match ask(cx, |claim, reply| Request::SetIntegrator { kind, claim, reply })? {
+                Ok(()) => Reply::Json(200, json!({ "ok": true })),
+                Err(why) => loop_refusal(why, 400),
+            }
+        }
         ("POST", "/save") => match ask(cx, |claim, reply| Request::SaveExr { claim, reply })? {
             Ok(path) => Reply::Json(200, json!({ "saved": path.display().to_string() })),
             Err(why) => loop_refusal(why, 409),
         },
-        (_, "/" | "/image.png" | "/status" | "/sources" | "/events" | "/param" | "/save") => return Err(Refusal::new(405, "method not allowed")),
+        (_, "/" | "/image.png" | "/status" | "/sources" | "/events" | "/param" | "/view" | "/integrator" | "/save") => return Err(Refusal::new(405, "method not allowed")),
         _ => return Err(Refusal::new(404, "no such page")),
     })
 }
@@ -256,13 +275,43 @@ fn ask<T>(cx: &Context, make: impl FnOnce(Claim, Sender<Result<T, String>>) -> R
     }
 }
 
+/// A JSON object with only the fields `allowed`.
+fn object_of<'a>(v: &'a Value, allowed: &[&str]) -> Result<&'a serde_json::Map<String, Value>, String> {
+    let object = v.as_object().ok_or("the body must be a JSON object")?;
+    if let Some(k) = object.keys().find(|k| !allowed.contains(&k.as_str())) {
+        return Err(format!("unknown field `{k}` (expected {})", allowed.join(", ")));
+    }
+    Ok(object)
+}
+
+/// `{"position": [x, y, z], "look_at": [x, y, z], "up": [x, y, z]}`, finite in f32, or
+/// `{"reset": true}` for the scene file's camera.
+fn parse_view(body: &str) -> Result<Option<View>, String> {
+    let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
+    let object = object_of(&v, &["position", "look_at", "up", "reset"])?;
+    if object.get("reset") == Some(&Value::Bool(true)) && object.len() == 1 {
+        return Ok(None);
+    }
+    let vector = |k: &str| -> Result<glam::Vec3, String> {
+        let a = object.get(k).and_then(Value::as_array).filter(|a| a.len() == 3).ok_or(format!("`{k}` must be three numbers"))?;
+        let c: Vec<f32> = a.iter().map(|x| x.as_f64().map(|f| f as f32).filter(|f| f.is_finite())).collect::<Option<_>>().ok_or(format!("`{k}` must be finite numbers"))?;
+        Ok(glam::Vec3::new(c[0], c[1], c[2]))
+    };
+    Ok(Some(View { position: vector("position")?, look_at: vector("look_at")?, up: vector("up")? }))
+}
+
+/// `{"integrator": "path" | "brute" | "lightcuts" | "mdlc" | "photon"}`.
+fn parse_integrator(body: &str) -> Result<IntegratorKind, String> {
+    let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
+    let object = object_of(&v, &["integrator"])?;
+    let name = object.get("integrator").and_then(Value::as_str).ok_or("`integrator` must be a string")?;
+    IntegratorKind::parse(name).ok_or_else(|| format!("unknown integrator `{name}` (expected path, brute, lightcuts, mdlc or photon)"))
+}
+
 /// `{"material": NAME, "param": NAME, "value": NUMBER or [NUMBERS]}`, numbers finite in f32.
 fn parse_param(body: &str) -> Result<(String, String, Vec<f32>), String> {
     let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
-    let object = v.as_object().ok_or("the body must be a JSON object")?;
-    if let Some(k) = object.keys().find(|k| !["material", "param", "value"].contains(&k.as_str())) {
-        return Err(format!("unknown field `{k}` (expected material, param, value)"));
-    }
+    let object = object_of(&v, &["material", "param", "value"])?;
     let text = |k: &str| object.get(k).and_then(Value::as_str).map(str::to_string).ok_or(format!("`{k}` must be a string"));
     let number = |x: &Value| x.as_f64().map(|f| f as f32).filter(|f| f.is_finite()).ok_or("the values must be finite numbers".to_string());
     let value = match object.get("value") {
