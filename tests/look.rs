@@ -516,6 +516,19 @@ fn the_camera_moves_and_the_integrator_changes_from_the_page_without_a_compile()
     }
     assert_eq!(look.status()["camera"]["position"], serde_json::json!([1.5, 1.2, 3.5]), "a refused view changes nothing");
 
+    // The preview's exposure re-encodes the image: no pass, no compile.
+    let passes = look.status()["pass"].clone();
+    let (code, body) = http(&look.addr, "POST", "/exposure", Some(r#"{"stops":1.5}"#));
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+    let status = poll("the exposed preview", || Some(look.status()).filter(|s| s["exposure"] == 1.5));
+    assert_eq!((status["pass"].clone(), status["compiles"].clone()), (passes, compiles.clone()), "an exposure change renders nothing");
+    let (_, brighter) = http(&look.addr, "GET", "/image.png", None);
+    assert_ne!(brighter, moved, "the exposed preview differs");
+    for body in [r#"{"stops":40}"#, r#"{"stops":"up"}"#, r#"{"ev":1}"#] {
+        let (code, _) = http(&look.addr, "POST", "/exposure", Some(body));
+        assert_eq!(code, 400, "{body}");
+    }
+
     let (code, body) = http(&look.addr, "POST", "/integrator", Some(r#"{"integrator":"brute"}"#));
     assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
     let status = poll("the brute-force image", || {

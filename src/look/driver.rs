@@ -30,6 +30,8 @@ pub enum Request {
     SetView { view: Option<View>, claim: Claim, reply: Sender<Result<(), String>> },
     /// Renders with another integrator from now on.
     SetIntegrator { kind: IntegratorKind, claim: Claim, reply: Sender<Result<(), String>> },
+    /// The preview's exposure in stops.
+    SetExposure { stops: f32, claim: Claim, reply: Sender<Result<(), String>> },
 }
 
 impl Request {
@@ -41,7 +43,7 @@ impl Request {
         let why = why.to_string();
         match self {
             Request::Files(_) => {}
-            Request::SetParam { reply, .. } | Request::SetView { reply, .. } | Request::SetIntegrator { reply, .. } => {
+            Request::SetParam { reply, .. } | Request::SetView { reply, .. } | Request::SetIntegrator { reply, .. } | Request::SetExposure { reply, .. } => {
                 let _ = reply.send(Err(why));
             }
             Request::SaveExr { reply, .. } => {
@@ -54,7 +56,7 @@ impl Request {
     fn claim(&self) -> Option<&Claim> {
         match self {
             Request::Files(_) => None,
-            Request::SetParam { claim, .. } | Request::SaveExr { claim, .. } | Request::SetView { claim, .. } | Request::SetIntegrator { claim, .. } => Some(claim),
+            Request::SetParam { claim, .. } | Request::SaveExr { claim, .. } | Request::SetView { claim, .. } | Request::SetIntegrator { claim, .. } | Request::SetExposure { claim, .. } => Some(claim),
         }
     }
 }
@@ -111,6 +113,8 @@ pub struct Status {
     pub problems: Vec<Problem>,
     pub materials: Vec<MaterialInfo>,
     pub camera: CameraInfo,
+    /// The preview's exposure in stops.
+    pub exposure: f32,
 }
 
 /// The camera as the page moves it: where it is, its frame, and the distance to the point it
@@ -234,6 +238,13 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
                     }
                     let _ = reply.send(result);
                 }
+                Request::SetExposure { stops, reply, .. } => {
+                    let result = session.set_exposure(stops);
+                    if result.is_ok() {
+                        publish_preview(session, shared);
+                    }
+                    let _ = reply.send(result);
+                }
                 Request::SetIntegrator { kind, reply, .. } => match session.set_integrator(kind) {
                     Ok(reload) => {
                         publish_state(session, shared, Some(&reload));
@@ -335,9 +346,10 @@ fn sources_of(session: &Session) -> Vec<SourceFile> {
 
 fn publish_pass(session: &Session, shared: &Shared, pass: &Pass, change: Option<Instant>) {
     let p = &session.progression;
-    let bytes = png::encode_rgb(p.width, p.height, &p.image()).unwrap_or_default();
+    let bytes = png::encode_rgb(p.width, p.height, &session.preview()).unwrap_or_default();
     shared.publish(|s, png| {
         *png = Arc::new(bytes);
+        s.exposure = session.exposure;
         (s.width, s.height, s.pass, s.spp, s.target_spp) = (p.width, p.height, pass.pass, pass.total_spp, p.target);
         s.pass_ms = pass.took.as_secs_f64() * 1e3;
         s.render_ms = if pass.pass == 1 { s.pass_ms } else { s.render_ms + s.pass_ms };
@@ -345,6 +357,20 @@ fn publish_pass(session: &Session, shared: &Shared, pass: &Pass, change: Option<
             s.first_pass_ms = t.elapsed().as_secs_f64() * 1e3;
         }
         s.problems = session.problems();
+    });
+}
+
+/// Publishes the image again under a new exposure: nothing rendered, the pass unchanged.
+fn publish_preview(session: &Session, shared: &Shared) {
+    let p = &session.progression;
+    if p.passes == 0 {
+        shared.publish(|s, _| s.exposure = session.exposure);
+        return;
+    }
+    let bytes = png::encode_rgb(p.width, p.height, &session.preview()).unwrap_or_default();
+    shared.publish(|s, png| {
+        *png = Arc::new(bytes);
+        s.exposure = session.exposure;
     });
 }
 
@@ -367,5 +393,5 @@ fn save_exr(session: &Session, outputs: &Outputs) -> Result<PathBuf, String> {
 fn write_png(session: &Session, path: &std::path::Path, outputs: &Outputs) -> Result<(), String> {
     (outputs.check)(session.inputs())?;
     let p = &session.progression;
-    png::write_rgb(path, p.width, p.height, &p.image()).map_err(|e| e.to_string())
+    png::write_rgb(path, p.width, p.height, &session.preview()).map_err(|e| e.to_string())
 }

@@ -109,6 +109,8 @@ pub struct Session {
     pub compiles: u64,
     /// The view set from the page, if any; re-applied after a scene reload.
     view: Option<View>,
+    /// The preview's exposure in stops (the PNG only: the EXR stays as rendered).
+    pub exposure: f32,
     pub progression: Progression,
 }
 
@@ -130,7 +132,7 @@ impl Session {
     pub fn open(path: &Path, overrides: Overrides) -> Result<Session, String> {
         let registry = ShaderRegistry::new();
         let scene = Scene::load(path, &overrides, &mut Stats::default()).map_err(|e| e.to_string())?;
-        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0, view: None };
+        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0, view: None, exposure: 0.0 };
         session.compiles += session.register_new_shaders() as u64;
         Ok(session)
     }
@@ -295,6 +297,22 @@ impl Session {
             }
         }
         self.progression = progression_of(&self.scene);
+        Ok(())
+    }
+
+    /// The image as the preview shows it: scaled by the exposure.
+    pub fn preview(&self) -> Vec<Vec3> {
+        let scale = self.exposure.exp2();
+        let image = self.progression.image();
+        if scale == 1.0 { image } else { image.into_iter().map(|c| c * scale).collect() }
+    }
+
+    /// Sets the preview's exposure in stops, within +-16: nothing is rendered again.
+    pub fn set_exposure(&mut self, stops: f32) -> Result<(), String> {
+        if !(stops.abs() <= 16.0) {
+            return Err(format!("exposure {stops}: must be between -16 and 16 stops"));
+        }
+        self.exposure = stops;
         Ok(())
     }
 

@@ -1,7 +1,8 @@
 //! The look page's HTTP server. It serves a fixed set of routes and nothing from disk: the
 //! page (embedded in the binary), the image, the status JSON, the scene's shader sources (as
 //! the look loop read them: no path comes from the request), server-sent events, and four
-//! actions (set a parameter, move the camera, choose the integrator, save the EXR) handed to
+//! actions (set a parameter, move the camera, set the preview's exposure, choose the integrator,
+//! save the EXR) handed to
 //! the look loop. Every request is checked:
 //! its size and time ([`http`]), its Host and Origin ([`guard`]), a known route and method, a
 //! small JSON body with known fields; anything else is refused with its reason.
@@ -240,6 +241,14 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
                 Err(why) => loop_refusal(why, 400),
             }
         }
+        ("POST", "/exposure") => {
+            let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
+            let stops = parse_exposure(body).map_err(|why| Refusal::new(400, why))?;
+            match ask(cx, |claim, reply| Request::SetExposure { stops, claim, reply })? {
+                Ok(()) => Reply::Json(200, json!({ "ok": true })),
+                Err(why) => loop_refusal(why, 400),
+            }
+        }
         ("POST", "/integrator") => {
             let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
             let kind = parse_integrator(body).map_err(|why| Refusal::new(400, why))?;
@@ -252,7 +261,7 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
             Ok(path) => Reply::Json(200, json!({ "saved": path.display().to_string() })),
             Err(why) => loop_refusal(why, 409),
         },
-        (_, "/" | "/image.png" | "/status" | "/sources" | "/events" | "/param" | "/view" | "/integrator" | "/save") => return Err(Refusal::new(405, "method not allowed")),
+        (_, "/" | "/image.png" | "/status" | "/sources" | "/events" | "/param" | "/view" | "/exposure" | "/integrator" | "/save") => return Err(Refusal::new(405, "method not allowed")),
         _ => return Err(Refusal::new(404, "no such page")),
     })
 }
@@ -298,6 +307,13 @@ fn parse_view(body: &str) -> Result<Option<View>, String> {
         Ok(glam::Vec3::new(c[0], c[1], c[2]))
     };
     Ok(Some(View { position: vector("position")?, look_at: vector("look_at")?, up: vector("up")? }))
+}
+
+/// `{"stops": NUMBER}`, finite.
+fn parse_exposure(body: &str) -> Result<f32, String> {
+    let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
+    let object = object_of(&v, &["stops"])?;
+    object.get("stops").and_then(Value::as_f64).map(|f| f as f32).filter(|f| f.is_finite()).ok_or_else(|| "`stops` must be a finite number".to_string())
 }
 
 /// `{"integrator": "path" | "brute" | "lightcuts" | "mdlc" | "photon"}`.
