@@ -116,7 +116,7 @@ impl Accel {
 
     /// [`Accel::build`], calling `progress(done, total)` as primitives are placed in the tree
     /// (`(0, total)` first).
-    pub fn build_reporting(shapes: Vec<Shape>, progress: &dyn Fn(usize, usize)) -> Accel {
+    pub fn build_reporting(shapes: Vec<Shape>, progress: &(dyn Fn(usize, usize) + Sync)) -> Accel {
         Accel::build_laid_out(shapes, progress, INLINE_PRIMITIVES_UP_TO)
     }
 
@@ -128,7 +128,7 @@ impl Accel {
 
     /// [`Accel::build_reporting`], in the inline layout when there are at most `inline_up_to`
     /// primitives (each triangle of a paired mesh counted).
-    fn build_laid_out(shapes: Vec<Shape>, progress: &dyn Fn(usize, usize), inline_up_to: usize) -> Accel {
+    fn build_laid_out(shapes: Vec<Shape>, progress: &(dyn Fn(usize, usize) + Sync), inline_up_to: usize) -> Accel {
         let triangles_and_spheres: usize = shapes.iter().map(|s| s.geometry.primitive_count()).sum();
         let compact = triangles_and_spheres > inline_up_to;
         let refs = primitive_refs(&shapes, compact);
