@@ -32,8 +32,10 @@ pub struct PathTracer {
 
 /// The importance function's settings in the path tracer: the six faces and 4 refinements,
 /// 22 bound calls per pixel and material, which gave the lowest MSE × time of the settings
-/// measured on scenes/glossy.toml (4, 16 and 32 refinements; docs/PERFORMANCE.md,
-/// "Importance sampling in the path tracer").
+/// measured on scenes/glossy.toml (initial depth 0 with K = 4, depth 1 with K = 4 and with
+/// K = 64), measured by hand on 2026-12-17 with `cargo run --release --example
+/// bsdf_sampling -- REF.exr --cosine-spp 256 --bounds-spp 64`: docs/PERFORMANCE.md, section
+/// "MSE × time on scenes/glossy.toml". No test measures it.
 pub const PATH_IMPORTANCE: BuildSettings = BuildSettings { initial_depth: 0, refinements: 4, max_depth: 20 };
 
 /// Rounds below this start Russian roulette.

@@ -17,8 +17,10 @@
 //! **Surface filter.** Photons whose stored normal faces away from the query's
 //! (`n_p · n < NORMAL_DOT_MIN`) do not count: the other side of a thin wall. Photons of a
 //! perpendicular wall in a corner do count: they stand in for the part of the disc beyond
-//! the corner (measured on the Cornell box: rejecting them, `0.7`, made the image 0.9% darker
-//! than the path tracer's, off the light, at 100000 photons; keeping them, 0.2-1.2%).
+//! the corner. (Measured once, by hand, on 2026-12-17 for commit 966af67b, not by any test:
+//! on the Cornell box at 100000 photons, off the light, rejecting them (`0.7`) made the
+//! image 0.9% darker than the path tracer's, keeping them 0.2-1.2%. What a test checks of
+//! the kept photons is tests/photon.rs's agreement with the path tracer on that box.)
 
 use std::num::NonZero;
 
