@@ -5,6 +5,9 @@
 
 use std::path::{Path, PathBuf};
 
+#[path = "common/source_paths.rs"]
+mod source_paths;
+
 const MAX_FILE_LINES: usize = 700;
 const MAX_FUNCTION_LINES: usize = 150;
 
@@ -98,25 +101,55 @@ fn only_the_command_line_prints() {
 }
 
 /// The interpreter is the oracle: the code it checks, and what runs on that code, must not
-/// lean on it (a bug shared by both would then go unseen).
+/// lean on it (a bug shared by both would then go unseen). Every path of a file is resolved
+/// as tests/layering.rs resolves it (`use crate::{interp, ..}`, `super::super::interp`,
+/// `self::` in an in-line module, in-line paths), so any spelling of the module is caught.
 #[test]
 fn neither_the_jit_nor_the_renderer_uses_the_interpreter() {
-    let found: Vec<String> = sources()
-        .iter()
-        .filter(|(p, _)| ["src/jit/", "src/render/", "src/report/"].iter().any(|d| relative(p).starts_with(d)))
-        .flat_map(|(p, t)| uses_of(t, "crate::interp").into_iter().map(move |line| format!("{}:{line}", relative(p))))
-        .collect();
+    let sources = source_paths::read_sources(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"));
+    let found = interpreter_uses(&sources, &["jit", "render", "report"]);
     assert!(found.is_empty(), "the interpreter used outside the tests' side:\n{}", found.join("\n"));
 }
 
-/// Lines (comments aside) that name `path`.
-fn uses_of(text: &str, path: &str) -> Vec<usize> {
-    text.lines().enumerate().filter(|(_, l)| !l.trim_start().starts_with("//") && l.contains(path)).map(|(i, _)| i + 1).collect()
+/// `file:line` of every path into `interp` in the files of the top-level modules `under`.
+fn interpreter_uses(sources: &[(String, String)], under: &[&str]) -> Vec<String> {
+    let mut found = Vec::new();
+    for (path, text) in sources {
+        let module = source_paths::file_module(path);
+        if !module.first().is_some_and(|top| under.contains(&top.as_str())) {
+            continue;
+        }
+        for used in source_paths::uses(&module, text) {
+            if used.path.first().is_some_and(|m| m == "interp") {
+                found.push(format!("{path}:{}", used.line));
+            }
+        }
+    }
+    found
 }
 
 #[test]
 fn the_checks_find_what_they_look_for() {
-    assert_eq!(uses_of("//! see crate::interp\nuse crate::interp::eval_point;\n", "crate::interp"), vec![2]);
+    // Every spelling of a path into `interp`, and what only looks like one.
+    let text = r#"//! see crate::interp
+use crate::interp::eval_point;
+use crate::{ir, interp};
+const S: &str = "crate::interp";
+use crate::{
+    lang::ast,
+    interp as oracle,
+};
+fn f() { super::super::interp::run(); self::interp::x(); }
+mod t { use super::super::super::super::interp::Y; }
+use super::interp_like::Z;
+"#;
+    let files = [("src/render/integrator/path.rs".to_string(), text.to_string()), ("src/interp/mod.rs".to_string(), text.to_string())];
+    // From render::integrator::path, `super::super::interp` is render::interp and `self::interp`
+    // its own child, not the oracle; four `super`s from the in-line `mod t` are the oracle.
+    let found = interpreter_uses(&files, &["jit", "render", "report"]);
+    assert_eq!(found, ["src/render/integrator/path.rs:2", "src/render/integrator/path.rs:3", "src/render/integrator/path.rs:7", "src/render/integrator/path.rs:10"]);
+    let jit = [("src/jit/codegen/point.rs".to_string(), "use super::super::super::interp::eval;\nfn g() { crate::interp::h() }\n".to_string())];
+    assert_eq!(interpreter_uses(&jit, &["jit"]), ["src/jit/codegen/point.rs:1", "src/jit/codegen/point.rs:2"]);
     let body: String = (0..151).map(|k| format!("    let x{k} = {k};\n")).collect();
     let text = format!("impl A {{\n    pub(super) fn long(&self) {{\n{body}    }}\n\n    fn short() {{\n    }}\n}}\nfn decl();\n");
     assert_eq!(long_functions(&text, MAX_FUNCTION_LINES), vec![(2, 153)]);
