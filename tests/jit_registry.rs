@@ -108,16 +108,70 @@ fn reload_swaps_for_new_callers_and_keeps_the_old_on_errors() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A barrier for two threads that a panicking thread breaks: a thread waiting at it (or
+/// arriving later) then panics too, so a panic fails the test instead of leaving the other
+/// thread waiting forever (std's `Barrier` has no such state).
+struct Barrier {
+    /// (threads waiting, generation, broken)
+    state: std::sync::Mutex<(usize, u64, bool)>,
+    released: std::sync::Condvar,
+}
+
+impl Barrier {
+    fn new() -> Barrier {
+        Barrier { state: std::sync::Mutex::new((0, 0, false)), released: std::sync::Condvar::new() }
+    }
+
+    /// Waits for the other thread; panics if it panicked (before or while this one waits).
+    fn wait(&self) {
+        let mut s = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        assert!(!s.2, "the other thread panicked: this one stops at the barrier");
+        s.0 += 1;
+        if s.0 == 2 {
+            s.0 = 0;
+            s.1 += 1;
+            self.released.notify_all();
+            return;
+        }
+        let generation = s.1;
+        let s = self.released.wait_while(s, |s| s.1 == generation && !s.2).unwrap_or_else(|e| e.into_inner());
+        assert!(s.1 != generation, "the other thread panicked while this one waited at the barrier");
+    }
+
+    fn break_it(&self) {
+        self.state.lock().unwrap_or_else(|e| e.into_inner()).2 = true;
+        self.released.notify_all();
+    }
+}
+
+/// Breaks the barrier when dropped by a panicking thread.
+struct BreakOnPanic<'a>(&'a Barrier);
+
+impl Drop for BreakOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.break_it();
+        }
+    }
+}
+
 /// Runs `f(0)` on a new thread and `f(1)` on this one, released together by a barrier: two
-/// threads, the machine's core count.
-fn on_two_threads<T: Send + 'static>(f: impl Fn(usize, &std::sync::Barrier) -> T + Send + Sync + 'static) -> [T; 2] {
+/// threads, the machine's core count. A panic on either thread fails the test (the other
+/// thread's next barrier panics instead of waiting).
+fn on_two_threads<T: Send + 'static>(f: impl Fn(usize, &Barrier) -> T + Send + Sync + 'static) -> [T; 2] {
     let f = Arc::new(f);
-    let barrier = Arc::new(std::sync::Barrier::new(2));
+    let barrier = Arc::new(Barrier::new());
     let other = {
         let (f, barrier) = (f.clone(), barrier.clone());
-        std::thread::spawn(move || f(0, &barrier))
+        std::thread::spawn(move || {
+            let _guard = BreakOnPanic(&barrier);
+            f(0, &barrier)
+        })
     };
-    let mine = f(1, &barrier);
+    let mine = {
+        let _guard = BreakOnPanic(&barrier);
+        f(1, &barrier)
+    };
     [other.join().expect("the other thread panicked"), mine]
 }
 
@@ -193,7 +247,7 @@ fn bits(b: ([f32; 3], [f32; 3])) -> ([u32; 3], [u32; 3]) {
 }
 
 /// s2 then s3 over [`boxes`], each variant's first call racing the other thread's.
-fn bound_all(shader: &JitShader, barrier: Option<&std::sync::Barrier>) -> (Bounds, Bounds) {
+fn bound_all(shader: &JitShader, barrier: Option<&Barrier>) -> (Bounds, Bounds) {
     let params = shader.shader().default_params();
     let run = |variant: Variant| -> Bounds {
         if let Some(b) = barrier {
@@ -224,4 +278,30 @@ fn first_use_of_bounding_variants_from_two_threads_compiles_each_once() {
         assert!(shader.stats(v).is_some_and(|s| s.code_size > 0), "{v:?} has no statistics");
     }
     assert!(a.0.iter().zip(&a.1).any(|(s2, s3)| s2 != s3), "s2 and s3 agree on every box: the test cannot tell them apart");
+}
+
+/// A thread that panics between two barriers fails the run instead of leaving the other one
+/// waiting at the second barrier forever (std's `Barrier` would): a panic on either thread
+/// makes `on_two_threads` panic, well within the deadline.
+#[test]
+fn a_panic_on_one_thread_fails_the_other_at_its_barrier_instead_of_deadlocking() {
+    for panicking in [0, 1] {
+        let (send, receive) = std::sync::mpsc::channel();
+        // This thread only waits: the run itself is the helper's and on_two_threads' one.
+        std::thread::spawn(move || {
+            let run = std::panic::catch_unwind(|| {
+                on_two_threads(move |k, barrier| {
+                    barrier.wait();
+                    assert_ne!(k, panicking, "the deliberate panic of this test");
+                    barrier.wait();
+                    k
+                })
+            });
+            let _ = send.send(run.is_err());
+        });
+        match receive.recv_timeout(DEADLINE) {
+            Ok(failed) => assert!(failed, "thread {panicking} panicked but on_two_threads returned"),
+            Err(_) => panic!("thread {panicking} panicked and the other still waits at its barrier after {DEADLINE:?}"),
+        }
+    }
 }
