@@ -130,10 +130,24 @@ fn an_enormous_sample_count_is_warned_of_with_its_estimate() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("runs");
-    let mut line = String::new();
-    std::io::BufReader::new(child.stderr.take().unwrap()).read_line(&mut line).unwrap();
+    // The warning comes before the first pixel; without it the render runs for 7.6 hours, so
+    // stderr is read on a thread and waited for under a deadline, and the render is killed
+    // either way.
+    let stderr = child.stderr.take().unwrap();
+    let (send, receive) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let read = std::io::BufReader::new(stderr).read_line(&mut line).map(|_| line);
+        let _ = send.send(read);
+    });
+    const DEADLINE: std::time::Duration = std::time::Duration::from_secs(60);
+    let line = receive.recv_timeout(DEADLINE);
     let _ = child.kill();
     child.wait().unwrap();
+    let line = match line {
+        Ok(read) => read.expect("stderr reads"),
+        Err(_) => panic!("no line on stderr within {} s of starting a render of 4294967295 samples per pixel (it was killed)", DEADLINE.as_secs()),
+    };
     has(&line, &["warning: 4294967295 samples per pixel on 64 pixels is 2.75e11 camera rays", "7.6 hours"]);
 }
 
