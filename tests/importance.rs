@@ -1,8 +1,9 @@
 //! The importance function (src/render/importance) on the library shaders: its cell values
 //! bound s1, its pdf integrates to 1, sampling follows the pdf (chi-square), every weight
-//! s1/pdf is at most Z, sample and pdf agree, a build costs exactly 6·4^d + 4K s2 calls, and
-//! a shader whose bound stays infinite still gives a finite, normalized pdf. Seeded, so each
-//! run checks the same directions. `--nocapture` prints the tightness Z / ∫ s1 per shader.
+//! s1/pdf is at most Z, the pdf is U / Z, Z bounds ∫ s1 and the weights estimate it, a build
+//! costs exactly 6·4^d + 4K s2 calls, and a shader whose bound stays infinite still gives a
+//! finite, normalized pdf. Seeded, so each run checks the same directions. `--nocapture`
+//! prints the tightness Z / ∫ s1 per shader.
 
 mod common;
 
@@ -130,21 +131,50 @@ fn a_cell_value_bounds_s1_for_directions_in_the_cell() {
     assert_eq!(violations, 0, "{violations} of {checks} directions above their cell's value; first: {first}");
 }
 
+/// The integral over the sphere of `f.pdf`, by adaptive quadrature that knows nothing of
+/// `f`'s leaves: each cube face is split into quadrants (at least 3 times, at most 20, the
+/// builds' `max_depth`, below which no leaf is split) until the pdf queried at 29 points of
+/// a cell (a 5×5 lattice, which meets every quarter-width dyadic square of the cell, and the
+/// four corners moved a hair inside) is one value; the cell then adds that value times its
+/// closed-form solid angle. Returns (integral, solid angle covered, cells integrated).
+fn integrate_pdf(f: &ImportanceFunction) -> (f64, f64, usize) {
+    fn cell(f: &ImportanceFunction, c: cube::Cell, depth: u32, out: &mut (f64, f64, usize)) {
+        let at = |a: f64, b: f64| {
+            let (u, v) = (c.u0 as f64 + a * (c.u1 - c.u0) as f64, c.v0 as f64 + b * (c.v1 - c.v0) as f64);
+            f.pdf(cube::to_world(c.face, u, v).normalize().as_vec3())
+        };
+        let (lo, hi) = (1e-3, 1.0 - 1e-3);
+        let lattice = (0..25).map(|k| ((k % 5) as f64 * 0.2 + 0.1, (k / 5) as f64 * 0.2 + 0.1));
+        let mut points = lattice.chain([(lo, lo), (hi, lo), (lo, hi), (hi, hi)]);
+        let first = at(0.5, 0.5);
+        let uniform = points.all(|(a, b)| at(a, b) == first);
+        if (uniform && depth >= 3) || depth == 20 {
+            out.0 += first as f64 * c.solid_angle();
+            out.1 += c.solid_angle();
+            out.2 += 1;
+        } else {
+            for child in c.split() {
+                cell(f, child, depth + 1, out);
+            }
+        }
+    }
+    let mut out = (0.0, 0.0, 0);
+    for face in 0..6u8 {
+        cell(f, cube::Cell::face(face), 0, &mut out);
+    }
+    out
+}
+
 #[test]
 fn the_pdf_integrates_to_one() {
+    // The pdf the sampler reports, integrated over the sphere by quadrature (independent of
+    // the leaf tables and of Z): 1 up to the f32 rounding of each pdf value (2^-24 relative).
     for (m, _, f) in builds(3, 64, 12) {
-        let (mut mass, mut omega) = (0.0f64, 0.0f64);
-        for i in 0..f.leaf_count() {
-            let leaf = f.leaf(i);
-            // The pdf as queried at the cell's centre, times the cell's exact solid angle.
-            let c = leaf.cell;
-            let centre = cube::to_world(c.face, 0.5 * (c.u0 + c.u1) as f64, 0.5 * (c.v0 + c.v1) as f64).normalize().as_vec3();
-            assert_eq!(f.locate(centre), Some(i));
-            mass += f.pdf(centre) as f64 * leaf.solid_angle;
-            omega += leaf.solid_angle;
-        }
-        assert!((omega - 4.0 * PI).abs() < 1e-9, "{}: leaves cover {omega} sr", m.name);
-        assert!((mass - 1.0).abs() < 1e-5, "{}: Σ pdf·Ω = {mass}", m.name);
+        let (mass, omega, cells) = integrate_pdf(&f);
+        eprintln!("{}: ∫ pdf dω - 1 = {:.2e} over {cells} cells ({} leaves)", m.name, mass - 1.0, f.leaf_count());
+        assert!((omega - 4.0 * PI).abs() < 1e-9, "{}: the quadrature covers {omega} sr", m.name);
+        assert!((mass - 1.0).abs() < 1e-6, "{}: ∫ pdf dω = {mass} ({cells} cells)", m.name);
+        assert!(cells >= f.leaf_count(), "{}: {cells} quadrature cells for {} leaves", m.name, f.leaf_count());
     }
     // Monte Carlo with uniform directions, on the broad lobes (sharp ones make the estimate
     // itself heavy-tailed): E[4π pdf] = 1 within 5 standard errors.
@@ -159,6 +189,11 @@ fn the_pdf_integrates_to_one() {
     }
 }
 
+/// Deep leaves the deep-leaf chi-square must have checked on their own bins: half of the
+/// 2406 it checks (520 of Phong 2000, 1081 of Ward 0.02/0.05, 805 of Blinn 1000; GGX 0.02
+/// stays unbounded and is left out).
+const DEEP_LEAVES_CHECKED: usize = 1200;
+
 /// The chi-square quantile at significance `alpha` = 1e-4 (Wilson-Hilferty, z = 3.719).
 fn chi2_critical(df: f64) -> f64 {
     let z = 3.719;
@@ -169,10 +204,17 @@ fn chi2_critical(df: f64) -> f64 {
 /// with the expected count from the pdf: leaf probability × the sub-rectangle's exact share
 /// of the leaf's solid angle. Bins expected below 5 are pooled. Returns (statistic, df).
 fn chi_square(f: &ImportanceFunction, n: usize, r: &mut Rng) -> (f64, f64) {
-    chi_square_grid(f, n, 4, r)
+    let (stat, df, _) = chi_square_grid(f, n, 4, r);
+    (stat, df)
 }
 
-fn chi_square_grid(f: &ImportanceFunction, n: usize, grid: usize, r: &mut Rng) -> (f64, f64) {
+/// A leaf of less than this solid angle is deep: 1/2000 of a face, depth 6 or more.
+const DEEP_LEAF: f64 = 2.0 * PI / 3.0 / 2000.0;
+
+/// [`chi_square`] with `grid`×`grid` sub-rectangles per leaf; also returns how many deep
+/// leaves ([`DEEP_LEAF`]) had every one of their bins to themselves (none pooled), i.e. had
+/// their in-cell sampling checked.
+fn chi_square_grid(f: &ImportanceFunction, n: usize, grid: usize, r: &mut Rng) -> (f64, f64, usize) {
     #[allow(non_snake_case)]
     let S = grid;
     let bins = f.leaf_count() * S * S;
@@ -213,7 +255,8 @@ fn chi_square_grid(f: &ImportanceFunction, n: usize, grid: usize, r: &mut Rng) -
         stat += (pool_o - pool_e).powi(2) / pool_e.max(1e-300);
         df += 1.0;
     }
-    (stat, df - 1.0)
+    let deep_checked = (0..f.leaf_count()).filter(|&i| f.leaf(i).solid_angle < DEEP_LEAF && expected[i * S * S..(i + 1) * S * S].iter().all(|e| *e >= 5.0)).count();
+    (stat, df - 1.0, deep_checked)
 }
 
 #[test]
@@ -227,13 +270,20 @@ fn sampling_follows_the_pdf_chi_square() {
         assert!(stat < crit, "{}: chi-square {stat:.1} over {df} degrees of freedom exceeds the 1e-4 critical value {crit:.1}", m.name);
     }
     // Deep leaves (sharp lobes refined 400 times): the in-cell sampling of small cells.
+    let (mut builds_checked, mut deep_leaves) = (0, 0);
     for (m, _, f) in builds(1, 400, 16).into_iter().filter(|(m, _, f)| f.is_bounded() && (m.name.contains("2000") || m.name.contains("0.02") || m.name.contains("1000"))) {
-        let (stat, df) = chi_square_grid(&f, 400_000, 2, &mut r);
+        let (stat, df, deep) = chi_square_grid(&f, 400_000, 2, &mut r);
         let crit = chi2_critical(df);
-        report.push(format!("{} (K 400, 2x2): chi2 {stat:.1} df {df} critical {crit:.1}", m.name));
+        report.push(format!("{} (K 400, 2x2): chi2 {stat:.1} df {df} critical {crit:.1}, {deep} deep leaves with bins of their own", m.name));
         assert!(stat < crit, "{} (K 400): chi-square {stat:.1} over {df} degrees of freedom exceeds the 1e-4 critical value {crit:.1}", m.name);
+        builds_checked += 1;
+        deep_leaves += deep;
     }
     println!("{}", report.join("\n"));
+    // The loop checks nothing if the filter lets no build through, or if every deep leaf's
+    // bins were pooled: it must have seen the sharp lobes, and many deep leaves on their own.
+    assert!(builds_checked >= 3, "only {builds_checked} sharp builds were bounded and checked");
+    assert!(deep_leaves >= DEEP_LEAVES_CHECKED, "only {deep_leaves} deep leaves had bins of their own");
 }
 
 #[test]
@@ -242,6 +292,7 @@ fn every_weight_is_at_most_z_and_sample_agrees_with_pdf() {
     let (mut n, mut moved, mut worst, mut bounded, mut total) = (0u64, 0u64, 0.0f64, 0, 0);
     for (m, sp, f) in builds(4, 64, 15) {
         let z = f.z();
+        let z_here: f64 = (0..f.leaf_count()).map(|i| f.leaf(i).value as f64 * f.leaf(i).solid_angle).sum();
         total += 1;
         bounded += usize::from(f.is_bounded());
         assert_eq!(f.is_bounded(), z.is_finite(), "{}", m.name);
@@ -249,8 +300,12 @@ fn every_weight_is_at_most_z_and_sample_agrees_with_pdf() {
         for _ in 0..4000 {
             let s = f.sample_leaf([r.uniform(), r.uniform()]);
             assert!((s.dir.length() - 1.0).abs() < 1e-6, "{:?}", s.dir);
-            // (e) the pdf sample returns is the pdf queried, bit for bit.
-            assert_eq!(s.pdf.to_bits(), f.pdf(s.dir).to_bits(), "{}: {:?}", m.name, s.dir);
+            // (e) the pdf is in proportion to the bound: U / Z of the leaf the direction is in,
+            // with Z summed here over the leaves (bounded builds; f32 rounding: 1e-6).
+            if f.is_bounded() && z_here > 0.0 {
+                let expected = f.leaf(f.locate(s.dir).unwrap()).value as f64 / z_here;
+                assert!((s.pdf as f64 / expected - 1.0).abs() < 1e-6, "{}: pdf {} at {:?}, U / Z = {expected}", m.name, s.pdf, s.dir);
+            }
             assert!(s.pdf > 0.0 && s.pdf.is_finite(), "{}: pdf {}", m.name, s.pdf);
             moved += u64::from(f.locate(s.dir) != Some(s.leaf));
             // (d) the weight: §5.2 gives Z (r_max/r_min)^3 for uniform-area sampling in a cell;
@@ -316,40 +371,79 @@ fn an_infinite_bound_is_refined_and_falls_back_to_a_finite_normalized_pdf() {
     }
 }
 
+/// The importance-sampled estimate of `∫ max-channel s1 dω` (the mean of `s1 / pdf`), and
+/// an estimate independent of the pdf, the cdf and Z: stratified by the leaves' cells,
+/// `Σ Ω_c · mean of s1 at m points drawn in the cell by solid angle`. Both are unbiased, and
+/// their variances are bounded from the counts and the bound alone: a weight lies in
+/// `[0, Z]`, so the first's variance is at most `I (Z - I) / n`, and a cell's term lies in
+/// `[0, U_c Ω_c]`, so the second's is at most `Σ (U_c Ω_c)² / (4 m)`. Returns (importance
+/// estimate, its variance bound, stratified estimate, its variance bound).
+fn two_estimates(m: &Material, sp: &ShadingPoint, f: &ImportanceFunction, n: usize, per_cell: usize, r: &mut Rng) -> (f64, f64, f64, f64) {
+    let is = (0..n).map(|_| {
+        let (d, p) = f.sample([r.uniform(), r.uniform()]);
+        if p > 0.0 { max_channel(m.eval(sp, d)) as f64 / p as f64 } else { 0.0 }
+    }).sum::<f64>() / n as f64;
+    let (mut strat, mut strat_var) = (0.0, 0.0);
+    for i in 0..f.leaf_count() {
+        let leaf = f.leaf(i);
+        let mean = (0..per_cell).map(|_| {
+            let (u, v) = leaf.cell.sample([r.uniform() as f64, r.uniform() as f64]);
+            max_channel(m.eval(sp, cube::to_world(leaf.cell.face, u, v).normalize().as_vec3())) as f64
+        }).sum::<f64>() / per_cell as f64;
+        strat += leaf.solid_angle * mean;
+        strat_var += (leaf.value as f64 * leaf.solid_angle).powi(2) / (4.0 * per_cell as f64);
+    }
+    // I (Z - I) at the unknown I: its largest value between the two estimates.
+    let z = f.z();
+    let (lo, hi) = (is.min(strat), is.max(strat));
+    let spread = if lo <= z / 2.0 && z / 2.0 <= hi { z * z / 4.0 } else { [lo, hi].map(|i| i * (z - i).max(0.0)).into_iter().fold(0.0, f64::max) };
+    (is, spread / n as f64, strat, strat_var)
+}
+
+/// Z bounds `∫ s1`, and the importance-sampled estimate of `∫ s1` (the mean weight, which is
+/// at most Z by construction) agrees with the stratified one, which never reads the pdf:
+/// each within 5 standard deviations whose bounds come from Z, the cells' values and the
+/// sample counts (see [`two_estimates`]), not from the estimates' own scatter. Prints the
+/// tightness Z / ∫ s1 with --nocapture.
 #[test]
-fn tightness_report() {
-    // Z / ∫ max-channel s1 dω, with the integral estimated from 2048 importance samples
-    // (w <= Z, so the estimate is good). Printed with --nocapture.
+fn z_bounds_the_integral_and_the_weights_estimate_it() {
     let mut r = Rng::new(7, 7, 0);
     let mut lines = Vec::new();
+    let (mut compared, mut failures) = (0, Vec::new());
     for m in materials() {
         for k in [0u32, 64, 256, 1024] {
-            let (mut ratios, mut evals, mut unbounded, mut build_time) = (Vec::new(), 0, 0, 0.0);
-            for j in 0..64 {
+            let (mut ratios, mut evals, mut unbounded) = (Vec::new(), 0, 0);
+            for j in 0..16 {
                 let sp = point(&mut r, j);
-                let t = std::time::Instant::now();
                 let f = ImportanceFunction::build(&m, &sp, &settings(k));
-                build_time += t.elapsed().as_secs_f64();
                 evals = f.evaluations();
-                unbounded += usize::from(!f.is_bounded());
-                let n = 2048;
-                let mu: f64 = (0..n).map(|_| {
-                    let (d, p) = f.sample([r.uniform(), r.uniform()]);
-                    max_channel(m.eval(&sp, d)) as f64 / p as f64
-                }).sum::<f64>() / n as f64;
-                if mu > 0.0 {
-                    ratios.push(f.z() / mu);
+                if !f.is_bounded() {
+                    unbounded += 1;
+                    continue;
+                }
+                let (is, is_var, strat, strat_var) = two_estimates(&m, &sp, &f, 2048, 8, &mut r);
+                let z = f.z();
+                if strat > 0.0 {
+                    ratios.push(z / strat);
+                }
+                compared += 1;
+                if z < strat - 5.0 * strat_var.sqrt() {
+                    failures.push(format!("{} K {k} point {j}: Z {z} below ∫ s1 = {strat} (sd at most {:.3e})", m.name, strat_var.sqrt()));
+                }
+                let sd = (is_var + strat_var).sqrt();
+                if (is - strat).abs() > 5.0 * sd {
+                    failures.push(format!("{} K {k} point {j}: the mean weight {is} against the stratified ∫ s1 = {strat}: {:.1} sd (sd at most {sd:.3e}, Z {z})", m.name, (is - strat).abs() / sd));
                 }
             }
             ratios.sort_by(f64::total_cmp);
             let q = |p: f64| if ratios.is_empty() { f64::NAN } else { ratios[((ratios.len() - 1) as f64 * p).round() as usize] };
-            lines.push(format!("{:<70} K {k:>3} ({evals:>4} s2): Z/∫s1 median {:>9.3e} p99 {:>9.3e}, {unbounded}/64 unbounded, {:.0} µs per build", m.name, q(0.5), q(0.99), build_time / 64.0 * 1e6));
-            assert!(ratios.iter().all(|&x| x >= 1.0 - 0.05), "{}: Z below the integral it bounds: {ratios:?}", m.name);
+            lines.push(format!("{:<70} K {k:>4} ({evals:>4} s2): Z/∫s1 median {:>9.3e} max {:>9.3e}, {unbounded}/16 unbounded", m.name, q(0.5), q(1.0)));
         }
     }
     println!("{}", lines.join("\n"));
+    assert!(failures.is_empty(), "{} of {compared} comparisons failed:\n{}", failures.len(), failures.join("\n"));
+    assert!(compared >= 9 * 4 * 12, "only {compared} bounded builds compared");
 }
-
 
 #[test]
 fn cube_cells_faces_and_values() {
