@@ -4,7 +4,9 @@
 //! each reflecting a small light towards the camera, with direct light and with global
 //! illumination), per object, within a tolerance from the measured standard errors; an estimator with a wrong density in its MIS weight fails
 //! that same check (so it can fail); renders are the same bits for a seed with one thread or
-//! two; the key and the flag parse, and bad values are clear errors.
+//! two; the key and the flag parse, and bad values are clear errors. Beside the path tracer
+//! against itself, one check against brute force: a lone sphere of each glossy material
+//! under a white sky, whose radiance is the integral of s1 over the hemisphere.
 //!
 //! The agreement is checked on fixed eye rays (one through each pixel's centre), each
 //! estimated many times with independent generators: per object hit by the eye rays and per
@@ -372,4 +374,111 @@ fn the_key_and_the_flag_parse() {
     // The flag renders.
     let (code, out, err) = common::run_shadecut_in(&dir, &["render", "default.toml", "-o", "out.exr", "--bsdf-sampling", "bounds", "--threads", "1"]);
     assert_eq!(code, 0, "{out}\n{err}");
+}
+
+/// `∫ s1(sp, L) dω` over the directions above the geometric normal, per channel, by brute
+/// force that reads no pdf: the sphere cut into the cells of a fine importance function at
+/// `sp` (2000 refinements), and in each cell `m` directions drawn uniformly by solid angle,
+/// `Σ Ω_c · mean s1`. Unbiased, and since `s1 <= U_c` in cell `c`, its variance is at most
+/// `Σ (U_c Ω_c)² / (4 m)` (returned second; infinite if a cell is unbounded).
+fn sky_integral(mat: &shadecut::render::material::Material, sp: &ShadingPoint, m: u32, rng: &mut Rng) -> (DVec3, f64) {
+    use shadecut::render::importance::cube;
+    let f = ImportanceFunction::build(mat, sp, &BuildSettings { initial_depth: 2, refinements: 2000, max_depth: 20 });
+    let (mut sum, mut var) = (DVec3::ZERO, 0.0);
+    for i in 0..f.leaf_count() {
+        let leaf = f.leaf(i);
+        let mut cell = DVec3::ZERO;
+        for _ in 0..m {
+            let (u, v) = leaf.cell.sample([rng.uniform() as f64, rng.uniform() as f64]);
+            let dir = cube::to_world(leaf.cell.face, u, v).normalize().as_vec3();
+            if dir.dot(sp.ng) > 0.0 {
+                cell += mat.eval(sp, dir).as_dvec3();
+            }
+        }
+        sum += cell / m as f64 * leaf.solid_angle;
+        var += (leaf.value as f64 * leaf.solid_angle).powi(2) / (4.0 * m as f64);
+    }
+    (sum, var)
+}
+
+/// The path tracer with bounds sampling against a closed form: a lone sphere (convex, so
+/// every ray leaving it escapes) of each glossy material under a constant white sky of
+/// radiance 1, direct light only. Along an eye ray the radiance is `∫ s1 dω` over the upper
+/// hemisphere at the hit, computed here by brute force ([`sky_integral`]). The tolerance is 5
+/// standard deviations of bounds that need no estimate of the noise: brute force's own, and
+/// for the path tracer's mean of `N` samples: with
+/// the importance function bounded, the BSDF sample's term is at most `s1 / pdf <= Z`, and
+/// the power-heuristic light sample's `s1 p_l / (p_l² + p_b²) <= s1 / (2 p_b) <= Z / 2`, so a
+/// sample `X` (each channel) lies in `[0, 1.5 Z]` and `Var X <= 1.5 Z E[X]`, with `Z` that of
+/// the very build the path tracer makes (the six faces and 4 refinements, over this hit).
+/// Checked per ray and summed over each material's rays.
+#[test]
+fn bounds_sampling_gives_the_closed_form_under_a_white_sky() {
+    let dir = common::render_temp_dir("bsdf-sampling-sky");
+    common::write_constant_env(&dir.join("env.exr"), 64, 32, 1.0);
+    let glossy = std::fs::read_to_string(common::root().join("scenes/glossy.toml")).expect("scenes/glossy.toml");
+    let shaders = common::root().join("shaders").display().to_string();
+    let materials: String = glossy.split("\n[").filter(|t| t.starts_with("materials.")).map(|t| format!("\n[{}", t.replace("../shaders", &shaders))).collect();
+    const N: u32 = 8192;
+    const SIZE: u32 = 16;
+    let mut lines = Vec::new();
+    let (mut checked, mut unbounded) = (0, 0);
+    for name in ["phong-sharp", "ward-sharp", "ggx-sharp", "phong-broad", "ward-broad", "ggx-broad"] {
+        let text = format!("[render]\nwidth = {SIZE}\nheight = {SIZE}\nindirect = false\n\n[camera]\nposition = [0, 0.6, 3]\nlook_at = [0, 0, 0]\nfov = 45\n{materials}\n[[shape]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"{name}\"\n\n[[light]]\ntype = \"environment\"\nfile = \"env.exr\"\n");
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).expect("write the scene");
+        let scene = Scene::load(&path, &Overrides { bsdf_sampling: Some(BsdfSampling::Bounds), ..Overrides::default() }, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+        for m in &scene.materials {
+            m.prepare(Variant::S2).unwrap_or_else(|e| panic!("{e}"));
+            m.prepare_cluster().unwrap_or_else(|e| panic!("{e}"));
+        }
+        let pt = PathTracer { bounds_sampled: vec![true; scene.materials.len()], ..PathTracer::for_scene(&scene) };
+        assert_eq!(pt.max_bounces, 1, "direct light only");
+        let (mut diff, mut var) = (DVec3::ZERO, DVec3::ZERO);
+        // The middle row from the sphere's centre to its rim: views from the normal to grazing.
+        for x in SIZE / 2..SIZE {
+            let (o, d) = scene.camera.ray(Vec2::new((x as f32 + 0.5) / SIZE as f32, 0.5 + 0.5 / SIZE as f32), Vec2::ZERO);
+            let Some(hit) = scene.accel.closest(o, d, f32::INFINITY) else { continue };
+            let s = scene.accel.surface(o, d, hit);
+            let mat = &scene.materials[scene.accel.shapes[s.shape as usize].material as usize];
+            let Some(sp) = ShadingPoint::new(&s, d, mat.two_sided) else { continue };
+            let fv = pt.first_vertex(&scene, &[(o, d, Some(hit))], &mut RenderCounters::default());
+            let mut hulls = vec![0.0; mat.cluster_hulls_len()];
+            mat.cluster_hulls_at(&sp, &mut hulls);
+            let f = ImportanceFunction::build_cluster(mat, &hulls, &pt.importance);
+            assert_eq!(f.evaluations(), fv.evaluations(), "{name}: the test's build is not the path tracer's");
+            if !f.is_bounded() {
+                unbounded += 1;
+                continue;
+            }
+            let z = f.z();
+            let mut sum = DVec3::ZERO;
+            for k in 0..N {
+                let mut rng = Rng::new(1234, x as u64, k as u64);
+                sum += pt.trace(&scene, o, d, Some(hit), &fv, &mut rng, &mut RenderCounters::default(), &mut FirstHit { depth: f32::INFINITY, ..FirstHit::default() }).as_dvec3();
+            }
+            let mean = sum / N as f64;
+            let (fine, strat_var) = sky_integral(mat, &sp, 8, &mut Rng::new(4321, x as u64, 0));
+            if !strat_var.is_finite() {
+                unbounded += 1;
+                continue;
+            }
+            let v = DVec3::splat(strat_var) + 1.5 * z * fine / N as f64;
+            let tol = 5.0 * v.x.sqrt();
+            lines.push(format!("{name} pixel {x}: path {mean:.4}, brute force {fine:.4}, Z {z:.3}, tolerance (channel 0) {:.1}%", 100.0 * tol / fine.x.max(1e-12)));
+            for c in 0..3 {
+                let tol = 5.0 * v[c].sqrt();
+                assert!((mean[c] - fine[c]).abs() <= tol, "{name} pixel {x} channel {c}: the path tracer gives {:.5}, brute force {:.5}: more than {tol:.5} apart (Z {z:.3}, {N} samples)", mean[c], fine[c]);
+            }
+            diff += mean - fine;
+            var += v;
+            checked += 1;
+        }
+        for c in 0..3 {
+            let tol = 5.0 * var[c].sqrt();
+            assert!(diff[c].abs() <= tol, "{name} channel {c}: summed over its rays the path tracer is {:.5} off brute force, more than {tol:.5}", diff[c]);
+        }
+    }
+    eprintln!("{}", lines.join("\n"));
+    assert!(checked >= 30 && unbounded <= 12, "{checked} rays checked, {unbounded} with unbounded importance functions");
 }
