@@ -57,13 +57,12 @@ file = "env.exr"
 
 /// The furnace with one-pass photon mapping. The estimate is biased (density estimation
 /// blurs over edges and the sphere's curvature; the normal filter drops photons of
-/// neighbouring faces at the box's edges) and noisy (photon powers, light sampling, gather
-/// rays), so four independent renders (seeds 11-14) are averaged and the tolerance is their
-/// own: the mean of the object pixels must be 1 within 6 standard errors of the four (t with
-/// 3 degrees of freedom: P(|t| > 5.84) = 1%) plus 1% for the density estimate's bias, and the
-/// standard error must stay below 2%, so that a noisy renderer cannot pass it.
-/// Measured with `bounds`: object means 0.9906, 1.0228, 1.0101, 0.9968: mean 1.0051, standard
-/// error 0.0072; with `auto`: 0.9987, 1.0151, 1.0065, 0.9952: mean 1.0039, standard error 0.0044.
+/// neighbouring faces at the box's edges) and noisy (each render's photon map is one draw,
+/// plus light sampling and gather rays), so eight independent renders (seeds 11-18) of
+/// 200000 photons are averaged, and the mean of the object pixels must be 1 within a fixed
+/// 2%; the renders' standard error must stay below 0.6%, so that the 2% is more than three
+/// of them (the test prints the means; 2026-12-25: `bounds` 1.0020 with a standard error of
+/// 0.0054 and `auto` 1.0026 with 0.0030 at 4 renders, so about 0.3% at 8).
 /// With `photon.sampling = "bounds"` every scattering event and gather point samples the
 /// importance function (the reciprocity convention under test); with `"auto"` the diffuse
 /// white material is found not to need it and photons and gather rays leave it by cosine
@@ -77,14 +76,14 @@ fn photon_white_furnace() {
 
 fn white_furnace(sampling: &str, cosine: bool) {
     let dir = common::render_temp_dir(&format!("photon-furnace-{sampling}"));
-    let path = furnace(&dir, &format!("photons = 100000\nk = 64\ngather_rays = 64\nsampling = \"{sampling}\""));
+    let path = furnace(&dir, &format!("photons = 200000\nk = 64\ngather_rays = 64\nsampling = \"{sampling}\""));
     let mut means = Vec::new();
-    for seed in 11..15u64 {
-        let over = Overrides { seed: Some(seed), spp: Some(8), ..Overrides::default() };
+    for seed in 11..19u64 {
+        let over = Overrides { seed: Some(seed), spp: Some(16), ..Overrides::default() };
         let mut scene = Scene::load(&path, &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
         let (film, stats) = render_full(&mut scene, IntegratorKind::Photon);
         assert_eq!(stats.counts["nan_samples"], 0);
-        assert!(stats.counts["photons_stored"] > 10_000, "{} photons stored", stats.counts["photons_stored"]);
+        assert!(stats.counts["photons_stored"] > 20_000, "{} photons stored", stats.counts["photons_stored"]);
         let (scatters, by_cosine) = (stats.counts["photon_scatters"], stats.counts["photon_cosine_scatters"]);
         assert_eq!(by_cosine, if cosine { scatters } else { 0 }, "{sampling}: {by_cosine} of {scatters} scattering events by cosine sampling");
         for c in &film.rgb {
@@ -98,59 +97,78 @@ fn white_furnace(sampling: &str, cosine: bool) {
     let m = means.iter().sum::<f64>() / k;
     let se = (means.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (k - 1.0) / k).sqrt();
     eprintln!("photon furnace, sampling {sampling}: object means {means:?}, mean {m:.4}, standard error {se:.4}");
-    assert!(se < 0.02, "the four renders disagree: standard error {se}");
-    assert!((m - 1.0).abs() < 6.0 * se + 0.01, "the furnace's objects average {m}, not 1 (standard error {se})");
+    assert!(se < 0.006, "the eight renders disagree: standard error {se}");
+    assert!((m - 1.0).abs() < 0.02, "the furnace's objects average {m}, not 1 within 2% (standard error {se})");
 }
 
 fn cornell() -> PathBuf {
     common::root().join("scenes/cornell.toml")
 }
 
-/// The mean of the pixels whose reference luminance is below 2 (not the light: whether an
-/// eye ray hits the light's edge is the same noise for both, and dominates a small image).
-fn mean_off_light(image: &Film, reference: &Film) -> [f64; 3] {
+/// The pixels none of whose footprint sees an emitter: an 8×8 grid of eye rays through each
+/// (the box filter's support) all hit a shape without emission. A mask from the geometry
+/// alone, so it does not select pixels by either image's noise (whether an eye ray hits
+/// the light's edge is the same noise for both, and would dominate a small image).
+fn off_light(scene: &Scene) -> Vec<bool> {
+    let (w, h) = (scene.render.width, scene.render.height);
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = ((i % w) as f32, (i / w) as f32);
+            (0..64).all(|k| {
+                let film = glam::Vec2::new((x + ((k % 8) as f32 + 0.5) / 8.0) / w as f32, (y + ((k / 8) as f32 + 0.5) / 8.0) / h as f32);
+                let (o, d) = scene.camera.ray(film, glam::Vec2::ZERO);
+                scene.accel.closest(o, d, f32::INFINITY).is_none_or(|hit| scene.accel.shapes[scene.accel.surface(o, d, hit).shape as usize].emission.is_none())
+            })
+        })
+        .collect()
+}
+
+/// The mean of the pixels of `mask`.
+fn mean_off_light(image: &Film, mask: &[bool]) -> [f64; 3] {
     let mut s = [0.0f64; 3];
     let mut n = 0.0;
-    for (c, r) in image.rgb.iter().zip(&reference.rgb) {
-        if shadecut::render::sampling::luminance(*r) < 2.0 {
-            s = [s[0] + c.x as f64, s[1] + c.y as f64, s[2] + c.z as f64];
-            n += 1.0;
-        }
+    for (c, _) in image.rgb.iter().zip(mask).filter(|(_, m)| **m) {
+        s = [s[0] + c.x as f64, s[1] + c.y as f64, s[2] + c.z as f64];
+        n += 1.0;
     }
     s.map(|v| v / n)
 }
 
-/// Photon mapping against the path tracer on the Cornell box (32 x 32, 60000 photons), off the
-/// light. Tolerance per channel: 3% of the path mean, from measurements: at 48 x 48 with
-/// 100000 photons two seeds gave -0.1..-0.3% and -1.0..-1.8% against a 2048-spp path
-/// reference (the density estimate's bias, dark, plus the map's noise); fewer photons here
-/// mean larger radii and more bias. Measured here: `auto` -2.0%, -2.1%, -2.9%, `bounds` -1.5%,
-/// -2.0%, -2.7% (R, G, B).
+/// Photon mapping against the path tracer on the Cornell box (32 x 32, 120000 photons), over
+/// the pixels that do not see the light ([`off_light`]): per channel within a fixed 1% of the
+/// path mean. Measured on 2026-12-25 (the test prints the means): against its 1024-spp
+/// reference, `auto` -0.2%, -0.1%, -0.3% and `bounds` -0.4%, -0.3%, -0.2% (R, G, B) at
+/// 240000 photons; with 60000 and 240000 photons and photon seeds 1 and 2 every channel was
+/// within 0.3%; a 4096-spp reference of another seed was within 0.12% of the 1024-spp one.
+/// (An earlier version chose the pixels by the reference's luminance, which selected by its
+/// noise at the light's edge and put the photon means 2-3% below the path's.)
 #[test]
 fn photon_agrees_with_path_on_the_cornell_box() {
     let size = [("render.width", "32"), ("render.height", "32")];
     let mut path_scene = load_with(&cornell(), &size);
     path_scene.render.spp = 1024;
     let (reference, _) = render_full(&mut path_scene, IntegratorKind::Path);
-    let r = mean_off_light(&reference, &reference);
+    let mask = off_light(&path_scene);
+    assert!(mask.iter().filter(|m| !**m).count() >= 4, "the light covers no pixel: the mask checks nothing");
+    let r = mean_off_light(&reference, &mask);
     // The box's materials are diffuse: `auto` leaves them by cosine sampling (no s2 call in
     // tracing or gathering), `bounds` by their importance functions; both agree with path.
-    let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "60000"), ("render.spp", "16")]);
+    let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "120000"), ("render.spp", "16")]);
     let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
-    let p = mean_off_light(&image, &reference);
+    let p = mean_off_light(&image, &mask);
     eprintln!("cornell, sampling auto: photon {p:?}, path {r:?}");
     for c in 0..3 {
-        assert!((p[c] / r[c] - 1.0).abs() < 0.03, "auto, channel {c}: photon mean {} vs path {}", p[c], r[c]);
+        assert!((p[c] / r[c] - 1.0).abs() < 0.01, "auto, channel {c}: photon mean {} vs path {}", p[c], r[c]);
     }
     assert_eq!(stats.counts["photon_cosine_materials"], scene.materials.len() as u64);
     assert_eq!(stats.counts["photon_cosine_scatters"], stats.counts["photon_scatters"]);
     assert_eq!(stats.values.photon_s2_evals_per_scatter, Some(0.0));
-    let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "60000"), ("render.spp", "16"), ("photon.sampling", "\"bounds\"")]);
+    let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "120000"), ("render.spp", "16"), ("photon.sampling", "\"bounds\"")]);
     let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
-    let p = mean_off_light(&image, &reference);
+    let p = mean_off_light(&image, &mask);
     eprintln!("cornell, sampling bounds: photon {p:?}, path {r:?}");
     for c in 0..3 {
-        assert!((p[c] / r[c] - 1.0).abs() < 0.03, "bounds, channel {c}: photon mean {} vs path {}", p[c], r[c]);
+        assert!((p[c] / r[c] - 1.0).abs() < 0.01, "bounds, channel {c}: photon mean {} vs path {}", p[c], r[c]);
     }
     assert_eq!(stats.counts["photon_cosine_scatters"], 0);
     // The one-pass phases ran, and no caustic map: the box has no sharp material.
@@ -160,11 +178,20 @@ fn photon_agrees_with_path_on_the_cornell_box() {
     assert!(!stats.ran("photons caustic"));
     assert_eq!(stats.counts["caustic_map"], 0);
     assert_eq!(stats.counts["sharp_materials"], 0);
-    assert_eq!(stats.counts["photons_shot"], 60000);
+    assert_eq!(stats.counts["photons_shot"], 120000);
     // Each importance function: 24 cells and 16 splits of 4 (no leaf at the depth limit).
     assert_eq!(stats.values.photon_s2_evals_per_scatter, Some(24.0 + 4.0 * 16.0));
+    // Z against the closed form: for a diffuse material ∫ max-channel s1 dω is its largest Kd
+    // channel, and Z bounds that integral at every event, so every Z is at least the darkest
+    // material's (green, 0.378) and the p99 at least the white's (0.886: white takes most
+    // of the events). The bound of 88 s2 calls is not loose by more than 2x (measured
+    // 2026-12-25: mean 0.985, p99 1.35).
+    let albedo: Vec<f64> = scene.materials.iter().map(|m| m.params[m.shader.shader().param_index("Kd").expect("diffuse.sl has Kd")].iter().fold(0.0f32, |a, &b| a.max(b)) as f64).collect();
+    let (darkest, brightest) = (albedo.iter().copied().fold(f64::INFINITY, f64::min), albedo.iter().copied().fold(0.0, f64::max));
     let (zm, z99) = (stats.values.photon_z_mean.unwrap(), stats.values.photon_z_p99.unwrap());
-    assert!(zm > 0.0 && z99 >= zm * 0.5 && z99.is_finite(), "Z mean {zm}, p99 {z99}");
+    eprintln!("Z mean {zm}, p99 {z99}; albedos {albedo:?}");
+    assert!(zm >= darkest && zm <= z99, "Z mean {zm} (p99 {z99}) below the darkest material's ∫ s1 = {darkest}");
+    assert!(z99 >= brightest && z99 <= 2.0 * brightest, "Z p99 {z99} outside [{brightest}, 2 x {brightest}] (the white material's ∫ s1 and twice it)");
 }
 
 /// A diffuse floor, and a GGX sphere and mirror of roughness `roughness`, under a small quad
@@ -241,7 +268,9 @@ fn caustic_map_only_where_the_scene_calls_for_it() {
     assert_eq!(stats.counts["caustic_map"], 1);
     assert!(stats.ran("photons caustic") && stats.ran("photon map caustic"));
     assert_eq!(stats.counts["caustic_photons_shot"], 4000);
-    // Measured: 79 of 4000 (most aimed photons reach the floor first, or leave the scene).
+    // Few are stored (most aimed photons reach the floor first, or leave the scene): the
+    // test prints how many; 79 of 4000 on 2026-12-25.
+    eprintln!("{} of 4000 caustic photons stored", stats.counts["caustic_photons_stored"]);
     assert!(stats.counts["caustic_photons_stored"] > 20, "{} caustic photons stored", stats.counts["caustic_photons_stored"]);
     let note = |s: &Stats, key: &str| s.notes.iter().find(|(k, _)| k == key).map(|(_, t)| t.clone()).unwrap_or_default();
     assert!(note(&stats, "sharp materials").starts_with("metal"), "{:?}", stats.notes);
@@ -287,21 +316,22 @@ fn photon_is_deterministic_across_threads_and_crops() {
     }
 }
 
-/// Progressive photon mapping (SPPM) on the Cornell box agrees with the path tracer, with the
-/// same 3% as one pass (measured: 2 passes 1.4%, 16 passes 0.7% for the largest channel).
+/// Progressive photon mapping (SPPM) on the Cornell box agrees with the path tracer within
+/// 3% off the light (the test prints the means; 2026-12-25, 16 passes: -0.5%, -0.4%, -0.4%).
 #[test]
 fn progressive_photon_mapping_agrees_with_path() {
     let size = [("render.width", "16"), ("render.height", "16")];
     let mut path_scene = load_with(&cornell(), &size);
     path_scene.render.spp = 1024;
     let (reference, _) = render_full(&mut path_scene, IntegratorKind::Path);
-    let r = mean_off_light(&reference, &reference);
+    let mask = off_light(&path_scene);
+    let r = mean_off_light(&reference, &mask);
     let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "5000"), ("photon.k", "16"), ("photon.passes", "16"), ("render.spp", "4")]);
     let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
     assert_eq!(stats.counts["photon_passes"], 16);
     assert_eq!(stats.counts["photons_shot"], 5000 * 16);
     assert!(!stats.ran("photons global") && stats.ran("photons progressive"));
-    let p = mean_off_light(&image, &reference);
+    let p = mean_off_light(&image, &mask);
     eprintln!("cornell progressive: photon {p:?}, path {r:?}");
     for c in 0..3 {
         assert!((p[c] / r[c] - 1.0).abs() < 0.03, "channel {c}: progressive mean {} vs path {}", p[c], r[c]);
