@@ -61,8 +61,9 @@ file = "env.exr"
 /// plus light sampling and gather rays), so eight independent renders (seeds 11-18) of
 /// 200000 photons are averaged, and the mean of the object pixels must be 1 within a fixed
 /// 2%; the renders' standard error must stay below 0.6%, so that the 2% is more than three
-/// of them (the test prints the means; 2026-12-25: `bounds` 1.0020 with a standard error of
-/// 0.0054 and `auto` 1.0026 with 0.0030 at 4 renders, so about 0.3% at 8).
+/// of them (the test prints the means; 2026-12-25: `bounds` 1.0046 with a standard error of
+/// 0.0044, `auto` 1.0040 with 0.0042; the renders themselves spread by about 1.2%, mostly
+/// from seed to seed, i.e. from one photon map to the next).
 /// With `photon.sampling = "bounds"` every scattering event and gather point samples the
 /// importance function (the reciprocity convention under test); with `"auto"` the diffuse
 /// white material is found not to need it and photons and gather rays leave it by cosine
