@@ -72,9 +72,10 @@ fn cluster_bounds_agree_and_contain_point_values_for_every_library_shader() {
     }
     assert!(failures.is_empty(), "{} failure(s):\n{}", failures.len(), failures.join("\n\n"));
     // The hulls keep what correlates the inputs at the points (a mirror direction, a
-    // perturbed normal), and the unit-input facts keep dot products of directions within 1
-    // (measured medians of width over s3's: phong 0.17, marble 0.36, glossy_normalmap 0.64,
-    // blinn_phong 0.67, the others 0.72-0.84).
+    // perturbed normal), and the unit-input facts keep dot products of directions within 1.
+    // The test prints the medians of width over s3's (`-- --nocapture`); on 2026-12-25:
+    // phong 0.17, marble 0.36, glossy_normalmap 0.64, blinn_phong 0.67, the others 0.72-0.84.
+    eprintln!("median cluster bound width over s3's: {}", narrower.iter().map(|(f, r)| format!("{} {r:.2}", f.rsplit('/').next().unwrap_or(f).trim_end_matches(".sl"))).collect::<Vec<_>>().join(", "));
     for (file, ratio) in &narrower {
         assert!(*ratio < 0.9, "{file}: median cluster bound width {ratio:.3}x s3's ({narrower:?})");
     }
