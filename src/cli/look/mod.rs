@@ -105,6 +105,12 @@ fn look(args: &LookArgs) -> Result<(), String> {
         Err(e) => eprintln!("warning: {e}"),
     })?;
     watcher.watch(std::slice::from_ref(&args.scene))?;
+    let first = Session::open(&args.scene, overrides.clone());
+    if let Err(message) = &first {
+        if !args.scene.is_file() {
+            return Err(message.clone());
+        }
+    }
 
     let shared = Arc::new(Shared::default());
     let web = if args.no_web { None } else { Some(server::bind(SocketAddr::new(args.bind, args.port), args.allow_remote, server::Limits::from_env()?)?) };
@@ -133,7 +139,7 @@ fn look(args: &LookArgs) -> Result<(), String> {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
         libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
     }
-    let Some(mut session) = open_when_it_loads(&args.scene, &overrides, &requests, &shared)? else {
+    let Some(mut session) = open_when_it_loads(&args.scene, &overrides, first, &requests, &shared)? else {
         stop_web();
         println!("look: stopped");
         return Ok(());
@@ -152,14 +158,16 @@ fn look(args: &LookArgs) -> Result<(), String> {
 /// (what it names may be elsewhere, e.g. a shader in another folder).
 const RETRY: Duration = Duration::from_secs(1);
 
-/// Opens the scene. While it does not load (a scene, shader or mesh error), shows why on the
-/// terminal and the page and tries again at each change in the scene's folder and every
+/// The scene opened (`first`: the attempt made before the page was served, so that a scene
+/// that loads is open when the page is). While it does not load (a scene, shader or mesh
+/// error), shows why on the terminal and the page and tries again at each change in the scene's folder and every
 /// [`RETRY`], until it loads (`Some`) or the user stops (`None`). A path that is not a file is
 /// an error at once: no edit fixes it.
-fn open_when_it_loads(scene: &Path, overrides: &Overrides, requests: &mpsc::Receiver<Request>, shared: &Shared) -> Result<Option<Session>, String> {
+fn open_when_it_loads(scene: &Path, overrides: &Overrides, first: Result<Session, String>, requests: &mpsc::Receiver<Request>, shared: &Shared) -> Result<Option<Session>, String> {
     let mut shown: Option<String> = None;
+    let mut attempt = Some(first);
     loop {
-        match Session::open(scene, overrides.clone()) {
+        match attempt.take().unwrap_or_else(|| Session::open(scene, overrides.clone())) {
             Ok(session) => {
                 if shown.is_some() {
                     println!("look: {} loaded", scene.display());

@@ -225,44 +225,27 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
             let streams = cx.streams.cap;
             Reply::Events(cx.streams.enter().ok_or_else(|| Refusal::new(503, format!("too many event streams ({streams} open); close a page of this server")))?)
         }
-        ("POST", "/param") => {
-            let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
-            let (material, param, value) = parse_param(body).map_err(|why| Refusal::new(400, why))?;
-            match ask(cx, |claim, reply| Request::SetParam { material, param, value, claim, reply })? {
-                Ok(()) => Reply::Json(200, json!({ "ok": true })),
-                Err(why) => loop_refusal(why, 400),
-            }
-        }
-        ("POST", "/view") => {
-            let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
-            let view = parse_view(body).map_err(|why| Refusal::new(400, why))?;
-            match ask(cx, |claim, reply| Request::SetView { view, claim, reply })? {
-                Ok(()) => Reply::Json(200, json!({ "ok": true })),
-                Err(why) => loop_refusal(why, 400),
-            }
-        }
-        ("POST", "/exposure") => {
-            let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
-            let stops = parse_exposure(body).map_err(|why| Refusal::new(400, why))?;
-            match ask(cx, |claim, reply| Request::SetExposure { stops, claim, reply })? {
-                Ok(()) => Reply::Json(200, json!({ "ok": true })),
-                Err(why) => loop_refusal(why, 400),
-            }
-        }
-        ("POST", "/integrator") => {
-            let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
-            let kind = parse_integrator(body).map_err(|why| Refusal::new(400, why))?;
-            match ask(cx, |claim, reply| Request::SetIntegrator { kind, claim, reply })? {
-                Ok(()) => Reply::Json(200, json!({ "ok": true })),
-                Err(why) => loop_refusal(why, 400),
-            }
-        }
+        ("POST", "/param") => action(request, cx, parse_param, |(material, param, value), claim, reply| Request::SetParam { material, param, value, claim, reply })?,
+        ("POST", "/view") => action(request, cx, parse_view, |view, claim, reply| Request::SetView { view, claim, reply })?,
+        ("POST", "/exposure") => action(request, cx, parse_exposure, |stops, claim, reply| Request::SetExposure { stops, claim, reply })?,
+        ("POST", "/integrator") => action(request, cx, parse_integrator, |kind, claim, reply| Request::SetIntegrator { kind, claim, reply })?,
         ("POST", "/save") => match ask(cx, |claim, reply| Request::SaveExr { claim, reply })? {
             Ok(path) => Reply::Json(200, json!({ "saved": path.display().to_string() })),
             Err(why) => loop_refusal(why, 409),
         },
         (_, "/" | "/image.png" | "/status" | "/sources" | "/events" | "/param" | "/view" | "/exposure" | "/integrator" | "/save") => return Err(Refusal::new(405, "method not allowed")),
         _ => return Err(Refusal::new(404, "no such page")),
+    })
+}
+
+/// An action with a JSON body: parsed by `parse` (a 400 with why if it does not), asked of the
+/// loop as `make` makes it, answered `{"ok": true}` or 400 with the loop's reason.
+fn action<V>(request: &http::Request, cx: &Context, parse: fn(&str) -> Result<V, String>, make: impl FnOnce(V, Claim, Sender<Result<(), String>>) -> Request) -> Result<Reply, Refusal> {
+    let body = std::str::from_utf8(&request.body).map_err(|_| Refusal::new(400, "the body is not UTF-8"))?;
+    let value = parse(body).map_err(|why| Refusal::new(400, why))?;
+    Ok(match ask(cx, |claim, reply| make(value, claim, reply))? {
+        Ok(()) => Reply::Json(200, json!({ "ok": true })),
+        Err(why) => Reply::Json(400, json!({ "error": why })),
     })
 }
 
