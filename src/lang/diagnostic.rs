@@ -53,7 +53,9 @@ pub fn headline(file: &str, source: &str, d: &Diagnostic) -> String {
     format!("{file}:{line}:{col}: error: {}", d.message)
 }
 
-/// Full text of a diagnostic: the headline, then ariadne's picture of the source line and caret.
+/// Full text of a diagnostic: the headline, then ariadne's picture of the source line and caret
+/// (its box, which names `file:line:col` again, as rustc's `-->` line does). The message is said
+/// once: ariadne's own first line (`Error: message`) repeated the headline and is left out.
 /// Colour only when asked (a terminal); golden files use plain text.
 pub fn render(file: &str, source: &str, d: &Diagnostic, color: bool) -> String {
     use ariadne::{Config, IndexType, Label, Report, ReportKind, Source};
@@ -72,5 +74,6 @@ pub fn render(file: &str, source: &str, d: &Diagnostic, color: bool) -> String {
         Ok(()) => String::from_utf8_lossy(&out).into_owned(),
         Err(_) => String::new(),
     };
+    let picture = picture.split_once('\n').map_or(String::new(), |(_, box_lines)| box_lines.to_string());
     format!("{}\n{picture}", headline(file, source, d))
 }
