@@ -531,6 +531,30 @@ fn no_web_writes_the_preview_after_each_pass_and_ctrl_c_leaves_no_partial_file()
     assert!(look.lines().iter().any(|l| l == "look: stopped"));
 }
 
+/// `--no-web` prints a line per pass and writes the EXR (-o) once the image reaches its
+/// samples, with nothing on the page's side to ask for it; `--open` there is warned of.
+#[test]
+fn no_web_prints_each_pass_and_writes_the_exr_when_the_image_is_complete() {
+    let dir = scene_dir("look-noweb-exr", 4);
+    let mut look = Look::start(&dir, &["--no-web", "--open", "-o", "kept.exr"]);
+    let exr = dir.join("kept.exr");
+    let image = poll("the EXR of the complete image", || shadecut::render::film::exr::read(&exr).ok());
+    assert_eq!((image.width, image.height), (32, 32));
+    let mut lines = Vec::new();
+    poll("the pass lines and the wrote line", || {
+        lines.extend(look.lines());
+        (lines.iter().any(|l| l.starts_with("wrote ") && l.contains("kept.exr")) && lines.iter().any(|l| l.starts_with("pass 1: 1 of 4 spp ("))).then_some(())
+    });
+    assert!(lines.iter().any(|l| l.starts_with("pass ") && l.contains(": 4 of 4 spp (")), "{lines:?}");
+    // SAFETY: a signal to our own child process.
+    assert_eq!(unsafe { libc::kill(look.child.id() as i32, libc::SIGINT) }, 0);
+    let status = poll("the exit after Ctrl-C", || look.child.try_wait().expect("waitable"));
+    assert!(status.success(), "{status}");
+    let mut err = String::new();
+    look.child.stderr.take().expect("piped").read_to_string(&mut err).expect("stderr");
+    assert!(err.contains("warning: --open does nothing with --no-web"), "{err}");
+}
+
 /// Headless Chromium with one page, driven over the DevTools protocol (a websocket); the
 /// browser's process group is killed when dropped.
 struct Browser {

@@ -3,7 +3,8 @@
 //! and the image as PNG bytes in [`Shared`] (which the web server reads), writes the PNG
 //! preview if asked, and tells the caller what happened through [`Event`]s (which the command
 //! line prints). Every file it writes goes through the caller's output check and is written
-//! atomically.
+//! atomically. An image the PNG encoder refuses is published as the reason (the page gets a
+//! 500 with it) and told as [`Event::Failed`].
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -78,11 +79,20 @@ pub struct Status {
     pub materials: Vec<MaterialInfo>,
 }
 
-/// The status and the image's PNG bytes, with a condition variable signalled on each update.
-#[derive(Default)]
+/// The image as the page gets it: its PNG bytes (empty before the first pass), or why it
+/// could not be encoded.
+pub type Image = Result<Arc<Vec<u8>>, String>;
+
+/// The status and the image, with a condition variable signalled on each update.
 pub struct Shared {
-    state: Mutex<(Status, Arc<Vec<u8>>)>,
+    state: Mutex<(Status, Image)>,
     updated: Condvar,
+}
+
+impl Default for Shared {
+    fn default() -> Shared {
+        Shared { state: Mutex::new((Status::default(), Ok(Arc::default()))), updated: Condvar::new() }
+    }
 }
 
 impl Shared {
@@ -90,7 +100,9 @@ impl Shared {
         self.state.lock().unwrap_or_else(|e| e.into_inner()).0.clone()
     }
 
-    pub fn png(&self) -> Arc<Vec<u8>> {
+    /// The last image's PNG bytes, or why the last image could not be encoded (a page must
+    /// not be served an empty image as if it were one).
+    pub fn png(&self) -> Image {
         self.state.lock().unwrap_or_else(|e| e.into_inner()).1.clone()
     }
 
@@ -101,7 +113,7 @@ impl Shared {
         guard.0.clone()
     }
 
-    fn publish(&self, update: impl FnOnce(&mut Status, &mut Arc<Vec<u8>>)) {
+    fn publish(&self, update: impl FnOnce(&mut Status, &mut Image)) {
         let mut guard = self.state.lock().unwrap_or_else(|e| e.into_inner());
         let (status, png) = &mut *guard;
         update(status, png);
@@ -116,6 +128,9 @@ pub struct Outputs<'a> {
     pub exr: PathBuf,
     /// The PNG written after every pass (`--no-web`), if any.
     pub png_each_pass: Option<PathBuf>,
+    /// Writes the EXR when the image reaches its samples, and on stopping if a pass finished
+    /// since (`--no-web`, which has no page to ask for it).
+    pub exr_when_complete: bool,
     pub check: &'a dyn Fn(&[PathBuf]) -> Result<(), String>,
 }
 
@@ -127,12 +142,14 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
     publish_state(session, shared, None);
     // The change whose first pass is still to come, with when it arrived.
     let mut pending: Option<(Instant, PendingKind)> = None;
+    // A pass finished since the EXR was last written (`exr_when_complete`).
+    let mut unsaved = false;
     while !stop.load(Ordering::SeqCst) {
         let first = if session.progression.next_pass().is_none() {
             match requests.recv_timeout(IDLE_WAIT) {
                 Ok(r) => Some(r),
                 Err(RecvTimeoutError::Timeout) => None,
-                Err(RecvTimeoutError::Disconnected) => return,
+                Err(RecvTimeoutError::Disconnected) => break,
             }
         } else {
             requests.try_recv().ok()
@@ -177,11 +194,18 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
         let Some(result) = session.render_pass() else { continue };
         match result {
             Ok(pass) => {
-                publish_pass(session, shared, &pass, pending.as_ref().map(|p| p.0));
+                if let Err(e) = publish_pass(session, shared, &pass, pending.as_ref().map(|p| p.0)) {
+                    on_event(Event::Failed(e));
+                }
                 if let Some(path) = &outputs.png_each_pass {
                     if let Err(e) = write_png(session, path, outputs) {
                         on_event(Event::Failed(e));
                     }
+                }
+                unsaved = true;
+                // The image reached its samples: what a look-dev user keeps, written without a page.
+                if outputs.exr_when_complete && session.progression.next_pass().is_none() {
+                    save_and_tell(session, outputs, &mut unsaved, on_event);
                 }
                 on_event(Event::Pass(pass));
                 if let Some((arrived, kind)) = pending.take() {
@@ -197,6 +221,21 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
                 on_event(Event::Failed(problem.text));
             }
         }
+    }
+    // Stopped with an image newer than the EXR: it is kept too.
+    if outputs.exr_when_complete && unsaved {
+        save_and_tell(session, outputs, &mut unsaved, on_event);
+    }
+}
+
+/// Writes the EXR output (`exr_when_complete`) and tells the caller how it went.
+fn save_and_tell(session: &Session, outputs: &Outputs, unsaved: &mut bool, on_event: &mut dyn FnMut(Event)) {
+    match save_exr(session, outputs) {
+        Ok(p) => {
+            *unsaved = false;
+            on_event(Event::Saved(p));
+        }
+        Err(e) => on_event(Event::Failed(e)),
     }
 }
 
@@ -222,11 +261,14 @@ fn publish_state(session: &Session, shared: &Shared, reload: Option<&Reload>) {
     });
 }
 
-fn publish_pass(session: &Session, shared: &Shared, pass: &Pass, change: Option<Instant>) {
+/// Publishes a finished pass with its image; `Err` says why the image could not be encoded
+/// as PNG (the page is then answered with that, not an empty image).
+fn publish_pass(session: &Session, shared: &Shared, pass: &Pass, change: Option<Instant>) -> Result<(), String> {
     let p = &session.progression;
-    let bytes = png::encode_rgb(p.width, p.height, &p.image()).unwrap_or_default();
+    let image = encoded(png::encode_rgb(p.width, p.height, &p.image()));
+    let result = image.as_ref().map(|_| ()).map_err(Clone::clone);
     shared.publish(|s, png| {
-        *png = Arc::new(bytes);
+        *png = image;
         (s.width, s.height, s.pass, s.spp, s.target_spp) = (p.width, p.height, pass.pass, pass.total_spp, p.target);
         s.pass_ms = pass.took.as_secs_f64() * 1e3;
         s.render_ms = if pass.pass == 1 { s.pass_ms } else { s.render_ms + s.pass_ms };
@@ -235,6 +277,12 @@ fn publish_pass(session: &Session, shared: &Shared, pass: &Pass, change: Option<
         }
         s.problems = session.problems();
     });
+    result
+}
+
+/// The page's image from the encoder's result.
+fn encoded(bytes: std::io::Result<Vec<u8>>) -> Image {
+    bytes.map(Arc::new).map_err(|e| format!("cannot encode the image as PNG: {e}"))
 }
 
 fn film_of(session: &Session) -> Film {
@@ -257,4 +305,25 @@ fn write_png(session: &Session, path: &std::path::Path, outputs: &Outputs) -> Re
     (outputs.check)(session.inputs())?;
     let p = &session.progression;
     png::write_rgb(path, p.width, p.height, &p.image()).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An image the encoder refuses is published as the encoder's reason, which the page is
+    /// answered with, never as empty PNG bytes that look like an image.
+    #[test]
+    fn an_image_that_cannot_be_encoded_is_published_as_an_error() {
+        let shared = Shared::default();
+        assert_eq!(shared.png().map(|b| b.len()), Ok(0), "before the first pass: no image yet");
+        // Two by two pixels from one: the encoder refuses the short data.
+        let refused = encoded(png::encode_rgb(2, 2, &[glam::Vec3::ONE]));
+        shared.publish(|_, png| *png = refused);
+        let why = shared.png().expect_err("an encoding failure is not an image");
+        assert!(why.contains("cannot encode the image as PNG"), "{why}");
+        let fine = encoded(png::encode_rgb(2, 2, &[glam::Vec3::ONE; 4]));
+        shared.publish(|_, png| *png = fine);
+        assert!(shared.png().is_ok_and(|b| b.starts_with(b"\x89PNG")));
+    }
 }

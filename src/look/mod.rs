@@ -54,6 +54,8 @@ pub struct Pass {
     pub pass: u32,
     pub spp: u32,
     pub total_spp: u32,
+    /// The samples the progression stops at.
+    pub target_spp: u32,
     pub took: Duration,
 }
 
@@ -254,7 +256,7 @@ impl Session {
         Some(match result {
             Ok(film) => {
                 self.progression.fold(&film.rgb, spp, took);
-                Ok(Pass { pass: pass + 1, spp, total_spp: self.progression.spp, took })
+                Ok(Pass { pass: pass + 1, spp, total_spp: self.progression.spp, target_spp: self.progression.target, took })
             }
             Err(e) => {
                 // Not retried until something changes: stop this progression.

@@ -1,7 +1,8 @@
 //! `shadecut look SCENE.toml`: look development. Opens the scene, renders it progressively,
 //! reloads what changes on disk (see [`shadecut::look`]) and serves a page with the image,
 //! the shader errors and a control per parameter ([`server`]); `--no-web` writes the PNG
-//! preview after every pass instead. One terminal line per reload. Ctrl-C ends it between
+//! preview after every pass instead (a line each), and the EXR when the image reaches its
+//! samples and at Ctrl-C. One terminal line per reload. Ctrl-C ends it between
 //! passes; every file is written atomically, so none is left partial.
 
 mod guard;
@@ -43,11 +44,13 @@ pub struct LookArgs {
     /// Opens the page in the desktop's browser (xdg-open).
     #[arg(long)]
     pub open: bool,
-    /// No page: write the PNG preview after every pass.
+    /// No page: write the PNG preview after every pass (one line each), and the EXR (-o)
+    /// when the image reaches its samples and at Ctrl-C.
     #[arg(long)]
     pub no_web: bool,
-    /// The EXR that "save" writes (default: the scene's name with .exr, in the current
-    /// directory); the PNG preview of --no-web goes beside it.
+    /// The EXR that "save" writes, or --no-web when the image is complete (default: the
+    /// scene's name with .exr, in the current directory); the PNG preview of --no-web goes
+    /// beside it.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// Samples per pixel to stop at (default: the scene's render.spp).
@@ -121,7 +124,10 @@ fn look(args: &LookArgs) -> Result<(), String> {
             }
         }
     } else {
-        println!("look: writing {} after every pass (Ctrl-C to stop)", exr.with_extension("png").display());
+        if args.open {
+            eprintln!("warning: --open does nothing with --no-web: there is no page to open");
+        }
+        println!("look: writing {} after every pass, and {} when the image reaches its samples and at Ctrl-C (Ctrl-C to stop)", exr.with_extension("png").display(), exr.display());
     }
     flush();
     // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
@@ -129,8 +135,8 @@ fn look(args: &LookArgs) -> Result<(), String> {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
         libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
     }
-    let driver_outputs = Outputs { exr: exr.clone(), png_each_pass: args.no_web.then(|| exr.with_extension("png")), check: &check };
-    let mut on_event = |event: Event| print_event(&event, &mut watcher);
+    let driver_outputs = Outputs { exr: exr.clone(), png_each_pass: args.no_web.then(|| exr.with_extension("png")), exr_when_complete: args.no_web, check: &check };
+    let mut on_event = |event: Event| print_event(&event, &mut watcher, args.no_web);
     driver::run(&mut session, &requests, &shared, &driver_outputs, &STOP, &mut on_event);
     if let (Some(w), Some(t)) = (&web, serving) {
         w.stop();
@@ -158,9 +164,10 @@ fn print_problems(problems: &[Problem]) {
     }
 }
 
-/// One line per reload (and the problems it left); passes are not printed. After a reload the
-/// watcher learns of the scene's new input folders.
-fn print_event(event: &Event, watcher: &mut Watcher) {
+/// One line per reload (and the problems it left); passes only with `--no-web` (the page shows
+/// them otherwise): `pass N: S of T spp (X ms)`. After a reload the watcher learns of the
+/// scene's new input folders.
+fn print_event(event: &Event, watcher: &mut Watcher, passes: bool) {
     match event {
         Event::Reloaded { reload, first_pass, problems, inputs } => {
             if let Err(e) = watcher.watch(inputs) {
@@ -172,6 +179,7 @@ fn print_event(event: &Event, watcher: &mut Watcher) {
             print_problems(problems);
         }
         Event::Param { material, param, first_pass } => println!("param: {material}.{param} (compiled 0; first pass {:.1} ms)", ms(*first_pass)),
+        Event::Pass(p) if passes => println!("pass {}: {} of {} spp ({:.1} ms)", p.pass, p.total_spp, p.target_spp, ms(p.took)),
         Event::Pass(_) => {}
         Event::Failed(message) => eprintln!("error: {message}"),
         Event::Saved(path) => println!("wrote {}", path.display()),

@@ -16,7 +16,7 @@ use std::sync::mpsc::{self, RecvTimeoutError, Sender};
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
-use shadecut::look::driver::{Claim, Request, Shared};
+use shadecut::look::driver::{Claim, Image, Request, Shared};
 
 use super::guard::Guard;
 use super::http::{self, Refusal, Unread};
@@ -176,7 +176,7 @@ fn refuse_and_close(mut stream: TcpStream, refusal: &Refusal, drain: Duration) {
 /// A route's answer.
 enum Reply {
     Page,
-    Png(Arc<Vec<u8>>),
+    Png(Image),
     Json(u16, Value),
     Events(Place),
 }
@@ -196,7 +196,9 @@ fn serve(mut stream: TcpStream, cx: &Context) {
         Err(r) => return refuse_and_close(stream, &r, drain),
         Ok(Reply::Events(place)) => return events(stream, &cx.shared, place),
         Ok(Reply::Page) => http::reply(&mut stream, 200, "text/html; charset=utf-8", PAGE.as_bytes()),
-        Ok(Reply::Png(png)) => http::reply(&mut stream, 200, "image/png", &png),
+        Ok(Reply::Png(Ok(png))) => http::reply(&mut stream, 200, "image/png", &png),
+        // The loop logged it when it happened (`error:` on the terminal).
+        Ok(Reply::Png(Err(why))) => http::reply(&mut stream, 500, "text/plain; charset=utf-8", format!("{why}\n").as_bytes()),
         Ok(Reply::Json(code, value)) => http::reply(&mut stream, code, "application/json", value.to_string().as_bytes()),
     };
     if written.is_ok() {
