@@ -136,7 +136,11 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
             if scene.render.bsdf_sampling == BsdfSampling::Bounds {
                 prepare_bounds(scene, kind, BoundMode::Interval, stats)?;
             }
-            Box::new(PathTracer::for_scene(scene))
+            let path = PathTracer::for_scene(scene);
+            if scene.render.bsdf_sampling == BsdfSampling::Bounds {
+                add(&mut stats.counts.bounds_sampled_materials, path.bounds_sampled.iter().filter(|&&b| b).count() as u64);
+            }
+            Box::new(path)
         }
         IntegratorKind::Photon => unreachable!("photon renders return above"),
         IntegratorKind::Brute => Box::new(Brute { vpls: vpls.as_ref().expect("made above") }),

@@ -44,6 +44,7 @@ stat_record! {
     Counts: u64 {
         bound_checks,
         bound_violations,
+        bounds_sampled_materials,
         camera_rays,
         caustic_map,
         caustic_photons_shot,
@@ -57,6 +58,7 @@ stat_record! {
         light_tree_nodes,
         max_cut_hits,
         mdlc_pixels,
+        nan_photons,
         nan_samples,
         photon_cosine_materials,
         photon_cosine_scatters,

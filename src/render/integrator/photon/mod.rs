@@ -141,10 +141,10 @@ pub fn z_summary(z: &mut [f32]) -> Option<(f64, f64)> {
 }
 
 /// Traces one map's photons and builds the map, recording its phases (`photons NAME`,
-/// `photon map NAME`) and counts.
-pub fn build_map(scene: &Scene, roles: (&[bool], &[bool]), settings: &TraceSettings, name: &str, all: &mut TraceCounts, stats: &mut Stats) -> PhotonMap {
+/// `photon map NAME`) and counts; `progress(done)` as [`trace::trace`] calls it.
+pub fn build_map(scene: &Scene, roles: (&[bool], &[bool]), settings: &TraceSettings, name: &str, all: &mut TraceCounts, stats: &mut Stats, progress: &(dyn Fn(u64) + Sync)) -> PhotonMap {
     let t = Instant::now();
-    let (photons, counts) = trace::trace(scene, roles, settings);
+    let (photons, counts) = trace::trace(scene, roles, settings, progress);
     stats.phase(&format!("photons {name}"), t.elapsed());
     let (shot, stored) = if settings.kind == MapKind::Caustic { (&mut stats.counts.caustic_photons_shot, &mut stats.counts.caustic_photons_stored) } else { (&mut stats.counts.photons_shot, &mut stats.counts.photons_stored) };
     add(shot, counts.shot);
@@ -163,6 +163,7 @@ pub fn record_tracing(all: &mut TraceCounts, stats: &mut Stats) {
     add(&mut stats.counts.photon_cosine_scatters, all.cosine_scatters);
     add(&mut stats.counts.shader_evals_s2, all.calls.bound_evals);
     add(&mut stats.counts.nan_samples, all.calls.nan_samples);
+    add(&mut stats.counts.nan_photons, all.nan_photons);
     if all.scatters > 0 {
         stats.values.photon_s2_evals_per_scatter = Some(all.calls.bound_evals as f64 / all.scatters as f64);
     }
@@ -231,7 +232,8 @@ impl PixelIntegrator for PhotonMapper<'_> {
 }
 
 /// Renders `window` with the photon integrator (the bounding variant s2 prepared), each
-/// phase in the stats; the progressive mode when `photon.passes > 1`.
+/// phase in the stats; the progressive mode when `photon.passes > 1`. `progress(done, total)`
+/// covers photon tracing and rendering, a photon path weighing as an eye or gather ray.
 pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget, progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> Result<(Film, RenderCounters), BudgetError> {
     let settings = PhotonSettings::of_scene(scene);
     check_memory(scene, &settings, budget)?;
@@ -245,16 +247,24 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     let mut all = TraceCounts::default();
     // Direct light only: the visible points need no map (light sampling is the whole answer).
     let global_kind = TraceSettings { kind: MapKind::Global, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, build_sharp: settings.build_sharp, pass: 0, target: None };
-    let global = if settings.max_depth > 1 { build_map(scene, (&sharp, &cosine), &global_kind, "global", &mut all, stats) } else { PhotonMap::build(Vec::new()) };
+    let wants_global = settings.max_depth > 1;
     let wants_caustics = sharp.iter().any(|&s| s) && settings.caustic_photons > 0 && settings.max_depth > 1;
-    let caustic = wants_caustics.then(|| build_map(scene, (&sharp, &cosine), &TraceSettings { kind: MapKind::Caustic, photons: settings.caustic_photons, target: aim::sharp_target(scene, &sharp), ..global_kind }, "caustic", &mut all, stats));
+    // One progress for the whole job: a photon path counts as much as an eye or gather ray.
+    let global_photons = if wants_global { settings.photons as u64 } else { 0 };
+    let traced = global_photons + if wants_caustics { settings.caustic_photons as u64 } else { 0 };
+    let gather = if wants_global { settings.gather_rays as u64 } else { 0 };
+    let eye_rays = window.pixels() as u64 * (scene.render.spp as u64 + gather);
+    let total = (traced + eye_rays) as usize;
+    let global = if wants_global { build_map(scene, (&sharp, &cosine), &global_kind, "global", &mut all, stats, &|d| progress(d as usize, total)) } else { PhotonMap::build(Vec::new()) };
+    let caustic = wants_caustics.then(|| build_map(scene, (&sharp, &cosine), &TraceSettings { kind: MapKind::Caustic, photons: settings.caustic_photons, target: aim::sharp_target(scene, &sharp), ..global_kind }, "caustic", &mut all, stats, &|d| progress((global_photons + d) as usize, total)));
     add(&mut stats.counts.caustic_map, u64::from(caustic.is_some()));
     stats.note("caustic map", caustic_decision(&sharp, &settings, caustic.as_ref()));
     record_tracing(&mut all, stats);
     add(&mut stats.counts.photon_passes, 1);
     let mapper = PhotonMapper { settings: &settings, sharp: &sharp, cosine: &cosine, global: &global, caustic: caustic.as_ref() };
     let t = Instant::now();
-    let out = super::render(scene, &mapper, window, aovs, progress);
+    let tiles = |done: usize, of: usize| progress(traced as usize + (eye_rays as u128 * done as u128 / of.max(1) as u128) as usize, total);
+    let out = super::render(scene, &mapper, window, aovs, &tiles);
     stats.phase("render photon", t.elapsed());
     Ok(out)
 }

@@ -99,9 +99,13 @@ fn pass(scene: &Scene, settings: &PhotonSettings, eye: &EyeSettings, map: &Photo
                         if st.radius > 0.0 {
                             let g = map.within(vp.mat, &vp.sp, st.radius, &mut c);
                             let flux = vp.beta * g.sum;
+                            // A flux that is not finite is dropped from the pass, and
+                            // counted as a not finite sample of the pixel.
                             if flux.is_finite() {
                                 m += g.count as f32;
                                 phi += flux;
+                            } else {
+                                c.nan_samples += 1;
                             }
                         }
                     }
@@ -130,17 +134,22 @@ pub fn render(scene: &Scene, settings: &PhotonSettings, (sharp, cosine): (&[bool
     let mut counters = RenderCounters::default();
     let mut all = TraceCounts::default();
     let want_albedo = aovs.contains(&Aov::Albedo);
+    // One progress over every pass: a photon path counts as much as an eye ray.
+    let photons = if settings.max_depth > 1 { settings.photons as u64 } else { 0 };
+    let per_pass = photons + window.pixels() as u64 * scene.render.spp as u64;
+    let total = (per_pass * settings.passes as u64) as usize;
     for p in 0..settings.passes {
+        let before = p as u64 * per_pass;
         let map = if settings.max_depth > 1 {
             let trace = TraceSettings { kind: MapKind::Indirect, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, build_sharp: settings.build_sharp, pass: p, target: None };
-            build_map(scene, (sharp, cosine), &trace, "progressive", &mut all, stats)
+            build_map(scene, (sharp, cosine), &trace, "progressive", &mut all, stats, &|d| progress((before + d) as usize, total))
         } else {
             PhotonMap::build(Vec::new())
         };
         let t = Instant::now();
         counters.add(&pass(scene, settings, &eye, &map, p, window, want_albedo, &mut states));
         stats.phase("render photon", t.elapsed());
-        progress(p as usize + 1, settings.passes as usize);
+        progress((before + per_pass) as usize, total);
     }
     add(&mut stats.counts.photon_passes, settings.passes as u64);
     add(&mut stats.counts.caustic_map, 0);

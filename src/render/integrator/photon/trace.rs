@@ -19,9 +19,15 @@
 //! gather paths go through sharp surfaces by sampling instead). [`MapKind`] says which
 //! non-sharp hits keep one.
 //!
+//! **Not finite powers.** A photon whose power is not finite (a flux or a scattering factor
+//! that overflowed, or NaN) is dropped at its next hit, and counted ([`TraceCounts::nan_photons`],
+//! `nan_photons` in the stats).
+//!
 //! **Determinism.** Photon `k` of pass `pass` draws from its own generator
 //! (`Rng::new(seed, stream, (pass << 32) | k)`), chunks of photons run in parallel and are
 //! concatenated in order, so the maps and counts are the same for any thread count.
+
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -89,6 +95,9 @@ pub struct TraceCounts {
     /// [`Z_KEPT`]), and the count of unbounded ones.
     pub z: Vec<f32>,
     pub unbounded: u64,
+    /// Photon paths dropped because their power was not finite (an emitted flux or a
+    /// scattering factor that overflowed or was NaN): nothing of them is stored.
+    pub nan_photons: u64,
 }
 
 impl TraceCounts {
@@ -100,6 +109,7 @@ impl TraceCounts {
         let room = Z_KEPT.saturating_sub(self.z.len());
         self.z.extend(o.z.into_iter().take(room));
         self.unbounded += o.unbounded;
+        self.nan_photons += o.nan_photons;
     }
 }
 
@@ -112,16 +122,21 @@ const CHUNK: u64 = 1024;
 /// Traces `settings.photons` photons through `scene`; `sharp[m]` says whether material `m` is
 /// sharp, `cosine[m]` whether photons leave it by cosine sampling ([`super::cosine_sampled`]). Each photon's power is its light's flux over (selection probability × photons
 /// shot), so a map's powers sum to an unbiased estimate of the flux it receives.
-pub fn trace(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &TraceSettings) -> (Vec<Photon>, TraceCounts) {
+/// `progress(done)` is called from the workers with the photons traced so far as chunks
+/// finish (not in order: the counts it is given may arrive out of order).
+pub fn trace(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &TraceSettings, progress: &(dyn Fn(u64) + Sync)) -> (Vec<Photon>, TraceCounts) {
     let n = settings.photons as u64;
+    let done = AtomicU64::new(0);
     let chunks: Vec<(Vec<Photon>, TraceCounts)> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
             let mut out = Vec::new();
             let mut counts = TraceCounts::default();
-            for k in c * CHUNK..((c + 1) * CHUNK).min(n) {
+            let end = ((c + 1) * CHUNK).min(n);
+            for k in c * CHUNK..end {
                 trace_one(scene, (sharp, cosine), settings, k, &mut out, &mut counts);
             }
+            progress(done.fetch_add(end - c * CHUNK, Ordering::Relaxed) + end - c * CHUNK);
             (out, counts)
         })
         .collect();
@@ -150,6 +165,11 @@ fn trace_one(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &Trac
     let mut power = flux / (pmf * settings.photons as f32);
     let mut sharp_bounces = 0u32;
     for depth in 0..settings.max_depth.max(1) {
+        // A power that is not finite stays so: the path is dropped, and counted.
+        if !power.is_finite() {
+            counts.nan_photons += 1;
+            break;
+        }
         let Some(hit) = scene.accel.trace(o, d) else { break };
         let material = scene.accel.shapes[hit.shape as usize].material as usize;
         let mat = &scene.materials[material];
@@ -161,7 +181,7 @@ fn trace_one(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &Trac
                 MapKind::Caustic => sharp_bounces > 0,
                 MapKind::Indirect => depth > 0,
             };
-            if keep && power.is_finite() && power.max_element() > 0.0 {
+            if keep && power.max_element() > 0.0 {
                 out.push(Photon { position: hit.p, power, wi: -d, normal: sp.n });
             }
             if settings.kind == MapKind::Caustic {
