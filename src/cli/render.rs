@@ -106,23 +106,34 @@ fn parse_bsdf_sampling(s: &str) -> Result<BsdfSampling, String> {
 
 /// The photon integrator's decisions and counts, one line each.
 fn print_photon_summary(stats: &Stats) {
-    let c = &stats.counts;
-    for (key, text) in &stats.notes {
-        println!("photon: {key}: {text}");
+    for line in photon_summary(stats) {
+        println!("{line}");
     }
+}
+
+/// The lines of [`print_photon_summary`]. A figure that was not measured is said in words:
+/// no importance function built (every scattering event by cosine sampling, or none at all)
+/// has no `Z` to summarize, and no map built has no build time (an empty sum of `f64` is
+/// `-0.0`, which printed as `map build -0.000 s`).
+fn photon_summary(stats: &Stats) -> Vec<String> {
+    let c = &stats.counts;
+    let mut lines: Vec<String> = stats.notes.iter().map(|(key, text)| format!("photon: {key}: {text}")).collect();
     let n = |v: Option<u64>| v.unwrap_or(0);
-    println!("photon: {} passes; global: {} shot, {} stored; caustic: {} shot, {} stored", n(c.photon_passes), n(c.photons_shot), n(c.photons_stored), n(c.caustic_photons_shot), n(c.caustic_photons_stored));
-    let map_seconds: f64 = stats.phases.iter().filter(|(p, _)| p.starts_with("photon map")).map(|(_, t)| t.as_secs_f64()).sum();
+    lines.push(format!("photon: {} passes; global: {} shot, {} stored; caustic: {} shot, {} stored", n(c.photon_passes), n(c.photons_shot), n(c.photons_stored), n(c.caustic_photons_shot), n(c.caustic_photons_stored)));
+    let maps: Vec<f64> = stats.phases.iter().filter(|(p, _)| p.starts_with("photon map")).map(|(_, t)| t.as_secs_f64()).collect();
     let v = &stats.values;
-    println!(
-        "photon: {} scattering events ({} by cosine sampling), {:.1} s2 calls each, Z mean {:.3} p99 {:.3} ({} unbounded); map build {map_seconds:.3} s",
-        n(c.photon_scatters),
-        n(c.photon_cosine_scatters),
-        v.photon_s2_evals_per_scatter.unwrap_or(0.0),
-        v.photon_z_mean.unwrap_or(f64::NAN),
-        v.photon_z_p99.unwrap_or(f64::NAN),
-        n(c.photon_z_unbounded)
-    );
+    let z = match (v.photon_z_mean, v.photon_z_p99) {
+        (Some(mean), Some(p99)) if mean.is_finite() && p99.is_finite() => format!("Z mean {mean:.3} p99 {p99:.3} ({} unbounded)", n(c.photon_z_unbounded)),
+        _ if n(c.photon_z_unbounded) > 0 => format!("no bounded importance function ({} unbounded)", n(c.photon_z_unbounded)),
+        _ => "no importance functions built".to_string(),
+    };
+    let s2 = match v.photon_s2_evals_per_scatter {
+        Some(e) if n(c.photon_scatters) > n(c.photon_cosine_scatters) => format!(", {e:.1} s2 calls each"),
+        _ => String::new(),
+    };
+    let build = if maps.is_empty() { "no photon map built".to_string() } else { format!("map build {:.3} s", maps.iter().sum::<f64>().max(0.0)) };
+    lines.push(format!("photon: {} scattering events ({} by cosine sampling){s2}, {z}; {build}", n(c.photon_scatters), n(c.photon_cosine_scatters)));
+    lines
 }
 
 pub(super) fn parse_integrator(s: &str) -> Result<IntegratorKind, String> {
@@ -216,6 +227,40 @@ fn bvh_progress() -> ProgressHook {
 /// Camera rays above which a render is warned of: about 20 minutes at ten million a second.
 const LONG_RENDER_CAMERA_RAYS: f64 = 1e10;
 
+/// Shadow rays above which a brute-force render is warned of: a few minutes at ten million a
+/// second, each with a shader call.
+const LONG_RENDER_SHADOW_RAYS: f64 = 1e9;
+
+/// About how many VPLs the scene makes ([`shadecut::render::light::vpl::generate`]): one per
+/// point or sun light, `vpl.direct` shared by the area lights and the environment, and at
+/// least one per indirect light path that hits something (counted as one each).
+fn expected_vpls(scene: &Scene) -> u64 {
+    use shadecut::render::light::Light;
+    let v = scene.vpl_settings();
+    let lights = &scene.lights.lights;
+    let deltas = lights.iter().filter(|l| matches!(l, Light::Point { .. } | Light::Sun { .. })).count() as u64;
+    let sampled = lights.iter().any(|l| matches!(l, Light::Area { .. } | Light::Environment(_)));
+    deltas + if sampled { v.direct as u64 } else { 0 } + if lights.is_empty() { 0 } else { v.indirect_paths as u64 }
+}
+
+/// `12 minutes` or `3.4 hours`.
+fn duration_words(seconds: f64) -> String {
+    if seconds < 3600.0 { format!("{:.0} minutes", (seconds / 60.0).max(1.0)) } else { format!("{:.1} hours", seconds / 3600.0) }
+}
+
+/// A one-line warning on stderr for each option the render will ignore (not suppressed by
+/// -q, as no warning is).
+fn warn_of_options_that_do_nothing(args: &RenderArgs, scene: &Scene) {
+    let kind = scene.render.integrator;
+    if args.bsdf_sampling == Some(BsdfSampling::Bounds) && kind != IntegratorKind::Path {
+        let instead = if kind == IntegratorKind::Photon { " (the photon integrator's is `photon.sampling`)" } else { "" };
+        eprintln!("warning: --bsdf-sampling bounds does nothing with the {} integrator: only the path tracer reads it{instead}", kind.name());
+    }
+    if args.aov.contains(&Aov::CutSize) && !matches!(kind, IntegratorKind::Lightcuts | IntegratorKind::Mdlc) {
+        eprintln!("warning: --aov cutsize: the {} integrator makes no cuts, so the channel is 0 everywhere (lightcuts and mdlc fill it)", kind.name());
+    }
+}
+
 pub fn run(args: RenderArgs) -> ExitCode {
     match render(&args) {
         Ok(()) => ExitCode::SUCCESS,
@@ -282,6 +327,13 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     if rays > LONG_RENDER_CAMERA_RAYS {
         eprintln!("warning: {} samples per pixel on {} pixels is {rays:.2e} camera rays; at ten million rays a second that is {:.1} hours", scene.render.spp, window.pixels(), rays / 1e7 / 3600.0);
     }
+    if scene.render.integrator == IntegratorKind::Brute {
+        let shadow = rays * expected_vpls(&scene) as f64;
+        if shadow > LONG_RENDER_SHADOW_RAYS {
+            eprintln!("warning: brute force: {rays:.2e} camera rays, each against about {} VPLs, is {shadow:.2e} shadow rays; at ten million rays a second that is {}", expected_vpls(&scene), duration_words(shadow / 1e7));
+        }
+    }
+    warn_of_options_that_do_nothing(args, &scene);
     let mut aovs = args.aov.clone();
     if cut_size && !aovs.contains(&Aov::CutSize) {
         aovs.push(Aov::CutSize);
@@ -304,22 +356,34 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     if nan_samples > 0 {
         eprintln!("warning: {nan_samples} shader results or samples were not finite and were replaced by 0 (see the `nan` AOV)");
     }
+    if let Some(n) = stats.counts.nan_photons.filter(|&n| n > 0) {
+        eprintln!("warning: {n} photons had a power that was not finite and were dropped (`nan_photons` in --stats)");
+    }
+    if kind == IntegratorKind::Path && scene.render.bsdf_sampling == BsdfSampling::Bounds && stats.counts.bounds_sampled_materials == Some(0) {
+        eprintln!("warning: bsdf sampling `bounds`: every material falls back to cosine sampling (their bounds say it is about as good), so this render is the `cosine` one");
+    }
+    // -q: nothing on stdout but what was asked for (--list-inputs); warnings and errors stay.
+    let say = |line: String| {
+        if !args.quiet {
+            println!("{line}");
+        }
+    };
     if let Some(v) = stats.counts.bound_violations {
-        println!("check-bounds: {v} violations in {} light-cluster checks", stats.counts.bound_checks.unwrap_or(0));
+        say(format!("check-bounds: {v} violations in {} light-cluster checks", stats.counts.bound_checks.unwrap_or(0)));
     }
     if cut_size {
         if let Some(path) = film.aovs.iter().find(|(a, _)| *a == Aov::CutSize).map(|_| output.with_extension("cutsize.png")) {
             let (lo, hi) = shadecut::render::film::png::write_false_colour(&path, &film, Aov::CutSize).map_err(|e| e.to_string())?;
-            println!("wrote {} (cut size {lo:.0} blue .. {hi:.0} red)", path.display());
+            say(format!("wrote {} (cut size {lo:.0} blue .. {hi:.0} red)", path.display()));
         }
         let mean = stats.values.cut_size_mean.unwrap_or(0.0);
         let (max, at_max) = (stats.counts.cut_size_max.unwrap_or(0), 100.0 * stats.values.max_cut_fraction.unwrap_or(0.0));
         match kind {
-            IntegratorKind::Mdlc => println!("mdlc: mean cut {mean:.1} pairs per pixel, max {max}, {at_max:.2}% of pixels at their budget (max_cut {} per gather point)", scene.lightcuts.max_cut),
-            _ => println!("lightcuts: mean cut {mean:.1}, max {max}, {at_max:.2}% of gather points at max_cut {}", scene.lightcuts.max_cut),
+            IntegratorKind::Mdlc => say(format!("mdlc: mean cut {mean:.1} pairs per pixel, max {max}, {at_max:.2}% of pixels at their budget (max_cut {} per gather point)", scene.lightcuts.max_cut)),
+            _ => say(format!("lightcuts: mean cut {mean:.1}, max {max}, {at_max:.2}% of gather points at max_cut {}", scene.lightcuts.max_cut)),
         }
     }
-    if kind == IntegratorKind::Photon {
+    if kind == IntegratorKind::Photon && !args.quiet {
         print_photon_summary(&stats);
     }
     if let Some(path) = &args.stats {
