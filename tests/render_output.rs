@@ -125,9 +125,11 @@ fn options_that_do_nothing_are_warned_of() {
     // Every material of this scene is diffuse: `bounds` keeps cosine sampling on all of them.
     let (_, err) = run(&dir, &["render", path.to_str().unwrap(), "-o", "o.exr", "-q", "--bsdf-sampling", "bounds"]);
     assert!(err.contains("warning: bsdf sampling `bounds`: every material falls back to cosine sampling"), "{err}");
-    // A sharp lobe does get the importance function: nothing to warn of.
+    // A sharp lobe (scenes/glossy.toml's phong-sharp) does get the importance function:
+    // nothing to warn of.
     let phong = scene(&dir, &common::root().join("shaders/phong.sl"), "path");
-    let (_, err) = run(&dir, &["render", phong.to_str().unwrap(), "-o", "o.exr", "-q", "--bsdf-sampling", "bounds", "--set", "materials.m.params.exponent=200"]);
+    let sharp = ["--set", "materials.m.params.Kd=[0.05, 0.02, 0.02]", "--set", "materials.m.params.Ks=0.9", "--set", "materials.m.params.exponent=800"];
+    let (_, err) = run(&dir, &[&["render", phong.to_str().unwrap(), "-o", "o.exr", "-q", "--bsdf-sampling", "bounds"][..], &sharp].concat());
     assert_eq!(err, "", "phong with bounds sampling");
 }
 
