@@ -147,7 +147,8 @@ pub fn stderr_is_terminal() -> bool {
     std::io::stderr().is_terminal()
 }
 
-/// Parses `--set NAME=VALUE` values: one number or three comma-separated numbers.
+/// Parses `--set NAME=VALUE` values: one number or three comma-separated numbers, finite in
+/// binary32.
 pub fn parse_set(text: &str) -> Result<(String, Vec<f32>), String> {
     let (name, value) = text.split_once('=').ok_or_else(|| format!("`--set {text}`: expected NAME=VALUE"))?;
     let numbers: Result<Vec<f32>, _> = value.split(',').map(|v| v.trim().parse::<f32>()).collect();
@@ -155,7 +156,26 @@ pub fn parse_set(text: &str) -> Result<(String, Vec<f32>), String> {
     if numbers.len() != 1 && numbers.len() != 3 {
         return Err(format!("`--set {text}`: give one number or three"));
     }
+    // As in scenes: `--set Kd=nan` and `--set exponent=1e39` (infinite in binary32) were taken.
+    if let Some((word, _)) = value.split(',').zip(&numbers).find(|(_, x)| !x.is_finite()) {
+        let word = word.trim();
+        let why = if word.trim_start_matches(['+', '-']).chars().next().is_some_and(|c| c.is_ascii_digit() || c == '.') { " (it overflows binary32 to infinity: the largest is 3.4028235e38)" } else { "" };
+        return Err(format!("`--set {text}`: {word} is not finite{why}; a parameter must be a finite number"));
+    }
     Ok((name.trim().to_string(), numbers))
+}
+
+/// Checks `--threshold` and `--floor` of `compare` and `sweep`: a NaN threshold counted every
+/// pixel as off, a negative floor took relative errors over black reference pixels (infinite),
+/// and both were accepted without a word.
+pub fn check_metric_flags(threshold: f64, floor: f32) -> Result<(), String> {
+    if !(threshold >= 0.0 && threshold.is_finite()) {
+        return Err(format!("--threshold {threshold}: the relative error above which a pixel counts as off must be a finite number >= 0"));
+    }
+    if !(floor >= 0.0 && floor.is_finite()) {
+        return Err(format!("--floor {floor}: the reference luminance below which a pixel's relative error is not taken must be a finite number >= 0"));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -148,6 +148,7 @@ fn run_sweep(args: &SweepArgs) -> Result<String, String> {
     if args.repeat == 0 {
         return Err("--repeat must be at least 1".into());
     }
+    super::check_metric_flags(args.threshold, args.floor)?;
     let dir = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("sweep-{}", args.scene.file_stem().map_or("scene".into(), |s| s.to_string_lossy()))));
     let command = std::iter::once("shadecut".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     let quiet = args.quiet;
@@ -192,6 +193,7 @@ fn threshold_sweep(args: &SweepArgs, dir: &std::path::Path, command: String, log
         return Err("--no-equal-time belongs to the convergence sweep (--vary KEY=V1,V2,...)".into());
     }
     let errors = args.errors.clone().unwrap_or_else(|| vec![0.005, 0.01, 0.02, 0.05, 0.1]);
+    sweep::check_thresholds(&errors).map_err(|e| e.to_string())?;
     let mut stats = Stats::default();
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: args.integrator.first().copied(), ..Overrides::default() };
     let mut scene = Scene::load(&args.scene, &overrides, &mut stats).map_err(|e| e.to_string())?;
@@ -240,6 +242,10 @@ fn convergence_sweep(args: &SweepArgs, key: &str, values: &[String], dir: &std::
     if let Some((_, flag)) = threshold_only.iter().find(|(given, _)| *given) {
         return Err(format!("{flag} belongs to the threshold sweep; with --vary, set scene keys with --set"));
     }
+    // `--block 0` used to become 1 without a word.
+    if args.block == 0 {
+        return Err("--block 0: the side of the pixel blocks whose mean error is reported must be at least 1".into());
+    }
     let overrides = Overrides { set: args.set.clone(), spp: args.spp, seed: args.seed, integrator: Some(integrator), ..Overrides::default() };
     let scene = Scene::load(&args.scene, &overrides, &mut Stats::default()).map_err(|e| e.to_string())?;
     let reference = match (read_reference(args, &scene)?, &args.reference) {
@@ -256,7 +262,7 @@ fn convergence_sweep(args: &SweepArgs, key: &str, values: &[String], dir: &std::
         warm_up: !args.no_warm_up,
         threshold: args.threshold,
         floor: args.floor,
-        block: args.block.max(1),
+        block: args.block,
         exr_dir: Some(dir.to_path_buf()),
         command: Some(command),
     };

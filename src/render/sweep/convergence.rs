@@ -28,6 +28,7 @@ use crate::render::film::metrics::{BlockError, ImageError, block_error, compare}
 use crate::render::film::Window;
 use crate::render::job::{self, JobOptions};
 use crate::render::scene::{IntegratorKind, Overrides, Scene};
+use crate::render::sampling::MAX_SPP;
 use crate::render::stats::Stats;
 
 /// Where the reference comes from.
@@ -153,6 +154,10 @@ pub fn validate(options: &ConvergenceOptions) -> Result<(), SweepError> {
     if let Some(bad) = std::iter::once(&options.key).chain(&options.values).find(|t| !plain(t)) {
         return Err(SweepError::NotPlain(bad.clone()));
     }
+    // A value given twice named the same EXR twice, and was refused as an overwrite.
+    if let Some((_, v)) = options.values.iter().enumerate().find(|(i, v)| options.values[..*i].contains(v)) {
+        return Err(SweepError::DuplicateValue { key: options.key.clone(), value: v.clone() });
+    }
     match options.key.as_str() {
         "render.width" | "render.height" => return Err(SweepError::ImageSize(options.key.clone())),
         "render.integrator" => return Err(SweepError::SetBySweep(options.key.clone())),
@@ -161,8 +166,10 @@ pub fn validate(options: &ConvergenceOptions) -> Result<(), SweepError> {
     if options.integrator == IntegratorKind::Path && options.equal_time_path {
         return Err(SweepError::PathBesidePath);
     }
-    if let Reference::Path { spp: 0 } = options.reference {
-        return Err(SweepError::ReferenceSpp);
+    if let Reference::Path { spp } = options.reference
+        && !(1..=MAX_SPP).contains(&spp)
+    {
+        return Err(SweepError::ReferenceSpp(spp));
     }
     Ok(())
 }
@@ -312,7 +319,8 @@ const PILOT_SPP: u32 = 4;
 /// [`EQUAL_TIME_TOLERANCE`] off (a pilot on a small spp overestimates per-sample cost, and
 /// load varies). `per_spp` is updated from the last render for the next row.
 fn equal_time_path(scene: &mut Scene, target: f64, per_spp: &mut f64, repeat: u32, log: &dyn Fn(&str), progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(u32, Run), SweepError> {
-    let mut spp = ((target / *per_spp).round() as u32).max(1);
+    // At most MAX_SPP, as for every render (a very fast pilot could ask for more).
+    let mut spp = ((target / *per_spp).round() as u32).clamp(1, MAX_SPP);
     let mut tries = 0;
     loop {
         scene.render.spp = spp;
@@ -323,7 +331,7 @@ fn equal_time_path(scene: &mut Scene, target: f64, per_spp: &mut f64, repeat: u3
         if run.total_seconds > 0.0 {
             *per_spp = run.total_seconds / spp as f64;
         }
-        let corrected = ((target / *per_spp).round() as u32).max(1);
+        let corrected = ((target / *per_spp).round() as u32).clamp(1, MAX_SPP);
         let off = (run.total_seconds - target).abs() / target.max(1e-9);
         if tries == 2 || off <= EQUAL_TIME_TOLERANCE || corrected == spp {
             return Ok((spp, run));

@@ -49,12 +49,16 @@ pub enum SweepError {
     SetBySweep(String),
     #[error("`{key}` is set by {flag} for every render: drop {flag} to sweep it")]
     SetByFlag { key: String, flag: &'static str },
-    #[error("the reference needs at least 1 sample per pixel")]
-    ReferenceSpp,
+    #[error("--reference-spp {0}: the path reference needs at least 1 sample per pixel and at most 2^24 = {max}", max = crate::render::sampling::MAX_SPP)]
+    ReferenceSpp(u32),
     #[error("no error thresholds to sweep")]
     NoThresholds,
-    #[error("error threshold {0}: must be a non-negative number")]
+    #[error("error threshold {0}: must be a finite number >= 0")]
     BadThreshold(f32),
+    #[error("error threshold {0}: duplicate value (each threshold is rendered once)")]
+    DuplicateThreshold(f32),
+    #[error("`{key}={value}`: duplicate value (each value of the swept key is rendered once)")]
+    DuplicateValue { key: String, value: String },
     #[error("the reference has {pixels} pixels but the scene renders {width}x{height}")]
     ReferenceSize { pixels: usize, width: u32, height: u32 },
     #[error("{}: cannot create the directory: {source}", .dir.display())]
@@ -213,6 +217,21 @@ fn is_swept(kind: IntegratorKind) -> bool {
     matches!(kind, IntegratorKind::Lightcuts | IntegratorKind::Mdlc)
 }
 
+/// The swept error thresholds: at least one, each finite, >= 0 and given once.
+pub fn check_thresholds(errors: &[f32]) -> Result<(), SweepError> {
+    if errors.is_empty() {
+        return Err(SweepError::NoThresholds);
+    }
+    if let Some(e) = errors.iter().find(|e| !(**e >= 0.0 && e.is_finite())) {
+        return Err(SweepError::BadThreshold(*e));
+    }
+    // A threshold given twice named the same EXR twice, and was refused as an overwrite.
+    if let Some((_, e)) = errors.iter().enumerate().find(|(i, e)| errors[..*i].contains(e)) {
+        return Err(SweepError::DuplicateThreshold(*e));
+    }
+    Ok(())
+}
+
 /// Renders brute, then each of `options.integrators` at each of `options.errors`, on `scene`
 /// (whose `render.integrator` and `lightcuts.error` it changes and puts back). `log` gets one
 /// line per render; `progress(done, total)` the tiles of the current one.
@@ -226,12 +245,7 @@ pub fn run_sweep(scene: &mut Scene, options: &SweepOptions, log: &dyn Fn(&str), 
     if let Some((_, k)) = options.integrators.iter().enumerate().find(|(i, k)| options.integrators[..*i].contains(k)) {
         return Err(SweepError::Twice(*k));
     }
-    if options.errors.is_empty() {
-        return Err(SweepError::NoThresholds);
-    }
-    if let Some(e) = options.errors.iter().find(|e| !(**e >= 0.0 && e.is_finite())) {
-        return Err(SweepError::BadThreshold(*e));
-    }
+    check_thresholds(&options.errors)?;
     let (w, h) = (scene.render.width, scene.render.height);
     if let Some(r) = &options.reference
         && r.len() != (w as usize) * (h as usize)
