@@ -4,7 +4,8 @@
 //! `P N Ng I L dPdu S T`. A vector is `[x, y, z]`, a lifted vector `[[lo, hi], [lo, hi], [lo, hi]]`,
 //! a lifted float `[lo, hi]`; a lifted input may also be given as a point. Numbers may be the
 //! strings "inf", "-inf", "nan". Output: `{"value": [r, g, b]}` or `{"lo": [...], "hi": [...]}`,
-//! numbers in the shortest text that reads back as the same binary32.
+//! numbers in the shortest text that reads back as the same binary32. A blank input line gets
+//! a blank output line, so output line N answers input line N.
 
 use std::io::{BufRead, Read, Write};
 use std::path::PathBuf;
@@ -109,7 +110,9 @@ fn eval_lines(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]]) -> 
                 return false;
             }
             Ok(_) => match std::str::from_utf8(bytes.strip_suffix(b"\n").unwrap_or(&bytes)) {
-                Ok(line) if line.trim().is_empty() => continue,
+                // One output line per input line: a blank line answers with a blank line (it
+                // used to give none, so the answers after it no longer lined up).
+                Ok(line) if line.trim().is_empty() => Ok(String::new()),
                 Ok(line) => eval_line(shader, jit, params, line),
                 Err(_) => Err("the line is not valid UTF-8".to_string()),
             },
@@ -133,6 +136,7 @@ fn eval_lines(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]]) -> 
 fn eval_line(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]], line: &str) -> Result<String, String> {
     let json: Json = serde_json::from_str(line).map_err(|e| format!("not valid JSON: {e}"))?;
     let Json::Object(map) = json else { return Err("expected a JSON object".into()) };
+    refuse_duplicate_keys(line)?;
     let variant = match map.get("variant") {
         None => Variant::S1,
         Some(Json::String(s)) if s == "point" => Variant::S1,
@@ -192,6 +196,39 @@ fn eval_line(shader: &Shader, jit: Option<&JitShader>, params: &[[f32; 3]], line
             Ok(format!("{{\"lo\": {}, \"hi\": {}}}", numbers(lo), numbers(hi)))
         }
     }
+}
+
+/// Refuses an object (`line`, valid JSON) that gives a key twice: of duplicates serde_json
+/// keeps the last, so `{"L": [0, 0, 1], "L": [1, 0, 0]}` evaluated at the second without a word.
+fn refuse_duplicate_keys(line: &str) -> Result<(), String> {
+    struct Keys;
+    impl<'de> serde::de::Visitor<'de> for Keys {
+        type Value = ();
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a JSON object")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+            let mut seen = std::collections::HashSet::new();
+            while let Some(key) = map.next_key::<String>()? {
+                if !seen.insert(key.clone()) {
+                    return Err(serde::de::Error::custom(format!("duplicate key `{key}`")));
+                }
+                map.next_value::<serde::de::IgnoredAny>()?;
+            }
+            Ok(())
+        }
+    }
+    struct Object;
+    impl<'de> serde::Deserialize<'de> for Object {
+        fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Object, D::Error> {
+            deserializer.deserialize_map(Keys).map(|()| Object)
+        }
+    }
+    serde_json::from_str::<Object>(line).map(|_| ()).map_err(|e| {
+        let message = e.to_string();
+        let what = message.split(" at line ").next().unwrap_or(&message);
+        format!("{what} (column {}): give each key once", e.column())
+    })
 }
 
 fn set_float(point: &mut PointInputs, boxes: &mut BoxInputs, input: Input, value: f32, i: Interval) {
