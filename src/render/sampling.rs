@@ -36,6 +36,7 @@ pub fn choose_by_weight(h: u64, wa: f64, wb: f64) -> usize {
 
 /// Stream tags keep the random sequences of different phases apart.
 pub mod stream {
+    /// Eye samples, index `(pixel << SAMPLE_BITS) | sample` (see [`super::MAX_SPP`]).
     pub const CAMERA: u64 = 1;
     pub const VPL_DIRECT: u64 = 2;
     pub const VPL_INDIRECT: u64 = 3;
@@ -46,6 +47,14 @@ pub mod stream {
     /// Caustic photon paths, indexed as [`PHOTON`].
     pub const PHOTON_CAUSTIC: u64 = 7;
 }
+
+/// The bits of a pixel's eye-sample number in the camera stream's index.
+pub const SAMPLE_BITS: u32 = 24;
+
+/// The most eye rays per pixel a render draws (SPPM: over all its passes), for every
+/// integrator: sample numbers from 2^24 on run into the next pixel's index, and the two
+/// pixels would draw the same rays. The scene loader refuses `spp` above it.
+pub const MAX_SPP: u32 = 1 << SAMPLE_BITS;
 
 /// A small, fast generator (xoshiro128+ style state advanced by SplitMix64 steps).
 #[derive(Clone, Debug)]

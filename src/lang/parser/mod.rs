@@ -4,8 +4,8 @@
 //!
 //! 1. A cheap hand-written scan ([`scan`]) cuts the text into tokens, records where whitespace
 //!    and comments are, and measures nesting depth. Input nested more than [`MAX_NESTING`]
-//!    levels, or with a chain of more than [`MAX_CHAIN`] binary operators in one expression, is
-//!    rejected here with one diagnostic, before any recursive code runs. The parser loops over
+//!    levels, or with a chain of more than [`MAX_CHAIN`] binary operators and `.` components
+//!    in one expression, is rejected here with one diagnostic, before any recursive code runs. The parser loops over
 //!    a chain; the later stages (lowering, printing, even `Drop` of the tree) recurse once per
 //!    link of its left-deep tree, which they do on the compiler's big stack
 //!    ([`crate::stack`]).

@@ -135,8 +135,10 @@ fn ends_operand(before: Option<&(Tok, Range<usize>)>, src: &str) -> bool {
 }
 
 fn chain_error(range: Range<usize>, t: &str) -> Diagnostic {
-    Diagnostic::new(range, format!("expression too long: more than {MAX_CHAIN} operators in a row"))
-        .with_label(format!("operator `{t}` number {}", MAX_CHAIN + 1))
+    // Components count: `v.x.x...` grows the tree one level per `.x` as `a + b + ...` does.
+    let what = if t == "." { "component" } else { "operator" };
+    Diagnostic::new(range, format!("expression too long: more than {MAX_CHAIN} operators and components in a row"))
+        .with_label(format!("{what} `{t}` number {}", MAX_CHAIN + 1))
         .with_note("split the expression with temporary variables")
 }
 

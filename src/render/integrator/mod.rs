@@ -16,7 +16,7 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use super::film::{Aov, Film, FirstHit, Window};
-use super::sampling::{Rng, stream};
+use super::sampling::{Rng, SAMPLE_BITS, stream};
 use super::scene::Scene;
 use super::stats::RenderCounters;
 
@@ -53,7 +53,7 @@ impl<T: Integrator> PixelIntegrator for T {
 pub fn eye_ray(scene: &Scene, x: u32, y: u32, s: u32) -> (Vec3, Vec3, Rng) {
     let (w, h) = (scene.render.width, scene.render.height);
     let pixel = y as u64 * w as u64 + x as u64;
-    let mut rng = Rng::new(scene.render.seed, stream::CAMERA, (pixel << 24) | s as u64);
+    let mut rng = Rng::new(scene.render.seed, stream::CAMERA, (pixel << SAMPLE_BITS) | s as u64);
     let jitter = rng.uniform2();
     let film = Vec2::new((x as f32 + jitter.x) / w as f32, (y as f32 + jitter.y) / h as f32);
     let lens_sample = if scene.camera.has_lens() { rng.uniform2() } else { Vec2::ZERO };

@@ -129,6 +129,7 @@ pub struct RenderSection {
     pub height: u32,
     /// Eye rays per pixel (box filter over the pixel square).
     pub spp: u32,
+    #[serde(deserialize_with = "seed")]
     pub seed: u64,
     pub integrator: IntegratorKind,
     /// Whether light bounces more than once (global illumination); off = direct light only.
@@ -405,7 +406,30 @@ pub struct ShapeSection {
     /// and the seed of its random shape.
     pub object: Option<String>,
     pub detail: Option<u32>,
+    #[serde(default, deserialize_with = "optional_seed")]
     pub seed: Option<u64>,
+}
+
+/// The largest integer a scene holds: TOML's integers are 64-bit signed.
+const MAX_INTEGER: u64 = i64::MAX as u64;
+
+/// A seed, at most 2^63-1. A larger one read from the file alone, but any `--set` rewrites
+/// the scene through TOML values, which hold no such integer ("u64 value was too large"), and
+/// `--set render.seed=18446744073709551615` was read as a string ("invalid type: string").
+fn seed<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<u64, D::Error> {
+    let v = u64::deserialize(deserializer)?;
+    if v > MAX_INTEGER {
+        return Err(serde::de::Error::custom(too_large(&v.to_string())));
+    }
+    Ok(v)
+}
+
+fn optional_seed<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<Option<u64>, D::Error> {
+    seed(deserializer).map(Some)
+}
+
+fn too_large(integer: &str) -> String {
+    format!("{integer} is above 2^63-1 = {MAX_INTEGER}, the largest integer a scene file holds")
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -483,6 +507,18 @@ fn with_key(text: &str, span: Option<Range<usize>>, message: &str) -> String {
     }
 }
 
+/// Whether `text` is a decimal integer outside TOML's 64-bit range (that TOML did not read).
+fn is_out_of_range_integer(text: &str) -> bool {
+    let text = text.trim();
+    let negative = text.starts_with('-');
+    let digits: String = text.trim_start_matches(['+', '-']).chars().filter(|&c| c != '_').collect();
+    if digits.is_empty() || !digits.chars().all(|c| c.is_ascii_digit()) || (digits.len() > 1 && digits.starts_with('0')) {
+        return false;
+    }
+    let limit = if negative { MAX_INTEGER as u128 + 1 } else { MAX_INTEGER as u128 };
+    digits.parse::<u128>().map_or(true, |n| n > limit)
+}
+
 /// Parses the text after applying `--set key.path=value` overrides (each a TOML value; a
 /// bare word is taken as a string).
 pub fn parse_with_overrides(file: &str, text: &str, overrides: &[(String, String)]) -> Result<SceneFile, SceneError> {
@@ -494,6 +530,11 @@ pub fn parse_with_overrides(file: &str, text: &str, overrides: &[(String, String
     for (key, value) in overrides {
         let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
             Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(value.clone())),
+            // Digits that are no TOML integer are one out of its range, not a word.
+            Err(_) if is_out_of_range_integer(value) => {
+                let message = if value.trim().starts_with('-') { format!("{} is below -2^63, the smallest integer a scene file holds", value.trim()) } else { too_large(value.trim().trim_start_matches('+')) };
+                return Err(SceneError::Set { key: key.clone(), value: value.clone(), message });
+            }
             Err(_) => toml::Value::String(value.clone()),
         };
         let parts: Vec<&str> = key.split('.').collect();

@@ -20,6 +20,7 @@ use super::geometry::{Geometry, MAX_COORDINATE, Mesh, Shape, Sphere, fur, genera
 use super::light::vpl::{self, VplSet, VplSettings};
 use super::light::{EnvMap, Light, Lights};
 use super::material::{AnalyticModel, Material};
+use super::sampling::MAX_SPP;
 use super::stats::{Stats, add};
 use crate::compile::{compile_file, texture_error_message};
 use crate::jit::{JitOptions, JitShader};
@@ -149,14 +150,14 @@ impl Scene {
         let render = render_settings(&name, &parsed, overrides)?;
         let vpl = parsed.vpl.clone();
         let lightcuts = parsed.lightcuts.clone();
-        if !(lightcuts.error >= 0.0 && lightcuts.error.is_finite()) || lightcuts.max_cut == 0 {
-            return Err(SceneError::whole(&name, "lightcuts.error must be a non-negative number and lightcuts.max_cut at least 1"));
+        // `inf` was "must be a non-negative number": it is one, but not finite.
+        for (key, value) in [("lightcuts.error", lightcuts.error), ("lightcuts.spread", lightcuts.spread), ("vpl.min_distance", vpl.min_distance)] {
+            if !(value >= 0.0 && value.is_finite()) {
+                return Err(SceneError::whole(&name, format!("{key} = {value}: must be a finite number >= 0")));
+            }
         }
-        if !(lightcuts.spread >= 0.0 && lightcuts.spread.is_finite()) {
-            return Err(SceneError::whole(&name, "lightcuts.spread must be a non-negative number"));
-        }
-        if !(vpl.min_distance >= 0.0 && vpl.min_distance.is_finite()) {
-            return Err(SceneError::whole(&name, "vpl.min_distance must be a non-negative number"));
+        if lightcuts.max_cut == 0 {
+            return Err(SceneError::whole(&name, "lightcuts.max_cut = 0: a cut needs max_cut at least 1"));
         }
         let photon = photon_settings(&ctx, parsed.photon.as_ref(), render.spp)?;
         let camera = build_camera(&ctx, &parsed.camera, &render)?;
@@ -257,6 +258,11 @@ fn render_settings(name: &str, parsed: &file::SceneFile, overrides: &Overrides) 
     if render.spp == 0 {
         return Err(SceneError::whole(name, "render.spp must be at least 1"));
     }
+    // Only SPPM refused this (over its passes); every integrator numbers its eye samples so.
+    if render.spp > MAX_SPP {
+        let given = if overrides.spp.is_some() { format!("--spp {}", render.spp) } else { format!("render.spp = {}", render.spp) };
+        return Err(SceneError::whole(name, format!("{given}: more than 2^24 = {MAX_SPP} eye rays per pixel; a pixel's samples are numbered in 24 bits, and more would draw the next pixel's rays")));
+    }
     if render.filter != FilterKind::Box {
         return Err(SceneError::whole(name, format!("render.filter `{}`: only `box` is supported", render.filter)));
     }
@@ -281,7 +287,7 @@ fn photon_settings(ctx: &Ctx, section: Option<&Spanned<PhotonSection>>, spp: u32
         }
     }
     // Every pass draws new eye rays: their sample numbers must stay below 2^24.
-    if p.passes as u64 * spp as u64 > 1 << 24 {
+    if p.passes as u64 * spp as u64 > MAX_SPP as u64 {
         return ctx.err(section.span(), format!("photon.passes = {} with render.spp = {spp}: more than 2^24 eye rays per pixel", p.passes));
     }
     Ok(p.clone())
@@ -381,7 +387,17 @@ fn material_params(ctx: &Ctx, mat_name: &str, shader: &JitShader, given: &std::c
         };
         match v {
             Some(v) if v.iter().all(|x| x.is_finite()) => params[i] = v,
-            _ => {
+            // `Kd = nan` was "must be a number or three numbers": it is a number.
+            Some(_) => {
+                let numbers = match value.get_ref() {
+                    toml::Value::Array(a) => a.clone(),
+                    other => vec![other.clone()],
+                };
+                let first = numbers.iter().filter_map(|n| n.as_float()).find(|f| !(*f as f32).is_finite()).unwrap_or(f64::NAN);
+                let why = if first.is_finite() { format!(": {first:e} is beyond ±3.4028235e38, so infinite in binary32") } else { format!(", not {first}") };
+                return ctx.err(span, format!("material `{mat_name}`: parameter `{pname}` must be finite{why}"));
+            }
+            None => {
                 let want = if is_float { "a number" } else { "a number or three numbers [r, g, b]" };
                 return ctx.err(span, format!("material `{mat_name}`: parameter `{pname}` must be {want}"));
             }
@@ -390,13 +406,18 @@ fn material_params(ctx: &Ctx, mat_name: &str, shader: &JitShader, given: &std::c
     Ok(params)
 }
 
+/// The smallest |determinant| of a shape's transform (`matrix`, or `scale`'s product): the
+/// normals go through the inverse transpose, which a determinant that is 0 in binary32 (that
+/// of `scale = 1e-30`) leaves without a finite value.
+const MIN_DETERMINANT: f32 = 1e-20;
+
 fn transform_of(ctx: &Ctx, span: std::ops::Range<usize>, s: &file::ShapeSection) -> Result<Mat4, SceneError> {
     if let Some(m) = s.matrix {
         if s.translate.is_some() || s.rotate.is_some() || s.scale.is_some() {
             return ctx.err(span, "give either `matrix` or `translate`/`rotate`/`scale`, not both");
         }
         let m = Mat4::from_cols_array_2d(&m).transpose();
-        if !m.is_finite() || m.determinant().abs() < 1e-20 {
+        if !m.is_finite() || m.determinant().abs() < MIN_DETERMINANT {
             return ctx.err(span, "`matrix` must be finite and invertible");
         }
         return Ok(m);
@@ -417,8 +438,17 @@ fn transform_of(ctx: &Ctx, span: std::ops::Range<usize>, s: &file::ShapeSection)
         Some(file::Scale::Axes(a)) => Vec3::from_array(a),
         None => Vec3::ONE,
     };
-    if !t.is_finite() || !sc.is_finite() || sc.x * sc.y * sc.z == 0.0 {
-        return ctx.err(span, "`translate` and `scale` must be finite and the scale non-zero");
+    if !t.is_finite() || !sc.is_finite() {
+        return ctx.err(span, "`translate` and `scale` must be finite");
+    }
+    if sc.x == 0.0 || sc.y == 0.0 || sc.z == 0.0 {
+        return ctx.err(span, "`scale` must be non-zero on every axis");
+    }
+    // As for `matrix`: `scale = 1e-30` is non-zero, but its determinant (1e-90) is 0 in
+    // binary32 and the normals' inverse transpose is not finite. It used to be called zero.
+    let det = sc.x as f64 * sc.y as f64 * sc.z as f64;
+    if det.abs() < MIN_DETERMINANT as f64 {
+        return ctx.err(span, format!("`scale` is too small: the product of its axes, {det:.1e}, is below {MIN_DETERMINANT:e}, the smallest determinant a transform may have (as for `matrix`)"));
     }
     Ok(Mat4::from_scale_rotation_translation(sc, r, t))
 }
