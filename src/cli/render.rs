@@ -255,7 +255,7 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     let mut scene = Scene::load(&args.scene, &Overrides { build_progress, ..overrides(args) }, &mut stats).map_err(|e| e.to_string())?;
     if let Some(e) = args.error {
         if !(e >= 0.0 && e.is_finite()) {
-            return Err("--error must be a non-negative number".into());
+            return Err(format!("--error {e}: the error threshold must be a finite number >= 0"));
         }
         scene.lightcuts.error = e;
     }
