@@ -93,12 +93,18 @@ fn eval_bounds_contain_the_point_value() {
 
 #[test]
 fn eval_reads_and_writes_non_finite_numbers_as_strings() {
-    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", "Kd=inf"], "{\"L\": [0, 0, 1]}\n{\"L\": [0, 0, \"-inf\"]}\n");
+    // (A non-finite `--set` is refused, as in scenes: the infinities come in through L.)
+    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl"], "{\"L\": [0, 0, \"inf\"]}\n{\"L\": [0, 0, \"-inf\"]}\n");
     assert_eq!(code, 0, "{err}");
     let lines: Vec<&str> = out.lines().collect();
+    // dot(N, L) = inf: Kd * inf / PI is inf.
     assert_eq!(lines[0], "{\"value\": [\"inf\", \"inf\", \"inf\"]}");
-    // dot(N, L) = -inf, so max(dot, 0) = 0 and inf * 0 is NaN.
-    assert_eq!(lines[1], "{\"value\": [\"nan\", \"nan\", \"nan\"]}");
+    // dot(N, L) = -inf, so max(dot, 0) = 0.
+    assert_eq!(lines[1], "{\"value\": [0, 0, 0]}");
+    // With Kd = 0, 0 * inf is NaN.
+    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", "Kd=0"], "{\"L\": [0, 0, \"inf\"]}\n");
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out, "{\"value\": [\"nan\", \"nan\", \"nan\"]}\n");
 }
 
 /// The decimal significand digits (no leading or trailing zeros) and the power of ten of the
@@ -185,6 +191,49 @@ fn eval_rejects_unknown_parameters() {
     let (code, _, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", "Ks=1"], "");
     assert_ne!(code, 0);
     assert!(err.contains("no parameter `Ks`") && err.contains("Kd"), "{err}");
+}
+
+#[test]
+fn eval_answers_a_blank_line_with_a_blank_line() {
+    // A blank line gave no output line: the answers after it moved up one line.
+    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl"], "{\"L\": [0, 0, 1]}\n\n   \t\n{\"L\": [0, 0, -1]}\n");
+    assert_eq!(code, 0, "{err}");
+    // Kd = 0.8 by default: 0.8 / PI.
+    assert_eq!(out, "{\"value\": [0.2546479, 0.2546479, 0.2546479]}\n\n\n{\"value\": [0, 0, 0]}\n");
+}
+
+#[test]
+fn eval_refuses_a_key_given_twice() {
+    // Of duplicate keys the last won: this evaluated L = (1, 0, 0) without a word.
+    let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl"], "{\"L\": [0, 0, 1]}\n{\"L\": [0, 0, 1], \"N\": [0, 0, 1], \"L\": [1, 0, 0]}\n{\"variant\": \"point\", \"\\u0076ariant\": \"s2\"}\n");
+    assert_eq!(code, 1, "{out}");
+    assert!(err.contains("stdin:2: error: duplicate key `L` (column 36): give each key once"), "{err}");
+    // An escaped spelling of a key is the same key.
+    assert!(err.contains("stdin:3: error: duplicate key `variant`"), "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 3, "{out}");
+    assert!(lines[0].starts_with("{\"value\"") && lines[1].starts_with("{\"error\":\"line 2: duplicate key `L`") && lines[2].starts_with("{\"error\":\"line 3: duplicate key `variant`"), "{out}");
+}
+
+#[test]
+fn eval_refuses_a_parameter_that_is_not_finite() {
+    // Scenes refuse non-finite parameters; `--set Kd=nan` and `--set exponent=1e39` (which is
+    // infinite in binary32) were taken, and evaluated to NaN and inf.
+    for (set, message) in [
+        ("Kd=nan", "`--set Kd=nan`: nan is not finite; a parameter must be a finite number"),
+        ("Kd=0.5,inf,0.5", "`--set Kd=0.5,inf,0.5`: inf is not finite; a parameter must be a finite number"),
+        ("Kd=1e39", "`--set Kd=1e39`: 1e39 is not finite (it overflows binary32 to infinity: the largest is 3.4028235e38); a parameter must be a finite number"),
+    ] {
+        let (code, out, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", set], "{}\n");
+        assert_eq!(code, 2, "{set}: {out}");
+        assert!(out.is_empty() && err.contains(message), "{set}: {err}");
+    }
+    let (code, out, err) = shadecut(&["eval", "shaders/blinn_phong.sl", "--set", "exponent=1e39"], "{}\n");
+    assert_eq!(code, 2, "{out}");
+    assert!(err.contains("`--set exponent=1e39`: 1e39 is not finite (it overflows binary32"), "{err}");
+    // The largest finite binary32 is a parameter.
+    let (code, _, err) = shadecut(&["eval", "shaders/diffuse.sl", "--set", "Kd=3.4028235e38"], "{}\n");
+    assert_eq!(code, 0, "{err}");
 }
 
 #[test]
@@ -377,6 +426,64 @@ fn compare_fails_on_missing_or_mismatched_images() {
     assert!(out.is_empty() && err.contains("missing.exr"), "{err}");
     let (code, _, _) = shadecut(&["compare", a], "");
     assert_eq!(code, 2, "a missing argument is a usage error");
+}
+
+/// Writes a `width x height` EXR of the given pixels.
+fn write_rgb(path: &std::path::Path, width: u32, height: u32, pixels: &[glam::Vec3]) {
+    use shadecut::render::film::{Film, Window, exr};
+    let mut film = Film::new(width, height, Window::full(width, height), &[]);
+    film.rgb = pixels.to_vec();
+    exr::write(path, &film).unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn compare_says_when_no_reference_pixel_is_counted_and_fails() {
+    // Against an all-black reference it printed "mean relative error 0.000000", a
+    // 957-character "mean difference" and "pixels counted 0", and exited 0.
+    let dir = temp_dir("compare-black");
+    let (image, black) = (dir.join("image.exr"), dir.join("black.exr"));
+    write_gray(&image, 2, 2, &[1.0, 2.0, 3.0, 4.0]);
+    write_gray(&black, 2, 2, &[0.0; 4]);
+    let (i, b) = (image.to_str().unwrap(), black.to_str().unwrap());
+    let (code, out, err) = shadecut(&["compare", i, b], "");
+    assert_eq!(code, 1, "{out}");
+    assert!(out.is_empty(), "nothing is printed as if measured: {out}");
+    // rmse = sqrt(3 (1 + 4 + 9 + 16) / 12).
+    assert!(err.contains(&format!("{b}: no pixel of the reference has a luminance above --floor 0.001 (of 4 pixels), so no relative error could be taken (rmse 2.738613)")), "{err}");
+    // The same for a floor above every pixel of a reference that is not black.
+    let (code, out, err) = shadecut(&["compare", b, i, "--floor", "10"], "");
+    assert_eq!(code, 1, "{out}");
+    assert!(err.contains(&format!("{i}: no pixel of the reference has a luminance above --floor 10 (of 4 pixels)")), "{err}");
+    // A channel that is 0 throughout the reference has no relative mean difference: it used
+    // to be divided by 1e-300.
+    let (red, redder) = (dir.join("red.exr"), dir.join("redder.exr"));
+    write_rgb(&red, 2, 1, &[glam::Vec3::new(1.0, 0.0, 0.0); 2]);
+    write_rgb(&redder, 2, 1, &[glam::Vec3::new(2.0, 0.0, 0.0); 2]);
+    let (code, out, err) = shadecut(&["compare", red.to_str().unwrap(), redder.to_str().unwrap()], "");
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("\nmean difference R -50.0000% G n/a B n/a (n/a: the reference's mean is 0)\npixels counted 2\n"), "{out}");
+}
+
+#[test]
+fn compare_refuses_a_threshold_or_floor_that_is_not_a_finite_number_at_least_0() {
+    // `--threshold nan` counted every pixel as off, `--floor -1` took relative errors over
+    // black pixels; both were accepted.
+    let dir = temp_dir("compare-flags");
+    let image = dir.join("image.exr");
+    write_gray(&image, 2, 2, &[1.0, 2.0, 3.0, 4.0]);
+    let i = image.to_str().unwrap();
+    let threshold = "the relative error above which a pixel counts as off must be a finite number >= 0";
+    let floor = "the reference luminance below which a pixel's relative error is not taken must be a finite number >= 0";
+    for (flag, value, message) in [("--threshold", "nan", format!("--threshold NaN: {threshold}")), ("--threshold", "-1", format!("--threshold -1: {threshold}")), ("--threshold", "inf", format!("--threshold inf: {threshold}")), ("--floor", "-1", format!("--floor -1: {floor}")), ("--floor", "nan", format!("--floor NaN: {floor}"))] {
+        // (`--threshold -1` is an unknown flag `-1` to the parser; `--threshold=-1` was taken.)
+        let (code, out, err) = shadecut(&["compare", i, i, &format!("{flag}={value}")], "");
+        assert_eq!(code, 1, "{flag} {value}: {out}");
+        assert!(out.is_empty() && err.contains(&message), "{flag} {value}: {err}");
+    }
+    // 0 is a threshold (every error counts) and a floor (every lit pixel counts).
+    let (code, out, err) = shadecut(&["compare", i, i, "--threshold", "0", "--floor", "0"], "");
+    assert_eq!(code, 0, "{err}");
+    assert!(out.ends_with("pixels counted 4\n"), "{out}");
 }
 
 /// The `progress NN%` lines of a render, and everything else it printed.
