@@ -43,6 +43,22 @@ fn error_against(a: &Film, reference: &Film, threshold: f64) -> ImageError {
 }
 
 #[test]
+fn a_cut_holds_one_cluster_per_light_tree_whatever_max_cut_says() {
+    // The area light's VPLs and a point light are two light trees (oriented, omni): every cut
+    // starts from both roots, so `max_cut = 1` gives cuts of 2, which docs/SCENES.md did not say.
+    let point = "[{type = \"point\", position = [0, 0.5, 0], intensity = [1, 1, 1]}]";
+    let mut scene = small_cornell(&[("light", point), ("render.width", "8"), ("render.height", "8"), ("render.indirect", "false")]);
+    let (_, stats) = run(&mut scene, IntegratorKind::Lightcuts, 0.02, 1, BoundsKind::Interval, false);
+    let gather_points = stats.counts["gather_points"];
+    assert!(gather_points > 0, "no gather point");
+    assert_eq!(stats.counts["cut_size_sum"], 2 * gather_points, "two clusters per cut at max_cut 1");
+    let (_, stats) = run(&mut scene, IntegratorKind::Lightcuts, 0.02, 2, BoundsKind::Interval, false);
+    assert_eq!(stats.counts["cut_size_sum"], 2 * gather_points, "max_cut 2 stops at the two roots too");
+    let scenes = std::fs::read_to_string(common::root().join("docs/SCENES.md")).unwrap().split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(scenes.contains("so it holds at least one cluster per light tree (up to 3) whatever `max_cut` says"), "docs/SCENES.md does not give the per-tree minimum");
+}
+
+#[test]
 fn lightcuts_converges_to_brute_force() {
     let mut scene = small_cornell(&[]);
     let (reference, _) = run(&mut scene, IntegratorKind::Brute, 0.0, 1, BoundsKind::Interval, false);

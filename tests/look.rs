@@ -282,6 +282,40 @@ fn requests_outside_the_routes_or_with_bad_values_are_refused() {
 }
 
 #[test]
+fn more_than_2_to_the_24_samples_per_pixel_are_refused_before_looking() {
+    // Eye samples are numbered `(pixel << 24) | sample`: `look --spp 16777217` (or a scene's
+    // render.spp above 2^24) ran until its last passes drew the next pixels' rays.
+    for (spp_in_scene, args) in [(1, vec!["--spp", "16777217"]), (16777217, vec![])] {
+        let dir = scene_dir(&format!("look-spp-{spp_in_scene}"), spp_in_scene);
+        let mut child = Command::new(env!("CARGO_BIN_EXE_shadecut"))
+            .current_dir(&dir)
+            .args(["look", "scene.toml", "--no-web", "--threads", "1"])
+            .args(&args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("runs");
+        let start = Instant::now();
+        let status = loop {
+            if let Some(status) = child.try_wait().expect("waits") {
+                break status;
+            }
+            if start.elapsed() > DEADLINE {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!("look with {args:?} and render.spp = {spp_in_scene} ran on: not refused");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let mut err = String::new();
+        child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+        assert_eq!(status.code(), Some(1), "{err}");
+        let given = if args.is_empty() { "render.spp = 16777217" } else { "--spp 16777217" };
+        assert!(err.contains(&format!("{given}: more than 2^24 = 16777216 eye rays per pixel")), "{err}");
+    }
+}
+
+#[test]
 fn a_bind_beyond_localhost_is_refused_unless_asked() {
     let dir = scene_dir("look-bind", 1);
     let (code, _, err) = common::run_shadecut_in(&dir, &["look", "scene.toml", "--bind", "0.0.0.0", "--port", "0", "--threads", "1"]);

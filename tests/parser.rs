@@ -873,9 +873,18 @@ fn flat_chains_up_to_max_chain_parse_and_one_more_is_refused() {
         let (_, ds) = parse(&over);
         assert_eq!(ds.len(), 1, "{} links of `{link}`", MAX_CHAIN + 1);
         assert!(ds[0].message.starts_with(&format!("expression too long: more than {MAX_CHAIN} operators")), "{}", ds[0].message);
+        // The message says what counts: a component is no operator.
+        assert_eq!(ds[0].message, format!("expression too long: more than {MAX_CHAIN} operators and components in a row"));
+        let what = if op == "." { "component" } else { "operator" };
+        assert_eq!(ds[0].label, format!("{what} `{op}` number {}", MAX_CHAIN + 1));
         let at = "void t() { x = v".len() + link.len() * MAX_CHAIN + link.find(op).unwrap();
         assert_eq!(ds[0].span.start, at, "the extra `{op}`");
     }
+    // ... and the README gives the limit as what is counted (it said "binary operators", and
+    // `.x` components count as well: each is a level of the tree, as `+ b` is).
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap().split_whitespace().collect::<Vec<_>>().join(" ");
+    let documented = format!("{} binary operators and `.` components in a row in one expression", MAX_CHAIN.to_string().as_bytes().rchunks(3).rev().map(|c| std::str::from_utf8(c).unwrap()).collect::<Vec<_>>().join(","));
+    assert!(readme.contains(&documented), "README.md lacks `{documented}`");
     // The count is per expression: a `;` or `,` starts a new chain, and prefix operators and
     // brackets still count as nesting.
     let two = format!("void t() {{ x = v{0}; y = v{0}; z = f(v{0}, v{0}); }}", " + 1".repeat(MAX_CHAIN));

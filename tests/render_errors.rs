@@ -120,12 +120,13 @@ fn counts_that_multiply_into_memory_are_checked_before_allocating() {
 
 #[test]
 fn an_enormous_sample_count_is_warned_of_with_its_estimate() {
-    // `--spp 4294967295` started with no estimate or warning.
+    // `--spp 4294967295` started with no estimate or warning (it is now refused, as more than
+    // 2^24; the most samples per pixel, on 32x32 pixels, is still warned of).
     use std::io::BufRead;
     let dir = common::render_temp_dir("err-huge-spp");
     let out = dir.join("o.exr").display().to_string();
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_shadecut"))
-        .args(["render", "good.toml", "--spp", "4294967295", "--threads", "1", "-q", "-o", &out])
+        .args(["render", "good.toml", "--spp", "16777216", "--set", "render.width=32", "--set", "render.height=32", "--threads", "1", "-q", "-o", &out])
         .current_dir(bad_dir())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -134,7 +135,21 @@ fn an_enormous_sample_count_is_warned_of_with_its_estimate() {
     std::io::BufReader::new(child.stderr.take().unwrap()).read_line(&mut line).unwrap();
     let _ = child.kill();
     child.wait().unwrap();
-    has(&line, &["warning: 4294967295 samples per pixel on 64 pixels is 2.75e11 camera rays", "7.6 hours"]);
+    has(&line, &["warning: 16777216 samples per pixel on 1024 pixels is 1.72e10 camera rays", "0.5 hours"]);
+}
+
+#[test]
+fn more_than_2_to_the_24_samples_per_pixel_are_refused_for_every_integrator() {
+    // Eye samples are numbered `(pixel << 24) | sample`: from 2^24 on, a pixel drew its
+    // neighbour's rays. Only SPPM (photon with passes) refused that.
+    for integrator in ["path", "brute", "lightcuts", "mdlc", "photon"] {
+        // One pixel: the old code rendered it (path in seconds) instead of refusing.
+        let err = fails(&format!("spp-{integrator}"), &["good.toml", "--integrator", integrator, "--spp", "16777217", "--set", "render.width=1", "--set", "render.height=1"], 1);
+        has(&err, &["good.toml: error: --spp 16777217: more than 2^24 = 16777216 eye rays per pixel; a pixel's samples are numbered in 24 bits"]);
+    }
+    // The scene's own `render.spp` (here set with --set) the same.
+    let err = fails("spp-set", &["good.toml", "--integrator", "brute", "--set", "render.spp=4294967295"], 1);
+    has(&err, &["good.toml: error: render.spp = 4294967295: more than 2^24 = 16777216 eye rays per pixel"]);
 }
 
 #[test]
@@ -220,6 +235,35 @@ fn a_camera_looking_at_its_own_position_is_named() {
     let err = fails("camera-look-at-position", &["camera-look-at-position.toml"], 1);
     has(&err, &["camera-look-at-position.toml:", "the camera's `look_at` equals its `position`"]);
     assert!(!err.contains("aperture"), "{err}");
+}
+
+#[test]
+fn messages_name_the_real_problem() {
+    // `Kd = nan` was "must be a number or three numbers": it is a number, but not finite.
+    let err = fails("kd-nan", &["good.toml", "--set", "materials.white.params.Kd=nan"], 1);
+    has(&err, &["good.toml, with --set materials.white.params.Kd=nan: error: material `white`: parameter `Kd` must be finite, not NaN"]);
+    let err = fails("kd-1e39", &["good.toml", "--set", "materials.white.params.Kd=[0.5, 1e39, 0.5]"], 1);
+    has(&err, &["material `white`: parameter `Kd` must be finite: 1e39 is beyond ±3.4028235e38, so infinite in binary32"]);
+    // `scale = 1e-30` was "the scale non-zero": it is not zero, but its cube is in binary32.
+    let err = fails("tiny-box", &["tiny-box.toml"], 1);
+    has(&err, &["tiny-box.toml:23:1: error: `scale` is too small: the product of its axes, 1.0e-90, is below 1e-20, the smallest determinant a transform may have"]);
+    let err = fails("zero-box", &["tiny-box.toml", "--set", "shape=[{type = \"box\", material = \"white\", scale = [1, 0, 1]}]"], 1);
+    has(&err, &["`scale` must be non-zero on every axis"]);
+    // `seed = 18446744073709551615` read from the file alone, failed with any --set ("u64 value
+    // was too large"), and through --set was "invalid type: string".
+    let err = fails("huge-seed", &["huge-seed.toml"], 1);
+    has(&err, &["huge-seed.toml:4:8: error: key `render.seed`: 18446744073709551615 is above 2^63-1 = 9223372036854775807, the largest integer a scene file holds"]);
+    let err = fails("huge-seed-set", &["good.toml", "--set", "render.seed=18446744073709551615"], 1);
+    has(&err, &["--set render.seed=18446744073709551615: 18446744073709551615 is above 2^63-1 = 9223372036854775807"]);
+    assert!(!err.contains("invalid type"), "{err}");
+    let err = fails("tiny-seed-set", &["good.toml", "--set", "render.seed=-9223372036854775809"], 1);
+    has(&err, &["--set render.seed=-9223372036854775809: -9223372036854775809 is below -2^63"]);
+    // `lightcuts.error = inf` was "must be a non-negative number": inf is one, but not finite.
+    let err = fails("error-inf", &["good.toml", "--set", "lightcuts.error=inf"], 1);
+    has(&err, &["good.toml: error: lightcuts.error = inf: must be a finite number >= 0"]);
+    assert!(!err.contains("max_cut"), "{err}");
+    let err = fails("error-inf-flag", &["good.toml", "--integrator", "lightcuts", "--error", "inf"], 1);
+    has(&err, &["--error inf: the error threshold must be a finite number >= 0"]);
 }
 
 #[test]

@@ -86,6 +86,28 @@ fn sweep_rejects_an_integrator_without_a_threshold() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("expected lightcuts"));
 }
 
+#[test]
+fn sweep_refuses_duplicate_thresholds_and_meaningless_metric_flags_before_rendering() {
+    // `--errors 0.01,0.01` was refused as one EXR overwriting the other; `--threshold nan`,
+    // `--threshold -1` and `--floor -1` were taken; `--spp` above 2^24 drew repeated rays.
+    let dir = std::env::temp_dir().join(format!("shadecut-sweep-bad-{}", std::process::id()));
+    let cases: [(&[&str], &str); 6] = [
+        (&["--errors", "0.01,0.02,0.01"], "error threshold 0.01: duplicate value (each threshold is rendered once)"),
+        (&["--errors", "0.01,inf"], "error threshold inf: must be a finite number >= 0"),
+        (&["--threshold=nan"], "--threshold NaN: the relative error above which a pixel counts as off must be a finite number >= 0"),
+        (&["--threshold=-1"], "--threshold -1: the relative error above which a pixel counts as off must be a finite number >= 0"),
+        (&["--floor=-1"], "--floor -1: the reference luminance below which a pixel's relative error is not taken must be a finite number >= 0"),
+        (&["--spp", "16777217"], "--spp 16777217: more than 2^24 = 16777216 eye rays per pixel"),
+    ];
+    for (args, expected) in cases {
+        let out = Command::new(env!("CARGO_BIN_EXE_shadecut")).current_dir(common::root()).args(["sweep", "scenes/cornell-direct.toml", "-q", "--set", "render.width=8", "--set", "render.height=8", "-o"]).arg(&dir).args(args).output().expect("runs");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected) && !stderr.contains("overwrite"), "{args:?}: expected `{expected}` in:\n{stderr}");
+        assert!(!dir.join("sweep.csv").exists() && !dir.join("brute.exr").exists(), "{args:?} rendered");
+    }
+}
+
 /// The CSV's header and rows.
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

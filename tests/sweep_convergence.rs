@@ -109,6 +109,27 @@ fn bad_convergence_sweeps_are_refused_before_rendering() {
 }
 
 #[test]
+fn duplicate_values_a_zero_block_and_too_many_samples_are_refused() {
+    // `--vary vpl.direct=10,20,10` was refused as one EXR overwriting another, `--block 0`
+    // became 1 without a word, and the path reference took more than 2^24 samples per pixel.
+    let dir = fresh_dir("convergence-flags");
+    let cases: [(&[&str], &str); 5] = [
+        (&["--vary", "vpl.direct=10,20,10"], "`vpl.direct=10`: duplicate value (each value of the swept key is rendered once)"),
+        (&["--vary", "vpl.direct=10", "--block", "0"], "--block 0: the side of the pixel blocks whose mean error is reported must be at least 1"),
+        (&["--vary", "vpl.direct=10", "--reference-spp", "16777217"], "--reference-spp 16777217: the path reference needs at least 1 sample per pixel and at most 2^24 = 16777216"),
+        (&["--vary", "vpl.direct=10", "--spp", "16777217"], "--spp 16777217: more than 2^24 = 16777216 eye rays per pixel"),
+        (&["--vary", "vpl.direct=10", "--floor=nan"], "--floor NaN: the reference luminance below which a pixel's relative error is not taken must be a finite number >= 0"),
+    ];
+    for (args, expected) in cases {
+        let out = shadecut(&[&["sweep", "scenes/cornell-direct.toml", "-q", "--integrator", "brute", "--no-equal-time"][..], args, &SMALL].concat(), &["-o".as_ref(), dir.as_os_str()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected) && !stderr.contains("overwrite"), "{args:?}: expected `{expected}` in:\n{stderr}");
+        assert!(!dir.join("sweep.csv").exists(), "{args:?} wrote a report");
+    }
+}
+
+#[test]
 fn keys_that_change_the_image_size_or_that_the_sweep_sets_are_refused() {
     // `--vary render.width=8,16` panicked comparing images of two sizes; `render.integrator`
     // under `--integrator photon` rendered photon at every value, labelled otherwise.
