@@ -282,6 +282,46 @@ fn requests_outside_the_routes_or_with_bad_values_are_refused() {
 }
 
 #[test]
+fn more_than_2_to_the_24_samples_per_pixel_are_refused_before_looking() {
+    // Eye samples are numbered `(pixel << 24) | sample`: `look --spp 16777217` (or a scene's
+    // render.spp above 2^24) ran until its last passes drew the next pixels' rays. The flag is
+    // refused at once (no edit fixes it); the scene's value is shown and waited on, like any
+    // scene that does not load.
+    let start_look = |spp_in_scene: u32, args: &[&str]| {
+        let dir = scene_dir(&format!("look-spp-{spp_in_scene}"), spp_in_scene);
+        Command::new(env!("CARGO_BIN_EXE_shadecut"))
+            .current_dir(&dir)
+            .args(["look", "scene.toml", "--no-web", "--threads", "1"])
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("runs")
+    };
+    let out = common::wait_within(start_look(1, &["--spp", "16777217"]), DEADLINE.as_secs(), "look --spp 16777217 (not refused)");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("--spp 16777217: more than 2^24 = 16777216 eye rays per pixel"), "{err}");
+
+    let mut child = start_look(16777217, &[]);
+    let (send, lines) = mpsc::channel();
+    let stderr = child.stderr.take().expect("piped");
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if send.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let shown = poll("the scene's spp error", || lines.try_recv().ok().filter(|l| l.contains("render.spp = 16777217: more than 2^24 = 16777216 eye rays per pixel")));
+    std::thread::sleep(Duration::from_millis(300));
+    let waiting = child.try_wait().expect("waits").is_none();
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(waiting, "look exited instead of waiting for a fix: {shown}");
+}
+
+#[test]
 fn a_bind_beyond_localhost_is_refused_unless_asked() {
     let dir = scene_dir("look-bind", 1);
     let (code, _, err) = common::run_shadecut_in(&dir, &["look", "scene.toml", "--bind", "0.0.0.0", "--port", "0", "--threads", "1"]);

@@ -36,6 +36,7 @@ pub fn choose_by_weight(h: u64, wa: f64, wb: f64) -> usize {
 
 /// Stream tags keep the random sequences of different phases apart.
 pub mod stream {
+    /// Eye samples, index `(pixel << SAMPLE_BITS) | sample` (see [`super::MAX_SPP`]).
     pub const CAMERA: u64 = 1;
     pub const VPL_DIRECT: u64 = 2;
     pub const VPL_INDIRECT: u64 = 3;
@@ -45,6 +46,20 @@ pub mod stream {
     pub const PHOTON: u64 = 6;
     /// Caustic photon paths, indexed as [`PHOTON`].
     pub const PHOTON_CAUSTIC: u64 = 7;
+}
+
+/// The bits of a pixel's eye-sample number in the camera stream's index.
+pub const SAMPLE_BITS: u32 = 24;
+
+/// The most eye rays per pixel a render draws (SPPM: over all its passes), for every
+/// integrator: sample numbers from 2^24 on run into the next pixel's index, and the two
+/// pixels would draw the same rays. The scene loader refuses `spp` above it.
+pub const MAX_SPP: u32 = 1 << SAMPLE_BITS;
+
+/// Why `spp` eye rays per pixel cannot be rendered (more than [`MAX_SPP`]), naming where the
+/// number was `given` (e.g. `--spp 20000000`); `None` when they can.
+pub fn too_many_samples(given: &str, spp: u32) -> Option<String> {
+    (spp > MAX_SPP).then(|| format!("{given}: more than 2^24 = {MAX_SPP} eye rays per pixel; a pixel's samples are numbered in 24 bits, and more would draw the next pixel's rays"))
 }
 
 /// A small, fast generator (xoshiro128+ style state advanced by SplitMix64 steps).

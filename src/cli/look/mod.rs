@@ -95,6 +95,10 @@ fn look(args: &LookArgs) -> Result<(), String> {
     let outputs = outputs_of(&exr, args.no_web);
     refuse_missing_folders(&outputs)?;
     refuse_overwrites(&outputs, std::slice::from_ref(&args.scene))?;
+    // A flag no edit of the scene fixes is refused at once (a scene error is waited on).
+    if let Some(why) = args.spp.and_then(|spp| shadecut::render::sampling::too_many_samples(&format!("--spp {spp}"), spp)) {
+        return Err(format!("{}: error: {why}", args.scene.display()));
+    }
     let overrides = Overrides { spp: args.spp, integrator: args.integrator, ..Overrides::default() };
     let check = |inputs: &[PathBuf]| refuse_overwrites(&outputs, inputs);
 
