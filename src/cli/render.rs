@@ -208,7 +208,7 @@ const LONG_BUILD: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// `building the BVH: NN% of N primitives` on stderr, each tenth, once the build has run
 /// [`LONG_BUILD`]: a short build says nothing.
-fn bvh_progress() -> ProgressHook {
+pub(super) fn bvh_progress() -> ProgressHook {
     let state = Mutex::new((Instant::now(), 0usize));
     ProgressHook(Some(std::sync::Arc::new(move |done: usize, total: usize| {
         let mut s = state.lock().unwrap_or_else(|e| e.into_inner());

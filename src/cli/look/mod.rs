@@ -99,7 +99,8 @@ fn look(args: &LookArgs) -> Result<(), String> {
     if let Some(why) = args.spp.and_then(|spp| shadecut::render::sampling::too_many_samples(&format!("--spp {spp}"), spp)) {
         return Err(format!("{}: error: {why}", args.scene.display()));
     }
-    let overrides = Overrides { spp: args.spp, integrator: args.integrator, ..Overrides::default() };
+    // A long BVH build (a large scene, at start or on a reload) prints its progress as render's does.
+    let overrides = Overrides { spp: args.spp, integrator: args.integrator, build_progress: super::render::bvh_progress(), ..Overrides::default() };
     let check = |inputs: &[PathBuf]| refuse_overwrites(&outputs, inputs);
 
     let (send, requests) = mpsc::channel();
