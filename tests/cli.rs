@@ -380,10 +380,8 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
 
 /// Writes a `width x height` EXR of gray pixels.
 fn write_gray(path: &std::path::Path, width: u32, height: u32, values: &[f32]) {
-    use shadecut::render::film::{Film, Window, exr};
-    let mut film = Film::new(width, height, Window::full(width, height), &[]);
-    film.rgb = values.iter().map(|&v| glam::Vec3::splat(v)).collect();
-    exr::write(path, &film).unwrap_or_else(|e| panic!("{e}"));
+    let pixels: Vec<glam::Vec3> = values.iter().map(|&v| glam::Vec3::splat(v)).collect();
+    write_rgb(path, width, height, &pixels);
 }
 
 #[test]

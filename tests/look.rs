@@ -68,6 +68,19 @@ fn scene_dir_sized(name: &str, size: u32, spp: u32) -> PathBuf {
     dir
 }
 
+/// The lines a child writes on `pipe`, as they come, read on a thread of their own.
+fn lines_of(pipe: impl std::io::Read + Send + 'static) -> mpsc::Receiver<String> {
+    let (send, lines) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+            if send.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    lines
+}
+
 /// A running `shadecut look`, killed when dropped.
 struct Look {
     child: Child,
@@ -101,15 +114,7 @@ impl Look {
             .stderr(Stdio::piped())
             .spawn()
             .expect("shadecut runs");
-        let (send, stdout) = mpsc::channel();
-        let out = child.stdout.take().expect("piped");
-        std::thread::spawn(move || {
-            for line in BufReader::new(out).lines().map_while(Result::ok) {
-                if send.send(line).is_err() {
-                    break;
-                }
-            }
-        });
+        let stdout = lines_of(child.stdout.take().expect("piped"));
         let first = match stdout.recv_timeout(DEADLINE) {
             Ok(l) => l,
             Err(_) => {
@@ -304,15 +309,7 @@ fn more_than_2_to_the_24_samples_per_pixel_are_refused_before_looking() {
     assert!(err.contains("--spp 16777217: more than 2^24 = 16777216 eye rays per pixel"), "{err}");
 
     let mut child = start_look(16777217, &[]);
-    let (send, lines) = mpsc::channel();
-    let stderr = child.stderr.take().expect("piped");
-    std::thread::spawn(move || {
-        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-            if send.send(line).is_err() {
-                break;
-            }
-        }
-    });
+    let lines = lines_of(child.stderr.take().expect("piped"));
     let shown = poll("the scene's spp error", || lines.try_recv().ok().filter(|l| l.contains("render.spp = 16777217: more than 2^24 = 16777216 eye rays per pixel")));
     std::thread::sleep(Duration::from_millis(300));
     let waiting = child.try_wait().expect("waits").is_none();
