@@ -553,6 +553,26 @@ fn the_camera_moves_and_the_integrator_changes_from_the_page_without_a_compile()
     }
     assert_eq!(look.status()["camera"]["position"], serde_json::json!([1.5, 1.2, 3.5]), "a refused view changes nothing");
 
+    // An AOV instead of the image, then the image again: the same samples, the same image.
+    for aov in ["normal", "depth", "albedo"] {
+        let (code, body) = http(&look.addr, "POST", "/aov", Some(&format!(r#"{{"aov":"{aov}"}}"#)));
+        assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+        let (png, status) = poll(&format!("the {aov} AOV's image"), || {
+            let (png, s) = look.finished_image("an AOV's image");
+            (s["shown"] == aov && png != moved).then_some((png, s))
+        });
+        assert!(!png.is_empty() && status["compiles"] == compiles, "{aov}: {status}");
+    }
+    let (code, body) = http(&look.addr, "POST", "/aov", Some(r#"{"aov":"glow"}"#));
+    assert!(code == 400 && String::from_utf8_lossy(&body).contains("unknown AOV `glow`"), "{code}");
+    let (code, _) = http(&look.addr, "POST", "/aov", Some(r#"{"aov":"image"}"#));
+    assert_eq!(code, 200);
+    let again = poll("the image again", || {
+        let (png, s) = look.finished_image("the image after the AOVs");
+        (s["shown"] == "image").then_some(png)
+    });
+    assert_eq!(again, moved, "back to the image: the same samples give the same image");
+
     // The preview's exposure re-encodes the image: no pass, no compile.
     let passes = look.status()["pass"].clone();
     let (code, body) = http(&look.addr, "POST", "/exposure", Some(r#"{"stops":1.5}"#));
@@ -596,9 +616,21 @@ fn a_scene_that_fails_at_start_is_shown_and_waited_for_until_it_loads() {
     let (code, body) = http(&look.addr, "POST", "/param", Some(r#"{"material":"m","param":"gain","value":2}"#));
     assert_ne!(code, 200, "a parameter edit before the scene loads: {}", String::from_utf8_lossy(&body));
     assert!(String::from_utf8_lossy(&body).contains("not loaded"), "{}", String::from_utf8_lossy(&body));
+    // The page, in a browser when there is one: the error while it waits, the image once fixed.
+    let mut browser = chromium_available().then(|| Browser::open(&format!("http://{}/", look.addr), &dir.join("profile")));
+    if let Some(b) = browser.as_mut() {
+        poll("the scene's error in the page", || b.eval("(document.getElementById('problems') || { textContent: null }).textContent").as_str().filter(|t| t.contains("scene.toml")).map(str::to_string));
+        assert!(b.eval(IMAGE_IN_PAGE).is_null(), "no image before the scene loads");
+    }
     save(&dir.join("scene.toml"), scene.as_bytes());
     let (_, status) = look.finished_image("the image once the scene is fixed");
     assert!(status["problems"].as_array().is_some_and(|p| p.is_empty()), "{status}");
+    if let Some(b) = browser.as_mut() {
+        poll("the image in the page once the scene is fixed", || {
+            let empty = b.eval("(document.getElementById('problems') || { textContent: null }).textContent").as_str() == Some("");
+            (empty && !b.eval(IMAGE_IN_PAGE).is_null()).then_some(())
+        });
+    }
     let lines = look.lines().join("\n");
     assert!(lines.contains("does not load; waiting for a fix") && lines.contains("scene.toml loaded"), "{lines}");
 }
@@ -898,9 +930,19 @@ fn the_page_in_headless_chromium_moves_a_parameter_and_shows_a_broken_shader() {
         let image = browser.eval(IMAGE_IN_PAGE);
         let s = look.status();
         let complete = s["spp"] == s["target_spp"] && image["version"].as_str() == Some(&s["version"].to_string());
-        (complete && s["camera"]["from_page"] == true && image["sum"] != reverted["sum"]).then_some(s)
+        (complete && s["camera"]["from_page"] == true && image["sum"] != reverted["sum"]).then_some((s, image))
     });
+    let (orbited, orbited_image) = orbited;
     assert_eq!(orbited["compiles"], compiles, "an orbit compiles nothing");
+
+    // The AOV menu: the normals instead of the image, nothing compiled.
+    browser.eval("(() => { const s = document.getElementById('aov'); s.value = 'normal'; s.dispatchEvent(new Event('change')); })()");
+    poll("the normals in the page", || {
+        let image = browser.eval(IMAGE_IN_PAGE);
+        let s = look.status();
+        let complete = s["spp"] == s["target_spp"] && image["version"].as_str() == Some(&s["version"].to_string());
+        (complete && s["shown"] == "normal" && s["compiles"] == compiles && image["sum"] != orbited_image["sum"]).then_some(())
+    });
 
     save(&dir.join("look.sl"), SHADER_BROKEN.as_bytes());
     poll("the error text in the page again, for the screenshot", || {

@@ -18,7 +18,7 @@ use super::params::{self, MaterialInfo};
 use super::watch::Change;
 use super::{Pass, Problem, Reload, Session, View};
 use crate::render::scene::IntegratorKind;
-use crate::render::film::{Film, Window, exr, png};
+use crate::render::film::{Aov, Film, Window, exr, png};
 
 /// What the loop is asked to do. A page's request is acted on only if the loop takes its
 /// [`Claim`].
@@ -33,6 +33,8 @@ pub enum Request {
     SetIntegrator { kind: IntegratorKind, claim: Claim, reply: Sender<Result<(), String>> },
     /// The preview's exposure in stops.
     SetExposure { stops: f32, claim: Claim, reply: Sender<Result<(), String>> },
+    /// Shows an AOV instead of the image (`None`: the image).
+    ShowAov { aov: Option<Aov>, claim: Claim, reply: Sender<Result<(), String>> },
 }
 
 impl Request {
@@ -44,7 +46,7 @@ impl Request {
         let why = why.to_string();
         match self {
             Request::Files(_) => {}
-            Request::SetParam { reply, .. } | Request::SetView { reply, .. } | Request::SetIntegrator { reply, .. } | Request::SetExposure { reply, .. } => {
+            Request::SetParam { reply, .. } | Request::SetView { reply, .. } | Request::SetIntegrator { reply, .. } | Request::SetExposure { reply, .. } | Request::ShowAov { reply, .. } => {
                 let _ = reply.send(Err(why));
             }
             Request::SaveExr { reply, .. } => {
@@ -57,7 +59,7 @@ impl Request {
     fn claim(&self) -> Option<&Claim> {
         match self {
             Request::Files(_) => None,
-            Request::SetParam { claim, .. } | Request::SaveExr { claim, .. } | Request::SetView { claim, .. } | Request::SetIntegrator { claim, .. } | Request::SetExposure { claim, .. } => Some(claim),
+            Request::SetParam { claim, .. } | Request::SaveExr { claim, .. } | Request::SetView { claim, .. } | Request::SetIntegrator { claim, .. } | Request::SetExposure { claim, .. } | Request::ShowAov { claim, .. } => Some(claim),
         }
     }
 }
@@ -116,6 +118,8 @@ pub struct Status {
     pub camera: CameraInfo,
     /// The preview's exposure in stops.
     pub exposure: f32,
+    /// What the image shows: `image`, or an AOV's name.
+    pub shown: String,
 }
 
 /// The camera as the page moves it: where it is, its frame, and the distance to the point it
@@ -262,6 +266,12 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
                     }
                     let _ = reply.send(result);
                 }
+                Request::ShowAov { aov, reply, .. } => {
+                    session.show_aov(aov);
+                    pending = Some((Instant::now(), PendingKind::View));
+                    publish_state(session, shared, None);
+                    let _ = reply.send(Ok(()));
+                }
                 Request::SetIntegrator { kind, reply, .. } => match session.set_integrator(kind) {
                     Ok(reload) => {
                         publish_state(session, shared, Some(&reload));
@@ -353,6 +363,7 @@ fn publish_state(session: &Session, shared: &Shared, reload: Option<&Reload>) {
         s.materials = params::materials(&session.scene.materials);
         s.compiles = session.compiles;
         s.integrator = session.scene.render.integrator.name().to_string();
+        s.shown = session.shown_aov.map_or("image", Aov::name).to_string();
         let c = &session.scene.camera;
         s.camera = CameraInfo { position: c.position.to_array(), forward: c.forward.to_array(), up: c.up.to_array(), right: c.right.to_array(), focus_distance: c.focus_distance, from_page: session.view_is_set() };
         s.target_spp = session.progression.target;

@@ -36,7 +36,7 @@ use crate::jit::registry::RegistryError;
 use glam::Vec3;
 
 use crate::render::camera::Camera;
-use crate::render::film::Window;
+use crate::render::film::{Aov, Film, Window};
 use crate::render::job::{self, JobOptions};
 use crate::render::scene::{IntegratorKind, Overrides, Scene};
 use crate::render::stats::Stats;
@@ -113,6 +113,8 @@ pub struct Session {
     view: Option<View>,
     /// The preview's exposure in stops (the PNG only: the EXR stays as rendered).
     pub exposure: f32,
+    /// The AOV shown instead of the image, if any (its passes are folded as the image's are).
+    pub shown_aov: Option<Aov>,
     pub progression: Progression,
 }
 
@@ -134,7 +136,7 @@ impl Session {
     pub fn open(path: &Path, overrides: Overrides) -> Result<Session, String> {
         let registry = ShaderRegistry::new();
         let scene = Scene::load(path, &overrides, &mut Stats::default()).map_err(|e| e.to_string())?;
-        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0, view: None, exposure: 0.0 };
+        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0, view: None, exposure: 0.0, shown_aov: None };
         session.compiles += session.register_new_shaders() as u64;
         Ok(session)
     }
@@ -302,11 +304,25 @@ impl Session {
         Ok(())
     }
 
-    /// The image as the preview shows it: scaled by the exposure.
+    /// The image as the preview shows it: scaled by the exposure. An AOV of distances or
+    /// counts (depth, position, cut size, NaN samples) is first scaled so that its largest
+    /// finite value is 1.
     pub fn preview(&self) -> Vec<Vec3> {
-        let scale = self.exposure.exp2();
+        let mut scale = self.exposure.exp2();
         let image = self.progression.image();
+        if matches!(self.shown_aov, Some(Aov::Depth | Aov::Position | Aov::CutSize | Aov::Nan)) {
+            let largest = image.iter().flat_map(|c| c.abs().to_array()).filter(|v| v.is_finite()).fold(0.0f32, f32::max);
+            if largest > 0.0 {
+                scale /= largest;
+            }
+        }
         if scale == 1.0 { image } else { image.into_iter().map(|c| c * scale).collect() }
+    }
+
+    /// Shows `aov` instead of the image (`None`: the image again), from a new progression.
+    pub fn show_aov(&mut self, aov: Option<Aov>) {
+        self.shown_aov = aov;
+        self.progression = progression_of(&self.scene);
     }
 
     /// Sets the preview's exposure in stops, within +-16: nothing is rendered again.
@@ -351,12 +367,17 @@ impl Session {
         self.scene.render.seed = seed0.wrapping_add(pass as u64);
         let window = Window::full(self.progression.width, self.progression.height);
         let t = Instant::now();
-        let result = job::render(&self.scene, window, &[], &JobOptions::default(), &|_, _| {}, &mut Stats::default());
+        let aovs: Vec<Aov> = self.shown_aov.into_iter().collect();
+        let result = job::render(&self.scene, window, &aovs, &JobOptions::default(), &|_, _| {}, &mut Stats::default());
         (self.scene.render.spp, self.scene.render.seed) = (spp0, seed0);
         let took = t.elapsed();
         Some(match result {
             Ok(film) => {
-                self.progression.fold(&film.rgb, spp, took);
+                let shown = match self.shown_aov {
+                    Some(aov) => shown_values(&film, aov),
+                    None => film.rgb,
+                };
+                self.progression.fold(&shown, spp, took);
                 Ok(Pass { pass: pass + 1, spp, total_spp: self.progression.spp, target_spp: self.progression.target, took })
             }
             Err(e) => {
@@ -366,6 +387,21 @@ impl Session {
             }
         })
     }
+}
+
+/// An AOV's values as colours: three channels as they are (a normal mapped from [-1, 1] to
+/// [0, 1]), one channel as grey; what is not finite (the depth of a miss) as black.
+fn shown_values(film: &Film, aov: Aov) -> Vec<Vec3> {
+    let Some((_, channels)) = film.aovs.iter().find(|(a, _)| *a == aov) else { return film.rgb.clone() };
+    let finite = |v: f32| if v.is_finite() { v } else { 0.0 };
+    (0..film.rgb.len())
+        .map(|i| match channels.as_slice() {
+            [x, y, z] if aov == Aov::Normal => Vec3::new(x[i], y[i], z[i]) * 0.5 + Vec3::splat(0.5),
+            [x, y, z] => Vec3::new(finite(x[i]), finite(y[i]), finite(z[i])),
+            [v] => Vec3::splat(finite(v[i])),
+            _ => Vec3::ZERO,
+        })
+        .collect()
 }
 
 fn progression_of(scene: &Scene) -> Progression {

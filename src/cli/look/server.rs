@@ -1,8 +1,8 @@
 //! The look page's HTTP server. It serves a fixed set of routes and nothing from disk: the
 //! page (embedded in the binary), the image, the status JSON, the scene's shader sources (as
 //! the look loop read them: no path comes from the request), server-sent events, and four
-//! actions (set a parameter, move the camera, set the preview's exposure, choose the integrator,
-//! save the EXR) handed to
+//! actions (set a parameter, move the camera, set the preview's exposure, show an AOV, choose the
+//! integrator, save the EXR) handed to
 //! the look loop. Every request is checked:
 //! its size and time ([`http`]), its Host and Origin ([`guard`]), a known route and method, a
 //! small JSON body with known fields; anything else is refused with its reason.
@@ -21,6 +21,7 @@ use std::time::{Duration, Instant};
 use serde_json::{Value, json};
 use shadecut::look::View;
 use shadecut::look::driver::{Claim, Image, Request, Shared};
+use shadecut::render::film::Aov;
 use shadecut::render::scene::IntegratorKind;
 
 use super::guard::Guard;
@@ -230,12 +231,13 @@ fn route(request: &http::Request, cx: &Context) -> Result<Reply, Refusal> {
         ("POST", "/param") => action(request, cx, parse_param, |(material, param, value), claim, reply| Request::SetParam { material, param, value, claim, reply })?,
         ("POST", "/view") => action(request, cx, parse_view, |view, claim, reply| Request::SetView { view, claim, reply })?,
         ("POST", "/exposure") => action(request, cx, parse_exposure, |stops, claim, reply| Request::SetExposure { stops, claim, reply })?,
+        ("POST", "/aov") => action(request, cx, parse_aov, |aov, claim, reply| Request::ShowAov { aov, claim, reply })?,
         ("POST", "/integrator") => action(request, cx, parse_integrator, |kind, claim, reply| Request::SetIntegrator { kind, claim, reply })?,
         ("POST", "/save") => match ask(cx, |claim, reply| Request::SaveExr { claim, reply })? {
             Ok(path) => Reply::Json(200, json!({ "saved": path.display().to_string() })),
             Err(why) => loop_refusal(why, 409),
         },
-        (_, "/" | "/image.png" | "/status" | "/sources" | "/events" | "/param" | "/view" | "/exposure" | "/integrator" | "/save") => return Err(Refusal::new(405, "method not allowed")),
+        (_, "/" | "/image.png" | "/status" | "/sources" | "/events" | "/param" | "/view" | "/exposure" | "/aov" | "/integrator" | "/save") => return Err(Refusal::new(405, "method not allowed")),
         _ => return Err(Refusal::new(404, "no such page")),
     })
 }
@@ -299,6 +301,17 @@ fn parse_exposure(body: &str) -> Result<f32, String> {
     let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
     let object = object_of(&v, &["stops"])?;
     object.get("stops").and_then(Value::as_f64).map(|f| f as f32).filter(|f| f.is_finite()).ok_or_else(|| "`stops` must be a finite number".to_string())
+}
+
+/// `{"aov": "image" | "albedo" | "normal" | "position" | "depth" | "nan" | "cutsize"}`.
+fn parse_aov(body: &str) -> Result<Option<Aov>, String> {
+    let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
+    let object = object_of(&v, &["aov"])?;
+    let name = object.get("aov").and_then(Value::as_str).ok_or("`aov` must be a string")?;
+    if name == "image" {
+        return Ok(None);
+    }
+    Aov::parse(name).map(Some).ok_or_else(|| format!("unknown AOV `{name}` (expected image, {})", Aov::ALL.map(Aov::name).join(", ")))
 }
 
 /// `{"integrator": "path" | "brute" | "lightcuts" | "mdlc" | "photon"}`.
