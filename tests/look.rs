@@ -554,23 +554,24 @@ fn the_camera_moves_and_the_integrator_changes_from_the_page_without_a_compile()
     assert_eq!(look.status()["camera"]["position"], serde_json::json!([1.5, 1.2, 3.5]), "a refused view changes nothing");
 
     // An AOV instead of the image, then the image again: the same samples, the same image.
-    for aov in ["normal", "depth", "albedo"] {
+    // The switch restarts the progression (the status says no pass until the next), so the
+    // next finished image is the AOV's.
+    let show = |aov: &str| {
         let (code, body) = http(&look.addr, "POST", "/aov", Some(&format!(r#"{{"aov":"{aov}"}}"#)));
         assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
-        let (png, status) = poll(&format!("the {aov} AOV's image"), || {
-            let (png, s) = look.finished_image("an AOV's image");
-            (s["shown"] == aov && png != moved).then_some((png, s))
-        });
-        assert!(!png.is_empty() && status["compiles"] == compiles, "{aov}: {status}");
+        let (png, s) = look.finished_image("the image after a switch");
+        assert_eq!(s["shown"], aov, "{s}");
+        (png, s)
+    };
+    let mut seen = vec![moved.clone()];
+    for aov in ["normal", "depth", "albedo"] {
+        let (png, status) = show(aov);
+        assert!(!seen.contains(&png) && status["compiles"] == compiles, "{aov}: an image seen before, or a compile: {status}");
+        seen.push(png);
     }
     let (code, body) = http(&look.addr, "POST", "/aov", Some(r#"{"aov":"glow"}"#));
     assert!(code == 400 && String::from_utf8_lossy(&body).contains("unknown AOV `glow`"), "{code}");
-    let (code, _) = http(&look.addr, "POST", "/aov", Some(r#"{"aov":"image"}"#));
-    assert_eq!(code, 200);
-    let again = poll("the image again", || {
-        let (png, s) = look.finished_image("the image after the AOVs");
-        (s["shown"] == "image").then_some(png)
-    });
+    let (again, _) = show("image");
     assert_eq!(again, moved, "back to the image: the same samples give the same image");
 
     // The preview's exposure re-encodes the image: no pass, no compile.

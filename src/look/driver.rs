@@ -363,6 +363,9 @@ fn publish_state(session: &Session, shared: &Shared, reload: Option<&Reload>) {
         s.materials = params::materials(&session.scene.materials);
         s.compiles = session.compiles;
         s.integrator = session.scene.render.integrator.name().to_string();
+        // The progression as it is: after a restart, no pass yet (the image is the last one's
+        // until the next pass is published).
+        (s.pass, s.spp) = (session.progression.passes, session.progression.spp);
         s.shown = session.shown_aov.map_or("image", Aov::name).to_string();
         let c = &session.scene.camera;
         s.camera = CameraInfo { position: c.position.to_array(), forward: c.forward.to_array(), up: c.up.to_array(), right: c.right.to_array(), focus_distance: c.focus_distance, from_page: session.view_is_set() };
