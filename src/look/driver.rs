@@ -401,7 +401,7 @@ fn sources_of(session: &Session) -> Vec<SourceFile> {
 /// as PNG (the page is then answered with that, not an empty image).
 fn publish_pass(session: &Session, shared: &Shared, pass: &Pass, change: Option<Instant>) -> Result<(), String> {
     let p = &session.progression;
-    let image = encoded(png::encode_rgb(p.width, p.height, &session.preview()));
+    let image = preview_png(session);
     let result = image.as_ref().map(|_| ()).map_err(Clone::clone);
     shared.publish(|s, png| {
         *png = image;
@@ -417,6 +417,12 @@ fn publish_pass(session: &Session, shared: &Shared, pass: &Pass, change: Option<
     result
 }
 
+/// The preview (the image under the exposure) as the page gets it.
+fn preview_png(session: &Session) -> Image {
+    let p = &session.progression;
+    encoded(png::encode_rgb(p.width, p.height, &session.preview()))
+}
+
 /// The page's image from the encoder's result.
 fn encoded(bytes: std::io::Result<Vec<u8>>) -> Image {
     bytes.map(Arc::new).map_err(|e| format!("cannot encode the image as PNG: {e}"))
@@ -429,7 +435,7 @@ fn publish_preview(session: &Session, shared: &Shared) {
         shared.publish(|s, _| s.exposure = session.exposure);
         return;
     }
-    let image = encoded(png::encode_rgb(p.width, p.height, &session.preview()));
+    let image = preview_png(session);
     shared.publish(|s, png| {
         *png = image;
         s.exposure = session.exposure;

@@ -150,7 +150,7 @@ fn look(args: &LookArgs) -> Result<(), String> {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
         libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
     }
-    let Some(mut session) = open_when_it_loads(&args.scene, &overrides, first, &requests, &shared)? else {
+    let Some(mut session) = open_when_it_loads(&args.scene, &overrides, first, &requests, &shared) else {
         stop_web();
         println!("look: stopped");
         return Ok(());
@@ -171,10 +171,11 @@ const RETRY: Duration = Duration::from_secs(1);
 
 /// The scene opened (`first`: the attempt made before the page was served, so that a scene
 /// that loads is open when the page is). While it does not load (a scene, shader or mesh
-/// error), shows why on the terminal and the page and tries again at each change in the scene's folder and every
-/// [`RETRY`], until it loads (`Some`) or the user stops (`None`). A path that is not a file is
-/// an error at once: no edit fixes it.
-fn open_when_it_loads(scene: &Path, overrides: &Overrides, first: Result<Session, String>, requests: &mpsc::Receiver<Request>, shared: &Shared) -> Result<Option<Session>, String> {
+/// error), shows why on the terminal and the page and tries again at each change in the
+/// scene's folder and every [`RETRY`], until it loads (`Some`) or the user stops (`None`). A
+/// path that is not a file at start was refused before (no edit fixes it); once waiting, a
+/// file missing for a moment, as an editor's save by rename leaves it, is waited through.
+fn open_when_it_loads(scene: &Path, overrides: &Overrides, first: Result<Session, String>, requests: &mpsc::Receiver<Request>, shared: &Shared) -> Option<Session> {
     let mut shown: Option<String> = None;
     let mut attempt = Some(first);
     loop {
@@ -184,9 +185,8 @@ fn open_when_it_loads(scene: &Path, overrides: &Overrides, first: Result<Session
                     println!("look: {} loaded", scene.display());
                     flush();
                 }
-                return Ok(Some(session));
+                return Some(session);
             }
-            Err(message) if !scene.is_file() => return Err(message),
             Err(message) => {
                 if shown.as_ref() != Some(&message) {
                     eprintln!("{message}");
@@ -200,7 +200,7 @@ fn open_when_it_loads(scene: &Path, overrides: &Overrides, first: Result<Session
         let retry_at = std::time::Instant::now() + RETRY;
         loop {
             if STOP.load(Ordering::SeqCst) {
-                return Ok(None);
+                return None;
             }
             match requests.recv_timeout(Duration::from_millis(100)) {
                 Ok(Request::Files(_)) => break,

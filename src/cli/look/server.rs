@@ -271,9 +271,9 @@ fn ask<T>(cx: &Context, make: impl FnOnce(Claim, Sender<Result<T, String>>) -> R
     }
 }
 
-/// A JSON object with only the fields `allowed`.
-fn object_of<'a>(v: &'a Value, allowed: &[&str]) -> Result<&'a serde_json::Map<String, Value>, String> {
-    let object = v.as_object().ok_or("the body must be a JSON object")?;
+/// The body as a JSON object with only the fields `allowed`.
+fn json_object(body: &str, allowed: &[&str]) -> Result<serde_json::Map<String, Value>, String> {
+    let Value::Object(object) = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))? else { return Err("the body must be a JSON object".into()) };
     if let Some(k) = object.keys().find(|k| !allowed.contains(&k.as_str())) {
         return Err(format!("unknown field `{k}` (expected {})", allowed.join(", ")));
     }
@@ -283,8 +283,7 @@ fn object_of<'a>(v: &'a Value, allowed: &[&str]) -> Result<&'a serde_json::Map<S
 /// `{"position": [x, y, z], "look_at": [x, y, z], "up": [x, y, z]}`, finite in f32, or
 /// `{"reset": true}` for the scene file's camera.
 fn parse_view(body: &str) -> Result<Option<View>, String> {
-    let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
-    let object = object_of(&v, &["position", "look_at", "up", "reset"])?;
+    let object = json_object(body, &["position", "look_at", "up", "reset"])?;
     if object.get("reset") == Some(&Value::Bool(true)) && object.len() == 1 {
         return Ok(None);
     }
@@ -298,15 +297,13 @@ fn parse_view(body: &str) -> Result<Option<View>, String> {
 
 /// `{"stops": NUMBER}`, finite.
 fn parse_exposure(body: &str) -> Result<f32, String> {
-    let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
-    let object = object_of(&v, &["stops"])?;
+    let object = json_object(body, &["stops"])?;
     object.get("stops").and_then(Value::as_f64).map(|f| f as f32).filter(|f| f.is_finite()).ok_or_else(|| "`stops` must be a finite number".to_string())
 }
 
 /// `{"aov": "image" | "albedo" | "normal" | "position" | "depth" | "nan" | "cutsize"}`.
 fn parse_aov(body: &str) -> Result<Option<Aov>, String> {
-    let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
-    let object = object_of(&v, &["aov"])?;
+    let object = json_object(body, &["aov"])?;
     let name = object.get("aov").and_then(Value::as_str).ok_or("`aov` must be a string")?;
     if name == "image" {
         return Ok(None);
@@ -316,16 +313,14 @@ fn parse_aov(body: &str) -> Result<Option<Aov>, String> {
 
 /// `{"integrator": "path" | "brute" | "lightcuts" | "mdlc" | "photon"}`.
 fn parse_integrator(body: &str) -> Result<IntegratorKind, String> {
-    let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
-    let object = object_of(&v, &["integrator"])?;
+    let object = json_object(body, &["integrator"])?;
     let name = object.get("integrator").and_then(Value::as_str).ok_or("`integrator` must be a string")?;
-    IntegratorKind::parse(name).ok_or_else(|| format!("unknown integrator `{name}` (expected path, brute, lightcuts, mdlc or photon)"))
+    super::super::render::parse_integrator(name)
 }
 
 /// `{"material": NAME, "param": NAME, "value": NUMBER or [NUMBERS]}`, numbers finite in f32.
 fn parse_param(body: &str) -> Result<(String, String, Vec<f32>), String> {
-    let v: Value = serde_json::from_str(body).map_err(|e| format!("the body is not JSON: {e}"))?;
-    let object = object_of(&v, &["material", "param", "value"])?;
+    let object = json_object(body, &["material", "param", "value"])?;
     let text = |k: &str| object.get(k).and_then(Value::as_str).map(str::to_string).ok_or(format!("`{k}` must be a string"));
     let number = |x: &Value| x.as_f64().map(|f| f as f32).filter(|f| f.is_finite()).ok_or("the values must be finite numbers".to_string());
     let value = match object.get("value") {
