@@ -111,6 +111,8 @@ pub struct Session {
     pub compiles: u64,
     /// The view set from the page, if any; re-applied after a scene reload.
     view: Option<View>,
+    /// The camera the scene file gives, which "reset view" goes back to.
+    file_camera: Camera,
     /// The preview's exposure in stops (the PNG only: the EXR stays as rendered).
     pub exposure: f32,
     /// The AOV shown instead of the image, if any (its passes are folded as the image's are).
@@ -136,7 +138,7 @@ impl Session {
     pub fn open(path: &Path, overrides: Overrides) -> Result<Session, String> {
         let registry = ShaderRegistry::new();
         let scene = Scene::load(path, &overrides, &mut Stats::default()).map_err(|e| e.to_string())?;
-        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0, view: None, exposure: 0.0, shown_aov: None };
+        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), file_camera: scene.camera, scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0, view: None, exposure: 0.0, shown_aov: None };
         session.compiles += session.register_new_shaders() as u64;
         Ok(session)
     }
@@ -255,6 +257,7 @@ impl Session {
                 reload.compiled += new;
                 self.compiles += new as u64;
                 // The page's view and values stay while they apply.
+                self.file_camera = self.scene.camera;
                 if let Some(view) = self.view {
                     match view.apply(&self.scene.camera) {
                         Ok(camera) => self.scene.camera = camera,
@@ -284,8 +287,8 @@ impl Session {
         Ok(())
     }
 
-    /// Moves the camera to `view` (`None`: back to the scene file's camera, which reloads the
-    /// scene) and restarts the progression; nothing else is rebuilt.
+    /// Moves the camera to `view` (`None`: back to the scene file's camera) and restarts the
+    /// progression; nothing else is rebuilt.
     pub fn set_view(&mut self, view: Option<View>) -> Result<(), String> {
         match view {
             Some(v) => {
@@ -294,10 +297,7 @@ impl Session {
             }
             None => {
                 self.view = None;
-                let mut reload = Reload::default();
-                if !self.reload_scene(&mut reload) {
-                    return Err(self.scene_problem.as_ref().map_or_else(|| "the scene did not load".to_string(), |p| p.message.clone()));
-                }
+                self.scene.camera = self.file_camera;
             }
         }
         self.progression = progression_of(&self.scene);
