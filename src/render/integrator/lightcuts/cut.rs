@@ -120,6 +120,21 @@ pub(crate) fn draw(tree: &LightTree, node: u32, salt: u64, s: &CutSettings) -> u
     if s.pixel_draws { tree.rep_for(node, salt) } else { tree.nodes[node as usize].rep }
 }
 
+/// [`draw`] for child `k` of the inner node `node`, from the node's own fields
+/// (`LightTree::rep_for_child`: the same light as `draw` of the child).
+pub(crate) fn draw_child(tree: &LightTree, node: u32, k: usize, salt: u64, s: &CutSettings) -> u32 {
+    let n = &tree.nodes[node as usize];
+    if s.pixel_draws { tree.rep_for_child(node, k, salt) } else { tree.nodes[n.children[k] as usize].rep }
+}
+
+/// When an inner node enters a cut: starts loading what the draw for its child without the
+/// representative `rep` reads, so that the draw finds it in cache if the node is refined.
+pub(crate) fn prefetch_other_draw(tree: &LightTree, node: u32, rep: u32, salt: u64, s: &CutSettings) {
+    if s.pixel_draws {
+        tree.prefetch_child_draw(node, 1 - tree.child_holding(node, rep), salt);
+    }
+}
+
 /// The weight of `node`'s representative `rep`: per channel unbiased
 /// (`LightTree::rep_weight`) with per-pixel draws, else the node's intensity (as every
 /// public implementation, unbiased only where a cluster's lights share a chromaticity).
@@ -304,8 +319,11 @@ pub struct Cut {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn evaluate(scene: &Scene, tree: &LightTree, node_id: u32, rep: u32, unit: Option<Vec3>, parent_bound: Option<Vec3>, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Entry {
+fn evaluate(scene: &Scene, tree: &LightTree, (node_id, rep, salt): (u32, u32, u64), unit: Option<Vec3>, parent_bound: Option<Vec3>, sp: &ShadingPoint, mat: &Material, s: &CutSettings, c: &mut RenderCounters) -> Entry {
     let node = &tree.nodes[node_id as usize];
+    if !node.is_leaf() {
+        prefetch_other_draw(tree, node_id, rep, salt, s);
+    }
     let unit = unit.unwrap_or_else(|| unit_contribution(scene, sp, mat, &tree.vpls[rep as usize], tree.min_distance, c));
     let estimate = unit * rep_weight(tree, node_id, rep, s);
     if node.is_leaf() {
@@ -337,7 +355,7 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
     let mut total = DVec3::ZERO;
     let mut stop = Stopping::new(s.error, s.spread as f64 * cuts_per_pixel.max(1) as f64);
     for &r in &tree.roots {
-        let e = evaluate(scene, tree, r, draw(tree, r, salt, s), None, None, sp, mat, s, c);
+        let e = evaluate(scene, tree, (r, draw(tree, r, salt, s), salt), None, None, sp, mat, s, c);
         total += e.estimate.as_dvec3();
         stop.add(e.key);
         heap.push(e);
@@ -358,7 +376,7 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
         // cluster is put back unrefined, 15% of the draws on the Cornell box).
         let k = tree.child_holding(top.id, top.rep);
         let (shared, other) = (node.children[k], node.children[1 - k]);
-        let other_rep = draw(tree, other, salt, s);
+        let other_rep = draw_child(tree, top.id, 1 - k, salt, s);
         tree.prefetch_light(other_rep);
         if !top.tight {
             // Tighten the inherited bound; refine only if the cluster's own bound still asks.
@@ -373,8 +391,8 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
                 continue;
             }
         }
-        let a = evaluate(scene, tree, shared, top.rep, Some(top.unit), Some(top.bound), sp, mat, s, c);
-        let b = evaluate(scene, tree, other, other_rep, None, Some(top.bound), sp, mat, s, c);
+        let a = evaluate(scene, tree, (shared, top.rep, salt), Some(top.unit), Some(top.bound), sp, mat, s, c);
+        let b = evaluate(scene, tree, (other, other_rep, salt), None, Some(top.bound), sp, mat, s, c);
         total += a.estimate.as_dvec3() + b.estimate.as_dvec3() - top.estimate.as_dvec3();
         stop.remove(top.key);
         stop.add(a.key);

@@ -55,6 +55,13 @@ pub struct Node {
     /// The index in [`LightTree::vpls`] of the first light below: the tree's lights are
     /// stored in depth-first leaf order, so the lights below are `first .. first + count`.
     pub first: u32,
+    /// The first light of the second child (`first + count` for a leaf): the first child's
+    /// lights are `first .. split`, the second's `split .. first + count`.
+    pub split: u32,
+    /// The prefix sums of luminance ([`RepDraws`]) at `first`, `split` and `first + count`:
+    /// a refined node draws its children's representatives from its own line of memory,
+    /// without first loading the child (a node of a random subtree, out of cache).
+    pub prefix: [f64; 3],
 }
 
 impl Node {
@@ -75,22 +82,28 @@ pub struct LightTree {
 
 /// What a per-cut draw reads: the prefix sums of the luminances of the tree's lights in
 /// their (depth-first leaf) order, `cum[k]` the sum over the first `k`, and a guide table
-/// over the whole sum: `guide[g]` is the light whose prefix interval holds
-/// `g * total / (guide.len() - 1)` (Chen's indexed search), with that interval, so a draw
-/// whose point falls in it (most do: there are as many guide entries as lights) reads one
-/// entry, and the others search only the lights between two guide entries.
+/// over the whole sum: `guide[g]` starts at the light whose prefix interval holds
+/// `g * total / (guide.len() - 1)` (Chen's indexed search) and carries the prefix sums of
+/// that light and the next five, so a draw whose point falls in one of those six lights (on
+/// the Cornell box 98% of them: there are as many guide entries as lights, but 45% of the
+/// draws fall past an entry's first light) reads one cache line, and the others search only
+/// the lights between two guide entries.
 #[derive(Clone, Debug, Default)]
 pub struct RepDraws {
     cum: Vec<f64>,
     guide: Vec<Guide>,
 }
 
-/// A guide entry: the light `k` and its prefix interval `[cum[k], cum[k + 1])`.
+/// How many lights a guide entry resolves by itself.
+const GUIDE_SPAN: usize = 6;
+
+/// A guide entry, one cache line: the light `k` and `sums[i] = cum[k + i]` (infinite past
+/// the last light), the prefix intervals of the lights `k .. k + GUIDE_SPAN`.
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
 struct Guide {
     k: u32,
-    lo: f64,
-    hi: f64,
+    sums: [f64; GUIDE_SPAN + 1],
 }
 
 impl RepDraws {
@@ -113,9 +126,23 @@ impl RepDraws {
             while k + 1 < n && cum[k + 1] <= x {
                 k += 1;
             }
-            guide.push(Guide { k: k as u32, lo: cum[k], hi: cum[(k + 1).min(n)] });
+            let sums = std::array::from_fn(|i| cum.get(k + i).copied().unwrap_or(f64::INFINITY));
+            guide.push(Guide { k: k as u32, sums });
         }
         RepDraws { cum, guide }
+    }
+
+    /// The light of the draw at `t` in `a .. b` if the guide entry `g` holds it: the `j` with
+    /// `cum[j] <= t < cum[j + 1]` among the entry's lights (as the search below finds it).
+    #[inline]
+    fn in_entry(&self, a: usize, b: usize, t: f64, g: usize) -> Option<u32> {
+        let e = &self.guide[g];
+        if !(e.sums[0] <= t && t < e.sums[GUIDE_SPAN]) {
+            return None;
+        }
+        let past = e.sums[1..GUIDE_SPAN].iter().filter(|&&c| c <= t).count();
+        let j = e.k as usize + past;
+        (a <= j && j < b).then_some(j as u32)
     }
 
     /// The guide entry a draw at `t` starts from.
@@ -129,15 +156,22 @@ impl RepDraws {
     /// probability proportional to its luminance (one of zero luminance is never drawn).
     /// The guide table narrows the search; where its rounding would leave `k` outside the
     /// narrowed range, the whole range is searched.
+    #[cfg(test)]
     fn pick(&self, a: usize, b: usize, u: f64) -> u32 {
-        let t = self.cum[a] + u * (self.cum[b] - self.cum[a]);
+        self.pick_at(a, b, Self::point(self.cum[a], self.cum[b], u))
+    }
+
+    /// The draw's point in the prefix sums for a range whose sums at its ends are `ca` and
+    /// `cb` (`cum[a]`, `cum[b]`).
+    #[inline]
+    fn point(ca: f64, cb: f64, u: f64) -> f64 {
+        ca + u * (cb - ca)
+    }
+
+    /// [`Self::pick`] from the draw's point `t`.
+    fn pick_at(&self, a: usize, b: usize, t: f64) -> u32 {
         let g = self.guide_at(t);
-        let first = self.guide[g];
-        let k = first.k as usize;
-        if first.lo <= t && t < first.hi && a <= k && k < b {
-            return first.k;
-        }
-        self.search(a, b, t, g)
+        self.in_entry(a, b, t, g).unwrap_or_else(|| self.search(a, b, t, g))
     }
 
     /// [`Self::pick`] when the guide entry's own light is not the answer.
@@ -160,6 +194,13 @@ fn prefetch<T>(x: &T) {
     };
     #[cfg(not(target_arch = "x86_64"))]
     let _ = x;
+}
+
+/// The uniform number in `[0, 1)` a per-cut draw of `node` uses: one hash of `(salt, node)`.
+#[inline]
+fn draw_uniform(node: u32, salt: u64) -> f64 {
+    let h = mix64(salt ^ mix64((node as u64).wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
+    (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 fn kind_of(v: &Vpl) -> ClusterKind {
@@ -193,6 +234,10 @@ impl LightTree {
         }
         tree.store_in_leaf_order();
         tree.draws = RepDraws::build(&tree.vpls);
+        let cum = &tree.draws.cum;
+        for n in &mut tree.nodes {
+            n.prefix = [cum[n.first as usize], cum[n.split as usize], cum[(n.first + n.count) as usize]];
+        }
         tree
     }
 
@@ -220,6 +265,10 @@ impl LightTree {
                 next += 1;
             }
         }
+        for i in 0..self.nodes.len() {
+            let n = self.nodes[i];
+            self.nodes[i].split = if n.is_leaf() { n.first + 1 } else { self.nodes[n.children[1] as usize].first };
+        }
     }
 
     fn leaf(&self, i: u32, kind: ClusterKind) -> Node {
@@ -228,7 +277,7 @@ impl LightTree {
             VplKind::Oriented { normal } => Cone::of(normal),
             _ => Cone::SPHERE,
         };
-        Node { bounds: Aabb::point(point_of(v)), cone, intensity: v.intensity, rep: i, children: [NO_CHILD; 2], rep_child: 0, kind, count: 1, first: 0 }
+        Node { bounds: Aabb::point(point_of(v)), cone, intensity: v.intensity, rep: i, children: [NO_CHILD; 2], rep_child: 0, kind, count: 1, first: 0, split: 0, prefix: [0.0; 3] }
     }
 
     /// Builds the subtree over `idx` and returns its node index. Iterative over an explicit
@@ -250,7 +299,7 @@ impl LightTree {
                         self.nodes.push(n);
                     } else {
                         let mid = self.split(&mut idx[start..end], kind, c) + start;
-                        let placeholder = Node { bounds: Aabb::EMPTY, cone: Cone::SPHERE, intensity: Vec3::ZERO, rep: 0, children: [NO_CHILD; 2], rep_child: 0, kind, count: (end - start) as u32, first: 0 };
+                        let placeholder = Node { bounds: Aabb::EMPTY, cone: Cone::SPHERE, intensity: Vec3::ZERO, rep: 0, children: [NO_CHILD; 2], rep_child: 0, kind, count: (end - start) as u32, first: 0, split: 0, prefix: [0.0; 3] };
                         self.nodes.push(placeholder);
                         stack.push(Task::Finish { node: id });
                         stack.push(Task::Split { start: mid, end, slot: Some((id, 1)) });
@@ -329,9 +378,37 @@ impl LightTree {
         if n.is_leaf() {
             return n.rep;
         }
-        let h = mix64(salt ^ mix64((node as u64).wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
-        let u = (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-        self.draws.pick(n.first as usize, (n.first + n.count) as usize, u)
+        let t = RepDraws::point(n.prefix[0], n.prefix[2], draw_uniform(node, salt));
+        self.draws.pick_at(n.first as usize, (n.first + n.count) as usize, t)
+    }
+
+    /// The lights of child `k` of the inner node `n`, and the prefix sums at their ends.
+    #[inline]
+    fn child_range(n: &Node, k: usize) -> (u32, u32, f64, f64) {
+        if k == 0 { (n.first, n.split, n.prefix[0], n.prefix[1]) } else { (n.split, n.first + n.count, n.prefix[1], n.prefix[2]) }
+    }
+
+    /// [`Self::rep_for`] of child `k` of the inner node `node`, the same light, read from the
+    /// parent's own fields (and the draw tables) instead of the child's node.
+    pub fn rep_for_child(&self, node: u32, k: usize, salt: u64) -> u32 {
+        let n = &self.nodes[node as usize];
+        let (a, b, ca, cb) = Self::child_range(n, k);
+        if b - a == 1 {
+            return a; // a leaf: its one light (lights are stored in leaf order)
+        }
+        self.draws.pick_at(a as usize, b as usize, RepDraws::point(ca, cb, draw_uniform(n.children[k], salt)))
+    }
+
+    /// Starts loading what [`Self::rep_for_child`] of `node`'s child `k` will read first (its
+    /// guide entry), so that the draw, made when the node is refined, finds it in cache.
+    #[inline]
+    pub fn prefetch_child_draw(&self, node: u32, k: usize, salt: u64) {
+        let n = &self.nodes[node as usize];
+        let (a, b, ca, cb) = Self::child_range(n, k);
+        if b - a > 1 {
+            let t = RepDraws::point(ca, cb, draw_uniform(n.children[k], salt));
+            prefetch(&self.draws.guide[self.draws.guide_at(t)]);
+        }
     }
 
     /// Starts loading light `i` into the cache: a cut draws a representative, then does the
@@ -348,8 +425,7 @@ impl LightTree {
     /// that keeps it as its representative when the node is refined, whichever way it was
     /// drawn.
     pub fn child_holding(&self, node: u32, rep: u32) -> usize {
-        let a = &self.nodes[self.nodes[node as usize].children[0] as usize];
-        if rep < a.first + a.count { 0 } else { 1 }
+        usize::from(rep >= self.nodes[node as usize].split)
     }
 
     /// The weight of the representative `rep` of `node` in the cluster estimate
@@ -513,7 +589,7 @@ mod tests {
         }
         let tree = LightTree::build(vpls, 0.0, 1.7, 5);
         let d = &tree.draws;
-        let mut searched = 0;
+        let (mut searched, mut past_first) = (0, 0);
         for n in &tree.nodes {
             let (a, b) = (n.first as usize, (n.first + n.count) as usize);
             for j in 0..300u64 {
@@ -526,13 +602,17 @@ mod tests {
                 let whole = (a + d.cum[a + 1..b].partition_point(|&c| c <= t)).min(b - 1) as u32;
                 assert_eq!(d.pick(a, b, u), whole, "node over {a}..{b}, u = {u}");
                 let g = d.guide_at(t);
-                let k = d.guide[g].k as usize;
-                if !(d.guide[g].lo <= t && t < d.guide[g].hi && a <= k && k < b) {
-                    searched += 1;
+                match d.in_entry(a, b, t, g) {
+                    Some(k) => {
+                        assert_eq!(k, whole, "node over {a}..{b}, u = {u}: the guide entry's own answer");
+                        past_first += usize::from(k != d.guide[g].k);
+                    }
+                    None => searched += 1,
                 }
             }
         }
-        assert!(searched > 1000, "only {searched} draws left the guide entry's own light: the search was hardly tried");
+        assert!(searched > 1000, "only {searched} draws left the guide entry's lights: the search was hardly tried");
+        assert!(past_first > 1000, "only {past_first} draws fell past the guide entry's first light: its other lights were hardly tried");
     }
 
     #[test]
