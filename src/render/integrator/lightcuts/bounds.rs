@@ -56,9 +56,13 @@ pub fn cos_ub_z(lo: DVec3, hi: DVec3) -> f64 {
 
 /// `z / |v|` at its largest over vectors with z component `z` and a lateral squared length
 /// of `lateral`: the cosine primitive once its lateral term is chosen (1 at the origin).
+#[inline]
 fn cos_at(z: f64, lateral: f64) -> f64 {
     let r2 = lateral + z * z;
-    if r2 > 0.0 { (z / r2.sqrt()).clamp(-1.0, 1.0) } else { 1.0 }
+    // The quotient is taken either way (branch-free, so that lanes of it pack); at r2 = 0
+    // it is not used.
+    let c = (z / r2.sqrt()).clamp(-1.0, 1.0);
+    if r2 > 0.0 { c } else { 1.0 }
 }
 
 /// The tight box of `{v / |v| : v in [lo, hi]}`, per component (max of `v_k/|v|` by the
@@ -75,14 +79,25 @@ pub fn normalized_box(lo: DVec3, hi: DVec3) -> Box3 {
     let (lo, hi) = (lo.to_array(), hi.to_array());
     let near: [f64; 3] = std::array::from_fn(|k| minsq(lo[k], hi[k]));
     let far: [f64; 3] = std::array::from_fn(|k| maxsq(lo[k], hi[k]));
-    std::array::from_fn(|k| {
+    // The six cosine primitives as lanes: lane k the largest v_k / |v|, lane k + 3 the largest
+    // of the negated box (whose top end is -lo_k), so that the square roots and quotients
+    // are packed instructions. A lane leans towards its axis when its z is positive, away
+    // from it otherwise.
+    let mut z = [0.0; 6];
+    let mut lateral = [0.0; 6];
+    for k in 0..3 {
         let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-        // The largest v_k / |v| leans towards the axis when hi_k > 0, away from it otherwise;
-        // the smallest is the largest of the negated box, whose top end is -lo_k.
-        let max = cos_at(hi[k], if hi[k] > 0.0 { near[i] + near[j] } else { far[i] + far[j] });
-        let min = -cos_at(-lo[k], if -lo[k] > 0.0 { near[i] + near[j] } else { far[i] + far[j] });
-        outward(min, max)
-    })
+        z[k] = hi[k];
+        z[k + 3] = -lo[k];
+        for m in [k, k + 3] {
+            lateral[m] = if z[m] > 0.0 { near[i] + near[j] } else { far[i] + far[j] };
+        }
+    }
+    let mut cos = [0.0; 6];
+    for m in 0..6 {
+        cos[m] = cos_at(z[m], lateral[m]);
+    }
+    std::array::from_fn(|k| outward(-cos[k + 3], cos[k]))
 }
 
 /// Express the box `[lo, hi]` in an orthonormal frame whose z axis is `axis`, as the AABB of
