@@ -14,7 +14,7 @@ use crate::render::sampling::mix64;
 use crate::render::integrator::lightcuts::bounds::normalized_box;
 use crate::render::integrator::lightcuts::analytic::{self, Directions};
 use crate::render::integrator::lightcuts::heap::CutHeap;
-use crate::render::integrator::lightcuts::cut::{BoundMode, CutEntry, CutSettings, Stopping, check_bound, cluster_bound, draw, key_of, light_geometry, rep_weight, times_geometry};
+use crate::render::integrator::lightcuts::cut::{BoundMode, CutEntry, CutSettings, Stopping, check_bound, cluster_bound, draw, draw_child, key_of, prefetch_other_draw, light_geometry, rep_weight, times_geometry};
 use crate::render::integrator::lightcuts::tree::{ClusterKind, LightTree, Node};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
@@ -89,6 +89,9 @@ fn evaluate(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32, (r
     let ln = &tree.nodes[l as usize];
     let gp = &gt.points[gt.rep_for(g, rep) as usize];
     let mat = &scene.materials[gp.material as usize];
+    if !ln.is_leaf() {
+        prefetch_other_draw(tree, l, rep, salt, s);
+    }
     let unit = unit.unwrap_or_else(|| unit_contribution(scene, &gp.sp, mat, &tree.vpls[rep as usize], tree.min_distance, c));
     let estimate = unit * (rep_weight(tree, l, rep, s) * gn.strength);
     if gn.is_leaf() && ln.is_leaf() {
@@ -178,7 +181,7 @@ pub fn product_cut(scene: &Scene, gt: &GatherTree, tree: &LightTree, salt: u64, 
             let ln = &tree.nodes[l as usize];
             let k = tree.child_holding(l, top.rep);
             let (shared, other) = (ln.children[k], ln.children[1 - k]);
-            let drawn = (draw(tree, other, top.salt, s), top.salt);
+            let drawn = (draw_child(tree, l, 1 - k, top.salt, s), top.salt);
             (evaluate(scene, gt, g, tree, shared, (top.rep, top.salt), Some(top.unit), pb, s, c), evaluate(scene, gt, g, tree, other, drawn, None, pb, s, c))
         } else {
             // Per-pixel draws: the gather child without the pair's point draws a light of its
