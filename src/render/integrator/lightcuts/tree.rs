@@ -615,6 +615,36 @@ mod tests {
         assert!(past_first > 1000, "only {past_first} draws fell past the guide entry's first light: its other lights were hardly tried");
     }
 
+    /// A refined node's draw for a child from the node's own fields is the child's own draw,
+    /// light for light, and `child_holding` from the split point names the child whose
+    /// lights hold the representative (the cut's results do not change with the layout).
+    #[test]
+    fn a_draw_from_the_parent_is_the_childs_own_draw() {
+        let mut vpls = random_vpls(900);
+        for (k, v) in vpls.iter_mut().enumerate() {
+            v.intensity *= 10f32.powi((k % 7) as i32 - 3);
+        }
+        let tree = LightTree::build(vpls, 0.0, 1.7, 11);
+        let mut draws = 0;
+        for node in 0..tree.nodes.len() as u32 {
+            let n = tree.nodes[node as usize];
+            if n.is_leaf() {
+                continue;
+            }
+            for k in 0..2 {
+                let child = n.children[k];
+                for j in 0..64u64 {
+                    let salt = mix64(j ^ (node as u64) << 24);
+                    let r = tree.rep_for_child(node, k, salt);
+                    assert_eq!(r, tree.rep_for(child, salt), "node {node}, child {k}, salt {salt}");
+                    assert_eq!(tree.child_holding(node, r), k, "node {node}: light {r} of child {k}");
+                    draws += 1;
+                }
+            }
+        }
+        assert!(draws > 100_000);
+    }
+
     #[test]
     fn the_same_seed_builds_the_same_tree() {
         let a = LightTree::build(random_vpls(500), 0.0, 1.0, 7);
