@@ -8,7 +8,7 @@ parameter edit, to the first updated image of `shadecut look`, on the Cornell bo
 For a shader save it prints the total (the save to the image's publication, seen by polling
 the status every millisecond), and its parts from the look loop's own reload line: compile
 (recompiling the shader and rebuilding the scene with it) and the first pass; the rest is the
-watch latency (inotify, the 25 ms debounce, the loop noticing between passes).
+watch latency (inotify, the 10 ms debounce, the loop taking the change: a change interrupts the pass under way).
 """
 
 import json

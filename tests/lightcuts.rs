@@ -33,7 +33,7 @@ fn run(scene: &mut Scene, kind: IntegratorKind, error: f32, max_cut: u32, bounds
     scene.lightcuts.bounds = bounds;
     let mut stats = Stats::default();
     let w = Window::full(scene.render.width, scene.render.height);
-    let film = render(scene, w, &[], &JobOptions { check_bounds }, &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
+    let film = render(scene, w, &[], &JobOptions { check_bounds, ..JobOptions::default() }, &no_progress, &mut stats).unwrap_or_else(|e| panic!("{e}"));
     (film, stats)
 }
 

@@ -61,9 +61,14 @@ fn scene_dir(name: &str, spp: u32) -> PathBuf {
 
 /// [`scene_dir`] with a `size` x `size` image.
 fn scene_dir_sized(name: &str, size: u32, spp: u32) -> PathBuf {
+    scene_dir_rendered(name, &format!("width = {size}\nheight = {size}\nspp = {spp}\nseed = 1\nintegrator = \"path\"\n"))
+}
+
+/// The test scene with `render` as its `[render]` table (and whatever tables follow it).
+fn scene_dir_rendered(name: &str, render: &str) -> PathBuf {
     let dir = common::render_temp_dir(name);
     std::fs::write(dir.join("look.sl"), SHADER).expect("shader");
-    let scene = format!("[render]\nwidth = {size}\nheight = {size}\nspp = {spp}\nseed = 1\nintegrator = \"path\"\n\n[camera]\nposition = [0, 1, 4]\nlook_at = [0, 0.5, 0]\nup = [0, 1, 0]\nfov = 45\n{}", common::sphere_floor_and_light(Path::new("look.sl")));
+    let scene = format!("[render]\n{render}\n[camera]\nposition = [0, 1, 4]\nlook_at = [0, 0.5, 0]\nup = [0, 1, 0]\nfov = 45\n{}", common::sphere_floor_and_light(Path::new("look.sl")));
     std::fs::write(dir.join("scene.toml"), scene).expect("scene");
     dir
 }
@@ -491,9 +496,10 @@ fn a_non_ascii_path_or_a_body_shorter_than_its_length_is_answered_400() {
 
 #[test]
 fn a_parameter_edit_whose_reply_timed_out_is_not_applied() {
-    // Passes long against the loop's 10 ms (512x512 on one thread, each at least 1 spp): most
-    // edits arrive during one and time out.
-    let dir = scene_dir_sized("look-late", 512, 1024);
+    // Passes whose start cannot be interrupted for long against the loop's 10 ms (lightcuts
+    // builds 200,000 VPLs and their light tree before its first tile; a change interrupts a
+    // pass only between tiles): most edits arrive during one and time out.
+    let dir = scene_dir_rendered("look-late", "width = 32\nheight = 32\nspp = 1024\nseed = 1\nintegrator = \"lightcuts\"\n\n[vpl]\ndirect = 200000\nindirect = 0\n");
     let look = Look::start_with(&dir, &["--port", "0"], &[("SHADECUT_LOOK_LOOP_TIMEOUT_MS", "10")]);
     let gain = || look.status()["materials"][0]["params"][1]["value"][0].as_f64();
     let mut late = None;
@@ -517,6 +523,50 @@ fn a_parameter_edit_whose_reply_timed_out_is_not_applied() {
     let pass = look.status()["pass"].as_u64().expect("a pass");
     poll("two more passes", || (look.status()["pass"].as_u64() >= Some(pass + 2)).then_some(()));
     assert_ne!(gain(), Some(late), "a timed-out edit was applied later");
+}
+
+/// Sets the test shader's `gain` from the page; panics unless it is applied.
+fn set_gain(look: &Look, gain: f32) {
+    let body = format!(r#"{{"material":"m","param":"gain","value":{gain}}}"#);
+    let (code, reply) = http(&look.addr, "POST", "/param", Some(&body));
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&reply));
+}
+
+#[test]
+fn a_change_interrupts_the_pass_under_way() {
+    // A first pass of about a second (1024x1024 at one sample on one thread), edited twice:
+    // the second edit arrives 100 ms into the pass the first one started.
+    let dir = scene_dir_sized("look-interrupt", 1024, 4);
+    let look = Look::start(&dir, &["--port", "0"]);
+    set_gain(&look, 2.0);
+    std::thread::sleep(Duration::from_millis(100));
+    set_gain(&look, 3.0);
+    let status = look.status();
+    assert!(status["interrupted"].as_u64() >= Some(1), "no pass was interrupted: {status}");
+    assert_eq!(status["materials"][0]["params"][1]["value"][0].as_f64(), Some(3.0));
+    assert_eq!(status["spp"], 0, "the edit was taken before any pass of its progression");
+}
+
+#[test]
+fn a_change_shows_a_draft_first_and_the_finished_image_is_the_same_without_it() {
+    // 512x512 on one thread: a pass is slow enough (well over the draft's 8 ms) that a change
+    // starts with a draft.
+    let dir = scene_dir_sized("look-draft", 512, 4);
+    let look = Look::start(&dir, &["--port", "0"]);
+    let (first, status) = look.finished_image("the first image");
+    assert_eq!(status["drafts"], 0, "the first progression has no draft: {status}");
+    set_gain(&look, 2.0);
+    let (brighter, _) = poll("the brighter image", || {
+        let (png, s) = look.finished_image("the brighter image");
+        (png != first).then_some((png, s))
+    });
+    set_gain(&look, 1.0);
+    let (again, status) = poll("the image at the default gain", || {
+        let (png, s) = look.finished_image("the image at the default gain");
+        (png != brighter).then_some((png, s))
+    });
+    assert!(status["drafts"].as_u64() >= Some(2), "each edit's progression starts with a draft: {status}");
+    assert!(again == first, "the finished image after a draft differs from the one without");
 }
 
 #[test]

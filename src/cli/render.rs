@@ -342,7 +342,7 @@ fn render(args: &RenderArgs) -> Result<(), String> {
 
     let progress = Progress::new(args.quiet);
     let update = |d: usize, t: usize| progress.update(d, t);
-    let options = JobOptions { check_bounds: args.check_bounds };
+    let options = JobOptions { check_bounds: args.check_bounds, ..JobOptions::default() };
     let film = job::render(&scene, window, &aovs, &options, &update, &mut stats).map_err(|e| e.to_string())?;
     progress.finish();
     let kind = scene.render.integrator;

@@ -64,6 +64,34 @@ impl Request {
     }
 }
 
+/// The loop's requests as their senders (the file watcher, the page's server) hold them:
+/// sending one also interrupts the pass under way, so the loop takes it within a tile rather
+/// than after the pass. Saving the EXR does not interrupt: it wants the image as it is.
+#[derive(Clone)]
+pub struct Requests {
+    send: Sender<Request>,
+    interrupt: Arc<AtomicBool>,
+}
+
+impl Requests {
+    /// The sending side of `send`'s channel, and the flag the loop's passes watch.
+    pub fn new(send: Sender<Request>) -> (Requests, Arc<AtomicBool>) {
+        let interrupt = Arc::new(AtomicBool::new(false));
+        (Requests { send, interrupt: interrupt.clone() }, interrupt)
+    }
+
+    /// Sends `request` (`Err` gives it back when the loop is gone), then interrupts the pass
+    /// (after, so that the loop, which clears the flag before it takes requests, finds it).
+    pub fn send(&self, request: Request) -> Result<(), std::sync::mpsc::SendError<Request>> {
+        let interrupts = !matches!(request, Request::SaveExr { .. });
+        self.send.send(request)?;
+        if interrupts {
+            self.interrupt.store(true, Ordering::SeqCst);
+        }
+        Ok(())
+    }
+}
+
 /// Decides a page's request once: the loop takes it to act on it, the asker takes it to
 /// withdraw it when it stops waiting for the answer, and the first wins. So a request whose
 /// answer timed out changes nothing later.
@@ -120,6 +148,9 @@ pub struct Status {
     pub exposure: f32,
     /// What the image shows: `image`, or an AOV's name.
     pub shown: String,
+    /// Passes a change interrupted, and drafts shown after a change, since the start.
+    pub interrupted: u64,
+    pub drafts: u64,
 }
 
 /// The camera as the page moves it: where it is, its frame, and the distance to the point it
@@ -221,7 +252,9 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
     // A pass finished since the EXR was last written (`exr_when_complete`).
     let mut unsaved = false;
     while !stop.load(Ordering::SeqCst) {
-        let first = if session.progression.next_pass().is_none() {
+        // Cleared before the requests are taken: one sent from now on interrupts the next pass.
+        session.interrupt.store(false, Ordering::SeqCst);
+        let first = if session.progression.next_pass().is_none() && session.progression.draft_due().is_none() {
             match requests.recv_timeout(IDLE_WAIT) {
                 Ok(r) => Some(r),
                 Err(RecvTimeoutError::Timeout) => None,
@@ -365,11 +398,12 @@ fn publish_state(session: &Session, shared: &Shared, reload: Option<&Reload>) {
         s.integrator = session.scene.render.integrator.name().to_string();
         // The progression as it is: after a restart, no pass yet (the image is the last one's
         // until the next pass is published).
-        (s.pass, s.spp) = (session.progression.passes, session.progression.spp);
+        (s.pass, s.spp) = (session.progression.shown_passes(), session.progression.spp);
         s.shown = session.shown_aov.map_or("image", Aov::name).to_string();
         let c = &session.scene.camera;
         s.camera = CameraInfo { position: c.position.to_array(), forward: c.forward.to_array(), up: c.up.to_array(), right: c.right.to_array(), focus_distance: c.focus_distance, from_page: session.view_is_set() };
         s.target_spp = session.progression.target;
+        (s.interrupted, s.drafts) = (session.interrupted, session.drafts);
         if let Some(r) = reload {
             s.reloads += 1;
             s.compile_ms = r.compile_time.as_secs_f64() * 1e3;
@@ -413,6 +447,7 @@ fn publish_pass(session: &Session, shared: &Shared, pass: &Pass, change: Option<
             s.first_pass_ms = t.elapsed().as_secs_f64() * 1e3;
         }
         s.problems = session.problems();
+        (s.interrupted, s.drafts) = (session.interrupted, session.drafts);
     });
     result
 }

@@ -28,6 +28,8 @@ pub mod watch;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use crate::compile;
@@ -37,7 +39,7 @@ use glam::Vec3;
 
 use crate::render::camera::Camera;
 use crate::render::film::{Aov, Film, Window};
-use crate::render::job::{self, JobOptions};
+use crate::render::job::{self, JobOptions, RenderError};
 use crate::render::scene::{IntegratorKind, Overrides, Scene};
 use crate::render::stats::Stats;
 pub use problem::Problem;
@@ -118,6 +120,12 @@ pub struct Session {
     /// The AOV shown instead of the image, if any (its passes are folded as the image's are).
     pub shown_aov: Option<Aov>,
     pub progression: Progression,
+    /// Set by whoever sends the loop a request, so that the pass under way stops at its next
+    /// tile instead of finishing (its samples are dropped; the loop then takes the request).
+    pub interrupt: Arc<AtomicBool>,
+    /// Passes interrupted, and drafts shown, since the start.
+    pub interrupted: u64,
+    pub drafts: u64,
 }
 
 /// `path` made absolute with links in its folder resolved, also for a file that is missing
@@ -138,7 +146,7 @@ impl Session {
     pub fn open(path: &Path, overrides: Overrides) -> Result<Session, String> {
         let registry = ShaderRegistry::new();
         let scene = Scene::load(path, &overrides, &mut Stats::default()).map_err(|e| e.to_string())?;
-        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), file_camera: scene.camera, scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0, view: None, exposure: 0.0, shown_aov: None };
+        let mut session = Session { path: path.to_path_buf(), overrides, registry, progression: progression_of(&scene), file_camera: scene.camera, scene, edits: BTreeMap::new(), broken: BTreeMap::new(), compiled_bytes: BTreeMap::new(), scene_problem: None, compiles: 0, view: None, exposure: 0.0, shown_aov: None, interrupt: Arc::default(), interrupted: 0, drafts: 0 };
         session.compiles += session.register_new_shaders() as u64;
         Ok(session)
     }
@@ -236,7 +244,7 @@ impl Session {
         }
         reload.restarted = swapped;
         if swapped {
-            self.progression = progression_of(&self.scene);
+            self.restart_progression();
         }
         reload
     }
@@ -283,7 +291,7 @@ impl Session {
     pub fn set_param(&mut self, material: &str, param: &str, value: &[f32]) -> Result<(), String> {
         params::set(&mut self.scene.materials, material, param, value)?;
         self.edits.insert((material.to_string(), param.to_string()), value.to_vec());
-        self.progression = progression_of(&self.scene);
+        self.restart_progression();
         Ok(())
     }
 
@@ -300,7 +308,7 @@ impl Session {
                 self.scene.camera = self.file_camera;
             }
         }
-        self.progression = progression_of(&self.scene);
+        self.restart_progression();
         Ok(())
     }
 
@@ -322,7 +330,7 @@ impl Session {
     /// Shows `aov` instead of the image (`None`: the image again), from a new progression.
     pub fn show_aov(&mut self, aov: Option<Aov>) {
         self.shown_aov = aov;
-        self.progression = progression_of(&self.scene);
+        self.restart_progression();
     }
 
     /// Sets the preview's exposure in stops, within +-16: nothing is rendered again.
@@ -353,39 +361,83 @@ impl Session {
         }
         reload.compile_time = t.elapsed();
         reload.restarted = true;
-        self.progression = progression_of(&self.scene);
+        self.restart_progression();
         Ok(reload)
     }
 
-    /// Renders the next pass and folds it in; `None` once the scene's samples are reached.
+    /// A new progression after a change (with a draft first if passes are slow).
+    fn restart_progression(&mut self) {
+        let r = &self.scene.render;
+        self.progression = self.progression.restarted(r.width, r.height, r.spp);
+    }
+
+    /// Renders the next pass and folds it in (or the draft after a change, shown but not
+    /// folded in); `None` once the scene's samples are reached, or when the pass was
+    /// interrupted (nothing is folded in then).
     pub fn render_pass(&mut self) -> Option<Result<Pass, Problem>> {
+        if let Some(scale) = self.progression.draft_due() {
+            return self.render_draft(scale);
+        }
         let spp = self.progression.next_pass()?;
         let pass = self.progression.passes;
-        let (spp0, seed0) = (self.scene.render.spp, self.scene.render.seed);
-        // Each pass draws new samples: its own seed, the first pass the scene's.
-        self.scene.render.spp = spp;
-        self.scene.render.seed = seed0.wrapping_add(pass as u64);
-        let window = Window::full(self.progression.width, self.progression.height);
+        let seed = self.scene.render.seed.wrapping_add(pass as u64);
         let t = Instant::now();
-        let aovs: Vec<Aov> = self.shown_aov.into_iter().collect();
-        let result = job::render(&self.scene, window, &aovs, &JobOptions::default(), &|_, _| {}, &mut Stats::default());
-        (self.scene.render.spp, self.scene.render.seed) = (spp0, seed0);
+        let (w, h) = (self.progression.width, self.progression.height);
+        // Each pass draws new samples: its own seed, the first pass the scene's.
+        let film = self.render_film((w, h), spp, seed)?;
         let took = t.elapsed();
-        Some(match result {
-            Ok(film) => {
-                let shown = match self.shown_aov {
-                    Some(aov) => shown_values(&film, aov),
-                    None => film.rgb,
-                };
-                self.progression.fold(&shown, spp, took);
-                Ok(Pass { pass: pass + 1, spp, total_spp: self.progression.spp, target_spp: self.progression.target, took })
+        Some(film.map(|film| {
+            self.progression.fold(&self.shown(&film), spp, took);
+            let p = &self.progression;
+            Pass { pass: p.shown_passes(), spp, total_spp: p.spp, target_spp: p.target, took }
+        }))
+    }
+
+    /// The draft: one sample per block of `scale x scale` pixels (the scene rendered at that
+    /// fraction of its size, the same view), shown in place of the image.
+    fn render_draft(&mut self, scale: u32) -> Option<Result<Pass, Problem>> {
+        let t = Instant::now();
+        let (w, h) = (self.progression.width.div_ceil(scale), self.progression.height.div_ceil(scale));
+        let film = self.render_film((w, h), 1, self.scene.render.seed)?;
+        let took = t.elapsed();
+        Some(film.map(|film| {
+            self.progression.show_draft(&self.shown(&film), scale);
+            self.drafts += 1;
+            let p = &self.progression;
+            Pass { pass: p.shown_passes(), spp: 0, total_spp: 0, target_spp: p.target, took }
+        }))
+    }
+
+    /// Renders the scene at `size` with `spp` samples and `seed`; `None` if interrupted. A
+    /// failure stops the progression until something changes (it is not retried).
+    fn render_film(&mut self, size: (u32, u32), spp: u32, seed: u64) -> Option<Result<Film, Problem>> {
+        let r = &mut self.scene.render;
+        let kept = (r.width, r.height, r.spp, r.seed);
+        (r.width, r.height, r.spp, r.seed) = (size.0, size.1, spp, seed);
+        let aovs: Vec<Aov> = self.shown_aov.into_iter().collect();
+        let options = JobOptions { interrupt: Some(&self.interrupt), ..JobOptions::default() };
+        let result = job::render(&self.scene, Window::full(size.0, size.1), &aovs, &options, &|_, _| {}, &mut Stats::default());
+        let r = &mut self.scene.render;
+        (r.width, r.height, r.spp, r.seed) = kept;
+        match result {
+            Ok(film) => Some(Ok(film)),
+            Err(RenderError::Interrupted) => {
+                self.interrupted += 1;
+                None
             }
             Err(e) => {
-                // Not retried until something changes: stop this progression.
                 self.progression.target = self.progression.spp;
-                Err(Problem::whole(&self.path.display().to_string(), e.to_string()))
+                Some(Err(Problem::whole(&self.path.display().to_string(), e.to_string())))
             }
-        })
+        }
+    }
+
+    /// What a pass's film shows: the image, or the AOV asked for.
+    fn shown(&self, film: &Film) -> Vec<Vec3> {
+        match self.shown_aov {
+            Some(aov) => shown_values(film, aov),
+            None => film.rgb.clone(),
+        }
     }
 }
 

@@ -13,7 +13,7 @@ use notify_debouncer_mini::{DebounceEventResult, DebouncedEventBatch, Debouncer,
 use super::canonical;
 
 /// How long a file must be quiet before its change is reported.
-pub const DEBOUNCE: Duration = Duration::from_millis(25);
+pub const DEBOUNCE: Duration = Duration::from_millis(10);
 
 /// A batch of changed paths (canonical), or `None`: events were missed, reload everything.
 #[derive(Clone, Debug, PartialEq)]

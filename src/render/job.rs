@@ -6,6 +6,7 @@
 
 use std::collections::HashSet;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::budget::{BudgetError, MemoryBudget};
@@ -32,12 +33,18 @@ pub enum RenderError {
     Film(#[from] FilmError),
     #[error(transparent)]
     Budget(#[from] BudgetError),
+    /// The caller's interrupt flag was set during the render (look's pass under way when a
+    /// change arrives); the image is incomplete and not returned.
+    #[error("the render was interrupted")]
+    Interrupted,
 }
 
 /// Options of one render beyond the scene file.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct JobOptions {
+pub struct JobOptions<'a> {
     pub check_bounds: bool,
+    /// When set, the render stops at its next tile and returns [`RenderError::Interrupted`].
+    pub interrupt: Option<&'a AtomicBool>,
 }
 
 pub fn cut_settings(scene: &Scene, options: &JobOptions) -> CutSettings {
@@ -156,7 +163,10 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
         }
     };
     let t = Instant::now();
-    let (film, counters) = integrator::render(scene, integrator.as_ref(), window, aovs, progress);
+    let (film, counters) = integrator::render(scene, integrator.as_ref(), window, aovs, progress, options.interrupt);
+    if options.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
+        return Err(RenderError::Interrupted);
+    }
     stats.phase(&format!("render {}", kind.name()), t.elapsed());
     record_render(scene, window, &counters, stats);
     Ok(film)

@@ -76,7 +76,7 @@ pub fn scene_file(data: &[u8], shaders: &Path) -> Result<Outcome, String> {
     let window = Window { x0: 0, y0: 0, x1: w.min(3), y1: h.min(3) };
     for kind in [IntegratorKind::Path, IntegratorKind::Brute, IntegratorKind::Lightcuts, IntegratorKind::Mdlc] {
         scene.render.integrator = kind;
-        let film = match job::render(&scene, window, &Aov::ALL, &JobOptions { check_bounds: true }, &|_, _| {}, &mut Stats::default()) {
+        let film = match job::render(&scene, window, &Aov::ALL, &JobOptions { check_bounds: true, ..JobOptions::default() }, &|_, _| {}, &mut Stats::default()) {
             Ok(film) => film,
             Err(e) => {
                 outcome.error.get_or_insert(e.to_string());

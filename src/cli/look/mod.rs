@@ -104,6 +104,7 @@ fn look(args: &LookArgs) -> Result<(), String> {
     let check = |inputs: &[PathBuf]| refuse_overwrites(&outputs, inputs);
 
     let (send, requests) = mpsc::channel();
+    let (send, interrupt) = driver::Requests::new(send);
     let watch_send = send.clone();
     let ours: Vec<PathBuf> = outputs.iter().map(|o| o.path.clone()).collect();
     let mut watcher = Watcher::new(move |change| match change {
@@ -159,6 +160,7 @@ fn look(args: &LookArgs) -> Result<(), String> {
     watcher.watch(session.inputs())?;
     let driver_outputs = Outputs { exr: exr.clone(), png_each_pass: args.no_web.then(|| exr.with_extension("png")), exr_when_complete: args.no_web, check: &check };
     let mut on_event = |event: Event| print_event(&event, &mut watcher, args.no_web);
+    session.interrupt = interrupt;
     driver::run(&mut session, &requests, &shared, &driver_outputs, &STOP, &mut on_event);
     stop_web();
     println!("look: stopped");

@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 use shadecut::look::View;
-use shadecut::look::driver::{Claim, Image, Request, Shared};
+use shadecut::look::driver::{Claim, Image, Request, Requests, Shared};
 use shadecut::render::film::Aov;
 use shadecut::render::scene::IntegratorKind;
 
@@ -114,7 +114,7 @@ pub fn bind(addr: SocketAddr, allow_remote: bool, limits: Limits) -> Result<WebS
 /// What every connection's thread shares.
 struct Context {
     shared: Arc<Shared>,
-    requests: Sender<Request>,
+    requests: Requests,
     guard: Guard,
     limits: Limits,
     connections: Gate,
@@ -123,7 +123,7 @@ struct Context {
 
 impl WebServer {
     /// Serves requests on a thread of its own until [`WebServer::stop`].
-    pub fn start(&self, shared: Arc<Shared>, loop_requests: Sender<Request>) -> Result<std::thread::JoinHandle<()>, String> {
+    pub fn start(&self, shared: Arc<Shared>, loop_requests: Requests) -> Result<std::thread::JoinHandle<()>, String> {
         let listener = self.listener.try_clone().map_err(|e| format!("cannot serve {}: {e}", self.addr))?;
         let limits = self.limits;
         let cx = Arc::new(Context {

@@ -10,7 +10,7 @@ pub mod path;
 pub mod photon;
 pub mod vpl_eval;
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -76,7 +76,9 @@ pub fn finite_or_count(v: Vec3, counters: &mut RenderCounters) -> Vec3 {
 
 /// Renders `window` of the scene's image. `progress(done, total)` is called from worker
 /// threads as tiles finish.
-pub fn render(scene: &Scene, integrator: &dyn PixelIntegrator, window: Window, aovs: &[Aov], progress: &(dyn Fn(usize, usize) + Sync)) -> (Film, RenderCounters) {
+/// Once `interrupt` is set, the tiles not yet started are left black (the caller drops the
+/// film).
+pub fn render(scene: &Scene, integrator: &dyn PixelIntegrator, window: Window, aovs: &[Aov], progress: &(dyn Fn(usize, usize) + Sync), interrupt: Option<&AtomicBool>) -> (Film, RenderCounters) {
     let (w, h) = (scene.render.width, scene.render.height);
     let mut tiles = Vec::new();
     for ty in (window.y0..window.y1).step_by(TILE as usize) {
@@ -92,6 +94,9 @@ pub fn render(scene: &Scene, integrator: &dyn PixelIntegrator, window: Window, a
         .map(|tile| {
             let mut counters = RenderCounters::default();
             let mut pixels = Vec::with_capacity(tile.pixels());
+            if interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
+                return (*tile, pixels, counters);
+            }
             for y in tile.y0..tile.y1 {
                 for x in tile.x0..tile.x1 {
                     pixels.push(integrator.render_pixel(scene, x, y, albedo, &mut counters));
@@ -105,6 +110,9 @@ pub fn render(scene: &Scene, integrator: &dyn PixelIntegrator, window: Window, a
     let mut counters = RenderCounters::default();
     for (tile, pixels, c) in results {
         counters.add(&c);
+        if pixels.is_empty() {
+            continue; // interrupted before it started
+        }
         let mut k = 0;
         for y in tile.y0..tile.y1 {
             for x in tile.x0..tile.x1 {

@@ -264,7 +264,7 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     let mapper = PhotonMapper { settings: &settings, sharp: &sharp, cosine: &cosine, global: &global, caustic: caustic.as_ref() };
     let t = Instant::now();
     let tiles = |done: usize, of: usize| progress(traced as usize + (eye_rays as u128 * done as u128 / of.max(1) as u128) as usize, total);
-    let out = super::render(scene, &mapper, window, aovs, &tiles);
+    let out = super::render(scene, &mapper, window, aovs, &tiles, None);
     stats.phase("render photon", t.elapsed());
     Ok(out)
 }
