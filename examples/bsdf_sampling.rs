@@ -260,7 +260,7 @@ fn main() {
                 let family = if std::ptr::eq(*scene, cosine_scene) { &cosine_seeds } else { &bounds_seeds };
                 runs.push(pool.install(|| {
                     let t0 = common::thread_cpu().0;
-                    let (film, counters) = render(&family[seed], pt.as_ref(), *window, &[], &common::no_progress);
+                    let (film, counters) = render(&family[seed], pt.as_ref(), *window, &[], &common::no_progress, None);
                     (film, counters, common::thread_cpu().0 - t0)
                 }));
             }

@@ -14,6 +14,7 @@ use std::net::TcpStream;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
@@ -530,6 +531,41 @@ fn set_gain(look: &Look, gain: f32) {
     let body = format!(r#"{{"material":"m","param":"gain","value":{gain}}}"#);
     let (code, reply) = http(&look.addr, "POST", "/param", Some(&body));
     assert_eq!(code, 200, "{}", String::from_utf8_lossy(&reply));
+}
+
+/// A finished image of `session` (its whole progression, in this process).
+fn finished(session: &mut shadecut::look::Session) -> Vec<glam::Vec3> {
+    while let Some(pass) = session.render_pass() {
+        pass.expect("the pass renders");
+    }
+    session.progression.image()
+}
+
+#[test]
+fn a_light_edit_keeps_the_geometry_and_renders_as_a_fresh_load() {
+    let dir = scene_dir_sized("look-light-edit", 24, 2);
+    let scene = dir.join("scene.toml");
+    let mut session = shadecut::look::Session::open(&scene, Default::default()).expect("the scene loads");
+    let geometry = session.scene.accel.clone();
+    let text = std::fs::read_to_string(&scene).expect("scene");
+    // The sun moves: the lights and their VPLs change, the shapes do not.
+    let moved = text.replace("direction = [0.3, 0.8, 0.5]", "direction = [-0.6, 0.7, 0.2]");
+    assert_ne!(moved, text);
+    std::fs::write(&scene, &moved).expect("scene");
+    let reload = session.reload(Some(std::slice::from_ref(&scene)));
+    assert!(reload.restarted, "the edit was taken");
+    assert!(Arc::ptr_eq(&geometry, &session.scene.accel), "a light edit rebuilt the geometry");
+    let mut fresh = shadecut::look::Session::open(&scene, Default::default()).expect("the scene loads");
+    assert!(!Arc::ptr_eq(&geometry, &fresh.scene.accel));
+    assert!(finished(&mut session) == finished(&mut fresh), "the kept geometry renders otherwise than a fresh load");
+
+    // A shape edit, and a reload of everything (the watcher lost events), build it again.
+    std::fs::write(&scene, moved.replace("radius = 0.5", "radius = 0.4")).expect("scene");
+    session.reload(Some(std::slice::from_ref(&scene)));
+    assert!(!Arc::ptr_eq(&geometry, &session.scene.accel), "a shape edit kept the old geometry");
+    let shaped = session.scene.accel.clone();
+    session.reload(None);
+    assert!(!Arc::ptr_eq(&shaped, &session.scene.accel), "a reload of everything kept the geometry");
 }
 
 #[test]

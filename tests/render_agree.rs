@@ -61,7 +61,7 @@ fn agree(file: &str) {
     let vpls = scene.vpls();
     assert_eq!(vpls.vpls.len(), 5000);
     let brute = Brute { vpls: &vpls };
-    let (film_b, cb) = render(&scene, &brute, Window::full(SIZE, SIZE), &[], &no_progress);
+    let (film_b, cb) = render(&scene, &brute, Window::full(SIZE, SIZE), &[], &no_progress, None);
     assert_eq!(cb.nan_samples, 0);
 
     // The rays rebuilt here are those brute rendered: check on a few pixels, bit for bit.
@@ -110,7 +110,7 @@ fn agree(file: &str) {
     let rel = (mb - mp) / mp;
     // And against an ordinary path-traced render (its own eye rays, 256 spp).
     let scene_p = cornell_direct(file, 256, 1);
-    let (film_p, _) = render(&scene_p, &PathTracer::for_scene(&scene_p), Window::full(SIZE, SIZE), &[], &no_progress);
+    let (film_p, _) = render(&scene_p, &PathTracer::for_scene(&scene_p), Window::full(SIZE, SIZE), &[], &no_progress, None);
     // Its eye rays differ from brute's: where a pixel straddles the light (radiance 18.4
     // against at most about 0.5 elsewhere), which of brute's 4 rays hit the light dominates
     // the image mean (+2% measured over all pixels). Leave out the pixels that see the light

@@ -48,7 +48,7 @@ fn furnace_z(path: &Path, k: u64, spp: u32) -> (f64, usize, f64, usize, f64) {
         let over = Overrides { seed: Some(1000 + seed), spp: Some(spp), ..Overrides::default() };
         let scene = Scene::load(path, &over, &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
         let (w, h) = (scene.render.width, scene.render.height);
-        let (film, counters) = render(&scene, &PathTracer::for_scene(&scene), Window::full(w, h), &[], &no_progress);
+        let (film, counters) = render(&scene, &PathTracer::for_scene(&scene), Window::full(w, h), &[], &no_progress, None);
         assert_eq!(counters.nan_samples, 0);
         // A grey scene: the three channels must agree (they are computed independently).
         for c in &film.rgb {
@@ -98,7 +98,7 @@ fn path_tracer_white_furnace_with_interreflection() {
     let pt = PathTracer::for_scene(&scene);
     assert_eq!(pt.max_bounces, 64);
     // Paths really bounce between the objects: far more than two rays per camera ray.
-    let (_, counters) = render(&scene, &pt, Window::full(32, 32), &[], &no_progress);
+    let (_, counters) = render(&scene, &pt, Window::full(32, 32), &[], &no_progress, None);
     assert!(counters.closest_rays > 3 * counters.camera_rays / 2, "{} closest-hit rays for {} camera rays", counters.closest_rays, counters.camera_rays);
     // Measured (32 renders x 32 spp): image mean 0.99977, 714 noisy pixels (per-pixel std of
     // one 16-spp render: median 0.057, p99 0.15), max |z| 3.42, 3 beyond 3 sigma, mean z^2
@@ -176,7 +176,7 @@ material = "white"
     //    Measured (seed 5): 340 sphere pixels, their mean 0.9921 (this VPL set happens to be
     //    dim towards the camera: the exact sum at n = +z is 0.988), largest deviation 0.0197.
     let sigma = (5.0f64 / 3.0 / 20000.0).sqrt();
-    let (film, counters) = render(&scene, &brute, Window::full(24, 24), &[], &no_progress);
+    let (film, counters) = render(&scene, &brute, Window::full(24, 24), &[], &no_progress, None);
     let sphere: Vec<f64> = film.rgb.iter().filter(|c| c.x != 1.0).map(|c| c.x as f64).collect();
     let sphere_mean = sphere.iter().sum::<f64>() / sphere.len() as f64;
     let max = film.rgb.iter().map(|c| (c.x as f64 - 1.0).abs()).fold(0.0, f64::max);
@@ -195,7 +195,7 @@ material = "white"
     assert_eq!(vpls_gi.direct_count(), 20000);
     assert!(indirect > 100, "only {indirect} indirect VPLs from 1000 light paths");
     assert_eq!(vpls_gi.vpls[..20000], vpls.vpls[..], "the direct VPLs do not depend on render.indirect");
-    let (film_gi, _) = render(&scene_gi, &Brute { vpls: &vpls_gi }, Window::full(24, 24), &[], &no_progress);
+    let (film_gi, _) = render(&scene_gi, &Brute { vpls: &vpls_gi }, Window::full(24, 24), &[], &no_progress, None);
     let differ = film.rgb.iter().zip(&film_gi.rgb).filter(|(a, b)| a != b).count();
     assert_eq!(differ, 0, "{differ} pixels changed with {indirect} indirect VPLs on a convex sphere");
 }
@@ -221,7 +221,7 @@ material = "white"
     let scene = load(&path);
     let pt = PathTracer::for_scene(&scene);
     assert_eq!(pt.max_bounces, 1);
-    let (_, counters) = render(&scene, &pt, Window::full(24, 24), &[], &no_progress);
+    let (_, counters) = render(&scene, &pt, Window::full(24, 24), &[], &no_progress, None);
     assert!(counters.closest_rays <= 2 * counters.camera_rays);
     // Measured: image mean 0.99996, 376 noisy pixels, max |z| 2.95, mean z^2 1.020.
     check_furnace("path furnace (direct only, sphere)", furnace_z(&path, 32, 32), 300);

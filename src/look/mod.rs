@@ -239,7 +239,10 @@ impl Session {
                 reload.what.push("scene input".into());
             }
             let t = Instant::now();
-            swapped |= self.reload_scene(&mut reload);
+            // Geometry is kept only when the watcher named what changed, no mesh (nor any
+            // other input but the scene file and shaders) was among it, and the scene held now
+            // is the file's last load (a mesh may have changed while the file was broken).
+            swapped |= self.reload_scene(&mut reload, changed.is_some() && !other_input && self.scene_problem.is_none());
             reload.compile_time += t.elapsed();
         }
         reload.restarted = swapped;
@@ -254,10 +257,12 @@ impl Session {
         self.scene.materials.iter().any(|m| m.shader.shader().texture_files.iter().any(|t| canonical(t) == p))
     }
 
-    /// Builds the scene again with the registry's shaders; keeps the old one on failure.
-    fn reload_scene(&mut self, reload: &mut Reload) -> bool {
+    /// Builds the scene again with the registry's shaders, keeping its geometry and BVH if
+    /// `meshes_unchanged` and its shapes read as before; keeps the old scene on failure.
+    fn reload_scene(&mut self, reload: &mut Reload, meshes_unchanged: bool) -> bool {
         let registry = &self.registry;
-        match Scene::load_reusing(&self.path, &self.overrides, &mut Stats::default(), &|p| registry.get(p)) {
+        let previous = meshes_unchanged.then_some(&self.scene);
+        match Scene::load_reusing(&self.path, &self.overrides, &mut Stats::default(), &|p| registry.get(p), previous) {
             Ok(scene) => {
                 self.scene = scene;
                 self.scene_problem = None;
@@ -354,7 +359,7 @@ impl Session {
         self.overrides.integrator = Some(kind);
         let mut reload = Reload { what: vec![format!("integrator {}", kind.name())], ..Reload::default() };
         let t = Instant::now();
-        if !self.reload_scene(&mut reload) {
+        if !self.reload_scene(&mut reload, self.scene_problem.is_none()) {
             self.overrides.integrator = before;
             let why = self.scene_problem.take().map_or_else(|| "the scene did not load".to_string(), |p| p.message);
             return Err(format!("integrator {}: {why}", kind.name()));

@@ -36,11 +36,15 @@ pub struct Scene {
     pub photon: PhotonSection,
     pub camera: Camera,
     pub materials: Vec<Material>,
-    pub accel: Accel,
+    /// Shared, so that a reload whose shapes did not change keeps it ([`Scene::load_reusing`]).
+    pub accel: Arc<Accel>,
     pub lights: Lights,
     /// Every file the scene was read from: the scene file, shaders, their textures, meshes and
     /// the environment map. Outputs may not overwrite them; look development watches them.
     pub inputs: Vec<PathBuf>,
+    /// What the geometry was built from: the `[[shape]]` tables as read and the materials'
+    /// names (which number the shapes' materials).
+    geometry_key: String,
 }
 
 /// Options given on the command line that change the scene as read.
@@ -133,13 +137,16 @@ impl Scene {
     /// Reads and builds the scene. Errors name the file and place (a shader's own
     /// diagnostics for a shader that does not compile).
     pub fn load(path: &Path, overrides: &Overrides, stats: &mut Stats) -> Result<Scene, SceneError> {
-        Scene::load_reusing(path, overrides, stats, &|_| None)
+        Scene::load_reusing(path, overrides, stats, &|_| None, None)
     }
 
     /// [`Scene::load`], taking each shader from `compiled` (by the path the scene names) where
     /// it has one instead of compiling it: look development reloads a scene with the shaders it
-    /// already holds, recompiling only those that changed.
-    pub fn load_reusing(path: &Path, overrides: &Overrides, stats: &mut Stats, compiled: &dyn Fn(&Path) -> Option<Arc<JitShader>>) -> Result<Scene, SceneError> {
+    /// already holds, recompiling only those that changed. With `previous` (the same file
+    /// loaded before, none of whose meshes changed since: the caller vouches for that), the
+    /// geometry and its BVH are kept when the `[[shape]]` tables and the materials' names
+    /// read as they did: an edit of the lights, camera or settings rebuilds neither.
+    pub fn load_reusing(path: &Path, overrides: &Overrides, stats: &mut Stats, compiled: &dyn Fn(&Path) -> Option<Arc<JitShader>>, previous: Option<&Scene>) -> Result<Scene, SceneError> {
         let t0 = Instant::now();
         let name = path.display().to_string();
         let text = read_text(path, &name)?;
@@ -166,15 +173,27 @@ impl Scene {
         let (materials, material_index) = build_materials(&ctx, &parsed.materials, stats, compiled)?;
         stats.phase("compile shaders", t1.elapsed());
 
+        let geometry_key = geometry_key(&parsed);
+        let kept = previous.filter(|p| p.path == path && p.geometry_key == geometry_key).map(|p| p.accel.clone());
         let t2 = Instant::now();
         let mut shapes = Vec::new();
-        for (k, section) in parsed.shapes.iter().enumerate() {
-            let shape = build_shape(&ctx, k, section, &material_index)?;
-            ctx.hold(section.span(), format!("{}: its mesh and BVH", shape.name), geometry_bytes(&shape.geometry))?;
-            shapes.push(shape);
-        }
-        if shapes.is_empty() {
-            return Err(SceneError::whole(&name, "the scene has no [[shape]]"));
+        if let Some(accel) = &kept {
+            // Still the scene's inputs (the meshes), and still held against the budget.
+            for section in &parsed.shapes {
+                if let Some(f) = &section.get_ref().file {
+                    ctx.input(f);
+                }
+            }
+            ctx.hold(0..0, "the scene's geometry and BVH".into(), accel.memory_bytes() as u128)?;
+        } else {
+            for (k, section) in parsed.shapes.iter().enumerate() {
+                let shape = build_shape(&ctx, k, section, &material_index)?;
+                ctx.hold(section.span(), format!("{}: its mesh and BVH", shape.name), geometry_bytes(&shape.geometry))?;
+                shapes.push(shape);
+            }
+            if shapes.is_empty() {
+                return Err(SceneError::whole(&name, "the scene has no [[shape]]"));
+            }
         }
         stats.phase("load geometry", t2.elapsed());
 
@@ -190,18 +209,24 @@ impl Scene {
             }
             others.push(light);
         }
-        let t3 = Instant::now();
-        let accel = Accel::build_reporting(shapes, &|done, total| {
-            if let Some(hook) = &overrides.build_progress.0 {
-                hook(done, total);
+        let accel = match kept {
+            Some(accel) => accel,
+            None => {
+                let t3 = Instant::now();
+                let accel = Accel::build_reporting(shapes, &|done, total| {
+                    if let Some(hook) = &overrides.build_progress.0 {
+                        hook(done, total);
+                    }
+                });
+                stats.phase("build bvh", t3.elapsed());
+                Arc::new(accel)
             }
-        });
-        stats.phase("build bvh", t3.elapsed());
+        };
         add(&mut stats.counts.primitives, accel.primitive_count() as u64);
         add(&mut stats.counts.geometry_bytes, accel.memory_bytes() as u64);
         let lights = Lights::new(&accel, others);
         let inputs = ctx.inputs.into_inner();
-        Ok(Scene { path: path.to_path_buf(), render, vpl, lightcuts, photon, camera, materials, accel, lights, inputs })
+        Ok(Scene { path: path.to_path_buf(), render, vpl, lightcuts, photon, camera, materials, accel, lights, inputs, geometry_key })
     }
 
     pub fn material_of_shape(&self, shape: u32) -> &Material {
@@ -217,6 +242,14 @@ impl Scene {
     pub fn vpls(&self) -> VplSet {
         vpl::generate(&self.accel, &self.lights, &self.materials, &self.vpl_settings(), self.render.seed)
     }
+}
+
+/// What a scene's geometry is built from, as text: each `[[shape]]` table as read (every
+/// field, floats exactly), and the materials' names in the order that numbers them.
+fn geometry_key(parsed: &file::SceneFile) -> String {
+    let shapes: Vec<String> = parsed.shapes.iter().map(|s| format!("{:?}", s.get_ref())).collect();
+    let materials: Vec<&str> = parsed.materials.keys().map(String::as_str).collect();
+    format!("{shapes:?} {materials:?}")
 }
 
 /// The scene file's text: a regular file of at most 64 MiB, in UTF-8.
