@@ -359,6 +359,9 @@ fn render(args: &RenderArgs) -> Result<(), String> {
     if let Some(n) = stats.counts.nan_photons.filter(|&n| n > 0) {
         eprintln!("warning: {n} photons had a power that was not finite and were dropped (`nan_photons` in --stats)");
     }
+    if let Some(n) = stats.counts.caustics_lost_delta_lights.filter(|&n| n > 0) {
+        eprintln!("warning: photon mapping without a caustic map (photon.caustic_photons = 0): the caustics that the scene's {n} point and sun lights cast through its sharp materials are missing");
+    }
     if kind == IntegratorKind::Path && scene.render.bsdf_sampling == BsdfSampling::Bounds && stats.counts.bounds_sampled_materials == Some(0) {
         eprintln!("warning: bsdf sampling `bounds`: every material falls back to cosine sampling (their bounds say it is about as good), so this render is the `cosine` one");
     }

@@ -66,12 +66,16 @@ pub fn eval_counted(mat: &Material, sp: &ShadingPoint, l: Vec3, c: &mut RenderCo
 /// A direction drawn from `imp` (built at `sp`), its pdf and s1 there; `None` for a
 /// direction of zero pdf, below the geometric surface, or a not finite or zero s1.
 pub fn sample_eval(imp: &ImportanceFunction, mat: &Material, sp: &ShadingPoint, rng: &mut Rng, c: &mut RenderCounters) -> Option<(Vec3, f32, Vec3)> {
+    let (dir, pdf) = sample_direction(imp, sp, rng)?;
+    let f = eval_counted(mat, sp, dir, c)?;
+    if f.max_element() > 0.0 { Some((dir, pdf, f)) } else { None }
+}
+
+/// A direction drawn from `imp` (built at `sp`) and its pdf; `None` for a direction of zero
+/// pdf or below the geometric surface.
+pub fn sample_direction(imp: &ImportanceFunction, sp: &ShadingPoint, rng: &mut Rng) -> Option<(Vec3, f32)> {
     let s = imp.sample_leaf([rng.uniform(), rng.uniform()]);
-    if !(s.pdf > 0.0) || s.dir.dot(sp.ng) <= 0.0 {
-        return None;
-    }
-    let f = eval_counted(mat, sp, s.dir, c)?;
-    if f.max_element() > 0.0 { Some((s.dir, s.pdf, f)) } else { None }
+    (s.pdf > 0.0 && s.dir.dot(sp.ng) > 0.0).then_some((s.dir, s.pdf))
 }
 
 /// A direction by cosine sampling about the shading normal and its pdf; `None` below the

@@ -10,13 +10,19 @@
 //!   near 16, of 1000 near 160). Photons are never stored on sharp materials, eye and gather
 //!   paths go through them by sampling, and the caustic map (paths light → sharp → non-sharp)
 //!   is built only when some material is sharp and `photon.caustic_photons > 0`. The stats
-//!   say which materials were found sharp and whether the caustic map was built.
+//!   say which materials were found sharp and whether the caustic map was built. Without
+//!   it, gather rays through sharp surfaces count the emission they reach (area lights, the
+//!   environment), but no ray reaches a point or sun light: their caustics are missing, and
+//!   the stats (`caustics_lost_delta_lights`) and the command line say so.
+//! - **Reciprocity.** Photons scatter by the adjoint BSDF ([`adjoint`]); which materials are
+//!   not reciprocal, and so sample a mixed density, is in the stats.
 //! - **One pass** (`photon.passes = 1`): the global map (every non-sharp photon hit) and the
 //!   caustic map; at each eye ray's visible point: direct light by light sampling, the
 //!   caustic map's estimate, and `photon.gather_rays` per pixel final-gather rays spread
 //!   over the pixel's eye rays (see [`gather_share`]) with the global map at their hits.
 //! - **Progressive** (`passes > 1`): [`sppm`].
 
+pub mod adjoint;
 pub mod aim;
 pub mod eye;
 pub mod map;
@@ -29,12 +35,13 @@ use glam::Vec3;
 
 use self::eye::{EyeSettings, direct, gather, visible_point};
 use self::map::{BYTES_PER_PHOTON, PhotonMap};
-use self::trace::{MapKind, TraceCounts, TraceSettings};
+use self::trace::{MapKind, Roles, TraceCounts, TraceSettings};
 use super::{PixelIntegrator, render_pixel_with};
 use crate::abi::PointInputs;
 use crate::budget::{BudgetError, MemoryBudget};
 use crate::render::film::{Aov, Film, FirstHit, Window};
 use crate::render::importance::{BuildSettings, ImportanceFunction};
+use crate::render::light::Light;
 use crate::render::material::{Material, ShadingPoint};
 use crate::render::scene::{PhotonSampling, Scene};
 use crate::render::stats::{RenderCounters, Stats, add};
@@ -129,6 +136,18 @@ pub fn cosine_sampled(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], 
     cosine
 }
 
+/// For each material, whether it is reciprocal ([`adjoint::is_reciprocal`]), with the
+/// non-reciprocal ones in the stats: photons leaving them sample a density mixed with cosine
+/// sampling, whose power `Z` does not bound.
+pub fn reciprocity(scene: &Scene, stats: &mut Stats) -> Vec<bool> {
+    let reciprocal: Vec<bool> = scene.materials.iter().map(adjoint::is_reciprocal).collect();
+    let named: Vec<&str> = scene.materials.iter().zip(&reciprocal).filter(|(_, r)| !**r).map(|(m, _)| m.name.as_str()).collect();
+    add(&mut stats.counts.non_reciprocal_materials, named.len() as u64);
+    let text = if named.is_empty() { "none".to_string() } else { format!("{} (photons scatter by the adjoint BSDF, drawn half from the importance function built for the other direction and half by cosine sampling; Z does not bound their power)", named.join(", ")) };
+    stats.note("non-reciprocal materials", text);
+    reciprocal
+}
+
 /// Mean, 99th percentile (nearest rank) and count of the `Z` values.
 pub fn z_summary(z: &mut [f32]) -> Option<(f64, f64)> {
     if z.is_empty() {
@@ -142,7 +161,7 @@ pub fn z_summary(z: &mut [f32]) -> Option<(f64, f64)> {
 
 /// Traces one map's photons and builds the map, recording its phases (`photons NAME`,
 /// `photon map NAME`) and counts; `progress(done)` as [`trace::trace`] calls it.
-pub fn build_map(scene: &Scene, roles: (&[bool], &[bool]), settings: &TraceSettings, name: &str, all: &mut TraceCounts, stats: &mut Stats, progress: &(dyn Fn(u64) + Sync)) -> PhotonMap {
+pub fn build_map(scene: &Scene, roles: Roles, settings: &TraceSettings, name: &str, all: &mut TraceCounts, stats: &mut Stats, progress: &(dyn Fn(u64) + Sync)) -> PhotonMap {
     let t = Instant::now();
     let (photons, counts) = trace::trace(scene, roles, settings, progress);
     stats.phase(&format!("photons {name}"), t.elapsed());
@@ -240,9 +259,11 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     let t = Instant::now();
     let sharp = classify(scene, &settings.build, stats);
     let cosine = cosine_sampled(scene, &settings, &sharp, stats);
+    let reciprocal = reciprocity(scene, stats);
     stats.phase("photon sharpness", t.elapsed());
+    let roles = Roles { sharp: &sharp, cosine: &cosine, reciprocal: &reciprocal };
     if settings.passes > 1 {
-        return Ok(sppm::render(scene, &settings, (&sharp, &cosine), window, aovs, progress, stats));
+        return Ok(sppm::render(scene, &settings, roles, window, aovs, progress, stats));
     }
     let mut all = TraceCounts::default();
     // Direct light only: the visible points need no map (light sampling is the whole answer).
@@ -255,10 +276,11 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     let gather = if wants_global { settings.gather_rays as u64 } else { 0 };
     let eye_rays = window.pixels() as u64 * (scene.render.spp as u64 + gather);
     let total = (traced + eye_rays) as usize;
-    let global = if wants_global { build_map(scene, (&sharp, &cosine), &global_kind, "global", &mut all, stats, &|d| progress(d as usize, total)) } else { PhotonMap::build(Vec::new()) };
-    let caustic = wants_caustics.then(|| build_map(scene, (&sharp, &cosine), &TraceSettings { kind: MapKind::Caustic, photons: settings.caustic_photons, target: aim::sharp_target(scene, &sharp), ..global_kind }, "caustic", &mut all, stats, &|d| progress((global_photons + d) as usize, total)));
+    let global = if wants_global { build_map(scene, roles, &global_kind, "global", &mut all, stats, &|d| progress(d as usize, total)) } else { PhotonMap::build(Vec::new()) };
+    let caustic = wants_caustics.then(|| build_map(scene, roles, &TraceSettings { kind: MapKind::Caustic, photons: settings.caustic_photons, target: aim::sharp_target(scene, &sharp), ..global_kind }, "caustic", &mut all, stats, &|d| progress((global_photons + d) as usize, total)));
     add(&mut stats.counts.caustic_map, u64::from(caustic.is_some()));
-    stats.note("caustic map", caustic_decision(&sharp, &settings, caustic.as_ref()));
+    let decision = caustic_decision(scene, &sharp, &settings, caustic.as_ref(), stats);
+    stats.note("caustic map", decision);
     record_tracing(&mut all, stats);
     add(&mut stats.counts.photon_passes, 1);
     let mapper = PhotonMapper { settings: &settings, sharp: &sharp, cosine: &cosine, global: &global, caustic: caustic.as_ref() };
@@ -269,11 +291,22 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     Ok(out)
 }
 
-fn caustic_decision(sharp: &[bool], settings: &PhotonSettings, map: Option<&PhotonMap>) -> String {
+/// The point and sun lights of the scene: their light reaches no ray, so their caustics
+/// exist only in a caustic map.
+pub fn delta_lights(scene: &Scene) -> usize {
+    scene.lights.lights.iter().filter(|l| matches!(l, Light::Point { .. } | Light::Sun { .. })).count()
+}
+
+fn caustic_decision(scene: &Scene, sharp: &[bool], settings: &PhotonSettings, map: Option<&PhotonMap>, stats: &mut Stats) -> String {
     match map {
         Some(m) => format!("built: {} photons stored of {} shot", m.len(), settings.caustic_photons),
         None if !sharp.iter().any(|&s| s) => "not built: no sharp material".to_string(),
         None if settings.max_depth <= 1 => "not built: direct light only".to_string(),
-        None => "not built: photon.caustic_photons = 0 (gather rays through sharp surfaces count the emission they reach)".to_string(),
+        None => {
+            let delta = delta_lights(scene);
+            add(&mut stats.counts.caustics_lost_delta_lights, delta as u64);
+            let lost = if delta > 0 { format!("; the caustics of the scene's {delta} point and sun lights are missing (no ray reaches a delta light): set photon.caustic_photons") } else { String::new() };
+            format!("not built: photon.caustic_photons = 0 (gather rays through sharp surfaces count the emission of area lights and the environment they reach){lost}")
+        }
     }
 }

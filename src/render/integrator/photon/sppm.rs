@@ -24,7 +24,7 @@ use rayon::prelude::*;
 
 use super::eye::{EyeSettings, direct, visible_point};
 use super::map::PhotonMap;
-use super::trace::{MapKind, TraceCounts, TraceSettings};
+use super::trace::{MapKind, Roles, TraceCounts, TraceSettings};
 use super::{PhotonSettings, build_map, record_tracing};
 use crate::render::film::{Aov, Film, FirstHit, Window};
 use crate::render::integrator::{accumulate_first, average_first, eye_ray, finite_or_count};
@@ -128,8 +128,8 @@ fn pass(scene: &Scene, settings: &PhotonSettings, eye: &EyeSettings, map: &Photo
 }
 
 /// Renders `window` progressively (module docs), recording each pass's phases.
-pub fn render(scene: &Scene, settings: &PhotonSettings, (sharp, cosine): (&[bool], &[bool]), window: Window, aovs: &[Aov], progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> (Film, RenderCounters) {
-    let eye = EyeSettings { sharp, cosine, build: settings.build, build_sharp: settings.build_sharp, max_depth: settings.max_depth, k: settings.k, max_radius: settings.max_radius };
+pub fn render(scene: &Scene, settings: &PhotonSettings, roles: Roles, window: Window, aovs: &[Aov], progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> (Film, RenderCounters) {
+    let eye = EyeSettings { sharp: roles.sharp, cosine: roles.cosine, build: settings.build, build_sharp: settings.build_sharp, max_depth: settings.max_depth, k: settings.k, max_radius: settings.max_radius };
     let mut states = vec![PixelState::default(); window.pixels()];
     let mut counters = RenderCounters::default();
     let mut all = TraceCounts::default();
@@ -142,7 +142,7 @@ pub fn render(scene: &Scene, settings: &PhotonSettings, (sharp, cosine): (&[bool
         let before = p as u64 * per_pass;
         let map = if settings.max_depth > 1 {
             let trace = TraceSettings { kind: MapKind::Indirect, photons: settings.photons, max_depth: settings.max_depth, build: settings.build, build_sharp: settings.build_sharp, pass: p, target: None };
-            build_map(scene, (sharp, cosine), &trace, "progressive", &mut all, stats, &|d| progress((before + d) as usize, total))
+            build_map(scene, roles, &trace, "progressive", &mut all, stats, &|d| progress((before + d) as usize, total))
         } else {
             PhotonMap::build(Vec::new())
         };

@@ -2,16 +2,18 @@
 //! VPL light paths are, [`crate::render::light::vpl::emit`]), scatter by the importance
 //! function of the shader at every hit, and are stored where the map's kind says.
 //!
-//! **Scattering** (ALGORITHMS.md §5.2, the reciprocity convention of
-//! [`crate::render::importance`]): at a hit reached travelling along `d`, the shading point
-//! sees `I = d`; a direction `L` is drawn from the importance function (the direction the
-//! photon leaves along), and s1 at `L` carries the outgoing cosine. The photon continues
-//! with probability `q = min(1, Z)` and then, by Russian roulette on what is left, with
-//! probability `p = min(1, max channel of s1 / (pdf q))`; its power is multiplied by
-//! `s1 / (pdf q p)`. So a photon's power never grows while `Z <= 1` and its largest channel
-//! stays what it was (Jensen's constant power); a loose bound (`Z > 1`) lets it grow by at
-//! most `Z`, which is why the stats report the distribution of `Z`. Photons do not pass
-//! below the geometric surface (no transmission).
+//! **Scattering** (ALGORITHMS.md §5.2, with the adjoint BSDF of [`super::adjoint`]): at a
+//! hit reached travelling along `d`, a direction `wo` is drawn from the importance function
+//! built with `I = d` (its `L` is the direction the photon leaves along; for a
+//! non-reciprocal material mixed with cosine sampling, [`super::adjoint::sample_mixed`]),
+//! and the factor on the power is [`super::adjoint::scattered`] over the pdf. The photon
+//! continues with probability `q = min(1, Z)` (1 for a non-reciprocal material, whose `Z`
+//! bounds nothing) and then, by Russian roulette on what is left, with probability
+//! `p = min(1, max channel of factor / (pdf q))`; its power is multiplied by
+//! `factor / (pdf q p)`. So a photon's power never grows while `Z <= 1` and its largest
+//! channel stays what it was (Jensen's constant power); a loose bound (`Z > 1`) lets it grow
+//! by at most `Z`, which is why the stats report the distribution of `Z`. Photons do not
+//! pass below the geometric surface (no transmission).
 //!
 //! **Storage.** A photon stores its position, power, the unit direction back towards where
 //! it came from (`wi`) and the shading normal of the side it arrived on. It is never stored
@@ -32,11 +34,12 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use glam::Vec3;
 use rayon::prelude::*;
 
+use super::adjoint::{sample_mixed, scattered};
 use super::aim::{Target, emit_towards};
-use super::eye::sample_eval;
+use super::eye::{cosine_direction, sample_direction};
 use crate::render::importance::{BuildSettings, ImportanceFunction};
 use crate::render::light::vpl::emit;
-use crate::render::material::ShadingPoint;
+use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::{Rng, stream};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
@@ -81,6 +84,17 @@ pub struct TraceSettings {
     pub target: Option<Target>,
 }
 
+/// What tracing needs to know of each material (indexed as the scene's materials).
+#[derive(Clone, Copy, Debug)]
+pub struct Roles<'a> {
+    /// Never stored on; traced through ([`super::classify`]).
+    pub sharp: &'a [bool],
+    /// Left by cosine sampling ([`super::cosine_sampled`]).
+    pub cosine: &'a [bool],
+    /// Found reciprocal by [`super::adjoint::is_reciprocal`].
+    pub reciprocal: &'a [bool],
+}
+
 /// What tracing did, for the stats.
 #[derive(Clone, Debug, Default)]
 pub struct TraceCounts {
@@ -119,12 +133,11 @@ pub const Z_KEPT: usize = 1 << 22;
 /// Photons per parallel work item: the unit of the fixed order.
 const CHUNK: u64 = 1024;
 
-/// Traces `settings.photons` photons through `scene`; `sharp[m]` says whether material `m` is
-/// sharp, `cosine[m]` whether photons leave it by cosine sampling ([`super::cosine_sampled`]). Each photon's power is its light's flux over (selection probability × photons
-/// shot), so a map's powers sum to an unbiased estimate of the flux it receives.
+/// Traces `settings.photons` photons through `scene`, each material in its [`Roles`]. Each
+/// photon's power is its light's flux over (selection probability × photons shot), so a map's powers sum to an unbiased estimate of the flux it receives.
 /// `progress(done)` is called from the workers with the photons traced so far as chunks
 /// finish (not in order: the counts it is given may arrive out of order).
-pub fn trace(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &TraceSettings, progress: &(dyn Fn(u64) + Sync)) -> (Vec<Photon>, TraceCounts) {
+pub fn trace(scene: &Scene, roles: Roles, settings: &TraceSettings, progress: &(dyn Fn(u64) + Sync)) -> (Vec<Photon>, TraceCounts) {
     let n = settings.photons as u64;
     let done = AtomicU64::new(0);
     let chunks: Vec<(Vec<Photon>, TraceCounts)> = (0..n.div_ceil(CHUNK))
@@ -134,7 +147,7 @@ pub fn trace(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &Trac
             let mut counts = TraceCounts::default();
             let end = ((c + 1) * CHUNK).min(n);
             for k in c * CHUNK..end {
-                trace_one(scene, (sharp, cosine), settings, k, &mut out, &mut counts);
+                trace_one(scene, roles, settings, k, &mut out, &mut counts);
             }
             progress(done.fetch_add(end - c * CHUNK, Ordering::Relaxed) + end - c * CHUNK);
             (out, counts)
@@ -149,7 +162,7 @@ pub fn trace(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &Trac
     (photons, counts)
 }
 
-fn trace_one(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &TraceSettings, k: u64, out: &mut Vec<Photon>, counts: &mut TraceCounts) {
+fn trace_one(scene: &Scene, roles: Roles, settings: &TraceSettings, k: u64, out: &mut Vec<Photon>, counts: &mut TraceCounts) {
     let tag = if settings.kind == MapKind::Caustic { stream::PHOTON_CAUSTIC } else { stream::PHOTON };
     let mut rng = Rng::new(scene.render.seed, tag, ((settings.pass as u64) << 32) | k);
     let lights = &scene.lights;
@@ -174,7 +187,7 @@ fn trace_one(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &Trac
         let material = scene.accel.shapes[hit.shape as usize].material as usize;
         let mat = &scene.materials[material];
         let Some(sp) = ShadingPoint::new(&hit, d, mat.two_sided) else { break };
-        let is_sharp = sharp[material];
+        let is_sharp = roles.sharp[material];
         if !is_sharp {
             let keep = match settings.kind {
                 MapKind::Global => true,
@@ -191,7 +204,8 @@ fn trace_one(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &Trac
             sharp_bounces += 1;
         }
         let build = if is_sharp { &settings.build_sharp } else { &settings.build };
-        let scattered = if cosine[material] { scatter_cosine(mat, &sp, &mut rng, counts) } else { scatter(mat, &sp, build, &mut rng, counts) };
+        let event = Event { mat, sp: &sp, d, reciprocal: roles.reciprocal[material] };
+        let scattered = if roles.cosine[material] { scatter_cosine(&event, &mut rng, counts) } else { scatter(&event, build, &mut rng, counts) };
         let Some((wo, factor)) = scattered else { break };
         power *= factor;
         o = sp.spawn(wo);
@@ -199,26 +213,41 @@ fn trace_one(scene: &Scene, (sharp, cosine): (&[bool], &[bool]), settings: &Trac
     }
 }
 
-/// A scattering event by cosine sampling about the shading normal (a material whose
-/// importance function would remove little variance: [`super::cosine_sampled`]): the factor
-/// is `s1 / pdf`, with Russian roulette on its largest channel; no s2 call, no `Z`.
-fn scatter_cosine(mat: &crate::render::material::Material, sp: &ShadingPoint, rng: &mut Rng, counts: &mut TraceCounts) -> Option<(Vec3, Vec3)> {
-    counts.scatters += 1;
-    counts.cosine_scatters += 1;
-    let (wi, pdf) = super::eye::cosine_direction(sp, rng)?;
-    let f = super::eye::eval_counted(mat, sp, wi, &mut counts.calls)?;
-    let factor = f / pdf;
+/// A photon at a hit: its material, the shading point, the direction it arrived travelling
+/// along, and whether the material is reciprocal.
+struct Event<'a> {
+    mat: &'a Material,
+    sp: &'a ShadingPoint,
+    d: Vec3,
+    reciprocal: bool,
+}
+
+/// Russian roulette on the largest channel of `factor` (the power's factor before it): the
+/// direction and the factor that keeps the estimate unbiased, or `None` when absorbed.
+fn roulette(wo: Vec3, factor: Vec3, rng: &mut Rng) -> Option<(Vec3, Vec3)> {
     let p = factor.max_element().min(1.0);
     if !(p > 0.0) || rng.uniform() >= p {
         return None;
     }
-    Some((wi, factor / p))
+    Some((wo, factor / p))
+}
+
+/// A scattering event by cosine sampling about the shading normal (a material whose
+/// importance function would remove little variance: [`super::cosine_sampled`]): the factor
+/// is the adjoint s1 over the pdf, with Russian roulette on its largest channel; no s2
+/// call, no `Z`.
+fn scatter_cosine(e: &Event, rng: &mut Rng, counts: &mut TraceCounts) -> Option<(Vec3, Vec3)> {
+    counts.scatters += 1;
+    counts.cosine_scatters += 1;
+    let (wo, pdf) = cosine_direction(e.sp, rng)?;
+    let f = scattered(e.mat, e.sp, e.d, wo, &mut counts.calls)?;
+    roulette(wo, f / pdf, rng)
 }
 
 /// One scattering event: the outgoing direction and the factor on the photon's power, or
 /// `None` when the photon is absorbed (see the module docs for the rule).
-fn scatter(mat: &crate::render::material::Material, sp: &ShadingPoint, build: &BuildSettings, rng: &mut Rng, counts: &mut TraceCounts) -> Option<(Vec3, Vec3)> {
-    let imp = ImportanceFunction::build(mat, sp, build);
+fn scatter(e: &Event, build: &BuildSettings, rng: &mut Rng, counts: &mut TraceCounts) -> Option<(Vec3, Vec3)> {
+    let imp = ImportanceFunction::build(e.mat, e.sp, build);
     counts.scatters += 1;
     counts.calls.bound_evals += imp.evaluations() as u64;
     let z = imp.z();
@@ -227,15 +256,14 @@ fn scatter(mat: &crate::render::material::Material, sp: &ShadingPoint, build: &B
     } else {
         counts.unbounded += 1;
     }
-    let q = if z.is_finite() { z.min(1.0) as f32 } else { 1.0 };
+    let q = if z.is_finite() && e.reciprocal { z.min(1.0) as f32 } else { 1.0 };
     if !(q > 0.0) || rng.uniform() >= q {
         return None;
     }
-    let (dir, pdf, f) = sample_eval(&imp, mat, sp, rng, &mut counts.calls)?;
-    let factor = f / (pdf * q);
-    let p = factor.max_element().min(1.0);
-    if !(p > 0.0) || rng.uniform() >= p {
+    let (wo, pdf) = if e.reciprocal { sample_direction(&imp, e.sp, rng)? } else { sample_mixed(&imp, e.sp, rng)? };
+    let f = scattered(e.mat, e.sp, e.d, wo, &mut counts.calls)?;
+    if !(f.max_element() > 0.0) {
         return None;
     }
-    Some((dir, factor / p))
+    roulette(wo, f / (pdf * q), rng)
 }
