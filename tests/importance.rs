@@ -1,6 +1,6 @@
 //! The importance function (src/render/importance) on the library shaders: its cell values
 //! bound s1, its pdf integrates to 1, sampling follows the pdf (chi-square), every weight
-//! s1/pdf is at most Z, the pdf is U / Z, Z bounds ∫ s1 and the weights estimate it, a build
+//! s1/pdf is at most Z, Z bounds ∫ s1 and the weights estimate it, a build
 //! costs exactly 6·4^d + 4K s2 calls, and a shader whose bound stays infinite still gives a
 //! finite, normalized pdf. Seeded, so each run checks the same directions. `--nocapture`
 //! prints the tightness Z / ∫ s1 per shader.
@@ -15,6 +15,7 @@ use shadecut::abi::{PointInputs, Variant};
 use shadecut::compile::{compile_file, compile_source};
 use shadecut::jit::JitShader;
 use shadecut::render::importance::{BuildSettings, ImportanceFunction, cell_value, cube};
+use shadecut::render::integrator::path::PATH_IMPORTANCE;
 use shadecut::render::material::{Material, ShadingPoint};
 use shadecut::render::sampling::Rng;
 
@@ -97,6 +98,19 @@ fn builds_with(points: usize, settings: &BuildSettings, seed: u64) -> Vec<(Mater
     out
 }
 
+/// Directions of cell `c`: its corners, edge midpoints and `random` random points, each
+/// normalized in f32 and in f64.
+fn directions_in(c: &cube::Cell, random: usize, r: &mut Rng) -> Vec<Vec3> {
+    let mut uv: Vec<(f32, f32)> = vec![(c.u0, c.v0), (c.u1, c.v0), (c.u0, c.v1), (c.u1, c.v1), (0.5 * (c.u0 + c.u1), c.v0), (c.u1, 0.5 * (c.v0 + c.v1))];
+    uv.extend((0..random).map(|_| (c.u0 + r.uniform() * (c.u1 - c.u0), c.v0 + r.uniform() * (c.v1 - c.v0))));
+    uv.into_iter()
+        .flat_map(|(u, v)| {
+            let w = cube::to_world(c.face, u as f64, v as f64);
+            [w.as_vec3().normalize(), w.normalize().as_vec3()]
+        })
+        .collect()
+}
+
 #[test]
 fn a_cell_value_bounds_s1_for_directions_in_the_cell() {
     let mut r = Rng::new(1, 1, 0);
@@ -109,19 +123,13 @@ fn a_cell_value_bounds_s1_for_directions_in_the_cell() {
         for i in 0..f.leaf_count() {
             let leaf = f.leaf(i);
             let c = leaf.cell;
-            // Corners, edge midpoints and random points, normalized in f32 and in f64.
-            let mut uv: Vec<(f32, f32)> = vec![(c.u0, c.v0), (c.u1, c.v0), (c.u0, c.v1), (c.u1, c.v1), (0.5 * (c.u0 + c.u1), c.v0), (c.u1, 0.5 * (c.v0 + c.v1))];
-            uv.extend((0..40).map(|_| (c.u0 + r.uniform() * (c.u1 - c.u0), c.v0 + r.uniform() * (c.v1 - c.v0))));
-            for (u, v) in uv {
-                let w = cube::to_world(c.face, u as f64, v as f64);
-                for dir in [w.as_vec3().normalize(), w.normalize().as_vec3()] {
-                    let s1 = m.eval(&sp, dir);
-                    checks += 1;
-                    if !(s1.cmple(Vec3::splat(leaf.value)).all()) {
-                        violations += 1;
-                        if first.is_empty() {
-                            first = format!("{}: leaf {i} {c:?} value {} < s1 {s1:?} at {dir:?}", m.name, leaf.value);
-                        }
+            for dir in directions_in(&c, 40, &mut r) {
+                let s1 = m.eval(&sp, dir);
+                checks += 1;
+                if !(s1.cmple(Vec3::splat(leaf.value)).all()) {
+                    violations += 1;
+                    if first.is_empty() {
+                        first = format!("{}: leaf {i} {c:?} value {} < s1 {s1:?} at {dir:?}", m.name, leaf.value);
                     }
                 }
             }
@@ -201,8 +209,9 @@ fn chi2_critical(df: f64) -> f64 {
 }
 
 /// Chi-square of `n` samples over bins = (leaf, one of 4×4 equal (u, v) sub-rectangles),
-/// with the expected count from the pdf: leaf probability × the sub-rectangle's exact share
-/// of the leaf's solid angle. Bins expected below 5 are pooled. Returns (statistic, df).
+/// with the expected count from the pdf as `pdf` reports it (queried at the
+/// sub-rectangle's centre) times the sub-rectangle's exact solid angle: so the test fails
+/// if the sampler and the reported pdf disagree, not only if the sampler leaves its cdf. Bins expected below 5 are pooled. Returns (statistic, df).
 fn chi_square(f: &ImportanceFunction, n: usize, r: &mut Rng) -> (f64, f64) {
     let (stat, df, _) = chi_square_grid(f, n, 4, r);
     (stat, df)
@@ -220,14 +229,13 @@ fn chi_square_grid(f: &ImportanceFunction, n: usize, grid: usize, r: &mut Rng) -
     let bins = f.leaf_count() * S * S;
     let mut expected = vec![0.0f64; bins];
     for i in 0..f.leaf_count() {
-        let leaf = f.leaf(i);
-        let p = f.leaf_probability(i);
-        let c = leaf.cell;
+        let c = f.leaf(i).cell;
         let (du, dv) = ((c.u1 - c.u0) / S as f32, (c.v1 - c.v0) / S as f32);
         for a in 0..S {
             for b in 0..S {
                 let sub = cube::Cell { face: c.face, u0: c.u0 + a as f32 * du, u1: c.u0 + (a + 1) as f32 * du, v0: c.v0 + b as f32 * dv, v1: c.v0 + (b + 1) as f32 * dv };
-                expected[(i * S + a) * S + b] = n as f64 * p * sub.solid_angle() / leaf.solid_angle;
+                let centre = cube::to_world(c.face, 0.5 * (sub.u0 + sub.u1) as f64, 0.5 * (sub.v0 + sub.v1) as f64).normalize().as_vec3();
+                expected[(i * S + a) * S + b] = n as f64 * f.pdf(centre) as f64 * sub.solid_angle();
             }
         }
     }
@@ -292,7 +300,6 @@ fn every_weight_is_at_most_z_and_sample_agrees_with_pdf() {
     let (mut n, mut moved, mut worst, mut bounded, mut total) = (0u64, 0u64, 0.0f64, 0, 0);
     for (m, sp, f) in builds(4, 64, 15) {
         let z = f.z();
-        let z_here: f64 = (0..f.leaf_count()).map(|i| f.leaf(i).value as f64 * f.leaf(i).solid_angle).sum();
         total += 1;
         bounded += usize::from(f.is_bounded());
         assert_eq!(f.is_bounded(), z.is_finite(), "{}", m.name);
@@ -300,12 +307,9 @@ fn every_weight_is_at_most_z_and_sample_agrees_with_pdf() {
         for _ in 0..4000 {
             let s = f.sample_leaf([r.uniform(), r.uniform()]);
             assert!((s.dir.length() - 1.0).abs() < 1e-6, "{:?}", s.dir);
-            // (e) the pdf is in proportion to the bound: U / Z of the leaf the direction is in,
-            // with Z summed here over the leaves (bounded builds; f32 rounding: 1e-6).
-            if f.is_bounded() && z_here > 0.0 {
-                let expected = f.leaf(f.locate(s.dir).unwrap()).value as f64 / z_here;
-                assert!((s.pdf as f64 / expected - 1.0).abs() < 1e-6, "{}: pdf {} at {:?}, U / Z = {expected}", m.name, s.pdf, s.dir);
-            }
+            // That the pdf is the density the samples follow is the chi-square's check, whose
+            // expected counts come from `pdf` (a comparison with U / Z recomputed from the
+            // leaf tables here would repeat the build's own arithmetic).
             assert!(s.pdf > 0.0 && s.pdf.is_finite(), "{}: pdf {}", m.name, s.pdf);
             moved += u64::from(f.locate(s.dir) != Some(s.leaf));
             // (d) the weight: §5.2 gives Z (r_max/r_min)^3 for uniform-area sampling in a cell;
@@ -530,18 +534,18 @@ fn hulls_of(m: &Material, points: &[ShadingPoint]) -> Vec<f32> {
     hulls
 }
 
-/// Over directions drawn from `f`, the largest `s1 / U` at any of `points`
-/// (at most 1 when `f` bounds s1 at each of them).
-fn worst_ratio(m: &Material, f: &ImportanceFunction, points: &[ShadingPoint], r: &mut Rng, draws: usize) -> f32 {
+/// Over every leaf of `f` (directions of [`directions_in`] with 24 random points each), the
+/// largest `s1 / U` at any of `points` (at most 1 when `f` bounds s1 at each of them).
+fn worst_ratio(m: &Material, f: &ImportanceFunction, points: &[ShadingPoint], r: &mut Rng) -> f32 {
     let mut worst = 0.0f32;
-    for sp in points {
-        for _ in 0..draws {
-            let (wi, _) = f.sample([r.uniform(), r.uniform()]);
-            let Some(leaf) = f.locate(wi) else { continue };
-            let s1 = max_channel(m.eval(sp, wi));
-            let u = f.leaf(leaf).value;
-            if s1 > 0.0 {
-                worst = worst.max(if u > 0.0 { s1 / u } else { f32::INFINITY });
+    for i in 0..f.leaf_count() {
+        let leaf = f.leaf(i);
+        for wi in directions_in(&leaf.cell, 24, r) {
+            for sp in points {
+                let s1 = max_channel(m.eval(sp, wi));
+                if s1 > 0.0 {
+                    worst = worst.max(if leaf.value > 0.0 { s1 / leaf.value } else { f32::INFINITY });
+                }
             }
         }
     }
@@ -549,27 +553,30 @@ fn worst_ratio(m: &Material, f: &ImportanceFunction, points: &[ShadingPoint], r:
 }
 
 /// The path tracer's per-pixel build (`ImportanceFunction::build_cluster` over the hulls of
-/// a pixel's hits): its cell values bound s1 at *every* point of the cluster, on every
-/// library shader, at clusters a few degrees wide. The same check on the function of the
-/// cluster's first point alone finds points it does not bound on the sharp lobes (the check
-/// has the power to fail).
+/// a pixel's hits, at its settings [`PATH_IMPORTANCE`] and at 64 refinements): each leaf's
+/// value bounds s1 at *every* point of the cluster, probed in every leaf, on every library
+/// shader, at clusters a few degrees wide. The same check on the function of the cluster's
+/// first point alone finds points it does not bound on the sharp lobes (the check has the
+/// power to fail).
 #[test]
 fn a_cluster_function_bounds_s1_at_every_point_of_its_cluster() {
     let mut r = Rng::new(41, 1, 0);
     let mut one_point_exceeded = 0;
     for m in materials() {
         m.prepare_cluster().unwrap_or_else(|e| panic!("{e}"));
-        for k in 0..6 {
-            let base = point(&mut r, k);
-            let points = cluster_near(&base, &mut r, 8, 0.03);
-            let f = ImportanceFunction::build_cluster(&m, &hulls_of(&m, &points), &settings(64));
-            let worst = worst_ratio(&m, &f, &points, &mut r, 300);
-            assert!(worst <= 1.0, "{} cluster {k}: s1 / U = {worst} at a point of the cluster", m.name);
-            let lone = ImportanceFunction::build_cluster(&m, &hulls_of(&m, &points[..1]), &settings(64));
-            if worst_ratio(&m, &lone, &points, &mut r, 300) > 1.0 {
-                one_point_exceeded += 1;
+        for build in [PATH_IMPORTANCE, settings(64)] {
+            for k in 0..6 {
+                let base = point(&mut r, k);
+                let points = cluster_near(&base, &mut r, 8, 0.03);
+                let f = ImportanceFunction::build_cluster(&m, &hulls_of(&m, &points), &build);
+                let worst = worst_ratio(&m, &f, &points, &mut r);
+                assert!(worst <= 1.0, "{} cluster {k} (K {}): s1 / U = {worst} at a point of the cluster", m.name, build.refinements);
+                let lone = ImportanceFunction::build_cluster(&m, &hulls_of(&m, &points[..1]), &build);
+                if worst_ratio(&m, &lone, &points, &mut r) > 1.0 {
+                    one_point_exceeded += 1;
+                }
             }
         }
     }
-    assert!(one_point_exceeded >= 5, "the one-point functions bound the whole cluster almost everywhere ({one_point_exceeded} clusters exceeded)");
+    assert!(one_point_exceeded >= 10, "the one-point functions bound the whole cluster almost everywhere ({one_point_exceeded} clusters exceeded)");
 }

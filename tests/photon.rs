@@ -1,6 +1,8 @@
 //! The photon integrator (`--integrator photon`): a white furnace, agreement with the path
-//! tracer on a small Cornell box, determinism across threads and crops, the `[photon]`
-//! keys' errors, and the caustic map built only where a material is sharp.
+//! tracer on a small Cornell box and on one of a non-reciprocal shader (the adjoint BSDF),
+//! the reciprocity probe, SPPM's convergence, determinism across threads and crops, the
+//! `[photon]` keys' errors, the caustic map built only where a material is sharp, and the
+//! missing caustics of delta lights reported when there is none.
 
 mod common;
 
@@ -111,6 +113,12 @@ fn cornell() -> PathBuf {
 /// alone, so it does not select pixels by either image's noise (whether an eye ray hits
 /// the light's edge is the same noise for both, and would dominate a small image).
 fn off_light(scene: &Scene) -> Vec<bool> {
+    footprint_mask(scene, &|shape| shape.is_none_or(|s| scene.accel.shapes[s].emission.is_none()))
+}
+
+/// The pixels all of whose footprint's eye rays (an 8×8 grid) find a shape (its index, or
+/// `None` for a miss) that `keep` accepts.
+fn footprint_mask(scene: &Scene, keep: &dyn Fn(Option<usize>) -> bool) -> Vec<bool> {
     let (w, h) = (scene.render.width, scene.render.height);
     (0..w * h)
         .map(|i| {
@@ -118,7 +126,7 @@ fn off_light(scene: &Scene) -> Vec<bool> {
             (0..64).all(|k| {
                 let film = glam::Vec2::new((x + ((k % 8) as f32 + 0.5) / 8.0) / w as f32, (y + ((k / 8) as f32 + 0.5) / 8.0) / h as f32);
                 let (o, d) = scene.camera.ray(film, glam::Vec2::ZERO);
-                scene.accel.closest(o, d, f32::INFINITY).is_none_or(|hit| scene.accel.shapes[scene.accel.surface(o, d, hit).shape as usize].emission.is_none())
+                keep(scene.accel.closest(o, d, f32::INFINITY).map(|hit| scene.accel.surface(o, d, hit).shape as usize))
             })
         })
         .collect()
@@ -195,22 +203,18 @@ fn photon_agrees_with_path_on_the_cornell_box() {
     assert!(z99 >= brightest && z99 <= 2.0 * brightest, "Z p99 {z99} outside [{brightest}, 2 x {brightest}] (the white material's ∫ s1 and twice it)");
 }
 
+/// The `[render]` and `[photon]` sections of the small photon scenes: `size`² pixels, `spp`,
+/// indirect light to depth 8.
+fn photon_head(size: u32, spp: u32, photon: &str) -> String {
+    format!("[render]\nwidth = {size}\nheight = {size}\nspp = {spp}\nindirect = true\nmax_depth = 8\nintegrator = \"photon\"\n\n[photon]\n{photon}\n")
+}
+
 /// A diffuse floor, and a GGX sphere and mirror of roughness `roughness`, under a small quad
 /// light.
 fn sharp_scene(dir: &Path, roughness: f32, photon: &str) -> PathBuf {
     let ggx = common::root().join("shaders/ggx.sl");
     let text = format!(
-        r#"[render]
-width = 16
-height = 16
-spp = 2
-indirect = true
-max_depth = 8
-integrator = "photon"
-
-[photon]
-{photon}
-
+        r#"{}
 [camera]
 position = [0, 1.5, 3]
 look_at = [0, 0.4, 0]
@@ -248,6 +252,7 @@ corners = [[-0.2, 2, -0.2], [0.2, 2, -0.2], [0.2, 2, 0.2], [-0.2, 2, 0.2]]
 material = "floor"
 emission = [20, 20, 20]
 "#,
+        photon_head(16, 2, photon),
         common::diffuse_shader(),
         ggx.display()
     );
@@ -317,18 +322,44 @@ fn photon_is_deterministic_across_threads_and_crops() {
     }
 }
 
+/// The root mean square over `block`×`block` pixel blocks (those wholly in `mask`) of the
+/// relative error of each block's mean luminance against the reference's.
+fn block_error(image: &Film, reference: &Film, mask: &[bool], width: u32, block: u32) -> f64 {
+    let lum = |c: glam::Vec3| (0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z) as f64;
+    let height = image.rgb.len() as u32 / width;
+    let (mut sum, mut blocks) = (0.0, 0);
+    for by in 0..height / block {
+        for bx in 0..width / block {
+            let pixels: Vec<usize> = (0..block * block).map(|k| ((by * block + k / block) * width + bx * block + k % block) as usize).collect();
+            if !pixels.iter().all(|&i| mask[i]) {
+                continue;
+            }
+            let (a, b): (f64, f64) = pixels.iter().fold((0.0, 0.0), |(a, b), &i| (a + lum(image.rgb[i]), b + lum(reference.rgb[i])));
+            sum += (a / b - 1.0).powi(2);
+            blocks += 1;
+        }
+    }
+    assert!(blocks >= 8, "only {blocks} blocks compared");
+    (sum / blocks as f64).sqrt()
+}
+
 /// Progressive photon mapping (SPPM) on the Cornell box agrees with the path tracer within
-/// 3% off the light (the test prints the means; 2026-12-25, 16 passes: -0.5%, -0.4%, -0.4%).
+/// 3% off the light (2026-12-25, 16 passes: -0.5%, -0.4%, -0.4%), and converges: its error
+/// over 2×2 blocks against the path reference (1024 spp) at 16 passes is below 0.6 of
+/// the error at 2 passes (the test prints both).
 #[test]
-fn progressive_photon_mapping_agrees_with_path() {
+fn progressive_photon_mapping_agrees_with_path_and_converges() {
     let size = [("render.width", "16"), ("render.height", "16")];
     let mut path_scene = load_with(&cornell(), &size);
     path_scene.render.spp = 1024;
     let (reference, _) = render_full(&mut path_scene, IntegratorKind::Path);
     let mask = off_light(&path_scene);
     let r = mean_off_light(&reference, &mask);
-    let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "5000"), ("photon.k", "16"), ("photon.passes", "16"), ("render.spp", "4")]);
-    let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
+    let progressive = |passes: &str| {
+        let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "5000"), ("photon.k", "16"), ("photon.passes", passes), ("render.spp", "4")]);
+        render_full(&mut scene, IntegratorKind::Photon)
+    };
+    let (image, stats) = progressive("16");
     assert_eq!(stats.counts["photon_passes"], 16);
     assert_eq!(stats.counts["photons_shot"], 5000 * 16);
     assert!(!stats.ran("photons global") && stats.ran("photons progressive"));
@@ -337,6 +368,10 @@ fn progressive_photon_mapping_agrees_with_path() {
     for c in 0..3 {
         assert!((p[c] / r[c] - 1.0).abs() < 0.03, "channel {c}: progressive mean {} vs path {}", p[c], r[c]);
     }
+    let (early, _) = progressive("2");
+    let (e2, e16) = (block_error(&early, &reference, &mask, 16, 2), block_error(&image, &reference, &mask, 16, 2));
+    eprintln!("cornell progressive: block error {e2:.4} at 2 passes, {e16:.4} at 16");
+    assert!(e16 < 0.6 * e2, "16 passes: error {e16} is not clearly below the error at 2 passes, {e2}");
 }
 
 /// A `[photon]` key out of range, of the wrong type or unknown is an error naming the file,
@@ -369,4 +404,192 @@ fn photon_keys_are_validated() {
         let err = Scene::load(&good, &over, &mut Stats::default()).map(|_| ()).unwrap_err().to_string();
         assert!(err.contains(wanted), "--set {key}={value}: {err}");
     }
+}
+
+/// A deliberately non-reciprocal shader: Lambert times `3 (N·V)²`, a viewer-dependent
+/// brightness. Light leaving it along `wo` is `Kd / π · 3 cos²(wo)` per unit irradiance,
+/// whatever the light's direction; the reversed convention (`I = d`) would scale each
+/// photon by `3 cos²` of its *arrival* instead, so the floor under the light (photons
+/// arriving near the normal) sends out about twice the light it should.
+const VIEW_WEIGHTED: &str = "color view_weighted(color Kd = color(0.5))\n{\n    float v = max(dot(N, -I), 0);\n    return Kd * max(dot(N, L), 0) / PI * (3 * v * v);\n}\n";
+
+/// The Cornell box's geometry and light with every surface [`VIEW_WEIGHTED`].
+fn non_reciprocal_box(dir: &Path) -> PathBuf {
+    let shader = dir.join("view_weighted.sl");
+    std::fs::write(&shader, VIEW_WEIGHTED).unwrap();
+    let text = std::fs::read_to_string(cornell()).unwrap();
+    let text = text.replace("../shaders/diffuse.sl", &shader.display().to_string()).replace("analytic = \"diffuse\"\n", "");
+    // Photon albedo 1.5 Kd: at most 0.75 with Kd <= 0.5 (the box's own Kd would not converge).
+    let text = text.replace("Kd = [0.885809, 0.698859, 0.666422]", "Kd = [0.5, 0.45, 0.4]").replace("Kd = [0.105421, 0.37798, 0.076425]", "Kd = [0.1, 0.4, 0.1]").replace("Kd = [0.570068, 0.0430135, 0.0443706]", "Kd = [0.5, 0.05, 0.05]");
+    let path = dir.join("view-weighted-box.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Photons scatter by the adjoint BSDF: on a box of a non-reciprocal shader the photon
+/// mapper agrees with the path tracer off the light within a fixed 2% per channel, and the
+/// stats name every material non-reciprocal (the test prints the means).
+#[test]
+fn photon_agrees_with_path_on_a_non_reciprocal_box() {
+    let dir = common::render_temp_dir("photon-non-reciprocal");
+    let path = non_reciprocal_box(&dir);
+    let size = [("render.width", "24"), ("render.height", "24")];
+    let mut path_scene = load_with(&path, &size);
+    path_scene.render.spp = 1024;
+    let (reference, _) = render_full(&mut path_scene, IntegratorKind::Path);
+    let mask = off_light(&path_scene);
+    let r = mean_off_light(&reference, &mask);
+    let mut scene = load_with(&path, &[size[0], size[1], ("photon.photons", "100000"), ("render.spp", "16")]);
+    let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
+    let p = mean_off_light(&image, &mask);
+    eprintln!("non-reciprocal box: photon {p:?}, path {r:?}");
+    assert_eq!(stats.counts["non_reciprocal_materials"], 3);
+    for c in 0..3 {
+        assert!((p[c] / r[c] - 1.0).abs() < 0.02, "channel {c}: photon mean {} vs path {}", p[c], r[c]);
+    }
+}
+
+/// The reciprocity probe on the library shaders: the models tests/brdf_reference.rs proves
+/// reciprocal are found reciprocal, and hair, über with its rim and glossy_normalmap with
+/// its bumps are not.
+#[test]
+fn the_reciprocity_probe_tells_the_library_shaders_apart() {
+    use shadecut::render::integrator::photon::adjoint::is_reciprocal;
+    let material = |name: &str, values: &[(&str, f32)]| {
+        let shader = shadecut::compile::compile_file(&common::root().join(format!("shaders/{name}.sl"))).unwrap_or_else(|e| panic!("{e}"));
+        let mut params = shader.default_params();
+        for (p, v) in values {
+            params[shader.param_index(p).unwrap_or_else(|| panic!("{name}.sl has no {p}"))] = [*v; 3];
+        }
+        let jit = std::sync::Arc::new(shadecut::jit::JitShader::new(shader).unwrap_or_else(|e| panic!("{e}")));
+        shadecut::render::material::Material { name: format!("{name} {values:?}"), shader: jit, params, two_sided: false, analytic: None }
+    };
+    let reciprocal = [
+        material("diffuse", &[]),
+        material("checker", &[]),
+        material("wood", &[]),
+        material("marble", &[("coat", 0.3)]),
+        material("phong", &[("exponent", 300.0)]),
+        material("phong", &[("exponent", 10000.0)]),
+        material("blinn_phong", &[("exponent", 300.0)]),
+        material("ward", &[]),
+        material("textured_ward", &[]),
+        material("ggx", &[("roughness", 0.2)]),
+        material("ggx", &[("roughness", 0.02)]),
+        material("uber", &[("use_clearcoat", 1.0), ("use_sheen", 1.0)]),
+        material("glossy_normalmap", &[("bump_strength", 0.0)]),
+    ];
+    for m in &reciprocal {
+        assert!(is_reciprocal(m), "{} found non-reciprocal", m.name);
+    }
+    for m in [material("hair", &[]), material("uber", &[("use_rim", 1.0), ("rim_width", 1.0)]), material("glossy_normalmap", &[])] {
+        assert!(!is_reciprocal(&m), "{} found reciprocal", m.name);
+    }
+}
+
+/// The light of the caustic test, by kind: each sends its light onto the mirror, none of it
+/// straight onto the screen.
+#[derive(Clone, Copy, Debug)]
+enum CausticLight {
+    Area,
+    Point,
+    Sun,
+}
+
+/// A screen (diffuse, facing -z) that no light reaches directly, lit by a GGX near-mirror
+/// tilted 45° under the light, which throws the light horizontally onto it: the screen's
+/// light is the caustic (light → sharp → screen) and little else, as the floor is black.
+/// A black baffle keeps a point or area light above the mirror off the screen; the sun
+/// shines straight down, grazing the screen.
+fn caustic_screen(dir: &Path, light: CausticLight, photon: &str) -> PathBuf {
+    let ggx = common::root().join("shaders/ggx.sl");
+    let light_text = match light {
+        CausticLight::Area => "[[shape]]\ntype = \"quad\"\ncorners = [[-0.15, 3, -0.15], [0.15, 3, -0.15], [0.15, 3, 0.15], [-0.15, 3, 0.15]]\nmaterial = \"black\"\nemission = [60, 60, 60]\n",
+        CausticLight::Point => "[[light]]\ntype = \"point\"\nposition = [0, 3, 0]\nintensity = [4, 4, 4]\n",
+        CausticLight::Sun => "[[light]]\ntype = \"sun\"\ndirection = [0, 1, 0]\nirradiance = [2, 2, 2]\n",
+    };
+    let text = format!(
+        r#"{head}
+# Between the mirror and the screen, looking at the screen.
+[camera]
+position = [0, 0.5, 0.5]
+look_at = [0, 0.5, 2]
+fov = 60
+
+[materials.white]
+shader = "{diffuse}"
+params = {{ Kd = [0.8, 0.8, 0.8] }}
+
+[materials.black]
+shader = "{diffuse}"
+params = {{ Kd = [0, 0, 0] }}
+two_sided = true
+
+[materials.mirror]
+shader = "{ggx}"
+params = {{ Kd = [0, 0, 0], F0 = [0.9, 0.9, 0.9], roughness = 0.1 }}
+two_sided = true
+
+[[shape]]
+name = "screen"
+type = "quad"
+corners = [[2, 0, 2], [-2, 0, 2], [-2, 2, 2], [2, 2, 2]]
+material = "white"
+
+[[shape]]
+name = "floor"
+type = "quad"
+corners = [[-3, 0, 3], [3, 0, 3], [3, 0, -3], [-3, 0, -3]]
+material = "black"
+
+[[shape]]
+name = "baffle"
+type = "quad"
+corners = [[-2, 1.2, 1], [2, 1.2, 1], [2, 4, 1], [-2, 4, 1]]
+material = "black"
+
+[[shape]]
+name = "mirror"
+type = "quad"
+corners = [[-0.4, 0.12, 0.28], [0.4, 0.12, 0.28], [0.4, 0.68, -0.28], [-0.4, 0.68, -0.28]]
+material = "mirror"
+
+{light_text}"#,
+        head = photon_head(24, 4, photon),
+        diffuse = common::diffuse_shader(),
+        ggx = ggx.display()
+    );
+    let path = dir.join(format!("caustic-{light:?}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The pixels whose footprint sees nothing but the shape named `name`.
+fn only_shape(scene: &Scene, name: &str) -> Vec<bool> {
+    let index = scene.accel.shapes.iter().position(|s| s.name == name).unwrap_or_else(|| panic!("no shape {name}"));
+    footprint_mask(scene, &|shape| shape == Some(index))
+}
+
+/// Without a caustic map (`caustic_photons = 0`) the caustics of point and sun lights are
+/// missing, as no ray reaches a delta light: the stats count those lights and say so (the
+/// command line warns from the count), and the screen lit only through the mirror is dark.
+/// An area light's caustic is counted by gather rays, and nothing is reported.
+#[test]
+fn missing_delta_light_caustics_are_reported() {
+    let dir = common::render_temp_dir("photon-caustic-missing");
+    let note = |s: &Stats| s.notes.iter().find(|(k, _)| k == "caustic map").map(|(_, t)| t.clone()).unwrap_or_default();
+    for light in [CausticLight::Point, CausticLight::Sun] {
+        let mut scene = load_with(&caustic_screen(&dir, light, "photons = 20000\ncaustic_photons = 0\ngather_rays = 16"), &[]);
+        let mask = only_shape(&scene, "screen");
+        let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
+        assert_eq!(stats.counts["caustic_map"], 0);
+        assert_eq!(stats.counts["caustics_lost_delta_lights"], 1, "{light:?}");
+        assert!(note(&stats).contains("point and sun lights are missing"), "{light:?}: {:?}", stats.notes);
+        let screen = mean_off_light(&image, &mask);
+        assert!(screen[0] < 1e-3, "{light:?}: the screen is lit ({screen:?}) without a caustic map");
+    }
+    let mut scene = load_with(&caustic_screen(&dir, CausticLight::Area, "photons = 20000\ncaustic_photons = 0\ngather_rays = 16"), &[]);
+    let (_, stats) = render_full(&mut scene, IntegratorKind::Photon);
+    assert_eq!(stats.counts["caustics_lost_delta_lights"], 0);
+    assert!(!note(&stats).contains("missing"), "{:?}", stats.notes);
 }
