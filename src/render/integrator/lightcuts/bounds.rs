@@ -5,7 +5,7 @@
 //! small relative inflation ([`INFLATE`]) covers the rounding of that f32 code.
 
 use glam::{DVec3, Vec3};
-use shadecut_runtime::{Box3, Interval, down_f64, up_f64};
+use shadecut_runtime::{Box3, Interval};
 
 /// Relative slack added to bounds computed in f64, covering the f32 rounding of the exact
 /// per-light evaluation (a few ulps of 2^-24).
@@ -72,7 +72,7 @@ fn cos_at(z: f64, lateral: f64) -> f64 {
 /// each component's smallest and largest square found once.
 pub fn normalized_box(lo: DVec3, hi: DVec3) -> Box3 {
     let slack = INFLATE * 0.1 + 1e-7;
-    let outward = |min: f64, max: f64| Interval::new(down_f64((min - slack).max(-1.0)).max(-1.0), up_f64((max + slack).min(1.0)).min(1.0));
+    let outward = |min: f64, max: f64| Interval::new(f32_toward((min - slack).max(-1.0), false).max(-1.0), f32_toward((max + slack).min(1.0), true).min(1.0));
     if lo.cmple(DVec3::ZERO).all() && hi.cmpge(DVec3::ZERO).all() {
         return [outward(-1.0, 1.0); 3];
     }
@@ -97,7 +97,37 @@ pub fn normalized_box(lo: DVec3, hi: DVec3) -> Box3 {
     for m in 0..6 {
         cos[m] = cos_at(z[m], lateral[m]);
     }
-    std::array::from_fn(|k| outward(-cos[k + 3], cos[k]))
+    let mut ends = [0.0f32; 6];
+    for m in 0..3 {
+        ends[m] = f32_toward((-cos[m + 3] - slack).max(-1.0), false).max(-1.0);
+        ends[m + 3] = f32_toward((cos[m] + slack).min(1.0), true).min(1.0);
+    }
+    std::array::from_fn(|k| Interval::new(ends[k], ends[k + 3]))
+}
+
+/// The runtime's `up_f64` (`up`) or `down_f64`: the smallest f32 at least `x`, or the largest at most
+/// (NaN to the infinite end), bit for bit, without branches, so that the six conversions of a
+/// normalized box pack too.
+#[inline]
+fn f32_toward(x: f64, up: bool) -> f32 {
+    let r = x as f32;
+    let off = if up { (r as f64) < x } else { (r as f64) > x };
+    // One step from r towards x: a larger magnitude stepping up from a positive or down from a
+    // negative (infinities included), a smaller one otherwise; from a zero, the least subnormal.
+    let bits = r.to_bits();
+    let stepped = if r == 0.0 {
+        if up { 1 } else { 0x8000_0001 }
+    } else if (r > 0.0) == up {
+        bits.wrapping_add(1)
+    } else {
+        bits.wrapping_sub(1)
+    };
+    let v = if off { f32::from_bits(stepped) } else { r };
+    match (x.is_nan(), up) {
+        (true, true) => f32::INFINITY,
+        (true, false) => f32::NEG_INFINITY,
+        _ => v,
+    }
 }
 
 /// Express the box `[lo, hi]` in an orthonormal frame whose z axis is `axis`, as the AABB of
@@ -230,6 +260,31 @@ impl Cone {
 mod tests {
     use super::*;
     use crate::render::sampling::Rng;
+    use shadecut_runtime::{down_f64, up_f64};
+
+    /// The branch-free conversion is the runtime's, bit for bit: zeros of both signs,
+    /// subnormals, the ends of the f32 range, infinities, NaN, values on and beside f32
+    /// numbers and between them, and random f64 bits.
+    #[test]
+    fn the_branch_free_outward_conversion_is_the_runtimes() {
+        let mut xs: Vec<f64> = vec![0.0, -0.0, f64::NAN, -f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::MIN_POSITIVE, 1e-300, -1e-300, 1.0, -1.0];
+        for f in [f32::MAX, f32::MIN_POSITIVE, 1e-45, 1e-40, 0.5, 1.0, 3.0e38] {
+            let f = f as f64;
+            for x in [f, -f, f * (1.0 + 1e-12), f * (1.0 - 1e-12), -f * (1.0 + 1e-12), f * 1.5, f * 2.0] {
+                xs.push(x);
+            }
+        }
+        let mut r = Rng::new(3, 1, 4);
+        for _ in 0..200_000 {
+            let bits = ((r.uniform() as f64 * 4294967296.0) as u64) << 32 | (r.uniform() as f64 * 4294967296.0) as u64;
+            xs.push(f64::from_bits(bits));
+            xs.push((r.uniform() as f64 - 0.5) * 2.5);
+        }
+        for x in xs {
+            assert_eq!(f32_toward(x, true).to_bits(), up_f64(x).to_bits(), "up of {x:e}");
+            assert_eq!(f32_toward(x, false).to_bits(), down_f64(x).to_bits(), "down of {x:e}");
+        }
+    }
 
     fn rand_box(r: &mut Rng) -> (DVec3, DVec3) {
         let c = DVec3::new(r.uniform() as f64, r.uniform() as f64, r.uniform() as f64) * 4.0 - 2.0;
