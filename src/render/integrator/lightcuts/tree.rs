@@ -578,16 +578,21 @@ mod tests {
         assert_eq!(checked, 180 - 2, "every inner node of the three roots was checked");
     }
 
+    /// `n` random lights whose luminances span `decades` decades, in turn.
+    fn vpls_over_decades(n: usize, decades: i32) -> Vec<Vpl> {
+        let mut vpls = random_vpls(n);
+        for (k, v) in vpls.iter_mut().enumerate() {
+            v.intensity *= 10f32.powi(k as i32 % decades - decades / 2);
+        }
+        vpls
+    }
+
     /// The guide table only narrows the search: every draw, on every node of a tree whose
     /// luminances span eight decades (so that guide entries hold many dim lights), picks the
     /// light a binary search of the node's whole range picks.
     #[test]
     fn guided_draws_pick_what_a_whole_range_search_picks() {
-        let mut vpls = random_vpls(700);
-        for (k, v) in vpls.iter_mut().enumerate() {
-            v.intensity *= 10f32.powi((k % 9) as i32 - 4);
-        }
-        let tree = LightTree::build(vpls, 0.0, 1.7, 5);
+        let tree = LightTree::build(vpls_over_decades(700, 9), 0.0, 1.7, 5);
         let d = &tree.draws;
         let (mut searched, mut past_first) = (0, 0);
         for n in &tree.nodes {
@@ -620,11 +625,7 @@ mod tests {
     /// lights hold the representative (the cut's results do not change with the layout).
     #[test]
     fn a_draw_from_the_parent_is_the_childs_own_draw() {
-        let mut vpls = random_vpls(900);
-        for (k, v) in vpls.iter_mut().enumerate() {
-            v.intensity *= 10f32.powi((k % 7) as i32 - 3);
-        }
-        let tree = LightTree::build(vpls, 0.0, 1.7, 11);
+        let tree = LightTree::build(vpls_over_decades(900, 7), 0.0, 1.7, 11);
         let mut draws = 0;
         for node in 0..tree.nodes.len() as u32 {
             let n = tree.nodes[node as usize];
