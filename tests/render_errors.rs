@@ -110,7 +110,8 @@ fn counts_that_multiply_into_memory_are_checked_before_allocating() {
     // 40-odd bytes; the film 2^30 pixels times 2 x (12 + 4 x 11) bytes; the fur 20M strands times 12 KB).
     for integrator in ["brute", "lightcuts"] {
         let err = fails(&format!("many-vpls-{integrator}"), &["many-vpls.toml", "--integrator", integrator], 1);
-        has(&err, &["many-vpls.toml: 4000000001 VPLs (vpl.direct 4000000000, 1 lights", "would need about", "GiB of memory, more than the budget of", "% of this machine's memory"]);
+        // The estimate's unit follows its size (lightcuts' light tree takes it past a TiB).
+        has(&err, &["many-vpls.toml: 4000000001 VPLs (vpl.direct 4000000000, 1 lights", "would need about", "iB of memory, more than the budget of", "% of this machine's memory"]);
     }
     let err = fails("huge-film", &["good.toml", "--set", "render.width=32768", "--set", "render.height=32768", "--aov", "albedo,normal,position,depth,nan"], 1);
     has(&err, &["good.toml: the film (1073741824 pixels with 11 AOV channels) would need about 112.000 GiB"]);
