@@ -92,6 +92,9 @@ pub struct LightTree {
 pub struct RepDraws {
     cum: Vec<f64>,
     guide: Vec<Guide>,
+    /// Guide slots per unit of the prefix sums (`slots / total`): a product per draw where a
+    /// quotient was. The guide only narrows the search, so its slot's rounding changes no draw.
+    slot_scale: f64,
 }
 
 /// How many lights a guide entry resolves by itself.
@@ -129,7 +132,8 @@ impl RepDraws {
             let sums = std::array::from_fn(|i| cum.get(k + i).copied().unwrap_or(f64::INFINITY));
             guide.push(Guide { k: k as u32, sums });
         }
-        RepDraws { cum, guide }
+        let slot_scale = if total > 0.0 { n.max(1) as f64 / total } else { 0.0 };
+        RepDraws { cum, guide, slot_scale }
     }
 
     /// The light of the draw at `t` in `a .. b` if the guide entry `g` holds it: the `j` with
@@ -148,7 +152,7 @@ impl RepDraws {
     /// The guide entry a draw at `t` starts from.
     fn guide_at(&self, t: f64) -> usize {
         let slots = self.guide.len() - 1;
-        ((t / self.cum[self.cum.len() - 1] * slots as f64) as usize).min(slots - 1)
+        ((t * self.slot_scale) as usize).min(slots.max(1) - 1)
     }
 
     /// The light `k` in `a .. b` with `cum[k] <= t < cum[k + 1]`, for
