@@ -170,6 +170,56 @@ fn pow_mag_bounds(v: f64, k: u128) -> (f64, f64) {
 }
 
 // ---------------------------------------------------------------------------------------
+// Fast forms: round-to-nearest f64 and an error window (used by `length`, `normalize` and
+// integer `pow`).
+//
+// A value `q` computed in round-to-nearest f64 with a proven relative error bound lies, with
+// the exact real value `x`, in the window `[q - eps·|q|, q + eps·|q|]` once `eps` exceeds that
+// bound plus the window's own two roundings (each at most 2^-53 relative: `w = fl(|q|·eps)`
+// is within 2^-53 of `|q|·eps`, and `fl(q ± w)` within 2^-53 of `q ± w`, so `eps` larger
+// than the error bound by 3·2^-53 suffices). When no f32 value lies inside the window, every
+// real in it has the same outward f32 roundings, so those of the window's ends are those of
+// `x`: the tightest f32 bounds of `x`, which no sound f32 bound can undercut, so never looser
+// than the exact (directed-rounding) path and equal to it wherever that one is tightest.
+// When an f32 value lies inside (about 2^24·2·eps of the cases, and whenever `x` itself is
+// an f32 value other than a window of width 0), [`up_in`] / [`down_in`] say so and the
+// caller takes the exact path.
+
+/// Which form computes `length`, `normalize` and integer `pow`: the fast form with the exact
+/// path as its fallback (what every caller uses), or the exact path alone (its tests' oracle).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Path {
+    Fast,
+    Exact,
+}
+
+/// Relative error window of `length` and `normalize` (about 9·2^-53; their round-to-nearest
+/// forms are within 3.01·2^-53 of exact, see each).
+const SQRT_EPS: f64 = 1e-15;
+
+/// The window `[q - eps·|q|, q + eps·|q|]` (see above).
+#[inline]
+fn window(q: f64, eps: f64) -> (f64, f64) {
+    let w = q.abs() * eps;
+    (q - w, q + w)
+}
+
+/// `up(x)` (the smallest f32 `>= x`) for any real `x` in `[wl, wh]`, if they all share it
+/// (no f32 value in `[wl, wh)`).
+#[inline]
+fn up_in(wl: f64, wh: f64) -> Option<f32> {
+    let u = up_f64(wl);
+    if u as f64 >= wh { Some(u) } else { None }
+}
+
+/// `down(x)` for any real `x` in `[wl, wh]`, if they all share it (no f32 value in `(wl, wh]`).
+#[inline]
+fn down_in(wl: f64, wh: f64) -> Option<f32> {
+    let d = down_f64(wh);
+    if d as f64 <= wl { Some(d) } else { None }
+}
+
+// ---------------------------------------------------------------------------------------
 // Small helpers.
 
 #[inline]
@@ -691,11 +741,54 @@ fn has_even_int_or_inf(a: f32, b: f32) -> bool {
     k <= b as f64
 }
 
-/// Enclosure of `e^n` for an endpoint `e` and a nonzero integer `n`.
-fn pow_int_endpoint(e: f32, n: f64) -> (f32, f32) {
+/// Exponents up to this take the fast form of `e^n` (its window is `(k+4)·2^-52` relative,
+/// so the exact path gets about `(k+4)·2^-27` of the cases).
+const POW_FAST_MAX_K: f64 = 65536.0;
+
+/// Fast form of `[down, up]` of `m^n` for an f32 magnitude `m >= 0` and a nonzero integer
+/// `n` with `|n| = k <= POW_FAST_MAX_K`: binary exponentiation in round-to-nearest f64 (the
+/// order of [`pow_mag_bounds`]), `1 / r` for `n < 0`, then the window (`None`: exact path).
+///
+/// Error bound (u = 2^-53): the j-th base is `b_j = fl(b_{j-1}²) = m^(2^j)·(1+η_j)` with
+/// `(1+η_j) = (1+η_{j-1})²(1+δ)`, so `|1+η_j|` lies between `(1∓u)^(2^j-1)`; the result
+/// multiplies the bases of the set bits of `k` with one rounding per product after the first
+/// (`1·b` is exact), `Σ(2^j - 1) + (popcount - 1) = k - 1` factors `(1±u)` in all, and the
+/// reciprocal one more: `|q - m^n| <= γ_k·m^n`, `γ_k = ku/(1-ku) < 1.001·ku` for
+/// `k <= 2^16`. The window's `(2k+8)u` covers that plus its own roundings. All of it holds
+/// only without underflow or overflow: every intermediate lies between 1 and `r`, so a
+/// normal `r` (within `2^±1000`) proves there was none.
+fn pow_int_mag_fast(m: f32, n: f64) -> Option<(f32, f32)> {
+    let k = n.abs();
+    if !(k <= POW_FAST_MAX_K) || m == 0.0 || m == 1.0 || !m.is_finite() {
+        return None;
+    }
+    let mut j = k as u32;
+    let (mut r, mut b) = (1.0f64, m as f64);
+    loop {
+        if j & 1 == 1 {
+            r *= b;
+        }
+        j >>= 1;
+        if j == 0 {
+            break;
+        }
+        b *= b;
+    }
+    const NORMAL: std::ops::RangeInclusive<f64> = 9.332636185032189e-302..=1.0715086071862673e301; // 2^-1000, 2^1000
+    if !NORMAL.contains(&r) {
+        return None;
+    }
+    let q = if n < 0.0 { 1.0 / r } else { r };
+    let (wl, wh) = window(q, (k + 4.0) * f64::EPSILON);
+    Some((down_in(wl, wh)?, up_in(wl, wh)?))
+}
+
+/// Exact path of `[down, up]` of `m^n` (`m >= 0`, integer `n != 0`): directed binary
+/// exponentiation and quotient.
+fn pow_int_mag_exact(m: f32, n: f64) -> (f32, f32) {
     // (Through u64 when it fits: the direct u128 conversion is a library call.)
     let k = if n.abs() < 1.8e19 { n.abs() as u64 as u128 } else { n.abs() as u128 };
-    let (ml, mh) = pow_mag_bounds((e as f64).abs(), k);
+    let (ml, mh) = pow_mag_bounds(m as f64, k);
     let (ml, mh) = if n < 0.0 {
         // 1 / m
         let lo = if mh == 0.0 { f64::INFINITY } else { div_down64(1.0, mh) };
@@ -704,17 +797,24 @@ fn pow_int_endpoint(e: f32, n: f64) -> (f32, f32) {
     } else {
         (ml, mh)
     };
-    let odd = is_odd_integer(n);
-    let (l, h) = (down_f64(ml).max(0.0), up_f64(mh));
-    if e < 0.0 && odd { (-h, -l) } else { (l, h) }
+    (down_f64(ml).max(0.0), up_f64(mh))
+}
+
+/// Enclosure of `e^n` for an endpoint `e` and a nonzero integer `n`, by the fast form where
+/// it decides the bounds (`path`), else the exact path.
+fn pow_int_endpoint(e: f32, n: f64, path: Path) -> (f32, f32) {
+    let m = e.abs();
+    let fast = if path == Path::Fast { pow_int_mag_fast(m, n) } else { None };
+    let (l, h) = fast.unwrap_or_else(|| pow_int_mag_exact(m, n));
+    if e < 0.0 && is_odd_integer(n) { (-h, -l) } else { (l, h) }
 }
 
 /// `pow(x, n)` for a point integer exponent `n != 0`: exact monotone pieces.
-fn pow_int(x: Interval, n: f64) -> Interval {
+fn pow_int(x: Interval, n: f64, path: Path) -> Interval {
     let nan = x.nan;
     let odd = is_odd_integer(n);
-    let pl = pow_int_endpoint(x.lo, n);
-    let ph = pow_int_endpoint(x.hi, n);
+    let pl = pow_int_endpoint(x.lo, n, path);
+    let ph = pow_int_endpoint(x.hi, n, path);
     if n > 0.0 {
         if odd || x.lo >= 0.0 {
             ival(pl.0, ph.1, nan)
@@ -755,7 +855,7 @@ pub fn pow(x: Interval, y: Interval) -> Interval {
             return Interval::ONE;
         }
         if n.is_finite() && n == n.trunc() {
-            return pow_int(x, n as f64);
+            return pow_int(x, n as f64, Path::Fast);
         }
     }
     let mut acc = Acc::new(x.nan || y.nan);
@@ -800,6 +900,12 @@ pub fn pow(x: Interval, y: Interval) -> Interval {
     acc.finish()
 }
 
+/// `pow(x, n)` for an integer `n != 0` by the exact path alone (directed rounding
+/// throughout): the fast form's fallback, whole, for the tests that compare the two.
+pub fn pow_int_exact(x: Interval, n: f32) -> Interval {
+    pow_int(x, n as f64, Path::Exact)
+}
+
 // ---------------------------------------------------------------------------------------
 // smoothstep, vectors
 
@@ -834,13 +940,32 @@ fn sq_range64(x: Interval) -> (f64, f64) {
     }
 }
 
-/// `length` of a box: square root of the sum of the tight squares, directed f64 rounding.
+/// `length` of a box: square root of the sum of the tight squares, by the fast form (round-
+/// to-nearest f64 and a window) where it decides each bound, else directed f64 rounding.
+///
+/// Fast form's error bound (u = 2^-53): the squares of f32 values are exact in f64 and
+/// nonnegative, so the two rounded additions give `s(1+θ)`, `|θ| <= 2u + u²`, and the
+/// rounded square root `sqrt(s)·(1+θ)^½·(1+δ)`: within `2.01u` relative. With finite f32
+/// inputs `s <= 3·f32::MAX²` and each nonzero square `>= 2^-298`: no overflow or underflow.
 pub fn length(b: Box3) -> Interval {
+    length_by(b, Path::Fast)
+}
+
+/// [`length`] by the exact path alone (for the tests that compare the two forms).
+pub fn length_exact(b: Box3) -> Interval {
+    length_by(b, Path::Exact)
+}
+
+fn length_by(b: Box3, path: Path) -> Interval {
     let nan = b.iter().any(|c| c.nan);
     let s: [(f64, f64); 3] = b.map(sq_range64);
-    let slo = add_down64(add_down64(s[0].0, s[1].0), s[2].0);
-    let shi = add_up64(add_up64(s[0].1, s[1].1), s[2].1);
-    Interval { lo: down_f64(sqrt_down64(slo)), hi: up_f64(sqrt_up64(shi)), nan }
+    let fast = path == Path::Fast && b.iter().all(|c| c.is_finite());
+    let window_of = |sum: f64| window(sum.sqrt(), SQRT_EPS);
+    let lo = fast.then(|| window_of(s[0].0 + s[1].0 + s[2].0)).and_then(|(wl, wh)| down_in(wl, wh));
+    let hi = fast.then(|| window_of(s[0].1 + s[1].1 + s[2].1)).and_then(|(wl, wh)| up_in(wl, wh));
+    let lo = lo.unwrap_or_else(|| down_f64(sqrt_down64(add_down64(add_down64(s[0].0, s[1].0), s[2].0))));
+    let hi = hi.unwrap_or_else(|| up_f64(sqrt_up64(add_up64(add_up64(s[0].1, s[1].1), s[2].1))));
+    Interval { lo, hi, nan }
 }
 
 /// `dot(a, b)` in the composed form `a.x*b.x + a.y*b.y + a.z*b.z` (left to right).
@@ -857,7 +982,7 @@ pub fn normalize_naive(b: Box3) -> Box3 {
 }
 
 /// `f(a, s) = a / sqrt(a² + s)` bounds for an f32 `a` (finite) and a sum-of-squares `s`
-/// (f64, exactly bounded by the caller). `up` selects the bound.
+/// (f64, exactly bounded by the caller), by directed rounding. `up` selects the bound.
 fn nf(a: f32, s_lo: f64, s_hi: f64, up: bool) -> f64 {
     let af = (a as f64).abs();
     if a == 0.0 {
@@ -878,12 +1003,45 @@ fn nf(a: f32, s_lo: f64, s_hi: f64, up: bool) -> f64 {
     }
 }
 
+/// Fast form of [`nf`], rounded outward to f32 (`None`: take the exact path), where `s_lo`
+/// and `s_hi` are the round-to-nearest sums of the other components' exact extreme squares.
+///
+/// Error bound (u = 2^-53): `s_rn = s(1+δ0)`, so `fl(a² + s_rn) = (a²+s)(1+θ)(1+δ1)` with
+/// `|θ| <= u` (as `s <= a²+s`); the square root and the quotient add one rounding each:
+/// `q = |f|·(1+δ3) / ((1+θ)(1+δ1))^½ / (1+δ2)`, within `3.01u` of `|f|`. f32 inputs keep
+/// every value normal (`a² >= 2^-298`, `a²+s <= 3·f32::MAX²`, `q >= 2^-149 / 2^129`).
+/// `s = 0` (only when both squares are 0) makes every step exact: `q = |a|/|a| = 1`, no
+/// window. `|f| <= 1` caps the window.
+fn nf_fast(a: f32, s_lo: f64, s_hi: f64, up: bool) -> Option<f32> {
+    if a == 0.0 {
+        return Some(0.0);
+    }
+    let mag_up = (a > 0.0) == up;
+    let s = if mag_up { s_lo } else { s_hi };
+    let af = (a as f64).abs();
+    let q = af / (af * af + s).sqrt();
+    let (wl, wh) = if s == 0.0 { (q, q) } else { window(q, SQRT_EPS) };
+    let wh = wh.min(1.0);
+    let m = if mag_up { up_in(wl, wh)? } else { down_in(wl, wh)? };
+    Some(if a > 0.0 { m } else { -m })
+}
+
 /// Tight `normalize` of a box. Component k of `v/|v|` is increasing in `v_k`; for `v_k > 0`
 /// it decreases with the other components' squares `s`, for `v_k < 0` it increases. So
 /// `hi_k = f(hi(v_k), s_min)` if `hi(v_k) > 0` else `f(hi(v_k), s_max)`, and mirrored for
 /// `lo_k`, with `f(a, s) = a / sqrt(a² + s)`, `f(0, s) = 0` (the zero-vector convention).
-/// A box with an infinite bound gives `[-1, 1]` with NaN possible (`inf/inf`).
+/// A box with an infinite bound gives `[-1, 1]` with NaN possible (`inf/inf`). Each bound by
+/// the fast form ([`nf_fast`]) where it decides it, else by directed rounding ([`nf`]).
 pub fn normalize(b: Box3) -> Box3 {
+    normalize_by(b, Path::Fast)
+}
+
+/// [`normalize`] by the exact path alone (for the tests that compare the two forms).
+pub fn normalize_exact(b: Box3) -> Box3 {
+    normalize_by(b, Path::Exact)
+}
+
+fn normalize_by(b: Box3, path: Path) -> Box3 {
     let nan = b.iter().any(|c| c.nan);
     if !b.iter().all(|c| c.is_finite()) {
         return [Interval { lo: -1.0, hi: 1.0, nan: true }; 3];
@@ -892,14 +1050,15 @@ pub fn normalize(b: Box3) -> Box3 {
     let mut out = [Interval::ZERO; 3];
     for k in 0..3 {
         let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-        let s_lo = add_down64(s[i].0, s[j].0);
-        let s_hi = add_up64(s[i].1, s[j].1);
+        let bound = |a: f32, up: bool| {
+            let fast = if path == Path::Fast { nf_fast(a, s[i].0 + s[j].0, s[i].1 + s[j].1, up) } else { None };
+            fast.unwrap_or_else(|| {
+                let v = nf(a, add_down64(s[i].0, s[j].0), add_up64(s[i].1, s[j].1), up);
+                if up { up_f64(v) } else { down_f64(v) }
+            })
+        };
         let c = b[k];
-        let hi = nf(c.hi, s_lo, s_hi, true);
-        let lo = nf(c.lo, s_lo, s_hi, false);
-        let lo = down_f64(lo).max(-1.0);
-        let hi = up_f64(hi).min(1.0);
-        out[k] = ival(lo, hi, nan);
+        out[k] = ival(bound(c.lo, false).max(-1.0), bound(c.hi, true).min(1.0), nan);
     }
     out
 }
