@@ -7,7 +7,8 @@
 //! inline code bailed, so what it computed itself is seen: wherever it kept an evaluation it
 //! must equal the interpreter, and it must keep most ordinary ones (else nothing here tests
 //! it). Programs cover the finite form of each op (operands checked finite), the
-//! infinity-aware form (downstream of a division by an interval), and point operands.
+//! infinity-aware form (downstream of a division by an interval), point operands, and the
+//! inline `length` and `normalize`.
 
 use shadecut::abi::{BoxInputs, PointInputs, Variant};
 use shadecut::compile::Shader;
@@ -84,6 +85,7 @@ fn programs() -> Vec<Arc<Shader>> {
         let g = b.push(Inst::Binary(BinOp::Mul, u, t), Ty::Float);
         (f, g)
     }));
+    vector_programs(&mut out);
     for op in INLINE_UNOPS {
         out.push(program(&format!("{op:?}"), |b, [x, y, z], _| {
             let f = b.push(Inst::Unary(op, x), Ty::Float);
@@ -99,6 +101,51 @@ fn programs() -> Vec<Arc<Shader>> {
         }));
     }
     out
+}
+
+/// `length` and `normalize` (inline in f64 lanes) of the lifted `L`, of `L + N` (a box and a
+/// point), and after a division (possibly infinite inputs, which keep the call); each
+/// component of a normalized box is seen in one of the programs.
+fn vector_programs(out: &mut Vec<Arc<Shader>>) {
+    fn vec3(b: &mut Builder, [x, y, z]: [Value; 3]) -> Value {
+        b.push(Inst::MakeVec(x, y, z), Ty::Vec3)
+    }
+    fn plus_n(b: &mut Builder, xs: [Value; 3], ns: [Value; 3]) -> Value {
+        let (v, n) = (vec3(b, xs), vec3(b, ns));
+        b.push(Inst::Binary(BinOp::Add, v, n), Ty::Vec3)
+    }
+    fn after_div(b: &mut Builder, [x, y, z]: [Value; 3]) -> Value {
+        let q = b.push(Inst::Binary(BinOp::Div, x, y), Ty::Float);
+        vec3(b, [q, y, z])
+    }
+    out.push(program("length", |b, xs, ns| {
+        let v = vec3(b, xs);
+        let f = b.push(Inst::Length(v), Ty::Float);
+        let w = plus_n(b, xs, ns);
+        (f, b.push(Inst::Length(w), Ty::Float))
+    }));
+    out.push(program("length-after-div", |b, xs, _| {
+        let v = after_div(b, xs);
+        let f = b.push(Inst::Length(v), Ty::Float);
+        let g = b.push(Inst::Binary(BinOp::Add, f, xs[2]), Ty::Float);
+        (f, g)
+    }));
+    for k in 0..3u8 {
+        out.push(program(&format!("normalize-{k}"), |b, xs, ns| {
+            let v = vec3(b, xs);
+            let n = b.push(Inst::Normalize(v), Ty::Vec3);
+            let f = b.push(Inst::Extract(n, k), Ty::Float);
+            let w = plus_n(b, xs, ns);
+            let m = b.push(Inst::Normalize(w), Ty::Vec3);
+            (f, b.push(Inst::Extract(m, (k + 1) % 3), Ty::Float))
+        }));
+    }
+    out.push(program("normalize-after-div", |b, xs, _| {
+        let v = after_div(b, xs);
+        let n = b.push(Inst::Normalize(v), Ty::Vec3);
+        let f = b.push(Inst::Extract(n, 0), Ty::Float);
+        (f, b.push(Inst::Extract(n, 2), Ty::Float))
+    }));
 }
 
 fn jit(shader: &Arc<Shader>, interval_code: IntervalCode) -> JitShader {

@@ -195,7 +195,10 @@ enum Path {
 
 /// Relative error window of `length` and `normalize` (about 9·2^-53; their round-to-nearest
 /// forms are within 3.01·2^-53 of exact, see each).
-const SQRT_EPS: f64 = 1e-15;
+pub const SQRT_EPS: f64 = 1e-15;
+
+/// The largest f64 below 1.
+pub const ONE_BELOW: f64 = 1.0 - f64::EPSILON / 2.0;
 
 /// The window `[q - eps·|q|, q + eps·|q|]` (see above).
 #[inline]
@@ -960,9 +963,14 @@ fn length_by(b: Box3, path: Path) -> Interval {
     let nan = b.iter().any(|c| c.nan);
     let s: [(f64, f64); 3] = b.map(sq_range64);
     let fast = path == Path::Fast && b.iter().all(|c| c.is_finite());
-    let window_of = |sum: f64| window(sum.sqrt(), SQRT_EPS);
-    let lo = fast.then(|| window_of(s[0].0 + s[1].0 + s[2].0)).and_then(|(wl, wh)| down_in(wl, wh));
-    let hi = fast.then(|| window_of(s[0].1 + s[1].1 + s[2].1)).and_then(|(wl, wh)| up_in(wl, wh));
+    // One nonzero square (common for the smallest: two components across 0) is its sum
+    // exactly, and its root the f32 magnitude exactly: no window (it would hold that f32).
+    let window_of = |t: [f64; 3]| {
+        let q = (t[0] + t[1] + t[2]).sqrt();
+        if t.iter().filter(|&&x| x == 0.0).count() >= 2 { (q, q) } else { window(q, SQRT_EPS) }
+    };
+    let lo = fast.then(|| window_of([s[0].0, s[1].0, s[2].0])).and_then(|(wl, wh)| down_in(wl, wh));
+    let hi = fast.then(|| window_of([s[0].1, s[1].1, s[2].1])).and_then(|(wl, wh)| up_in(wl, wh));
     let lo = lo.unwrap_or_else(|| down_f64(sqrt_down64(add_down64(add_down64(s[0].0, s[1].0), s[2].0))));
     let hi = hi.unwrap_or_else(|| up_f64(sqrt_up64(add_up64(add_up64(s[0].1, s[1].1), s[2].1))));
     Interval { lo, hi, nan }
@@ -1011,7 +1019,9 @@ fn nf(a: f32, s_lo: f64, s_hi: f64, up: bool) -> f64 {
 /// `q = |f|·(1+δ3) / ((1+θ)(1+δ1))^½ / (1+δ2)`, within `3.01u` of `|f|`. f32 inputs keep
 /// every value normal (`a² >= 2^-298`, `a²+s <= 3·f32::MAX²`, `q >= 2^-149 / 2^129`).
 /// `s = 0` (only when both squares are 0) makes every step exact: `q = |a|/|a| = 1`, no
-/// window. `|f| <= 1` caps the window.
+/// window. Otherwise `|f| < 1`, and since no f32 lies in `(ONE_BELOW, 1)`, `|f|` rounds
+/// (up or down) as `min(|f|, ONE_BELOW)` does, which lies in the window capped there: so
+/// the cap keeps near-1 cosines (`s` tiny against `a²`) off the exact path.
 fn nf_fast(a: f32, s_lo: f64, s_hi: f64, up: bool) -> Option<f32> {
     if a == 0.0 {
         return Some(0.0);
@@ -1021,7 +1031,7 @@ fn nf_fast(a: f32, s_lo: f64, s_hi: f64, up: bool) -> Option<f32> {
     let af = (a as f64).abs();
     let q = af / (af * af + s).sqrt();
     let (wl, wh) = if s == 0.0 { (q, q) } else { window(q, SQRT_EPS) };
-    let wh = wh.min(1.0);
+    let wh = wh.min(if s == 0.0 { 1.0 } else { ONE_BELOW });
     let m = if mag_up { up_in(wl, wh)? } else { down_in(wl, wh)? };
     Some(if a > 0.0 { m } else { -m })
 }

@@ -48,7 +48,7 @@ const UNDERFLOW: f64 = f32::from_bits(1) as f64;
 
 impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// ORs `cond` (an `i8` 0/1) into the bail flag.
-    fn bail_if(&mut self, cond: ir::Value) {
+    pub(super) fn bail_if(&mut self, cond: ir::Value) {
         if let Some(bail) = self.bail {
             let old = self.b.use_var(bail.flag);
             let new = self.b.ins().bor(old, cond);
@@ -316,6 +316,13 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
 
     /// `ival::sq`: exact f64 squares of the bounds, `[0, max]` across 0, converted outward.
     fn inline_sq(&mut self, x: Iv) -> Iv {
+        let (lo, hi) = self.square_range(x);
+        let (lo, hi) = self.outward(lo, hi);
+        Iv { lo, hi, nan: x.nan }
+    }
+
+    /// The smallest and largest exact f64 square over `x` (the runtime's `sq_range64`).
+    pub(super) fn square_range(&mut self, x: Iv) -> (ir::Value, ir::Value) {
         // Branch-free, in `maxsd`s (see `max_of`): the smallest square is that of
         // max(lo, -hi, 0) (lo on or above 0, -hi on or below, 0 across), the largest the
         // larger square. Squares are never -0, so these are the runtime's bits.
@@ -328,8 +335,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let m = self.max_of(l, nh);
         let m = self.max_of(m, zero64);
         let lo = self.b.ins().fmul(m, m);
-        let (lo, hi) = self.outward(lo, hi);
-        Iv { lo, hi, nan: x.nan }
+        (lo, hi)
     }
 
     /// `x < y ? x : y` (f32 or f64): the select shape x64 lowers to one `minss` / `minsd`,

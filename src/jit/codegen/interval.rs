@@ -1,6 +1,6 @@
 //! Interval (lifted) operations: `-`, `min`/`max`, the comparisons and the tri-state logic
-//! always inline; the arithmetic of [`super::inline`] inline in a variant's fast path;
-//! everything else calls into the runtime.
+//! always inline; the arithmetic of [`super::inline`] and `length`/`normalize` of
+//! [`super::vector`] inline in a variant's fast path; everything else calls into the runtime.
 
 use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
 use cranelift_codegen::ir::{self, InstBuilder, types};
@@ -103,6 +103,12 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         args
     }
 
+    /// `length` and `normalize` inline ([`super::vector`]) in the fast path, unless the input
+    /// may well be infinite (where the inline forms would bail).
+    fn inlines_vector_op(&self, v: CV) -> bool {
+        self.bail.is_some() && !self.may_be_infinite(v)
+    }
+
     fn is_vec(v: &CV) -> bool {
         matches!(v, CV::V(_) | CV::X(_))
     }
@@ -114,11 +120,19 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             Inst::Smoothstep(..) => self.lifted_smoothstep(ops)?,
             Inst::Length(_) => {
                 let x = self.to_box(ops[0])?;
-                CV::I(self.call_iv(builtin::LENGTH.interval_symbols[0], Self::box_args(x))?)
+                if self.inlines_vector_op(ops[0]) {
+                    CV::I(self.inline_length(x))
+                } else {
+                    CV::I(self.call_iv(builtin::LENGTH.interval_symbols[0], Self::box_args(x))?)
+                }
             }
             Inst::Normalize(_) => {
                 let x = self.to_box(ops[0])?;
-                CV::X(self.call_box(builtin::NORMALIZE.interval_symbols[0], Self::box_args(x))?)
+                if self.inlines_vector_op(ops[0]) {
+                    CV::X(self.inline_normalize(x))
+                } else {
+                    CV::X(self.call_box(builtin::NORMALIZE.interval_symbols[0], Self::box_args(x))?)
+                }
             }
             Inst::Noise(_) => self.lifted_noise(ops)?,
             Inst::VNoise(_) => {

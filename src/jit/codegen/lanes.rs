@@ -13,7 +13,7 @@ use super::Gen;
 /// Lane 0 of a `[lo, hi]` vector is negated (`-0.0` xor) where one rounding rule is to serve
 /// both bounds: `down(lo) = -up(-lo)`, bit for bit (zeros included: `up(-0) = -0`,
 /// `up(+0) = +0`, and a tiny `x` goes to the same subnormal either way).
-const F64_NEG_LANE0: [f64; 2] = [-0.0, 0.0];
+pub(super) const F64_NEG_LANE0: [f64; 2] = [-0.0, 0.0];
 const F32_NEG_LANE0: [f32; 4] = [-0.0, 0.0, 0.0, 0.0];
 
 fn bytes_f64(v: [f64; 2]) -> Vec<u8> {
@@ -35,7 +35,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     }
 
     /// Reinterprets a vector as another lane type (no instruction).
-    fn lanes_as(&mut self, ty: ir::Type, v: ir::Value) -> ir::Value {
+    pub(super) fn lanes_as(&mut self, ty: ir::Type, v: ir::Value) -> ir::Value {
         self.b.ins().bitcast(ty, MemFlagsData::new().with_endianness(Endianness::Little), v)
     }
 
@@ -59,6 +59,12 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let v = self.b.ins().insertlane(v, hi, 1);
         let neg = self.vconst(types::F64X2, bytes_f64(F64_NEG_LANE0));
         let v = self.b.ins().bxor(v, neg);
+        let r = self.up_lanes(v);
+        self.unpair_negated(r)
+    }
+
+    /// `up_f64` of both lanes of an `f64x2`, in lanes 0 and 1 of an `f32x4`.
+    fn up_lanes(&mut self, v: ir::Value) -> ir::Value {
         let r = self.b.ins().fvdemote(v);
         let r64 = self.b.ins().fvpromote_low(r);
         let inward = self.b.ins().fcmp(FloatCC::LessThan, r64, v);
@@ -68,14 +74,36 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         let imm = self.b.func.dfg.immediates.push(ConstantData::from(pick));
         let bytes = self.b.ins().shuffle(bytes, bytes, imm);
         let mask = self.lanes_as(types::I32X4, bytes);
-        let r = self.step_up_lanes(r, mask);
+        self.step_up_lanes(r, mask)
+    }
+
+    /// `(-lane 0, lane 1)` of an `f32x4`: a `[-lo, hi]` pair's bounds.
+    fn unpair_negated(&mut self, r: ir::Value) -> (ir::Value, ir::Value) {
         let neg = self.vconst(types::F32X4, bytes_f32(F32_NEG_LANE0));
         let r = self.b.ins().bxor(r, neg);
         (self.b.ins().extractlane(r, 0), self.b.ins().extractlane(r, 1))
     }
 
+    /// The runtime's window decision (`ival::up_in`) on both lanes of a `[-lo, hi]` pair:
+    /// each lane's bound is `up_f64(x)`, and the fast path bails unless it is `>= y` in both
+    /// lanes (else an f32 value lies in the window and the runtime takes its exact path).
+    /// Lane 0 carries the lower bound's window negated: `down_in(wl, wh) = -up_in(-wh, -wl)`.
+    pub(super) fn up_in_lanes(&mut self, x: ir::Value, y: ir::Value) -> (ir::Value, ir::Value) {
+        let r = self.up_lanes(x);
+        let r64 = self.b.ins().fvpromote_low(r);
+        let short = self.b.ins().fcmp(FloatCC::LessThan, r64, y);
+        let any = self.b.ins().vany_true(short);
+        self.bail_if(any);
+        self.unpair_negated(r)
+    }
+
+    /// A constant `f64x2`.
+    pub(super) fn f64x2c(&mut self, v: [f64; 2]) -> ir::Value {
+        self.vconst(types::F64X2, bytes_f64(v))
+    }
+
     /// `[lo, hi]` in lanes 0 and 1 of an `f32x4`.
-    fn pair(&mut self, lo: ir::Value, hi: ir::Value) -> ir::Value {
+    pub(super) fn pair(&mut self, lo: ir::Value, hi: ir::Value) -> ir::Value {
         let v = self.b.ins().scalar_to_vector(types::F32X4, lo);
         self.b.ins().insertlane(v, hi, 1)
     }

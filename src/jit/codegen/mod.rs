@@ -26,7 +26,8 @@
 //!
 //! By job: this module holds the entry point, the input layout and the calls into the runtime;
 //! [`repr`] the value representation and conversions, [`control`] statements and ifs, [`point`]
-//! the point ops, [`interval`] the interval ops and [`inline`] the inline interval arithmetic.
+//! the point ops, [`interval`] the interval ops, [`inline`] the inline interval arithmetic and
+//! [`vector`] the inline `length` and `normalize`.
 
 #![allow(clippy::wrong_self_convention, clippy::needless_range_loop)]
 
@@ -37,6 +38,7 @@ mod interval;
 mod lanes;
 mod point;
 mod repr;
+mod vector;
 
 use std::collections::{HashMap, HashSet};
 
