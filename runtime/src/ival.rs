@@ -194,7 +194,7 @@ enum Path {
 }
 
 /// Relative error window of `length` and `normalize` (about 9·2^-53; their round-to-nearest
-/// forms are within 3.01·2^-53 of exact, see each).
+/// forms are within 2.01·2^-53 and 3.01·2^-53 of exact, see each).
 pub const SQRT_EPS: f64 = 1e-15;
 
 /// The largest f64 below 1.

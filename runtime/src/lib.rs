@@ -22,8 +22,11 @@
 //!    values are exact in f64; quotients and square roots in f64 are correctly rounded, and
 //!    since 53 >= 2·24 + 2 the f64 result equals an f32 value only if the exact result does;
 //!    so converting outward (`down_f64`/`up_f64`) bounds the exact value. f64-then-convert is
-//!    never used for sums (double rounding). Length and normalize use f64 error-free
-//!    transformations (TwoSum, fma residuals) for directed f64 rounding.
+//!    never used for sums (double rounding). Length, normalize and integer powers compute
+//!    in round-to-nearest f64 with a proven relative error bound, widened to a window that
+//!    holds the exact value; where no f32 value lies in the window, its ends' outward f32
+//!    roundings are the exact value's (the tightest bounds). Otherwise they take the exact
+//!    path: f64 error-free transformations (TwoSum, fma residuals) for directed rounding.
 //! 2. **Libm.** glibc's double `exp log sin cos tan asin acos atan atan2 pow` are within 1 ulp;
 //!    we widen each f64 result by 2 ulps before converting outward, except for IEEE special
 //!    values that are exact (`exp(0) = 1`, `log(1) = 0`, `pow(x, 0) = 1`, ...). Monotone
