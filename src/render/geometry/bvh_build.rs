@@ -86,7 +86,13 @@ fn build_bvh2_shared(boxes: &[Aabb], progress: &(dyn Fn(usize, usize) + Sync), p
         .par_iter()
         .zip(slices)
         .map(|(t, indices)| {
-            let (mut nodes, mut w, mut none) = (vec![Bvh2Node::default()], BuildWork::default(), Vec::new());
+            // Sized for the subtree at once (a binary tree over m primitives has at most
+            // 2m - 1 nodes): grown by doubling on rayon's threads, the vectors' reallocations
+            // left the build's resident peak to the threads' timing (149-161 bytes a triangle
+            // on the fur test, run to run).
+            let mut nodes = Vec::with_capacity(2 * (t.end - t.start));
+            nodes.push(Bvh2Node::default());
+            let (mut w, mut none) = (BuildWork::default(), Vec::new());
             let root = Task { node: 0, start: 0, end: t.end - t.start, depth: t.depth };
             build_ranges(&mut nodes, indices, t.start, boxes, &centroids, vec![root], 0, &mut w, &mut none, &placed);
             (nodes, w)
