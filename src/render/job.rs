@@ -122,7 +122,10 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
     if kind == IntegratorKind::Photon {
         // Photon tracing and the render record their own phases (maps, passes).
         prepare_bounds(scene, kind, BoundMode::Interval, stats)?;
-        let (film, counters) = integrator::photon::render(scene, window, aovs, &MemoryBudget::of_machine(), progress, stats)?;
+        let (film, counters) = integrator::photon::render(scene, window, aovs, &MemoryBudget::of_machine(), progress, options.interrupt, stats)?;
+        if options.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
+            return Err(RenderError::Interrupted);
+        }
         record_render(scene, window, &counters, stats);
         return Ok(film);
     }

@@ -29,6 +29,7 @@ pub mod map;
 pub mod sppm;
 pub mod trace;
 
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use glam::Vec3;
@@ -253,7 +254,10 @@ impl PixelIntegrator for PhotonMapper<'_> {
 /// Renders `window` with the photon integrator (the bounding variant s2 prepared), each
 /// phase in the stats; the progressive mode when `photon.passes > 1`. `progress(done, total)`
 /// covers photon tracing and rendering, a photon path weighing as an eye or gather ray.
-pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget, progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> Result<(Film, RenderCounters), BudgetError> {
+/// `interrupt` stops the eye pass at its next tile (the photon maps, and SPPM's passes, run
+/// to their end).
+#[allow(clippy::too_many_arguments)]
+pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget, progress: &(dyn Fn(usize, usize) + Sync), interrupt: Option<&AtomicBool>, stats: &mut Stats) -> Result<(Film, RenderCounters), BudgetError> {
     let settings = PhotonSettings::of_scene(scene);
     check_memory(scene, &settings, budget)?;
     let t = Instant::now();
@@ -286,7 +290,7 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     let mapper = PhotonMapper { settings: &settings, sharp: &sharp, cosine: &cosine, global: &global, caustic: caustic.as_ref() };
     let t = Instant::now();
     let tiles = |done: usize, of: usize| progress(traced as usize + (eye_rays as u128 * done as u128 / of.max(1) as u128) as usize, total);
-    let out = super::render(scene, &mapper, window, aovs, &tiles, None);
+    let out = super::render(scene, &mapper, window, aovs, &tiles, interrupt);
     stats.phase("render photon", t.elapsed());
     Ok(out)
 }
