@@ -47,6 +47,13 @@ pub struct JobOptions<'a> {
     pub interrupt: Option<&'a AtomicBool>,
 }
 
+impl JobOptions<'_> {
+    /// Whether the caller's interrupt flag is set.
+    fn interrupted(&self) -> bool {
+        self.interrupt.is_some_and(|i| i.load(Ordering::Relaxed))
+    }
+}
+
 pub fn cut_settings(scene: &Scene, options: &JobOptions) -> CutSettings {
     CutSettings {
         error: scene.lightcuts.error,
@@ -123,7 +130,7 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
         // Photon tracing and the render record their own phases (maps, passes).
         prepare_bounds(scene, kind, BoundMode::Interval, stats)?;
         let (film, counters) = integrator::photon::render(scene, window, aovs, &MemoryBudget::of_machine(), progress, options.interrupt, stats)?;
-        if options.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
+        if options.interrupted() {
             return Err(RenderError::Interrupted);
         }
         record_render(scene, window, &counters, stats);
@@ -167,7 +174,7 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], options: &JobOptions,
     };
     let t = Instant::now();
     let (film, counters) = integrator::render(scene, integrator.as_ref(), window, aovs, progress, options.interrupt);
-    if options.interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
+    if options.interrupted() {
         return Err(RenderError::Interrupted);
     }
     stats.phase(&format!("render {}", kind.name()), t.elapsed());

@@ -72,9 +72,11 @@ fn cos_at(z: f64, lateral: f64) -> f64 {
 /// each component's smallest and largest square found once.
 pub fn normalized_box(lo: DVec3, hi: DVec3) -> Box3 {
     let slack = INFLATE * 0.1 + 1e-7;
-    let outward = |min: f64, max: f64| Interval::new(f32_toward((min - slack).max(-1.0), false).max(-1.0), f32_toward((max + slack).min(1.0), true).min(1.0));
+    // A component's ends, widened by the slack and rounded outward to f32, within [-1, 1].
+    let lower = |min: f64| f32_toward((min - slack).max(-1.0), false).max(-1.0);
+    let upper = |max: f64| f32_toward((max + slack).min(1.0), true).min(1.0);
     if lo.cmple(DVec3::ZERO).all() && hi.cmpge(DVec3::ZERO).all() {
-        return [outward(-1.0, 1.0); 3];
+        return [Interval::new(lower(-1.0), upper(1.0)); 3];
     }
     let (lo, hi) = (lo.to_array(), hi.to_array());
     let near: [f64; 3] = std::array::from_fn(|k| minsq(lo[k], hi[k]));
@@ -99,8 +101,8 @@ pub fn normalized_box(lo: DVec3, hi: DVec3) -> Box3 {
     }
     let mut ends = [0.0f32; 6];
     for m in 0..3 {
-        ends[m] = f32_toward((-cos[m + 3] - slack).max(-1.0), false).max(-1.0);
-        ends[m + 3] = f32_toward((cos[m] + slack).min(1.0), true).min(1.0);
+        ends[m] = lower(-cos[m + 3]);
+        ends[m + 3] = upper(cos[m]);
     }
     std::array::from_fn(|k| Interval::new(ends[k], ends[k + 3]))
 }
