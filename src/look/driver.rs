@@ -254,7 +254,7 @@ pub fn run(session: &mut Session, requests: &Receiver<Request>, shared: &Shared,
     while !stop.load(Ordering::SeqCst) {
         // Cleared before the requests are taken: one sent from now on interrupts the next pass.
         session.interrupt.store(false, Ordering::SeqCst);
-        let first = if session.progression.next_pass().is_none() && session.progression.draft_due().is_none() {
+        let first = if session.progression.next_pass().is_none() {
             match requests.recv_timeout(IDLE_WAIT) {
                 Ok(r) => Some(r),
                 Err(RecvTimeoutError::Timeout) => None,
@@ -466,7 +466,7 @@ fn encoded(bytes: std::io::Result<Vec<u8>>) -> Image {
 /// Publishes the image again under a new exposure: nothing rendered, the pass unchanged.
 fn publish_preview(session: &Session, shared: &Shared) {
     let p = &session.progression;
-    if p.passes == 0 {
+    if p.shown_passes() == 0 {
         shared.publish(|s, _| s.exposure = session.exposure);
         return;
     }

@@ -38,7 +38,7 @@ pub struct Progression {
     per_spp: Option<f64>,
     /// The draft's block size in pixels (1: no draft), and the draft once rendered (at full
     /// size).
-    pub draft_scale: u32,
+    draft_scale: u32,
     draft: Option<Vec<Vec3>>,
 }
 
@@ -63,9 +63,11 @@ impl Progression {
         next
     }
 
-    /// The draft's block size if the draft is still to be rendered.
+    /// The draft's block size if the draft is still to be rendered: never once the
+    /// progression is stopped (a failed render sets the target to the samples so far, and is
+    /// not retried as a draft either).
     pub fn draft_due(&self) -> Option<u32> {
-        (self.draft_scale > 1 && self.passes == 0 && self.draft.is_none()).then_some(self.draft_scale)
+        (self.draft_scale > 1 && self.passes == 0 && self.draft.is_none() && self.spp < self.target).then_some(self.draft_scale)
     }
 
     /// Shows `rgb` (the draft's pixels, `ceil(width / scale) x ceil(height / scale)`) as
@@ -143,6 +145,9 @@ mod tests {
         p.fold(&[Vec3::ONE; 16], 1, DRAFT_TIME * 9);
         let mut q = p.restarted(4, 4, 8);
         assert_eq!(q.draft_due(), Some(3), "a full pass of 9 drafts' time: one sample in 3x3");
+        let mut stopped = q.clone();
+        stopped.target = stopped.spp;
+        assert_eq!(stopped.draft_due(), None, "a stopped progression (a failed render) renders no draft");
         q.show_draft(&[Vec3::splat(1.0), Vec3::splat(2.0), Vec3::splat(3.0), Vec3::splat(4.0)], 3);
         assert_eq!(q.draft_due(), None);
         assert_eq!((q.shown_passes(), q.spp), (1, 0));
