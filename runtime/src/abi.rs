@@ -170,6 +170,16 @@ ival_ii! {
     rt_assume_ii => assume_range, rt_assume_abs_ii => ival::assume_abs,
 }
 
+/// [`ival::assume_dot`] on eight intervals in memory (`d`, `a`'s box, `b`'s box, `nb`), each
+/// `lo, hi, nan` with the flag 0.0 or 1.0: more operands than the registers pass.
+/// # Safety
+/// `args` is valid for 24 reads, `out` for one write.
+pub unsafe extern "C" fn rt_assume_dot(args: *const f32, out: *mut Interval) {
+    let at = |k: usize| unsafe { Interval { lo: *args.add(3 * k), hi: *args.add(3 * k + 1), nan: *args.add(3 * k + 2) != 0.0 } };
+    let r = ival::assume_dot(at(0), [at(1), at(2), at(3)], [at(4), at(5), at(6)], at(7));
+    unsafe { out.write(r) }
+}
+
 /// [`ival::assume`] with its range passed as an interval (so it shares `rt_*_ii`'s signature).
 fn assume_range(x: Interval, range: Interval) -> Interval {
     ival::assume(x, range.lo, range.hi)
@@ -239,6 +249,7 @@ const S_IIO: &[AbiTy] = &[F32, F32, U8, F32, F32, U8, Ptr];
 const S_IIIO: &[AbiTy] = &[F32, F32, U8, F32, F32, U8, F32, F32, U8, Ptr];
 const S_IIIIO: &[AbiTy] = &[F32, F32, U8, F32, F32, U8, F32, F32, U8, F32, F32, U8, Ptr];
 const S_TEX_I: &[AbiTy] = &[Ptr, U32, F32, F32, U8, F32, F32, U8, Ptr];
+const S_PO: &[AbiTy] = &[Ptr, Ptr];
 
 macro_rules! table {
     ($($name:ident : $params:ident -> $ret:expr),* $(,)?) => {
@@ -267,7 +278,7 @@ table! {
     rt_ge_ii: S_II -> Some(U8), rt_eq_ii: S_II -> Some(U8), rt_ne_ii: S_II -> Some(U8),
     rt_smoothstep_iii: S_IIIO -> None, rt_assume_mix_iiii: S_IIIIO -> None,
     rt_length_b: S_IIIO -> None, rt_noise_b: S_IIIO -> None, rt_normalize_b: S_IIIO -> None, rt_vnoise_b: S_IIIO -> None,
-    rt_texture_ii: S_TEX_I -> None,
+    rt_texture_ii: S_TEX_I -> None, rt_assume_dot: S_PO -> None,
 }
 
 /// The table entry named `name`.

@@ -1179,6 +1179,52 @@ pub fn assume_abs(x: Interval, bound: Interval) -> Interval {
     assume(x, -bound.hi, bound.hi)
 }
 
+/// Narrows `d`, the binary32 dot product `(a0 b0 + a1 b1) + a2 b2` of a vector `a` with
+/// `|a| <= 1 + 2^-21` and a vector `b` with `|b| <= nb` (both proven by the caller: the
+/// contract's unit inputs, normalized vectors, and `length`'s bound of the other), to what the
+/// distance between the boxes `a` and `b` lie in allows. Interval arithmetic bounds each
+/// product apart, which is the dot product at a box corner: for two boxes around unit
+/// vectors 0.1 rad apart that is about 1.1, where the real largest is cos(0.1) = 0.995.
+///
+/// Proof. For real vectors `a . b = (|a|^2 + |b|^2 - |a - b|^2) / 2` and `-(a . b) =
+/// (|a|^2 + |b|^2 - |a + b|^2) / 2`; with each component in its interval, `|a - b|^2` is at
+/// least `near`, the sum over the components of the squared gap between the intervals of
+/// `a_k` and `b_k` (0 where they meet), and `|a + b|^2` at least `far`, the same for `a_k`
+/// and `-b_k`. So the exact dot product lies in `[-(S - far) / 2, (S - near) / 2]` with
+/// `S = (1 + 2^-21)^2 + nb^2`. The binary32 value differs from it by at most
+/// `gamma_3 sum |a_k b_k| + 3 * 2^-150 <= 3.0000002 * 2^-24 |a| |b| + 3 * 2^-150` (two
+/// additions and a product per term; three subnormal products; Cauchy-Schwarz). The gaps,
+/// squares and sums are computed in f64 on the f32 ends (each operation relative 2^-53 on
+/// terms at most `2 S` when the fact holds: `near <= |a - b|^2 <= 2 S`), which an absolute
+/// `2^-40 S` covers; the ends are converted outward.
+///
+/// A NaN or infinite end of a box, or a possibly NaN `nb` or one beyond 2^100 (where the
+/// binary32 products could overflow, which the error bound above does not cover), narrows
+/// nothing; `d`'s NaN flag is kept.
+pub fn assume_dot(d: Interval, a: Box3, b: Box3, nb: Interval) -> Interval {
+    const RA: f64 = 1.0 + 1.0 / 2_097_152.0;
+    if nb.nan || !(nb.hi >= 0.0 && nb.hi <= f32::powi(2.0, 100)) {
+        return d;
+    }
+    if !a.iter().chain(b.iter()).all(|i| i.lo.is_finite() && i.hi.is_finite()) {
+        return d;
+    }
+    let rb = nb.hi as f64;
+    let (mut near, mut far) = (0.0f64, 0.0f64);
+    for k in 0..3 {
+        let (al, ah, bl, bh) = (a[k].lo as f64, a[k].hi as f64, b[k].lo as f64, b[k].hi as f64);
+        let gap = (al - bh).max(bl - ah).max(0.0);
+        let opposite = (al + bl).max(-ah - bh).max(0.0);
+        near += gap * gap;
+        far += opposite * opposite;
+    }
+    let s = RA * RA + rb * rb;
+    let rounding = 3.000_000_2 * f64::powi(2.0, -24) * RA * rb + 3.0 * f64::powi(2.0, -150) + s * f64::powi(2.0, -40);
+    let hi = (s - near) / 2.0 + rounding;
+    let lo = -(s - far) / 2.0 - rounding;
+    assume(d, down_f64(lo), up_f64(hi))
+}
+
 /// Narrows `m`, the binary32 value of `mix(a, b, t)` as s1 computes it (`u = 1 - t`,
 /// `p = a * u`, `q = b * t`, `m = p + q`: four rounded operations), to the range of that
 /// expression over `a × b × t`. Interval arithmetic on those four operations meets `t` twice

@@ -355,3 +355,137 @@ fn texture_bounds_sound_and_tight_under_every_setting() {
     settings::set(saved);
     assert!(wider > 300, "the exact range is narrower on only {wider} of 1500 channels");
 }
+
+/// `dot` exactly as s1 computes it: three binary32 products, summed left to right.
+fn dot_point(a: [f32; 3], b: [f32; 3]) -> f32 {
+    (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
+}
+
+/// A unit vector as `normalize` makes it: the f64 normalization rounded per component.
+fn unit(v: [f64; 3]) -> [f32; 3] {
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    [(v[0] / n) as f32, (v[1] / n) as f32, (v[2] / n) as f32]
+}
+
+/// `length_bound` as the program computes it in binary32: `length(v) * (1 + 2^-19) + 2^-140`.
+fn length_bound(v: [f32; 3]) -> f32 {
+    let l = ((v[0] as f64).powi(2) + (v[1] as f64).powi(2) + (v[2] as f64).powi(2)).sqrt() as f32;
+    l * (1.0 + f32::powi(2.0, -19)) + f32::powi(2.0, -140)
+}
+
+fn hull(vs: &[[f32; 3]]) -> [Interval; 3] {
+    std::array::from_fn(|k| {
+        let lo = vs.iter().map(|v| v[k]).fold(f32::INFINITY, f32::min);
+        let hi = vs.iter().map(|v| v[k]).fold(f32::NEG_INFINITY, f32::max);
+        Interval::new(lo, hi)
+    })
+}
+
+/// The interval dot product of two boxes (what `d` is before the fact).
+fn dot_loose(a: [Interval; 3], b: [Interval; 3]) -> Interval {
+    let p: [Interval; 3] = std::array::from_fn(|k| ival::mul(a[k], b[k]));
+    ival::add(ival::add(p[0], p[1]), p[2])
+}
+
+/// Vectors around the direction `(theta, phi)`, at most `spread` away per spherical
+/// coordinate, from the fractions `us` (pairs), the centre first.
+fn around(theta: f64, phi: f64, spread: f64, us: &[f64]) -> Vec<[f64; 3]> {
+    let dir = |t: f64, p: f64| [t.sin() * p.cos(), t.sin() * p.sin(), t.cos()];
+    let mut vs = vec![dir(theta, phi)];
+    for pair in us.chunks(2) {
+        let (u, w) = (pair[0], *pair.get(1).unwrap_or(&0.5));
+        vs.push(dir(theta + spread * (2.0 * u - 1.0), phi + spread * (2.0 * w - 1.0)));
+    }
+    vs
+}
+
+/// Checks `assume_dot` on the hulls of unit vectors `a` and of vectors `b` (unit, or of any
+/// length with `nb` the largest `length_bound`), against every pair's binary32 dot product
+/// and its exact value. Returns the result and the loose interval it narrowed.
+fn check_dot(a: &[[f32; 3]], b: &[[f32; 3]], b_unit: bool) -> Result<(Interval, Interval), TestCaseError> {
+    let (ba, bb) = (hull(a), hull(b));
+    let nb = if b_unit { Interval::point(1.0 + f32::powi(2.0, -21)) } else { Interval::point(b.iter().map(|&v| length_bound(v)).fold(0.0, f32::max)) };
+    let loose = dot_loose(ba, bb);
+    let r = ival::assume_dot(loose, ba, bb, nb);
+    well_formed(r)?;
+    prop_assert!(r.lo >= loose.lo && r.hi <= loose.hi, "{r:?} is wider than {loose:?}");
+    for x in a {
+        for y in b {
+            let v = dot_point(*x, *y);
+            prop_assert!(covers(r, v), "assume_dot = {r:?} misses dot({x:?}, {y:?}) = {v:e}");
+            let e = rat(x[0]) * rat(y[0]) + rat(x[1]) * rat(y[1]) + rat(x[2]) * rat(y[2]);
+            prop_assert!(rat_in(r, &e), "{r:?} misses the exact dot({x:?}, {y:?})");
+        }
+    }
+    Ok((r, loose))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+
+    /// Clusters of unit vectors (mirror directions, normals) against boxes of light
+    /// directions, unit or of any length, from nearly parallel to opposite, tiny to wide.
+    #[test]
+    fn assume_dot_sound(ta in 0.0f64..3.2, pa in 0.0f64..6.3, tb in 0.0f64..3.2, pb in 0.0f64..6.3,
+                        sa in prop::sample::select(vec![0.0, 1e-6, 1e-3, 0.05, 0.3, 1.0]),
+                        sb in prop::sample::select(vec![0.0, 1e-6, 1e-3, 0.05, 0.3, 1.0]),
+                        scale in prop::sample::select(vec![1.0, 1e-30, 1e-3, 0.7, 3.0, 1e20]),
+                        b_unit in any::<bool>(), stretch in prop::sample::select(vec![0.0, 0.5, 0.98]),
+                        us in fracs(), ws in fracs()) {
+        // `a` as long as the contract allows too (|a| <= 1 + 2^-21), where the margin is least.
+        let long = 1.0 + stretch * f64::powi(2.0, -21);
+        let lengthen = |u: [f32; 3]| {
+            let l = [u[0] as f64 * long, u[1] as f64 * long, u[2] as f64 * long].map(|x| x as f32);
+            let n2: f64 = l.iter().map(|&x| (x as f64) * (x as f64)).sum();
+            if n2.sqrt() <= 1.0 + f64::powi(2.0, -21) { l } else { u }
+        };
+        let a: Vec<[f32; 3]> = around(ta, pa, sa, &us).into_iter().map(|v| lengthen(unit(v))).collect();
+        let b: Vec<[f32; 3]> = around(tb, pb, sb, &ws).into_iter().map(|v| {
+            let u = unit(v);
+            if b_unit { lengthen(u) } else { [u[0] * scale as f32, u[1] * scale as f32, u[2] * scale as f32] }
+        }).collect();
+        check_dot(&a, &b, b_unit)?;
+    }
+
+    /// The same with `b` the very vectors of `a` (a vector with itself: the dot product at its
+    /// largest, where the rounding of the binary32 sum decides).
+    #[test]
+    fn assume_dot_sound_on_equal_vectors(t in 0.0f64..3.2, p in 0.0f64..6.3, s in prop::sample::select(vec![0.0, 1e-7, 1e-4, 0.01]), us in fracs()) {
+        let a: Vec<[f32; 3]> = around(t, p, s, &us).into_iter().map(unit).collect();
+        check_dot(&a, &a, true)?;
+        let neg: Vec<[f32; 3]> = a.iter().map(|v| [-v[0], -v[1], -v[2]]).collect();
+        check_dot(&a, &neg, true)?;
+    }
+}
+
+/// What the fact is for: a cluster of mirror directions 0.1 rad wide and a light cluster
+/// 0.05 rad wide, 0.3 rad apart. The interval dot product passes 1 (a box corner), where the
+/// pairs' largest is about 0.987; the distance between the boxes gives a bound at least 5
+/// times closer to it than the loose bound clamped to 1 (1.2e-3 against 1.4e-2 here). With a
+/// Phong exponent of 60, 1 against 0.987 is 2.2x the lobe, 0.988 against 0.987 1.07x.
+#[test]
+fn assume_dot_is_tight_where_interval_arithmetic_passes_one() {
+    let fr: Vec<f64> = (0..40).map(|k| (k as f64 * 0.618_034).fract()).collect();
+    let a: Vec<[f32; 3]> = around(0.6, 0.4, 0.1, &fr).into_iter().map(unit).collect();
+    let b: Vec<[f32; 3]> = around(0.9, 0.4, 0.05, &fr[3..]).into_iter().map(unit).collect();
+    let (r, loose) = check_dot(&a, &b, true).unwrap();
+    let best = a.iter().flat_map(|x| b.iter().map(move |y| dot_point(*x, *y))).fold(f32::NEG_INFINITY, f32::max);
+    assert!(loose.hi > 1.0, "the loose bound {loose:?} was expected past 1");
+    assert!(r.hi >= best && r.hi - best <= (loose.hi.min(1.0) - best) / 5.0, "{r:?} against the pairs' largest {best}");
+}
+
+/// No narrowing from what cannot be trusted: infinite or NaN box ends, a NaN or huge `nb`.
+#[test]
+fn assume_dot_narrows_nothing_from_unbounded_operands() {
+    let d = Interval::new(-3.0, 3.0);
+    let u = [Interval::new(0.9, 1.0), Interval::new(0.0, 0.1), Interval::new(0.0, 0.1)];
+    let one = Interval::point(1.0);
+    let mut inf = u;
+    inf[1].hi = f32::INFINITY;
+    let mut nan = u;
+    nan[2].lo = f32::NAN;
+    for (a, b, nb) in [(inf, u, one), (u, nan, one), (u, u, Interval { lo: 1.0, hi: 1.0, nan: true }), (u, u, Interval::point(1e38))] {
+        assert_eq!(ival::assume_dot(d, a, b, nb), d);
+    }
+    assert!(ival::assume_dot(d, u, u, one).hi < 1.01);
+}

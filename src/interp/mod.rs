@@ -223,7 +223,7 @@ fn eval_lifted_inst(inst: &Inst, ops: &[LiftedValue], textures: &[Texture]) -> O
         Inst::Assume(_, lo, hi) => L::Interval(ival::assume(ops[0].interval()?, *lo, *hi)),
         Inst::AssumeAbs(..) => L::Interval(ival::assume_abs(ops[0].interval()?, ops[1].interval()?)),
         // The bounding variants bound every box member, unit or not (see `LiftedRun::def`).
-        Inst::AssumeAbsUnit(..) => L::Interval(ops[0].interval()?),
+        Inst::AssumeAbsUnit(..) | Inst::AssumeDotUnit(..) => L::Interval(ops[0].interval()?),
         Inst::AssumeMix(..) => L::Interval(ival::assume_mix(ops[0].interval()?, ops[1].interval()?, ops[2].interval()?, ops[3].interval()?)),
         Inst::Cmp(op, ..) => L::Tri((op.row().interval)(ops[0].interval()?, ops[1].interval()?)),
         Inst::BoolOp(BoolOp::And, ..) => L::Tri(ops[0].tri()?.and(ops[1].tri()?)),
@@ -331,6 +331,8 @@ impl LiftedRun<'_> {
                 if lifted && matches!(inst, Inst::AssumeAbsUnit(..)) && self.cluster.is_some() {
                     // The cluster bound is used on unit inputs alone.
                     Some(LiftedValue::Interval(ival::assume_abs(ops[0].interval()?, ops[1].interval()?)))
+                } else if lifted && matches!(inst, Inst::AssumeDotUnit(..)) && self.cluster.is_some() {
+                    Some(LiftedValue::Interval(ival::assume_dot(ops[0].interval()?, ops[1].boxed()?, ops[2].boxed()?, ops[3].interval()?)))
                 } else if lifted {
                     eval_lifted_inst(inst, &ops, self.textures)
                 } else {

@@ -39,7 +39,7 @@ pub fn eval_point_inst(inst: &Inst, ops: &[PointValue], textures: &[Texture]) ->
         (Inst::Splat(_), [Float(x)]) => Vec3([*x; 3]),
         (Inst::Assume(..), [Float(x)]) => Float(*x),
         (Inst::AssumeAbs(..) | Inst::AssumeAbsUnit(..), [Float(x), _]) => Float(*x),
-        (Inst::AssumeMix(..), [Float(x), _, _, _]) => Float(*x),
+        (Inst::AssumeMix(..) | Inst::AssumeDotUnit(..), [Float(x), _, _, _]) => Float(*x),
         (Inst::Cmp(op, ..), [Float(a), Float(b)]) => Bool((op.row().point)(*a, *b)),
         (Inst::BoolOp(BoolOp::And, ..), [Bool(a), Bool(b)]) => Bool(*a && *b),
         (Inst::BoolOp(BoolOp::Or, ..), [Bool(a), Bool(b)]) => Bool(*a || *b),

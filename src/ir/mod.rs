@@ -155,6 +155,15 @@ pub enum Inst {
     /// value through (they bound every box member, unit or not); a bound used only on such
     /// inputs, the cluster bound of `lift::cluster`, intersects as `AssumeAbs` does.
     AssumeAbsUnit(Value, Value),
+    /// `assume d = dot(a, b)` with `|a| <= 1 + 2^-21` and `|b| <= nb` (operands `d, a, b,
+    /// nb`), proven, like [`Inst::AssumeAbsUnit`], only for the contract's unit inputs: `d` is
+    /// the binary32 `(a0 b0 + a1 b1) + a2 b2` the `dot` lowering made. s1, s2 and s3 pass `d`
+    /// through; the cluster bound intersects its interval with what the distance between the
+    /// boxes of `a` and `b` allows (`ival::assume_dot`): `a . b = (|a|^2 + |b|^2 - |a - b|^2) / 2`.
+    /// Interval arithmetic takes each product's extreme apart, as if a box corner (of length
+    /// up to 1.2 for a cluster's mirror directions) were a member, and a glossy exponent
+    /// turns that into a bound many times the lobe.
+    AssumeDotUnit(Value, Value, Value, Value),
     /// `assume m = mix(a, b, t)`: `m` is the binary32 `a * (1 - t) + b * t` that `mix` lowers
     /// to (four rounded operations on these operands). s1 passes `m` through; the bounding
     /// variants intersect its interval with the range of that expression over `a × b × t`
@@ -185,7 +194,7 @@ impl Inst {
             | Inst::Not(a) => vec![a],
             Inst::Binary(_, a, b) | Inst::Cmp(_, a, b) | Inst::BoolOp(_, a, b) | Inst::Texture(_, a, b) | Inst::AssumeAbs(a, b) | Inst::AssumeAbsUnit(a, b) => vec![a, b],
             Inst::Smoothstep(a, b, c) | Inst::MakeVec(a, b, c) => vec![a, b, c],
-            Inst::AssumeMix(m, a, b, t) => vec![m, a, b, t],
+            Inst::AssumeMix(m, a, b, t) | Inst::AssumeDotUnit(m, a, b, t) => vec![m, a, b, t],
             Inst::Phi { cond, then_value, else_value } => vec![cond, then_value, else_value],
         }
     }

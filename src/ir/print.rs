@@ -45,6 +45,7 @@ fn inst_text(program: &Program, inst: &Inst) -> String {
         Inst::AssumeAbs(a, m) => format!("assume |{a}| <= {m}"),
         Inst::AssumeAbsUnit(a, m) => format!("assume |{a}| <= {m} for unit inputs"),
         Inst::AssumeMix(m, a, b, t) => format!("assume {m} = mix({a}, {b}, {t})"),
+        Inst::AssumeDotUnit(d, a, b, nb) => format!("assume {d} = dot({a}, {b}), |{b}| <= {nb} for unit inputs"),
         Inst::Cmp(op, a, b) => format!("{} {a}, {b}", op.row().name),
         Inst::BoolOp(BoolOp::And, a, b) => format!("and {a}, {b}"),
         Inst::BoolOp(BoolOp::Or, a, b) => format!("or {a}, {b}"),

@@ -167,6 +167,7 @@ impl State<'_> {
             (Inst::Assume(_, lo, hi), [Ty::Float]) => ty == Ty::Float && lo <= hi,
             (Inst::AssumeAbs(..) | Inst::AssumeAbsUnit(..), [Ty::Float, Ty::Float]) => ty == Ty::Float,
             (Inst::AssumeMix(..), [Ty::Float, Ty::Float, Ty::Float, Ty::Float]) => ty == Ty::Float,
+            (Inst::AssumeDotUnit(..), [Ty::Float, Ty::Vec3, Ty::Vec3, Ty::Float]) => ty == Ty::Float,
             (Inst::Cmp(..), [Ty::Float, Ty::Float]) => ty == Ty::Bool,
             (Inst::BoolOp(..), [Ty::Bool, Ty::Bool]) => ty == Ty::Bool,
             (Inst::Not(_), [Ty::Bool]) => ty == Ty::Bool,

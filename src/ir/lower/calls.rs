@@ -276,6 +276,7 @@ impl<'a> Lowerer<'a> {
         let xy = self.push(Inst::Binary(BinOp::Add, x, y), Ty::Float);
         let mut d = self.push(Inst::Binary(BinOp::Add, xy, z), Ty::Float);
         let (unit_a, unit_b) = (self.is_unit_bounded(a), self.is_unit_bounded(b));
+        let (contract_a, contract_b) = (unit_a || self.is_contract_unit(a), unit_b || self.is_contract_unit(b));
         if unit_a && unit_b {
             // Interval arithmetic loses that both are unit vectors (their box dot product can
             // reach 3), which a glossy exponent then amplifies. The binary32 fact: each
@@ -285,8 +286,10 @@ impl<'a> Lowerer<'a> {
             // (Cauchy-Schwarz), so |dot| < 1 + 5.1 * 2^-24 < 1 + 2^-20, subnormal products
             // adding at most 3 * 2^-150 more. NaN (from infinite components) stays NaN.
             let bound = 1.0 + f32::powi(2.0, -20);
-            return self.push(Inst::Assume(d, -bound, bound), Ty::Float);
+            d = self.push(Inst::Assume(d, -bound, bound), Ty::Float);
+            return self.assume_dot_unit(d, a, b, None);
         }
+        let mut length_b = None;
         if unit_a != unit_b {
             // One unit vector u (|u| <= 1 + 2^-24 + 2^-50, as above) and any vector v, e.g.
             // dot(N, normalize(L + V)): the box of the normalized vector reaches past the
@@ -300,22 +303,44 @@ impl<'a> Lowerer<'a> {
             // relative and 2^-141 of absolute margin. An infinite or NaN length bounds nothing.
             let bound = self.length_bound(if unit_a { b } else { a });
             d = self.push(Inst::AssumeAbs(d, bound), Ty::Float);
+            length_b = Some(bound);
         }
         // The contract's unit inputs (`AssumeAbsUnit`: |u| <= 1 + 2^-21 for N, Ng, I, L, dPdu),
         // which only a bound used on such inputs applies. With both unit, |dot| <=
         // (1 + 2^-21)^2 (1 + 3.0000002 * 2^-24) + 3 * 2^-150 < 1 + 19.1 * 2^-24 < 1 + 2^-19.
         // With one, |dot| <= |v| (1 + 2^-21)(1 + 3.0000002 * 2^-24) + 2^-148.4 <= |v| (1 +
         // 11.01 * 2^-24) + 2^-148.4, which the bound above exceeds with 18 * 2^-24 of margin.
-        let (contract_a, contract_b) = (unit_a || self.is_contract_unit(a), unit_b || self.is_contract_unit(b));
         if contract_a && contract_b {
             let bound = self.constant(PointValue::Float(1.0 + f32::powi(2.0, -19)));
-            return self.push(Inst::AssumeAbsUnit(d, bound), Ty::Float);
-        }
-        if contract_a != contract_b && !(unit_a || unit_b) {
-            let bound = self.length_bound(if contract_a { b } else { a });
             d = self.push(Inst::AssumeAbsUnit(d, bound), Ty::Float);
+            return self.assume_dot_unit(d, a, b, None);
+        }
+        if contract_a != contract_b {
+            let (u, v) = if contract_a { (a, b) } else { (b, a) };
+            let bound = match length_b {
+                Some(bound) => bound,
+                None => {
+                    let bound = self.length_bound(v);
+                    d = self.push(Inst::AssumeAbsUnit(d, bound), Ty::Float);
+                    bound
+                }
+            };
+            // `bound` exceeds |v| (`length_bound`), and |u| <= 1 + 2^-21 on unit inputs.
+            return self.assume_dot_unit(d, u, v, Some(bound));
         }
         d
+    }
+
+    /// `d = dot(u, v)` with the distance fact [`Inst::AssumeDotUnit`] for the cluster bound:
+    /// `|u| <= 1 + 2^-21` on the contract's unit inputs (normalized vectors: 1 + 2^-24 +
+    /// 2^-50), and `|v|` at most `v_length` (`length_bound`), or 1 + 2^-21 when `v` is unit
+    /// too (`None`).
+    fn assume_dot_unit(&mut self, d: Value, u: Value, v: Value, v_length: Option<Value>) -> Value {
+        let nb = match v_length {
+            Some(bound) => bound,
+            None => self.constant(PointValue::Float(1.0 + f32::powi(2.0, -21))),
+        };
+        self.push(Inst::AssumeDotUnit(d, u, v, nb), Ty::Float)
     }
 
     /// `length(v) * (1 + 2^-19) + 2^-140`: what a dot product of `v` with a unit vector is

@@ -45,7 +45,7 @@ pub(super) fn needed_values(program: &Program, cluster: Option<Cluster>) -> Vec<
         }
         let inst = program.inst(v);
         let ops = inst.operands();
-        let used = if matches!(inst, Inst::AssumeAbsUnit(..)) && !applies_unit { &ops[..1] } else { &ops[..] };
+        let used = if matches!(inst, Inst::AssumeAbsUnit(..) | Inst::AssumeDotUnit(..)) && !applies_unit { &ops[..1] } else { &ops[..] };
         for o in used {
             needed[o.index()] = true;
         }

@@ -183,7 +183,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             Inst::Param(index) => Ok(self.param(index)),
             Inst::Phi { .. } => Err(format!("{v}: a phi outside an if's phis")),
             // Passed through where not applied; its bound is then not computed at all.
-            Inst::AssumeAbsUnit(x, _) if !self.bounds_unit_inputs() => {
+            Inst::AssumeAbsUnit(x, _) | Inst::AssumeDotUnit(x, ..) if !self.bounds_unit_inputs() => {
                 let x = self.get(x)?;
                 if lifted { Ok(CV::I(self.to_iv(x)?)) } else { Ok(x) }
             }

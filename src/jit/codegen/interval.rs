@@ -3,7 +3,7 @@
 //! [`super::vector`] inline in a variant's fast path; everything else calls into the runtime.
 
 use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
-use cranelift_codegen::ir::{self, InstBuilder, types};
+use cranelift_codegen::ir::{self, InstBuilder, MemFlagsData, StackSlotData, StackSlotKind, types};
 use cranelift_module::Module;
 
 use crate::ir::{BinOp, BoolOp, CmpOp, Inst, UnOp, builtin};
@@ -95,6 +95,22 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         self.call_iv(name, args)
     }
 
+    /// Stores intervals as `lo, hi, nan` f32 triples (nan 0.0 or 1.0) in a stack slot of their
+    /// own, for a runtime function with more operands than registers; returns its address.
+    fn store_intervals(&mut self, xs: &[Iv]) -> ir::Value {
+        let slot = self.b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 12 * xs.len() as u32, 4));
+        let base = self.b.ins().stack_addr(self.ptr, slot, 0);
+        for (k, x) in xs.iter().enumerate() {
+            let off = 12 * k as i32;
+            let flag = self.b.ins().uextend(types::I32, x.nan);
+            let flag = self.b.ins().fcvt_from_uint(types::F32, flag);
+            for (v, o) in [(x.lo, off), (x.hi, off + 4), (flag, off + 8)] {
+                self.b.ins().store(MemFlagsData::trusted(), v, base, o);
+            }
+        }
+        base
+    }
+
     fn box_args(x: [Iv; 3]) -> Vec<ir::Value> {
         let mut args = Vec::with_capacity(10);
         for c in x {
@@ -150,6 +166,12 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
                 Self::iv_args(x, &mut args);
                 Self::iv_args(bound, &mut args);
                 CV::I(self.call_iv(builtin::ASSUME_ABS.interval_symbols[0], args)?)
+            }
+            Inst::AssumeDotUnit(..) => {
+                // Reached only where the function applies it (`control`: the cluster bound).
+                let (d, a, b, nb) = (self.to_iv(ops[0])?, self.to_box(ops[1])?, self.to_box(ops[2])?, self.to_iv(ops[3])?);
+                let args = self.store_intervals(&[d, a[0], a[1], a[2], b[0], b[1], b[2], nb]);
+                CV::I(self.call_iv("rt_assume_dot", vec![args])?)
             }
             Inst::AssumeMix(..) => {
                 let mut args = Vec::with_capacity(12);

@@ -132,7 +132,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             (Inst::Splat(_), [F(x)]) => V([*x; 3]),
             (Inst::Assume(..), [F(x)]) => F(*x),
             (Inst::AssumeAbs(..) | Inst::AssumeAbsUnit(..), [F(x), F(_)]) => F(*x),
-            (Inst::AssumeMix(..), [F(x), ..]) => F(*x),
+            (Inst::AssumeMix(..) | Inst::AssumeDotUnit(..), [F(x), ..]) => F(*x),
             (Inst::Cmp(op, ..), [F(a), F(b)]) => {
                 let cc = match op {
                     CmpOp::Lt => FloatCC::LessThan,
