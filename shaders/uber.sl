@@ -11,7 +11,13 @@
 //               coat's F(v.h): energy conserving only away from grazing views, tests/brdf_furnace.rs)
 //   rim       = rim_color / PI * ((rim_width - n.v) / rim_width)^rim_power   for n.v < rim_width
 //               (a non-physical artistic grazing-view highlight)
-// Returns: s1 = f_r * dot(N, L); 0 when the light is below the surface.
+// Returns: s1 = f_r * dot(N, L); 0 when the light is below the surface. Written as
+// (the parts without a lobe) * dot(N, L) + (the lobes times dot(N, L), with the cosine divided
+// into the visibility term as ggx.sl does): the same value, but the light cosine appears
+// once per term, so that a bound over a cluster of light directions (which spans cos_i down
+// to 0) does not pair the visibility's largest value, at cos_i's lower end, with cos_i's
+// upper end. On the über ball of scenes/tableau-paper.toml this cut mdlc's pairs per pixel
+// from 26,547 to 4,557 (docs/PERFORMANCE.md).
 //
 // Control flow exercised: early return for light below the surface; early return for the
 // pure-diffuse configuration; uniform branches per feature; a data-dependent branch nested
@@ -40,19 +46,22 @@ float ggx_d(float nh, float a2)
     return a2 / (PI * d * d);
 }
 
-float smith_vis(float cos_i, float cos_o, float a2)
+// Height-correlated Smith visibility times the light cosine, Vis * cos_i, with cos_i divided
+// out of the first root (as ggx.sl): the same value, with cos_i once, so that its bound stays
+// tight where cos_i spans [0, 1].
+float smith_vis_cos(float cos_i, float cos_o, float a2)
 {
-    float gl = cos_o * sqrt(cos_i * cos_i * (1 - a2) + a2);
-    float gv = cos_i * sqrt(cos_o * cos_o * (1 - a2) + a2);
+    float gl = cos_o * sqrt((1 - a2) + a2 / (cos_i * cos_i));
+    float gv = sqrt(cos_o * cos_o * (1 - a2) + a2);
     return 0.5 / (gl + gv);
 }
 
-// D * Vis for a perceptual roughness (calls the two helpers above).
-float microfacet(float nh, float cos_i, float cos_o, float rough)
+// D * Vis * cos_i of a GGX lobe.
+float microfacet_cos(float nh, float cos_i, float cos_o, float rough)
 {
     float a = max(rough * rough, 1e-3);
     float a2 = a * a;
-    return ggx_d(nh, a2) * smith_vis(cos_i, cos_o, a2);
+    return ggx_d(nh, a2) * smith_vis_cos(cos_i, cos_o, a2);
 }
 
 color uber(color Kd = color(0.8),
@@ -65,11 +74,11 @@ color uber(color Kd = color(0.8),
     float NdotL = dot(N, L);
     if (NdotL <= 0)
         return color(0);
-
-    color result = Kd / PI;
+    // The BRDF as a part times the light cosine (`d`) plus lobes that carry it (`s`).
+    color d = Kd / PI;
     if (use_specular < 0.5 && use_clearcoat < 0.5 && use_sheen < 0.5 && use_rim < 0.5)
-        return result * NdotL;
-
+        return d * NdotL;
+    color s = color(0);
     vector V = -I;
     float NdotV = max(dot(N, V), 1e-4);
     vector H = normalize(L + V);
@@ -77,30 +86,25 @@ color uber(color Kd = color(0.8),
     float m = clamp(1 - dot(V, H), 0, 1);
     float m2 = m * m;
     float fw = m2 * m2 * m;
-
     if (use_sheen > 0.5)
-        result += sheen * sheen_color * fw;
-
+        d += sheen * sheen_color * fw;
     if (use_specular > 0.5) {
         color F = Ks + (1 - Ks) * fw;
-        result = result * (1 - F) + F * microfacet(NdotH, NdotL, NdotV, roughness);
+        d = d * (1 - F);
+        s = F * microfacet_cos(NdotH, NdotL, NdotV, roughness);
     }
-
     if (use_clearcoat > 0.5) {
         float Fc = clearcoat * (0.04 + 0.96 * fw);
-        float coat = microfacet(NdotH, NdotL, NdotV, clearcoat_roughness);
-        result = result * (1 - Fc) + Fc * coat;
+        d = d * (1 - Fc);
+        s = s * (1 - Fc) + Fc * microfacet_cos(NdotH, NdotL, NdotV, clearcoat_roughness);
     }
-
     if (use_rim < 0.5)
-        return result * NdotL;
-
-    // rim light: only at grazing view angles
+        return d * NdotL + s;
     if (NdotV >= rim_width)
-        return result * NdotL;
+        return d * NdotL + s;
     float t = (rim_width - NdotV) / rim_width;
     if (t > 0) {
-        result += rim_color / PI * pow(t, rim_power);
+        d += rim_color / PI * pow(t, rim_power);
     }
-    return result * NdotL;
+    return d * NdotL + s;
 }
