@@ -2,13 +2,19 @@
 """Renders a shadecut scene on a Ray cluster.
 
 The frame is split into crops; each crop is one Ray task that runs `shadecut render --crop`
-on whichever node Ray picks. The scene's input files travel with the task and the crop's EXR
+on a node of the cluster. The scene's input files travel with the task and the crop's EXR
 comes back through Ray's object store, so the nodes share no disk. The driver joins the crops
 with `shadecut merge`; the result has the bits of one whole-frame render (shadecut seeds each
 pixel, never a tile or a thread).
 
     python farm/ray_render.py SCENE.toml -o OUT.exr [--tiles N | --tile-size WxH]
-        [--frames SPEC] [--address ADDR] [any `shadecut render` flag]
+        [--frames SPEC] [--address ADDR] [--keep-workers SECONDS] [any `shadecut render` flag]
+
+The tiles run on tile workers kept on the cluster between jobs: one Ray actor per
+--cpus-per-tile CPUs of each node, detached and named in the namespace "shadecut" by this
+driver's version, each holding its CPUs, that end after --keep-workers seconds without a tile.
+A later job finds them running, so it does not wait for Ray to start worker processes
+(docs/PERFORMANCE.md). With --keep-workers 0 the tiles are plain Ray tasks instead.
 
 Ray retries a tile whose worker process or node dies (--retries). A tile whose render fails
 stops the job with the tile and its error named, and no output is written for its frame.
@@ -17,23 +23,29 @@ stops the job with the tile and its error named, and no output is written for it
 from __future__ import annotations
 
 import argparse
+import collections
 import ctypes
+import hashlib
 import json
 import math
 import os
 import re
+import select
 import shutil
 import signal
 import stat
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import ray
 from tqdm import tqdm
+
+# Ray is imported by main() once the first frame's input listing has started (importing it
+# takes 0.4-0.6 s): the pure parts of this file import without it.
 
 # Flags the driver sets itself on each tile's command line.
 DRIVER_OWNED_FLAGS = ("--crop", "--stats", "--threads", "--list-inputs", "--output", "-o")
@@ -115,6 +127,16 @@ def for_frame(args: list[str], frame: int | None) -> list[str]:
     return [FRAME_FIELD.sub(lambda m: format(frame, m.group(1) or ""), a) for a in args]
 
 
+TRACE = bool(os.environ.get("SHADECUT_FARM_TRACE"))
+T0 = time.monotonic()
+
+
+def trace(what: str) -> None:
+    """With SHADECUT_FARM_TRACE=1: a stamp on stderr, seconds since the driver started."""
+    if TRACE:
+        print(f"[farm {time.monotonic() - T0:6.3f}] {what}", file=sys.stderr, flush=True)
+
+
 @dataclass
 class SceneBundle:
     """The files a scene reads, by path under their common folder, and where the scene is."""
@@ -124,17 +146,35 @@ class SceneBundle:
     width: int
     height: int
 
+    def digest(self) -> str:
+        h = hashlib.sha256(self.scene.encode())
+        for name in sorted(self.files):
+            h.update(b"\0" + name.encode() + b"\0" + hashlib.sha256(self.files[name]).digest())
+        return h.hexdigest()[:20]
+
+
+class Listing:
+    """`shadecut render --list-inputs` of one frame, started as soon as its arguments are
+    known, so that it runs while the driver imports Ray."""
+
+    def __init__(self, shadecut: str, scene: Path, render_args: list[str]) -> None:
+        self.scene = scene
+        self.process = subprocess.Popen([shadecut, "render", str(scene), "--list-inputs", *render_args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def bundle(self) -> SceneBundle:
+        out, err = self.process.communicate()
+        if self.process.returncode != 0:
+            raise SystemExit(f"error: {self.scene}: {err.strip()}")
+        described = json.loads(out)
+        inputs = [Path(p).resolve() for p in described["inputs"]]
+        # Relative paths in the scene and its shaders keep working under the common folder.
+        root = Path(os.path.commonpath([p.parent for p in inputs]))
+        files = {str(p.relative_to(root)): p.read_bytes() for p in inputs}
+        return SceneBundle(files, str(inputs[0].relative_to(root)), described["width"], described["height"])
+
 
 def bundle_scene(shadecut: str, scene: Path, render_args: list[str]) -> SceneBundle:
-    listing = subprocess.run([shadecut, "render", str(scene), "--list-inputs", *render_args], capture_output=True, text=True)
-    if listing.returncode != 0:
-        raise SystemExit(f"error: {scene}: {listing.stderr.strip()}")
-    described = json.loads(listing.stdout)
-    inputs = [Path(p).resolve() for p in described["inputs"]]
-    # Relative paths in the scene and its shaders keep working under the common folder.
-    root = Path(os.path.commonpath([p.parent for p in inputs]))
-    files = {str(p.relative_to(root)): p.read_bytes() for p in inputs}
-    return SceneBundle(files, str(inputs[0].relative_to(root)), described["width"], described["height"])
+    return Listing(shadecut, scene, render_args).bundle()
 
 
 def kill_with_parent() -> None:
@@ -148,29 +188,182 @@ class TileFailed(Exception):
     pass
 
 
-@ray.remote(num_cpus=1)
-def render_tile(bundle: SceneBundle, binary: bytes | None, render_args: list[str], crop: str, threads: int) -> bytes:
-    """Renders one crop in a private folder on this node and returns its EXR's bytes."""
+# What a tile is sent: the bundle and the binary each as the object itself, or, when large, in
+# a list holding its object ref (Ray resolves an argument that is a ref before the call, and
+# leaves a ref inside a list alone), with a digest by which a tile worker keeps what it was sent.
+Payload = tuple[str, object]
+
+
+def fetch(payload: Payload):
+    import ray
+
+    digest, value = payload
+    if isinstance(value, list):
+        return ray.get(value[0])
+    return value
+
+
+def place_inputs(folder: Path, bundle: SceneBundle) -> None:
+    for name, data in bundle.files.items():
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        (folder / name).write_bytes(data)
+
+
+def place_binary(folder: Path, binary: bytes) -> Path:
+    shadecut = folder / "shadecut"
+    shadecut.write_bytes(binary)
+    shadecut.chmod(stat.S_IRWXU)
+    return shadecut
+
+
+def shadecut_on_path() -> Path:
+    import ray
+
+    found = shutil.which("shadecut")
+    if found is None:
+        raise TileFailed(f"no shadecut on the PATH of node {ray.util.get_node_ip_address()} (install it there, or pass --ship-binary)")
+    return Path(found)
+
+
+def run_render(shadecut: Path, scene: Path, render_args: list[str], crop: str, threads: int, canceled=None) -> bytes:
+    """Runs one crop's `shadecut render` in a private folder (named shadecut-tile-*) and returns
+    its EXR's bytes. `canceled`, polled while it runs, ends the render early when true."""
     with tempfile.TemporaryDirectory(prefix="shadecut-tile-") as work_dir:
         work = Path(work_dir)
-        for name, data in bundle.files.items():
-            (work / "in" / name).parent.mkdir(parents=True, exist_ok=True)
-            (work / "in" / name).write_bytes(data)
-        if binary is not None:
-            shadecut = work / "shadecut"
-            shadecut.write_bytes(binary)
-            shadecut.chmod(stat.S_IRWXU)
-        else:
-            found = shutil.which("shadecut")
-            if found is None:
-                raise TileFailed(f"no shadecut on the PATH of node {ray.util.get_node_ip_address()} (install it there, or pass --ship-binary)")
-            shadecut = Path(found)
         out = work / "tile.exr"
-        command = [str(shadecut), "render", str(work / "in" / bundle.scene), "--crop", crop, "-o", str(out), "--threads", str(threads), "--quiet", *render_args]
-        run = subprocess.run(command, capture_output=True, text=True, preexec_fn=kill_with_parent if sys.platform == "linux" else None)
-        if run.returncode != 0:
-            raise TileFailed(f"shadecut render exited with {run.returncode}: {run.stderr.strip()}")
+        command = [str(shadecut), "render", str(scene), "--crop", crop, "-o", str(out), "--threads", str(threads), "--quiet", *render_args]
+        with open(work / "stderr", "w+b") as errors:
+            render = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=errors, preexec_fn=kill_with_parent if sys.platform == "linux" else None)
+            try:
+                wait_for(render, canceled)
+            finally:
+                if render.poll() is None:
+                    render.kill()
+                    render.wait()
+            errors.seek(0)
+            message = errors.read().decode(errors="replace").strip()
+        if render.returncode != 0:
+            raise TileFailed(f"shadecut render exited with {render.returncode}: {message}")
         return out.read_bytes()
+
+
+def wait_for(process: subprocess.Popen, canceled) -> None:
+    if canceled is None or not hasattr(os, "pidfd_open"):
+        process.wait()
+        return
+    pidfd = os.pidfd_open(process.pid)
+    try:
+        # The pidfd is readable the moment the render exits (Popen.wait with a timeout sleeps
+        # in steps of up to 50 ms).
+        while not select.select([pidfd], [], [], 0.1)[0]:
+            if canceled():
+                raise TileFailed("canceled")
+    finally:
+        os.close(pidfd)
+    process.wait()
+
+
+def render_tile(bundle: SceneBundle, binary: bytes | None, render_args: list[str], crop: str, threads: int) -> bytes:
+    """The Ray task of one crop (with --keep-workers 0): everything in a private folder."""
+    with tempfile.TemporaryDirectory(prefix="shadecut-tile-") as work_dir:
+        work = Path(work_dir)
+        place_inputs(work / "in", bundle)
+        shadecut = place_binary(work, binary) if binary is not None else shadecut_on_path()
+        return run_render(shadecut, work / "in" / bundle.scene, render_args, crop, threads)
+
+
+POOL_NAMESPACE = "shadecut"
+POOL_PREFIX = "tile-worker-"
+CACHED_INPUTS = 8  # scene bundles a tile worker keeps on disk
+CACHED_BINARIES = 2
+
+
+def pool_version(cpus_per_tile: int) -> str:
+    """The key in a tile worker's name: a worker started by another version of this file, Ray
+    or Python, or with other CPUs a tile, has another name and is never used by this one."""
+    import ray
+
+    h = hashlib.sha256(Path(__file__).read_bytes())
+    h.update(f"{ray.__version__} {sys.version} {cpus_per_tile}".encode())
+    return h.hexdigest()[:16]
+
+
+class TileWorker:
+    """A tile worker: a Ray actor on one node, kept between jobs, holding the CPUs of one tile,
+    that runs one tile at a time. It keeps the last scene bundles and shipped binaries it was
+    sent on disk, and ends itself after `keep` seconds without a tile."""
+
+    def __init__(self, keep: float) -> None:
+        self.keep = keep
+        self.cache = Path(tempfile.mkdtemp(prefix="shadecut-tile-cache-"))
+        self.kept: dict[str, collections.OrderedDict[str, Path]] = {"inputs": collections.OrderedDict(), "binary": collections.OrderedDict()}
+        self.last_tile = time.monotonic()
+        self.busy = False
+        self.retiring = False
+        self.lock = threading.Lock()
+        threading.Thread(target=self._retire_when_idle, daemon=True).start()
+
+    def ready(self) -> int:
+        return os.getpid()
+
+    def render(self, bundle: Payload, scene: str, binary: Payload | None, render_args: list[str], crop: str, threads: int, keep: float) -> bytes:
+        import ray
+
+        with self.lock:
+            if self.retiring:
+                # Ending itself as the tile came: the tile fails with the worker, as with a
+                # worker that dies, and the driver sends it to another.
+                threading.Event().wait()
+            self.busy = True
+        self.keep = keep  # the latest job's --keep-workers
+        try:
+            folder = self._keep("inputs", bundle, CACHED_INPUTS, place_inputs)
+            if binary is not None:
+                shadecut = self._keep("binary", binary, CACHED_BINARIES, place_binary) / "shadecut"
+            else:
+                shadecut = shadecut_on_path()
+            return run_render(shadecut, folder / scene, render_args, crop, threads, ray.get_runtime_context().is_canceled)
+        finally:
+            self.busy = False
+            self.last_tile = time.monotonic()
+
+    def _keep(self, kind: str, payload: Payload, most: int, place) -> Path:
+        digest = payload[0]
+        kept = self.kept[kind]
+        if digest in kept:
+            kept.move_to_end(digest)
+            return kept[digest]
+        folder = self.cache / kind / digest
+        shutil.rmtree(folder, ignore_errors=True)
+        folder.mkdir(parents=True)
+        value = fetch(payload)
+        place(folder, value)
+        kept[digest] = folder
+        while len(kept) > most:
+            shutil.rmtree(kept.popitem(last=False)[1], ignore_errors=True)
+        return folder
+
+    def _retire_when_idle(self) -> None:
+        import ray
+
+        while True:
+            time.sleep(min(5.0, max(0.5, self.keep / 4)))
+            with self.lock:
+                self.retiring = not self.busy and time.monotonic() - self.last_tile > self.keep
+            if self.retiring:
+                shutil.rmtree(self.cache, ignore_errors=True)
+                # A kill without restart: `retire` called by the worker on itself hangs (its
+                # `exit_actor` waits for the reply of the very call it is in).
+                ray.kill(ray.get_runtime_context().current_actor, no_restart=True)
+                return
+
+    def retire(self) -> None:
+        """Ends this worker once its current tile is done (a later driver's request, for
+        another version of this file or --keep-workers 0)."""
+        import ray
+
+        shutil.rmtree(self.cache, ignore_errors=True)
+        ray.actor.exit_actor()
 
 
 def merge(shadecut: str, crops: list[bytes], output: Path) -> None:
@@ -195,6 +388,7 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
     parser.add_argument("--address", help="an existing Ray cluster (e.g. 10.0.0.5:6379, or auto); default: RAY_ADDRESS, else a cluster started on this machine")
     parser.add_argument("--cpus-per-tile", type=int, default=1, help="CPUs Ray reserves for a tile, and its render threads")
     parser.add_argument("--retries", type=int, default=3, help="times Ray reruns a tile whose worker or node dies")
+    parser.add_argument("--keep-workers", type=float, default=300, metavar="SECONDS", help="tile workers (one per --cpus-per-tile CPUs of each node, holding them) stay this long after their last tile for the next job (default 300); 0: end them and run the tiles as plain Ray tasks")
     parser.add_argument("--shadecut", default=os.environ.get("SHADECUT") or shutil.which("shadecut") or "shadecut", help="the driver's shadecut (listing and merge)")
     parser.add_argument("--ship-binary", action="store_true", help="send the driver's shadecut to the nodes instead of using the one on their PATH")
     args, render_args = parser.parse_known_args(argv)
@@ -206,16 +400,26 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
         parser.error("with several --frames, -o must hold {frame} so that each frame has its own file")
     if args.tiles is not None and args.tiles < 1:
         parser.error("--tiles must be at least 1")
+    if args.keep_workers < 0:
+        parser.error("--keep-workers must be 0 or more")
     args.frame_list = frames
     return args, render_args
 
 
 def main(argv: list[str]) -> int:
     args, render_args = parse_args(argv)
+    first_listing = Listing(args.shadecut, args.scene, for_frame(render_args, args.frame_list[0]))
+    trace("listing started")
+    import ray
+
+    trace("ray imported")
     ray.init(address=args.address, logging_level="ERROR", log_to_driver=False)
+    trace("connected")
+    job = Job(args, render_args, first_listing)
     try:
-        code = run_job(args, render_args)
+        code = job.run()
     except BaseException:
+        job.cancel()
         ray.shutdown()
         raise
     if code == 0 and (args.address or os.environ.get("RAY_ADDRESS")):
@@ -223,6 +427,7 @@ def main(argv: list[str]) -> int:
         # disconnect, which costs about 0.3 s a job (docs/PERFORMANCE.md). The raylet ends the
         # job and its workers when the driver's connection closes, as it does when a driver
         # dies. A cluster this driver started itself is stopped by `ray.shutdown` below.
+        trace("exit")
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(0)
@@ -230,52 +435,194 @@ def main(argv: list[str]) -> int:
     return code
 
 
-def run_job(args: argparse.Namespace, render_args: list[str]) -> int:
-    tiles_default = max(1, int(ray.cluster_resources().get("CPU", 1)) // args.cpus_per_tile)
-    binary = ray.put(Path(args.shadecut).read_bytes()) if args.ship_binary else None
-    # SPREAD starts tiles on every node at once. The default fills the driver's node first and
-    # sends a tile to another only once it is full, after which that node starts its worker:
-    # the second node began 1.1 s after the first in a two-tile job (docs/PERFORMANCE.md).
-    task = render_tile.options(num_cpus=args.cpus_per_tile, max_retries=args.retries, scheduling_strategy="SPREAD")
-    # Every frame's tiles are submitted at once, so that the cluster never waits on a merge.
-    pending: dict[ray.ObjectRef, tuple[int, Tile]] = {}
-    frames: list[tuple[Path, list[Tile], dict[int, bytes]]] = []
-    for number, frame in enumerate(args.frame_list):
-        frame_args = for_frame(render_args, frame)
-        bundle = bundle_scene(args.shadecut, args.scene, frame_args)
-        tiles = make_tiles(bundle.width, bundle.height, args.tiles or (None if args.tile_size else tiles_default), args.tile_size)
-        bundle_ref = ray.put(bundle)
-        for tile in tiles:
-            pending[task.remote(bundle_ref, binary, frame_args, tile.crop, args.cpus_per_tile)] = (number, tile)
-        frames.append((Path(for_frame([args.output], frame)[0]), tiles, {}))
-    started = time.monotonic()
-    with tqdm(total=len(pending), unit="tile", desc="tiles", file=sys.stderr) as progress:
-        while pending:
-            done, _ = ray.wait(list(pending), num_returns=1)
-            number, tile = pending.pop(done[0])
+SMALL_OBJECT = 64 * 1024  # sent inside the call; larger ones once through the object store
+
+
+class Job:
+    """The tiles of every frame, sent to the kept tile workers one at a time each as they come
+    free (or, with --keep-workers 0 or when no worker is left, as Ray tasks), and each frame
+    merged when its last tile is in."""
+
+    def __init__(self, args: argparse.Namespace, render_args: list[str], first_listing: Listing) -> None:
+        import ray
+
+        self.ray = ray
+        self.args = args
+        self.render_args = render_args
+        self.first_listing = first_listing
+        self.pending: dict[object, tuple[int, object]] = {}  # tile's ref -> (item, worker or None)
+        self.probes: dict[object, object] = {}  # a starting worker's ready() -> its handle
+        self.idle: list[object] = []
+        self.attempts: collections.Counter[tuple[int, int]] = collections.Counter()
+
+    # --- the tile workers ---
+
+    def open_pool(self) -> list[object]:
+        ray = self.ray
+        from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+        version = pool_version(self.args.cpus_per_tile)
+        self.retire_others(keep=version)
+        worker_class = ray.remote(TileWorker)
+        workers = []
+        for node in ray.nodes():
+            slots = int(node["Resources"].get("CPU", 0)) // self.args.cpus_per_tile if node["Alive"] else 0
+            for slot in range(slots):
+                # Hard affinity: a worker whose process dies restarts on its node; one whose
+                # node dies is gone, and its tile goes to another.
+                workers.append(
+                    worker_class.options(
+                        name=f"{POOL_PREFIX}{version}-{node['NodeID']}-{slot}",
+                        namespace=POOL_NAMESPACE,
+                        get_if_exists=True,
+                        lifetime="detached",
+                        num_cpus=self.args.cpus_per_tile,
+                        max_restarts=-1,
+                        scheduling_strategy=NodeAffinitySchedulingStrategy(node["NodeID"], soft=False),
+                    ).remote(self.args.keep_workers)
+                )
+        return workers
+
+    def retire_others(self, keep: str | None) -> None:
+        """Asks tile workers of other versions (or all, keep=None) to end after their current
+        tile: they hold CPUs this job's workers, or its tasks, need."""
+        ray = self.ray
+        for actor in ray.util.list_named_actors(all_namespaces=True):
+            if actor["namespace"] != POOL_NAMESPACE or not actor["name"].startswith(POOL_PREFIX):
+                continue
+            if keep is not None and actor["name"].startswith(f"{POOL_PREFIX}{keep}-"):
+                continue
             try:
-                crop = ray.get(done[0])
-            except (ray.exceptions.RayError, TileFailed) as error:
-                for ref in pending:
-                    ray.cancel(ref, force=True)
-                progress.close()
-                frame = "" if args.frame_list == [None] else f"frame {args.frame_list[number]}, "
-                print(f"error: {frame}{tile} failed: {describe(error)}", file=sys.stderr)
-                return 1
-            output, tiles, crops = frames[number]
-            crops[tile.index] = crop
-            progress.update(1)
-            if len(crops) == len(tiles):
-                merge(args.shadecut, [crops[k] for k in range(len(tiles))], output)
-                crops.clear()
-    print(f"wrote {', '.join(str(f[0]) for f in frames)} ({sum(len(f[1]) for f in frames)} tiles in {time.monotonic() - started:.2f} s)")
-    return 0
+                ray.get_actor(actor["name"], namespace=POOL_NAMESPACE).retire.remote()
+                trace(f"asked {actor['name']} to end")
+            except (ValueError, ray.exceptions.RayError):
+                pass
+
+    def cancel(self) -> None:
+        for ref, (_, worker) in self.pending.items():
+            try:
+                self.ray.cancel(ref, force=worker is None)
+            except Exception:
+                pass
+
+    # --- the job ---
+
+    def payload(self, value: object, digest: str, size: int) -> Payload:
+        return (digest, value if size <= SMALL_OBJECT else [self.ray.put(value)])
+
+    def run(self) -> int:
+        ray, args = self.ray, self.args
+        workers = self.open_pool() if args.keep_workers > 0 else []
+        if not workers:
+            self.retire_others(keep=None)
+        self.probes = {w.ready.remote(): w for w in workers}
+        trace(f"{len(workers)} tile workers asked for")
+        tiles_default = max(1, int(ray.cluster_resources().get("CPU", 1)) // args.cpus_per_tile)
+        binary_bytes = Path(args.shadecut).read_bytes() if args.ship_binary else None
+        binary = None
+        if binary_bytes is not None:
+            binary = self.payload(binary_bytes, hashlib.sha256(binary_bytes).hexdigest()[:20], len(binary_bytes))
+        binary_ref = None
+        queue: collections.deque[tuple[int, object]] = collections.deque()
+        frames: list[tuple[Path, list[Tile], dict[int, bytes]]] = []
+        bundles: list[SceneBundle] = []
+        sent: dict[int, Payload] = {}  # frame -> its bundle as tile workers are sent it
+        refs: dict[int, object] = {}  # frame -> its bundle in the object store, for tasks
+        for number, frame in enumerate(args.frame_list):
+            frame_args = for_frame(self.render_args, frame)
+            listing = self.first_listing if number == 0 else Listing(args.shadecut, args.scene, frame_args)
+            bundle = listing.bundle()
+            tiles = make_tiles(bundle.width, bundle.height, args.tiles or (None if args.tile_size else tiles_default), args.tile_size)
+            bundles.append(bundle)
+            for tile in tiles:
+                queue.append((number, tile))
+            frames.append((Path(for_frame([args.output], frame)[0]), tiles, {}))
+        trace(f"{len(queue)} tiles queued")
+        started = time.monotonic()
+        progress = tqdm(total=len(queue), unit="tile", desc="tiles", file=sys.stderr)
+        task = None
+        alive = len(workers)
+        with progress:
+            while queue or self.pending:
+                while queue and self.idle:
+                    worker = self.idle.pop()
+                    item = queue.popleft()
+                    number, tile = item
+                    frame_args = for_frame(self.render_args, args.frame_list[number])
+                    if number not in sent:
+                        bundle = bundles[number]
+                        sent[number] = self.payload(bundle, bundle.digest(), sum(len(d) for d in bundle.files.values()))
+                    call = worker.render.options(max_task_retries=args.retries)
+                    self.pending[call.remote(sent[number], bundles[number].scene, binary, frame_args, tile.crop, args.cpus_per_tile, args.keep_workers)] = (item, worker)
+                if queue and alive == 0:
+                    # No tile worker (--keep-workers 0, or every one is gone): Ray tasks.
+                    if task is None:
+                        trace("tiles as Ray tasks")
+                        remote = ray.remote(render_tile)
+                        # SPREAD starts tiles on every node at once; the default fills the
+                        # driver's node first (docs/PERFORMANCE.md).
+                        task = remote.options(num_cpus=args.cpus_per_tile, max_retries=args.retries, scheduling_strategy="SPREAD")
+                        if binary_bytes is not None and binary_ref is None:
+                            binary_ref = ray.put(binary_bytes)
+                    while queue:
+                        item = queue.popleft()
+                        number, tile = item
+                        if number not in refs:
+                            refs[number] = ray.put(bundles[number])
+                        self.pending[task.remote(refs[number], binary_ref, for_frame(self.render_args, args.frame_list[number]), tile.crop, args.cpus_per_tile)] = (item, None)
+                done, _ = ray.wait([*self.pending, *self.probes], num_returns=1)
+                ref = done[0]
+                if ref in self.probes:
+                    worker = self.probes.pop(ref)
+                    try:
+                        trace(f"tile worker ready (pid {ray.get(ref)})")
+                        self.idle.append(worker)
+                    except ray.exceptions.RayError as error:
+                        trace(f"tile worker lost: {describe(error)}")
+                        alive -= 1
+                    continue
+                item, worker = self.pending.pop(ref)
+                number, tile = item
+                try:
+                    crop = ray.get(ref)
+                except ray.exceptions.RayActorError as error:
+                    # The worker is gone for good (its node died, or it retired as the job
+                    # came): the tile goes to another, or to a task.
+                    alive -= 1
+                    self.attempts[(number, tile.index)] += 1
+                    trace(f"{tile}: tile worker lost: {describe(error)}")
+                    if self.attempts[(number, tile.index)] <= args.retries:
+                        queue.appendleft(item)
+                        continue
+                    return self.failed(progress, number, tile, error)
+                except ray.exceptions.RayError as error:
+                    return self.failed(progress, number, tile, error)
+                if worker is not None:
+                    self.idle.append(worker)
+                output, tiles, crops = frames[number]
+                crops[tile.index] = crop
+                progress.update(1)
+                trace(f"{tile} in")
+                if len(crops) == len(tiles):
+                    merge(args.shadecut, [crops[k] for k in range(len(tiles))], output)
+                    crops.clear()
+                    trace(f"merged {output}")
+        print(f"wrote {', '.join(str(f[0]) for f in frames)} ({sum(len(f[1]) for f in frames)} tiles in {time.monotonic() - started:.2f} s)")
+        return 0
+
+    def failed(self, progress, number: int, tile: Tile, error: Exception) -> int:
+        self.cancel()
+        progress.close()
+        frame = "" if self.args.frame_list == [None] else f"frame {self.args.frame_list[number]}, "
+        print(f"error: {frame}{tile} failed: {describe(error)}", file=sys.stderr)
+        return 1
 
 
 def describe(error: Exception) -> str:
-    """The tile's own message, without Ray's traceback around it."""
+    """The tile's own message, without Ray's traceback around it. (A tile worker started by an
+    earlier job raises that job's TileFailed, a class of the same name.)"""
     cause = getattr(error, "cause", None)
-    if isinstance(cause, TileFailed):
+    if type(cause).__name__ == "TileFailed":
         return str(cause)
     return str(error).strip().splitlines()[-1] if str(error).strip() else type(error).__name__
 

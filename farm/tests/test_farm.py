@@ -4,7 +4,9 @@ whole-frame `shadecut render`."""
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -43,7 +45,10 @@ def test_six_tiles_on_two_nodes_have_the_pixels_of_one_render(ray_cluster: str, 
     assert exr_pixels(out) == small_reference
 
 
-def test_a_killed_worker_is_retried_and_the_pixels_stay_the_same(ray_cluster: str, node_env: dict[str, str], small_reference: Pixels, tmp_path: Path) -> None:
+@pytest.mark.parametrize("mode", [[], ["--keep-workers", "0"]], ids=["kept tile workers", "ray tasks"])
+def test_a_killed_worker_is_retried_and_the_pixels_stay_the_same(ray_cluster: str, node_env: dict[str, str], small_reference: Pixels, tmp_path: Path, mode: list[str]) -> None:
+    # A kept tile worker (a Ray actor) restarts and reruns its tile; a task's worker is
+    # replaced and the task rerun.
     out = tmp_path / "farm.exr"
     killed: list[tuple[int, int]] = []
 
@@ -64,7 +69,7 @@ def test_a_killed_worker_is_retried_and_the_pixels_stay_the_same(ray_cluster: st
 
     killer = threading.Thread(target=kill_one_worker)
     killer.start()
-    run = run_driver(ray_cluster, node_env, "-o", str(out), "--tiles", "6", *SMALL_FRAME)
+    run = run_driver(ray_cluster, node_env, "-o", str(out), "--tiles", "6", *mode, *SMALL_FRAME)
     killer.join()
     assert killed, "no tile was found running"
     assert run.returncode == 0, run.stderr
@@ -103,6 +108,75 @@ def test_frames_render_one_output_each_by_a_set_key(ray_cluster: str, node_env: 
         one = tmp_path / f"one.{number}.exr"
         subprocess.run([str(shadecut), "render", str(CORNELL), *frame, "--seed", str(number), "--quiet", "-o", str(one)], check=True)
         assert exr_pixels(tmp_path / f"seed.{number:02d}.exr") == exr_pixels(one)
+
+
+def tile_workers(address: str, env: dict[str, str]) -> list[str]:
+    """The names of the kept tile workers alive on the cluster."""
+    script = (
+        "import json, ray\n"
+        f"ray.init(address='{address}', logging_level='ERROR', log_to_driver=False)\n"
+        "print(json.dumps(sorted(a['name'] for a in ray.util.list_named_actors(all_namespaces=True) if a['namespace'] == 'shadecut')))\n"
+    )
+    return json.loads(subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True).stdout.splitlines()[-1])
+
+
+def worker_pids(stderr: str) -> set[str]:
+    return set(re.findall(r"tile worker ready \(pid (\d+)\)", stderr))
+
+
+def test_a_second_job_reuses_the_kept_tile_workers(ray_cluster: str, node_env: dict[str, str], small_reference: Pixels, tmp_path: Path) -> None:
+    env = {**node_env, "SHADECUT_FARM_TRACE": "1"}
+    runs = [run_driver(ray_cluster, env, "-o", str(tmp_path / f"farm{k}.exr"), "--tiles", "4", *SMALL_FRAME) for k in range(2)]
+    for k, run in enumerate(runs):
+        assert run.returncode == 0, run.stderr
+        assert exr_pixels(tmp_path / f"farm{k}.exr") == small_reference
+    assert len(worker_pids(runs[0].stderr)) == 2, runs[0].stderr  # one a node
+    assert worker_pids(runs[1].stderr) == worker_pids(runs[0].stderr), runs[1].stderr
+    names = tile_workers(ray_cluster, node_env)
+    assert len(names) == 2 and all(n.startswith("tile-worker-") for n in names), names
+
+
+def test_tile_workers_of_another_version_are_ended_and_not_used(ray_cluster: str, node_env: dict[str, str], small_reference: Pixels, tmp_path: Path) -> None:
+    # A worker left by another version of the driver, holding a CPU as a kept worker does: the
+    # job asks it to end (its CPU is needed) and renders on workers of its own version.
+    stale = (
+        "import ray, time\n"
+        f"ray.init(address='{ray_cluster}', logging_level='ERROR', log_to_driver=False)\n"
+        "@ray.remote(num_cpus=1)\n"
+        "class Old:\n"
+        "    def ready(self): return 1\n"
+        "    def render(self, *args): raise RuntimeError('a stale worker was used')\n"
+        "    def retire(self): ray.actor.exit_actor()\n"
+        "old = Old.options(name='tile-worker-0000000000000000-stale-0', namespace='shadecut', lifetime='detached').remote()\n"
+        "ray.get(old.ready.remote())\n"
+    )
+    run_driver(ray_cluster, node_env, "-o", str(tmp_path / "release.exr"), "--keep-workers", "0", "--tiles", "1", "--set", "render.width=4", "--set", "render.height=4", "--spp", "1")
+    subprocess.run([sys.executable, "-c", stale], env=node_env, check=True, timeout=120)
+    assert "tile-worker-0000000000000000-stale-0" in tile_workers(ray_cluster, node_env)
+    out = tmp_path / "farm.exr"
+    run = run_driver(ray_cluster, node_env, "-o", str(out), "--tiles", "6", *SMALL_FRAME)
+    assert run.returncode == 0, run.stderr
+    assert exr_pixels(out) == small_reference
+    deadline = time.monotonic() + 30
+    while "tile-worker-0000000000000000-stale-0" in tile_workers(ray_cluster, node_env):
+        assert time.monotonic() < deadline, "the stale worker did not end"
+        time.sleep(0.5)
+
+
+def test_idle_tile_workers_end_and_keep_workers_0_runs_ray_tasks(ray_cluster: str, node_env: dict[str, str], small_reference: Pixels, tmp_path: Path) -> None:
+    env = {**node_env, "SHADECUT_FARM_TRACE": "1"}
+    run = run_driver(ray_cluster, env, "-o", str(tmp_path / "kept.exr"), "--tiles", "2", "--keep-workers", "2", *SMALL_FRAME)
+    assert run.returncode == 0, run.stderr
+    deadline = time.monotonic() + 60
+    while tile_workers(ray_cluster, node_env):
+        assert time.monotonic() < deadline, "idle tile workers did not end"
+        time.sleep(0.5)
+    out = tmp_path / "tasks.exr"
+    run = run_driver(ray_cluster, env, "-o", str(out), "--tiles", "6", "--keep-workers", "0", *SMALL_FRAME)
+    assert run.returncode == 0, run.stderr
+    assert "tiles as Ray tasks" in run.stderr and not worker_pids(run.stderr), run.stderr
+    assert exr_pixels(out) == small_reference
+    assert tile_workers(ray_cluster, node_env) == []
 
 
 def openjd(node_env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]:
