@@ -19,7 +19,9 @@ fn bench_prints_one_json_line_per_variant() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON: {l}: {e}"))).collect();
     let variants: Vec<&str> = lines.iter().map(|v| v["variant"].as_str().unwrap_or("?")).collect();
-    assert_eq!(variants, Variant::ALL.map(|v| v.name()), "{stdout}");
+    let mut expected: Vec<&str> = Variant::ALL.map(|v| v.name()).to_vec();
+    expected.push("cluster");
+    assert_eq!(variants, expected, "{stdout}");
     for v in &lines {
         for key in ["compile_ms", "eval_ns"] {
             let x = v[key].as_f64().unwrap_or(f64::NAN);
@@ -63,7 +65,8 @@ fn bench_inputs_are_lit_shading_points_and_repeat_for_a_seed() {
 }
 
 /// A product that overflows f32 leaves the inline interval code on every input: `fallbacks`
-/// counts each such evaluation of one pass (and s1 has no interval code).
+/// counts each such evaluation of one pass, of s2, s3 and the cluster bound (s1 has no
+/// interval code).
 #[test]
 fn bench_counts_the_evaluations_that_fell_back_to_the_calls() {
     let dir = tempfile::tempdir().expect("a temporary directory");
@@ -73,5 +76,5 @@ fn bench_counts_the_evaluations_that_fell_back_to_the_calls() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
     let fallbacks: Vec<u64> = stdout.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).expect("JSON")["fallbacks"].as_u64().expect("a count")).collect();
-    assert_eq!(fallbacks, [0, INPUTS as u64, INPUTS as u64], "{stdout}");
+    assert_eq!(fallbacks, [0, INPUTS as u64, INPUTS as u64, INPUTS as u64], "{stdout}");
 }

@@ -120,7 +120,7 @@ fn print_bench(shader: compile::Shader) -> ExitCode {
     match measured {
         Ok(costs) => {
             for c in costs {
-                println!("{}", serde_json::json!({"variant": c.variant.name(), "compile_ms": c.compile_ms, "eval_ns": c.eval_ns, "fallbacks": c.fallbacks}));
+                println!("{}", serde_json::json!({"variant": c.variant, "compile_ms": c.compile_ms, "eval_ns": c.eval_ns, "fallbacks": c.fallbacks}));
             }
             ExitCode::SUCCESS
         }

@@ -103,7 +103,9 @@ impl BenchInputs {
 /// One variant's cost.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VariantCost {
-    pub variant: Variant,
+    /// `s1`, `s2`, `s3`, or `cluster`: the cluster split's bound over one point's hulls, with
+    /// s2's light boxes (what lightcuts' shading points and mdlc's gather leaves call).
+    pub variant: &'static str,
     /// The JIT's compile time of the variant.
     pub compile_ms: f64,
     /// Nanoseconds per evaluation: the median of [`ROUNDS`] rounds over every input.
@@ -117,7 +119,25 @@ pub struct VariantCost {
 pub const ROUNDS: usize = 5;
 pub const ROUND_TIME: Duration = Duration::from_millis(40);
 
-/// Compiles (if need be) and times every variant of `jit` on `inputs` with `params`.
+/// Nanoseconds per evaluation of `pass` (over every input): the median of [`ROUNDS`] rounds.
+fn time_passes(pass: impl Fn()) -> f64 {
+    let mut rounds: Vec<f64> = (0..ROUNDS)
+        .map(|_| {
+            let start = Instant::now();
+            let mut evals = 0usize;
+            while start.elapsed() < ROUND_TIME {
+                pass();
+                evals += INPUTS;
+            }
+            start.elapsed().as_secs_f64() * 1e9 / evals as f64
+        })
+        .collect();
+    rounds.sort_by(f64::total_cmp);
+    rounds[ROUNDS / 2]
+}
+
+/// Compiles (if need be) and times every variant of `jit` on `inputs` with `params`, then the
+/// cluster split's bound over each point's own hulls.
 pub fn measure(jit: &JitShader, inputs: &BenchInputs, params: &[[f32; 3]]) -> Result<Vec<VariantCost>, JitError> {
     let mut costs = Vec::new();
     for variant in Variant::ALL {
@@ -143,19 +163,29 @@ pub fn measure(jit: &JitShader, inputs: &BenchInputs, params: &[[f32; 3]]) -> Re
         let before = jit.fallbacks(variant);
         pass();
         let fallbacks = jit.fallbacks(variant) - before;
-        let mut rounds: Vec<f64> = (0..ROUNDS)
-            .map(|_| {
-                let start = Instant::now();
-                let mut evals = 0usize;
-                while start.elapsed() < ROUND_TIME {
-                    pass();
-                    evals += INPUTS;
-                }
-                start.elapsed().as_secs_f64() * 1e9 / evals as f64
-            })
-            .collect();
-        rounds.sort_by(f64::total_cmp);
-        costs.push(VariantCost { variant, compile_ms, eval_ns: rounds[ROUNDS / 2], fallbacks });
+        costs.push(VariantCost { variant: variant.name(), compile_ms, eval_ns: time_passes(pass), fallbacks });
     }
+    jit.prepare_cluster()?;
+    let split = jit.shader().cluster_split();
+    let hulls: Vec<Vec<f32>> = inputs
+        .points
+        .iter()
+        .map(|x| {
+            let mut values = vec![0.0; split.values_len];
+            let mut hulls = vec![0.0; split.hulls_len];
+            jit.cluster_values_prepared(x, params, &mut values);
+            split.hull_of_values(&values, &mut hulls);
+            hulls
+        })
+        .collect();
+    let pass = || {
+        for (h, b) in hulls.iter().zip(&inputs.s2) {
+            black_box(jit.bound_cluster_prepared(black_box(h), black_box(&b.l), params));
+        }
+    };
+    let before = jit.cluster_stats().map_or(0, |s| s.1);
+    pass();
+    let (compile, after) = jit.cluster_stats().unwrap_or_default();
+    costs.push(VariantCost { variant: "cluster", compile_ms: compile.as_secs_f64() * 1e3, eval_ns: time_passes(pass), fallbacks: after - before });
     Ok(costs)
 }

@@ -337,6 +337,13 @@ impl JitShader {
         self.ready(variant).and_then(|c| c.fallback.as_ref()).map_or(0, |f| f.bails.load(Ordering::Relaxed))
     }
 
+    /// The cluster split's compile time (both functions) and how many evaluations of its bound
+    /// left the inline code so far; `None` before [`JitShader::prepare_cluster`].
+    pub fn cluster_stats(&self) -> Option<(Duration, u64)> {
+        let c = self.cluster.get()?.as_ref().ok()?;
+        Some((c[0].stats.compile_time + c[1].stats.compile_time, c[1].fallback.as_ref().map_or(0, |f| f.bails.load(Ordering::Relaxed))))
+    }
+
     /// Calls `f` with a pointer to parameter values covering every parameter.
     #[inline]
     fn with_params<T>(&self, params: &[[f32; 3]], f: impl FnOnce(*const f32) -> T) -> T {

@@ -103,6 +103,13 @@ impl ShadingPoint {
         Some(ShadingPoint { inputs, p: hit.p, n, ng })
     }
 
+    /// Whether the direction inputs (N, Ng, I, dPdu) have length at most 1 + 2^-21, as the
+    /// cluster bound's unit-input facts need (the renderer normalizes them).
+    pub fn has_unit_directions(&self) -> bool {
+        let x = &self.inputs;
+        [x.n, x.ng, x.i, x.dpdu].iter().all(|v| (v[0] as f64).mul_add(v[0] as f64, (v[1] as f64).mul_add(v[1] as f64, v[2] as f64 * v[2] as f64)) <= (1.0 + f64::powi(2.0, -21)).powi(2))
+    }
+
     /// A ray origin just off the surface, on the side of direction `towards`.
     pub fn spawn(&self, towards: Vec3) -> Vec3 {
         let side = if towards.dot(self.ng) >= 0.0 { self.ng } else { -self.ng };
@@ -169,6 +176,17 @@ impl Material {
             self.unprepared_cluster();
         }
         split.hull_of_values(&values, hulls);
+    }
+
+    /// The hulls of one shading point, or `None` when the cluster split is not compiled
+    /// (unlike [`Material::cluster_hulls_at`], which needs it).
+    pub fn point_hulls(&self, sp: &ShadingPoint) -> Option<Vec<f32>> {
+        let split = self.shader.shader().cluster_split();
+        let mut values = vec![0.0; split.values_len];
+        self.shader.cluster_values_prepared(&sp.inputs, &self.params, &mut values)?;
+        let mut hulls = vec![0.0; split.hulls_len];
+        split.hull_of_values(&values, &mut hulls);
+        Some(hulls)
     }
 
     /// `into` becomes the hull of both clusters' hulls.

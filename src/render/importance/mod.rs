@@ -150,10 +150,18 @@ pub fn cell_value(hi: Vec3) -> f32 {
 }
 
 impl ImportanceFunction {
-    /// Builds the importance function of `material` at `sp`. Needs
-    /// [`Material::prepare`]`(Variant::S2)` first (else [`Material::bound_s2`] panics).
+    /// Builds the importance function of `material` at `sp`: from the cluster split's bound
+    /// over the point's own hulls when the split is compiled ([`Material::prepare_cluster`])
+    /// and the point's directions are unit (the bound then applies the unit-input facts: a
+    /// dot product of unit vectors within 1, and within what the distance between their
+    /// boxes allows, where s2's box corners reach past the sphere and a glossy power
+    /// explodes), else from s2. Needs [`Material::prepare`]`(Variant::S2)` first (else
+    /// [`Material::bound_s2`] panics).
     pub fn build(material: &Material, sp: &ShadingPoint, settings: &BuildSettings) -> ImportanceFunction {
-        ImportanceFunction::build_with(settings, |l| material.bound_s2(sp, l))
+        match sp.has_unit_directions().then(|| material.point_hulls(sp)).flatten() {
+            Some(hulls) => ImportanceFunction::build_cluster(material, &hulls, settings),
+            None => ImportanceFunction::build_with(settings, |l| material.bound_s2(sp, l)),
+        }
     }
 
     /// The importance function of `material` over every shading point of a cluster whose

@@ -41,7 +41,7 @@ fn pair_bound(scene: &Scene, gt: &GatherTree, g: u32, lnode: &Node, tree: &Light
             c.bound_evals += 1;
             mat.bound_cluster(gt.hulls_of(gn, mat), &unit).max(Vec3::ZERO)
         }
-        // A point whose directions are not unit (see `gather::has_unit_directions`): s2 at
+        // A point whose directions are not unit (see `ShadingPoint::has_unit_directions`): s2 at
         // each point, which holds for any inputs.
         _ if s.gather_hulls => {
             let mut points = Vec::new();
@@ -73,7 +73,10 @@ fn tight_bound(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32,
     let ln = &tree.nodes[l as usize];
     let b = if gn.is_leaf() {
         let gp = &gt.points[gn.point as usize];
-        cluster_bound(ln, tree, &gp.sp, &scene.materials[gp.material as usize], s.bounds, c)
+        let mat = &scene.materials[gp.material as usize];
+        // The leaf's own hulls, where it has them (`CutSettings::gather_hulls`).
+        let hulls = (gn.hulls != NO_HULLS && s.bounds.bounds_with_shader(mat)).then(|| gt.hulls_of(gn, mat));
+        cluster_bound(ln, tree, &gp.sp, mat, s.bounds, hulls, c)
     } else {
         pair_bound(scene, gt, g, ln, tree, s, c)
     };

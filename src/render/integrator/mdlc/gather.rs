@@ -103,7 +103,7 @@ impl GatherTree {
             let hulls = match mat {
                 // The cluster bound holds for direction inputs of length at most 1 + 2^-21
                 // (`ir::Inst::AssumeAbsUnit`); a point without them is bounded by s2 instead.
-                Some(_) if !has_unit_directions(&self.points[idx[0] as usize].sp) => NO_HULLS,
+                Some(_) if !self.points[idx[0] as usize].sp.has_unit_directions() => NO_HULLS,
                 Some(m) => {
                     let at = self.hulls.len();
                     self.hulls.resize(at + m.cluster_hulls_len(), 0.0);
@@ -203,13 +203,6 @@ impl GatherTree {
     }
 }
 
-/// Whether the shading point's direction inputs (N, Ng, I, dPdu) have length at most
-/// 1 + 2^-21, as the cluster bound's unit-input facts need (the renderer normalizes them).
-pub fn has_unit_directions(sp: &ShadingPoint) -> bool {
-    let x = &sp.inputs;
-    [x.n, x.ng, x.i, x.dpdu].iter().all(|v| (v[0] as f64).mul_add(v[0] as f64, (v[1] as f64).mul_add(v[1] as f64, v[2] as f64 * v[2] as f64)) <= (1.0 + f64::powi(2.0, -21)).powi(2))
-}
-
 /// SplitMix64's finalizer: a well-mixed 64-bit hash.
 fn mix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
@@ -240,10 +233,10 @@ mod tests {
         let mut r = Rng::new(3, 0, 0);
         for _ in 0..1000 {
             let v = (Vec3::new(r.uniform(), r.uniform(), r.uniform()) * 2.0 - 1.0).normalize_or_zero();
-            assert!(has_unit_directions(&point_with(v.to_array())), "{v:?}");
+            assert!(point_with(v.to_array()).has_unit_directions(), "{v:?}");
         }
-        assert!(has_unit_directions(&point_with([0.0; 3])), "the zero vector (a degenerate triangle's normal) is short enough");
-        assert!(!has_unit_directions(&point_with([1.0 + 2e-6, 0.0, 0.0])));
-        assert!(!has_unit_directions(&point_with([f32::NAN, 0.0, 0.0])));
+        assert!(point_with([0.0; 3]).has_unit_directions(), "the zero vector (a degenerate triangle's normal) is short enough");
+        assert!(!point_with([1.0 + 2e-6, 0.0, 0.0]).has_unit_directions());
+        assert!(!point_with([f32::NAN, 0.0, 0.0]).has_unit_directions());
     }
 }
