@@ -6,6 +6,9 @@
 #   farm/measure-overhead.sh [SCENE] [DRIVER FLAGS...]      # default: scenes/cornell.toml
 #   RUNS=5 TILES="4 8 16" farm/measure-overhead.sh        # tile counts, each in every run
 #
+# The cluster's first farm job, which starts the driver's tile workers, is timed on its own
+# first; the runs after it reuse those workers, as a cluster's later jobs do.
+#
 # The cluster runs in a network namespace with only loopback (root, or unprivileged user
 # namespaces), where Ray's servers listen on 127.0.0.1 alone (see farm/tests/conftest.py).
 set -euo pipefail
@@ -64,6 +67,10 @@ seconds() {
     awk "BEGIN { printf \"%.2f\", $t1 - $t0 }"
 }
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
+# The cluster's first job starts the tile workers that later jobs reuse (--keep-workers).
+first=${tiles%% *}
+cold=$(seconds "$venv/bin/python" farm/ray_render.py "$scene" --address 127.0.0.1:$port --tiles "$first" -o "$work/farm.exr" "$@")
+echo "first farm job on the cluster (starts the tile workers), $first tiles: $cold s (driver: $(tail -1 "$work/last.log"))"
 for run in $(seq "$runs"); do
     one=$(seconds "$shadecut" render "$scene" --threads 2 --quiet -o "$work/one.exr" "$@")
     echo "run $run: one render --threads 2: $one s"

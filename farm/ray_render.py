@@ -454,6 +454,7 @@ class Job:
         self.probes: dict[object, object] = {}  # a starting worker's ready() -> its handle
         self.idle: list[object] = []
         self.attempts: collections.Counter[tuple[int, int]] = collections.Counter()
+        self.version = pool_version(args.cpus_per_tile)
 
     # --- the tile workers ---
 
@@ -461,8 +462,8 @@ class Job:
         ray = self.ray
         from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
 
-        version = pool_version(self.args.cpus_per_tile)
-        self.retire_others(keep=version)
+        version = self.version
+        self.retire_others(ours_too=False)
         worker_class = ray.remote(TileWorker)
         workers = []
         for node in ray.nodes():
@@ -483,18 +484,26 @@ class Job:
                 )
         return workers
 
-    def retire_others(self, keep: str | None) -> None:
-        """Asks tile workers of other versions (or all, keep=None) to end after their current
-        tile: they hold CPUs this job's workers, or its tasks, need."""
+    def retire_others(self, ours_too: bool) -> None:
+        """Ends the tile workers of other versions at once, and with `ours_too` (--keep-workers
+        0) this version's too, once their current tile is done: they hold CPUs that this
+        job's workers, or its tasks, need. (A tile of another job that a killed worker was
+        running fails over as when a worker dies.)"""
         ray = self.ray
         for actor in ray.util.list_named_actors(all_namespaces=True):
             if actor["namespace"] != POOL_NAMESPACE or not actor["name"].startswith(POOL_PREFIX):
                 continue
-            if keep is not None and actor["name"].startswith(f"{POOL_PREFIX}{keep}-"):
+            ours = actor["name"].startswith(f"{POOL_PREFIX}{self.version}-")
+            if ours and not ours_too:
                 continue
             try:
-                ray.get_actor(actor["name"], namespace=POOL_NAMESPACE).retire.remote()
-                trace(f"asked {actor['name']} to end")
+                handle = ray.get_actor(actor["name"], namespace=POOL_NAMESPACE)
+                if ours:
+                    handle.retire.remote()
+                else:
+                    # Not by asking: a worker of another version may not answer as this one.
+                    ray.kill(handle, no_restart=True)
+                trace(f"ended {actor['name']}")
             except (ValueError, ray.exceptions.RayError):
                 pass
 
@@ -514,7 +523,7 @@ class Job:
         ray, args = self.ray, self.args
         workers = self.open_pool() if args.keep_workers > 0 else []
         if not workers:
-            self.retire_others(keep=None)
+            self.retire_others(ours_too=True)
         self.probes = {w.ready.remote(): w for w in workers}
         trace(f"{len(workers)} tile workers asked for")
         tiles_default = max(1, int(ray.cluster_resources().get("CPU", 1)) // args.cpus_per_tile)
