@@ -410,6 +410,12 @@ def main(argv: list[str]) -> int:
     args, render_args = parse_args(argv)
     first_listing = Listing(args.shadecut, args.scene, for_frame(render_args, args.frame_list[0]))
     trace("listing started")
+    # Ray registers serializers for pydantic models whenever pydantic can be imported, and so
+    # imports it at the driver's first call: 0.3 s a job where it is installed (ray[default]
+    # and openjd-cli pull it in; docs/PERFORMANCE.md). The driver sends no pydantic model, so
+    # it hides pydantic from Ray, which then takes it as not installed.
+    if "pydantic" not in sys.modules:
+        sys.modules["pydantic"] = None
     import ray
 
     trace("ray imported")
@@ -464,9 +470,12 @@ class Job:
 
         version = self.version
         self.retire_others(ours_too=False)
+        trace("other versions' tile workers listed")
         worker_class = ray.remote(TileWorker)
         workers = []
-        for node in ray.nodes():
+        nodes = ray.nodes()
+        trace("nodes listed")
+        for node in nodes:
             slots = int(node["Resources"].get("CPU", 0)) // self.args.cpus_per_tile if node["Alive"] else 0
             for slot in range(slots):
                 # Hard affinity: a worker whose process dies restarts on its node; one whose
