@@ -10,11 +10,11 @@
 //! ```sh
 //! cargo run --release --example importance_cost              # K = 0, 16, 64, 256
 //! cargo run --release --example importance_cost -- 1:16 0:8  # DEPTH:K settings instead
-//! cargo run --release --example importance_cost -- hulls     # built from each point's hulls
+//! cargo run --release --example importance_cost -- unit      # by s2 for unit inputs
 //! ```
 //!
-//! With `hulls` the function under test is built from the cluster split's bound over the
-//! point's own hulls (`ImportanceFunction::build_cluster`: the unit-input facts), not s2.
+//! With `unit` the function under test is built by s2 for unit inputs (the unit-input facts,
+//! `JitShader::bound_s2_unit`), as the photon mapper builds it; without, by s2.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -64,7 +64,6 @@ fn material(file: &str, values: &[(&str, [f32; 3])]) -> Material {
     let name = if values.is_empty() { file.to_string() } else { format!("{file} {}", values.iter().map(|(n, v)| format!("{n}={}", v[0])).collect::<Vec<_>>().join(" ")) };
     let m = Material { name, shader: Arc::new(JitShader::new(shader).unwrap_or_else(|e| panic!("{e}"))), params, two_sided: false, analytic: None };
     m.prepare(Variant::S2).unwrap_or_else(|e| panic!("{e}"));
-    m.prepare_cluster().unwrap_or_else(|e| panic!("{e}"));
     m
 }
 
@@ -77,11 +76,11 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 }
 
 fn main() {
-    let hulls = std::env::args().any(|a| a == "hulls");
+    let unit = std::env::args().any(|a| a == "unit");
     let settings: Vec<BuildSettings> = {
         let given: Vec<BuildSettings> = std::env::args()
             .skip(1)
-            .filter(|a| a != "hulls")
+            .filter(|a| a != "unit")
             .map(|s| {
                 let (d, k) = s.split_once(':').unwrap_or_else(|| panic!("{s}: expected DEPTH:K"));
                 BuildSettings { initial_depth: d.parse().expect("DEPTH"), refinements: k.parse().expect("K"), ..BuildSettings::default() }
@@ -96,7 +95,12 @@ fn main() {
     materials.push(material("phong.sl", &[("Kd", [0.05; 3]), ("Ks", [0.9; 3]), ("exponent", [800.0; 3])]));
     materials.push(material("ward.sl", &[("Kd", [0.02; 3]), ("Ks", [0.9; 3]), ("alpha_x", [0.04; 3]), ("alpha_y", [0.1; 3])]));
     materials.push(material("ggx.sl", &[("Kd", [0.0; 3]), ("F0", [0.95, 0.8, 0.45]), ("roughness", [0.12; 3])]));
-    println!("{POINTS} random shading points per shader, {SAMPLES} samples each, built {}; load {}", if hulls { "from the points' hulls" } else { "from s2" }, std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
+    println!("{POINTS} random shading points per shader, {SAMPLES} samples each, built {}; load {}", if unit { "by s2 for unit inputs" } else { "by s2" }, std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
+    if unit {
+        for m in &materials {
+            m.prepare_s2_unit().unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
     println!("| shader | depth | K | s2 per build | µs per build | µs per s1 | Z/∫s1 median | p99 | unbounded |");
     println!("|---|---|---|---|---|---|---|---|---|");
     for m in &materials {
@@ -107,12 +111,8 @@ fn main() {
                 let sp = point(&mut r);
                 let fine = ImportanceFunction::build(m, &sp, &FINE);
                 let dirs: Vec<(Vec3, f32)> = (0..SAMPLES).map(|_| fine.sample([r.uniform(), r.uniform()])).collect();
-                let point_hulls = if hulls { m.point_hulls(&sp) } else { None };
                 let t = Instant::now();
-                let f = match &point_hulls {
-                    Some(h) => ImportanceFunction::build_cluster(m, h, s),
-                    None => ImportanceFunction::build(m, &sp, s),
-                };
+                let f = ImportanceFunction::build(m, &sp, s);
                 build_us.push(t.elapsed().as_secs_f64() * 1e6);
                 evals = f.evaluations();
                 unbounded += usize::from(!f.is_bounded());

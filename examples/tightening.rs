@@ -79,7 +79,7 @@ fn main() {
             .zip(&shaders)
             .map(|(j, s)| {
                 let costs = measure(j, &inputs, &s.default_params()).unwrap_or_else(|e| panic!("{e}"));
-                let s3 = costs.iter().find(|c| c.variant == Variant::S3).expect("s3 measured");
+                let s3 = costs.iter().find(|c| c.variant == Variant::S3.name()).expect("s3 measured");
                 format!("{:.0}", s3.eval_ns)
             })
             .collect();

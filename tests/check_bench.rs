@@ -20,7 +20,7 @@ fn bench_prints_one_json_line_per_variant() {
     let lines: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON: {l}: {e}"))).collect();
     let variants: Vec<&str> = lines.iter().map(|v| v["variant"].as_str().unwrap_or("?")).collect();
     let mut expected: Vec<&str> = Variant::ALL.map(|v| v.name()).to_vec();
-    expected.push("cluster");
+    expected.push("s2-unit");
     assert_eq!(variants, expected, "{stdout}");
     for v in &lines {
         for key in ["compile_ms", "eval_ns"] {
@@ -65,7 +65,7 @@ fn bench_inputs_are_lit_shading_points_and_repeat_for_a_seed() {
 }
 
 /// A product that overflows f32 leaves the inline interval code on every input: `fallbacks`
-/// counts each such evaluation of one pass, of s2, s3 and the cluster bound (s1 has no
+/// counts each such evaluation of one pass, of s2, s3 and s2 for unit inputs (s1 has no
 /// interval code).
 #[test]
 fn bench_counts_the_evaluations_that_fell_back_to_the_calls() {

@@ -12,7 +12,7 @@ mod common;
 use shadecut::abi::{BoxInputs, PointInputs};
 use shadecut::compile::compile_source;
 use shadecut::jit::JitShader;
-use shadecut::testkit::cluster::{check_cluster, random_cluster};
+use shadecut::testkit::cluster::{check_cluster, check_s2_unit, random_cluster};
 use shadecut::testkit::soundness::Rng;
 use shadecut_runtime::Box3;
 use shadecut::testkit::testgen;
@@ -108,4 +108,67 @@ fn cluster_bounds_agree_and_hold_on_generated_programs() {
         }
     }
     assert!(failures.is_empty(), "{} failure(s):\n{}", failures.len(), failures.join("\n\n"));
+}
+
+/// s2 for unit inputs (`JitShader::bound_s2_unit`: lightcuts' shading points, mdlc's gather
+/// leaves, the importance functions), at single points with unit directions and unit light
+/// directions around the mirror direction, the normal or anywhere: the JIT equals the
+/// interpreter bit for bit, the bound lies inside s2's, and s1 at every light direction lies
+/// in it, for every library shader (default, random and extreme parameters) and for
+/// generated programs. On glossy shaders it is far narrower than s2: the box corners of the
+/// light directions reach past the unit sphere, where `pow` explodes.
+#[test]
+fn s2_for_unit_inputs_agrees_and_contains_point_values() {
+    let mut failures = Vec::new();
+    let mut narrower = Vec::new();
+    for path in common::shader_files(&common::root().join("shaders")) {
+        let jit = JitShader::new(shadecut::compile::compile_file(&path).unwrap_or_else(|e| panic!("{e}"))).unwrap_or_else(|e| panic!("{e}"));
+        let mut rng = Rng::new(31);
+        let mut ratios = Vec::new();
+        for k in 0..400 {
+            let params = match k % 3 {
+                0 => jit.shader().default_params(),
+                1 => common::random_params(jit.shader(), &mut rng, k),
+                _ => common::extreme_params(jit.shader(), &mut rng),
+            };
+            let (points, l, dirs) = random_cluster(&mut rng, 1);
+            match check_s2_unit(&jit, &points[0], &l, &dirs, &params) {
+                Ok(r) if k % 3 == 0 => {
+                    let (lo2, hi2) = jit.bound_s2(&points[0], &l, &params).unwrap_or_else(|e| panic!("{e}"));
+                    for c in 0..3 {
+                        let (w, w2) = (r.hi[c] as f64 - r.lo[c] as f64, hi2[c] as f64 - lo2[c] as f64);
+                        if w.is_finite() && w2.is_finite() && w2 > 0.0 {
+                            ratios.push(w / w2);
+                        }
+                    }
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    failures.push(e);
+                    break;
+                }
+            }
+        }
+        ratios.sort_by(f64::total_cmp);
+        narrower.push((path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(), ratios.get(ratios.len() / 2).copied().unwrap_or(1.0)));
+    }
+    let dir = common::root().join("shaders");
+    for seed in 0..120u64 {
+        let source = testgen::shader_from_seed(seed);
+        let shader = compile_source(&format!("gen{seed}.sl"), &source, Some(&dir)).unwrap_or_else(|e| panic!("seed {seed}:\n{source}\n{e}"));
+        let jit = JitShader::new(shader).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let params = jit.shader().default_params();
+        let mut rng = Rng::new(seed + 1000);
+        for _ in 0..12 {
+            let (points, l, dirs) = random_cluster(&mut rng, 1);
+            if let Err(e) = check_s2_unit(&jit, &points[0], &l, &dirs, &params) {
+                failures.push(format!("seed {seed}:\n{source}\n{e}"));
+                break;
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{} failure(s):\n{}", failures.len(), failures.join("\n\n"));
+    eprintln!("median width of s2 for unit inputs over s2's: {}", narrower.iter().map(|(f, r)| format!("{f} {r:.2}")).collect::<Vec<_>>().join(", "));
+    let (_, phong) = narrower.iter().find(|(f, _)| f == "phong").unwrap_or_else(|| panic!("phong.sl missing from {narrower:?}"));
+    assert!(*phong < 0.5, "phong: median width of s2 for unit inputs {phong:.3}x s2's ({narrower:?})");
 }

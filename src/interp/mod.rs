@@ -236,11 +236,22 @@ fn eval_lifted_inst(inst: &Inst, ops: &[LiftedValue], textures: &[Texture]) -> O
 /// Runs a bounding variant: returns `(lo, hi)` per colour channel, or `None` if the program is
 /// malformed (the verifier rules that out for compiled programs).
 pub fn eval_bounds(program: &VerifiedProgram, lifting: &Lifting, inputs: &BoxInputs, params: &ParamValues, textures: &[Texture]) -> Option<([f32; 3], [f32; 3])> {
+    eval_bounds_with(program, lifting, inputs, params, textures, false)
+}
+
+/// [`eval_bounds`] with the unit-input facts applied (`AssumeAbsUnit`, `AssumeDotUnit`): a
+/// bound only for inputs whose directions, and light directions, are unit vectors
+/// (`JitShader::bound_s2_unit`).
+pub fn eval_bounds_unit(program: &VerifiedProgram, lifting: &Lifting, inputs: &BoxInputs, params: &ParamValues, textures: &[Texture]) -> Option<([f32; 3], [f32; 3])> {
+    eval_bounds_with(program, lifting, inputs, params, textures, true)
+}
+
+fn eval_bounds_with(program: &VerifiedProgram, lifting: &Lifting, inputs: &BoxInputs, params: &ParamValues, textures: &[Texture], unit_inputs: bool) -> Option<([f32; 3], [f32; 3])> {
     assert!(lifting.is_for(program), "a lifting used with another program");
     let program: &Program = program;
     let corner = inputs.lower_corner();
     let mut values: Vec<Option<LiftedValue>> = vec![None; program.values.len()];
-    let mut run = LiftedRun { program, lifting, inputs, corner: &corner, params, textures, values: &mut values, cluster: None };
+    let mut run = LiftedRun { program, lifting, inputs, corner: &corner, params, textures, values: &mut values, cluster: None, unit_inputs };
     run.body(&program.body);
     values[program.result.index()]?.bounds()
 }
@@ -256,6 +267,8 @@ struct LiftedRun<'a> {
     values: &'a mut Vec<Option<LiftedValue>>,
     /// For the cluster bound: the split and the frontier's hulls (see `lift::cluster`).
     cluster: Option<(&'a ClusterSplit, &'a [f32])>,
+    /// Whether the unit-input facts apply: the cluster bound, and s2 for unit inputs.
+    unit_inputs: bool,
 }
 
 impl LiftedRun<'_> {
@@ -328,10 +341,10 @@ impl LiftedRun<'_> {
             _ => {
                 let ops: Option<Vec<LiftedValue>> = inst.operands().iter().map(|o| self.values[o.index()]).collect();
                 let ops = ops?;
-                if lifted && matches!(inst, Inst::AssumeAbsUnit(..)) && self.cluster.is_some() {
+                if lifted && matches!(inst, Inst::AssumeAbsUnit(..)) && self.unit_inputs {
                     // The cluster bound is used on unit inputs alone.
                     Some(LiftedValue::Interval(ival::assume_abs(ops[0].interval()?, ops[1].interval()?)))
-                } else if lifted && matches!(inst, Inst::AssumeDotUnit(..)) && self.cluster.is_some() {
+                } else if lifted && matches!(inst, Inst::AssumeDotUnit(..)) && self.unit_inputs {
                     Some(LiftedValue::Interval(ival::assume_dot(ops[0].interval()?, ops[1].boxed()?, ops[2].boxed()?, ops[3].interval()?)))
                 } else if lifted {
                     eval_lifted_inst(inst, &ops, self.textures)
@@ -417,7 +430,7 @@ pub fn eval_cluster_bounds(program: &VerifiedProgram, split: &ClusterSplit, hull
     inputs.l = *l;
     let corner = inputs.lower_corner();
     let mut values: Vec<Option<LiftedValue>> = vec![None; program.values.len()];
-    let mut run = LiftedRun { program, lifting: &split.lifting, inputs: &inputs, corner: &corner, params, textures, values: &mut values, cluster: Some((split, hulls)) };
+    let mut run = LiftedRun { program, lifting: &split.lifting, inputs: &inputs, corner: &corner, params, textures, values: &mut values, cluster: Some((split, hulls)), unit_inputs: true };
     run.body(&program.body);
     values[program.result.index()]?.bounds()
 }

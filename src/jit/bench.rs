@@ -103,8 +103,8 @@ impl BenchInputs {
 /// One variant's cost.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VariantCost {
-    /// `s1`, `s2`, `s3`, or `cluster`: the cluster split's bound over one point's hulls, with
-    /// s2's light boxes (what lightcuts' shading points and mdlc's gather leaves call).
+    /// `s1`, `s2`, `s3`, or `s2-unit`: s2 for unit inputs (`JitShader::bound_s2_unit`, what
+    /// lightcuts' shading points, mdlc's gather leaves and the importance functions call).
     pub variant: &'static str,
     /// The JIT's compile time of the variant.
     pub compile_ms: f64,
@@ -136,8 +136,8 @@ fn time_passes(pass: impl Fn()) -> f64 {
     rounds[ROUNDS / 2]
 }
 
-/// Compiles (if need be) and times every variant of `jit` on `inputs` with `params`, then the
-/// cluster split's bound over each point's own hulls.
+/// Compiles (if need be) and times every variant of `jit` on `inputs` with `params`, then s2
+/// for unit inputs on s2's inputs (the bench's directions are unit vectors).
 pub fn measure(jit: &JitShader, inputs: &BenchInputs, params: &[[f32; 3]]) -> Result<Vec<VariantCost>, JitError> {
     let mut costs = Vec::new();
     for variant in Variant::ALL {
@@ -165,27 +165,15 @@ pub fn measure(jit: &JitShader, inputs: &BenchInputs, params: &[[f32; 3]]) -> Re
         let fallbacks = jit.fallbacks(variant) - before;
         costs.push(VariantCost { variant: variant.name(), compile_ms, eval_ns: time_passes(pass), fallbacks });
     }
-    jit.prepare_cluster()?;
-    let split = jit.shader().cluster_split();
-    let hulls: Vec<Vec<f32>> = inputs
-        .points
-        .iter()
-        .map(|x| {
-            let mut values = vec![0.0; split.values_len];
-            let mut hulls = vec![0.0; split.hulls_len];
-            jit.cluster_values_prepared(x, params, &mut values);
-            split.hull_of_values(&values, &mut hulls);
-            hulls
-        })
-        .collect();
+    jit.prepare_s2_unit()?;
     let pass = || {
-        for (h, b) in hulls.iter().zip(&inputs.s2) {
-            black_box(jit.bound_cluster_prepared(black_box(h), black_box(&b.l), params));
+        for (x, b) in inputs.points.iter().zip(&inputs.s2) {
+            black_box(jit.bound_s2_unit_prepared(black_box(x), black_box(&b.l), params));
         }
     };
-    let before = jit.cluster_stats().map_or(0, |s| s.1);
+    let before = jit.s2_unit_stats().map_or(0, |s| s.1);
     pass();
-    let (compile, after) = jit.cluster_stats().unwrap_or_default();
-    costs.push(VariantCost { variant: "cluster", compile_ms: compile.as_secs_f64() * 1e3, eval_ns: time_passes(pass), fallbacks: after - before });
+    let (compile, after) = jit.s2_unit_stats().unwrap_or_default();
+    costs.push(VariantCost { variant: "s2-unit", compile_ms: compile.as_secs_f64() * 1e3, eval_ns: time_passes(pass), fallbacks: after - before });
     Ok(costs)
 }

@@ -24,6 +24,8 @@ pub struct CallsFallback {
     lifting: *const Lifting,
     /// The cluster split and role when the variant is the split's bound function.
     cluster: Option<(*const ClusterSplit, ClusterRole)>,
+    /// Whether the variant applies the unit-input facts (`compile_variant`'s `unit`).
+    unit: bool,
     compiled: OnceLock<Option<Compiled>>,
     pub bails: AtomicU64,
 }
@@ -33,9 +35,9 @@ unsafe impl Send for CallsFallback {}
 unsafe impl Sync for CallsFallback {}
 
 impl CallsFallback {
-    pub fn new(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<Cluster>) -> CallsFallback {
+    pub fn new(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<Cluster>, unit: bool) -> CallsFallback {
         let cluster = cluster.map(|c| (c.split as *const ClusterSplit, c.role));
-        CallsFallback { program, lifting, cluster, compiled: OnceLock::new(), bails: AtomicU64::new(0) }
+        CallsFallback { program, lifting, cluster, unit, compiled: OnceLock::new(), bails: AtomicU64::new(0) }
     }
 }
 
@@ -51,7 +53,8 @@ pub unsafe extern "C" fn calls_fallback(ctx: *const CallsFallback, inputs: *cons
         let (program, lifting) = unsafe { (&*ctx.program, &*ctx.lifting) };
         // SAFETY: so does the split.
         let cluster = ctx.cluster.map(|(split, role)| Cluster { split: unsafe { &*split }, role });
-        std::panic::catch_unwind(|| compile_variant(program, lifting, cluster, JitOptions { interval_code: IntervalCode::Calls }).ok()).ok().flatten()
+        let unit = ctx.unit;
+        std::panic::catch_unwind(|| compile_variant(program, lifting, cluster, JitOptions { interval_code: IntervalCode::Calls }, unit).ok()).ok().flatten()
     });
     match compiled {
         // SAFETY: the same variant's layout and arguments, which the caller passed on.

@@ -132,19 +132,22 @@ pub struct JitOptions {
 }
 
 /// Compiles `lifting`'s variant of `program`, or with `cluster` one of its split's functions.
-fn compile_variant(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<Cluster>, options: JitOptions) -> Result<Compiled, JitError> {
+/// With `unit`, the variant applies the unit-input facts (`AssumeAbsUnit`, `AssumeDotUnit`):
+/// s2 for a shading point whose directions, and the light directions it is called for, are
+/// unit vectors (the split's bound function always applies them).
+fn compile_variant(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<Cluster>, options: JitOptions, unit: bool) -> Result<Compiled, JitError> {
     if !lifting.is_for(program) {
         return Err(JitError { variant: lifting.variant, message: "the lifting belongs to another program".into() });
     }
     // The generator recurses once per nested if: give deeply nested shaders a big stack.
     if max_depth(&program.body) > 64 {
-        crate::stack::with_big_stack(|| compile_inner(program, lifting, cluster, options))
+        crate::stack::with_big_stack(|| compile_inner(program, lifting, cluster, options, unit))
     } else {
-        compile_inner(program, lifting, cluster, options)
+        compile_inner(program, lifting, cluster, options, unit)
     }
 }
 
-fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<Cluster>, options: JitOptions) -> Result<Compiled, JitError> {
+fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<Cluster>, options: JitOptions, unit: bool) -> Result<Compiled, JitError> {
     let variant = lifting.variant;
     let err = |message: String| JitError { variant, message };
     let start = Instant::now();
@@ -175,7 +178,7 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<C
         for _ in 0..4 {
             sig.params.push(AbiParam::new(ptr));
         }
-        let context = (variant != Variant::S1 && options.interval_code == IntervalCode::Inline).then(|| Box::new(fallback::CallsFallback::new(program, lifting, cluster)));
+        let context = (variant != Variant::S1 && options.interval_code == IntervalCode::Inline).then(|| Box::new(fallback::CallsFallback::new(program, lifting, cluster, unit)));
         let fallback = match (variant, options.interval_code, &context) {
             (Variant::S1, ..) | (_, IntervalCode::Calls, _) => None,
             (_, _, Some(context)) => {
@@ -199,7 +202,7 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<C
         ctx.func.signature = sig;
         let mut fbc = FunctionBuilderContext::new();
         let builder = FunctionBuilder::new(&mut ctx.func, &mut fbc);
-        codegen::Gen::emit(builder, &mut module, &imports, program, lifting, fallback, cluster)?;
+        codegen::Gen::emit(builder, &mut module, &imports, program, lifting, fallback, cluster, unit)?;
         let clif_insts = ctx.func.dfg.num_insts();
         module.define_function(id, &mut ctx).map_err(|e| format!("{e:?}"))?;
         let code_size = ctx.compiled_code().map_or(0, |c| c.code_buffer().len());
@@ -224,7 +227,7 @@ fn compile_inner(program: &VerifiedProgram, lifting: &Lifting, cluster: Option<C
 
 /// Compiles one variant of `shader` and frees it again: what it costs (for benchmarks).
 pub fn compile_only(shader: &Shader, variant: Variant, options: JitOptions) -> Result<VariantStats, JitError> {
-    let compiled = compile_variant(&shader.program, shader.lifting(variant), None, options)?;
+    let compiled = compile_variant(&shader.program, shader.lifting(variant), None, options, false)?;
     Ok(compiled.stats)
 }
 
@@ -237,6 +240,8 @@ pub struct JitShader {
     s1: Compiled,
     s2: OnceLock<Result<Compiled, JitError>>,
     s3: OnceLock<Result<Compiled, JitError>>,
+    /// s2 with the unit-input facts, for shading points with unit directions (on first use).
+    s2_unit: OnceLock<Result<Compiled, JitError>>,
     /// The cluster split's values and bound functions (`lift::cluster`), on first use.
     cluster: OnceLock<Result<[Compiled; 2], JitError>>,
     /// How many times s2 and s3 were compiled (each should be at most once).
@@ -279,8 +284,8 @@ impl JitShader {
     }
 
     pub fn with_options(shader: Arc<Shader>, options: JitOptions) -> Result<JitShader, JitError> {
-        let s1 = compile_variant(&shader.program, shader.lifting(Variant::S1), None, options)?;
-        Ok(JitShader { shader, options, s1, s2: OnceLock::new(), s3: OnceLock::new(), cluster: OnceLock::new(), compiles: [AtomicUsize::new(0), AtomicUsize::new(0)] })
+        let s1 = compile_variant(&shader.program, shader.lifting(Variant::S1), None, options, false)?;
+        Ok(JitShader { shader, options, s1, s2: OnceLock::new(), s3: OnceLock::new(), s2_unit: OnceLock::new(), cluster: OnceLock::new(), compiles: [AtomicUsize::new(0), AtomicUsize::new(0)] })
     }
 
     pub fn shader(&self) -> &Shader {
@@ -302,7 +307,7 @@ impl JitShader {
             Some(cell) => cell
                 .get_or_init(|| {
                     self.compiles[(variant == Variant::S3) as usize].fetch_add(1, Ordering::Relaxed);
-                    compile_variant(&self.shader.program, self.shader.lifting(variant), None, self.options)
+                    compile_variant(&self.shader.program, self.shader.lifting(variant), None, self.options, false)
                 })
                 .as_ref()
                 .map_err(Clone::clone),
@@ -335,13 +340,6 @@ impl JitShader {
     /// (see [`IntervalCode::Inline`]; 0 for other codes and for variants not yet compiled).
     pub fn fallbacks(&self, variant: Variant) -> u64 {
         self.ready(variant).and_then(|c| c.fallback.as_ref()).map_or(0, |f| f.bails.load(Ordering::Relaxed))
-    }
-
-    /// The cluster split's compile time (both functions) and how many evaluations of its bound
-    /// left the inline code so far; `None` before [`JitShader::prepare_cluster`].
-    pub fn cluster_stats(&self) -> Option<(Duration, u64)> {
-        let c = self.cluster.get()?.as_ref().ok()?;
-        Some((c[0].stats.compile_time + c[1].stats.compile_time, c[1].fallback.as_ref().map_or(0, |f| f.bails.load(Ordering::Relaxed))))
     }
 
     /// Calls `f` with a pointer to parameter values covering every parameter.
@@ -417,6 +415,40 @@ impl JitShader {
         split(out)
     }
 
+    /// s2 for a shading point `x` whose direction inputs (N, Ng, I, dPdu) are unit vectors, as
+    /// are the light directions in `l` it is asked about: the same code with the unit-input
+    /// facts (a dot product of unit vectors within 1, and within what the distance between
+    /// their boxes allows), which s2, sound for every member of `l` unit or not, cannot apply.
+    /// The caller checks the point (`ShadingPoint::has_unit_directions`). Compiles it on first
+    /// use.
+    pub fn bound_s2_unit(&self, x: &PointInputs, l: &Box3, params: &[[f32; 3]]) -> Result<([f32; 3], [f32; 3]), JitError> {
+        let c = self.s2_unit_compiled()?;
+        Ok(self.run_s2(c, x, l, params))
+    }
+
+    /// [`JitShader::bound_s2_unit`] if it has been compiled, else `None`.
+    #[inline]
+    pub fn bound_s2_unit_prepared(&self, x: &PointInputs, l: &Box3, params: &[[f32; 3]]) -> Option<([f32; 3], [f32; 3])> {
+        let c = self.s2_unit.get()?.as_ref().ok()?;
+        Some(self.run_s2(c, x, l, params))
+    }
+
+    /// Compiles s2 for unit inputs now (otherwise its first call does).
+    pub fn prepare_s2_unit(&self) -> Result<(), JitError> {
+        self.s2_unit_compiled().map(|_| ())
+    }
+
+    /// The compile time of s2 for unit inputs and how many of its evaluations left the inline
+    /// code so far; `None` before it is compiled.
+    pub fn s2_unit_stats(&self) -> Option<(Duration, u64)> {
+        let c = self.s2_unit.get()?.as_ref().ok()?;
+        Some((c.stats.compile_time, c.fallback.as_ref().map_or(0, |f| f.bails.load(Ordering::Relaxed))))
+    }
+
+    fn s2_unit_compiled(&self) -> Result<&Compiled, JitError> {
+        self.s2_unit.get_or_init(|| compile_variant(&self.shader.program, self.shader.lifting(Variant::S2), None, self.options, true)).as_ref().map_err(Clone::clone)
+    }
+
     /// s3: the bound over boxes of every input. Compiles s3 on first use.
     #[inline]
     pub fn bound_s3(&self, b: &BoxInputs, params: &[[f32; 3]]) -> Result<([f32; 3], [f32; 3]), JitError> {
@@ -450,8 +482,8 @@ impl JitShader {
         self.cluster
             .get_or_init(|| {
                 let (program, split) = (&self.shader.program, self.shader.cluster_split());
-                let values = compile_variant(program, self.shader.lifting(Variant::S1), Some(Cluster { split, role: ClusterRole::Values }), self.options)?;
-                let bound = compile_variant(program, &split.lifting, Some(Cluster { split, role: ClusterRole::Bound }), self.options)?;
+                let values = compile_variant(program, self.shader.lifting(Variant::S1), Some(Cluster { split, role: ClusterRole::Values }), self.options, false)?;
+                let bound = compile_variant(program, &split.lifting, Some(Cluster { split, role: ClusterRole::Bound }), self.options, true)?;
                 Ok([values, bound])
             })
             .as_ref()
@@ -512,12 +544,13 @@ impl JitShader {
         let n = self.shader.cluster_split().hulls_len;
         assert!(hulls.len() >= n, "bound_cluster: hulls are shorter than the hulls layout");
         INPUTS.with_borrow_mut(|inputs| {
-            inputs.clear();
-            inputs.resize(codegen::HULLS_BASE, 0.0);
+            // The point inputs before L's box are never read: the buffer is only sized, its L
+            // box and hulls written (clearing and refilling it was a fifth of a diffuse bound).
+            inputs.resize(codegen::HULLS_BASE + n, 0.0);
             for k in 0..3 {
                 put_iv(&mut inputs[POINT_INPUTS + 3 * k..], l[k]);
             }
-            inputs.extend_from_slice(&hulls[..n]);
+            inputs[codegen::HULLS_BASE..].copy_from_slice(&hulls[..n]);
             let mut out = [0.0f32; 6];
             self.call(c.func, inputs, params, &mut out);
             split(out)

@@ -82,26 +82,30 @@ fn prepare(scene: &Scene, mode: BoundMode, name: &str, compile: impl Fn(&Materia
     Ok(())
 }
 
-/// The bounding variants the integrators call: s2 (the photon mapper's importance
-/// functions, the path tracer's probe, and the cut integrators' receivers without unit
-/// directions) and, for lightcuts and mdlc, the cluster split's functions: for mdlc's gather
-/// clusters and for single receivers (lightcuts' shading points, mdlc's gather leaves), over
-/// their own hulls. With `gather_bounds = "boxes"`, s2 for single receivers and s3 for mdlc's
-/// clusters instead. The path tracer's bounds sampling builds over the cluster of each
-/// pixel's hits.
+/// The bounding variants the integrators call: s2 for unit inputs (`JitShader::bound_s2_unit`:
+/// the photon mapper's importance functions, and the cut integrators' single receivers:
+/// lightcuts' shading points, mdlc's gather leaves) and s2 (the path tracer's probe, and
+/// points without unit directions); for mdlc with several eye rays per pixel, the cluster
+/// split's functions for its gather clusters. With `gather_bounds = "boxes"`, s2 for single
+/// receivers and s3 for mdlc's clusters instead. The path tracer's bounds sampling builds
+/// over the cluster of each pixel's hits.
 fn prepare_bounds(scene: &Scene, kind: IntegratorKind, mode: BoundMode, stats: &mut Stats) -> Result<(), VariantError> {
     let t = Instant::now();
     prepare(scene, mode, Variant::S2.name(), |m| m.prepare(Variant::S2), stats)?;
-    if matches!(kind, IntegratorKind::Path | IntegratorKind::Photon) {
-        // Bounds sampling over a pixel's hits; importance functions from a point's own hulls.
+    if kind == IntegratorKind::Path {
         prepare(scene, mode, "cluster", Material::prepare_cluster, stats)?;
     }
     let cuts = matches!(kind, IntegratorKind::Lightcuts | IntegratorKind::Mdlc);
-    if cuts && scene.lightcuts.gather_bounds == GatherBounds::Hulls {
-        // Gather clusters, and single receivers, bounded from hulls (`CutSettings::gather_hulls`).
-        prepare(scene, mode, "cluster", Material::prepare_cluster, stats)?;
-    } else if kind == IntegratorKind::Mdlc && scene.render.spp > 1 {
-        prepare(scene, mode, Variant::S3.name(), |m| m.prepare(Variant::S3), stats)?;
+    if kind == IntegratorKind::Photon || (cuts && scene.lightcuts.gather_bounds == GatherBounds::Hulls) {
+        // Importance functions, and the cuts' single receivers (`CutSettings::gather_hulls`).
+        prepare(scene, mode, "s2-unit", Material::prepare_s2_unit, stats)?;
+    }
+    if kind == IntegratorKind::Mdlc && scene.render.spp > 1 {
+        if scene.lightcuts.gather_bounds == GatherBounds::Hulls {
+            prepare(scene, mode, "cluster", Material::prepare_cluster, stats)?;
+        } else {
+            prepare(scene, mode, Variant::S3.name(), |m| m.prepare(Variant::S3), stats)?;
+        }
     }
     stats.phase("compile bounds", t.elapsed());
     Ok(())

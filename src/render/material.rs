@@ -156,6 +156,28 @@ impl Material {
         }
     }
 
+    /// Compiles s2 for unit inputs (`JitShader::bound_s2_unit`), for the cut integrators'
+    /// receivers and the importance functions, if it is not compiled yet.
+    pub fn prepare_s2_unit(&self) -> Result<(), VariantError> {
+        self.shader.prepare_s2_unit().map_err(|error| VariantError { file: self.shader.shader().file.clone(), error })
+    }
+
+    /// Whether s2 for unit inputs is compiled (and so [`Material::bound_s2_unit`] usable).
+    pub fn has_s2_unit(&self) -> bool {
+        self.shader.s2_unit_stats().is_some()
+    }
+
+    /// s2 for unit inputs: s2's upper bound per channel with the unit-input facts, for a point
+    /// whose directions are unit (`ShadingPoint::has_unit_directions`, checked by the caller)
+    /// and unit light directions in `l`. Needs [`Material::prepare_s2_unit`] first.
+    #[inline]
+    pub fn bound_s2_unit(&self, sp: &ShadingPoint, l: &Box3) -> Vec3 {
+        match self.shader.bound_s2_unit_prepared(&sp.inputs, l, &self.params) {
+            Some((_, hi)) => Vec3::from_array(hi),
+            None => panic!("material `{}` ({}): s2 for unit inputs used without Material::prepare_s2_unit", self.name, self.shader.shader().file),
+        }
+    }
+
     /// Compiles the cluster split's functions of the material's shader (`lift::cluster`), for
     /// mdlc's gather-cluster bounds, if they are not compiled yet.
     pub fn prepare_cluster(&self) -> Result<(), VariantError> {
@@ -176,17 +198,6 @@ impl Material {
             self.unprepared_cluster();
         }
         split.hull_of_values(&values, hulls);
-    }
-
-    /// The hulls of one shading point, or `None` when the cluster split is not compiled
-    /// (unlike [`Material::cluster_hulls_at`], which needs it).
-    pub fn point_hulls(&self, sp: &ShadingPoint) -> Option<Vec<f32>> {
-        let split = self.shader.shader().cluster_split();
-        let mut values = vec![0.0; split.values_len];
-        self.shader.cluster_values_prepared(&sp.inputs, &self.params, &mut values)?;
-        let mut hulls = vec![0.0; split.hulls_len];
-        split.hull_of_values(&values, &mut hulls);
-        Some(hulls)
     }
 
     /// `into` becomes the hull of both clusters' hulls.

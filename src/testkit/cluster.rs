@@ -110,3 +110,34 @@ pub fn check_cluster(jit: &JitShader, points: &[PointInputs], l: &Box3, dirs: &[
     }
     Ok(report)
 }
+
+/// s2 for unit inputs at the point `x` over the light box `l`: the JIT's equals the
+/// interpreter's bit for bit, it lies inside s2's (the unit-input facts only narrow), and s1
+/// at `x` with `L` each of `dirs` (unit directions inside `l`) lies in it (NaN values
+/// excepted). `Err` describes the first failure.
+pub fn check_s2_unit(jit: &JitShader, x: &PointInputs, l: &Box3, dirs: &[[f32; 3]], params: &[[f32; 3]]) -> Result<BoxReport, String> {
+    let s = jit.shader();
+    let (lo, hi) = jit.bound_s2_unit(x, l, params).map_err(|e| e.to_string())?;
+    let mut boxes = crate::abi::BoxInputs::from_point(x);
+    boxes.l = *l;
+    let lifting = s.lifting(crate::abi::Variant::S2);
+    let want = interp::eval_bounds_unit(&s.program, lifting, &boxes, params, &s.textures).unwrap_or(([f32::NAN; 3], [f32::NAN; 3]));
+    if !(0..3).all(|c| same(want.0[c], lo[c]) && same(want.1[c], hi[c])) {
+        return Err(format!("{}: s2 for unit inputs at {x:?}, L {l:?}: interpreter {want:?}, JIT {:?}", s.file, (lo, hi)));
+    }
+    let (lo2, hi2) = jit.bound_s2(x, l, params).map_err(|e| e.to_string())?;
+    if (0..3).any(|c| lo[c] < lo2[c] || hi[c] > hi2[c]) {
+        return Err(format!("{}: s2 for unit inputs {:?} not inside s2's {:?} at {x:?}, L {l:?}", s.file, (lo, hi), (lo2, hi2)));
+    }
+    let mut report = BoxReport::new(lo, hi);
+    for d in dirs {
+        assert!((0..3).all(|c| l[c].contains(d[c])), "a light direction outside the box");
+        let mut y = *x;
+        y.l = *d;
+        let value = interp::eval_point(&s.program, &y, params, &s.textures);
+        if !report.record(value) {
+            return Err(format!("{}: s1 {value:?} at {y:?} outside s2 for unit inputs {:?} (L {l:?})", s.file, (lo, hi)));
+        }
+    }
+    Ok(report)
+}

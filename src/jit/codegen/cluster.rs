@@ -32,13 +32,13 @@ pub const HULLS_BASE: usize = POINT_INPUTS + 9;
 /// Which values the function uses (`needed[v]`): what flows into its result (the values
 /// function: into the frontier), except an `AssumeAbsUnit`'s bound where the function does
 /// not apply it, and in the bound function the operands of what it reads from hulls.
-pub(super) fn needed_values(program: &Program, cluster: Option<Cluster>) -> Vec<bool> {
+pub(super) fn needed_values(program: &Program, cluster: Option<Cluster>, unit_inputs: bool) -> Vec<bool> {
     let mut needed = vec![false; program.values.len()];
     match cluster {
         Some(c) if c.role == ClusterRole::Values => c.split.slots.iter().for_each(|s| needed[s.value.index()] = true),
         _ => needed[program.result.index()] = true,
     }
-    let applies_unit = cluster.is_some_and(|c| c.role == ClusterRole::Bound);
+    let applies_unit = unit_inputs;
     let mark = |v: Value, needed: &mut [bool]| {
         if !needed[v.index()] || cluster.is_some_and(|c| c.role == ClusterRole::Bound && c.split.slot(v).is_some()) {
             return;
@@ -94,9 +94,9 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     }
 
     /// Whether this function bounds only inputs the contract calls normalized (it applies
-    /// `AssumeAbsUnit`): the cluster bound.
+    /// `AssumeAbsUnit` and `AssumeDotUnit`): the cluster bound, and s2 for unit inputs.
     pub(super) fn bounds_unit_inputs(&self) -> bool {
-        self.cluster.is_some_and(|c| c.role == ClusterRole::Bound)
+        self.unit_inputs
     }
 
     /// In the values function: stores `v` if it is a frontier value.

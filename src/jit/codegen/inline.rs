@@ -384,6 +384,96 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
         Iv { lo, hi, nan: x.nan }
     }
 
+    /// `ival::assume_abs` inline, branch-free: `x` narrowed to `[-bound.hi, bound.hi]` where
+    /// the bound is not NaN, at least 0, and meets `x` (`ival::assume`); `x` otherwise.
+    pub(super) fn inline_assume_abs(&mut self, x: Iv, bound: Iv) -> Iv {
+        let zero = self.f32c(0.0);
+        let ge0 = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, bound.hi, zero);
+        let no_nan = self.b.ins().bxor_imm_u(bound.nan, 1);
+        let ok = self.b.ins().band(ge0, no_nan);
+        let lo = self.b.ins().fneg(bound.hi);
+        self.narrow_to(x, lo, bound.hi, ok)
+    }
+
+    /// `ival::assume(x, lo, hi)` where `ok` (an `i8` 0/1) holds, `x` elsewhere:
+    /// `l = lo > x.lo ? lo : x.lo`, `h = hi < x.hi ? hi : x.hi`, taken when `l <= h`.
+    fn narrow_to(&mut self, x: Iv, lo: ir::Value, hi: ir::Value, ok: ir::Value) -> Iv {
+        let l = self.max_of(lo, x.lo);
+        let h = self.min_of(hi, x.hi);
+        let meets = self.b.ins().fcmp(FloatCC::LessThanOrEqual, l, h);
+        let take = self.b.ins().band(ok, meets);
+        let lo = self.b.ins().select(take, l, x.lo);
+        let hi = self.b.ins().select(take, h, x.hi);
+        Iv { lo, hi, nan: x.nan }
+    }
+
+    /// `ival::assume_dot` inline, branch-free, operation for operation in f64 (the same
+    /// order, so the same bits): the candidate range from the gaps between the boxes, taken
+    /// only where `nb` is a finite bound up to 2^100 and every box end is finite, and only
+    /// where it meets `d` (`ival::assume`); `d` otherwise. Measured: a call with its 24
+    /// stores cost about 40-60 ns a dot product, the cluster bound of phong 2x s2.
+    pub(super) fn inline_assume_dot(&mut self, d: Iv, a: [Iv; 3], b: [Iv; 3], nb: Iv) -> Iv {
+        const RA: f64 = 1.0 + 1.0 / 2_097_152.0;
+        let f64c = |g: &mut Self, x: f64| g.b.ins().f64const(x);
+        // Which operands bound anything: finite ends, and 0 <= nb.hi <= 2^100 without NaN.
+        let zero = self.f32c(0.0);
+        let limit = self.f32c(f32::powi(2.0, 100));
+        let ge0 = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, nb.hi, zero);
+        let le_limit = self.b.ins().fcmp(FloatCC::LessThanOrEqual, nb.hi, limit);
+        let no_nan = self.b.ins().bxor_imm_u(nb.nan, 1);
+        let mut ok = self.b.ins().band(ge0, le_limit);
+        ok = self.b.ins().band(ok, no_nan);
+        let inf = self.f32c(f32::INFINITY);
+        for i in a.iter().chain(b.iter()) {
+            for end in [i.lo, i.hi] {
+                let m = self.b.ins().fabs(end);
+                let finite = self.b.ins().fcmp(FloatCC::LessThan, m, inf);
+                ok = self.b.ins().band(ok, finite);
+            }
+        }
+        let zero64 = f64c(self, 0.0);
+        let (mut near, mut far) = (zero64, zero64);
+        for k in 0..3 {
+            let (al, ah, bl, bh) = (self.to_f64(a[k].lo), self.to_f64(a[k].hi), self.to_f64(b[k].lo), self.to_f64(b[k].hi));
+            // gap = max(max(al - bh, bl - ah), 0), opposite = max(max(al + bl, -ah - bh), 0),
+            // as f64::max (no NaN here where `ok` holds).
+            let g1 = self.b.ins().fsub(al, bh);
+            let g2 = self.b.ins().fsub(bl, ah);
+            let gap = self.max_of(g1, g2);
+            let gap = self.max_of(gap, zero64);
+            let o1 = self.b.ins().fadd(al, bl);
+            let nah = self.b.ins().fneg(ah);
+            let o2 = self.b.ins().fsub(nah, bh);
+            let opposite = self.max_of(o1, o2);
+            let opposite = self.max_of(opposite, zero64);
+            let gg = self.b.ins().fmul(gap, gap);
+            near = self.b.ins().fadd(near, gg);
+            let oo = self.b.ins().fmul(opposite, opposite);
+            far = self.b.ins().fadd(far, oo);
+        }
+        let rb = self.to_f64(nb.hi);
+        let ra2 = f64c(self, RA * RA);
+        let rb2 = self.b.ins().fmul(rb, rb);
+        let s = self.b.ins().fadd(ra2, rb2);
+        let k = f64c(self, 3.000_000_2 * f64::powi(2.0, -24) * RA);
+        let r1 = self.b.ins().fmul(k, rb);
+        let sub = f64c(self, 3.0 * f64::powi(2.0, -150));
+        let r1 = self.b.ins().fadd(r1, sub);
+        let tiny = f64c(self, f64::powi(2.0, -40));
+        let r2 = self.b.ins().fmul(s, tiny);
+        let rounding = self.b.ins().fadd(r1, r2);
+        let two = f64c(self, 2.0);
+        let hi = self.b.ins().fsub(s, near);
+        let hi = self.b.ins().fdiv(hi, two);
+        let hi = self.b.ins().fadd(hi, rounding);
+        let lo = self.b.ins().fsub(s, far);
+        let lo = self.b.ins().fneg(lo);
+        let lo = self.b.ins().fdiv(lo, two);
+        let lo = self.b.ins().fsub(lo, rounding);
+        let (lo, hi) = self.outward(lo, hi);
+        self.narrow_to(d, lo, hi, ok)
+    }
+
     fn is_inf(&mut self, x: ir::Value) -> ir::Value {
         let m = self.b.ins().fabs(x);
         let inf = self.f32c(f32::INFINITY);

@@ -160,6 +160,10 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             Inst::Extract(_, k) => CV::I(self.to_box(ops[0])?[(*k as usize).min(2)]),
             Inst::Splat(_) => CV::X([self.to_iv(ops[0])?; 3]),
             Inst::Assume(_, lo, hi) => self.lifted_assume(*lo, *hi, ops)?,
+            Inst::AssumeAbs(..) | Inst::AssumeAbsUnit(..) if self.bail.is_some() => {
+                let (x, bound) = (self.to_iv(ops[0])?, self.to_iv(ops[1])?);
+                CV::I(self.inline_assume_abs(x, bound))
+            }
             Inst::AssumeAbs(..) | Inst::AssumeAbsUnit(..) => {
                 let (x, bound) = (self.to_iv(ops[0])?, self.to_iv(ops[1])?);
                 let mut args = Vec::with_capacity(6);
@@ -170,8 +174,12 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             Inst::AssumeDotUnit(..) => {
                 // Reached only where the function applies it (`control`: the cluster bound).
                 let (d, a, b, nb) = (self.to_iv(ops[0])?, self.to_box(ops[1])?, self.to_box(ops[2])?, self.to_iv(ops[3])?);
-                let args = self.store_intervals(&[d, a[0], a[1], a[2], b[0], b[1], b[2], nb]);
-                CV::I(self.call_iv("rt_assume_dot", vec![args])?)
+                if self.bail.is_some() {
+                    CV::I(self.inline_assume_dot(d, a, b, nb))
+                } else {
+                    let args = self.store_intervals(&[d, a[0], a[1], a[2], b[0], b[1], b[2], nb]);
+                    CV::I(self.call_iv("rt_assume_dot", vec![args])?)
+                }
             }
             Inst::AssumeMix(..) => {
                 let mut args = Vec::with_capacity(12);

@@ -153,6 +153,8 @@ pub struct Gen<'a, 'b, M: Module> {
     out: ir::Value,
     /// When emitting one of the cluster split's functions.
     cluster: Option<Cluster<'a>>,
+    /// Whether the function applies the unit-input facts (`Gen::bounds_unit_inputs`).
+    unit_inputs: bool,
     /// The values the function uses (`cluster::needed_values`); the others are not emitted.
     needed: Vec<bool>,
     slot: ir::StackSlot,
@@ -174,7 +176,8 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
     /// it is the inline fast path, which returns what `fallback` gives whenever its inline
     /// arithmetic bailed; without, every interval op but a few calls the runtime.
     /// With `cluster`, one of the cluster split's functions instead (`cluster`).
-    pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: &'a Lifting, fallback: Option<Fallback>, cluster: Option<Cluster<'a>>) -> Result<(), String> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn emit(b: FunctionBuilder<'b>, module: &'a mut M, imports: &'a Imports, program: &'a Program, lifting: &'a Lifting, fallback: Option<Fallback>, cluster: Option<Cluster<'a>>, unit_inputs: bool) -> Result<(), String> {
         let mode = lifting.variant;
         let ptr = module.target_config().pointer_type();
         let mut b = b;
@@ -193,7 +196,7 @@ impl<'a, 'b, M: Module> Gen<'a, 'b, M> {
             b.def_var(widths, zero);
             Bail { flag, widths }
         });
-        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], out: p[3], cluster, needed: cluster::needed_values(program, cluster), slot, ptr, bail, finite: HashSet::new(), maybe_infinite: HashSet::new() };
+        let mut g = Gen { b, module, imports, program, lifting, mode, vals: vec![None; program.values.len()], refs: HashMap::new(), inputs: p[0], params: p[1], textures: p[2], out: p[3], cluster, unit_inputs, needed: cluster::needed_values(program, cluster, unit_inputs), slot, ptr, bail, finite: HashSet::new(), maybe_infinite: HashSet::new() };
         g.body(&program.body)?;
         if cluster.is_some_and(|c| c.role == ClusterRole::Values) {
             // The frontier is stored where it is defined.

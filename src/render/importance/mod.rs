@@ -150,17 +150,17 @@ pub fn cell_value(hi: Vec3) -> f32 {
 }
 
 impl ImportanceFunction {
-    /// Builds the importance function of `material` at `sp`: from the cluster split's bound
-    /// over the point's own hulls when the split is compiled ([`Material::prepare_cluster`])
-    /// and the point's directions are unit (the bound then applies the unit-input facts: a
-    /// dot product of unit vectors within 1, and within what the distance between their
-    /// boxes allows, where s2's box corners reach past the sphere and a glossy power
-    /// explodes), else from s2. Needs [`Material::prepare`]`(Variant::S2)` first (else
+    /// Builds the importance function of `material` at `sp`: by s2 for unit inputs when it
+    /// is compiled ([`Material::prepare_s2_unit`]) and the point's directions are unit (the
+    /// unit-input facts: a dot product of unit vectors within 1, and within what the distance
+    /// between their boxes allows, where s2's box corners reach past the sphere and a glossy
+    /// power explodes), else by s2. Needs [`Material::prepare`]`(Variant::S2)` first (else
     /// [`Material::bound_s2`] panics).
     pub fn build(material: &Material, sp: &ShadingPoint, settings: &BuildSettings) -> ImportanceFunction {
-        match sp.has_unit_directions().then(|| material.point_hulls(sp)).flatten() {
-            Some(hulls) => ImportanceFunction::build_cluster(material, &hulls, settings),
-            None => ImportanceFunction::build_with(settings, |l| material.bound_s2(sp, l)),
+        if material.has_s2_unit() && sp.has_unit_directions() {
+            ImportanceFunction::build_with(settings, |l| material.bound_s2_unit(sp, l))
+        } else {
+            ImportanceFunction::build_with(settings, |l| material.bound_s2(sp, l))
         }
     }
 

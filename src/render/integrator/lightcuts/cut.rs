@@ -65,9 +65,9 @@ pub struct CutSettings {
     pub pixel_draws: bool,
     /// mdlc's gather clusters are bounded from their points' hulls (`lift::cluster`), not
     /// by s3 over their input boxes; and a single receiver (lightcuts' shading point, mdlc's
-    /// gather leaf) with unit directions from its own hulls, not by s2: the same code with
-    /// the unit-input facts, which s2 (sound for every member of the box of light directions,
-    /// unit or not) cannot apply.
+    /// gather leaf) with unit directions by s2 for unit inputs (`JitShader::bound_s2_unit`),
+    /// not s2: the same code with the unit-input facts, which s2 (sound for every member of
+    /// the box of light directions, unit or not) cannot apply.
     pub gather_hulls: bool,
 }
 
@@ -256,8 +256,8 @@ pub(crate) fn times_geometry(m: Vec3, g: f64) -> Vec3 {
 }
 
 /// The bound per unit intensity of a cluster at the shading point: `M_ub * G_ub` per
-/// channel. `hulls`: the point's own hulls ([`point_hulls`]), if it is bounded from them.
-pub fn cluster_bound(node: &Node, tree: &LightTree, sp: &ShadingPoint, mat: &Material, mode: BoundMode, hulls: Option<&[f32]>, c: &mut RenderCounters) -> Vec3 {
+/// channel. `unit`: the point is bounded by s2 for unit inputs ([`unit_receiver`]).
+pub fn cluster_bound(node: &Node, tree: &LightTree, sp: &ShadingPoint, mat: &Material, mode: BoundMode, unit: bool, c: &mut RenderCounters) -> Vec3 {
     let x = sp.p.as_dvec3();
     let Some((dlo, dhi, g)) = light_geometry(node, tree, x, x) else { return Vec3::ZERO };
     // One-sided receiver: directions below the geometric surface contribute nothing.
@@ -266,30 +266,27 @@ pub fn cluster_bound(node: &Node, tree: &LightTree, sp: &ShadingPoint, mat: &Mat
     }
     // Directional clusters hold unit vectors, which normalizing leaves as they are, so the
     // normalized box of their box contains every one of them too.
-    let unit: Box3 = normalized_box(dlo, dhi);
-    let m = material_bound(sp, mat, mode, &Directions { lo: dlo, hi: dhi, unit }, hulls, c);
+    let unit_box: Box3 = normalized_box(dlo, dhi);
+    let m = material_bound(sp, mat, mode, &Directions { lo: dlo, hi: dhi, unit: unit_box }, unit, c);
     times_geometry(m, g)
 }
 
-/// `M_ub`: the cluster bound over the point's own hulls, or s2 (or the hand-written bound),
-/// at least 0 (a negative s1 is clamped by nobody, so an all-negative bound still bounds it
-/// above: keep it at 0 only when below).
-fn material_bound(sp: &ShadingPoint, mat: &Material, mode: BoundMode, dirs: &Directions, hulls: Option<&[f32]>, c: &mut RenderCounters) -> Vec3 {
+/// `M_ub`: s2 for unit inputs, or s2 (or the hand-written bound), at least 0 (a negative s1
+/// is clamped by nobody, so an all-negative bound still bounds it above: keep it at 0 only
+/// when below).
+fn material_bound(sp: &ShadingPoint, mat: &Material, mode: BoundMode, dirs: &Directions, unit: bool, c: &mut RenderCounters) -> Vec3 {
     if let (BoundMode::Analytic, Some(model)) = (mode, &mat.analytic) {
         return analytic::bound(model, &Receivers::at(sp), dirs);
     }
     c.bound_evals += 1;
-    match hulls {
-        Some(h) => mat.bound_cluster(h, &dirs.unit).max(Vec3::ZERO),
-        None => mat.bound_s2(sp, &dirs.unit).max(Vec3::ZERO),
-    }
+    if unit { mat.bound_s2_unit(sp, &dirs.unit).max(Vec3::ZERO) } else { mat.bound_s2(sp, &dirs.unit).max(Vec3::ZERO) }
 }
 
-/// The hulls a single receiver's cluster bounds read (`CutSettings::gather_hulls`), when its
-/// material is bounded by its shader, its cluster split is compiled and its directions are
-/// unit; `None` otherwise (s2 then).
-pub(crate) fn point_hulls(sp: &ShadingPoint, mat: &Material, s: &CutSettings) -> Option<Vec<f32>> {
-    (s.gather_hulls && s.bounds.bounds_with_shader(mat) && sp.has_unit_directions()).then(|| mat.point_hulls(sp)).flatten()
+/// Whether a single receiver is bounded by s2 for unit inputs (`CutSettings::gather_hulls`):
+/// its material is bounded by its shader, that variant is compiled and the point's
+/// directions are unit; s2 otherwise.
+pub(crate) fn unit_receiver(sp: &ShadingPoint, mat: &Material, s: &CutSettings) -> bool {
+    s.gather_hulls && s.bounds.bounds_with_shader(mat) && mat.has_s2_unit() && sp.has_unit_directions()
 }
 
 /// Debug (`--check-bounds`): the exact contribution without visibility of every light below
@@ -333,7 +330,7 @@ pub struct Cut {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn evaluate(scene: &Scene, tree: &LightTree, (node_id, rep, salt): (u32, u32, u64), unit: Option<Vec3>, parent_bound: Option<Vec3>, (sp, mat, hulls): (&ShadingPoint, &Material, Option<&[f32]>), s: &CutSettings, c: &mut RenderCounters) -> Entry {
+fn evaluate(scene: &Scene, tree: &LightTree, (node_id, rep, salt): (u32, u32, u64), unit: Option<Vec3>, parent_bound: Option<Vec3>, (sp, mat, unit_inputs): (&ShadingPoint, &Material, bool), s: &CutSettings, c: &mut RenderCounters) -> Entry {
     let node = &tree.nodes[node_id as usize];
     if !node.is_leaf() {
         prefetch_other_draw(tree, node_id, rep, salt, s);
@@ -346,14 +343,14 @@ fn evaluate(scene: &Scene, tree: &LightTree, (node_id, rep, salt): (u32, u32, u6
     match parent_bound {
         Some(b) => Entry { key: key_of(b, node.intensity), id: node_id, unit, estimate, bound: b, tight: false, rep, salt: 0 },
         None => {
-            let b = tight_bound(tree, node_id, (sp, mat, hulls), s, c);
+            let b = tight_bound(tree, node_id, (sp, mat, unit_inputs), s, c);
             Entry { key: key_of(b, node.intensity), id: node_id, unit, estimate, bound: b, tight: true, rep, salt: 0 }
         }
     }
 }
 
-fn tight_bound(tree: &LightTree, node_id: u32, (sp, mat, hulls): (&ShadingPoint, &Material, Option<&[f32]>), s: &CutSettings, c: &mut RenderCounters) -> Vec3 {
-    let b = cluster_bound(&tree.nodes[node_id as usize], tree, sp, mat, s.bounds, hulls, c);
+fn tight_bound(tree: &LightTree, node_id: u32, (sp, mat, unit_inputs): (&ShadingPoint, &Material, bool), s: &CutSettings, c: &mut RenderCounters) -> Vec3 {
+    let b = cluster_bound(&tree.nodes[node_id as usize], tree, sp, mat, s.bounds, unit_inputs, c);
     if s.check_bounds {
         check_bound(tree, node_id, b, &[(sp, mat)], c);
     }
@@ -368,8 +365,7 @@ pub fn lightcut(scene: &Scene, tree: &LightTree, sp: &ShadingPoint, mat: &Materi
     let mut heap = CutHeap::with_capacity((s.max_cut as usize).min(tree.vpls.len()).min(1 << 16) + 4);
     let mut total = DVec3::ZERO;
     let mut stop = Stopping::new(s.error, s.spread as f64 * cuts_per_pixel.max(1) as f64);
-    let hulls = point_hulls(sp, mat, s);
-    let receiver = (sp, mat, hulls.as_deref());
+    let receiver = (sp, mat, unit_receiver(sp, mat, s));
     for &r in &tree.roots {
         let e = evaluate(scene, tree, (r, draw(tree, r, salt, s), salt), None, None, receiver, s, c);
         total += e.estimate.as_dvec3();

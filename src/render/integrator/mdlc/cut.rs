@@ -14,7 +14,7 @@ use crate::render::sampling::mix64;
 use crate::render::integrator::lightcuts::bounds::normalized_box;
 use crate::render::integrator::lightcuts::analytic::{self, Directions};
 use crate::render::integrator::lightcuts::heap::CutHeap;
-use crate::render::integrator::lightcuts::cut::{BoundMode, CutEntry, CutSettings, Stopping, check_bound, cluster_bound, draw, draw_child, key_of, prefetch_other_draw, light_geometry, rep_weight, times_geometry};
+use crate::render::integrator::lightcuts::cut::{BoundMode, CutEntry, CutSettings, Stopping, check_bound, cluster_bound, draw, draw_child, key_of, prefetch_other_draw, light_geometry, rep_weight, times_geometry, unit_receiver};
 use crate::render::integrator::lightcuts::tree::{ClusterKind, LightTree, Node};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
@@ -74,9 +74,7 @@ fn tight_bound(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32,
     let b = if gn.is_leaf() {
         let gp = &gt.points[gn.point as usize];
         let mat = &scene.materials[gp.material as usize];
-        // The leaf's own hulls, where it has them (`CutSettings::gather_hulls`).
-        let hulls = (gn.hulls != NO_HULLS && s.bounds.bounds_with_shader(mat)).then(|| gt.hulls_of(gn, mat));
-        cluster_bound(ln, tree, &gp.sp, mat, s.bounds, hulls, c)
+        cluster_bound(ln, tree, &gp.sp, mat, s.bounds, unit_receiver(&gp.sp, mat, s), c)
     } else {
         pair_bound(scene, gt, g, ln, tree, s, c)
     };
