@@ -1,8 +1,9 @@
 //! The photon integrator (`--integrator photon`): a white furnace, agreement with the path
 //! tracer on a small Cornell box and on one of a non-reciprocal shader (the adjoint BSDF),
 //! the reciprocity probe, SPPM's convergence, determinism across threads and crops, the
-//! `[photon]` keys' errors, the caustic map built only where a material is sharp, and the
-//! missing caustics of delta lights reported when there is none.
+//! `[photon]` keys' errors, the caustic map built only where a material is sharp, the
+//! missing caustics of delta lights reported when there is none, and the caustic's energy
+//! (area, point and sun lights) and the environment's photons against the path tracer.
 
 mod common;
 
@@ -494,19 +495,40 @@ enum CausticLight {
     Area,
     Point,
     Sun,
+    /// A lat-long map ([`write_sky_cap`]) bright only within 22.5° of the zenith, on the
+    /// side behind the screen: a soft sun overhead, importance-sampled as an environment.
+    /// The floor is grey under it.
+    Environment,
 }
 
-/// A screen (diffuse, facing -z) that no light reaches directly, lit by a GGX near-mirror
-/// tilted 45° under the light, which throws the light horizontally onto it: the screen's
-/// light is the caustic (light → sharp → screen) and little else, as the floor is black.
-/// A black baffle keeps a point or area light above the mirror off the screen; the sun
-/// shines straight down, grazing the screen.
-fn caustic_screen(dir: &Path, light: CausticLight, photon: &str) -> PathBuf {
+/// Writes a 64 x 32 lat-long environment EXR of radiance `value` within 22.5° of the zenith
+/// (the top four rows) on the +z side (`d.z > 0`: the outer half of the columns, u < 1/4
+/// or u > 3/4), and 0 elsewhere.
+fn write_sky_cap(path: &Path, value: f32) {
+    use shadecut::render::film::exr;
+    let (w, h) = (64u32, 32u32);
+    let mut film = Film::new(w, h, Window::full(w, h), &[]);
+    film.rgb = (0..w * h).map(|i| glam::Vec3::splat(if i / w < 4 && !(w / 4..3 * w / 4).contains(&(i % w)) { value } else { 0.0 })).collect();
+    exr::write(path, &film).unwrap_or_else(|e| panic!("{e}"));
+}
+
+/// A screen (diffuse, facing -z) that no light reaches directly, lit by a GGX mirror of
+/// `roughness` tilted 45° under the light, which throws the light horizontally onto it: the
+/// screen's light is the caustic (light → sharp → screen) and little else, as the floor is
+/// black. A black baffle keeps a point or area light above the mirror off the screen; the
+/// sun shines straight down, grazing the screen. The environment's cap lies behind the
+/// screen (none of it reaches the screen's front), and there the floor is grey: the screen
+/// has the caustic and the floor's light (light → floor → screen), about half each.
+fn caustic_screen(dir: &Path, light: CausticLight, roughness: f32, photon: &str) -> PathBuf {
     let ggx = common::root().join("shaders/ggx.sl");
     let light_text = match light {
         CausticLight::Area => "[[shape]]\ntype = \"quad\"\ncorners = [[-0.15, 3, -0.15], [0.15, 3, -0.15], [0.15, 3, 0.15], [-0.15, 3, 0.15]]\nmaterial = \"black\"\nemission = [60, 60, 60]\n",
         CausticLight::Point => "[[light]]\ntype = \"point\"\nposition = [0, 3, 0]\nintensity = [4, 4, 4]\n",
         CausticLight::Sun => "[[light]]\ntype = \"sun\"\ndirection = [0, 1, 0]\nirradiance = [2, 2, 2]\n",
+        CausticLight::Environment => {
+            write_sky_cap(&dir.join("sky-cap.exr"), 4.0);
+            "[[light]]\ntype = \"environment\"\nfile = \"sky-cap.exr\"\n"
+        }
     };
     let text = format!(
         r#"{head}
@@ -525,9 +547,13 @@ shader = "{diffuse}"
 params = {{ Kd = [0, 0, 0] }}
 two_sided = true
 
+[materials.grey]
+shader = "{diffuse}"
+params = {{ Kd = [0.5, 0.5, 0.5] }}
+
 [materials.mirror]
 shader = "{ggx}"
-params = {{ Kd = [0, 0, 0], F0 = [0.9, 0.9, 0.9], roughness = 0.1 }}
+params = {{ Kd = [0, 0, 0], F0 = [0.9, 0.9, 0.9], roughness = {roughness} }}
 two_sided = true
 
 [[shape]]
@@ -540,7 +566,7 @@ material = "white"
 name = "floor"
 type = "quad"
 corners = [[-3, 0, 3], [3, 0, 3], [3, 0, -3], [-3, 0, -3]]
-material = "black"
+material = "{floor}"
 
 [[shape]]
 name = "baffle"
@@ -556,10 +582,11 @@ material = "mirror"
 
 {light_text}"#,
         head = photon_head(24, 4, photon),
+        floor = if matches!(light, CausticLight::Environment) { "grey" } else { "black" },
         diffuse = common::diffuse_shader(),
         ggx = ggx.display()
     );
-    let path = dir.join(format!("caustic-{light:?}.toml"));
+    let path = dir.join(format!("caustic-{light:?}-{roughness}.toml"));
     std::fs::write(&path, text).unwrap();
     path
 }
@@ -579,7 +606,7 @@ fn missing_delta_light_caustics_are_reported() {
     let dir = common::render_temp_dir("photon-caustic-missing");
     let note = |s: &Stats| s.notes.iter().find(|(k, _)| k == "caustic map").map(|(_, t)| t.clone()).unwrap_or_default();
     for light in [CausticLight::Point, CausticLight::Sun] {
-        let mut scene = load_with(&caustic_screen(&dir, light, "photons = 20000\ncaustic_photons = 0\ngather_rays = 16"), &[]);
+        let mut scene = load_with(&caustic_screen(&dir, light, 0.1, "photons = 20000\ncaustic_photons = 0\ngather_rays = 16"), &[]);
         let mask = only_shape(&scene, "screen");
         let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
         assert_eq!(stats.counts["caustic_map"], 0);
@@ -588,8 +615,104 @@ fn missing_delta_light_caustics_are_reported() {
         let screen = mean_off_light(&image, &mask);
         assert!(screen[0] < 1e-3, "{light:?}: the screen is lit ({screen:?}) without a caustic map");
     }
-    let mut scene = load_with(&caustic_screen(&dir, CausticLight::Area, "photons = 20000\ncaustic_photons = 0\ngather_rays = 16"), &[]);
+    let mut scene = load_with(&caustic_screen(&dir, CausticLight::Area, 0.1, "photons = 20000\ncaustic_photons = 0\ngather_rays = 16"), &[]);
     let (_, stats) = render_full(&mut scene, IntegratorKind::Photon);
     assert_eq!(stats.counts["caustics_lost_delta_lights"], 0);
     assert!(!note(&stats).contains("missing"), "{:?}", stats.notes);
+}
+
+/// The mirror's roughness in the energy tests below: GGX 0.25 (α = 0.0625) is still sharp
+/// (importance peak 39/sr, above [`shadecut::render::integrator::photon::SHARP_PEAK`]), so
+/// the caustic map is built, yet blunt enough for the path tracer to find the caustic at a
+/// test's cost. At 0.1 (α = 0.01) eight path renders of 1M paths (16², 4096 spp) spread by
+/// 7-13% in the screen's mean (area, point, sun): a reference good to 1% would need about
+/// 100M paths, a minute per light.
+const ENERGY_ROUGHNESS: f32 = 0.25;
+
+/// The largest relative difference between the photon mapper's and the path tracer's mean
+/// over the screen in the energy tests. Measured on 2026-12-25 with photon and path seeds
+/// 1-8 at the tests' settings (by an exploration not kept): the standard deviation of one
+/// photon render's mean is 2.5% (area), 1.6% (point), 2.7% (sun) and 1.8% (environment),
+/// that of one path render's 0.9%, 1.0%, 0.8% and 0.6%. The photon noise is the maps' (the
+/// caustic renders with 4 and 16 eye samples a pixel agree to 1%). The difference of one
+/// render each thus has a standard deviation of at most 2.8% (sun), and 10% is 3.5 of it.
+/// The photon mapper's bias is small beside that: the eight renders' means were +1.3%,
+/// +0.7%, +0.9% and +0.7% off the path tracer's (standard errors 0.9%, 0.7%, 1.0% and
+/// 0.7%). It is density estimation's, and shrinks as the map grows: the environment's
+/// floor light alone (the mirror made black) was +4.2% at 20000 global photons, +1.9% at
+/// 80000 and +0.7% at 320000, so the test shoots 80000. Doubling the caustic map's power
+/// moves a caustic test's mean by about 90%, and doubling either of the environment's photon
+/// kinds the environment test's by 43-49%.
+const ENERGY_TOLERANCE: f64 = 0.10;
+
+/// The screen's mean (first channel: the scene is grey) with the photon mapper and with the
+/// path tracer (16², `spp`), each at the scene's seed, with the photon render's
+/// stats; asserts no NaN sample and that both means agree within [`ENERGY_TOLERANCE`].
+fn screen_means(path: &Path, spp: u32, what: &str) -> (f64, f64, Stats) {
+    let size = [("render.width", "16"), ("render.height", "16")];
+    let mut path_scene = load_with(path, &[size[0], size[1], ("render.spp", &spp.to_string())]);
+    let mask = only_shape(&path_scene, "screen");
+    assert!(mask.iter().filter(|m| **m).count() >= 128, "{what}: the screen covers too few pixels");
+    let t = std::time::Instant::now();
+    let (reference, path_stats) = render_full(&mut path_scene, IntegratorKind::Path);
+    let path_time = t.elapsed();
+    let mut scene = load_with(path, &size);
+    let t = std::time::Instant::now();
+    let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
+    let photon_time = t.elapsed();
+    assert_eq!(path_stats.counts["nan_samples"], 0, "{what}");
+    assert_eq!(stats.counts["nan_samples"], 0, "{what}");
+    assert_eq!(stats.counts["nan_photons"], 0, "{what}");
+    let (p, r) = (mean_off_light(&image, &mask)[0], mean_off_light(&reference, &mask)[0]);
+    eprintln!("{what}: screen mean photon {p:.5} ({:.1} s), path {r:.5} ({:.1} s): {:+.2}%; photons stored {} of {}, caustic photons {} of {}", photon_time.as_secs_f64(), path_time.as_secs_f64(), 100.0 * (p / r - 1.0), stats.counts["photons_stored"], stats.counts["photons_shot"], stats.counts["caustic_photons_stored"], stats.counts["caustic_photons_shot"]);
+    assert!(r > 0.01, "{what}: the path tracer's screen is dark ({r})");
+    assert!((p / r - 1.0).abs() < ENERGY_TOLERANCE, "{what}: the photon mapper's screen mean {p} is not the path tracer's {r} within {ENERGY_TOLERANCE}");
+    (p, r, stats)
+}
+
+/// The caustic's energy: on the screen lit only through the mirror ([`caustic_screen`], GGX
+/// [`ENERGY_ROUGHNESS`]), the photon mapper with a caustic map (25000 caustic photons) and
+/// the path tracer (2M paths) agree in the mean over the screen within
+/// [`ENERGY_TOLERANCE`], with an area, a point and a sun light (the test prints the means
+/// and times). The screen in view is the caustic region: it holds the caustic whole but for
+/// its glossy tails beyond the floor line and the edges of the view. The path tracer
+/// reaches the delta lights' caustics by next-event estimation at the glossy mirror.
+#[test]
+fn caustic_energy_agrees_with_path() {
+    let dir = common::render_temp_dir("photon-caustic-energy");
+    pool(2).install(|| {
+        for light in [CausticLight::Area, CausticLight::Point, CausticLight::Sun] {
+            let path = caustic_screen(&dir, light, ENERGY_ROUGHNESS, "photons = 20000\ncaustic_photons = 25000\ngather_rays = 16");
+            let (_, _, stats) = screen_means(&path, 8192, &format!("caustic, {light:?} light"));
+            assert_eq!(stats.counts["caustic_map"], 1, "{light:?}");
+            assert_eq!(stats.counts["caustic_photons_shot"], 25000, "{light:?}");
+            assert!(stats.counts["caustic_photons_stored"] > 2500, "{light:?}: {} caustic photons stored", stats.counts["caustic_photons_stored"]);
+        }
+    });
+}
+
+/// The environment's photons: on the caustic screen under a lat-long sky bright only in a
+/// cap overhead, behind the screen ([`CausticLight::Environment`]: the screen's light is
+/// the caustic and the grey floor's, about half each, and none straight from the sky), the
+/// environment is the only light, photons were emitted from it into both maps (the global
+/// map's 80000, drawn by the map's luminance through a disk of the scene's radius, light
+/// the floor; the caustic map's 10000, aimed at the mirror through a disk of its bounding
+/// sphere, the screen), and the photon mapper's mean over the screen is the path tracer's
+/// (1M paths) within [`ENERGY_TOLERANCE`] (the test prints them). The furnace has a
+/// constant environment; this one's importance sampling has a density of 0 on most of
+/// the sphere.
+#[test]
+fn environment_photons_agree_with_path() {
+    use shadecut::render::light::Light;
+    let dir = common::render_temp_dir("photon-environment");
+    let path = caustic_screen(&dir, CausticLight::Environment, ENERGY_ROUGHNESS, "photons = 80000\ncaustic_photons = 10000\ngather_rays = 16");
+    let scene = load_with(&path, &[]);
+    assert!(matches!(scene.lights.lights.as_slice(), [Light::Environment(_)]), "the environment is not the only light: {:?}", scene.lights.lights.len());
+    let (_, _, stats) = pool(2).install(|| screen_means(&path, 4096, "environment"));
+    assert_eq!(stats.counts["photons_shot"], 80000);
+    assert_eq!(stats.counts["caustic_photons_shot"], 10000);
+    assert_eq!(stats.counts["caustic_map"], 1);
+    // 2026-12-25: 41176 global and 1864 caustic photons stored.
+    assert!(stats.counts["photons_stored"] > 8000, "{} global photons stored", stats.counts["photons_stored"]);
+    assert!(stats.counts["caustic_photons_stored"] > 1000, "{} caustic photons stored", stats.counts["caustic_photons_stored"]);
 }
