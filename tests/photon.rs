@@ -642,7 +642,7 @@ const ENERGY_ROUGHNESS: f32 = 0.25;
 /// floor light alone (the mirror made black) was +4.2% at 20000 global photons, +1.9% at
 /// 80000 and +0.7% at 320000, so the test shoots 80000. Doubling the caustic map's power
 /// moves a caustic test's mean by about 90%, and doubling either of the environment's photon
-/// kinds the environment test's by 43-49%.
+/// kinds the environment test's by 42-47%.
 const ENERGY_TOLERANCE: f64 = 0.10;
 
 /// The screen's mean (first channel: the scene is grey) with the photon mapper and with the
