@@ -162,8 +162,10 @@ row() { # label, stats name, the sample's error column
     echo "| $1 | $(fmt_int "$(count "$j" primitives)") | $(count "$j" spp) | $(fmt_int "$(count "$j" vpls_direct)") | $(fmt_int "$(count "$j" vpls_indirect)") | $(calc "%.1f" "$(value "$j" cut_size_mean)") | $(secs "$(phase "$j" vpls)") | $(secs "$(phase "$j" "light tree")") | $(secs "$(phase "$j" "render mdlc")") | $(secs "$total") | $(calc "%.0fx" "$BRUTE_EST / $total") ($(calc "%.0f" "$BRUTE_LO / $total")-$(calc "%.0f" "$BRUTE_HI / $total")) | $(sample_err "$3") | $(rss_mib "$j") MiB |"
 }
 SMOKE=""
-if [ -n "$SET$SPP" ]; then
+if [[ -n $SPP || " $SET" == *" render."* ]]; then
     SMOKE="**A reduced run** (\`SET=\"$SET\"\`, \`SPP=$SPP\`): the paper's scene and settings except what these change (a smaller frame has wider pixels, so more pairs per pixel; a few eye rays per pixel say nothing about the paper's setting). The full run is \`cargo build --release && scripts/table1.sh\` (hours on 2 cores)."
+elif [ -n "$SET" ]; then
+    SMOKE="**The paper's frame and eye rays**, with \`SET=\"$SET\"\` (\`vpl.indirect=244000\` is the setting that leaves the paper's 50,000 indirect VPLs: scenes/tableau-paper.toml)."
 fi
 CPU=$(awk -F': ' '/^model name/ { print $2; exit }' /proc/cpuinfo)
 MEM=$(awk '/^MemTotal/ { printf "%.1f GiB", $2 / 1048576 }' /proc/meminfo)
