@@ -5,6 +5,7 @@
 #
 #   farm/measure-overhead.sh [SCENE] [DRIVER FLAGS...]      # default: scenes/cornell.toml
 #   RUNS=5 TILES="4 8 16" farm/measure-overhead.sh        # tile counts, each in every run
+#   TILES="2 256x128" farm/measure-overhead.sh              # WxH: --tile-size instead of --tiles
 #
 # The cluster's first farm job, which starts the driver's tile workers, is timed on its own
 # first; the runs after it reuse those workers, as a cluster's later jobs do.
@@ -23,6 +24,7 @@ venv=${VENV:-target/farm-venv}
 shadecut=${SHADECUT:-$PWD/target/release/shadecut}
 runs=${RUNS:-3}
 tiles=${TILES:-8}
+driver=${DRIVER:-farm/ray_render.py}  # another version of the driver, to compare
 scene=${1:-scenes/cornell.toml}
 shift || true
 work=$(mktemp -d /tmp/farm-measure-XXXX)
@@ -69,13 +71,14 @@ seconds() {
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
 # The cluster's first job starts the tile workers that later jobs reuse (--keep-workers).
 first=${tiles%% *}
-cold=$(seconds "$venv/bin/python" farm/ray_render.py "$scene" --address 127.0.0.1:$port --tiles "$first" -o "$work/farm.exr" "$@")
+split() { case $1 in *x*) echo --tile-size "$1";; *) echo --tiles "$1";; esac; }
+cold=$(seconds "$venv/bin/python" "$driver" "$scene" --address 127.0.0.1:$port $(split "$first") -o "$work/farm.exr" "$@")
 echo "first farm job on the cluster (starts the tile workers), $first tiles: $cold s (driver: $(tail -1 "$work/last.log"))"
 for run in $(seq "$runs"); do
     one=$(seconds "$shadecut" render "$scene" --threads 2 --quiet -o "$work/one.exr" "$@")
     echo "run $run: one render --threads 2: $one s"
     for count in $tiles; do
-        farm=$(seconds "$venv/bin/python" farm/ray_render.py "$scene" --address 127.0.0.1:$port --tiles "$count" -o "$work/farm.exr" "$@")
+        farm=$(seconds "$venv/bin/python" "$driver" "$scene" --address 127.0.0.1:$port $(split "$count") -o "$work/farm.exr" "$@")
         same=$("$venv/bin/python" -c "import sys; sys.path.insert(0, 'farm/tests'); from conftest import exr_pixels as p; print('the same pixel bits' if p(sys.argv[1]) == p(sys.argv[2]) else 'DIFFERENT PIXELS')" "$work/one.exr" "$work/farm.exr")
         echo "run $run: farm, 2 nodes x 1 CPU, $count tiles: $farm s, $(awk "BEGIN { printf \"%.2f\", $farm / $one }")x ($same; driver: $(tail -1 "$work/last.log"))"
     done
