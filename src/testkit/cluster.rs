@@ -96,6 +96,14 @@ pub fn check_cluster(jit: &JitShader, points: &[PointInputs], l: &Box3, dirs: &[
     if !(0..3).all(|c| same(want.0[c], lo[c]) && same(want.1[c], hi[c])) {
         return Err(format!("{}: cluster bound on hulls {hulls:?}, L {l:?}: interpreter {want:?}, JIT {:?}", s.file, (lo, hi)));
     }
+    s1_inside(jit, (lo, hi), points, l, dirs, params, &|| format!("the cluster bound (hulls {hulls:?}, L {l:?})"))
+}
+
+/// The report of the bound `(lo, hi)` over s1 at every point of `points` with `L` each of
+/// `dirs` (unit directions inside `l`); `Err` at the first value outside it (NaN values
+/// excepted), naming the bound as `what()` says.
+fn s1_inside(jit: &JitShader, (lo, hi): ([f32; 3], [f32; 3]), points: &[PointInputs], l: &Box3, dirs: &[[f32; 3]], params: &[[f32; 3]], what: &dyn Fn() -> String) -> Result<BoxReport, String> {
+    let s = jit.shader();
     let mut report = BoxReport::new(lo, hi);
     for x in points {
         for d in dirs {
@@ -104,7 +112,7 @@ pub fn check_cluster(jit: &JitShader, points: &[PointInputs], l: &Box3, dirs: &[
             y.l = *d;
             let value = interp::eval_point(&s.program, &y, params, &s.textures);
             if !report.record(value) {
-                return Err(format!("{}: s1 {value:?} at {y:?} outside the cluster bound {:?} (hulls {hulls:?}, L {l:?})", s.file, (lo, hi)));
+                return Err(format!("{}: s1 {value:?} at {y:?} outside {} {:?}", s.file, what(), (lo, hi)));
             }
         }
     }
@@ -129,15 +137,5 @@ pub fn check_s2_unit(jit: &JitShader, x: &PointInputs, l: &Box3, dirs: &[[f32; 3
     if (0..3).any(|c| lo[c] < lo2[c] || hi[c] > hi2[c]) {
         return Err(format!("{}: s2 for unit inputs {:?} not inside s2's {:?} at {x:?}, L {l:?}", s.file, (lo, hi), (lo2, hi2)));
     }
-    let mut report = BoxReport::new(lo, hi);
-    for d in dirs {
-        assert!((0..3).all(|c| l[c].contains(d[c])), "a light direction outside the box");
-        let mut y = *x;
-        y.l = *d;
-        let value = interp::eval_point(&s.program, &y, params, &s.textures);
-        if !report.record(value) {
-            return Err(format!("{}: s1 {value:?} at {y:?} outside s2 for unit inputs {:?} (L {l:?})", s.file, (lo, hi)));
-        }
-    }
-    Ok(report)
+    s1_inside(jit, (lo, hi), std::slice::from_ref(x), l, dirs, params, &|| format!("s2 for unit inputs (L {l:?})"))
 }

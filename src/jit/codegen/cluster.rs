@@ -38,14 +38,13 @@ pub(super) fn needed_values(program: &Program, cluster: Option<Cluster>, unit_in
         Some(c) if c.role == ClusterRole::Values => c.split.slots.iter().for_each(|s| needed[s.value.index()] = true),
         _ => needed[program.result.index()] = true,
     }
-    let applies_unit = unit_inputs;
     let mark = |v: Value, needed: &mut [bool]| {
         if !needed[v.index()] || cluster.is_some_and(|c| c.role == ClusterRole::Bound && c.split.slot(v).is_some()) {
             return;
         }
         let inst = program.inst(v);
         let ops = inst.operands();
-        let used = if matches!(inst, Inst::AssumeAbsUnit(..) | Inst::AssumeDotUnit(..)) && !applies_unit { &ops[..1] } else { &ops[..] };
+        let used = if matches!(inst, Inst::AssumeAbsUnit(..) | Inst::AssumeDotUnit(..)) && !unit_inputs { &ops[..1] } else { &ops[..] };
         for o in used {
             needed[o.index()] = true;
         }

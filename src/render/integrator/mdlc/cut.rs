@@ -14,7 +14,7 @@ use crate::render::sampling::mix64;
 use crate::render::integrator::lightcuts::bounds::normalized_box;
 use crate::render::integrator::lightcuts::analytic::{self, Directions};
 use crate::render::integrator::lightcuts::heap::CutHeap;
-use crate::render::integrator::lightcuts::cut::{BoundMode, CutEntry, CutSettings, Stopping, check_bound, cluster_bound, draw, draw_child, key_of, prefetch_other_draw, light_geometry, rep_weight, times_geometry, unit_receiver};
+use crate::render::integrator::lightcuts::cut::{BoundMode, CutEntry, CutSettings, Stopping, check_bound, cluster_bound, draw, draw_child, key_of, prefetch_other_draw, light_geometry, rep_weight, times_geometry};
 use crate::render::integrator::lightcuts::tree::{ClusterKind, LightTree, Node};
 use crate::render::scene::Scene;
 use crate::render::stats::RenderCounters;
@@ -74,7 +74,10 @@ fn tight_bound(scene: &Scene, gt: &GatherTree, g: u32, tree: &LightTree, l: u32,
     let b = if gn.is_leaf() {
         let gp = &gt.points[gn.point as usize];
         let mat = &scene.materials[gp.material as usize];
-        cluster_bound(ln, tree, &gp.sp, mat, s.bounds, unit_receiver(&gp.sp, mat, s), c)
+        // A leaf has hulls exactly where its material is bounded from hulls and its point's
+        // directions are unit (`GatherTree::build`): what `unit_receiver` would find again.
+        let unit = gn.hulls != NO_HULLS && mat.has_s2_unit();
+        cluster_bound(ln, tree, &gp.sp, mat, s.bounds, unit, c)
     } else {
         pair_bound(scene, gt, g, ln, tree, s, c)
     };
