@@ -76,6 +76,7 @@ stat_record! {
         shadow_rays,
         sharp_materials,
         spp,
+        triangles,
         vpls,
         vpls_direct,
         vpls_indirect,

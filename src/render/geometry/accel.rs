@@ -158,6 +158,11 @@ impl Accel {
         self.refs.len()
     }
 
+    /// The triangles of every mesh (a fur ribbon segment's two among them: one primitive).
+    pub fn triangle_count(&self) -> usize {
+        self.shapes.iter().map(|s| if let Geometry::Mesh(m) = &s.geometry { m.indices.len() } else { 0 }).sum()
+    }
+
     /// Bytes held for tracing and shading: BVH nodes, the primitives' references in BVH order
     /// (and their inline copies), and the shapes' vertex and index arrays.
     pub fn memory_bytes(&self) -> usize {

@@ -223,6 +223,7 @@ impl Scene {
             }
         };
         add(&mut stats.counts.primitives, accel.primitive_count() as u64);
+        add(&mut stats.counts.triangles, accel.triangle_count() as u64);
         add(&mut stats.counts.geometry_bytes, accel.memory_bytes() as u64);
         let lights = Lights::new(&accel, others);
         let inputs = ctx.inputs.into_inner();
