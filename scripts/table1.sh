@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # scripts/table1.sh: a row of the paper's Table 1 (multidimensional lightcuts) beside ours,
-# written to the scene's own section of docs/TABLE1.md (a run of another scene keeps the
-# others' sections). Every figure comes from a shadecut command run here:
+# written to the section of docs/TABLE1.md for the scene and its SET keys (a run of another
+# scene, or with other keys, keeps the others' sections). Every figure comes from a shadecut command run here:
 #
 #   1. `render` of the whole frame with mdlc, once with the shader bounds and once with
 #      `--set lightcuts.bounds=analytic` (hand-written ones where a material has a model;
@@ -229,15 +229,17 @@ SMOKE=""
 if [[ -n $SPP || " $SET" == *" render."* ]]; then
     SMOKE="**A reduced run** (\`SET=\"$SET\"\`, \`SPP=$SPP\`): the paper's scene and settings except what these change (a smaller frame has wider pixels, so more pairs per pixel; a few eye rays per pixel say nothing about the paper's setting). The full run is \`cargo build --release && scripts/table1.sh\` (hours on 2 cores)."
 elif [ -n "$SET" ]; then
-    SMOKE="**The paper's frame and eye rays**, with \`SET=\"$SET\"\` (\`vpl.indirect=244000\` is the setting that leaves the paper's 50,000 indirect VPLs: scenes/tableau-paper.toml)."
+    SMOKE="**The paper's frame and eye rays**, with \`SET=\"$SET\"\`$([[ " $SET" == *" vpl.indirect=244000"* ]] && echo " (\`vpl.indirect=244000\` is the setting that leaves the paper's 50,000 indirect VPLs: scenes/tableau-paper.toml)")."
 fi
 CPU=$(awk -F': ' '/^model name/ { print $2; exit }' /proc/cpuinfo)
 MEM=$(awk '/^MemTotal/ { printf "%.1f GiB", $2 / 1048576 }' /proc/meminfo)
-BEGIN_MARK="<!-- table1.sh: begin $SCENE -->"
-END_MARK="<!-- table1.sh: end $SCENE -->"
+# A section per scene and SET: a run with other keys set is a row of its own.
+SECTION="$SCENE${SET:+ SET=\"$SET\"}"
+BEGIN_MARK="<!-- table1.sh: begin $SECTION -->"
+END_MARK="<!-- table1.sh: end $SECTION -->"
 {
     echo "$BEGIN_MARK"
-    echo "## $TITLE: \`$SCENE\`"
+    echo "## $TITLE: \`$SCENE\`${SET:+, \`SET=\"$SET\"\`}"
     echo
     [ -n "$SMOKE" ] && { echo "$SMOKE"; echo; }
     echo "Made by \`$RUN_COMMAND\` at commit $RUN_COMMIT on $RUN_DATE, from \`$SCENE\` at ${WIDTH}x${HEIGHT}.$([ -n "$RESUME" ] && echo " Resumed (\`RESUME=1\`, what the work folder lacked rendered and the table written) at commit $(git describe --always --dirty 2>/dev/null || echo unknown) on $(date -u '+%Y-%m-%d %H:%M UTC').")"
@@ -304,4 +306,4 @@ END_MARK="<!-- table1.sh: end $SCENE -->"
     fi
 } >"$OUT.tmp"
 mv "$OUT.tmp" "$OUT"
-echo "table1.sh: wrote the $SCENE section of $OUT" >&2
+echo "table1.sh: wrote the $SECTION section of $OUT" >&2
