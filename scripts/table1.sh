@@ -229,7 +229,7 @@ SMOKE=""
 if [[ -n $SPP || " $SET" == *" render."* ]]; then
     SMOKE="**A reduced run** (\`SET=\"$SET\"\`, \`SPP=$SPP\`): the paper's scene and settings except what these change (a smaller frame has wider pixels, so more pairs per pixel; a few eye rays per pixel say nothing about the paper's setting). The full run is \`cargo build --release && scripts/table1.sh\` (hours on 2 cores)."
 elif [ -n "$SET" ]; then
-    SMOKE="**The paper's frame and eye rays**, with \`SET=\"$SET\"\`$([[ " $SET" == *" vpl.indirect=244000"* ]] && echo " (\`vpl.indirect=244000\` is the setting that leaves the paper's 50,000 indirect VPLs: scenes/tableau-paper.toml)")."
+    SMOKE="**The paper's frame and eye rays**, with \`SET=\"$SET\"\`$([[ " $SET" == *" vpl.indirect=244000"* ]] && echo " (\`vpl.indirect=244000\` is the setting that leaves the paper's 50,000 indirect VPLs: scenes/tableau-paper.toml)" || true)."
 fi
 CPU=$(awk -F': ' '/^model name/ { print $2; exit }' /proc/cpuinfo)
 MEM=$(awk '/^MemTotal/ { printf "%.1f GiB", $2 / 1048576 }' /proc/meminfo)
