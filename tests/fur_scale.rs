@@ -91,6 +91,15 @@ fn the_fur_scene_has_its_stated_triangles_the_same_on_every_load() {
         Scene::load(&path, &Overrides::default(), &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"))
     };
     let (first, second) = (summary(&load(20_000)), summary(&load(20_000)));
+    // What `--stats` reports, and Table 1's triangles column reads (scripts/table1.sh): the
+    // triangles, not the BVH's primitives (in a scene above the inline layout's size, a fur
+    // ribbon segment's two triangles are one primitive).
+    let mut stats = Stats::default();
+    let scene = Scene::load(&scaled_fur_scene(&dir, 20_000), &Overrides::default(), &mut stats).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(stats.counts.triangles, Some(first.0), "counts.triangles");
+    let compact = Accel::build_compact(scene.accel.shapes.clone());
+    assert_eq!(compact.triangle_count() as u64, first.0, "the compact layout's triangles");
+    assert_eq!(compact.primitive_count() as u64, first.0 - 4 * 20_000, "the compact layout: a primitive per fur ribbon segment");
     assert_eq!(first, second, "the same scene loaded twice");
     // The comment's count: 8 triangles a strand (4 segments), the bunny's 3,674 and the
     // ground's 2; at 1,250,000 strands that is 10,003,676.
