@@ -62,10 +62,10 @@ EXACT_CROP=${EXACT_CROP:-318,238,322,242}
 SET=${SET:-}
 SPP=${SPP:-}
 BOUNDS=${BOUNDS:-interval analytic}
-for b in $BOUNDS; do [[ $b == interval || $b == analytic ]] || { echo "table1.sh: BOUNDS: \`$b\` is not interval or analytic" >&2; exit 1; }; done
-[[ " $BOUNDS " == *" interval "* ]] || { echo "table1.sh: BOUNDS must hold interval (the shader bounds' row)" >&2; exit 1; }
 
 die() { echo "table1.sh: $*" >&2; exit 1; }
+for b in $BOUNDS; do [[ $b == interval || $b == analytic ]] || die "BOUNDS: \`$b\` is not interval or analytic"; done
+[[ " $BOUNDS " == *" interval "* ]] || die "BOUNDS must hold interval (the shader bounds' row)"
 [ -x "$BIN" ] || die "$BIN not found: run cargo build --release first"
 command -v jq >/dev/null || die "needs jq"
 [ -x /usr/bin/time ] || die "needs /usr/bin/time (GNU time, for the peak RSS)"
@@ -211,19 +211,9 @@ sample_err() { # column offset of the bounds kind: mean relative error, mean sig
 }
 rel_of() { awk '/^mean relative error/ { printf "%.2f%%", 100 * $4 }' "$1"; }
 shift_of() { awk '/^mean difference/ { printf "R %s G %s B %s", $4, $6, $8 }' "$1"; }
-# The scene's triangles (`counts.triangles`; a fur ribbon segment's two are one primitive). A
-# run by a binary that did not count them: from a one-pixel render by this one.
-triangles() {
-    local t; t=$(count "$1" triangles)
-    if [ "$t" = 0 ]; then
-        [ -f "$WORK/triangles.json" ] || "$BIN" render "$SCENE" "${ARGS[@]}" -q --integrator path --spp 1 --threads 1 --crop 0,0,1,1 --stats "$WORK/triangles.json" -o "$WORK/triangles.exr" >"$WORK/triangles.log" 2>&1 || die "the triangle count's render failed"
-        t=$(count triangles triangles)
-    fi
-    echo "$t"
-}
 row() { # label, stats name, the sample's error column
     local j=$2 total; total=$(mdlc_total "$j")
-    echo "| $1 | $(fmt_int "$(triangles "$j")") | $(count "$j" spp) | $(fmt_int "$(count "$j" vpls_direct)") | $(fmt_int "$(count "$j" vpls_indirect)") | $(calc "%.1f" "$(value "$j" cut_size_mean)") | $(secs "$(phase "$j" vpls)") | $(secs "$(phase "$j" "light tree")") | $(secs "$(phase "$j" "render mdlc")") | $(secs "$total") | $(calc "%.0fx" "$BRUTE_EST / $total") ($(calc "%.0f" "$BRUTE_LO / $total")-$(calc "%.0f" "$BRUTE_HI / $total")) | $(sample_err "$3") | $(rss_mib "$j") MiB |"
+    echo "| $1 | $(fmt_int "$(count "$j" triangles)") | $(count "$j" spp) | $(fmt_int "$(count "$j" vpls_direct)") | $(fmt_int "$(count "$j" vpls_indirect)") | $(calc "%.1f" "$(value "$j" cut_size_mean)") | $(secs "$(phase "$j" vpls)") | $(secs "$(phase "$j" "light tree")") | $(secs "$(phase "$j" "render mdlc")") | $(secs "$total") | $(calc "%.0fx" "$BRUTE_EST / $total") ($(calc "%.0f" "$BRUTE_LO / $total")-$(calc "%.0f" "$BRUTE_HI / $total")) | $(sample_err "$3") | $(rss_mib "$j") MiB |"
 }
 SMOKE=""
 if [[ -n $SPP || " $SET" == *" render."* ]]; then
@@ -276,15 +266,11 @@ END_MARK="<!-- table1.sh: end $SECTION -->"
     echo
     echo "### The sample"
     echo
-    if has_bounds analytic; then
-        echo "| # | pixel | brute | rel. error shader bounds | rel. error hand-written |"
-        echo "|---|---|---|---|---|"
-        awk -F'\t' '{ printf "| %d | %d, %d | %.4g s | %s | %s |\n", $1 + 1, $2, $3, $4, ($7 > 0 ? sprintf("%.2f%%", 100 * $5) : "below floor"), ($10 > 0 ? sprintf("%.2f%%", 100 * $8) : "below floor") }' "$WORK/sample.tsv"
-    else
-        echo "| # | pixel | brute | rel. error shader bounds |"
-        echo "|---|---|---|---|"
-        awk -F'\t' '{ printf "| %d | %d, %d | %.4g s | %s |\n", $1 + 1, $2, $3, $4, ($7 > 0 ? sprintf("%.2f%%", 100 * $5) : "below floor") }' "$WORK/sample.tsv"
-    fi
+    hw=0; has_bounds analytic && hw=1
+    echo "| # | pixel | brute | rel. error shader bounds |$( ((hw)) && echo " rel. error hand-written |" || true)"
+    echo "|---|---|---|---|$( ((hw)) && echo "---|" || true)"
+    awk -F'\t' -v hw="$hw" 'function rel(e, n) { return n > 0 ? sprintf("%.2f%%", 100 * e) : "below floor" }
+        { printf "| %d | %d, %d | %.4g s | %s |", $1 + 1, $2, $3, $4, rel($5, $7); if (hw) printf " %s |", rel($8, $10); printf "\n" }' "$WORK/sample.tsv"
     echo "$END_MARK"
 } >"$WORK/section.md"
 
@@ -299,7 +285,7 @@ END_MARK="<!-- table1.sh: end $SECTION -->"
         if [ -s "$OUT" ]; then cat "$OUT"; echo; else
             echo "# Table 1: multidimensional lightcuts, the paper's figures and ours"
             echo
-            echo "<!-- Written by scripts/table1.sh, a section per scene; do not edit by hand. -->"
+            echo "<!-- Written by scripts/table1.sh, a section per scene and SET; do not edit by hand. -->"
             echo
         fi
         cat "$WORK/section.md"
