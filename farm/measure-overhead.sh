@@ -6,6 +6,7 @@
 #   farm/measure-overhead.sh [SCENE] [DRIVER FLAGS...]      # default: scenes/cornell.toml
 #   RUNS=5 TILES="4 8 16" farm/measure-overhead.sh        # tile counts, each in every run
 #   TILES="2 256x128" farm/measure-overhead.sh              # WxH: --tile-size instead of --tiles
+#   WARM=1 farm/measure-overhead.sh                         # jobs handed to a warm driver too
 #
 # The cluster's first farm job, which starts the driver's tile workers, is timed on its own
 # first; the runs after it reuse those workers, as a cluster's later jobs do.
@@ -68,10 +69,24 @@ seconds() {
     t1=$(date +%s.%N)
     awk "BEGIN { printf \"%.2f\", $t1 - $t0 }"
 }
+report() {  # $farm against $one, and whether the pixels are the one render's
+    local same
+    same=$("$venv/bin/python" -c "import sys; sys.path.insert(0, 'farm/tests'); from conftest import exr_pixels as p; print('the same pixel bits' if p(sys.argv[1]) == p(sys.argv[2]) else 'DIFFERENT PIXELS')" "$work/one.exr" "$work/farm.exr")
+    echo "$1: $farm s, $(awk "BEGIN { printf \"%.2f\", $farm / $one }")x ($same; driver: $(tail -1 "$work/last.log"))"
+}
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
 # The cluster's first job starts the tile workers that later jobs reuse (--keep-workers).
 first=${tiles%% *}
 split() { case $1 in *x*) echo --tile-size "$1";; *) echo --tiles "$1";; esac; }
+warm=${WARM:-0}
+if [ "$warm" = 1 ]; then
+    # A warm driver (farm/ray_render.py --serve): Python and Ray's import paid once.
+    sock="$work/farm.sock"
+    setsid "$venv/bin/python" "$driver" --serve "$sock" --address 127.0.0.1:$port >"$work/warm.log" 2>&1 &
+    groups+=($!)
+    disown
+    until grep -q "listening on" "$work/warm.log"; do sleep 0.2; done
+fi
 cold=$(seconds "$venv/bin/python" "$driver" "$scene" --address 127.0.0.1:$port $(split "$first") -o "$work/farm.exr" "$@")
 echo "first farm job on the cluster (starts the tile workers), $first tiles: $cold s (driver: $(tail -1 "$work/last.log"))"
 for run in $(seq "$runs"); do
@@ -79,8 +94,11 @@ for run in $(seq "$runs"); do
     echo "run $run: one render --threads 2: $one s"
     for count in $tiles; do
         farm=$(seconds "$venv/bin/python" "$driver" "$scene" --address 127.0.0.1:$port $(split "$count") -o "$work/farm.exr" "$@")
-        same=$("$venv/bin/python" -c "import sys; sys.path.insert(0, 'farm/tests'); from conftest import exr_pixels as p; print('the same pixel bits' if p(sys.argv[1]) == p(sys.argv[2]) else 'DIFFERENT PIXELS')" "$work/one.exr" "$work/farm.exr")
-        echo "run $run: farm, 2 nodes x 1 CPU, $count tiles: $farm s, $(awk "BEGIN { printf \"%.2f\", $farm / $one }")x ($same; driver: $(tail -1 "$work/last.log"))"
+        report "run $run: farm, 2 nodes x 1 CPU, $count tiles"
+        if [ "$warm" = 1 ]; then
+            farm=$(seconds "$venv/bin/python" "$driver" "$scene" --server "$sock" $(split "$count") -o "$work/farm.exr" "$@")
+            report "run $run: farm by the warm driver, $count tiles"
+        fi
     done
 done
 echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)"

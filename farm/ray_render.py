@@ -33,6 +33,7 @@ import re
 import select
 import shutil
 import signal
+import socket
 import stat
 import subprocess
 import sys
@@ -42,10 +43,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from tqdm import tqdm
-
 # Ray is imported by main() once the first frame's input listing has started (importing it
-# takes 0.4-0.6 s): the pure parts of this file import without it.
+# takes 0.4-0.8 s), and tqdm by the job (0.1 s): the pure parts of this file, and a client of
+# a warm driver, import without them.
 
 # Flags the driver sets itself on each tile's command line.
 DRIVER_OWNED_FLAGS = ("--crop", "--stats", "--threads", "--list-inputs", "--output", "-o")
@@ -390,6 +390,7 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
     parser.add_argument("--retries", type=int, default=3, help="times Ray reruns a tile whose worker or node dies")
     parser.add_argument("--keep-workers", type=float, default=300, metavar="SECONDS", help="tile workers (one per --cpus-per-tile CPUs of each node, holding them) stay this long after their last tile for the next job (default 300); 0: end them and run the tiles as plain Ray tasks")
     parser.add_argument("--shadecut", default=os.environ.get("SHADECUT") or shutil.which("shadecut") or "shadecut", help="the driver's shadecut (listing and merge)")
+    parser.add_argument("--server", metavar="SOCKET", help=f"hand the job to a warm driver listening there (`--serve SOCKET`; default: {SERVER_ENV})")
     parser.add_argument("--ship-binary", action="store_true", help="send the driver's shadecut to the nodes instead of using the one on their PATH")
     args, render_args = parser.parse_known_args(argv)
     for flag in render_args:
@@ -407,17 +408,15 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
 
 
 def main(argv: list[str]) -> int:
+    if "--serve" in argv:
+        return serve(argv)
+    server, argv = server_of(argv)
+    if server is not None:
+        return submit(server, argv)
     args, render_args = parse_args(argv)
     first_listing = Listing(args.shadecut, args.scene, for_frame(render_args, args.frame_list[0]))
     trace("listing started")
-    # Ray registers serializers for pydantic models whenever pydantic can be imported, and so
-    # imports it at the driver's first call: 0.3 s a job where it is installed (ray[default]
-    # and openjd-cli pull it in; docs/PERFORMANCE.md). The driver sends no pydantic model, so
-    # it hides pydantic from Ray, which then takes it as not installed.
-    if "pydantic" not in sys.modules:
-        sys.modules["pydantic"] = None
-    import ray
-
+    ray = import_ray()
     trace("ray imported")
     ray.init(address=args.address, logging_level="ERROR", log_to_driver=False)
     trace("connected")
@@ -439,6 +438,232 @@ def main(argv: list[str]) -> int:
         os._exit(0)
     ray.shutdown()
     return code
+
+
+def import_ray():
+    # Ray registers serializers for pydantic models whenever pydantic can be imported, and so
+    # imports it at the driver's first call: 0.3 s a job where it is installed (ray[default]
+    # and openjd-cli pull it in; docs/PERFORMANCE.md). The driver sends no pydantic model, so
+    # it hides pydantic from Ray, which then takes it as not installed.
+    if "pydantic" not in sys.modules:
+        sys.modules["pydantic"] = None
+    import ray
+
+    return ray
+
+
+# --- the warm driver: one driver process kept running, handed jobs over a Unix socket ---
+#
+# Starting Python and importing Ray cost 0.3-0.8 s a job, before any tile runs; on a frame of a
+# few seconds that alone is more than the farm's other costs (docs/PERFORMANCE.md). A warm
+# driver (`--serve SOCKET`) imports Ray and connects once; `--server SOCKET` (or
+# SHADECUT_FARM_SERVER) makes this file a client that imports neither Ray nor tqdm, sends its
+# command line, working folder and shadecut's location, and relays the job's output and exit
+# code. Ray still places every tile: the warm driver is the same driver, run once for many
+# jobs, one job at a time in the order they connect. Client and warm driver share a
+# filesystem (the scene is read and the output written by the warm driver, as by a driver).
+
+SERVER_ENV = "SHADECUT_FARM_SERVER"
+# What of the client's environment a job sees: where shadecut is (the --shadecut default).
+FORWARDED_ENV = ("SHADECUT", "PATH")
+
+
+def server_of(argv: list[str]) -> tuple[str | None, list[str]]:
+    """The warm driver's socket from `--server PATH` (or `--server=PATH`) or the environment,
+    and the command line without the flag."""
+    server = os.environ.get(SERVER_ENV) or None
+    rest: list[str] = []
+    k = 0
+    while k < len(argv):
+        if argv[k] == "--server" and k + 1 < len(argv):
+            server = argv[k + 1]
+            k += 2
+            continue
+        if argv[k].startswith("--server="):
+            server = argv[k].split("=", 1)[1]
+        else:
+            rest.append(argv[k])
+        k += 1
+    return server, rest
+
+
+def send_line(connection: socket.socket, message: dict) -> None:
+    connection.sendall(json.dumps(message).encode() + b"\n")
+
+
+def submit(server: str, argv: list[str]) -> int:
+    """The client: the job's output as it comes, and its exit code."""
+    connection = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        connection.connect(server)
+    except OSError as error:
+        print(f"error: no warm farm driver at {server} ({error.strerror}): start one with `python farm/ray_render.py --serve {server}`, or unset {SERVER_ENV}", file=sys.stderr)
+        return 2
+    with connection:
+        env = {k: os.environ[k] for k in FORWARDED_ENV if k in os.environ}
+        send_line(connection, {"argv": argv, "cwd": os.getcwd(), "env": env, "isatty": sys.stderr.isatty()})
+        for line in connection.makefile("r", encoding="utf-8"):
+            message = json.loads(line)
+            if "exit" in message:
+                return int(message["exit"])
+            stream = sys.stdout if "out" in message else sys.stderr
+            stream.write(message.get("out", message.get("err", "")))
+            stream.flush()
+    print(f"error: the warm farm driver at {server} closed the connection before the job ended", file=sys.stderr)
+    return 1
+
+
+class Relay:
+    """A job's stdout or stderr in the warm driver: text sent to the client as it is written."""
+
+    def __init__(self, connection: socket.socket, stream: str, isatty: bool) -> None:
+        self.connection, self.stream, self.tty = connection, stream, isatty
+        self.lock = threading.Lock()
+
+    def write(self, text: str) -> int:
+        if text and self.connection is not None:
+            with self.lock:
+                try:
+                    send_line(self.connection, {self.stream: text})
+                except OSError:
+                    self.connection = None  # the client is gone: its watcher ends the job
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return self.tty
+
+
+def serve(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description="A warm farm driver: imports Ray and connects once, then runs the jobs that `ray_render.py --server SOCKET ...` sends it, one at a time.")
+    parser.add_argument("--serve", required=True, metavar="SOCKET", help="the Unix socket to listen on (made readable by this user only)")
+    parser.add_argument("--address", help="the Ray cluster (default: RAY_ADDRESS, else a cluster started on this machine)")
+    args = parser.parse_args(argv)
+    path = Path(args.serve)
+    probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        probe.connect(str(path))
+        raise SystemExit(f"error: a warm farm driver already listens on {path}")
+    except (FileNotFoundError, ConnectionRefusedError):
+        path.unlink(missing_ok=True)  # left by a driver that died
+    finally:
+        probe.close()
+    ray = import_ray()
+    ray.init(address=args.address, logging_level="ERROR", log_to_driver=False)
+    import tqdm  # noqa: F401  (paid once, not by every job)
+
+    listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    old_mask = os.umask(0o177)
+    try:
+        listener.bind(str(path))
+    finally:
+        os.umask(old_mask)
+    listener.listen()
+    signal.signal(signal.SIGTERM, stop_serving)
+    print(f"warm farm driver: listening on {path}", flush=True)
+    try:
+        while True:
+            connection, _ = listener.accept()
+            with connection:
+                serve_one(connection)
+    except (KeyboardInterrupt, Stopped):
+        return 0
+    finally:
+        listener.close()
+        path.unlink(missing_ok=True)
+        ray.shutdown()
+
+
+class Stopped(BaseException):
+    """SIGTERM in the warm driver: not a job's exit, so no job's handler takes it."""
+
+
+def stop_serving(*_) -> None:
+    raise Stopped
+
+
+def serve_one(connection: socket.socket) -> None:
+    """One client's job, with its output relayed; a client that goes away cancels its job
+    (a KeyboardInterrupt in the main thread, as a Ctrl-C in a driver of its own would be)."""
+    reader = connection.makefile("r", encoding="utf-8")
+    try:
+        request = json.loads(reader.readline())
+        argv, cwd, env = list(request["argv"]), request["cwd"], dict(request["env"])
+    except (ValueError, KeyError, TypeError):
+        return
+    out, err = Relay(connection, "out", False), Relay(connection, "err", bool(request.get("isatty")))
+    saved = sys.stdout, sys.stderr, os.getcwd(), {k: os.environ.get(k) for k in FORWARDED_ENV}
+    state = {"running": True, "client gone": False}
+    guard = threading.Lock()
+
+    def watch() -> None:
+        # The client sends nothing more: an end of stream is the client gone.
+        try:
+            connection.recv(1)
+        except OSError:
+            pass
+        with guard:
+            if state["running"]:
+                import _thread
+
+                state["client gone"] = True
+                _thread.interrupt_main()
+
+    threading.Thread(target=watch, daemon=True).start()
+    code: int = 1
+    global T0
+    T0 = time.monotonic()  # the job's stamps count from its start
+    try:
+        sys.stdout, sys.stderr = out, err
+        os.chdir(cwd)
+        for key in FORWARDED_ENV:
+            if key in env:
+                os.environ[key] = env[key]
+            else:
+                os.environ.pop(key, None)
+        code = run_job(argv)
+    except SystemExit as exit:
+        if isinstance(exit.code, str):
+            print(exit.code, file=err)
+        code = exit.code if isinstance(exit.code, int) else 1
+    except KeyboardInterrupt:
+        if not state["client gone"]:
+            raise  # Ctrl-C on the warm driver itself: it stops
+        code = 130
+    except Exception:
+        import traceback
+
+        traceback.print_exc(file=err)
+        code = 1
+    finally:
+        with guard:
+            state["running"] = False
+        sys.stdout, sys.stderr = saved[0], saved[1]
+        os.chdir(saved[2])
+        for key, value in saved[3].items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+    try:
+        send_line(connection, {"exit": code})
+    except OSError:
+        pass
+
+
+def run_job(argv: list[str]) -> int:
+    """One job in the warm driver, on its connection to Ray."""
+    args, render_args = parse_args(argv)
+    if args.address:
+        raise SystemExit("error: --address is the warm driver's (`--serve SOCKET --address ADDR`), not a job's")
+    job = Job(args, render_args, Listing(args.shadecut, args.scene, for_frame(render_args, args.frame_list[0])))
+    try:
+        return job.run()
+    except BaseException:
+        job.cancel()
+        raise
 
 
 SMALL_OBJECT = 64 * 1024  # sent inside the call; larger ones once through the object store
@@ -556,6 +781,8 @@ class Job:
                 queue.append((number, tile))
             frames.append((Path(for_frame([args.output], frame)[0]), tiles, {}))
         trace(f"{len(queue)} tiles queued")
+        from tqdm import tqdm
+
         started = time.monotonic()
         progress = tqdm(total=len(queue), unit="tile", desc="tiles", file=sys.stderr)
         task = None

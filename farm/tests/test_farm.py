@@ -12,6 +12,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -213,3 +214,67 @@ def test_the_cluster_listens_on_loopback_only(ray_cluster: str) -> None:
     listening = listening_addresses()
     assert len(listening) >= 3, listening  # the GCS and both raylets at least
     assert [a for a in listening if not is_loopback(a)] == []
+
+
+@pytest.fixture
+def warm_driver(ray_cluster: str, node_env: dict[str, str], tmp_path: Path) -> Iterator[Path]:
+    """A warm driver (`--serve`) on the cluster, stopped by SIGTERM at the end, also when the
+    test fails."""
+    sock = tmp_path / "farm.sock"
+    server = subprocess.Popen([sys.executable, str(DRIVER), "--serve", str(sock), "--address", ray_cluster], env=node_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = server.stdout.readline()
+        assert "listening on" in line, line + server.stderr.read()
+        yield sock
+    finally:
+        server.send_signal(signal.SIGTERM)
+        try:
+            server.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
+            raise
+    assert not sock.exists(), "the warm driver left its socket"
+
+
+def test_a_warm_driver_runs_each_job_with_the_pixels_of_one_render(warm_driver: Path, node_env: dict[str, str], shadecut: Path, small_reference: Pixels, tmp_path: Path) -> None:
+    # The client side must import neither Ray nor tqdm (what the warm driver saves a job):
+    # packages of those names that fail on import come first on the client's path.
+    poisoned = tmp_path / "poisoned"
+    for name in ("ray", "tqdm"):
+        (poisoned / name).mkdir(parents=True)
+        (poisoned / name / "__init__.py").write_text(f"raise ImportError('the client imported {name}')\n")
+    client_env = {**node_env, "PYTHONPATH": str(poisoned)}
+
+    def client(*args: str, env: dict[str, str] = client_env) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, str(DRIVER), str(CORNELL), *args], env=env, capture_output=True, text=True, timeout=240)
+
+    for k in range(2):
+        out = tmp_path / f"warm{k}.exr"
+        run = client("-o", str(out), "--tiles", "6", "--server", str(warm_driver), *SMALL_FRAME)
+        assert run.returncode == 0, run.stderr
+        assert "6/6" in run.stderr and f"wrote {out}" in run.stdout, run.stdout + run.stderr
+        assert exr_pixels(out) == small_reference
+    # A tile that fails for good: the job stops naming it and writes nothing, and the warm
+    # driver serves the next job (named by the environment this time, relative paths from the
+    # client's folder).
+    failing = tmp_path / "failing-shadecut"
+    failing.write_text(f'#!/bin/sh\ncase " $* " in *" --crop 21,0,42,32 "*) echo "error: no memory for tile" >&2; exit 1;; esac\nexec "{shadecut}" "$@"\n')
+    failing.chmod(0o755)
+    out = tmp_path / "failed.exr"
+    run = client("-o", str(out), "--tiles", "6", "--shadecut", str(failing), "--ship-binary", "--server", str(warm_driver), *SMALL_FRAME)
+    assert run.returncode != 0
+    assert "error: tile 1 (crop 21,0,42,32) failed: shadecut render exited with 1: error: no memory for tile" in run.stderr, run.stderr
+    assert not out.exists()
+    missing = subprocess.run([sys.executable, str(DRIVER), "no-such-scene.toml", "-o", "x.exr"], env={**client_env, "SHADECUT_FARM_SERVER": str(warm_driver)}, cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert missing.returncode != 0 and "no-such-scene.toml" in missing.stderr, missing.stderr
+    run = subprocess.run([sys.executable, str(DRIVER), str(CORNELL), "-o", "relative.exr", "--tiles", "2", *SMALL_FRAME], env={**client_env, "SHADECUT_FARM_SERVER": str(warm_driver)}, cwd=tmp_path, capture_output=True, text=True, timeout=240)
+    assert run.returncode == 0, run.stderr
+    assert exr_pixels(tmp_path / "relative.exr") == small_reference
+
+
+def test_a_client_without_a_warm_driver_says_so(node_env: dict[str, str], tmp_path: Path) -> None:
+    sock = tmp_path / "none.sock"
+    run = subprocess.run([sys.executable, str(DRIVER), str(CORNELL), "-o", str(tmp_path / "x.exr"), "--server", str(sock)], env=node_env, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2
+    assert f"no warm farm driver at {sock}" in run.stderr, run.stderr
