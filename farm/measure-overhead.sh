@@ -5,7 +5,7 @@
 #
 #   farm/measure-overhead.sh [SCENE] [DRIVER FLAGS...]      # default: scenes/cornell.toml
 #   RUNS=5 TILES="4 8 16" farm/measure-overhead.sh        # tile counts, each in every run
-#   TILES="2 256x128" farm/measure-overhead.sh              # WxH: --tile-size instead of --tiles
+#   TILES="2 256x128 default" farm/measure-overhead.sh      # WxH: --tile-size; default: the driver's
 #   WARM=1 farm/measure-overhead.sh                         # jobs handed to a warm driver too
 #
 # The cluster's first farm job, which starts the driver's tile workers, is timed on its own
@@ -77,7 +77,7 @@ report() {  # $farm against $one, and whether the pixels are the one render's
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
 # The cluster's first job starts the tile workers that later jobs reuse (--keep-workers).
 first=${tiles%% *}
-split() { case $1 in *x*) echo --tile-size "$1";; *) echo --tiles "$1";; esac; }
+split() { case $1 in default) ;; *x*) echo --tile-size "$1";; *) echo --tiles "$1";; esac; }
 warm=${WARM:-0}
 if [ "$warm" = 1 ]; then
     # A warm driver (farm/ray_render.py --serve): Python and Ray's import paid once.
