@@ -19,6 +19,7 @@ pub mod builder;
 pub mod builtin;
 pub mod dce;
 pub mod fold;
+pub mod invariance;
 pub mod lower;
 pub mod print;
 pub mod verify;

@@ -242,6 +242,9 @@ pub struct JitShader {
     s3: OnceLock<Result<Compiled, JitError>>,
     /// s2 with the unit-input facts, for shading points with unit directions (on first use).
     s2_unit: OnceLock<Result<Compiled, JitError>>,
+    /// s3 with the unit-input facts, for boxes whose unit members are all that is asked
+    /// about (the view-binned importance tables; on first use).
+    s3_unit: OnceLock<Result<Compiled, JitError>>,
     /// The cluster split's values and bound functions (`lift::cluster`), on first use.
     cluster: OnceLock<Result<[Compiled; 2], JitError>>,
     /// How many times s2 and s3 were compiled (each should be at most once).
@@ -285,7 +288,7 @@ impl JitShader {
 
     pub fn with_options(shader: Arc<Shader>, options: JitOptions) -> Result<JitShader, JitError> {
         let s1 = compile_variant(&shader.program, shader.lifting(Variant::S1), None, options, false)?;
-        Ok(JitShader { shader, options, s1, s2: OnceLock::new(), s3: OnceLock::new(), s2_unit: OnceLock::new(), cluster: OnceLock::new(), compiles: [AtomicUsize::new(0), AtomicUsize::new(0)] })
+        Ok(JitShader { shader, options, s1, s2: OnceLock::new(), s3: OnceLock::new(), s2_unit: OnceLock::new(), s3_unit: OnceLock::new(), cluster: OnceLock::new(), compiles: [AtomicUsize::new(0), AtomicUsize::new(0)] })
     }
 
     pub fn shader(&self) -> &Shader {
@@ -447,6 +450,32 @@ impl JitShader {
 
     fn s2_unit_compiled(&self) -> Result<&Compiled, JitError> {
         self.s2_unit.get_or_init(|| compile_variant(&self.shader.program, self.shader.lifting(Variant::S2), None, self.options, true)).as_ref().map_err(Clone::clone)
+    }
+
+    /// s3 for unit inputs: s3's code with the unit-input facts, a bound over the members of
+    /// the boxes whose direction inputs (N, Ng, I, dPdu) and light direction are unit vectors,
+    /// which s3, sound for every member unit or not, cannot apply. For boxes of directions
+    /// where only the unit ones occur (a bin of views about a fixed normal). Compiles it on
+    /// first use.
+    pub fn bound_s3_unit(&self, b: &BoxInputs, params: &[[f32; 3]]) -> Result<([f32; 3], [f32; 3]), JitError> {
+        let c = self.s3_unit_compiled()?;
+        Ok(self.run_s3(c, b, params))
+    }
+
+    /// [`JitShader::bound_s3_unit`] if it has been compiled, else `None`.
+    #[inline]
+    pub fn bound_s3_unit_prepared(&self, b: &BoxInputs, params: &[[f32; 3]]) -> Option<([f32; 3], [f32; 3])> {
+        let c = self.s3_unit.get()?.as_ref().ok()?;
+        Some(self.run_s3(c, b, params))
+    }
+
+    /// Compiles s3 for unit inputs now (otherwise its first call does).
+    pub fn prepare_s3_unit(&self) -> Result<(), JitError> {
+        self.s3_unit_compiled().map(|_| ())
+    }
+
+    fn s3_unit_compiled(&self) -> Result<&Compiled, JitError> {
+        self.s3_unit.get_or_init(|| compile_variant(&self.shader.program, self.shader.lifting(Variant::S3), None, self.options, true)).as_ref().map_err(Clone::clone)
     }
 
     /// s3: the bound over boxes of every input. Compiles s3 on first use.

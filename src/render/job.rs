@@ -72,9 +72,14 @@ pub fn cut_settings(scene: &Scene, options: &JobOptions) -> CutSettings {
 /// Runs `compile` (named `name` in the stats) for every shader that some material bounds
 /// with its shader, once per shader, and lists each in the stats.
 fn prepare(scene: &Scene, mode: BoundMode, name: &str, compile: impl Fn(&Material) -> Result<(), VariantError>, stats: &mut Stats) -> Result<(), VariantError> {
+    prepare_if(scene, mode, name, |_| true, compile, stats)
+}
+
+/// [`prepare`] for the materials `wanted` accepts.
+fn prepare_if(scene: &Scene, mode: BoundMode, name: &str, wanted: impl Fn(&Material) -> bool, compile: impl Fn(&Material) -> Result<(), VariantError>, stats: &mut Stats) -> Result<(), VariantError> {
     let mut seen = HashSet::new();
     for m in &scene.materials {
-        if mode.bounds_with_shader(m) && seen.insert(Arc::as_ptr(&m.shader)) {
+        if mode.bounds_with_shader(m) && wanted(m) && seen.insert(Arc::as_ptr(&m.shader)) {
             compile(m)?;
             stats.variant_compiled(&m.shader.shader().file, name);
         }
@@ -88,7 +93,8 @@ fn prepare(scene: &Scene, mode: BoundMode, name: &str, compile: impl Fn(&Materia
 /// points without unit directions); for mdlc with several eye rays per pixel, the cluster
 /// split's functions for its gather clusters. With `gather_bounds = "boxes"`, s2 for single
 /// receivers and s3 for mdlc's clusters instead. The path tracer's bounds sampling builds
-/// over the cluster of each pixel's hits.
+/// over the cluster of each pixel's hits. The photon mapper's view-binned importance tables
+/// (`photon.view_tables`) take s3 for unit inputs, for the shaders `ir::invariance` accepts.
 fn prepare_bounds(scene: &Scene, kind: IntegratorKind, mode: BoundMode, stats: &mut Stats) -> Result<(), VariantError> {
     let t = Instant::now();
     prepare(scene, mode, Variant::S2.name(), |m| m.prepare(Variant::S2), stats)?;
@@ -99,6 +105,10 @@ fn prepare_bounds(scene: &Scene, kind: IntegratorKind, mode: BoundMode, stats: &
     if kind == IntegratorKind::Photon || (cuts && scene.lightcuts.gather_bounds == GatherBounds::Hulls) {
         // Importance functions, and the cuts' single receivers (`CutSettings::gather_hulls`).
         prepare(scene, mode, "s2-unit", Material::prepare_s2_unit, stats)?;
+    }
+    if kind == IntegratorKind::Photon && scene.photon.view_tables {
+        // The view-binned importance tables' bins, for the shaders that allow them.
+        prepare_if(scene, mode, "s3-unit", Material::is_rotation_invariant, Material::prepare_s3_unit, stats)?;
     }
     if kind == IntegratorKind::Mdlc && scene.render.spp > 1 {
         if scene.lightcuts.gather_bounds == GatherBounds::Hulls {

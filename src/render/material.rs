@@ -178,6 +178,30 @@ impl Material {
         }
     }
 
+    /// Whether the shader's value is unchanged by a common rotation of `N`, `I` and `L`
+    /// (`ir::invariance`): the condition of the view-binned importance tables.
+    pub fn is_rotation_invariant(&self) -> bool {
+        crate::ir::invariance::is_rotation_invariant(&self.shader.shader().program)
+    }
+
+    /// Compiles s3 for unit inputs (`JitShader::bound_s3_unit`), for the view-binned
+    /// importance tables, if it is not compiled yet.
+    pub fn prepare_s3_unit(&self) -> Result<(), VariantError> {
+        self.shader.prepare_s3_unit().map_err(|error| VariantError { file: self.shader.shader().file.clone(), error })
+    }
+
+    /// s3 for unit inputs: the upper bound per channel over the unit members of `x`'s boxes
+    /// with the light box `l`. Needs [`Material::prepare_s3_unit`] first.
+    #[inline]
+    pub fn bound_s3_unit(&self, x: &BoxInputs, l: &Box3) -> Vec3 {
+        let mut b = *x;
+        b.l = *l;
+        match self.shader.bound_s3_unit_prepared(&b, &self.params) {
+            Some((_, hi)) => Vec3::from_array(hi),
+            None => panic!("material `{}` ({}): s3 for unit inputs used without Material::prepare_s3_unit", self.name, self.shader.shader().file),
+        }
+    }
+
     /// Compiles the cluster split's functions of the material's shader (`lift::cluster`), for
     /// mdlc's gather-cluster bounds, if they are not compiled yet.
     pub fn prepare_cluster(&self) -> Result<(), VariantError> {

@@ -77,6 +77,7 @@ stat_record! {
         sharp_materials,
         spp,
         triangles,
+        view_table_bins,
         vpls,
         vpls_direct,
         vpls_indirect,

@@ -47,6 +47,7 @@
 //! coordinate share `u[0]`'s 24 bits.
 
 pub mod cube;
+pub mod table;
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -274,6 +275,63 @@ impl ImportanceFunction {
     /// The probability of choosing leaf `i`.
     pub fn leaf_probability(&self, i: usize) -> f64 {
         self.cdf[i + 1] - self.cdf[i]
+    }
+}
+
+/// An importance function at one point: built there, or its material's view-binned table's
+/// bin read in the point's frame ([`table`]).
+pub enum Importance<'a> {
+    Point(ImportanceFunction),
+    Binned(table::Binned<'a>),
+}
+
+impl<'a> Importance<'a> {
+    /// From `table` where it applies at `sp` (unit directions), else built at `sp` with
+    /// `settings`; and the bound calls made now (a point build's, or a bin's first build).
+    pub fn at(material: &Material, table: Option<&'a table::ViewTable>, sp: &ShadingPoint, settings: &BuildSettings) -> (Importance<'a>, u32) {
+        if let Some((binned, made)) = table.and_then(|t| t.at(material, sp)) {
+            return (Importance::Binned(binned), made);
+        }
+        let f = ImportanceFunction::build(material, sp, settings);
+        let made = f.evaluations();
+        (Importance::Point(f), made)
+    }
+
+    /// See [`ImportanceFunction::sample_leaf`]; the direction is a world one.
+    pub fn sample_leaf(&self, u: [f32; 2]) -> ImportanceSample {
+        match self {
+            Importance::Point(f) => f.sample_leaf(u),
+            Importance::Binned(b) => b.sample_leaf(u),
+        }
+    }
+
+    pub fn sample(&self, u: [f32; 2]) -> (Vec3, f32) {
+        let s = self.sample_leaf(u);
+        (s.dir, s.pdf)
+    }
+
+    /// The pdf in solid angle of the world direction `dir`.
+    pub fn pdf(&self, dir: Vec3) -> f32 {
+        match self {
+            Importance::Point(f) => f.pdf(dir),
+            Importance::Binned(b) => b.pdf(dir),
+        }
+    }
+
+    fn function(&self) -> &ImportanceFunction {
+        match self {
+            Importance::Point(f) => f,
+            Importance::Binned(b) => b.function,
+        }
+    }
+
+    /// `Z` (for a table's bin, up to the rounding the [`table`] docs describe).
+    pub fn z(&self) -> f64 {
+        self.function().z()
+    }
+
+    pub fn is_bounded(&self) -> bool {
+        self.function().is_bounded()
     }
 }
 

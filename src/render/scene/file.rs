@@ -250,11 +250,14 @@ pub struct PhotonSection {
     pub passes: u32,
     /// How photons and gather rays leave a non-sharp material.
     pub sampling: PhotonSampling,
+    /// Importance functions built once per bin of view angles and shared by every point of a
+    /// material that allows it (`render::importance::table`); false: one build per point.
+    pub view_tables: bool,
 }
 
 impl Default for PhotonSection {
     fn default() -> Self {
-        PhotonSection { photons: 200_000, caustic_photons: 200_000, k: 64, gather_rays: 64, refinements: 16, passes: 1, sampling: PhotonSampling::Auto }
+        PhotonSection { photons: 200_000, caustic_photons: 200_000, k: 64, gather_rays: 64, refinements: 16, passes: 1, sampling: PhotonSampling::Auto, view_tables: true }
     }
 }
 

@@ -26,7 +26,7 @@ use glam::Vec3;
 use super::eye::eval_counted;
 use super::map::COS_MIN;
 use crate::abi::PointInputs;
-use crate::render::importance::ImportanceFunction;
+use crate::render::importance::Importance;
 use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::{Rng, cosine_hemisphere};
 use crate::render::stats::RenderCounters;
@@ -95,7 +95,7 @@ fn upper_direction(rng: &mut Rng) -> Vec3 {
 /// `imp` (built with `I = d`) or, with probability [`MIX_COSINE`], by cosine sampling about
 /// the shading normal; its pdf is the mixture's. `None` below the geometric surface or where
 /// neither density reaches.
-pub fn sample_mixed(imp: &ImportanceFunction, sp: &ShadingPoint, rng: &mut Rng) -> Option<(Vec3, f32)> {
+pub fn sample_mixed(imp: &Importance, sp: &ShadingPoint, rng: &mut Rng) -> Option<(Vec3, f32)> {
     let wo = if rng.uniform() < MIX_COSINE { cosine_hemisphere(sp.n, rng.uniform2()) } else { imp.sample([rng.uniform(), rng.uniform()]).0 };
     let pdf = MIX_COSINE * wo.dot(sp.n).max(0.0) / std::f32::consts::PI + (1.0 - MIX_COSINE) * imp.pdf(wo);
     (pdf > 0.0 && wo.dot(sp.ng) > 0.0).then_some((wo, pdf))

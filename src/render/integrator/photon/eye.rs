@@ -18,7 +18,8 @@ use glam::Vec3;
 
 use super::map::PhotonMap;
 use crate::render::film::FirstHit;
-use crate::render::importance::{BuildSettings, ImportanceFunction};
+use crate::render::importance::table::{ViewTable, ViewTables};
+use crate::render::importance::{BuildSettings, Importance};
 use crate::render::integrator::record_first;
 use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::Rng;
@@ -39,6 +40,8 @@ pub struct EyeSettings<'a> {
     pub max_depth: u32,
     pub k: u32,
     pub max_radius: f32,
+    /// The materials' view-binned importance functions, where they have them.
+    pub tables: &'a ViewTables,
 }
 
 /// The first non-sharp hit of an eye path, and the path's throughput to it.
@@ -48,6 +51,8 @@ pub struct VisiblePoint<'a> {
     pub beta: Vec3,
     /// Whether gather rays leave it by cosine sampling.
     pub cosine: bool,
+    /// Its material's view-binned importance functions, if it has them.
+    pub table: Option<&'a ViewTable>,
 }
 
 /// s1 at `sp` for light from `l`, counted; `None` (counted as not finite) for a NaN or
@@ -65,7 +70,7 @@ pub fn eval_counted(mat: &Material, sp: &ShadingPoint, l: Vec3, c: &mut RenderCo
 
 /// A direction drawn from `imp` (built at `sp`), its pdf and s1 there; `None` for a
 /// direction of zero pdf, below the geometric surface, or a not finite or zero s1.
-pub fn sample_eval(imp: &ImportanceFunction, mat: &Material, sp: &ShadingPoint, rng: &mut Rng, c: &mut RenderCounters) -> Option<(Vec3, f32, Vec3)> {
+pub fn sample_eval(imp: &Importance, mat: &Material, sp: &ShadingPoint, rng: &mut Rng, c: &mut RenderCounters) -> Option<(Vec3, f32, Vec3)> {
     let (dir, pdf) = sample_direction(imp, sp, rng)?;
     let f = eval_counted(mat, sp, dir, c)?;
     if f.max_element() > 0.0 { Some((dir, pdf, f)) } else { None }
@@ -73,7 +78,7 @@ pub fn sample_eval(imp: &ImportanceFunction, mat: &Material, sp: &ShadingPoint, 
 
 /// A direction drawn from `imp` (built at `sp`) and its pdf; `None` for a direction of zero
 /// pdf or below the geometric surface.
-pub fn sample_direction(imp: &ImportanceFunction, sp: &ShadingPoint, rng: &mut Rng) -> Option<(Vec3, f32)> {
+pub fn sample_direction(imp: &Importance, sp: &ShadingPoint, rng: &mut Rng) -> Option<(Vec3, f32)> {
     let s = imp.sample_leaf([rng.uniform(), rng.uniform()]);
     (s.pdf > 0.0 && s.dir.dot(sp.ng) > 0.0).then_some((s.dir, s.pdf))
 }
@@ -88,9 +93,9 @@ pub fn cosine_direction(sp: &ShadingPoint, rng: &mut Rng) -> Option<(Vec3, f32)>
 
 /// Continues a path at a sharp vertex: the next direction and the throughput factor
 /// `s1 / pdf`, or `None` when the path ends.
-fn sample_sharp(mat: &Material, sp: &ShadingPoint, build: &BuildSettings, rng: &mut Rng, c: &mut RenderCounters) -> Option<(Vec3, Vec3)> {
-    let imp = ImportanceFunction::build(mat, sp, build);
-    c.bound_evals += imp.evaluations() as u64;
+fn sample_sharp(mat: &Material, table: Option<&ViewTable>, sp: &ShadingPoint, build: &BuildSettings, rng: &mut Rng, c: &mut RenderCounters) -> Option<(Vec3, Vec3)> {
+    let (imp, made) = Importance::at(mat, table, sp, build);
+    c.bound_evals += made as u64;
     let (dir, pdf, f) = sample_eval(&imp, mat, sp, rng, c)?;
     Some((dir, f / pdf))
 }
@@ -98,7 +103,7 @@ fn sample_sharp(mat: &Material, sp: &ShadingPoint, build: &BuildSettings, rng: &
 /// Follows the ray `(o, d)` through sharp surfaces. Returns the emission the path saw
 /// (weighted by its throughput) where `count_emission(bounce)` says it counts, and its
 /// first non-sharp hit, if it reaches one. Fills `first` at the first hit (eye paths).
-fn walk<'s>(scene: &'s Scene, eye: &EyeSettings, mut o: Vec3, mut d: Vec3, count_emission: &dyn Fn(u32) -> bool, rng: &mut Rng, c: &mut RenderCounters, mut first: Option<&mut FirstHit>) -> (Vec3, Option<VisiblePoint<'s>>) {
+fn walk<'s>(scene: &'s Scene, eye: &EyeSettings<'s>, mut o: Vec3, mut d: Vec3, count_emission: &dyn Fn(u32) -> bool, rng: &mut Rng, c: &mut RenderCounters, mut first: Option<&mut FirstHit>) -> (Vec3, Option<VisiblePoint<'s>>) {
     let mut beta = Vec3::ONE;
     let mut l = Vec3::ZERO;
     for bounce in 0..=eye.max_depth {
@@ -122,12 +127,12 @@ fn walk<'s>(scene: &'s Scene, eye: &EyeSettings, mut o: Vec3, mut d: Vec3, count
         }
         let Some(sp) = sp else { break };
         if !eye.sharp[m] {
-            return (l, Some(VisiblePoint { sp, mat, beta, cosine: eye.cosine[m] }));
+            return (l, Some(VisiblePoint { sp, mat, beta, cosine: eye.cosine[m], table: eye.tables.get(m) }));
         }
         if bounce == eye.max_depth {
             break;
         }
-        let Some((wi, w)) = sample_sharp(mat, &sp, &eye.build_sharp, rng, c) else { break };
+        let Some((wi, w)) = sample_sharp(mat, eye.tables.get(m), &sp, &eye.build_sharp, rng, c) else { break };
         beta *= w;
         o = sp.spawn(wi);
         d = wi;
@@ -137,7 +142,7 @@ fn walk<'s>(scene: &'s Scene, eye: &EyeSettings, mut o: Vec3, mut d: Vec3, count
 
 /// Follows the eye ray `(o, d)` through sharp surfaces: the emission it saw on the way
 /// (all of it counts) and its visible point. Fills `first`.
-pub fn visible_point<'s>(scene: &'s Scene, eye: &EyeSettings, o: Vec3, d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> (Vec3, Option<VisiblePoint<'s>>) {
+pub fn visible_point<'s>(scene: &'s Scene, eye: &EyeSettings<'s>, o: Vec3, d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> (Vec3, Option<VisiblePoint<'s>>) {
     walk(scene, eye, o, d, &|_| true, rng, c, Some(first))
 }
 
@@ -175,8 +180,8 @@ pub fn gather(scene: &Scene, eye: &EyeSettings, global: &PhotonMap, caustics_map
         }
         return sum / n as f32;
     }
-    let imp = ImportanceFunction::build(vp.mat, &vp.sp, &eye.build);
-    c.bound_evals += imp.evaluations() as u64;
+    let (imp, made) = Importance::at(vp.mat, vp.table, &vp.sp, &eye.build);
+    c.bound_evals += made as u64;
     let mut sum = Vec3::ZERO;
     for _ in 0..n {
         if let Some((dir, pdf, f)) = sample_eval(&imp, vp.mat, &vp.sp, rng, c) {

@@ -41,6 +41,7 @@ use super::{PixelIntegrator, render_pixel_with};
 use crate::abi::PointInputs;
 use crate::budget::{BudgetError, MemoryBudget};
 use crate::render::film::{Aov, Film, FirstHit, Window};
+use crate::render::importance::table::ViewTables;
 use crate::render::importance::{BuildSettings, ImportanceFunction};
 use crate::render::light::Light;
 use crate::render::material::{Material, ShadingPoint};
@@ -90,6 +91,7 @@ pub struct PhotonSettings {
     pub max_depth: u32,
     pub max_radius: f32,
     pub sampling: PhotonSampling,
+    pub view_tables: bool,
 }
 
 impl PhotonSettings {
@@ -98,7 +100,7 @@ impl PhotonSettings {
         let build = BuildSettings { refinements: p.refinements, ..BuildSettings::default() };
         let max_depth = if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 };
         let build_sharp = BuildSettings { refinements: p.refinements.max(SHARP_REFINEMENTS), ..build };
-        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, build_sharp, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6), sampling: p.sampling }
+        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, build_sharp, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6), sampling: p.sampling, view_tables: p.view_tables }
     }
 }
 
@@ -147,6 +149,24 @@ pub fn reciprocity(scene: &Scene, stats: &mut Stats) -> Vec<bool> {
     let text = if named.is_empty() { "none".to_string() } else { format!("{} (photons scatter by the adjoint BSDF, drawn half from the importance function built for the other direction and half by cosine sampling; Z does not bound their power)", named.join(", ")) };
     stats.note("non-reciprocal materials", text);
     reciprocal
+}
+
+/// The view-binned importance tables (`photon.view_tables`) of the materials that photons
+/// and gather rays leave by their importance function: sharp ones with
+/// [`PhotonSettings::build_sharp`], others with [`PhotonSettings::build`].
+pub fn view_tables(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], cosine: &[bool]) -> ViewTables {
+    if !settings.view_tables {
+        return ViewTables::none();
+    }
+    ViewTables::for_materials(&scene.materials, |m| (!cosine[m]).then_some(if sharp[m] { settings.build_sharp } else { settings.build }))
+}
+
+/// Records which materials have view-binned tables and how many bins they built.
+pub fn record_tables(scene: &Scene, tables: &ViewTables, stats: &mut Stats) {
+    let summary = tables.summary(&scene.materials);
+    add(&mut stats.counts.view_table_bins, summary.iter().map(|(_, b)| *b as u64).sum());
+    let text = if summary.is_empty() { "none".to_string() } else { summary.iter().map(|(m, b)| format!("{m} ({b} of {} bins built)", crate::render::importance::table::BINS)).collect::<Vec<_>>().join(", ") };
+    stats.note("view-binned importance", text);
 }
 
 /// Mean, 99th percentile (nearest rank) and count of the `Z` values.
@@ -206,6 +226,7 @@ pub struct PhotonMapper<'a> {
     pub settings: &'a PhotonSettings,
     pub sharp: &'a [bool],
     pub cosine: &'a [bool],
+    pub tables: &'a ViewTables,
     pub global: &'a PhotonMap,
     pub caustic: Option<&'a PhotonMap>,
 }
@@ -226,7 +247,7 @@ pub fn gather_share(total: u32, spp: u32, s: u32) -> (u32, f32) {
 
 impl PhotonMapper<'_> {
     fn eye(&self) -> EyeSettings<'_> {
-        EyeSettings { sharp: self.sharp, cosine: self.cosine, build: self.settings.build, build_sharp: self.settings.build_sharp, max_depth: self.settings.max_depth, k: self.settings.k, max_radius: self.settings.max_radius }
+        EyeSettings { sharp: self.sharp, cosine: self.cosine, build: self.settings.build, build_sharp: self.settings.build_sharp, max_depth: self.settings.max_depth, k: self.settings.k, max_radius: self.settings.max_radius, tables: self.tables }
     }
 }
 
@@ -265,9 +286,14 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     let cosine = cosine_sampled(scene, &settings, &sharp, stats);
     let reciprocal = reciprocity(scene, stats);
     stats.phase("photon sharpness", t.elapsed());
-    let roles = Roles { sharp: &sharp, cosine: &cosine, reciprocal: &reciprocal };
+    let t = Instant::now();
+    let tables = view_tables(scene, &settings, &sharp, &cosine);
+    stats.phase("view-binned importance probe", t.elapsed());
+    let roles = Roles { sharp: &sharp, cosine: &cosine, reciprocal: &reciprocal, tables: &tables };
     if settings.passes > 1 {
-        return Ok(sppm::render(scene, &settings, roles, window, aovs, progress, stats));
+        let out = sppm::render(scene, &settings, roles, window, aovs, progress, stats);
+        record_tables(scene, &tables, stats);
+        return Ok(out);
     }
     let mut all = TraceCounts::default();
     // Direct light only: the visible points need no map (light sampling is the whole answer).
@@ -287,11 +313,12 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     stats.note("caustic map", decision);
     record_tracing(&mut all, stats);
     add(&mut stats.counts.photon_passes, 1);
-    let mapper = PhotonMapper { settings: &settings, sharp: &sharp, cosine: &cosine, global: &global, caustic: caustic.as_ref() };
+    let mapper = PhotonMapper { settings: &settings, sharp: &sharp, cosine: &cosine, tables: &tables, global: &global, caustic: caustic.as_ref() };
     let t = Instant::now();
     let tiles = |done: usize, of: usize| progress(traced as usize + (eye_rays as u128 * done as u128 / of.max(1) as u128) as usize, total);
     let out = super::render(scene, &mapper, window, aovs, &tiles, interrupt);
     stats.phase("render photon", t.elapsed());
+    record_tables(scene, &tables, stats);
     Ok(out)
 }
 

@@ -129,7 +129,7 @@ fn pass(scene: &Scene, settings: &PhotonSettings, eye: &EyeSettings, map: &Photo
 
 /// Renders `window` progressively (module docs), recording each pass's phases.
 pub fn render(scene: &Scene, settings: &PhotonSettings, roles: Roles, window: Window, aovs: &[Aov], progress: &(dyn Fn(usize, usize) + Sync), stats: &mut Stats) -> (Film, RenderCounters) {
-    let eye = EyeSettings { sharp: roles.sharp, cosine: roles.cosine, build: settings.build, build_sharp: settings.build_sharp, max_depth: settings.max_depth, k: settings.k, max_radius: settings.max_radius };
+    let eye = EyeSettings { sharp: roles.sharp, cosine: roles.cosine, build: settings.build, build_sharp: settings.build_sharp, max_depth: settings.max_depth, k: settings.k, max_radius: settings.max_radius, tables: roles.tables };
     let mut states = vec![PixelState::default(); window.pixels()];
     let mut counters = RenderCounters::default();
     let mut all = TraceCounts::default();

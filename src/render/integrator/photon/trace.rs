@@ -37,7 +37,8 @@ use rayon::prelude::*;
 use super::adjoint::{sample_mixed, scattered};
 use super::aim::{Target, emit_towards};
 use super::eye::{cosine_direction, sample_direction};
-use crate::render::importance::{BuildSettings, ImportanceFunction};
+use crate::render::importance::table::{ViewTable, ViewTables};
+use crate::render::importance::{BuildSettings, Importance};
 use crate::render::light::vpl::emit;
 use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::{Rng, stream};
@@ -93,6 +94,8 @@ pub struct Roles<'a> {
     pub cosine: &'a [bool],
     /// Found reciprocal by [`super::adjoint::is_reciprocal`].
     pub reciprocal: &'a [bool],
+    /// View-binned importance functions, where a material has them.
+    pub tables: &'a ViewTables,
 }
 
 /// What tracing did, for the stats.
@@ -204,7 +207,7 @@ fn trace_one(scene: &Scene, roles: Roles, settings: &TraceSettings, k: u64, out:
             sharp_bounces += 1;
         }
         let build = if is_sharp { &settings.build_sharp } else { &settings.build };
-        let event = Event { mat, sp: &sp, d, reciprocal: roles.reciprocal[material] };
+        let event = Event { mat, table: roles.tables.get(material), sp: &sp, d, reciprocal: roles.reciprocal[material] };
         let scattered = if roles.cosine[material] { scatter_cosine(&event, &mut rng, counts) } else { scatter(&event, build, &mut rng, counts) };
         let Some((wo, factor)) = scattered else { break };
         power *= factor;
@@ -213,10 +216,11 @@ fn trace_one(scene: &Scene, roles: Roles, settings: &TraceSettings, k: u64, out:
     }
 }
 
-/// A photon at a hit: its material, the shading point, the direction it arrived travelling
-/// along, and whether the material is reciprocal.
+/// A photon at a hit: its material and its view-binned table if it has one, the shading
+/// point, the direction it arrived travelling along, and whether the material is reciprocal.
 struct Event<'a> {
     mat: &'a Material,
+    table: Option<&'a ViewTable>,
     sp: &'a ShadingPoint,
     d: Vec3,
     reciprocal: bool,
@@ -247,9 +251,9 @@ fn scatter_cosine(e: &Event, rng: &mut Rng, counts: &mut TraceCounts) -> Option<
 /// One scattering event: the outgoing direction and the factor on the photon's power, or
 /// `None` when the photon is absorbed (see the module docs for the rule).
 fn scatter(e: &Event, build: &BuildSettings, rng: &mut Rng, counts: &mut TraceCounts) -> Option<(Vec3, Vec3)> {
-    let imp = ImportanceFunction::build(e.mat, e.sp, build);
+    let (imp, made) = Importance::at(e.mat, e.table, e.sp, build);
     counts.scatters += 1;
-    counts.calls.bound_evals += imp.evaluations() as u64;
+    counts.calls.bound_evals += made as u64;
     let z = imp.z();
     if imp.is_bounded() {
         counts.z.push(z as f32);
