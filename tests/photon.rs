@@ -175,7 +175,7 @@ fn photon_agrees_with_path_on_the_cornell_box() {
     assert_eq!(stats.values.photon_s2_evals_per_scatter, Some(0.0));
     // Point builds at every event (the view-binned tables, which diffuse.sl allows, are
     // tests/importance_table.rs's).
-    let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "120000"), ("render.spp", "16"), ("photon.sampling", "\"bounds\""), ("photon.view_tables", "false")]);
+    let mut scene = load_with(&cornell(), &[size[0], size[1], ("photon.photons", "120000"), ("render.spp", "16"), ("photon.sampling", "\"bounds\""), ("render.view_tables", "false")]);
     let (image, stats) = render_full(&mut scene, IntegratorKind::Photon);
     let p = mean_off_light(&image, &mask);
     eprintln!("cornell, sampling bounds: photon {p:?}, path {r:?}");

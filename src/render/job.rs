@@ -93,8 +93,9 @@ fn prepare_if(scene: &Scene, mode: BoundMode, name: &str, wanted: impl Fn(&Mater
 /// points without unit directions); for mdlc with several eye rays per pixel, the cluster
 /// split's functions for its gather clusters. With `gather_bounds = "boxes"`, s2 for single
 /// receivers and s3 for mdlc's clusters instead. The path tracer's bounds sampling builds
-/// over the cluster of each pixel's hits. The photon mapper's view-binned importance tables
-/// (`photon.view_tables`) take s3 for unit inputs, for the shaders `ir::invariance` accepts.
+/// over the cluster of each pixel's hits. The view-binned importance tables
+/// (`render.view_tables`) of the photon mapper and of the path tracer's bounds sampling take
+/// s3 for unit inputs, for the shaders `ir::invariance` accepts.
 fn prepare_bounds(scene: &Scene, kind: IntegratorKind, mode: BoundMode, stats: &mut Stats) -> Result<(), VariantError> {
     let t = Instant::now();
     prepare(scene, mode, Variant::S2.name(), |m| m.prepare(Variant::S2), stats)?;
@@ -106,7 +107,7 @@ fn prepare_bounds(scene: &Scene, kind: IntegratorKind, mode: BoundMode, stats: &
         // Importance functions, and the cuts' single receivers (`CutSettings::gather_hulls`).
         prepare(scene, mode, "s2-unit", Material::prepare_s2_unit, stats)?;
     }
-    if kind == IntegratorKind::Photon && scene.photon.view_tables {
+    if scene.render.view_tables && (kind == IntegratorKind::Photon || (kind == IntegratorKind::Path && scene.render.bsdf_sampling == BsdfSampling::Bounds)) {
         // The view-binned importance tables' bins, for the shaders that allow them.
         prepare_if(scene, mode, "s3-unit", Material::is_rotation_invariant, Material::prepare_s3_unit, stats)?;
     }

@@ -7,7 +7,10 @@
 //!   never NaN, and the JIT equal to the interpreter, both as compiled by default and as its
 //!   inline interval code computes on its own (`IntervalCode::InlineNoFallback`, wherever
 //!   that did not bail); and the cluster bound (`lift::cluster`) on clusters of unit-direction
-//!   points, equal to the interpreter's and holding s1 at every point and light direction.
+//!   points, equal to the interpreter's and holding s1 at every point and light direction;
+//!   and s3 for unit inputs over a bin of views about `+z` (the view-binned importance
+//!   tables), equal to the interpreter's and holding s1 at unit views of the bin and unit
+//!   light directions of the box.
 //! - [`front_end`]: bytes as shader source -> the compiler returns (no panic, no hang, no stack
 //!   overflow); whatever compiles also JIT-compiles and runs.
 //! - [`intrinsics`]: every interval intrinsic, called through its C ABI wrapper, against an
@@ -70,6 +73,47 @@ pub fn interval_soundness(data: &[u8], shader_dir: &Path) -> Result<(), String> 
         let r = cluster::check_cluster(&jit, &points, &l, &dirs, &params).map_err(|e| format!("{e}\n{source}"))?;
         if r.lo.iter().chain(&r.hi).any(|b| b.is_nan()) {
             return Err(format!("NaN cluster bound {:?}..{:?}\n{source}", r.lo, r.hi));
+        }
+    }
+    view_bin(&jit, &mut rng, &params).map_err(|e| format!("{e}\n{source}"))
+}
+
+/// s3 for unit inputs (`JitShader::bound_s3_unit`) on a bin of views `I = -(sin θ, 0, cos θ)`
+/// about the normal `+z` (`Ng` the same, `dPdu` `+x`, the rest a random point) and a box of
+/// light directions: the JIT equals the interpreter, and s1 at unit members lies inside.
+fn view_bin(jit: &JitShader, rng: &mut Rng, params: &[[f32; 3]]) -> Result<(), String> {
+    let s = jit.shader();
+    let theta = rng.range(0.0, 3.1) as f64;
+    let width = 10f64.powf(rng.range(-4.0, -0.5) as f64);
+    let out = |lo: f64, hi: f64| Interval::new((lo as f32).next_down().max(-1.0), (hi as f32).next_up().min(1.0));
+    let (s0, s1) = (theta.sin(), (theta + width).sin());
+    let mut x = random_point(rng);
+    x.n = [0.0, 0.0, 1.0];
+    x.ng = x.n;
+    x.dpdu = [1.0, 0.0, 0.0];
+    let mut boxes = crate::abi::BoxInputs::from_point(&x);
+    let sin_hi = if theta < std::f64::consts::FRAC_PI_2 && std::f64::consts::FRAC_PI_2 < theta + width { 1.0 } else { s0.max(s1) };
+    boxes.i = [out(-sin_hi, -s0.min(s1)), Interval::point(0.0), out(-theta.cos(), -(theta + width).cos())];
+    let centre = rng.direction();
+    let spread = 10f32.powf(rng.range(-3.0, 0.0));
+    boxes.l = [0, 1, 2].map(|c| Interval::new((centre[c] - spread).max(-1.0), (centre[c] + spread).min(1.0)));
+    let want = crate::interp::eval_bounds_unit(&s.program, s.lifting(Variant::S3), &boxes, params, &s.textures).unwrap_or(([f32::NAN; 3], [f32::NAN; 3]));
+    let got = jit.bound_s3_unit(&boxes, params).map_err(|e| e.to_string())?;
+    let same = |a: [f32; 3], b: [f32; 3]| (0..3).all(|c| a[c].to_bits() == b[c].to_bits() || (a[c].is_nan() && b[c].is_nan()));
+    if !(same(want.0, got.0) && same(want.1, got.1)) {
+        return Err(format!("s3 for unit inputs on a view bin {boxes:?}: interpreter {want:?}, JIT {got:?}"));
+    }
+    for _ in 0..20 {
+        let t = theta + width * rng.unit() as f64;
+        let i = point::normalize([-(t.sin() as f32), 0.0, -(t.cos() as f32)]);
+        let l = point::normalize([0, 1, 2].map(|c| centre[c] + spread * rng.range(-1.0, 1.0)));
+        let inside = |v: [f32; 3], b: &Box3| (0..3).all(|c| b[c].lo <= v[c] && v[c] <= b[c].hi);
+        if !inside(i, &boxes.i) || !inside(l, &boxes.l) {
+            continue;
+        }
+        let v = jit.eval(&PointInputs { i, l, ..x }, params);
+        if (0..3).any(|c| !v[c].is_nan() && !(v[c] <= got.1[c])) {
+            return Err(format!("s3 for unit inputs unsound: s1 at view {i:?} light {l:?} = {v:?} above {:?} on {boxes:?}", got.1));
         }
     }
     Ok(())

@@ -29,6 +29,7 @@ use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
 
+use crate::render::importance::table::Binned;
 use crate::render::importance::{BuildSettings, ImportanceFunction};
 use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::{Rng, cosine_hemisphere};
@@ -38,6 +39,8 @@ use crate::render::sampling::{Rng, cosine_hemisphere};
 pub enum VertexSampling<'a> {
     Cosine,
     Bounds(&'a ImportanceFunction),
+    /// The material's view-binned importance function, in the vertex's frame.
+    Binned(Binned<'a>),
 }
 
 impl VertexSampling<'_> {
@@ -46,6 +49,7 @@ impl VertexSampling<'_> {
         match self {
             VertexSampling::Cosine => wi.dot(sp.n).max(0.0) / PI,
             VertexSampling::Bounds(f) => f.pdf(wi),
+            VertexSampling::Binned(b) => b.pdf(wi),
         }
     }
 
@@ -57,6 +61,10 @@ impl VertexSampling<'_> {
                 (wi, wi.dot(sp.n).max(0.0) / PI)
             }
             VertexSampling::Bounds(f) => f.sample(u.to_array()),
+            VertexSampling::Binned(b) => {
+                let s = b.sample_leaf(u.to_array());
+                (s.dir, s.pdf)
+            }
         }
     }
 }

@@ -1,9 +1,12 @@
 //! The reference path tracer: unbiased, next-event estimation towards area lights, sun and
 //! environment combined with BSDF-side sampling by multiple importance sampling (power
 //! heuristic), Russian roulette; s1 is the BRDF times the cosine. The BSDF side is sampled
-//! by cosine or, with `render.bsdf_sampling = "bounds"`, at the camera's hits on the
-//! materials where it pays, from the importance function built once per pixel and material
-//! ([`super::bsdf`]); every MIS weight uses the density of the strategy the vertex used.
+//! by cosine or, with `render.bsdf_sampling = "bounds"`, on the materials where it pays:
+//! at every vertex from the material's view-binned importance functions where its shader
+//! allows them ([`crate::render::importance::table`]: built once per bin of view angles and
+//! shared, so a vertex costs a lookup), else at the camera's hits from the importance
+//! function built once per pixel and material ([`super::bsdf`]) and by cosine deeper; every
+//! MIS weight uses the density of the strategy the vertex used.
 
 use glam::Vec3;
 
@@ -12,6 +15,7 @@ use super::{Integrator, eye_ray, record_first, render_pixel, render_pixel_with};
 use crate::render::film::FirstHit;
 use crate::render::geometry::accel::Hit;
 use crate::render::importance::BuildSettings;
+use crate::render::importance::table::ViewTables;
 use crate::render::light::{LightSample, NextEvent};
 use crate::render::material::{Material, ShadingPoint};
 use crate::render::sampling::{Rng, power_heuristic};
@@ -28,7 +32,15 @@ pub struct PathTracer {
     pub bounds_sampled: Vec<bool>,
     /// Which lights next-event estimation samples at a vertex.
     pub next_event: NextEvent,
+    /// The bounds-sampled materials' view-binned importance functions, where their shaders
+    /// allow them: those materials sample from them at every vertex.
+    pub tables: ViewTables,
 }
+
+/// The view-binned tables' settings in the path tracer: one build a bin serves every vertex
+/// of the bin's views, so it can afford the photon mapper's sharp-lobe refinement
+/// (`photon::SHARP_REFINEMENTS`) where a per-pixel build could not.
+pub const PATH_TABLE_IMPORTANCE: BuildSettings = BuildSettings { initial_depth: 1, refinements: 256, max_depth: 20 };
 
 /// The importance function's settings in the path tracer: the six faces and 4 refinements,
 /// 22 bound calls per pixel and material, which gave the lowest MSE × time of the settings
@@ -51,7 +63,14 @@ impl PathTracer {
             BsdfSampling::Cosine => vec![false; scene.materials.len()],
             BsdfSampling::Bounds => choose_materials(&scene.materials, &importance),
         };
-        PathTracer { max_bounces, importance, bounds_sampled, next_event: scene.lights.next_event_strategy() }
+        let tables = if scene.render.view_tables { ViewTables::for_materials(&scene.materials, |m| bounds_sampled[m].then_some(PATH_TABLE_IMPORTANCE)) } else { ViewTables::none() };
+        PathTracer { max_bounces, importance, bounds_sampled, next_event: scene.lights.next_event_strategy(), tables }
+    }
+
+    /// Whether some bounds-sampled material has no table, so that the camera's hits on it
+    /// share a per-pixel build.
+    fn builds_first_vertex(&self) -> bool {
+        self.bounds_sampled.iter().enumerate().any(|(m, &b)| b && self.tables.get(m).is_none())
     }
 
     /// The importance functions of the first vertices of eye rays `(origin, direction,
@@ -62,7 +81,7 @@ impl PathTracer {
             .filter_map(|&(o, d, hit)| {
                 let s = scene.accel.surface(o, d, hit?);
                 let m = scene.accel.shapes[s.shape as usize].material;
-                let sampled = self.bounds_sampled[m as usize];
+                let sampled = self.bounds_sampled[m as usize] && self.tables.get(m as usize).is_none();
                 sampled.then(|| ShadingPoint::new(&s, d, scene.materials[m as usize].two_sided).map(|sp| (m, sp))).flatten()
             })
             .collect();
@@ -132,7 +151,14 @@ impl PathTracer {
             if depth == self.max_bounces {
                 break;
             }
-            let sampling = if depth == 0 { fv.sampling(shape.material) } else { VertexSampling::Cosine };
+            let sampling = match self.tables.get(shape.material as usize).and_then(|t| t.at(mat, &sp)) {
+                Some((binned, made)) => {
+                    c.bound_evals += made as u64;
+                    VertexSampling::Binned(binned)
+                }
+                None if depth == 0 => fv.sampling(shape.material),
+                None => VertexSampling::Cosine,
+            };
             // Next-event estimation.
             match self.next_event {
                 NextEvent::OneByPower => {
@@ -186,14 +212,14 @@ impl Integrator for PathTracer {
     /// A lone eye ray: its first vertex is a cluster of one point.
     fn radiance(&self, scene: &Scene, o: Vec3, d: Vec3, rng: &mut Rng, c: &mut RenderCounters, first: &mut FirstHit) -> Vec3 {
         let hit = scene.accel.closest(o, d, f32::INFINITY);
-        let fv = if self.bounds_sampled.contains(&true) { self.first_vertex(scene, &[(o, d, hit)], c) } else { FirstVertex::default() };
+        let fv = if self.builds_first_vertex() { self.first_vertex(scene, &[(o, d, hit)], c) } else { FirstVertex::default() };
         self.trace(scene, o, d, hit, &fv, rng, c, first)
     }
 
     /// With bounds sampling, the pixel's eye rays are traced to their first hits first, so
     /// that one importance function per material serves all of them.
     fn pixel(&self, scene: &Scene, x: u32, y: u32, albedo: bool, counters: &mut RenderCounters) -> (Vec3, FirstHit, u32) {
-        if !self.bounds_sampled.contains(&true) {
+        if !self.builds_first_vertex() {
             return render_pixel(scene, self, x, y, albedo, counters);
         }
         let rays: Vec<(Vec3, Vec3, Option<Hit>)> = (0..scene.render.spp)

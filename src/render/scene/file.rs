@@ -140,11 +140,15 @@ pub struct RenderSection {
     pub filter: FilterKind,
     /// The path tracer's BSDF-side sampling.
     pub bsdf_sampling: BsdfSampling,
+    /// Importance functions built once per bin of view angles and shared by every point of a
+    /// material whose shader allows it (`render::importance::table`: the photon mapper, and
+    /// the path tracer's bounds sampling); false: one build per point (or pixel).
+    pub view_tables: bool,
 }
 
 impl Default for RenderSection {
     fn default() -> Self {
-        RenderSection { width: 256, height: 256, spp: 1, seed: 0, integrator: IntegratorKind::Path, indirect: false, max_depth: 16, filter: FilterKind::Box, bsdf_sampling: BsdfSampling::Cosine }
+        RenderSection { width: 256, height: 256, spp: 1, seed: 0, integrator: IntegratorKind::Path, indirect: false, max_depth: 16, filter: FilterKind::Box, bsdf_sampling: BsdfSampling::Cosine, view_tables: true }
     }
 }
 
@@ -250,14 +254,11 @@ pub struct PhotonSection {
     pub passes: u32,
     /// How photons and gather rays leave a non-sharp material.
     pub sampling: PhotonSampling,
-    /// Importance functions built once per bin of view angles and shared by every point of a
-    /// material that allows it (`render::importance::table`); false: one build per point.
-    pub view_tables: bool,
 }
 
 impl Default for PhotonSection {
     fn default() -> Self {
-        PhotonSection { photons: 200_000, caustic_photons: 200_000, k: 64, gather_rays: 64, refinements: 16, passes: 1, sampling: PhotonSampling::Auto, view_tables: true }
+        PhotonSection { photons: 200_000, caustic_photons: 200_000, k: 64, gather_rays: 64, refinements: 16, passes: 1, sampling: PhotonSampling::Auto }
     }
 }
 

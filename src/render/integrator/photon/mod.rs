@@ -100,7 +100,7 @@ impl PhotonSettings {
         let build = BuildSettings { refinements: p.refinements, ..BuildSettings::default() };
         let max_depth = if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 };
         let build_sharp = BuildSettings { refinements: p.refinements.max(SHARP_REFINEMENTS), ..build };
-        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, build_sharp, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6), sampling: p.sampling, view_tables: p.view_tables }
+        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, build_sharp, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6), sampling: p.sampling, view_tables: scene.render.view_tables }
     }
 }
 
@@ -151,7 +151,7 @@ pub fn reciprocity(scene: &Scene, stats: &mut Stats) -> Vec<bool> {
     reciprocal
 }
 
-/// The view-binned importance tables (`photon.view_tables`) of the materials that photons
+/// The view-binned importance tables (`render.view_tables`) of the materials that photons
 /// and gather rays leave by their importance function: sharp ones with
 /// [`PhotonSettings::build_sharp`], others with [`PhotonSettings::build`].
 pub fn view_tables(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], cosine: &[bool]) -> ViewTables {
