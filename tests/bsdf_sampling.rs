@@ -443,10 +443,23 @@ fn bounds_sampling_gives_the_closed_form_under_a_white_sky() {
             let mat = &scene.materials[scene.accel.shapes[s.shape as usize].material as usize];
             let Some(sp) = ShadingPoint::new(&s, d, mat.two_sided) else { continue };
             let fv = pt.first_vertex(&scene, &[(o, d, Some(hit))], &mut RenderCounters::default());
-            let mut hulls = vec![0.0; mat.cluster_hulls_len()];
-            mat.cluster_hulls_at(&sp, &mut hulls);
-            let f = ImportanceFunction::build_cluster(mat, &hulls, &pt.importance);
-            assert_eq!(f.evaluations(), fv.evaluations(), "{name}: the test's build is not the path tracer's");
+            // Z of the very function the path tracer samples: its view-binned table's where
+            // the material has one (a bound up to the frame change's rounding, far below the
+            // tolerance), else its build over this hit.
+            let material = scene.accel.shapes[s.shape as usize].material as usize;
+            let f = match pt.tables.get(material).and_then(|t| t.at(mat, &sp)) {
+                Some((binned, _)) => {
+                    assert_eq!(fv.evaluations(), 0, "{name}: a build beside the table");
+                    binned.function.clone()
+                }
+                None => {
+                    let mut hulls = vec![0.0; mat.cluster_hulls_len()];
+                    mat.cluster_hulls_at(&sp, &mut hulls);
+                    let f = ImportanceFunction::build_cluster(mat, &hulls, &pt.importance);
+                    assert_eq!(f.evaluations(), fv.evaluations(), "{name}: the test's build is not the path tracer's");
+                    f
+                }
+            };
             if !f.is_bounded() {
                 unbounded += 1;
                 continue;

@@ -126,11 +126,14 @@ impl Binned<'_> {
 
 impl ViewTable {
     /// A table for `material` built with `settings`, if its shader passes
-    /// `ir::invariance`, s3 for unit inputs compiles, and the probe finds the bins within
-    /// [`MAX_LOOSENESS`] of point builds (the probe's bins stay built). Needs
+    /// `ir::invariance`, s3 and s2 for unit inputs compile, and the probe finds the bins
+    /// within [`MAX_LOOSENESS`] of point builds by s2 for unit inputs (the probe's bins stay
+    /// built). Needs
     /// `Material::prepare(Variant::S2)` (the probe's point builds).
     pub fn for_material(material: &Material, settings: &BuildSettings) -> Option<ViewTable> {
-        if !material.is_rotation_invariant() || material.prepare_s3_unit().is_err() {
+        // The point builds to compare with are the tightest there are: by s2 for unit inputs
+        // (by s2 alone, Phong 800's are 1e7 times looser, and any bin would look tight).
+        if !material.is_rotation_invariant() || material.prepare_s3_unit().is_err() || material.prepare_s2_unit().is_err() {
             return None;
         }
         let table = ViewTable { settings: *settings, bins: (0..BINS).map(|_| OnceLock::new()).collect() };

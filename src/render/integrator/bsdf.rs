@@ -147,7 +147,9 @@ pub fn variance_ratio(m: &Material, settings: &BuildSettings) -> f64 {
     let (mut var_cos, mut var_imp) = (0.0f64, 0.0f64);
     for (k, deg) in PROBE_VIEWS.iter().enumerate() {
         let sp = probe_point(deg.to_radians(), k as f32 * 0.25);
-        let f = ImportanceFunction::build(m, &sp, settings);
+        // By s2 whether or not s2 for unit inputs is compiled (a render that compiles it must
+        // not change the next one's choice).
+        let f = ImportanceFunction::build_with(settings, |l| m.bound_s2(&sp, l));
         let (mut m1, mut m2_imp, mut m2_cos) = (0.0f64, 0.0f64, 0.0f64);
         for _ in 0..PROBE_SAMPLES {
             let (wi, pdf) = f.sample(rng.uniform2().to_array());
