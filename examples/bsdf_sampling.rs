@@ -229,18 +229,18 @@ fn main() {
     for s in settings {
         let label = format!("d{} K{}", s.initial_depth, s.refinements);
         let chosen = choose_materials(&bounds_scene.materials, &s);
-        configs.push((format!("bounds {label}, probe"), bounds_scene, Box::new(PathTracer { importance: s, bounds_sampled: chosen.clone(), ..PathTracer::for_scene(bounds_scene) })));
+        configs.push((format!("bounds {label}, probe"), bounds_scene, Box::new(PathTracer::with_bounds_sampled(bounds_scene, chosen.clone(), s))));
         if a.one_light {
-            configs.push((format!("bounds {label}, probe, one light by power"), bounds_scene, Box::new(PathTracer { importance: s, bounds_sampled: chosen.clone(), next_event: NextEvent::OneByPower, ..PathTracer::for_scene(bounds_scene) })));
+            configs.push((format!("bounds {label}, probe, one light by power"), bounds_scene, Box::new(PathTracer { next_event: NextEvent::OneByPower, ..PathTracer::with_bounds_sampled(bounds_scene, chosen.clone(), s) })));
         }
         if !a.probe_only {
-            configs.push((format!("bounds {label}, all"), bounds_scene, Box::new(PathTracer { importance: s, bounds_sampled: vec![true; n], ..PathTracer::for_scene(bounds_scene) })));
+            configs.push((format!("bounds {label}, all"), bounds_scene, Box::new(PathTracer::with_bounds_sampled(bounds_scene, vec![true; n], s))));
         }
     }
     for &s in &a.per_sample {
         let chosen = choose_materials(&bounds_scene.materials, &s);
         let label = format!("bounds d{} K{}, probe, one build per sample", s.initial_depth, s.refinements);
-        configs.push((label, bounds_scene, Box::new(PerSample(PathTracer { importance: s, bounds_sampled: chosen, ..PathTracer::for_scene(bounds_scene) }))));
+        configs.push((label, bounds_scene, Box::new(PerSample(PathTracer::with_bounds_sampled(bounds_scene, chosen, s)))));
     }
     let probe: Vec<&str> = bounds_scene.materials.iter().zip(&choose_materials(&bounds_scene.materials, &PATH_IMPORTANCE)).filter(|(_, b)| **b).map(|(m, _)| m.name.as_str()).collect();
     println!("scene {} {:?}, reference {}, load {}", a.scene.display(), a.set, a.reference.display(), common::loadavg());

@@ -38,9 +38,11 @@ pub struct PathTracer {
 }
 
 /// The view-binned tables' settings in the path tracer: one build a bin serves every vertex
-/// of the bin's views, so it can afford the photon mapper's sharp-lobe refinement
-/// (`photon::SHARP_REFINEMENTS`) where a per-pixel build could not.
-pub const PATH_TABLE_IMPORTANCE: BuildSettings = BuildSettings { initial_depth: 1, refinements: 256, max_depth: 20 };
+/// of the bin's views, so it can afford 64 refinements where a per-pixel build could not
+/// afford 4. Measured on scenes/glossy.toml (docs/PERFORMANCE.md, "View-binned importance
+/// functions"): MSE x time 1.43x cosine's at 64 spp with 64 refinements, 1.18x with 256 (whose
+/// bins cost four times as much to build, and came out only 6% tighter there).
+pub const PATH_TABLE_IMPORTANCE: BuildSettings = BuildSettings { initial_depth: 1, refinements: 64, max_depth: 20 };
 
 /// The importance function's settings in the path tracer: the six faces and 4 refinements,
 /// 22 bound calls per pixel and material, which gave the lowest MSE × time of the settings
@@ -57,12 +59,19 @@ impl PathTracer {
     /// The path tracer the scene asks for. With `bounds` sampling every material's s2 must
     /// be prepared (`Material::prepare`), as `render::job` does.
     pub fn for_scene(scene: &Scene) -> PathTracer {
-        let max_bounces = if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 };
         let importance = PATH_IMPORTANCE;
         let bounds_sampled = match scene.render.bsdf_sampling {
             BsdfSampling::Cosine => vec![false; scene.materials.len()],
             BsdfSampling::Bounds => choose_materials(&scene.materials, &importance),
         };
+        PathTracer::with_bounds_sampled(scene, bounds_sampled, importance)
+    }
+
+    /// The path tracer of the scene with `bounds_sampled` sampled from bounds (and their
+    /// view-binned tables with `render.view_tables`), built with `importance` where they have
+    /// no table.
+    pub fn with_bounds_sampled(scene: &Scene, bounds_sampled: Vec<bool>, importance: BuildSettings) -> PathTracer {
+        let max_bounces = if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 };
         let tables = if scene.render.view_tables { ViewTables::for_materials(&scene.materials, |m| bounds_sampled[m].then_some(PATH_TABLE_IMPORTANCE)) } else { ViewTables::none() };
         PathTracer { max_bounces, importance, bounds_sampled, next_event: scene.lights.next_event_strategy(), tables }
     }
