@@ -1,7 +1,7 @@
 //! The view-binned importance tables (src/render/importance/table.rs) and what they rest on:
 //! the rotation-invariance analysis (src/ir/invariance.rs), s3 for unit inputs (JIT against
 //! interpreter, and the bound over the boxes' unit members), and the tables' own densities
-//! and weights at random points of the world, against point builds.
+//! and weights at random points of the world, against point builds; the memory budget.
 
 mod common;
 
@@ -270,4 +270,28 @@ fn tables_sample_within_their_bound_and_agree_with_point_builds() {
     }
     assert!(ViewTable::for_material(&material("phong", &[("Kd", [0.05; 3]), ("Ks", [0.9; 3]), ("exponent", [800.0; 3])]), &SHARP).is_none(), "Phong 800 got a table");
     assert!(ViewTable::for_material(&material("ward", &[]), &SHARP).is_none(), "ward got a table");
+}
+
+/// Tables that could outgrow the memory budget once every bin is built are not made, and
+/// the stats say so; within the budget they are.
+#[test]
+fn tables_over_the_memory_budget_are_not_made() {
+    use shadecut::budget::MemoryBudget;
+    use shadecut::render::integrator::photon::{PhotonSettings, view_tables};
+    use shadecut::render::scene::{Overrides, Scene};
+    use shadecut::render::stats::Stats;
+    let scene = Scene::load(&common::root().join("scenes/caustic.toml"), &Overrides::default(), &mut Stats::default()).unwrap_or_else(|e| panic!("{e}"));
+    for m in &scene.materials {
+        m.prepare(Variant::S2).unwrap();
+    }
+    let settings = PhotonSettings::of_scene(&scene);
+    let n = scene.materials.len();
+    let (sharp, cosine) = (vec![true; n], vec![false; n]);
+    let mut stats = Stats::default();
+    let roomy = view_tables(&scene, &settings, &sharp, &cosine, &MemoryBudget { bytes: 1 << 40 }, &mut stats);
+    let need = roomy.max_bytes();
+    assert!(roomy.get(0).is_some() && need > 1 << 20, "the caustic scene's tables: {need} bytes");
+    let tight = view_tables(&scene, &settings, &sharp, &cosine, &MemoryBudget { bytes: need - 1 }, &mut stats);
+    assert!((0..n).all(|m| tight.get(m).is_none()), "tables made over the budget");
+    assert!(stats.notes.iter().any(|(k, t)| k == "view-binned importance budget" && t.starts_with("off:")), "{:?}", stats.notes);
 }

@@ -200,6 +200,15 @@ impl ImportanceFunction {
         finish(nodes, evaluations)
     }
 
+    /// The most bytes a function built with `settings` holds: its nodes (`6 · 4^d + 4K`),
+    /// and per leaf (`6 · 4^d + 3K` at most) its index, cdf entry and density.
+    pub fn max_bytes(settings: &BuildSettings) -> u64 {
+        let cells = 6 * 4u64.pow(settings.initial_depth.min(settings.max_depth).min(12));
+        let nodes = cells + 4 * settings.refinements as u64 + 6;
+        let leaves = cells + 3 * settings.refinements as u64;
+        nodes * std::mem::size_of::<Node>() as u64 + leaves * (4 + 8 + 8) + 8
+    }
+
     /// A direction drawn from `u` in `[0, 1)^2`, and its pdf in solid angle.
     pub fn sample(&self, u: [f32; 2]) -> (Vec3, f32) {
         let s = self.sample_leaf(u);

@@ -171,6 +171,11 @@ impl ViewTable {
         (f, made)
     }
 
+    /// The most bytes the table holds once every bin is built.
+    pub fn max_bytes(&self) -> u64 {
+        BINS as u64 * ImportanceFunction::max_bytes(&self.settings)
+    }
+
     /// How many bins are built.
     pub fn built(&self) -> usize {
         self.bins.iter().filter(|b| b.get().is_some()).count()
@@ -231,6 +236,11 @@ impl ViewTables {
     /// None at all (every point builds its own).
     pub fn none() -> ViewTables {
         ViewTables::default()
+    }
+
+    /// The most bytes the tables hold once every bin is built.
+    pub fn max_bytes(&self) -> u64 {
+        self.tables.iter().flatten().map(ViewTable::max_bytes).sum()
     }
 
     pub fn get(&self, material: usize) -> Option<&ViewTable> {

@@ -154,11 +154,18 @@ pub fn reciprocity(scene: &Scene, stats: &mut Stats) -> Vec<bool> {
 /// The view-binned importance tables (`render.view_tables`) of the materials that photons
 /// and gather rays leave by their importance function: sharp ones with
 /// [`PhotonSettings::build_sharp`], others with [`PhotonSettings::build`].
-pub fn view_tables(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], cosine: &[bool]) -> ViewTables {
+/// Tables that could outgrow the memory budget once every bin is built are not made (points
+/// build their own, as with `view_tables = false`), and the note says so.
+pub fn view_tables(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], cosine: &[bool], budget: &MemoryBudget, stats: &mut Stats) -> ViewTables {
     if !settings.view_tables {
         return ViewTables::none();
     }
-    ViewTables::for_materials(&scene.materials, |m| (!cosine[m]).then_some(if sharp[m] { settings.build_sharp } else { settings.build }))
+    let tables = ViewTables::for_materials(&scene.materials, |m| (!cosine[m]).then_some(if sharp[m] { settings.build_sharp } else { settings.build }));
+    if let Err(e) = budget.check(format!("{}: view-binned importance tables", scene.path.display()), tables.max_bytes() as u128, 1) {
+        stats.note("view-binned importance budget", format!("off: {e}"));
+        return ViewTables::none();
+    }
+    tables
 }
 
 /// Records which materials have view-binned tables and how many bins they built.
@@ -287,7 +294,7 @@ pub fn render(scene: &Scene, window: Window, aovs: &[Aov], budget: &MemoryBudget
     let reciprocal = reciprocity(scene, stats);
     stats.phase("photon sharpness", t.elapsed());
     let t = Instant::now();
-    let tables = view_tables(scene, &settings, &sharp, &cosine);
+    let tables = view_tables(scene, &settings, &sharp, &cosine, budget, stats);
     stats.phase("view-binned importance probe", t.elapsed());
     let roles = Roles { sharp: &sharp, cosine: &cosine, reciprocal: &reciprocal, tables: &tables };
     if settings.passes > 1 {
