@@ -84,7 +84,8 @@ pub fn interval_soundness(data: &[u8], shader_dir: &Path) -> Result<(), String> 
 fn view_bin(jit: &JitShader, rng: &mut Rng, params: &[[f32; 3]]) -> Result<(), String> {
     let s = jit.shader();
     let theta = rng.range(0.0, 3.1) as f64;
-    let width = 10f64.powf(rng.range(-4.0, -0.5) as f64);
+    // A bin within [0, π], as the tables' are (past π the view box would not be ordered).
+    let width = 10f64.powf(rng.range(-4.0, -0.5) as f64).min(std::f64::consts::PI - theta);
     let out = |lo: f64, hi: f64| Interval::new((lo as f32).next_down().max(-1.0), (hi as f32).next_up().min(1.0));
     let (s0, s1) = (theta.sin(), (theta + width).sin());
     let mut x = random_point(rng);
