@@ -14,7 +14,10 @@
 //! ```
 //!
 //! With `unit` the function under test is built by s2 for unit inputs (the unit-input facts,
-//! `JitShader::bound_s2_unit`), as the photon mapper builds it; without, by s2.
+//! `JitShader::bound_s2_unit`); without, by s2. With `table` it is the material's
+//! view-binned table's bin at the point (`render::importance::table`, as the photon mapper
+//! and the path tracer use it where a material has one; "refused" where the probe or the
+//! analysis refuses the material), and the time is a lookup's, the bins' builds apart.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -23,7 +26,8 @@ use glam::Vec3;
 use shadecut::abi::{PointInputs, Variant};
 use shadecut::compile::compile_file;
 use shadecut::jit::JitShader;
-use shadecut::render::importance::{BuildSettings, ImportanceFunction};
+use shadecut::render::importance::table::ViewTable;
+use shadecut::render::importance::{BuildSettings, Importance, ImportanceFunction};
 use shadecut::render::material::{Material, ShadingPoint};
 use shadecut::render::sampling::Rng;
 
@@ -76,11 +80,12 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 }
 
 fn main() {
-    let unit = std::env::args().any(|a| a == "unit");
+    let table = std::env::args().any(|a| a == "table");
+    let unit = table || std::env::args().any(|a| a == "unit");
     let settings: Vec<BuildSettings> = {
         let given: Vec<BuildSettings> = std::env::args()
             .skip(1)
-            .filter(|a| a != "unit")
+            .filter(|a| a != "unit" && a != "table")
             .map(|s| {
                 let (d, k) = s.split_once(':').unwrap_or_else(|| panic!("{s}: expected DEPTH:K"));
                 BuildSettings { initial_depth: d.parse().expect("DEPTH"), refinements: k.parse().expect("K"), ..BuildSettings::default() }
@@ -95,7 +100,9 @@ fn main() {
     materials.push(material("phong.sl", &[("Kd", [0.05; 3]), ("Ks", [0.9; 3]), ("exponent", [800.0; 3])]));
     materials.push(material("ward.sl", &[("Kd", [0.02; 3]), ("Ks", [0.9; 3]), ("alpha_x", [0.04; 3]), ("alpha_y", [0.1; 3])]));
     materials.push(material("ggx.sl", &[("Kd", [0.0; 3]), ("F0", [0.95, 0.8, 0.45]), ("roughness", [0.12; 3])]));
-    println!("{POINTS} random shading points per shader, {SAMPLES} samples each, built {}; load {}", if unit { "by s2 for unit inputs" } else { "by s2" }, std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
+    materials.push(material("ggx.sl", &[("Kd", [0.0; 3]), ("F0", [0.95, 0.9, 0.8]), ("roughness", [0.1; 3])]));
+    materials.push(material("ggx.sl", &[("Kd", [0.0; 3]), ("F0", [0.95, 0.9, 0.8]), ("roughness", [0.05; 3])]));
+    println!("{POINTS} random shading points per shader, {SAMPLES} samples each, built {}; load {}", if table { "from view-binned tables" } else if unit { "by s2 for unit inputs" } else { "by s2" }, std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
     if unit {
         for m in &materials {
             m.prepare_s2_unit().unwrap_or_else(|e| panic!("{e}"));
@@ -105,16 +112,30 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|---|");
     for m in &materials {
         for s in &settings {
+            let view_table = if table {
+                match ViewTable::for_material(m, s) {
+                    Some(t) => Some(t),
+                    None => {
+                        println!("| {} | {} | {} | refused | | | | | |", m.name, s.initial_depth, s.refinements);
+                        continue;
+                    }
+                }
+            } else {
+                None
+            };
             let mut r = Rng::new(13, 0, 0);
             let (mut ratios, mut build_us, mut s1_us, mut evals, mut unbounded) = (Vec::new(), Vec::new(), Vec::new(), 0, 0);
             for _ in 0..POINTS {
                 let sp = point(&mut r);
                 let fine = ImportanceFunction::build(m, &sp, &FINE);
                 let dirs: Vec<(Vec3, f32)> = (0..SAMPLES).map(|_| fine.sample([r.uniform(), r.uniform()])).collect();
+                if let Some(vt) = &view_table {
+                    vt.at(m, &sp); // the bin's build, apart from the lookup's time
+                }
                 let t = Instant::now();
-                let f = ImportanceFunction::build(m, &sp, s);
+                let (f, made) = Importance::at(m, view_table.as_ref(), &sp, s);
                 build_us.push(t.elapsed().as_secs_f64() * 1e6);
-                evals = f.evaluations();
+                evals = made;
                 unbounded += usize::from(!f.is_bounded());
                 let t = Instant::now();
                 let mu: f64 = dirs.iter().map(|&(d, p)| if p > 0.0 { m.eval(&sp, d).max_element() as f64 / p as f64 } else { 0.0 }).sum::<f64>() / SAMPLES as f64;

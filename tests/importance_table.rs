@@ -30,11 +30,11 @@ fn source(text: &str) -> shadecut::compile::Shader {
 
 #[test]
 fn the_analysis_accepts_shaders_of_n_i_l_and_refuses_the_rest() {
-    for name in ["diffuse", "phong", "blinn_phong", "ggx"] {
+    for name in ["diffuse", "phong", "blinn_phong", "ggx", "uber"] {
         assert!(is_rotation_invariant(&library(name).program), "{name}.sl refused");
     }
     // Tangents (ward, hair), positions (checker, marble, wood), texture coordinates and
-    // bumped normals (textured_ward, glossy_normalmap), switches of both kinds (uber).
+    // bumped normals (textured_ward, glossy_normalmap).
     for name in ["ward", "hair", "checker", "marble", "wood", "textured_ward", "glossy_normalmap"] {
         assert!(!is_rotation_invariant(&library(name).program), "{name}.sl accepted");
     }
@@ -116,11 +116,19 @@ fn what_the_analysis_accepts_is_invariant() {
             failures.push(format!("seed {seed}: {e}\n{text}"));
         }
     }
-    for name in ["diffuse", "phong", "blinn_phong", "ggx"] {
-        let jit = JitShader::new(library(name)).unwrap();
-        let params = jit.shader().default_params();
-        if let Err(e) = agrees_under_rotation(&jit, &params, &mut rng) {
-            failures.push(format!("{name}.sl: {e}"));
+    // Every library shader the analysis accepts (uber too: its rim, sheen and clearcoat
+    // read only N, I and L), at default and random parameters.
+    for path in common::shader_files(&common::root().join("shaders")) {
+        let shader = compile_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        if !is_rotation_invariant(&shader.program) {
+            continue;
+        }
+        let jit = JitShader::new(shader).unwrap();
+        for k in 0..4 {
+            let params = common::random_params(jit.shader(), &mut rng, k);
+            if let Err(e) = agrees_under_rotation(&jit, &params, &mut rng) {
+                failures.push(format!("{}: {e}", path.display()));
+            }
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
