@@ -13,7 +13,7 @@ use shadecut::compile::{compile_file, compile_source};
 use shadecut::interp;
 use shadecut::ir::invariance::is_rotation_invariant;
 use shadecut::jit::JitShader;
-use shadecut::render::importance::table::{BINS, Frame, ViewTable};
+use shadecut::render::importance::table::{BINS, Frame, ViewTable, views};
 use shadecut::render::importance::{BuildSettings, Importance, ImportanceFunction};
 use shadecut::render::material::{Material, ShadingPoint};
 use shadecut::testkit::soundness::Rng;
@@ -137,12 +137,6 @@ fn what_the_analysis_accepts_is_invariant() {
     assert!(agrees_under_rotation(&component, &[], &mut rng).is_err(), "a shader reading N.y agreed under rotation");
 }
 
-/// A box of unit view directions about +z and its members: `I = -(sin θ, 0, cos θ)`.
-fn view_bin(t0: f64, t1: f64) -> [Interval; 3] {
-    let out = |lo: f64, hi: f64| Interval::new((lo as f32).next_down(), (hi as f32).next_up());
-    [out(-t1.sin(), -t0.sin()), Interval::point(0.0), out(-t0.cos(), -t1.cos())]
-}
-
 /// s3 for unit inputs: the JIT equals the interpreter bit for bit, lies within s3, and holds
 /// s1 at unit members of the boxes (views of a bin, light directions of a small box).
 #[test]
@@ -162,7 +156,7 @@ fn s3_for_unit_inputs_agrees_and_bounds_unit_members() {
             let mut b = BoxInputs::from_point(&inputs(Vec3::Z, -Vec3::Z, Vec3::Z));
             b.n = n;
             b.ng = n;
-            b.i = view_bin(theta, theta + width);
+            b.i = views(theta, theta + width);
             b.l = l;
             let jit_b = jit.bound_s3_unit(&b, &params).unwrap();
             let interp_b = interp::eval_bounds_unit(&shader.program, shader.lifting(Variant::S3), &b, &params, &shader.textures);

@@ -117,6 +117,18 @@ impl ShadingPoint {
     }
 }
 
+impl ShadingPoint {
+    /// A canonical point: at the origin, normal `+z`, tangent `+x`, seen from `theta` off the
+    /// normal in the xz plane, texture coordinates `(s, t)` (the probes that decide how a
+    /// material is sampled).
+    pub fn probe(theta: f32, s: f32, t: f32) -> ShadingPoint {
+        let n = Vec3::Z;
+        let v = Vec3::new(theta.sin(), 0.0, theta.cos());
+        let inputs = PointInputs { p: [0.0; 3], n: n.to_array(), ng: n.to_array(), i: (-v).to_array(), l: n.to_array(), dpdu: Vec3::X.to_array(), s, t };
+        ShadingPoint { inputs, p: Vec3::ZERO, n, ng: n }
+    }
+}
+
 impl Material {
     /// s1: the BRDF times the cosine for light arriving from direction `l` (unit, towards
     /// the light). Not finite values are returned as they are: the caller counts them.

@@ -86,15 +86,12 @@ fn view_bin(jit: &JitShader, rng: &mut Rng, params: &[[f32; 3]]) -> Result<(), S
     let theta = rng.range(0.0, 3.1) as f64;
     // A bin within [0, π], as the tables' are (past π the view box would not be ordered).
     let width = 10f64.powf(rng.range(-4.0, -0.5) as f64).min(std::f64::consts::PI - theta);
-    let out = |lo: f64, hi: f64| Interval::new((lo as f32).next_down().max(-1.0), (hi as f32).next_up().min(1.0));
-    let (s0, s1) = (theta.sin(), (theta + width).sin());
     let mut x = random_point(rng);
     x.n = [0.0, 0.0, 1.0];
     x.ng = x.n;
     x.dpdu = [1.0, 0.0, 0.0];
     let mut boxes = crate::abi::BoxInputs::from_point(&x);
-    let sin_hi = if theta < std::f64::consts::FRAC_PI_2 && std::f64::consts::FRAC_PI_2 < theta + width { 1.0 } else { s0.max(s1) };
-    boxes.i = [out(-sin_hi, -s0.min(s1)), Interval::point(0.0), out(-theta.cos(), -(theta + width).cos())];
+    boxes.i = crate::render::importance::table::views(theta, theta + width);
     let centre = rng.direction();
     let spread = 10f32.powf(rng.range(-3.0, 0.0));
     boxes.l = [0, 1, 2].map(|c| Interval::new((centre[c] - spread).max(-1.0), (centre[c] + spread).min(1.0)));

@@ -36,7 +36,7 @@
 use std::sync::OnceLock;
 
 use glam::Vec3;
-use shadecut_runtime::Interval;
+use shadecut_runtime::{Box3, Interval};
 
 use super::{BuildSettings, ImportanceFunction, ImportanceSample};
 use crate::abi::BoxInputs;
@@ -67,6 +67,11 @@ pub struct Frame {
     bin: usize,
 }
 
+/// The bin of the view angle `theta` (radians, in `[0, π]`).
+fn bin_of(theta: f64) -> usize {
+    ((theta / std::f64::consts::PI * BINS as f64) as usize).min(BINS - 1)
+}
+
 impl Frame {
     /// The frame of `sp`: `z` its shading normal, `x` the part of its view `-I` across the
     /// normal (any direction across it when the view is along the normal); `None` for a
@@ -84,8 +89,7 @@ impl Frame {
         if !theta.is_finite() {
             return None;
         }
-        let bin = ((theta / std::f64::consts::PI * BINS as f64) as usize).min(BINS - 1);
-        Some(Frame { x, y, z, bin })
+        Some(Frame { x, y, z, bin: bin_of(theta) })
     }
 
     pub fn to_frame(&self, w: Vec3) -> Vec3 {
@@ -118,6 +122,12 @@ impl Binned<'_> {
         ImportanceSample { dir, pdf: self.pdf(dir), leaf: s.leaf }
     }
 
+    /// [`Binned::sample_leaf`]'s direction and pdf.
+    pub fn sample(&self, u: [f32; 2]) -> (Vec3, f32) {
+        let s = self.sample_leaf(u);
+        (s.dir, s.pdf)
+    }
+
     /// The pdf in solid angle of the world direction `dir`.
     pub fn pdf(&self, dir: Vec3) -> f32 {
         self.function.pdf(self.frame.to_frame(dir))
@@ -139,8 +149,8 @@ impl ViewTable {
         let table = ViewTable { settings: *settings, bins: (0..BINS).map(|_| OnceLock::new()).collect() };
         for deg in PROBE_VIEWS {
             let theta = deg.to_radians();
-            let bin = ((theta / std::f64::consts::PI * BINS as f64) as usize).min(BINS - 1);
-            let sp = probe_point(theta as f32);
+            let bin = bin_of(theta);
+            let sp = ShadingPoint::probe(theta as f32, 0.0, 0.0);
             let point = ImportanceFunction::build(material, &sp, settings);
             let (binned, _) = table.bin(material, bin);
             let looser = binned.z() / point.z();
@@ -182,12 +192,19 @@ impl ViewTable {
     }
 }
 
-/// The s3 inputs of bin `b`: the normal `+z` (and `Ng` with it), `I = -V` over the box of
-/// the bin's views `V = (sin θ, 0, cos θ)`, rounded outward; the light box is set per cell.
-/// The inputs the shader does not read (the analysis refused any other) are points.
+/// The s3 inputs of bin `b`: the normal `+z` (and `Ng` with it), `I` over [`views`] of the
+/// bin's angles; the light box is set per cell. The inputs the shader does not read (the
+/// analysis refused any other) are points.
 fn view_box(b: usize) -> BoxInputs {
     let step = std::f64::consts::PI / BINS as f64;
-    let (t0, t1) = (b as f64 * step, (b + 1) as f64 * step);
+    let point = |v: [f32; 3]| v.map(Interval::point);
+    let i = views(b as f64 * step, (b + 1) as f64 * step);
+    BoxInputs { p: point([0.0; 3]), n: point([0.0, 0.0, 1.0]), ng: point([0.0, 0.0, 1.0]), i, l: point([0.0, 0.0, 1.0]), dpdu: point([1.0, 0.0, 0.0]), s: Interval::point(0.0), t: Interval::point(0.0) }
+}
+
+/// The box of `I = -V` for the views `V = (sin θ, 0, cos θ)`, `θ` in `[t0, t1]` within
+/// `[0, π]`, rounded outward.
+pub fn views(t0: f64, t1: f64) -> Box3 {
     let (s0, s1) = (t0.sin(), t1.sin());
     let mut sin = (s0.min(s1), s0.max(s1));
     if t0 < std::f64::consts::FRAC_PI_2 && std::f64::consts::FRAC_PI_2 < t1 {
@@ -195,9 +212,7 @@ fn view_box(b: usize) -> BoxInputs {
     }
     let cos = (t1.cos(), t0.cos());
     // -V, outward: the negation of [lo, hi] is [-hi, -lo].
-    let i = [Interval::new(-up(sin.1), -down(sin.0)), Interval::point(0.0), Interval::new(-up(cos.1), -down(cos.0))];
-    let point = |v: [f32; 3]| v.map(Interval::point);
-    BoxInputs { p: point([0.0; 3]), n: point([0.0, 0.0, 1.0]), ng: point([0.0, 0.0, 1.0]), i, l: point([0.0, 0.0, 1.0]), dpdu: point([1.0, 0.0, 0.0]), s: Interval::point(0.0), t: Interval::point(0.0) }
+    [Interval::new(-up(sin.1), -down(sin.0)), Interval::point(0.0), Interval::new(-up(cos.1), -down(cos.0))]
 }
 
 fn down(x: f64) -> f32 {
@@ -208,15 +223,6 @@ fn down(x: f64) -> f32 {
 fn up(x: f64) -> f32 {
     let f = x as f32;
     if (f as f64) < x { f.next_up() } else { f }
-}
-
-/// A point of the probe: normal `+z`, seen from `theta` off it in the xz plane.
-fn probe_point(theta: f32) -> ShadingPoint {
-    use crate::abi::PointInputs;
-    let n = Vec3::Z;
-    let v = Vec3::new(theta.sin(), 0.0, theta.cos());
-    let inputs = PointInputs { p: [0.0; 3], n: n.to_array(), ng: n.to_array(), i: (-v).to_array(), l: n.to_array(), dpdu: Vec3::X.to_array(), s: 0.0, t: 0.0 };
-    ShadingPoint { inputs, p: Vec3::ZERO, n, ng: n }
 }
 
 /// The view-binned tables of a scene's materials (indexed as its materials; `None`: points

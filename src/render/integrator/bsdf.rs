@@ -61,10 +61,7 @@ impl VertexSampling<'_> {
                 (wi, wi.dot(sp.n).max(0.0) / PI)
             }
             VertexSampling::Bounds(f) => f.sample(u.to_array()),
-            VertexSampling::Binned(b) => {
-                let s = b.sample_leaf(u.to_array());
-                (s.dir, s.pdf)
-            }
+            VertexSampling::Binned(b) => b.sample(u.to_array()),
         }
     }
 }
@@ -177,9 +174,5 @@ pub fn variance_ratio(m: &Material, settings: &BuildSettings) -> f64 {
 /// A shading point at the origin with normal +z, tangent +x, seen from `theta` off the
 /// normal (in the xz plane), texture coordinates (`st`, `st`).
 fn probe_point(theta: f32, st: f32) -> ShadingPoint {
-    use crate::abi::PointInputs;
-    let n = Vec3::Z;
-    let v = Vec3::new(theta.sin(), 0.0, theta.cos());
-    let inputs = PointInputs { p: [0.0; 3], n: n.to_array(), ng: n.to_array(), i: (-v).to_array(), l: n.to_array(), dpdu: Vec3::X.to_array(), s: 0.5 + st, t: 0.5 - st };
-    ShadingPoint { inputs, p: Vec3::ZERO, n, ng: n }
+    ShadingPoint::probe(theta, 0.5 + st, 0.5 - st)
 }

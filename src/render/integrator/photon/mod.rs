@@ -91,7 +91,6 @@ pub struct PhotonSettings {
     pub max_depth: u32,
     pub max_radius: f32,
     pub sampling: PhotonSampling,
-    pub view_tables: bool,
 }
 
 impl PhotonSettings {
@@ -100,7 +99,7 @@ impl PhotonSettings {
         let build = BuildSettings { refinements: p.refinements, ..BuildSettings::default() };
         let max_depth = if scene.render.indirect { scene.render.max_depth.max(1) } else { 1 };
         let build_sharp = BuildSettings { refinements: p.refinements.max(SHARP_REFINEMENTS), ..build };
-        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, build_sharp, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6), sampling: p.sampling, view_tables: scene.render.view_tables }
+        PhotonSettings { photons: p.photons, caustic_photons: p.caustic_photons, k: p.k, gather_rays: p.gather_rays, passes: p.passes, build, build_sharp, max_depth, max_radius: MAX_RADIUS * scene.accel.diagonal().max(1e-6), sampling: p.sampling }
     }
 }
 
@@ -157,7 +156,7 @@ pub fn reciprocity(scene: &Scene, stats: &mut Stats) -> Vec<bool> {
 /// Tables that could outgrow the memory budget once every bin is built are not made (points
 /// build their own, as with `view_tables = false`), and the note says so.
 pub fn view_tables(scene: &Scene, settings: &PhotonSettings, sharp: &[bool], cosine: &[bool], budget: &MemoryBudget, stats: &mut Stats) -> ViewTables {
-    if !settings.view_tables {
+    if !scene.render.view_tables {
         return ViewTables::none();
     }
     let tables = ViewTables::for_materials(&scene.materials, |m| (!cosine[m]).then_some(if sharp[m] { settings.build_sharp } else { settings.build }));
